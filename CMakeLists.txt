@@ -13,6 +13,17 @@ option(IMUNAV_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(IMUNAV_WERROR "Treat warnings as errors" OFF)
 option(IMUNAV_BUILD_BENCH "Build the benchmarks (bench/, needs Google Benchmark)" ON)
 
+# -march=native: the SIMD width of the build machine for Eigen and the covariance kernels
+# (fusion/propagation.hpp). It changes Eigen's alignment of fixed-size objects, so it applies to
+# every target, and imunav::fusion passes it on to consumers (an installed imunav must be used
+# on a machine of the same kind; configure with -DIMUNAV_NATIVE=OFF for portable binaries).
+include(CheckCXXCompilerFlag)
+check_cxx_compiler_flag(-march=native IMUNAV_HAVE_MARCH_NATIVE)
+option(IMUNAV_NATIVE "Optimise for the build machine's CPU (-march=native)" ${IMUNAV_HAVE_MARCH_NATIVE})
+if(IMUNAV_NATIVE)
+  add_compile_options(-march=native)
+endif()
+
 # Warnings for our own targets (added per target through imunav_warnings).
 add_library(imunav_warnings INTERFACE)
 target_compile_options(imunav_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter

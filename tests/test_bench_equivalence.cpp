@@ -19,14 +19,27 @@ ErrorCovariance<T> random_covariance(unsigned seed) {
   Eigen::Matrix<double, kErrorDim, kErrorDim> A;
   for (int i = 0; i < kErrorDim; ++i)
     for (int j = 0; j < kErrorDim; ++j) A(i, j) = n(rng);
-  const ErrorCovariance<double> P = A * A.transpose() + ErrorCovariance<double>::Identity();
+  ErrorCovariance<double> P = A * A.transpose() + ErrorCovariance<double>::Identity();
+  P = (0.5 * (P + P.transpose())).eval();  // exactly symmetric (the product need not be, with FMA)
   return P.cast<T>();
 }
 
-// Runs `steps` predictions with both propagations from the same state and inputs; returns the
-// largest difference relative to the largest element of the dense result.
+enum class Kernel { Selected, Columns, Rows };
+
 template <typename T>
-double structured_vs_dense(int steps, unsigned seed) {
+void propagate_with(Kernel kernel, ErrorCovariance<T>& P, const Transition<T>& F, const ProcessNoise<T>& n, T fs) {
+  switch (kernel) {
+    case Kernel::Selected: propagate_covariance(P, F, n, fs); break;
+    case Kernel::Columns: propagate_covariance_columns(P, F, n, fs); break;
+    case Kernel::Rows: propagate_covariance_rows(P, F, n, fs); break;
+  }
+}
+
+// Runs `steps` predictions with a structured kernel and the dense propagation from the same
+// state and inputs; returns the largest difference relative to the largest element of the
+// dense result.
+template <typename T>
+double structured_vs_dense(int steps, unsigned seed, Kernel kernel = Kernel::Selected) {
   std::mt19937_64 rng(seed);
   NominalVector<T> x = random_state(rng).cast<T>();
   ErrorCovariance<T> P = random_covariance<T>(seed + 1), P_dense = P;
@@ -40,7 +53,7 @@ double structured_vs_dense(int steps, unsigned seed) {
     const Vec3<T> f_b = Vec3<T>(T(5 * u(rng)), T(5 * u(rng)), T(-9.8 + 5 * u(rng)));
     const Vec3<T> w_b = Vec3<T>(T(2 * u(rng)), T(2 * u(rng)), T(2 * u(rng)));
     const Transition<T> F = propagate_nominal(x, f_b, w_b, T(0.0025 * (1 + 0.3 * (k % 3))), T(400), g);
-    propagate_covariance(P, F, noise, T(400));
+    propagate_with(kernel, P, F, noise, T(400));
     propagate_covariance_dense(P_dense, F, noise, T(400));
     EXPECT_EQ((P - P.transpose()).cwiseAbs().maxCoeff(), T(0)) << "step " << k;
     const double scale = static_cast<double>(P_dense.cwiseAbs().maxCoeff());
@@ -62,6 +75,34 @@ TEST(Propagation, StructuredEqualsDenseReferenceLongRunDouble) {
 
 TEST(Propagation, StructuredEqualsDenseReferenceLongRunFloat) {
   EXPECT_LT(structured_vs_dense<float>(10000, 13), 2e-5);
+}
+
+// Both kernels, whichever the build selects (rows on SIMD hosts, columns on the MCU).
+TEST(Propagation, ColumnKernelEqualsDenseReference) {
+  EXPECT_LT(structured_vs_dense<double>(3000, 17, Kernel::Columns), 1e-12);
+  EXPECT_LT(structured_vs_dense<float>(3000, 19, Kernel::Columns), 2e-5);
+}
+
+TEST(Propagation, RowKernelEqualsDenseReference) {
+  EXPECT_LT(structured_vs_dense<double>(3000, 23, Kernel::Rows), 1e-12);
+  EXPECT_LT(structured_vs_dense<float>(3000, 29, Kernel::Rows), 2e-5);
+}
+
+TEST(Propagation, RowAndColumnKernelsAgree) {
+  std::mt19937_64 rng(31);
+  NominalVector<double> x = random_state(rng);
+  ErrorCovariance<double> P_rows = random_covariance<double>(37), P_cols = P_rows;
+  ProcessNoise<double> noise;
+  Gravity<double> g;
+  g.gradient = Vec3<double>(-1.5e-6, -1.6e-6, 3.1e-6);
+  for (int k = 0; k < 500; ++k) {
+    const Transition<double> F =
+        propagate_nominal(x, Vec3<double>(0.3, -0.2, -9.7), Vec3<double>(0.5, -0.4, 0.9), 0.0025, 400.0, g);
+    propagate_covariance_rows(P_rows, F, noise, 400.0);
+    propagate_covariance_columns(P_cols, F, noise, 400.0);
+  }
+  EXPECT_LT((P_rows - P_cols).cwiseAbs().maxCoeff(), 1e-12 * P_cols.cwiseAbs().maxCoeff());
+  EXPECT_EQ((P_rows - P_rows.transpose()).cwiseAbs().maxCoeff(), 0.0);
 }
 
 // The textbook Joseph form with the dense H, for one update.

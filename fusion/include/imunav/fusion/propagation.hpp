@@ -83,9 +83,11 @@ void add_process_noise(ErrorCovariance<T>& P, const Transition<T>& F, const Proc
   const Mat3<T> Qv = F.R_nb * (k * n.accelerometer_noise).asDiagonal() * F.R_nb.transpose();
   IMUNAV_UNROLL for (int i = 0; i < 3; ++i)
     IMUNAV_UNROLL for (int j = i; j < 3; ++j) {
-      const T q = T(0.5) * (Qv(i, j) + Qv(j, i));  // exactly symmetric
-      P(Velocity::err_idx + i, Velocity::err_idx + j) += q;
-      if (j != i) P(Velocity::err_idx + j, Velocity::err_idx + i) += q;
+      // One sum written to both triangles: P stays exactly symmetric whatever the compiler
+      // contracts into fused multiply-adds.
+      const T p = P(Velocity::err_idx + i, Velocity::err_idx + j) + T(0.5) * (Qv(i, j) + Qv(j, i));
+      P(Velocity::err_idx + i, Velocity::err_idx + j) = p;
+      P(Velocity::err_idx + j, Velocity::err_idx + i) = p;
     }
   cov<DeltaAngleBias, DeltaAngleBias>(P).diagonal() += k * n.gyroscope_bias_noise;
   cov<DeltaVelocityBias, DeltaVelocityBias>(P).diagonal() += k * n.accelerometer_bias_noise;
@@ -94,14 +96,18 @@ void add_process_noise(ErrorCovariance<T>& P, const Transition<T>& F, const Proc
 }
 
 // P <- F P F^T + Q, using the block structure of F (rows/columns theta, p, v change) and the
-// symmetry of P. With a = (theta, p, v) and F_a the rows of F for a:
+// symmetry of P. Two kernels compute the same products in a different order:
+//   propagate_covariance_columns: column by column of P, scalars in registers (MCUs, no SIMD);
+//   propagate_covariance_rows:    row by row of F_a P as sums of whole rows of P (SIMD hosts).
+// propagate_covariance() picks the one for the target; both are tested against the dense
+// reference. Column form, with a = (theta, p, v) and F_a the rows of F for a:
 //   X = F_a P (9 x 21), computed column by column from the columns of P (= its rows);
 //   P'_ab = X_b for the 12 bias/field columns b (and P'_ba its transpose);
 //   P'_aa = X F_a^T, only its upper triangle (lower one mirrored: P' is exactly symmetric).
 // About 1.5k multiply-adds; written as plain loops over scalars so that the 3x3 blocks of F
 // stay in registers (on a Cortex-M4F this is about 3x faster than the Eigen expressions).
 template <typename T>
-void propagate_covariance(ErrorCovariance<T>& P, const Transition<T>& F, const ProcessNoise<T>& n, T fs) {
+void propagate_covariance_columns(ErrorCovariance<T>& P, const Transition<T>& F, const ProcessNoise<T>& n, T fs) {
   using namespace State;
   constexpr int N = kErrorDim;
   constexpr int kTop = Velocity::err_idx + Velocity::err_dim;  // theta, p, v are the first 9
@@ -191,6 +197,87 @@ void propagate_covariance(ErrorCovariance<T>& P, const Transition<T>& F, const P
   for (int r = 0; r < kTop; ++r)
     for (int s = r + 1; s < N; ++s) P(s, r) = P(r, s);
   add_process_noise(P, F, n, fs);
+}
+
+// Row form of the same product. Row r of X = F_a P is sum_k F(r,k) P(k,:), and P(k,:) is the
+// contiguous column k of the symmetric P: every row of X is a few AXPYs over 21 contiguous
+// elements, which the compiler vectorises (about 1.2k of the 1.5k multiply-adds). The leading
+// block P'_aa = X F_a^T is then formed from the rows of X (upper triangle, mirrored), and the
+// cross blocks P'_ab = X_b, P'_ba = X_b^T are copied.
+template <typename T>
+void propagate_covariance_rows(ErrorCovariance<T>& P, const Transition<T>& F, const ProcessNoise<T>& n, T fs) {
+  using namespace State;
+  constexpr int N = kErrorDim;
+  constexpr int kTop = Velocity::err_idx + Velocity::err_dim;
+  static_assert(Orientation::err_idx == 0 && Position::err_idx == 3 && Velocity::err_idx == 6 &&
+                    DeltaAngleBias::err_idx == 9 && DeltaVelocityBias::err_idx == 12,
+                "the structured propagation assumes theta, p, v, b_dtheta, b_dvel lead the error state");
+  constexpr int th = 0, pp = 3, vv = 6, bth = 9, bv = 12;
+  constexpr int kStride = (N + 7) / 8 * 8;  // rows of X padded to whole SIMD registers
+  const T h = T(0.5) * F.dt;
+  alignas(64) T X[kTop][kStride];
+  const T* row[bv + 3];  // row[k][j] = P(k, j) = P(j, k)
+  for (int k = 0; k < bv + 3; ++k) row[k] = &P(0, k);
+
+  for (int i = 0; i < 3; ++i) {
+    const T a0 = F.A(i, 0), a1 = F.A(i, 1), a2 = F.A(i, 2);
+    const T b0 = F.Th_bth(i, 0), b1 = F.Th_bth(i, 1), b2 = F.Th_bth(i, 2);
+    T* x_th = X[th + i];
+    for (int j = 0; j < N; ++j)
+      x_th[j] = a0 * row[th][j] + a1 * row[th + 1][j] + a2 * row[th + 2][j] + b0 * row[bth][j] +
+                b1 * row[bth + 1][j] + b2 * row[bth + 2][j];
+    const T d = F.V_p(i), t0 = F.V_th(i, 0), t1 = F.V_th(i, 1), t2 = F.V_th(i, 2);
+    const T e0 = F.V_bth(i, 0), e1 = F.V_bth(i, 1), e2 = F.V_bth(i, 2);
+    const T g0 = F.V_bv(i, 0), g1 = F.V_bv(i, 1), g2 = F.V_bv(i, 2);
+    const T* r_v = row[vv + i];
+    const T* r_p = row[pp + i];
+    T* x_v = X[vv + i];
+    T* x_p = X[pp + i];
+    for (int j = 0; j < N; ++j) {
+      const T v = r_v[j] + d * r_p[j] + t0 * row[th][j] + t1 * row[th + 1][j] + t2 * row[th + 2][j] +
+                  e0 * row[bth][j] + e1 * row[bth + 1][j] + e2 * row[bth + 2][j] + g0 * row[bv][j] +
+                  g1 * row[bv + 1][j] + g2 * row[bv + 2][j];
+      x_v[j] = v;
+      x_p[j] = r_p[j] + h * (r_v[j] + v);
+    }
+  }
+
+  // P'_aa(r, s) = X(r, :) . F_a(s, :) for s >= r (the rows of F_a as in the column form).
+  T Y[kTop][kTop];
+  for (int r = 0; r < kTop; ++r) {
+    const T* x = X[r];
+    IMUNAV_UNROLL for (int i = 0; i < 3; ++i) {
+      if (th + i >= r)
+        Y[r][th + i] = F.A(i, 0) * x[th] + F.A(i, 1) * x[th + 1] + F.A(i, 2) * x[th + 2] + F.Th_bth(i, 0) * x[bth] +
+                       F.Th_bth(i, 1) * x[bth + 1] + F.Th_bth(i, 2) * x[bth + 2];
+      const T yv = x[vv + i] + F.V_p(i) * x[pp + i] + F.V_th(i, 0) * x[th] + F.V_th(i, 1) * x[th + 1] +
+                   F.V_th(i, 2) * x[th + 2] + F.V_bth(i, 0) * x[bth] + F.V_bth(i, 1) * x[bth + 1] +
+                   F.V_bth(i, 2) * x[bth + 2] + F.V_bv(i, 0) * x[bv] + F.V_bv(i, 1) * x[bv + 1] +
+                   F.V_bv(i, 2) * x[bv + 2];
+      Y[r][vv + i] = yv;
+      Y[r][pp + i] = x[pp + i] + h * (x[vv + i] + yv);
+    }
+  }
+  for (int r = 0; r < kTop; ++r) {
+    for (int s = r; s < kTop; ++s) P(r, s) = P(s, r) = Y[r][s];
+    T* col_r = &P(0, r);
+    for (int j = kTop; j < N; ++j) {
+      col_r[j] = X[r][j];
+      P(r, j) = X[r][j];
+    }
+  }
+  add_process_noise(P, F, n, fs);
+}
+
+// The kernel for the target: the row form where Eigen vectorises (SIMD hosts), the column form
+// otherwise (the Cortex-M4F build defines EIGEN_DONT_VECTORIZE).
+template <typename T>
+void propagate_covariance(ErrorCovariance<T>& P, const Transition<T>& F, const ProcessNoise<T>& n, T fs) {
+#if defined(EIGEN_VECTORIZE)
+  propagate_covariance_rows(P, F, n, fs);
+#else
+  propagate_covariance_columns(P, F, n, fs);
+#endif
 }
 
 // The full 21x21 transition matrix (for the dense reference, tests and benchmarks).
