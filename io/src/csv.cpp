@@ -14,6 +14,11 @@
 #include <stdexcept>
 #include <system_error>
 
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 namespace imunav::io {
 namespace {
 
@@ -85,6 +90,54 @@ inline Line next_line(const char* p, const char* end) {
   return {p, le, nl ? eol + 1 : end};
 }
 
+// Reads one data row starting at p if it is in the plain form "num,num,...\n": every cell
+// read is empty or a number starting with a digit, '-' or '.', every separator directly after
+// a cell. Returns the start of the next line, or nullptr (with nothing appended) when the row
+// needs the general path: spaces, '+', a blank line, a wrong cell count, anything malformed.
+inline const char* fast_row(const char* p, const char* end, std::size_t ncols, const std::vector<int>& slot,
+                            const std::vector<char>& slot_required, bool required_values,
+                            std::vector<std::vector<double>>& data) {
+  if (ncols < 2) return nullptr;  // a one-column file: blank lines and rows look alike
+  const char* c = p;
+  std::size_t j = 0;
+  for (; j < ncols; ++j) {
+    const int s = slot[j];
+    if (s >= 0) {
+      double v = kNaN;
+      const char ch = c < end ? *c : '\n';
+      if (is_digit(ch) || ch == '-' || ch == '.') {
+        const auto r = fast_float::from_chars(c, end, v);
+        if (r.ec != std::errc() || !std::isfinite(v)) break;
+        c = r.ptr;
+      } else if (!(ch == ',' || ch == '\n' || ch == '\r') ||
+                 (slot_required[static_cast<std::size_t>(s)] && required_values)) {
+        break;  // an empty required cell is an error: the general path says which
+      }
+      data[static_cast<std::size_t>(s)].push_back(v);
+    } else {
+      while (c < end && *c != ',' && *c != '\n') ++c;
+    }
+    if (j + 1 < ncols) {
+      if (c >= end || *c != ',') {
+        ++j;
+        break;
+      }
+      ++c;
+    } else {
+      if (c < end && *c == '\r') ++c;
+      if (c < end && *c != '\n') {
+        ++j;
+        break;
+      }
+      return c < end ? c + 1 : end;
+    }
+  }
+  // Take back the cells of this row appended before the failure.
+  for (std::size_t k = 0; k < j && k < ncols; ++k)
+    if (slot[k] >= 0) data[static_cast<std::size_t>(slot[k])].pop_back();
+  return nullptr;
+}
+
 }  // namespace
 
 std::string format_number(double v) {
@@ -133,8 +186,42 @@ std::string read_file(const std::string& path) {
   return text;
 }
 
+namespace {
+// A read-only, pre-faulted mapping of a regular file (no copy of large tables into a string);
+// empty when the file cannot be mapped (then read_file() is used, with its messages).
+class MappedFile {
+ public:
+  explicit MappedFile(const std::string& path) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) return;
+    struct stat st {};
+    if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0) {
+      void* m = ::mmap(nullptr, static_cast<std::size_t>(st.st_size), PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
+      if (m != MAP_FAILED) {
+        data_ = static_cast<const char*>(m);
+        size_ = static_cast<std::size_t>(st.st_size);
+      }
+    }
+    ::close(fd);
+  }
+  ~MappedFile() {
+    if (data_) ::munmap(const_cast<char*>(data_), size_);
+  }
+  MappedFile(const MappedFile&) = delete;
+  MappedFile& operator=(const MappedFile&) = delete;
+  bool ok() const { return data_ != nullptr; }
+  std::string_view text() const { return {data_, size_}; }
+
+ private:
+  const char* data_ = nullptr;
+  std::size_t size_ = 0;
+};
+}  // namespace
+
 CsvTable read_csv(const std::string& path, const std::vector<std::string>& required,
                   const std::vector<std::string>& optional, const CsvOptions& options) {
+  const MappedFile mapped(path);
+  if (mapped.ok()) return parse_csv(mapped.text(), path, required, optional, options);
   const std::string text = read_file(path);
   return parse_csv(text, path, required, optional, options);
 }
@@ -225,8 +312,20 @@ CsvTable parse_csv(std::string_view text, const std::string& path, const std::ve
 
   std::size_t lineno = 1;
   std::size_t pending_blank = 0, first_pending = 0;
+  const bool required_values = options.required_must_have_values;
   while (p < end) {
     ++lineno;
+    // Fast path: one pass over a well-formed row (numbers straight after the commas, no blanks,
+    // no '+'); anything else is taken back and read by the general path below, which also
+    // builds the error messages.
+    if (pending_blank == 0) {
+      const char* c = fast_row(p, end, ncols, slot, slot_required, required_values, t.data_);
+      if (c) {
+        t.line.push_back(lineno);
+        p = c;
+        continue;
+      }
+    }
     const Line ln = next_line(p, end);
     p = ln.next;
     {
