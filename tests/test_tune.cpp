@@ -196,6 +196,7 @@ TEST(Tune, ParameterNamesAndValues) {
   EXPECT_EQ(tuning::tunable_key("gyroscope_noise"), "process_noise.gyroscope_noise");
   EXPECT_EQ(tuning::tunable_key("mag.noise_ut"), "mag.noise_ut");
   EXPECT_EQ(tuning::tunable_key("noise_ut"), "mag.noise_ut");
+  EXPECT_EQ(tuning::tunable_key("time_offset_s"), "gnss.time_offset_s");
   EXPECT_THROW(tuning::tunable_key("gyro_noise"), std::invalid_argument);
   io::Config c = io::default_config();
   c.process_noise.accelerometer_noise = Eigen::Vector3d(1, 2, 4);
@@ -211,6 +212,63 @@ TEST(Tune, ParameterNamesAndValues) {
   EXPECT_EQ(k, (std::vector<std::string>{"process_noise.gyroscope_noise", "process_noise.accelerometer_noise",
                                           "process_noise.gyroscope_bias_noise", "process_noise.accelerometer_bias_noise",
                                           "gnss.position_noise_scale", "gnss.velocity_noise_scale"}));
+}
+
+// GNSS time offset (gnss.time_offset_s): a receiver that stamps its fixes 0.2 s late.
+io::Dataset stamped_late(const io::Dataset& d, double latency_s) {
+  io::Dataset late = d;
+  for (auto& g : late.gnss) g.t += latency_s;
+  return late;
+}
+
+io::Config forward_config(const json& scenario) {
+  io::Config c = matching_config(scenario, 0.05);
+  c.smoother.enabled = false;
+  c.init.heading_source = "course";
+  return c;
+}
+
+TEST(GnssTimeOffset, IsAppliedExactly) {
+  const json sc = precise_scenario();
+  const io::Dataset d = simulate(sc, 11);
+  const io::Dataset late = stamped_late(d, 0.2);
+  const io::Config c = forward_config(sc);
+  io::Config compensated = c;
+  compensated.gnss.time_offset_s = 0.2;
+  std::vector<io::TrajectoryRow> a, b;
+  engine::fuse(d, c, [&](const io::TrajectoryRow& r) { a.push_back(r); });
+  const engine::FuseSummary s = engine::fuse(late, compensated, [&](const io::TrajectoryRow& r) { b.push_back(r); });
+  ASSERT_EQ(a.size(), b.size());
+  double worst = 0;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    worst = std::max(worst, (Eigen::Vector3d(a[i].n, a[i].e, a[i].d) - Eigen::Vector3d(b[i].n, b[i].e, b[i].d)).norm());
+  EXPECT_LT(worst, 1e-6) << "the compensated late receiver must give the on-time trajectory";
+  EXPECT_EQ(s.gnss_time_offset_s, 0.2);
+  EXPECT_EQ(engine::summary_to_json(s)["gnss_time_offset_s"].get<double>(), 0.2);
+
+  // Uncompensated, 0.2 s at up to 15 m/s is metres of error against the truth.
+  const double on_time = tuning::truth_errors(d, c).horizontal_rms_m;
+  const double uncompensated = tuning::truth_errors(late, c).horizontal_rms_m;
+  std::printf("horizontal RMS: on time %.3f m, 0.2 s late uncompensated %.3f m\n", on_time, uncompensated);
+  EXPECT_GT(uncompensated, 5 * on_time);
+}
+
+TEST(GnssTimeOffset, TunerFindsTheLatency) {
+  const json sc = precise_scenario();
+  const io::Dataset late = stamped_late(simulate(sc, 12), 0.2);
+  tuning::TuneOptions opt;
+  opt.params = {"time_offset_s"};
+  opt.on_iteration = print_iteration;
+  const tuning::TuneResult r = tuning::tune({late}, forward_config(sc), opt);
+  std::printf("truth tuning: time offset %.4f s (true 0.2), cost %.4g -> %.4g\n", r.config.gnss.time_offset_s,
+              r.cost_before, r.cost_after);
+  EXPECT_NEAR(r.config.gnss.time_offset_s, 0.2, 0.01);
+  tuning::TuneOptions tf = opt;
+  tf.truth_free = true;
+  const tuning::TuneResult f = tuning::tune({late}, forward_config(sc), tf);
+  std::printf("truth-free tuning: time offset %.4f s (true 0.2), NLL %.6g -> %.6g\n", f.config.gnss.time_offset_s,
+              f.cost_before, f.cost_after);
+  EXPECT_NEAR(f.config.gnss.time_offset_s, 0.2, 0.02);
 }
 
 // The CLI end to end: imunav tune writes a configuration that imunav fuse and io::load_config take.

@@ -229,6 +229,7 @@ nlohmann::json summary_to_json(const FuseSummary& s) {
                     {"alt_m", s.reference.alt_m},     {"source", s.reference_source}};
   j["start_utc"] = s.start_utc;
   j["decimal_year"] = s.decimal_year;
+  j["gnss_time_offset_s"] = s.gnss_time_offset_s;
   j["imu_sample_rate_hz"] = s.imu_sample_rate_hz;
   j["gravity_m_s2"] = s.gravity_m_s2;
   j["geomagnetic_field_ned_ut"] = {s.field_ned_ut.x(), s.field_ned_ut.y(), s.field_ned_ut.z()};
@@ -794,6 +795,17 @@ void smooth(const io::Dataset& data, const io::Config& config, const Setup& su, 
 }  // namespace
 
 FuseSummary fuse(const io::Dataset& data, const io::Config& config, const RowSink& sink, const Progress& progress) {
+  if (config.gnss.time_offset_s != 0) {
+    // Receiver latency: every fix is the state at its stamp minus the offset. The updates are
+    // applied at their own times between IMU samples, so moving the stamps applies it exactly.
+    io::Dataset shifted = data;
+    for (auto& g : shifted.gnss) g.t -= config.gnss.time_offset_s;
+    io::Config c = config;
+    c.gnss.time_offset_s = 0;
+    FuseSummary s = fuse(shifted, c, sink, progress);
+    s.gnss_time_offset_s = config.gnss.time_offset_s;
+    return s;
+  }
   const auto wall_start = std::chrono::steady_clock::now();
   FuseSummary sum;
   const std::vector<io::ImuSample>& imu = data.imu;

@@ -50,6 +50,7 @@ const Range kLatitude{-90.0, 90.0, false, false};
 const Range kLongitude{-180.0, 360.0, false, true};
 const Range kFix{0.0, 6.0, false, false};
 const Range kAngle{-360.0, 360.0, false, false};
+const Range kTimeOffset{-10.0, 10.0, false, false};
 
 struct Entry {
   const char* key;
@@ -125,6 +126,9 @@ const std::vector<Entry>& table() {
       {"gnss.reset_after_gated", Kind::integer, IMUNAV_REF(int, gnss.reset_after_gated), kNonNegative, {}, false,
        "", "after this many consecutive gated fixes the position restarts from the fix (divergence reset, "
        "counted); 0 never resets"},
+      {"gnss.time_offset_s", Kind::number, IMUNAV_REF(double, gnss.time_offset_s), kTimeOffset, {}, false, "s",
+       "receiver latency: a gnss.csv row stamped t is the antenna state at t - time_offset_s (positive when fixes "
+       "are stamped late); each update is applied at that time between IMU samples; tunable"},
 
       {"mag.enabled", Kind::boolean, IMUNAV_REF(bool, mag.enabled), kAny, {}, false, "", "fuse mag.csv"},
       {"mag.noise_ut", Kind::number, IMUNAV_REF(double, mag.noise_ut), kPositive, {}, false, "uT",

@@ -43,6 +43,7 @@ double* scalar_param(io::Config& c, const std::string& key) {
   if (key == "gnss.default_v_acc_m") return &c.gnss.default_v_acc_m;
   if (key == "gnss.default_s_acc_m_s") return &c.gnss.default_s_acc_m_s;
   if (key == "mag.noise_ut") return &c.mag.noise_ut;
+  if (key == "gnss.time_offset_s") return &c.gnss.time_offset_s;
   return nullptr;
 }
 
@@ -50,6 +51,16 @@ const TunableInfo& info(const std::string& key) {
   for (const auto& t : tunable_parameters())
     if (t.key == key) return t;
   throw std::invalid_argument("not a tunable parameter: " + key);
+}
+
+// The optimiser's coordinate u of a parameter value, and back (header: ln, or linear).
+double u_of_value(const std::string& key, double v) {
+  const TunableInfo& p = info(key);
+  return p.linear_unit > 0 ? v / p.linear_unit : std::log(v);
+}
+double value_of_u(const std::string& key, double u) {
+  const TunableInfo& p = info(key);
+  return p.linear_unit > 0 ? u * p.linear_unit : std::exp(u);
 }
 
 // ---- Parallel runs ----------------------------------------------------------------------------
@@ -181,7 +192,7 @@ struct Tuner {
 
   io::Config config_at(const double* u, std::size_t d) const {
     io::Config c = bases[d];
-    for (std::size_t i = 0; i < keys.size(); ++i) set_parameter(c, keys[i], std::exp(u[i]));
+    for (std::size_t i = 0; i < keys.size(); ++i) set_parameter(c, keys[i], value_of_u(keys[i], u[i]));
     return c;
   }
   std::size_t n() const { return keys.size(); }
@@ -382,6 +393,7 @@ const std::vector<TunableInfo>& tunable_parameters() {
       {"gnss.default_v_acc_m", "m", 1e-3, 100.0},
       {"gnss.default_s_acc_m_s", "m/s", 1e-4, 10.0},
       {"mag.noise_ut", "uT", 1e-3, 100.0},
+      {"gnss.time_offset_s", "s", -1.0, 1.0, 0.1},
   };
   return t;
 }
@@ -497,22 +509,22 @@ TuneResult tune(const std::vector<io::Dataset>& data, const io::Config& base_in,
     tp.lower = inf.lower;
     tp.upper = inf.upper;
     tp.start = get_parameter(base_in, inf.key);
-    if (!(tp.start > 0)) tp.start = std::sqrt(inf.lower * inf.upper);
+    if (!(tp.start > 0) && inf.linear_unit == 0) tp.start = std::sqrt(inf.lower * inf.upper);
     const double s = std::clamp(tp.start, inf.lower, inf.upper);
     if (s != tp.start) res.warnings.push_back(inf.key + ": the start value is outside the bounds; clamped");
-    u[i] = std::log(s);
-    t.lo.push_back(std::log(inf.lower));
-    t.hi.push_back(std::log(inf.upper));
+    u[i] = u_of_value(inf.key, s);
+    t.lo.push_back(u_of_value(inf.key, inf.lower));
+    t.hi.push_back(u_of_value(inf.key, inf.upper));
     res.params.push_back(tp);
   }
   auto values_of = [&](const std::vector<double>& uu) {
     std::vector<double> v(uu.size());
-    for (std::size_t i = 0; i < uu.size(); ++i) v[i] = std::exp(uu[i]);
+    for (std::size_t i = 0; i < uu.size(); ++i) v[i] = value_of_u(t.keys[i], uu[i]);
     return v;
   };
   auto config_of = [&](const std::vector<double>& uu) {
     io::Config c = base_in;
-    for (std::size_t i = 0; i < t.n(); ++i) set_parameter(c, t.keys[i], std::exp(uu[i]));
+    for (std::size_t i = 0; i < t.n(); ++i) set_parameter(c, t.keys[i], value_of_u(t.keys[i], uu[i]));
     return c;
   };
   res.datasets.resize(data.size());
@@ -566,7 +578,7 @@ TuneResult tune(const std::vector<io::Dataset>& data, const io::Config& base_in,
       o.update_state_every_iteration = true;
       Progress cb(opt, [&] {
         std::vector<double> v(t.n());
-        for (std::size_t i = 0; i < t.n(); ++i) v[i] = std::exp(f->u_of(i, z[i]));
+        for (std::size_t i = 0; i < t.n(); ++i) v[i] = value_of_u(t.keys[i], f->u_of(i, z[i]));
         return v;
       });
       o.callbacks.push_back(&cb);
@@ -658,7 +670,7 @@ TuneResult tune(const std::vector<io::Dataset>& data, const io::Config& base_in,
   res.config = config_of(u);
   for (std::size_t i = 0; i < t.n(); ++i) {
     TunedParameter& p = res.params[i];
-    p.value = std::exp(u[i]);
+    p.value = value_of_u(t.keys[i], u[i]);
     p.at_bound = std::abs(u[i] - t.lo[i]) < 0.01 * (t.hi[i] - t.lo[i]) || std::abs(u[i] - t.hi[i]) < 0.01 * (t.hi[i] - t.lo[i]);
     if (p.at_bound) res.warnings.push_back(p.key + " ended at a bound of its range: it is not determined by these data");
   }

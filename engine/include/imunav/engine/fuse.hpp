@@ -74,6 +74,7 @@ struct FuseSummary {
   std::string reference_source;  // config | first_fix | none
   std::string start_utc;
   double decimal_year = 0;
+  double gnss_time_offset_s = 0;  // gnss.time_offset_s applied to the fix time stamps
   double imu_sample_rate_hz = 0;
   double gravity_m_s2 = 0;
   Eigen::Vector3d field_ned_ut = Eigen::Vector3d::Zero();

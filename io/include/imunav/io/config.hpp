@@ -33,6 +33,7 @@ struct GnssConfig {
   double default_s_acc_m_s = 0.3;       // 1-sigma when a row reports no s_acc
   double gate_probability = 0.9999;     // chi-square gate on the innovation (1 disables)
   int reset_after_gated = 3;            // consecutive gated fixes after which the position is reset to GNSS (0: never)
+  double time_offset_s = 0.0;           // receiver latency: a fix stamped t describes t - time_offset_s
 };
 
 struct MagConfig {

@@ -4,7 +4,8 @@
 // the geometric mean of the three axes, whose ratios are kept) and the measurement noises
 // (gnss.position_noise_scale, gnss.velocity_noise_scale: scales of the reported accuracies;
 // gnss.default_h_acc_m, default_v_acc_m, default_s_acc_m_s when a stream reports none;
-// mag.noise_ut). All are optimised as u = ln(value) between bounds (tunable_parameters()).
+// mag.noise_ut). All are optimised as u = ln(value) between bounds (tunable_parameters()), except
+// gnss.time_offset_s (the receiver latency, which may be zero or negative): u = value / 0.1 s.
 //
 // Every cost evaluation runs engine::fuse() over each dataset with the gates disabled
 // (gate_probability = 1), no divergence resets (reset_after_gated = 0) and the initial heading
@@ -63,6 +64,7 @@ struct TunableInfo {
   std::string key;   // configuration key, e.g. "process_noise.gyroscope_noise"
   std::string unit;
   double lower = 0, upper = 0;  // bounds of the value
+  double linear_unit = 0;       // 0: optimised as ln(value); > 0: as value / linear_unit
 };
 // Every tunable parameter, in the order they are reported.
 const std::vector<TunableInfo>& tunable_parameters();
@@ -92,7 +94,7 @@ struct TuneOptions {
   bool truth_free = false;
   int max_iterations = 30;
   int threads = 0;                  // 0: std::thread::hardware_concurrency()
-  double log_step = 1e-2;           // central-difference step in ln(value)
+  double log_step = 1e-2;           // central-difference step in u (ln(value), or value / linear_unit)
   double position_weight = 1.0;     // residual per m
   double velocity_weight = 1.0;     // per m/s
   double attitude_weight = 0.1;     // per deg: 10 deg weigh like 1 m
