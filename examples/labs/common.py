@@ -153,7 +153,8 @@ def save(fig, out, name):
 # ---- Checks: the README states what the script computes ---------------------------------------
 def check(results_path, readme_path, expected):
     """`expected` is a list of (key, fmt, lo, hi): results[key] must lie in [lo, hi] and the
-    README must contain it formatted with fmt (e.g. "%.3f"; None: range only), so that the guide's
+    README must contain it formatted with fmt ("%.3f", a function of the value, or None for a range
+    check only), so that the guide's
     numbers cannot go stale. Keys may be dotted paths into nested objects. Returns the number of failures (printed)."""
     results = read_json(results_path)
     with open(readme_path) as f:
@@ -168,7 +169,7 @@ def check(results_path, readme_path, expected):
             print(f"FAIL {key}: missing from {results_path}")
             failures += 1
             continue
-        text = fmt % v if fmt else repr(v)
+        text = (fmt(v) if callable(fmt) else fmt % v) if fmt else repr(v)
         ok_range = lo <= v <= hi
         # The number must appear as a whole token (not as a part of a longer number); fmt None:
         # a range check only (a figure the guide does not quote).
@@ -186,9 +187,24 @@ def check(results_path, readme_path, expected):
     return failures
 
 
-def check_main(lab, expected):
+def sci(digits):
+    """A formatter for the README's short scientific notation: sci(2)(1.631e-4) == "1.63e-4"."""
+    def f(v):
+        m, e = ("%.*e" % (digits, v)).split("e")
+        return f"{m}e{int(e)}"
+    return f
+
+
+def check_main(lab, expected, relations=()):
     """`check.py [OUT_DIR]`: checks OUT_DIR/results.json (default out/labs/<lab>) against the lab's
-    README.md; exit status 1 on any failure."""
+    README.md, and each (description, predicate(results)) in `relations`; exit status 1 on any
+    failure."""
     out = sys.argv[1] if len(sys.argv) > 1 else os.path.join("out", "labs", lab)
-    failures = check(os.path.join(out, "results.json"), os.path.join(LABS_DIR, lab, "README.md"), expected)
+    results_path = os.path.join(out, "results.json")
+    failures = check(results_path, os.path.join(LABS_DIR, lab, "README.md"), expected)
+    results = read_json(results_path)
+    for text, pred in relations:
+        ok = bool(pred(results))
+        print(f"{'ok  ' if ok else 'FAIL'} {text}")
+        failures += 0 if ok else 1
     sys.exit(1 if failures else 0)
