@@ -20,3 +20,17 @@ add_test(NAME install_consumer COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BI
   -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_test
   -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
 set_tests_properties(install_consumer PROPERTIES TIMEOUT 300)
+
+# The lab guides (examples/labs/<lab>/README.md): the lab's script runs on the bundled data through
+# the imunav CLI (Debian's python3 with numpy and matplotlib), then its check.py compares every
+# computed number with a physical range and with what the README states.
+set(IMUNAV_LABS_PYTHON /usr/bin/python3 CACHE FILEPATH "python3 with numpy and matplotlib for the examples/labs tests")
+foreach(lab gnss inertial)
+  set(lab_dir ${PROJECT_SOURCE_DIR}/examples/labs/${lab})
+  set(lab_out ${CMAKE_CURRENT_BINARY_DIR}/labs/${lab})
+  add_test(NAME labs_${lab}_run COMMAND ${CMAKE_COMMAND} -E env IMUNAV_CLI=$<TARGET_FILE:imunav> MPLBACKEND=Agg
+    ${IMUNAV_LABS_PYTHON} ${lab_dir}/${lab}_lab.py --out ${lab_out})
+  add_test(NAME labs_${lab}_check COMMAND ${IMUNAV_LABS_PYTHON} ${lab_dir}/check.py ${lab_out})
+  set_tests_properties(labs_${lab}_run PROPERTIES FIXTURES_SETUP labs_${lab} TIMEOUT 300)
+  set_tests_properties(labs_${lab}_check PROPERTIES FIXTURES_REQUIRED labs_${lab} TIMEOUT 60)
+endforeach()

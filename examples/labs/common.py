@@ -128,6 +128,9 @@ def out_dir(default_name, argv=None, extra=None):
         extra(p)
     args = p.parse_args(argv)
     os.makedirs(args.out, exist_ok=True)
+    stale = os.path.join(args.out, "results.json")  # never check the numbers of an earlier run
+    if os.path.exists(stale):
+        os.remove(stale)
     return args
 
 
