@@ -93,6 +93,8 @@ def nav_pvt_table(frames):
         "sAcc": raw["sAcc"] / 1000.0,               # speed accuracy, m/s
         "pDOP": raw["pDOP"] * 0.01,
         "tAcc": raw["tAcc"],                        # time accuracy, ns
+        "utc": ["%04d-%02d-%02dT%02d:%02d:%02d" % tuple(int(raw[k][i]) for k in ("year", "month", "day", "hour", "min", "sec"))
+                for i in range(len(rows))],
     }
 
 
@@ -132,9 +134,14 @@ def rmc_fields(s):
 
 
 # ---- Logger recordings -------------------------------------------------------------------------
+_LOGGER_CACHE = {}
+
+
 def logger_gnss(path, out):
     """The GNSS blocks of an IMUnav logger recording (imunav decode to the logger's CSV layout):
     one row per NAV-PVT excerpt the logger stored (about every 2 s)."""
+    if path in _LOGGER_CACHE:
+        return _LOGGER_CACHE[path]
     csv = os.path.join(out, os.path.basename(path).replace(".BIN", ".csv"))
     c.run("decode", path, "--out", csv)
     d = c.read_csv(csv)
@@ -142,7 +149,8 @@ def logger_gnss(path, out):
     g = {k: d[k][has] for k in ("fixType", "fLat", "fLon", "height", "hAcc", "vAcc", "gSpeed")}
     g["hAcc"] = g["hAcc"] / 1000.0  # the logger stores NAV-PVT's mm
     g["vAcc"] = g["vAcc"] / 1000.0
-    g["duration_s"] = (d["adisDataCNT"].size) / 400.0
+    g["duration_s"] = (d["adisDataCNT"].size) / 400.0  # records at the ADIS16505's 400 Hz
+    _LOGGER_CACHE[path] = g
     return g
 
 
@@ -169,7 +177,8 @@ def main():
                   "nmea_types": dict(sentence_types), "nav_pvt": n,
                   "duration_s": float(pvt["t"][-1] - pvt["t"][0]),
                   "rate_hz": float((n - 1) / (pvt["t"][-1] - pvt["t"][0]))}
-    first = {k: (float(v[0]) if v.dtype.kind == "f" else int(v[0])) for k, v in pvt.items()}
+    first = {k: (v[0] if isinstance(v, list) else float(v[0]) if v.dtype.kind == "f" else int(v[0]))
+             for k, v in pvt.items()}
     res["nav_pvt_first"] = first
 
     # 2. imunav decode of the same capture: the contract gnss.csv must hold the same numbers.
@@ -260,6 +269,15 @@ def main():
     indoor_fix = next(r for r in rows if r["file"] == "IMUDATA-chuzePoByte.BIN")
     res["indoor_walk"] = {"fixes_3d": indoor_fix["fixes_3d"], "blocks": indoor_fix["blocks"],
                           "hAcc_3d_m": indoor_fix["hAcc_3d_m"]}
+    g_in = logger_gnss(c.repo_path("examples", "logger", "IMUDATA-chuzePoByte.BIN"), out)
+    h_in = g_in["hAcc"][g_in["fixType"] >= 3]
+    res["indoor_walk"]["hAcc_first_m"] = float(h_in[0])
+    res["indoor_walk"]["hAcc_last_m"] = float(h_in[-1])
+    res["indoor_walk"]["hAcc_peak_after_s"] = float(2.0 * np.argmax(h_in))  # blocks every 2 s
+    # without a fix the receiver's hAcc only grows
+    res["logger_no_fix_hAcc_increasing"] = all(
+        bool(np.all(np.diff(logger_gnss(p, out)["hAcc"]) > 0)) for p, _ in LOGGER_FILES
+        if os.path.basename(p) != "IMUDATA-chuzePoByte.BIN")
     no_fix = [r for r in rows if r["fixes_3d"] == 0]
     res["logger_no_fix_files"] = len(no_fix)
     res["logger_no_fix_hAcc_min_m"] = float(min(r["hAcc_m"]["min"] for r in no_fix))

@@ -33,7 +33,8 @@ EXPECTED = [
     # 2. six-position calibration (simulated)
     ("calibration.gravity_local", "%.6f", 9.8090, 9.8092),
     ("calibration.gravity_local", "%.4f", 9.8090, 9.8092),
-    ("calibration.poses", "%d", 6, 6),
+    ("calibration.poses", None, 6, 6),
+    ("calibration.segments_found", "%d", 6, 6),
     ("calibration.bias.0", "%.4f", 0.11, 0.13),
     ("calibration.bias.1", "%.4f", -0.10, -0.08),
     ("calibration.bias.2", "%.4f", 0.20, 0.22),
@@ -120,7 +121,7 @@ RELATIONS = [
      lambda r: r["fusion"]["best_scale"] == 1.0
      and min(r["fusion"]["noise_scales"][0]["rms_gaps_m"], r["fusion"]["noise_scales"][4]["rms_gaps_m"])
      > r["fusion"]["default_rms_gaps_m"]),
-    ("imunav tune lowers the all-epoch error it minimises",
+    ("imunav tune (which minimises the per-epoch errors) lowers the all-epoch horizontal RMS",
      lambda r: r["fusion"]["tuned"]["rms_m"] < r["fusion"]["noise_scales"][2]["rms_m"]),
     ("the smoother beats the forward filter inside the gaps",
      lambda r: r["fusion"]["smoothed_default_rms_gaps_m"] < r["fusion"]["default_rms_gaps_m"]),

@@ -236,6 +236,8 @@ def part_calibration(out, plt, res):
         "raw_rms_error": float(np.sqrt(np.mean((vraw - g_local) ** 2))),
         "corrected_rms_error": float(np.sqrt(np.mean((vcor - g_local) ** 2))),
     }
+    seg_line = text.splitlines()[0]  # "INPUT: N IMU samples, K static segment(s) (thresholds ...)"
+    res["calibration"]["segments_found"] = int(seg_line.split(" static segment")[0].split()[-1])
     rms_line = next((ln for ln in text.splitlines() if ln.startswith("RMS of |f| - g")), "")
     res["calibration"]["imunav_rms_before"] = float(rms_line.split(":")[1].split()[0]) if rms_line else -1.0
     fig, ax = plt.subplots(1, 2, figsize=(12, 4.2))
