@@ -31,6 +31,7 @@ BRNO_LAT, BRNO_LON, BRNO_H = 49.2239, 16.5885, 299.0
 # mpu6050 preset's scale factors and misalignment, a fixed bias instead of a random turn-on bias).
 SIM_ACCEL_BIAS = np.array([0.12, -0.09, 0.21])
 SIM_ACCEL_SCALE_PPM = np.array([5000, -4000, 7000])
+STILL_S = 20.0  # IMUDATA-tiltedStationary.BIN is still for its first 20 s, then picked up
 NOISE_SCALES = [0.01, 0.1, 1.0, 10.0, 100.0]
 GAPS = [(50, 60), (80, 90), (110, 120)]  # s after the first truth epoch: GNSS removed (lab part 6)
 
@@ -101,16 +102,35 @@ def copy_dataset(src, dst, gnss_keep=None):
     return 0
 
 
+def still_part(out):
+    """The tilted static recording up to STILL_S (the device is picked up after it) as a dataset
+    directory with imu.csv and dataset.json; returns (full imu columns, info, directory)."""
+    imu, info, d = decode(STATIC_BIN, out)
+    keep = imu["t"] - imu["t"][0] < STILL_S
+    still = os.path.join(out, "datasets", "tiltedStationary-still")
+    os.makedirs(still, exist_ok=True)
+    names = ["t", "ax", "ay", "az", "gx", "gy", "gz"]
+    c.write_csv(os.path.join(still, "imu.csv"), {k: imu[k][keep] for k in names}, names, fmt="%.10g")
+    info2 = dict(info)
+    info2["name"] = "tiltedStationary-still"
+    info2["description"] = f"the first {STILL_S:g} s of IMUDATA-tiltedStationary.BIN (still), lab B"
+    c.write_json(os.path.join(still, "dataset.json"), info2)
+    return imu, info, still
+
+
 def part_gravity(out, plt, res):
     """1. What an IMU measures: gravity at rest (tilted static) and the effect of motion (rectangle)."""
-    imu, info, _ = decode(STATIC_BIN, out)
-    f = np.column_stack([imu["ax"], imu["ay"], imu["az"]])
-    w = np.column_stack([imu["gx"], imu["gy"], imu["gz"]])
+    imu, info, _ = still_part(out)
+    f_all = np.column_stack([imu["ax"], imu["ay"], imu["az"]])
+    keep = imu["t"] - imu["t"][0] < STILL_S
+    f = f_all[keep]
+    w = np.column_stack([imu["gx"], imu["gy"], imu["gz"]])[keep]
     mag = np.linalg.norm(f, axis=1)
     g_brno = c.normal_gravity(BRNO_LAT, BRNO_H)
     res["static"] = {
-        "samples": int(f.shape[0]), "duration_s": float(imu["t"][-1] - imu["t"][0]),
-        "rate_hz": float((f.shape[0] - 1) / (imu["t"][-1] - imu["t"][0])),
+        "samples": int(f_all.shape[0]), "duration_s": float(imu["t"][-1] - imu["t"][0]),
+        "still_samples": int(f.shape[0]), "still_s": STILL_S,
+        "handling_accel_norm_max": float(np.linalg.norm(f_all[~keep], axis=1).max()),
         "mean_f_sensor": f.mean(axis=0).tolist(), "gravity_magnitude": float(mag.mean()),
         "gravity_magnitude_std": float(mag.std()), "normal_gravity_brno": g_brno,
         "gravity_error_percent": float(100 * (mag.mean() - g_brno) / g_brno),
@@ -135,14 +155,17 @@ def part_gravity(out, plt, res):
     fig, ax = plt.subplots(2, 2, figsize=(12, 6.5))
     t = imu["t"] - imu["t"][0]
     for k, lab in enumerate("xyz"):
-        ax[0, 0].plot(t, f[:, k], lw=0.6, label=f"a{lab}")
-    ax[0, 0].plot(t, mag, "k", lw=0.6, label="|a|")
+        ax[0, 0].plot(t, f_all[:, k], lw=0.6, label=f"a{lab}")
+    ax[0, 0].plot(t, np.linalg.norm(f_all, axis=1), "k", lw=0.6, label="|a|")
+    ax[0, 0].axvline(STILL_S, color="0.5", ls="--", lw=1)
     ax[0, 0].axhline(g_brno, color="k", ls=":", lw=1)
     ax[0, 0].set_ylabel("specific force, m/s^2")
     ax[0, 0].set_title("tiltedStationary: accelerometer (sensor axes)")
     ax[0, 0].legend(ncol=4, loc="center right")
-    ax[1, 0].plot(t, roll, lw=0.6, label="roll")
-    ax[1, 0].plot(t, pitch, lw=0.6, label="pitch")
+    roll_all, pitch_all = tilt_deg(f_all @ R.T)
+    ax[1, 0].plot(t, roll_all, lw=0.6, label="roll")
+    ax[1, 0].plot(t, pitch_all, lw=0.6, label="pitch")
+    ax[1, 0].axvline(STILL_S, color="0.5", ls="--", lw=1)
     ax[1, 0].set_ylabel("deg")
     ax[1, 0].set_xlabel("t, s")
     ax[1, 0].set_title("tilt from the accelerometer, per sample")
@@ -162,7 +185,7 @@ def part_gravity(out, plt, res):
     ax[1, 1].plot(tr, np.degrees(wz), lw=0.6)
     ax[1, 1].set_ylabel("body z rate, deg/s")
     ax[1, 1].set_xlabel("t, s")
-    ax[1, 1].set_title("the four turns in the yaw rate")
+    ax[1, 1].set_title("the turns in the yaw rate")
     c.save(fig, out, "imu_at_rest_and_walking.png")
     dt = np.diff(imu_r["t"]).mean()
     res["rectangle_imu"] = {"accel_norm_min": float(mr.min()), "accel_norm_max": float(mr.max()),
@@ -262,10 +285,13 @@ def part_calibration(out, plt, res):
 
 def part_allan(out, plt, res):
     """3. Allan deviation: the real 21 s static recording and a simulated 30-minute one."""
-    c.run("allan", STATIC_BIN, "--out", os.path.join(out, "allan-logger"), "-q")
+    _, _, still = still_part(out)
+    c.run("allan", still, "--out", os.path.join(out, "allan-logger"), "-q")
     sim = os.path.join(out, "sim", "static-30min")
     c.run("simulate", "--scenario", os.path.join(HERE, "static-30min.json"), "--out", sim, "-q")
     c.run("allan", sim, "--out", os.path.join(out, "allan-sim"), "-q")
+    c.run("allan", STATIC_BIN, "--out", os.path.join(out, "allan-logger-whole-file"), "-q")
+    whole = c.read_json(os.path.join(out, "allan-logger-whole-file", "allan_report.json"))
     real = c.read_json(os.path.join(out, "allan-logger", "allan_report.json"))
     simr = c.read_json(os.path.join(out, "allan-sim", "allan_report.json"))
     preset = c.read_json(c.repo_path("configs", "sensors", "adis16505-2.json"))
@@ -275,6 +301,9 @@ def part_allan(out, plt, res):
             "gyro_bias_instability": ("gyro", "bias_instability"), "accel_bias_instability": ("accel", "bias_instability"),
             "minimum_at_edge": ("gyro", "minimum_at_edge")}.items()},
         "logger_duration_s": real["duration_s"],
+        "logger_whole_file": {"gyro_noise_density": whole["gyro"]["noise_density"],
+                              "accel_noise_density": whole["accel"]["noise_density"],
+                              "duration_s": whole["duration_s"]},
         "sim": {k: simr[s][q] for k, (s, q) in {
             "gyro_noise_density": ("gyro", "noise_density"), "accel_noise_density": ("accel", "noise_density"),
             "gyro_bias_instability": ("gyro", "bias_instability"), "accel_bias_instability": ("accel", "bias_instability"),
@@ -285,12 +314,15 @@ def part_allan(out, plt, res):
     }
     a = res["allan"]
     a["logger_gyro_z_over_datasheet"] = a["logger"]["gyro_noise_density"][2] / preset["gyro_noise_density"][2]
+    a["logger_accel_z_over_datasheet"] = a["logger"]["accel_noise_density"][2] / preset["accel_noise_density"][2]
+    a["whole_file_gyro_z_over_datasheet"] = (a["logger_whole_file"]["gyro_noise_density"][2]
+                                             / preset["gyro_noise_density"][2])
     a["sim_gyro_noise_ratio"] = [s / p for s, p in zip(a["sim"]["gyro_noise_density"], preset["gyro_noise_density"])]
     a["sim_accel_noise_ratio"] = [s / p for s, p in zip(a["sim"]["accel_noise_density"], preset["accel_noise_density"])]
     a["sim_noise_max_deviation_percent"] = 100 * max(abs(r - 1) for r in a["sim_gyro_noise_ratio"] + a["sim_accel_noise_ratio"])
     fig, ax = plt.subplots(1, 2, figsize=(12, 4.6))
     for k, sensor in enumerate(("gyro", "accel")):
-        for rep, style, lab in ((real, "-", "logger 21 s"), (simr, "--", "simulated 30 min")):
+        for rep, style, lab in ((real, "-", f"logger {STILL_S:g} s"), (simr, "--", "simulated 30 min")):
             cv = rep[sensor]["curve"]
             for j, axis in enumerate("xyz"):
                 ax[k].loglog(cv["tau_s"], cv[axis], style, color=f"C{j}", label=f"{axis}, {lab}")
