@@ -239,7 +239,7 @@ def main():
     ax[0].semilogy(tt, pvt["vAcc"], label="vAcc")
     ax[0].semilogy(tt, pvt["sAcc"], label="sAcc (m/s)")
     ax[0].set_ylabel("1-sigma, m or m/s")
-    ax[0].legend(loc="upper right", ncol=3)
+    ax[0].legend(loc="center right", ncol=3, fontsize=8)
     ax[1].step(tt, pvt["carrSoln"], where="post")
     ax[1].set_yticks([0, 1, 2], ["none", "RTK float", "RTK fixed"])
     ax[1].set_ylim(-0.3, 2.3)
