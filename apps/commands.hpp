@@ -24,5 +24,6 @@ void add_simulate_command(CLI::App&, Commands&);
 void add_tune_command(CLI::App& app, Commands& out);
 void add_calibrate_command(CLI::App& app, Commands& out);
 void add_allan_command(CLI::App& app, Commands& out);
+void add_batch_command(CLI::App& app, Commands& out);
 
 }  // namespace imunav::cli
