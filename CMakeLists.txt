@@ -48,3 +48,6 @@ endif()
 if(IMUNAV_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+
+# Python module (python/): after the tests so that its pytest suite is registered in CTest.
+include(cmake/imunavPython.cmake)

@@ -19,6 +19,10 @@ packages=(
   clang libclang-rt-14-dev         # clang with libFuzzer + ASan/UBSan runtimes: scripts/fuzz.sh
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib  # bench/mcu cross build
   qemu-system-arm                  # bench/mcu: runs the Cortex-M4 build, counts instructions
+  pybind11-dev python3-dev python3-numpy  # the Python module imunav (python/, IMUNAV_BUILD_PYTHON)
+  python3-pytest                   # its tests (python/tests, run by ctest)
+  python3-matplotlib               # examples/python: plots of a fused recording
+  python3-distributed              # examples/dask: fusing many recordings on a dask cluster
 )
 missing=()
 for p in "${packages[@]}"; do

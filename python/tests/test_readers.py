@@ -1,0 +1,131 @@
+"""Readers and decoders: the arrays equal the CSV files (parsed by Python) and the CLI's decode;
+bad input raises imunav.InputError naming the file and line."""
+import shutil
+
+import numpy as np
+import pytest
+
+import imunav
+from conftest import SOURCE, read_csv_columns, run_cli
+
+RTK_WALK = SOURCE / "examples" / "rtk-walk"
+SIM_DRIVE = SOURCE / "examples" / "sim-drive"
+BIN = SOURCE / "tests" / "data" / "imunav" / "IMUDATA-ctverecRychlaChuze.BIN"
+LOGGER_CSV = SOURCE / "tests" / "data" / "imunav" / "ctverecRychlaChuze.csv"
+UBX = SOURCE / "tests" / "data" / "rtk-walk" / "gnss_1730.ubx"
+NMEA = SOURCE / "tests" / "data" / "nmea" / "handmade.nmea"
+
+
+def assert_stream_equals_csv(stream, path):
+    cols = read_csv_columns(path)
+    for name, cells in cols.items():
+        a = np.asarray(stream[name], dtype=float)
+        if name == "fix":
+            a = np.where(a < 0, np.nan, a)
+        np.testing.assert_array_equal(a, cells, err_msg=f"{path}: column {name}")
+
+
+@pytest.mark.parametrize("dataset", [RTK_WALK, SIM_DRIVE], ids=lambda p: p.name)
+def test_read_dataset_arrays_equal_the_csv_files(dataset):
+    d = imunav.read_dataset(dataset)
+    for stream in ("imu", "mag", "gnss", "truth"):
+        path = dataset / f"{stream}.csv"
+        if path.exists():
+            assert_stream_equals_csv(d[stream], path)
+        else:
+            assert d[stream]["t"].size == 0
+    assert d["imu"]["t"].size > 10000
+
+
+def test_read_dataset_info():
+    d = imunav.read_dataset(RTK_WALK)
+    assert d["info"]["name"] == "rtk-walk"
+    np.testing.assert_array_equal(d["info"]["sensor_to_body"], [[0, -1, 0], [-1, 0, 0], [0, 0, -1]])
+    np.testing.assert_array_equal(d["info"]["gnss_lever_arm_m"], [0, -0.05, 0])
+    assert d["info"]["start_utc"] == "2025-08-28T17:30:22.961Z"
+
+
+def test_write_then_read_dataset_round_trips(tmp_path):
+    d = imunav.read_dataset(SIM_DRIVE)
+    imunav.write_dataset(d, tmp_path / "copy")
+    e = imunav.read_dataset(tmp_path / "copy")
+    for stream in ("imu", "mag", "gnss", "truth"):
+        for k in d[stream]:
+            np.testing.assert_array_equal(d[stream][k], e[stream][k], err_msg=f"{stream}.{k}")
+
+
+def test_decode_bin_equals_cli_decode(tmp_path):
+    out = tmp_path / "ds"
+    run_cli("decode", BIN, "--dataset", out, "-q")
+    cli = imunav.read_dataset(out)
+    py = imunav.decode(BIN)
+    assert py["type"] == "IMUnav .BIN"
+    for stream in ("imu", "mag", "gnss"):
+        for k in cli[stream]:
+            np.testing.assert_array_equal(py["dataset"][stream][k], cli[stream][k], err_msg=f"{stream}.{k}")
+    assert py["conversion"]["imu_samples"] == cli["imu"]["t"].size
+    assert py["report"]["records"] == py["records"]["adisDataCNT"].size
+
+
+def test_decode_logger_csv_records_equal_the_file():
+    py = imunav.decode(LOGGER_CSV)
+    assert py["type"] == "IMUnav logger CSV"
+    cols = read_csv_columns(LOGGER_CSV)
+    assert py["report"]["bad_records"] == 0
+    for name in ("adisAccelX", "adisGyroZ", "adisDataCNT", "lsmMagY", "fLat", "hAcc"):
+        rec = py["records"][name]
+        ok = np.isfinite(rec)  # blocks a record does not carry are NaN
+        assert ok.sum() > 0
+        np.testing.assert_allclose(rec[ok], cols[name][ok], rtol=1e-6, atol=1e-6, err_msg=name)
+
+
+def test_decode_ubx_equals_the_dataset_gnss_csv():
+    py = imunav.decode(UBX)
+    assert py["type"] == "UBX"
+    assert_stream_equals_csv(py["gnss"], SOURCE / "tests" / "data" / "rtk-walk" / "gnss.csv")
+
+
+def test_decode_nmea_equals_cli_decode(tmp_path):
+    run_cli("decode", NMEA, "--out", tmp_path / "gnss.csv", "-q")
+    py = imunav.decode(NMEA)
+    assert py["type"] == "NMEA 0183" and py["gnss"]["t"].size > 0
+    assert_stream_equals_csv(py["gnss"], tmp_path / "gnss.csv")
+
+
+def test_trajectory_reader_matches_the_csv(tmp_path):
+    run_cli("fuse", RTK_WALK, "--out", tmp_path, "-q", "--output-rate", "2")
+    traj = imunav.read_trajectory(tmp_path / "trajectory.csv")
+    cols = read_csv_columns(tmp_path / "trajectory.csv")
+    assert list(traj) == list(cols)
+    for k in cols:
+        np.testing.assert_array_equal(traj[k], cols[k], err_msg=k)
+
+
+def test_bad_cell_raises_input_error_with_file_line_and_column(tmp_path):
+    bad = tmp_path / "bad"
+    shutil.copytree(SIM_DRIVE, bad)
+    lines = (bad / "imu.csv").read_text().splitlines(keepends=True)
+    header = lines[0].strip().split(",")
+    cells = lines[4].strip().split(",")
+    cells[header.index("gy")] = "abc"
+    lines[4] = ",".join(cells) + "\n"
+    (bad / "imu.csv").write_text("".join(lines))
+    with pytest.raises(imunav.InputError) as e:
+        imunav.read_dataset(bad)
+    assert str(e.value).startswith(f"{bad / 'imu.csv'}:5: column 'gy': ")
+    assert e.value.file == str(bad / "imu.csv") and e.value.line == 5 and e.value.field == "gy"
+    assert isinstance(e.value, ValueError)
+    with pytest.raises(imunav.InputError, match=r"imu\.csv:5: column 'gy'"):
+        imunav.fuse(bad)
+
+
+def test_missing_paths_and_non_logs_raise(tmp_path):
+    with pytest.raises(imunav.InputError):
+        imunav.read_dataset(tmp_path / "nope")
+    with pytest.raises(ValueError, match="no such dataset directory or log file"):
+        imunav.fuse(tmp_path / "nope")
+    with pytest.raises(ValueError, match="UBX file has no IMU data"):
+        imunav.fuse(UBX)
+    (tmp_path / "empty.BIN").write_bytes(b"")
+    with pytest.raises(imunav.InputError, match="empty.BIN: file is empty"):
+        imunav.decode(tmp_path / "empty.BIN")

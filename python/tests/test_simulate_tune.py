@@ -1,0 +1,48 @@
+"""imunav.simulate() and imunav.tune() against `imunav simulate` / `imunav tune`."""
+import json
+
+import numpy as np
+
+import imunav
+from conftest import SOURCE, run_cli
+
+SCENARIO = SOURCE / "configs" / "scenarios" / "car-drive-short.json"
+SIM_DRIVE = SOURCE / "examples" / "sim-drive"
+SIM_CONFIG = SIM_DRIVE / "fuse-config.json"  # matches the simulated sensors (examples/README.md)
+
+
+def test_simulate_equals_cli_and_seed_matters(tmp_path):
+    run_cli("simulate", "--scenario", SCENARIO, "--seed", 5, "--out", tmp_path / "cli", "-q")
+    cli = imunav.read_dataset(tmp_path / "cli")
+    py = imunav.simulate(SCENARIO, seed=5, out=tmp_path / "py")
+    assert py["simulation"]["seed"] == 5
+    assert py["simulation"]["imu_samples"] == py["imu"]["t"].size
+    for stream in ("imu", "mag", "gnss", "truth"):
+        for k in cli[stream]:
+            np.testing.assert_array_equal(py[stream][k], cli[stream][k], err_msg=f"{stream}.{k}")
+    for name in ("imu.csv", "gnss.csv", "truth.csv"):
+        assert (tmp_path / "py" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes()
+    other = imunav.simulate(SCENARIO, seed=6)
+    assert not np.array_equal(other["imu"]["gx"], py["imu"]["gx"])
+
+
+def test_simulated_dict_fuses_close_to_truth():
+    d = imunav.simulate(SCENARIO, seed=3)
+    traj, summary = imunav.fuse(d, config=SIM_CONFIG, output_rate=10)
+    errors = imunav.evaluate(traj, d)
+    assert errors["epochs"] > 100
+    assert errors["horizontal_rms_m"] < 5.0  # GNSS-aided car drive: metres, not tens of metres
+
+
+def test_tune_equals_cli(tmp_path):
+    args = ["--config", SIM_CONFIG, "--params", "gyroscope_noise", "--max-iterations", "2", "--threads", "1"]
+    run_cli("tune", SIM_DRIVE, "--out", tmp_path / "cli.json", "-q", *args)
+    cli = json.loads((tmp_path / "cli.json").read_text())
+    py = imunav.tune([SIM_DRIVE], config=SIM_CONFIG, params=["gyroscope_noise"], max_iterations=2, threads=1, out=tmp_path / "py.json")
+    written = json.loads((tmp_path / "py.json").read_text())
+    for j in (cli, py, written):
+        j["tuning_report"].pop("run_time_s")
+    assert py == cli  # the tuned configuration and the whole report
+    assert written == py
+    cost = py["tuning_report"]["cost"]
+    assert cost["kind"] == "truth" and cost["after"] <= cost["before"]
