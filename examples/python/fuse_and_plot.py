@@ -7,6 +7,9 @@
 The input is an IMUnav logger recording (.BIN / logger CSV) or a dataset directory (e.g.
 examples/rtk-walk). The figure: the track (north/east about the fused reference point) with the
 GNSS fixes, the speed, the attitude and the filter's 1-sigma horizontal position uncertainty.
+The logger's rectangle walks have no GNSS fix, so what they show is free-inertial drift (the
+fused track leaves the 3.5 m x 4 m rectangle by tens of metres in 17 s, and the 1-sigma says
+so); examples/rtk-walk shows a GNSS-aided track.
 """
 import argparse
 import math
@@ -57,8 +60,9 @@ def main(argv=None):
     ax[1, 1].set(xlabel="t (s)", ylabel="m", title="1-sigma horizontal position")
     name = pathlib.Path(a.input).name
     c = summary["counts"]
+    drift = "" if c["gnss_position"]["fused"] else " (no GNSS fused: free-inertial drift)"
     fig.suptitle(f"{name}: {summary['output_rows']} epochs, GNSS {c['gnss_position']['fused']} fused / "
-                 f"{c['gnss_position']['gated']} gated, heading from {summary['alignment']['heading_source']}")
+                 f"{c['gnss_position']['gated']} gated, heading from {summary['alignment']['heading_source']}{drift}")
     fig.tight_layout()
     fig.savefig(a.out, dpi=100)
     print(f"{name}: {summary['output_rows']} rows, {c['gnss_position']['fused']} GNSS fixes fused; plot: {a.out}")

@@ -496,12 +496,15 @@ PYBIND11_MODULE(_imunav, m) {
         }
         return dataset_dict(ds);
       },
-      py::arg("dir"));
+      py::arg("dir"),
+      "Reads a dataset directory: {'imu': {'t','ax',...}, 'mag', 'gnss', 'truth': {column: array}, 'info', "
+      "'warnings', 'dir'}; gnss 'fix' is int64 (-1: no value), other empty cells NaN.");
   m.def("read_recording", [](const py::object& path) {
         std::string source;
         return dataset_dict(recording_from_object(path, &source));
       },
-      py::arg("path"));
+      py::arg("path"),
+      "A dataset directory or an IMUnav log decoded as `imunav fuse FILE` does, as read_dataset() returns it.");
   m.def("write_dataset", [](const py::dict& d, const py::object& dir) {
         const io::Dataset ds = dataset_from_dict(d);
         const std::string p = path_string(dir);
@@ -510,7 +513,10 @@ PYBIND11_MODULE(_imunav, m) {
       },
       py::arg("dataset"), py::arg("dir"));
   m.def("decode", &decode, py::arg("path"), py::arg("type") = "auto", py::arg("imu") = "adis",
-        py::arg("sensor_to_body_rpy") = py::none(), py::arg("allow_no_checksum") = false, py::arg("uere") = 2.5);
+        py::arg("sensor_to_body_rpy") = py::none(), py::arg("allow_no_checksum") = false, py::arg("uere") = 2.5,
+        "Decodes a device log as `imunav decode`: IMUnav .BIN / logger CSV -> {'records': {logger CSV column: array},\n"
+        "'report', 'conversion', 'dataset'}; UBX / NMEA -> {'gnss': {gnss.csv column: array}, 'report', ...}.\n"
+        "type: 'auto', 'bin', 'csv', 'ubx', 'nmea'; imu: 'adis' or 'mpu'; sensor_to_body_rpy: [r, p, y] deg.");
   m.def("read_trajectory", [](const py::object& path) {
         const std::string p = path_string(path);
         std::vector<io::TrajectoryRow> rows;
@@ -541,7 +547,11 @@ PYBIND11_MODULE(_imunav, m) {
       py::arg("extra_columns") = false);
   m.def("fuse", &fuse, py::arg("input"), py::arg("config") = py::none(), py::arg("smooth") = py::none(),
         py::arg("output_rate") = py::none(), py::arg("mag") = true, py::arg("gnss_velocity") = true,
-        py::arg("calibration") = py::none());
+        py::arg("calibration") = py::none(),
+        "Fuses a dataset directory, IMUnav log (.BIN / logger CSV) or dataset dict as `imunav fuse`: returns\n"
+        "(trajectory, summary): {column of trajectory.csv: float64 array}, summary.json as a dict.\n"
+        "config: None (defaults), a dict or a JSON file; smooth / output_rate / mag / gnss_velocity override it;\n"
+        "calibration: a file from `imunav calibrate`.");
   m.def("evaluate", [](const py::dict& traj, const py::object& truth) {
         bool extra = false;
         const std::vector<io::TrajectoryRow> rows = trajectory_rows(traj, &extra);
@@ -557,9 +567,13 @@ PYBIND11_MODULE(_imunav, m) {
       },
       py::arg("trajectory"), py::arg("truth"));
   m.def("simulate", &simulate, py::arg("scenario"), py::arg("seed") = py::none(), py::arg("out") = py::none(),
-        py::arg("sensors") = std::vector<std::string>{});
+        py::arg("sensors") = std::vector<std::string>{},
+        "Simulates a scenario file (configs/scenarios) as `imunav simulate`: a dataset dict with truth and a "
+        "'simulation' report; seed None: the scenario's; out: also write the dataset directory.");
   m.def("tune", &tune, py::arg("inputs"), py::arg("config") = py::none(), py::arg("params") = std::vector<std::string>{},
-        py::arg("truth_free") = false, py::arg("max_iterations") = 30, py::arg("threads") = 0, py::arg("out") = py::none());
+        py::arg("truth_free") = false, py::arg("max_iterations") = 30, py::arg("threads") = 0, py::arg("out") = py::none(),
+        "Tunes the noises over recordings as `imunav tune`; returns the tuned configuration with its "
+        "'tuning_report' (and writes it to out when given).");
   m.def("default_config", [] { return from_json(io::config_to_json(io::default_config())); });
   m.def("load_config", [](const py::object& c) { return from_json(io::config_to_json(config_from_object(c))); },
         py::arg("config"));

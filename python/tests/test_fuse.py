@@ -90,3 +90,16 @@ def test_no_mag_flag():
 def test_bad_config_key_raises_with_the_key_named():
     with pytest.raises(imunav.InputError, match=r"unknown key 'gnss\.positon_noise_scale'.*did you mean"):
         imunav.fuse(RTK_WALK, config={"gnss": {"positon_noise_scale": 1}})
+
+
+def test_threads_fusing_at_once_give_the_serial_results():
+    # fuse() releases the GIL; concurrent runs must not share state (engine/batch.hpp).
+    from concurrent.futures import ThreadPoolExecutor
+
+    inputs = [RTK_WALK, LOGGER_BIN, RTK_WALK, LOGGER_BIN]
+    serial = [imunav.fuse(p, output_rate=5)[0] for p in inputs[:2]]
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        parallel = list(pool.map(lambda p: imunav.fuse(p, output_rate=5)[0], inputs))
+    for k, traj in enumerate(parallel):
+        for col in traj:
+            np.testing.assert_array_equal(traj[col], serial[k % 2][col], err_msg=f"{inputs[k]} {col}")
