@@ -129,3 +129,14 @@ def test_missing_paths_and_non_logs_raise(tmp_path):
     (tmp_path / "empty.BIN").write_bytes(b"")
     with pytest.raises(imunav.InputError, match="empty.BIN: file is empty"):
         imunav.decode(tmp_path / "empty.BIN")
+
+
+def test_find_inputs_lists_datasets_and_logs_like_batch():
+    found = imunav.find_inputs(SOURCE / "examples")
+    names = [p.split("/examples/", 1)[1] for p in found]
+    assert names == ["logger/IMUDATA-chuzePoByte.BIN", "logger/IMUDATA-ctverecChuze.BIN",
+                     "logger/IMUDATA-ctverecChuze2.BIN", "logger/IMUDATA-ctverecChuze3.BIN",
+                     "logger/IMUDATA-tiltedStationary.BIN", "rtk-walk", "sim-drive"]
+    assert imunav.find_inputs(str(LOGGER_CSV)) == [str(LOGGER_CSV)]
+    with pytest.raises(ValueError, match="no such file or directory"):
+        imunav.find_inputs(SOURCE / "no-such-folder")
