@@ -30,7 +30,8 @@ void print_counts(const char* name, const engine::StreamCounts& c) {
 }
 
 int run_fuse(const std::string& dataset, const std::string& config_path, std::string out, double output_rate,
-             bool no_mag, bool no_gnss_velocity, bool quiet, int smooth, const std::string& calibration) {
+             bool no_mag, bool no_gnss_velocity, bool quiet, int smooth, const std::string& calibration,
+             bool report) {
   io::Config config = config_path.empty() ? io::default_config() : io::load_config(config_path);
   std::optional<tuning::Calibration> cal;  // imunav calibrate: applied to the samples before fusing
   if (!calibration.empty()) cal = tuning::load_calibration(calibration);
@@ -85,6 +86,7 @@ int run_fuse(const std::string& dataset, const std::string& config_path, std::st
     std::printf("error against truth.csv (%zu epochs): horizontal RMS %.3f m, 95%% %.3f m, max %.3f m, vertical RMS %.3f m\n",
                 e.epochs, e.horizontal_rms_m, e.horizontal_p95_m, e.horizontal_max_m, e.vertical_rms_m);
   }
+  if (report) run_report(out, "", fs::is_directory(dataset) ? dataset : "", quiet);
   return 0;
 }
 
@@ -93,6 +95,7 @@ struct FuseArgs {
   double output_rate = -1;
   bool no_mag = false, no_gnss_velocity = false, quiet = false;
   bool smooth = false, no_smooth = false;
+  bool report = false;
 };
 
 }  // namespace
@@ -115,10 +118,11 @@ void add_fuse_command(CLI::App& app, Commands& out) {
   fuse->add_flag("--no-smooth", args->no_smooth, "forward filter only (what a real-time filter would output)")
       ->excludes("--smooth");
   fuse->add_option("--calibration", args->calibration, "sensor calibration JSON from 'imunav calibrate' (applied to the samples)");
+  fuse->add_flag("--report", args->report, "also write OUT_DIR/report.html (as 'imunav report OUT_DIR')");
   out.push_back({fuse, [args] {
                    return run_fuse(args->dataset, args->config_path, args->out, args->output_rate, args->no_mag,
                                    args->no_gnss_velocity, args->quiet,
-                                   args->no_smooth ? 0 : args->smooth ? 1 : -1, args->calibration);
+                                   args->no_smooth ? 0 : args->smooth ? 1 : -1, args->calibration, args->report);
                  }});
 }
 

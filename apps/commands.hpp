@@ -24,5 +24,8 @@ void add_simulate_command(CLI::App&, Commands&);
 void add_tune_command(CLI::App& app, Commands& out);
 void add_calibrate_command(CLI::App& app, Commands& out);
 void add_allan_command(CLI::App& app, Commands& out);
+void add_report_command(CLI::App& app, Commands& out);
+// imunav report RUN_DIR (also run by 'imunav fuse --report'); out empty: RUN_DIR/report.html.
+int run_report(const std::string& run_dir, std::string out, const std::string& dataset, bool quiet);
 
 }  // namespace imunav::cli

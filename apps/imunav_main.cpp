@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   add_tune_command(app, commands);
   add_calibrate_command(app, commands);
   add_allan_command(app, commands);
+  add_report_command(app, commands);
 
   CLI11_PARSE(app, argc, argv);
   try {

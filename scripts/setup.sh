@@ -19,6 +19,7 @@ packages=(
   clang libclang-rt-14-dev         # clang with libFuzzer + ASan/UBSan runtimes: scripts/fuzz.sh
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib  # bench/mcu cross build
   qemu-system-arm                  # bench/mcu: runs the Cortex-M4 build, counts instructions
+  chromium                         # headless browser: tests/test_report.cpp renders the HTML report
 )
 missing=()
 for p in "${packages[@]}"; do

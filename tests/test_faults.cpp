@@ -430,7 +430,8 @@ TEST(FaultsOutput, OutWritesOnlyItsThreeFilesAndEventsCsv) {
   std::set<std::string> names, in_parent;
   for (const auto& e : fs::recursive_directory_iterator(out)) names.insert(e.path().lexically_relative(out).string());
   for (const auto& e : fs::directory_iterator(parent)) in_parent.insert(e.path().filename().string());
-  EXPECT_EQ(names, (std::set<std::string>{"events.csv", "summary.json", "trajectory.csv"}));
+  EXPECT_EQ(names, (std::set<std::string>{"events.csv", "innovations.csv", "summary.json", "trajectory.csv",
+                                           "trajectory.geojson", "trajectory.kml"}));
   EXPECT_EQ(in_parent, (std::set<std::string>{"run"}));
 
   // events.csv: one row per event, the gated ones with their NIS; summary.json counts them.

@@ -14,6 +14,9 @@
 #include "imunav/engine/alignment.hpp"
 #include "smoother.hpp"
 #include "imunav/io/dataset_reader.hpp"
+#include "imunav/io/dataset_writer.hpp"
+#include "imunav/io/geojson_writer.hpp"
+#include "imunav/io/kml_writer.hpp"
 #include "imunav/models/magnetic.hpp"
 
 namespace imunav::engine {
@@ -196,6 +199,17 @@ void write_events_csv(const std::vector<FuseEvent>& events, const std::string& p
     }
   }
   std::filesystem::rename(tmp, path);
+}
+
+void write_innovations_csv(const std::vector<Innovation>& innovations, const std::string& path) {
+  std::string text = "t,sensor,nis,dof,gated\n";
+  text.reserve(text.size() + 40 * innovations.size());
+  char buf[96];
+  for (const Innovation& v : innovations) {
+    std::snprintf(buf, sizeof buf, "%.6f,%s,%.6g,%d,%d\n", v.t, to_string(v.stream), v.nis, v.dof, v.gated ? 1 : 0);
+    text += buf;
+  }
+  io::write_file_atomic(path, text);
 }
 
 bool repair_covariance(Eigen::Matrix<double, 21, 21>& P, double floor) {
@@ -402,6 +416,8 @@ void Pass::check_covariance() {
 
 void Pass::note(StreamCounts& c, EventStream stream, const fusion::UpdateResult<double, 3>& u) {
   count(c, u);
+  if (u.status != fusion::UpdateStatus::NumericalFailure)
+    sum_->innovations.push_back({t_cur_, stream, u.nis, static_cast<int>(u.residual.size()), u.status == fusion::UpdateStatus::Gated});
   if (u.status == fusion::UpdateStatus::Gated) event(stream, EventKind::Gated, u.nis);
   if (u.status == fusion::UpdateStatus::NumericalFailure) event(stream, EventKind::NumericalFailure, u.nis);
   check_covariance();
@@ -767,6 +783,8 @@ void smooth(const io::Dataset& data, const io::Config& config, const Setup& su, 
   std::vector<SmootherNode> nodes;
   std::vector<FuseEvent> events = std::move(sum.events);  // the replays' copies need none
   sum.events.clear();
+  std::vector<Innovation> innovations = std::move(sum.innovations);
+  sum.innovations.clear();
   for (std::size_t i = checkpoints.size(); i-- > 0;) {
     FuseSummary replay_sum = sum;
     Pass rp(checkpoints[i], replay_sum);
@@ -788,6 +806,7 @@ void smooth(const io::Dataset& data, const io::Config& config, const Setup& su, 
     if (progress) progress(0.5 + 0.5 * static_cast<double>(checkpoints.size() - i) / static_cast<double>(checkpoints.size()));
   }
   sum.events = std::move(events);
+  sum.innovations = std::move(innovations);
   for (auto it = rows.rbegin(); it != rows.rend(); ++it) sink(*it);
 }
 
@@ -1002,7 +1021,14 @@ FuseSummary fuse_dataset_to_directory(const io::Dataset& data, const std::string
   std::filesystem::create_directories(out_dir);
   const std::string traj_path = (std::filesystem::path(out_dir) / "trajectory.csv").string();
   io::TrajectoryWriter writer(traj_path, config.output.extra_columns);
-  FuseSummary s = fuse(data, config, [&](const io::TrajectoryRow& r) { writer.write(r); }, progress);
+  std::vector<io::GeoPoint> track;  // for the map files
+  FuseSummary s = fuse(
+      data, config,
+      [&](const io::TrajectoryRow& r) {
+        writer.write(r);
+        track.push_back({r.t, r.lat, r.lon, r.alt});
+      },
+      progress);
   writer.close();
   nlohmann::json j = summary_to_json(s);
   j["dataset"] = dataset_dir;
@@ -1016,6 +1042,10 @@ FuseSummary fuse_dataset_to_directory(const io::Dataset& data, const std::string
   }
   std::filesystem::rename(sum_path + ".tmp", sum_path);
   write_events_csv(s.events, (std::filesystem::path(out_dir) / "events.csv").string());
+  write_innovations_csv(s.innovations, (std::filesystem::path(out_dir) / "innovations.csv").string());
+  const io::MapTracks map = io::map_tracks(data.info.name.empty() ? dataset_dir : data.info.name, track, data.gnss, data.truth);
+  io::write_geojson(map, (std::filesystem::path(out_dir) / "trajectory.geojson").string());
+  io::write_kml(map, (std::filesystem::path(out_dir) / "trajectory.kml").string());
   return s;
 }
 

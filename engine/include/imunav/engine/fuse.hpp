@@ -55,6 +55,16 @@ const char* to_string(EventStream s);
 const char* to_string(EventKind k);
 constexpr std::size_t kMaxEvents = 100000;  // more are counted in FuseSummary::events_dropped
 
+// The normalised innovation of one GNSS position / velocity or magnetometer update, fused or gated
+// (innovations.csv): NIS = r^T S^-1 r, chi-square with `dof` degrees of freedom when consistent.
+struct Innovation {
+  double t = 0;
+  EventStream stream = EventStream::Filter;
+  double nis = NAN;
+  int dof = 0;
+  bool gated = false;
+};
+
 struct FilterCounts {
   std::size_t covariance_repairs = 0;  // covariance found non-finite / not positive and repaired
 };
@@ -84,6 +94,7 @@ struct FuseSummary {
   FilterCounts filter;
   std::vector<FuseEvent> events;  // in time order, at most kMaxEvents
   std::size_t events_dropped = 0;
+  std::vector<Innovation> innovations;  // in time order, every accepted or gated update
   std::size_t output_rows = 0;
   double run_time_s = 0;
   std::vector<std::string> warnings;
@@ -94,6 +105,9 @@ nlohmann::json summary_to_json(const FuseSummary& s);
 // events.csv: t,sensor,event,nis (nis: the NIS for gated / numerical_failure, the gap in s for
 // imu_gap, the largest |component| / range for saturated, empty otherwise). Written to PATH.tmp and renamed.
 void write_events_csv(const std::vector<FuseEvent>& events, const std::string& path);
+
+// innovations.csv: t,sensor,nis,dof,gated (gated 1 / 0). Written to PATH.tmp and renamed.
+void write_innovations_csv(const std::vector<Innovation>& innovations, const std::string& path);
 
 // Checks the cheap necessary conditions of a covariance (finite, positive diagonal, every 2x2
 // principal minor non-negative); when one fails, makes P symmetric with finite entries and
@@ -110,8 +124,10 @@ using Progress = std::function<void(double)>;
 FuseSummary fuse(const io::Dataset& data, const io::Config& config, const RowSink& sink,
                  const Progress& progress = nullptr);
 
-// Reads DATASET_DIR, fuses it and writes OUT_DIR/trajectory.csv, OUT_DIR/summary.json and
-// OUT_DIR/events.csv (each written to a temporary FILE.tmp and renamed; nothing else is written).
+// Reads DATASET_DIR, fuses it and writes OUT_DIR/trajectory.csv, OUT_DIR/summary.json,
+// OUT_DIR/events.csv, OUT_DIR/innovations.csv and the map files OUT_DIR/trajectory.geojson and
+// OUT_DIR/trajectory.kml (io/geojson_writer.hpp, io/kml_writer.hpp; each written to a temporary FILE.tmp and renamed;
+// nothing else is written).
 // Creates OUT_DIR if needed.
 FuseSummary fuse_to_directory(const std::string& dataset_dir, const io::Config& config, const std::string& out_dir,
                               const Progress& progress = nullptr);

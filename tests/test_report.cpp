@@ -1,0 +1,166 @@
+// imunav report (io/report.hpp, apps/cmd_report.cpp): the page for the bundled real walk
+// (examples/rtk-walk, fused forward at 10 Hz with --report) is self-contained, loads in headless
+// Chromium without console errors, and shows its plots (the rendered DOM has one <svg> per plot
+// with path data; the screenshot is far from blank). Skipped only when chromium is not installed.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "imunav/io/csv.hpp"
+#include "imunav/io/report.hpp"
+#include "log_test_support.hpp"
+
+namespace {
+
+using namespace imunav;
+namespace fs = std::filesystem;
+
+const fs::path& work_dir() {
+  static const fs::path d = [] {
+    const fs::path p = fs::temp_directory_path() / ("imunav_test_report_" + std::to_string(::getpid()));
+    fs::remove_all(p);
+    fs::create_directories(p);
+    return p;
+  }();
+  return d;
+}
+
+// Fuses the walk once with the CLI (--report); the run directory.
+const fs::path& walk_run() {
+  static const fs::path out = [] {
+    const fs::path o = work_dir() / "rtk-walk";
+    const int rc = test::run_cli("fuse \"" + std::string(IMUNAV_SOURCE_DIR) + "/examples/rtk-walk\" --out \"" +
+                                     o.string() + "\" --no-smooth --output-rate 10 --report -q",
+                                 work_dir() / "fuse.log");
+    EXPECT_EQ(rc, 0) << io::read_file((work_dir() / "fuse.log").string());
+    return o;
+  }();
+  return out;
+}
+
+std::string chromium() {
+  for (const char* p : {"/usr/bin/chromium", "/usr/bin/chromium-browser"})
+    if (fs::exists(p)) return p;
+  return "";
+}
+
+std::size_t count(const std::string& s, const std::string& what) {
+  std::size_t n = 0;
+  for (std::size_t p = s.find(what); p != std::string::npos; p = s.find(what, p + what.size())) ++n;
+  return n;
+}
+
+int run(const std::string& cmd) {
+  const int rc = std::system(cmd.c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+// Width and height from a PNG's IHDR; false if it is not a PNG.
+bool png_size(const std::string& png, unsigned& w, unsigned& h) {
+  if (png.size() < 24 || png.compare(0, 8, "\x89PNG\r\n\x1a\n") != 0 || png.compare(12, 4, "IHDR") != 0) return false;
+  auto be32 = [&](std::size_t o) {
+    return (unsigned(static_cast<unsigned char>(png[o])) << 24) | (unsigned(static_cast<unsigned char>(png[o + 1])) << 16) |
+           (unsigned(static_cast<unsigned char>(png[o + 2])) << 8) | unsigned(static_cast<unsigned char>(png[o + 3]));
+  };
+  w = be32(16);
+  h = be32(20);
+  return true;
+}
+
+TEST(Report, PageIsSelfContainedAndSmall) {
+  const fs::path html = walk_run() / "report.html";
+  ASSERT_TRUE(fs::exists(html));
+  const std::string page = io::read_file(html.string());
+  EXPECT_LT(page.size(), 3u * 1024 * 1024);
+  EXPECT_EQ(count(page, "<script"), 0u);
+  EXPECT_EQ(count(page, "<link"), 0u);
+  EXPECT_EQ(count(page, "<img"), 0u);
+  EXPECT_EQ(count(page, "url("), 0u);
+  // The only URL is the SVG namespace.
+  EXPECT_EQ(count(page, "http"), count(page, "xmlns=\"http://www.w3.org/2000/svg\""));
+  // Sections that need the dataset are there (rtk-walk has gnss.csv and truth.csv).
+  EXPECT_NE(page.find("GNSS fixes"), std::string::npos);
+  EXPECT_NE(page.find("reference epochs: horizontal RMS"), std::string::npos);
+  EXPECT_NE(page.find("gnss_position: NIS of"), std::string::npos);
+  EXPECT_EQ(page.find("class=\"note\""), std::string::npos) << "nothing should be missing for this run";
+}
+
+TEST(Report, MissingDatasetIsANoteNotAnError) {
+  const fs::path run = work_dir() / "no-dataset";
+  fs::remove_all(run);
+  fs::create_directories(run);
+  for (const char* f : {"trajectory.csv", "innovations.csv"}) fs::copy_file(walk_run() / f, run / f);
+  nlohmann::json j = nlohmann::json::parse(io::read_file((walk_run() / "summary.json").string()));
+  j["dataset"] = (work_dir() / "gone").string();
+  std::ofstream(run / "summary.json") << j.dump();
+  const io::Report r = io::build_report(run.string());
+  ASSERT_FALSE(r.notes.empty());
+  EXPECT_NE(r.notes[0].find("was not found"), std::string::npos) << r.notes[0];
+  EXPECT_EQ(r.html.find("reference epochs"), std::string::npos);
+  const io::Report full = io::build_report(walk_run().string());
+  EXPECT_LT(r.plots, full.plots);  // no error plots
+  EXPECT_GE(r.plots, 1u + 9u + 4u);  // track, 9 states, 4 bias / field plots
+  // A device log as the input: also a note.
+  std::ofstream(work_dir() / "log.bin") << "x";
+  j["dataset"] = (work_dir() / "log.bin").string();
+  std::ofstream(run / "summary.json") << j.dump();
+  const io::Report log = io::build_report(run.string());
+  ASSERT_FALSE(log.notes.empty());
+  EXPECT_NE(log.notes[0].find("device log"), std::string::npos) << log.notes[0];
+}
+
+TEST(Report, RendersInHeadlessChromium) {
+  const std::string chrome = chromium();
+  if (chrome.empty()) GTEST_SKIP() << "chromium is not installed (scripts/setup.sh installs it): report not rendered";
+  const fs::path html = walk_run() / "report.html";
+  ASSERT_TRUE(fs::exists(html));
+  const io::Report r = io::build_report(walk_run().string());
+  const fs::path profile = work_dir() / "chromium-profile";
+  const std::string base = "\"" + chrome + "\" --headless --no-sandbox --disable-gpu --no-first-run --user-data-dir=\"" +
+                           profile.string() + "\" --enable-logging=stderr --v=0 ";
+  const fs::path dom = work_dir() / "dom.html", err = work_dir() / "chromium.log";
+  ASSERT_EQ(run(base + "--dump-dom \"file://" + fs::absolute(html).string() + "\" > \"" + dom.string() + "\" 2> \"" +
+                err.string() + "\""),
+            0)
+      << io::read_file(err.string());
+  const std::string d = io::read_file(dom.string());
+  const std::string log = io::read_file(err.string());
+  EXPECT_EQ(count(log, "CONSOLE"), 0u) << log;  // console messages (JS errors among them)
+  EXPECT_EQ(count(log, "Uncaught"), 0u) << log;
+  // One <svg class="plot"> per plot, each with path data.
+  EXPECT_EQ(count(d, "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"plot\""), r.plots);
+  EXPECT_GE(r.plots, 20u);
+  const std::regex path_d("<path d=\"M[-0-9.]+,[-0-9.]+[LhMl]");
+  const std::size_t paths = std::distance(std::sregex_iterator(d.begin(), d.end(), path_d), std::sregex_iterator());
+  EXPECT_GE(paths, r.plots);
+  EXPECT_NE(d.find("</html>"), std::string::npos);
+
+  // Screenshot: a PNG of the requested size, much larger (more detail) than a blank page's.
+  const fs::path shot = work_dir() / "report.png", blank_png = work_dir() / "blank.png", blank = work_dir() / "blank.html";
+  std::ofstream(blank) << "<!DOCTYPE html><html><body></body></html>\n";
+  ASSERT_EQ(run(base + "--window-size=1000,4000 --screenshot=\"" + shot.string() + "\" \"file://" +
+                fs::absolute(html).string() + "\" > /dev/null 2>&1"),
+            0);
+  ASSERT_EQ(run(base + "--window-size=1000,4000 --screenshot=\"" + blank_png.string() + "\" \"file://" +
+                fs::absolute(blank).string() + "\" > /dev/null 2>&1"),
+            0);
+  const std::string png = io::read_file(shot.string()), png0 = io::read_file(blank_png.string());
+  unsigned w = 0, h = 0;
+  ASSERT_TRUE(png_size(png, w, h));
+  EXPECT_EQ(w, 1000u);
+  EXPECT_EQ(h, 4000u);
+  EXPECT_GT(png.size(), 20 * png0.size()) << png.size() << " bytes against " << png0.size() << " for a blank page";
+  std::printf("report: %zu plots, %zu kB; screenshot %zu kB (blank page %zu kB)\n", r.plots, r.html.size() / 1024,
+              png.size() / 1024, png0.size() / 1024);
+}
+
+}  // namespace
