@@ -40,16 +40,16 @@ double metres(const io::GeoPoint& a, const io::GeoPoint& b) {
   return std::hypot(dn, de);
 }
 
-struct Run {
+struct WalkRun {
   fs::path dir;
   io::Dataset data;
   engine::FuseSummary summary;
   std::vector<io::TrajectoryRow> rows;
 };
 
-const Run& walk_run() {
-  static const Run r = [] {
-    Run run;
+const WalkRun& walk_run() {
+  static const WalkRun r = [] {
+    WalkRun run;
     run.dir = fs::temp_directory_path() / ("imunav_test_outputs_" + std::to_string(::getpid()));
     fs::remove_all(run.dir);
     run.data = io::read_dataset(std::string(IMUNAV_SOURCE_DIR) + "/examples/rtk-walk");
@@ -102,7 +102,7 @@ TEST(MapTrack, DecimationKeepsInputPointsSpacedAndTheEnds) {
 }
 
 TEST(MapFiles, GeoJsonCoordinatesAreTrajectoryRowsLonLatAlt) {
-  const Run& r = walk_run();
+  const WalkRun& r = walk_run();
   const nlohmann::json fc = read_json(r.dir / "trajectory.geojson");
   EXPECT_EQ(fc["type"], "FeatureCollection");
   const auto fused = features(fc, "fused");
@@ -171,7 +171,7 @@ bool tags_balance(const std::string& xml, std::string& why) {
 }
 
 TEST(MapFiles, KmlIsWellFormedWithTheGeoJsonCoordinates) {
-  const Run& r = walk_run();
+  const WalkRun& r = walk_run();
   const std::string kml = io::read_file((r.dir / "trajectory.kml").string());
   EXPECT_EQ(kml.rfind("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<kml xmlns=\"http://www.opengis.net/kml/2.2\">", 0), 0u);
   std::string why;
@@ -193,7 +193,9 @@ TEST(MapFiles, KmlIsWellFormedWithTheGeoJsonCoordinates) {
   }
   ASSERT_EQ(blocks.size(), 2 + r.data.gnss.size());
   const nlohmann::json fc = read_json(r.dir / "trajectory.geojson");
-  const auto& gj = features(fc, "fused")[0]["geometry"]["coordinates"];
+  const auto fused = features(fc, "fused");
+  ASSERT_EQ(fused.size(), 1u);
+  const auto& gj = fused[0]["geometry"]["coordinates"];
   ASSERT_EQ(blocks[0].size(), gj.size());
   for (std::size_t i = 0; i < gj.size(); ++i)
     for (int k = 0; k < 3; ++k) EXPECT_EQ(blocks[0][i][k], gj[i][k].get<double>()) << i << " " << k;  // lon,lat,alt
@@ -220,7 +222,7 @@ TEST(MapFiles, NamesAreEscapedAndShortTracksOmitted) {
 }
 
 TEST(Innovations, OneRowPerFusedOrGatedUpdateMatchingTheCounts) {
-  const Run& r = walk_run();
+  const WalkRun& r = walk_run();
   std::ifstream in(r.dir / "innovations.csv");
   std::string line;
   std::getline(in, line);
@@ -254,7 +256,7 @@ TEST(Innovations, OneRowPerFusedOrGatedUpdateMatchingTheCounts) {
 }
 
 TEST(Innovations, SmootherRecordsEachUpdateOnce) {
-  const Run& r = walk_run();
+  const WalkRun& r = walk_run();
   io::Config c = io::default_config();
   c.smoother.enabled = true;
   c.output.rate_hz = 10;

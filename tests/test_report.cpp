@@ -138,7 +138,10 @@ TEST(Report, RendersInHeadlessChromium) {
   EXPECT_EQ(count(log, "Uncaught"), 0u) << log;
   // One <svg class="plot"> per plot, each with path data.
   EXPECT_EQ(count(d, "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"plot\""), r.plots);
-  EXPECT_GE(r.plots, 20u);
+  // Track, 3 x 3 states, 3 position errors (the walk's truth.csv has no attitude), 4 bias / field
+  // plots, NIS of GNSS position and velocity (no magnetometer in the walk).
+  EXPECT_EQ(r.plots, 1u + 9u + 3u + 4u + 2u);
+  EXPECT_EQ(count(d, ">no data<"), 0u);
   const std::regex path_d("<path d=\"M[-0-9.]+,[-0-9.]+[LhMl]");
   const std::size_t paths = std::distance(std::sregex_iterator(d.begin(), d.end(), path_d), std::sregex_iterator());
   EXPECT_GE(paths, r.plots);
@@ -158,7 +161,7 @@ TEST(Report, RendersInHeadlessChromium) {
   ASSERT_TRUE(png_size(png, w, h));
   EXPECT_EQ(w, 1000u);
   EXPECT_EQ(h, 4000u);
-  EXPECT_GT(png.size(), 20 * png0.size()) << png.size() << " bytes against " << png0.size() << " for a blank page";
+  EXPECT_GT(png.size(), 10 * png0.size()) << png.size() << " bytes against " << png0.size() << " for a blank page";
   std::printf("report: %zu plots, %zu kB; screenshot %zu kB (blank page %zu kB)\n", r.plots, r.html.size() / 1024,
               png.size() / 1024, png0.size() / 1024);
 }

@@ -1034,6 +1034,7 @@ FuseSummary fuse_dataset_to_directory(const io::Dataset& data, const std::string
   j["dataset"] = dataset_dir;
   j["trajectory"] = traj_path;
   j["events"] = (std::filesystem::path(out_dir) / "events.csv").string();
+  j["innovations"] = (std::filesystem::path(out_dir) / "innovations.csv").string();
   const std::string sum_path = (std::filesystem::path(out_dir) / "summary.json").string();
   {
     std::ofstream os(sum_path + ".tmp");
