@@ -6,17 +6,21 @@
 
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <regex>
 #include <string>
+#include <algorithm>
 
 #include <nlohmann/json.hpp>
 
 #include "imunav/io/csv.hpp"
 #include "imunav/io/report.hpp"
+#include "imunav/io/svg_plot.hpp"
+#include "imunav/io/trajectory_writer.hpp"
 #include "log_test_support.hpp"
 
 namespace {
@@ -116,6 +120,101 @@ TEST(Report, MissingDatasetIsANoteNotAnError) {
   const io::Report log = io::build_report(run.string());
   ASSERT_FALSE(log.notes.empty());
   EXPECT_NE(log.notes[0].find("device log"), std::string::npos) << log.notes[0];
+}
+
+TEST(SvgPlot, MinMaxDecimationKeepsSpikesAndInputPoints) {
+  std::vector<double> x, y;
+  for (int i = 0; i < 100000; ++i) {
+    x.push_back(i * 0.01);
+    y.push_back(std::sin(i * 1e-3));
+  }
+  y[54321] = 50;   // spikes
+  y[77777] = -40;
+  std::vector<double> xd, yd;
+  io::decimate_min_max(x, y, 500, xd, yd);
+  ASSERT_EQ(xd.size(), yd.size());
+  EXPECT_LE(xd.size(), 1000u);
+  EXPECT_GE(xd.size(), 900u);
+  EXPECT_EQ(*std::max_element(yd.begin(), yd.end()), 50.0);
+  EXPECT_EQ(*std::min_element(yd.begin(), yd.end()), -40.0);
+  for (std::size_t i = 0; i < xd.size(); ++i) {
+    const auto k = static_cast<std::size_t>(std::lround(xd[i] / 0.01));
+    EXPECT_EQ(yd[i], y[k]) << i;  // every kept point is an input point
+    if (i) EXPECT_GE(xd[i], xd[i - 1]);
+  }
+  // A short series is kept as it is; a NaN break survives decimation.
+  std::vector<double> xs(10), ys(10, 1.0);
+  for (int i = 0; i < 10; ++i) xs[i] = i;
+  io::decimate_min_max(xs, ys, 500, xd, yd);
+  EXPECT_EQ(xd, xs);
+  y[30000] = NAN;
+  io::decimate_min_max(x, y, 500, xd, yd);
+  EXPECT_TRUE(std::any_of(yd.begin(), yd.end(), [](double v) { return std::isnan(v); }));
+}
+
+TEST(SvgPlot, TrackIsDrawnAsGivenNotDecimatedAlongX) {
+  io::Plot p;
+  p.x_is_time = false;
+  p.equal_aspect = true;
+  io::PlotSeries circle{"c", "#000", {}, {}, io::PlotSeries::Style::Line};
+  for (int i = 0; i <= 3000; ++i) {  // x goes back and forth: min/max decimation along x would wreck it
+    circle.x.push_back(100 * std::cos(i * 2 * M_PI / 3000));
+    circle.y.push_back(100 * std::sin(i * 2 * M_PI / 3000));
+  }
+  p.series.push_back(circle);
+  const std::string svg = io::render_svg(p);
+  EXPECT_EQ(count(svg, "L"), 3000u);  // one segment per point after the first
+  // Equal aspect: the circle's bounding box in pixels is square.
+  double xmin = 1e9, xmax = -1e9, ymin = 1e9, ymax = -1e9;
+  const std::regex pt("[ML](-?[0-9.]+),(-?[0-9.]+)");
+  const std::size_t at = svg.find("<path d=\"");
+  const std::string d = svg.substr(at, svg.find('"', at + 9) - at);
+  for (auto it = std::sregex_iterator(d.begin(), d.end(), pt); it != std::sregex_iterator(); ++it) {
+    const double px = std::stod((*it)[1]), py = std::stod((*it)[2]);
+    xmin = std::min(xmin, px), xmax = std::max(xmax, px), ymin = std::min(ymin, py), ymax = std::max(ymax, py);
+  }
+  EXPECT_NEAR(xmax - xmin, ymax - ymin, 0.3);
+}
+
+// An hour at 100 Hz with the extra columns and 10 Hz innovations: the page stays small.
+TEST(Report, HourLongRunStaysSmall) {
+  const fs::path run = work_dir() / "hour";
+  fs::create_directories(run);
+  {
+    io::TrajectoryWriter w((run / "trajectory.csv").string(), true);
+    io::TrajectoryRow r;
+    for (int i = 0; i < 360000; ++i) {
+      const double t = i * 0.01;
+      r.t = t;
+      r.p_ned = {500 * std::sin(t / 300), 800 * std::cos(t / 500), std::sin(t)};
+      r.lat = 48 + r.p_ned.x() / 111e3;
+      r.lon = 11 + r.p_ned.y() / 74e3;
+      r.alt = 500 - r.p_ned.z();
+      r.v_ned = {std::cos(t / 300), -std::sin(t / 500), std::cos(t)};
+      r.q_nb = {1, 0, 0, 0};
+      r.rpy_deg = {std::sin(t), std::cos(t), std::remainder(t * 3, 360.0)};
+      r.sigma_p = {0.5, 0.5, 1};
+      r.sigma_v = {0.05, 0.05, 0.1};
+      r.sigma_rpy_deg = {0.1, 0.1, 0.5};
+      r.b_g = Eigen::Vector3d::Constant(1e-4 * std::sin(t / 100));
+      r.b_a = Eigen::Vector3d::Constant(0.01);
+      r.m_n = {20, 1, 45};
+      r.b_m = Eigen::Vector3d::Zero();
+      w.write(r);
+    }
+    w.close();
+  }
+  {
+    std::ofstream os(run / "innovations.csv");
+    os << "t,sensor,nis,dof,gated\n";
+    for (int i = 0; i < 36000; ++i)
+      os << i * 0.1 << ",gnss_position," << (i % 500 == 0 ? 40.0 : 1.0 + (i % 7)) << ",3," << (i % 500 == 0) << "\n";
+  }
+  const io::Report r = io::build_report(run.string());
+  EXPECT_EQ(r.plots, 1u + 9u + 4u + 1u);  // track, states, biases and field, one sensor's NIS
+  EXPECT_LT(r.html.size(), 2u * 1024 * 1024);
+  std::printf("hour at 100 Hz: %zu kB\n", r.html.size() / 1024);
+  fs::remove_all(run);
 }
 
 TEST(Report, RendersInHeadlessChromium) {

@@ -292,6 +292,7 @@ Report build_report(const std::string& run_dir, const ReportOptions& options) {
     p.x_label = "east (m)";
     p.y_label = "north (m)";
     p.equal_aspect = true;
+    p.x_is_time = false;  // east against north: decimated here by stride
     p.height = 620;
     if (have_data && !data.truth.empty()) {
       PlotSeries s{"reference", "#222", {}, {}, PlotSeries::Style::Dashed};

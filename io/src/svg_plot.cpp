@@ -182,7 +182,7 @@ std::string render_svg(const Plot& p) {
            "\" stroke=\"#c00\" stroke-dasharray=\"6 4\" stroke-width=\"1\"/>\n";
   for (const auto& se : p.series) {
     std::vector<double> xs, ys;
-    if (se.style == PlotSeries::Style::Line || se.style == PlotSeries::Style::Dashed)
+    if (p.x_is_time && (se.style == PlotSeries::Style::Line || se.style == PlotSeries::Style::Dashed))
       decimate_min_max(se.x, se.y, kBuckets, xs, ys);
     else {
       xs = se.x;

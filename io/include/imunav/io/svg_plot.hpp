@@ -30,6 +30,8 @@ struct Plot {
   std::vector<double> h_lines;      // horizontal reference lines (e.g. a chi-square gate)
   bool equal_aspect = false;        // same metres per pixel on both axes (tracks)
   bool log_y = false;               // log10 y axis (values <= 0 are left out)
+  bool x_is_time = true;            // x increases along each series: lines are min/max decimated
+                                    // (false, e.g. a track: drawn as given, the caller decimates)
   int width = 900, height = 240;    // the SVG's size in pixels
 };
 
