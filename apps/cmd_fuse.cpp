@@ -46,10 +46,13 @@ int run_fuse(const std::string& dataset, const std::string& config_path, std::st
   if (!quiet)
     progress = [&](double f) {
       const int pct = static_cast<int>(f * 100);
-      if (pct == last || (!tty && pct % 10 != 0)) return;
-      last = pct;
-      std::fprintf(stderr, tty ? "\rfusing %3d %%" : "fusing %3d %%\n", pct);
-      if (tty && pct == 100) std::fprintf(stderr, "\n");
+      const int shown = tty ? pct : pct / 10 * 10;  // not a terminal: a line per 10 % crossed
+      if (shown == last) return;
+      last = shown;
+      // With the smoother the first half is the forward pass, the second the backward pass.
+      const char* what = config.smoother.enabled ? (f < 0.5 ? "forward pass" : "smoothing   ") : "fusing";
+      std::fprintf(stderr, tty ? "\r%s %3d %%" : "%s %3d %%\n", what, shown);
+      if (tty && shown == 100) std::fprintf(stderr, "\n");
     };
   engine::FuseSummary s;
   if (fs::is_regular_file(dataset)) {  // a device log in place of a dataset directory: decode in memory

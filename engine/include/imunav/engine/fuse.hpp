@@ -115,7 +115,8 @@ void write_innovations_csv(const std::vector<Innovation>& innovations, const std
 bool repair_covariance(Eigen::Matrix<double, 21, 21>& P, double floor = 1e-30);
 
 using RowSink = std::function<void(const io::TrajectoryRow&)>;
-// Called with the fraction done (0..1) about every percent.
+// Called with the fraction done (0..1) about every percent; with the smoother, 0..0.5 is the
+// forward pass and 0.5..1 the backward (smoothing) pass.
 using Progress = std::function<void(double)>;
 
 // Fuses `data` with `config`; every output epoch goes to `sink`. Throws std::runtime_error
