@@ -102,7 +102,7 @@ TEST(Report, MissingDatasetIsANoteNotAnError) {
   const fs::path run = work_dir() / "no-dataset";
   fs::remove_all(run);
   fs::create_directories(run);
-  for (const char* f : {"trajectory.csv", "innovations.csv"}) fs::copy_file(walk_run() / f, run / f);
+  for (const char* f : {"trajectory.csv", "innovations.csv", "trajectory.geojson"}) fs::copy_file(walk_run() / f, run / f);
   nlohmann::json j = nlohmann::json::parse(io::read_file((walk_run() / "summary.json").string()));
   j["dataset"] = (work_dir() / "gone").string();
   std::ofstream(run / "summary.json") << j.dump();
@@ -112,7 +112,12 @@ TEST(Report, MissingDatasetIsANoteNotAnError) {
   EXPECT_EQ(r.html.find("reference epochs"), std::string::npos);
   const io::Report full = io::build_report(walk_run().string());
   EXPECT_LT(r.plots, full.plots);  // no error plots
-  EXPECT_GE(r.plots, 1u + 9u + 4u);  // track, 9 states, 4 bias / field plots
+  EXPECT_EQ(r.plots, 1u + 9u + 4u + 2u);  // track, 9 states, 4 bias / field plots, 2 NIS
+  // The track plot has the fixes and the reference from trajectory.geojson.
+  ASSERT_GE(r.notes.size(), 2u);
+  EXPECT_NE(r.notes[1].find("trajectory.geojson"), std::string::npos) << r.notes[1];
+  EXPECT_NE(r.html.find(">GNSS fixes</text>"), std::string::npos);
+  EXPECT_NE(r.html.find(">reference</text>"), std::string::npos);
   // A device log as the input: also a note.
   std::ofstream(work_dir() / "log.bin") << "x";
   j["dataset"] = (work_dir() / "log.bin").string();
@@ -140,7 +145,9 @@ TEST(SvgPlot, MinMaxDecimationKeepsSpikesAndInputPoints) {
   for (std::size_t i = 0; i < xd.size(); ++i) {
     const auto k = static_cast<std::size_t>(std::lround(xd[i] / 0.01));
     EXPECT_EQ(yd[i], y[k]) << i;  // every kept point is an input point
-    if (i) EXPECT_GE(xd[i], xd[i - 1]);
+    if (i > 0) {
+      EXPECT_GE(xd[i], xd[i - 1]);
+    }
   }
   // A short series is kept as it is; a NaN break survives decimation.
   std::vector<double> xs(10), ys(10, 1.0);

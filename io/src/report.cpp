@@ -262,15 +262,48 @@ Report build_report(const std::string& run_dir, const ReportOptions& options) {
   Dataset data;
   bool have_data = false;
   if (dataset.empty()) {
-    page.note("summary.json names no input dataset: no GNSS fixes and no reference on this page", rep.notes);
+    page.note("summary.json names no input dataset: no errors against a reference on this page", rep.notes);
   } else if (fs::is_directory(dataset)) {
     data = read_dataset(dataset);
     have_data = true;
   } else if (fs::is_regular_file(dataset)) {
-    page.note("the input " + dataset + " is a device log, not a dataset directory: no GNSS fixes and no reference on "
+    page.note("the input " + dataset + " is a device log, not a dataset directory: no errors against a reference on "
               "this page (decode it with 'imunav decode --dataset DIR' and pass --dataset DIR)", rep.notes);
   } else {
-    page.note("the input dataset " + dataset + " was not found: no GNSS fixes and no reference on this page", rep.notes);
+    page.note("the input dataset " + dataset + " was not found: no errors against a reference on this page", rep.notes);
+  }
+
+  // What the track plot draws: the dataset's fixes and truth, else those of trajectory.geojson
+  // (written by imunav fuse, also for a device log).
+  std::vector<GnssSample> track_fixes = data.gnss;
+  std::vector<TruthSample> track_ref = data.truth;
+  const fs::path geojson_path = dir / "trajectory.geojson";
+  if (!have_data && fs::exists(geojson_path)) {
+    try {
+      const nlohmann::json fc = nlohmann::json::parse(read_file(geojson_path.string()));
+      for (const auto& f : fc.at("features")) {
+        const std::string role = f.at("properties").value("role", "");
+        const auto& c = f.at("geometry").at("coordinates");
+        if (role == "gnss_fix") {
+          GnssSample g;
+          g.lon_deg = c.at(0).get<double>();
+          g.lat_deg = c.at(1).get<double>();
+          g.alt_m = c.size() > 2 ? c.at(2).get<double>() : 0.0;
+          track_fixes.push_back(g);
+        } else if (role == "reference") {
+          for (const auto& q : c) {
+            TruthSample r;
+            r.lon_deg = q.at(0).get<double>();
+            r.lat_deg = q.at(1).get<double>();
+            r.alt_m = q.size() > 2 ? q.at(2).get<double>() : 0.0;
+            track_ref.push_back(r);
+          }
+        }
+      }
+      page.note("the GNSS fixes and the reference of the track plot are those of trajectory.geojson", rep.notes);
+    } catch (const nlohmann::json::exception& e) {
+      throw InputError(geojson_path.string(), 0, "", std::string("not a trajectory GeoJSON: ") + e.what(), FieldKind::none);
+    }
   }
 
   std::vector<double> t;
@@ -294,20 +327,20 @@ Report build_report(const std::string& run_dir, const ReportOptions& options) {
     p.equal_aspect = true;
     p.x_is_time = false;  // east against north: decimated here by stride
     p.height = 620;
-    if (have_data && !data.truth.empty()) {
+    if (!track_ref.empty()) {
       PlotSeries s{"reference", "#222", {}, {}, PlotSeries::Style::Dashed};
-      for (std::size_t i : stride_indices(data.truth.size(), kMaxTrackPoints)) {
-        const auto& q = data.truth[i];
+      for (std::size_t i : stride_indices(track_ref.size(), kMaxTrackPoints)) {
+        const auto& q = track_ref[i];
         const Eigen::Vector3d p_n = ned_of(q.lat_deg, q.lon_deg, q.alt_m);
         s.x.push_back(p_n.y());
         s.y.push_back(p_n.x());
       }
       p.series.push_back(std::move(s));
     }
-    if (have_data && !data.gnss.empty()) {
+    if (!track_fixes.empty()) {
       PlotSeries s{"GNSS fixes", "#ff7f0e", {}, {}, PlotSeries::Style::Dots};
-      for (std::size_t i : stride_indices(data.gnss.size(), kMaxTrackPoints)) {
-        const auto& g = data.gnss[i];
+      for (std::size_t i : stride_indices(track_fixes.size(), kMaxTrackPoints)) {
+        const auto& g = track_fixes[i];
         const Eigen::Vector3d p_n = ned_of(g.lat_deg, g.lon_deg, g.alt_m);
         s.x.push_back(p_n.y());
         s.y.push_back(p_n.x());

@@ -8,8 +8,9 @@
 //   - the estimated biases and geomagnetic field (the extra columns of trajectory.csv);
 //   - the normalised innovations (innovations.csv) per sensor, gated updates marked.
 // The input dataset is summary.json's "dataset" (tried as given, then relative to the run
-// directory), or ReportOptions::dataset. When it is a device log, or missing, the parts that need
-// it are left out with a note on the page. Long series are decimated (svg_plot.hpp): the page
+// directory), or ReportOptions::dataset. When it is a device log, or missing, the errors are left
+// out with a note on the page, and the track plot takes the GNSS fixes and the (decimated)
+// reference from the run's trajectory.geojson. Long series are decimated (svg_plot.hpp): the page
 // stays about 1-2 MB whatever the recording's length.
 #pragma once
 
