@@ -63,6 +63,15 @@ const WalkRun& walk_run() {
   return r;
 }
 
+// The run directory goes when the tests are done.
+struct RemoveRunDir : ::testing::Environment {
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(fs::temp_directory_path() / ("imunav_test_outputs_" + std::to_string(::getpid())), ec);
+  }
+};
+[[maybe_unused]] ::testing::Environment* const kRemoveRunDir = ::testing::AddGlobalTestEnvironment(new RemoveRunDir);
+
 nlohmann::json read_json(const fs::path& p) {
   std::ifstream in(p);
   return nlohmann::json::parse(in);

@@ -38,6 +38,15 @@ const fs::path& work_dir() {
   return d;
 }
 
+// The work directory goes when the tests are done.
+struct RemoveWorkDir : ::testing::Environment {
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(fs::temp_directory_path() / ("imunav_test_report_" + std::to_string(::getpid())), ec);
+  }
+};
+[[maybe_unused]] ::testing::Environment* const kRemoveWorkDir = ::testing::AddGlobalTestEnvironment(new RemoveWorkDir);
+
 // Fuses the walk once with the CLI (--report); the run directory.
 const fs::path& walk_run() {
   static const fs::path out = [] {

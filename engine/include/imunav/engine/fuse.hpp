@@ -94,7 +94,7 @@ struct FuseSummary {
   FilterCounts filter;
   std::vector<FuseEvent> events;  // in time order, at most kMaxEvents
   std::size_t events_dropped = 0;
-  std::vector<Innovation> innovations;  // in time order, every accepted or gated update
+  std::vector<Innovation> innovations;  // in time order, every accepted or gated update (32 bytes each)
   std::size_t output_rows = 0;
   double run_time_s = 0;
   std::vector<std::string> warnings;
