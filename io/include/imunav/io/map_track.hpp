@@ -4,6 +4,7 @@
 
 #include <imunav/io/dataset.hpp>
 
+#include <cmath>
 #include <cstddef>
 #include <string>
 #include <vector>
