@@ -240,7 +240,9 @@ TEST(Report, RendersInHeadlessChromium) {
   ASSERT_TRUE(fs::exists(html));
   const io::Report r = io::build_report(walk_run().string());
   const fs::path profile = work_dir() / "chromium-profile";
-  const std::string base = "\"" + chrome + "\" --headless --no-sandbox --disable-gpu --no-first-run --user-data-dir=\"" +
+  // timeout: a hung browser fails the test instead of stalling the suite.
+  const std::string base = "timeout 120 \"" + chrome +
+                           "\" --headless --no-sandbox --disable-gpu --disable-dev-shm-usage --no-first-run --user-data-dir=\"" +
                            profile.string() + "\" --enable-logging=stderr --v=0 ";
   const fs::path dom = work_dir() / "dom.html", err = work_dir() / "chromium.log";
   ASSERT_EQ(run(base + "--dump-dom \"file://" + fs::absolute(html).string() + "\" > \"" + dom.string() + "\" 2> \"" +
