@@ -30,7 +30,8 @@ void print_counts(const char* name, const engine::StreamCounts& c) {
 }
 
 int run_fuse(const std::string& dataset, const std::string& config_path, std::string out, double output_rate,
-             bool no_mag, bool no_gnss_velocity, bool quiet, int smooth, const std::string& calibration) {
+             bool no_mag, bool no_gnss_velocity, bool quiet, int smooth, const std::string& calibration,
+             bool report) {
   io::Config config = config_path.empty() ? io::default_config() : io::load_config(config_path);
   std::optional<tuning::Calibration> cal;  // imunav calibrate: applied to the samples before fusing
   if (!calibration.empty()) cal = tuning::load_calibration(calibration);
@@ -45,10 +46,13 @@ int run_fuse(const std::string& dataset, const std::string& config_path, std::st
   if (!quiet)
     progress = [&](double f) {
       const int pct = static_cast<int>(f * 100);
-      if (pct == last || (!tty && pct % 10 != 0)) return;
-      last = pct;
-      std::fprintf(stderr, tty ? "\rfusing %3d %%" : "fusing %3d %%\n", pct);
-      if (tty && pct == 100) std::fprintf(stderr, "\n");
+      const int shown = tty ? pct : pct / 10 * 10;  // not a terminal: a line per 10 % crossed
+      if (shown == last) return;
+      last = shown;
+      // With the smoother the first half is the forward pass, the second the backward pass.
+      const char* what = config.smoother.enabled ? (f < 0.5 ? "forward pass" : "smoothing   ") : "fusing";
+      std::fprintf(stderr, tty ? "\r%s %3d %%" : "%s %3d %%\n", what, shown);
+      if (tty && shown == 100) std::fprintf(stderr, "\n");
     };
   engine::FuseSummary s;
   if (fs::is_regular_file(dataset)) {  // a device log in place of a dataset directory: decode in memory
@@ -85,6 +89,7 @@ int run_fuse(const std::string& dataset, const std::string& config_path, std::st
     std::printf("error against truth.csv (%zu epochs): horizontal RMS %.3f m, 95%% %.3f m, max %.3f m, vertical RMS %.3f m\n",
                 e.epochs, e.horizontal_rms_m, e.horizontal_p95_m, e.horizontal_max_m, e.vertical_rms_m);
   }
+  if (report) run_report(out, "", fs::is_directory(dataset) ? dataset : "", quiet);
   return 0;
 }
 
@@ -93,6 +98,7 @@ struct FuseArgs {
   double output_rate = -1;
   bool no_mag = false, no_gnss_velocity = false, quiet = false;
   bool smooth = false, no_smooth = false;
+  bool report = false;
 };
 
 }  // namespace
@@ -115,10 +121,11 @@ void add_fuse_command(CLI::App& app, Commands& out) {
   fuse->add_flag("--no-smooth", args->no_smooth, "forward filter only (what a real-time filter would output)")
       ->excludes("--smooth");
   fuse->add_option("--calibration", args->calibration, "sensor calibration JSON from 'imunav calibrate' (applied to the samples)");
+  fuse->add_flag("--report", args->report, "also write OUT_DIR/report.html (as 'imunav report OUT_DIR')");
   out.push_back({fuse, [args] {
                    return run_fuse(args->dataset, args->config_path, args->out, args->output_rate, args->no_mag,
                                    args->no_gnss_velocity, args->quiet,
-                                   args->no_smooth ? 0 : args->smooth ? 1 : -1, args->calibration);
+                                   args->no_smooth ? 0 : args->smooth ? 1 : -1, args->calibration, args->report);
                  }});
 }
 
