@@ -30,7 +30,8 @@ void print_counts(const char* name, const engine::StreamCounts& c) {
 }
 
 int run_fuse(const std::string& dataset, const std::string& config_path, std::string out, double output_rate,
-             bool no_mag, bool no_gnss_velocity, bool quiet, int smooth, const std::string& calibration) {
+             bool no_mag, bool no_gnss_velocity, bool quiet, int smooth, const std::string& calibration, bool zupt,
+             bool vehicle, bool walking) {
   io::Config config = config_path.empty() ? io::default_config() : io::load_config(config_path);
   std::optional<tuning::Calibration> cal;  // imunav calibrate: applied to the samples before fusing
   if (!calibration.empty()) cal = tuning::load_calibration(calibration);
@@ -38,6 +39,9 @@ int run_fuse(const std::string& dataset, const std::string& config_path, std::st
   if (output_rate >= 0) config.output.rate_hz = output_rate;
   if (no_mag) config.mag.enabled = false;
   if (no_gnss_velocity) config.gnss.use_velocity = false;
+  if (zupt) config.zupt.enabled = true;
+  if (vehicle) config.vehicle.enabled = true;
+  if (walking) config.walking.enabled = true;
   if (out.empty()) out = (fs::path("imunav-out") / fs::path(dataset).lexically_normal().filename()).string();
   const bool tty = isatty(fileno(stderr));
   engine::Progress progress;
@@ -77,6 +81,13 @@ int run_fuse(const std::string& dataset, const std::string& config_path, std::st
     print_counts("gnss position", s.gnss_position);
     print_counts("gnss velocity", s.gnss_velocity);
     print_counts("magnetometer", s.mag);
+    if (s.zupt.input) {
+      print_counts("zupt", s.zupt);
+      std::fprintf(stderr, "  %-14s %6zu still periods detected\n", "", s.still_periods);
+    }
+    if (s.zaru.input) print_counts("zaru", s.zaru);
+    if (s.nhc.input) print_counts("non-holonomic", s.nhc);
+    if (s.steps.input) print_counts("steps", s.steps);
     for (const auto& w : s.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   }
   if (fs::exists(fs::path(dataset) / "truth.csv")) {
@@ -93,6 +104,7 @@ struct FuseArgs {
   double output_rate = -1;
   bool no_mag = false, no_gnss_velocity = false, quiet = false;
   bool smooth = false, no_smooth = false;
+  bool zupt = false, vehicle = false, walking = false;
 };
 
 }  // namespace
@@ -114,11 +126,18 @@ void add_fuse_command(CLI::App& app, Commands& out) {
   fuse->add_flag("--smooth", args->smooth, "Rauch-Tung-Striebel smoothing over the whole recording (the default)");
   fuse->add_flag("--no-smooth", args->no_smooth, "forward filter only (what a real-time filter would output)")
       ->excludes("--smooth");
+  fuse->add_flag("--zupt", args->zupt, "zero-velocity / zero-angular-rate updates while still (config zupt)");
+  fuse->add_flag("--vehicle", args->vehicle,
+                 "land vehicle: non-holonomic constraint while moving, ZUPT when stopped (config vehicle)");
+  fuse->add_flag("--walking", args->walking,
+                 "handheld walking: step detection and a per-step speed update, ZUPT when still (config walking)")
+      ->excludes("--vehicle");
   fuse->add_option("--calibration", args->calibration, "sensor calibration JSON from 'imunav calibrate' (applied to the samples)");
   out.push_back({fuse, [args] {
                    return run_fuse(args->dataset, args->config_path, args->out, args->output_rate, args->no_mag,
                                    args->no_gnss_velocity, args->quiet,
-                                   args->no_smooth ? 0 : args->smooth ? 1 : -1, args->calibration);
+                                   args->no_smooth ? 0 : args->smooth ? 1 : -1, args->calibration, args->zupt,
+                                   args->vehicle, args->walking);
                  }});
 }
 

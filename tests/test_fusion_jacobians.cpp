@@ -61,6 +61,47 @@ TEST_P(JacobianTest, StateCorrectionIncludingQuaternionParts) {
 }
 
 // F = d x' (-) / d x (+) of one propagation step, for a large rate and a jittered interval.
+TEST_P(JacobianTest, ZeroVelocityAndZeroAngularRate) {
+  const NominalVector<double> x = state();
+  const auto zupt = zero_velocity<double>(x);
+  expect_close<3>(zupt.J_z_dx, numeric_jacobian<3>(x, [](const NominalVector<double>& xx) { return zero_velocity<double>(xx).h; }), 1e-7);
+  EXPECT_EQ(zupt.h, Eigen::Vector3d(seg<State::Velocity>(x)));
+  const auto zaru = zero_angular_rate<double>(x);
+  expect_close<3>(zaru.J_z_dx,
+                  numeric_jacobian<3>(x, [](const NominalVector<double>& xx) { return zero_angular_rate<double>(xx).h; }), 1e-7);
+  EXPECT_EQ(zaru.h, Eigen::Vector3d(seg<State::DeltaAngleBias>(x)));
+}
+
+TEST_P(JacobianTest, Nonholonomic) {
+  const NominalVector<double> x = state();
+  const Eigen::Matrix3d C_vb = quat_from_euler<double>(0.05, -0.1, 0.3).toRotationMatrix();
+  const auto pred = nonholonomic<double>(x, C_vb);
+  const auto J = numeric_jacobian<2>(x, [&](const NominalVector<double>& xx) { return nonholonomic<double>(xx, C_vb).h; });
+  expect_close<2>(pred.J_z_dx, J, 1e-7);
+  // The prediction is the lateral / vertical part of the vehicle-frame velocity.
+  const Eigen::Vector3d v_v = C_vb * quat_from_vec<double>(seg<State::Orientation>(x)).conjugate() *
+                              Eigen::Vector3d(seg<State::Velocity>(x));
+  EXPECT_NEAR(pred.h(0), v_v.y(), 1e-12);
+  EXPECT_NEAR(pred.h(1), v_v.z(), 1e-12);
+}
+
+TEST_P(JacobianTest, PedestrianVelocity) {
+  const NominalVector<double> x = state();
+  const auto pred = pedestrian_velocity<double>(x);
+  const auto J = numeric_jacobian<3>(x, [](const NominalVector<double>& xx) { return pedestrian_velocity<double>(xx).h; });
+  expect_close<3>(pred.J_z_dx, J, 1e-6);
+  // Speed is preserved; the vertical is v_z.
+  EXPECT_NEAR(pred.h.norm(), seg<State::Velocity>(x).norm(), 1e-12);
+  EXPECT_NEAR(pred.h.z(), x(State::Velocity::idx + 2), 1e-12);
+  // A level device pointing along its velocity sees it all forward.
+  NominalVector<double> y = x;
+  seg<State::Orientation>(y) = vec_from_quat<double>(quat_from_euler<double>(0.0, 0.2, 0.7));
+  seg<State::Velocity>(y) = Eigen::Vector3d(1.3 * std::cos(0.7), 1.3 * std::sin(0.7), 0.0);
+  const auto p = pedestrian_velocity<double>(y);
+  EXPECT_NEAR(p.h.x(), 1.3, 1e-12);
+  EXPECT_NEAR(p.h.y(), 0.0, 1e-12);
+}
+
 TEST_P(JacobianTest, Propagation) {
   const NominalVector<double> x0 = state();
   const Eigen::Vector3d f_b(1.5, -0.7, -9.3), w_b(0.8, -0.5, 1.9);

@@ -12,6 +12,7 @@
 
 #include "imunav/fusion/filter.hpp"
 #include "imunav/engine/alignment.hpp"
+#include "imunav/engine/motion_aids.hpp"
 #include "smoother.hpp"
 #include "imunav/io/dataset_reader.hpp"
 #include "imunav/models/magnetic.hpp"
@@ -128,7 +129,8 @@ io::TrajectoryRow make_row(double t, const fusion::NominalVector<double>& x, con
 
 // Counts the update's outcome; accepted ones add to the innovation statistics (the NIS sum and
 // the negative log-likelihood sum of ln det S + r^T S^-1 r that truth-free tuning minimises).
-void count(StreamCounts& c, const fusion::UpdateResult<double, 3>& u) {
+template <int M>
+void count(StreamCounts& c, const fusion::UpdateResult<double, M>& u) {
   switch (u.status) {
     case fusion::UpdateStatus::Accepted:
       ++c.fused;
@@ -157,6 +159,10 @@ const char* to_string(EventStream s) {
     case EventStream::GnssPosition: return "gnss_position";
     case EventStream::GnssVelocity: return "gnss_velocity";
     case EventStream::Filter: return "filter";
+    case EventStream::Zupt: return "zupt";
+    case EventStream::Zaru: return "zaru";
+    case EventStream::Nhc: return "nhc";
+    case EventStream::Step: return "step";
   }
   return "?";
 }
@@ -253,6 +259,11 @@ nlohmann::json summary_to_json(const FuseSummary& s) {
                  {"mag", counts_json(s.mag)},
                  {"gnss_position", counts_json(s.gnss_position)},
                  {"gnss_velocity", counts_json(s.gnss_velocity)},
+                 {"zupt", counts_json(s.zupt)},
+                 {"zaru", counts_json(s.zaru)},
+                 {"nhc", counts_json(s.nhc)},
+                 {"steps", counts_json(s.steps)},
+                 {"still_periods", s.still_periods},
                  {"filter", {{"covariance_repairs", s.filter.covariance_repairs}}},
                  {"events", {{"recorded", s.events.size()}, {"dropped", s.events_dropped}}}};
   j["output_rows"] = s.output_rows;
@@ -276,6 +287,12 @@ struct Setup {
   Eigen::Vector3d sigma_p0 = Eigen::Vector3d::Constant(1e-3);
   Eigen::Vector3d p0 = Eigen::Vector3d::Zero();
   double gate_gnss = 0, gate_mag = 0;
+  // Motion aids (motion_aids.hpp): which are on, the still flags and steps, the gates.
+  bool zupt_on = false, nhc_on = false, walk_on = false;
+  StillDetection still_det;
+  std::vector<Step> steps;
+  Eigen::Matrix3d C_vb = Eigen::Matrix3d::Identity();  // IMU body -> vehicle frame
+  double gate_zupt = 0, gate_nhc = 0, gate_step = 0;
 };
 
 struct InitialHeading {
@@ -331,9 +348,11 @@ class Pass {
   void initialise(const InitialHeading& h);
   void apply_gnss(const io::GnssSample& g);
   void apply_mag(const io::MagSample& m);
+  void apply_aids(std::size_t k);  // ZUPT / ZARU, non-holonomic constraint, steps at IMU sample k
   // Counts an update's outcome, records a gated / failed one as an event, and repairs the
   // covariance if the update left it non-finite or not positive.
-  void note(StreamCounts& c, EventStream stream, const fusion::UpdateResult<double, 3>& u);
+  template <int M>
+  void note(StreamCounts& c, EventStream stream, const fusion::UpdateResult<double, M>& u);
   void event(EventStream stream, EventKind kind, double value = NAN);
   void check_covariance();
   void check_saturation(std::size_t k);
@@ -370,6 +389,9 @@ class Pass {
   bool moved_ = false;  // the GNSS speed has exceeded init.course_min_speed_m_s
   Eigen::Vector3d prev_v_ins_ = Eigen::Vector3d::Zero();
   std::size_t consecutive_gated_ = 0;
+  double next_zupt_t_ = -INFINITY, next_nhc_t_ = -INFINITY;
+  std::size_t next_step_ = 0;
+  bool was_still_ = false;
 };
 
 void Pass::event(EventStream stream, EventKind kind, double value) {
@@ -400,7 +422,8 @@ void Pass::check_covariance() {
   filter_.set_error_covariance(P);
 }
 
-void Pass::note(StreamCounts& c, EventStream stream, const fusion::UpdateResult<double, 3>& u) {
+template <int M>
+void Pass::note(StreamCounts& c, EventStream stream, const fusion::UpdateResult<double, M>& u) {
   count(c, u);
   if (u.status == fusion::UpdateStatus::Gated) event(stream, EventKind::Gated, u.nis);
   if (u.status == fusion::UpdateStatus::NumericalFailure) event(stream, EventKind::NumericalFailure, u.nis);
@@ -616,6 +639,75 @@ void Pass::apply_mag(const io::MagSample& m) {
   note(sum_->mag, EventStream::Mag, filter_.fuse_mag(data_.info.R_body_sensor * m.m_s, Eigen::Matrix3d::Identity() * r, su_.gate_mag));
 }
 
+// Motion aids at IMU sample k (after the propagation to it). Before the heading is known (GNSS
+// in-motion alignment still to come) only ZUPT / ZARU run, with the yaw frozen as for GNSS.
+void Pass::apply_aids(std::size_t k) {
+  const double t = data_.imu[k].t;
+  const double speed = filter_.velocity().norm();
+  const bool moving = su_.nhc_on && speed > config_.vehicle.min_speed_m_s;  // vehicle: still needs a stop
+  bool still = su_.zupt_on && su_.still_det.still[k] && !moving;
+  if (still) {
+    // Still only if the window-mean specific force (bias-corrected) is the gravity the attitude
+    // predicts, f_b = -R_nb^T g_n: a smooth acceleration passes the detector but tilts f.
+    const Eigen::Vector3d f_pred = -(filter_.orientation().conjugate() * su_.params.gravity.at(filter_.position()));
+    still = (su_.still_det.mean_f_b[k] - filter_.accel_bias() - f_pred).norm() < config_.zupt.accel_gravity_tol_m_s2;
+  }
+  if (still && !was_still_) ++sum_->still_periods;
+  was_still_ = still;
+  if (still && t + 1e-9 >= next_zupt_t_) {
+    next_zupt_t_ = t + 1.0 / config_.zupt.update_rate_hz;
+    Eigen::Vector3d u_yaw = Eigen::Vector3d::Zero();
+    double var_yaw = 0;
+    const bool freeze_yaw = !heading_known_;
+    if (freeze_yaw) {  // as in apply_gnss(): no variance, no correlations of the yaw during the update
+      u_yaw = filter_.orientation().conjugate() * su_.nav.in(Eigen::Vector3d(Eigen::Vector3d::UnitZ()));
+      const fusion::ErrorCovariance<double> P = filter_.error_covariance();
+      var_yaw = u_yaw.dot(cov<State::Orientation, State::Orientation>(P) * u_yaw);
+      fusion::ErrorCovariance<double> T = fusion::ErrorCovariance<double>::Identity();
+      cov<State::Orientation, State::Orientation>(T) -= u_yaw * u_yaw.transpose();
+      filter_.set_error_covariance(T * P * T.transpose());
+    }
+    const double sv = config_.zupt.velocity_noise_m_s;
+    ++sum_->zupt.input;
+    const auto u = filter_.fuse_zero_velocity(Eigen::Matrix3d::Identity() * (sv * sv), su_.gate_zupt);
+    note(sum_->zupt, EventStream::Zupt, u);
+    if (u.accepted() && config_.zupt.zaru) {
+      const double sr = config_.zupt.rate_noise_rad_s / su_.fs;
+      ++sum_->zaru.input;
+      note(sum_->zaru, EventStream::Zaru,
+           filter_.fuse_zero_angular_rate(su_.still_det.mean_w_b[k] / su_.fs, Eigen::Matrix3d::Identity() * (sr * sr),
+                                          su_.gate_zupt));
+    }
+    if (freeze_yaw) {
+      fusion::ErrorCovariance<double> P = filter_.error_covariance();
+      cov<State::Orientation, State::Orientation>(P) += var_yaw * u_yaw * u_yaw.transpose();
+      filter_.set_error_covariance(P);
+    }
+  }
+  if (moving && heading_known_ && t + 1e-9 >= next_nhc_t_) {
+    next_nhc_t_ = t + 1.0 / config_.vehicle.update_rate_hz;
+    const Eigen::Vector2d s(config_.vehicle.lateral_noise_m_s, config_.vehicle.vertical_noise_m_s);
+    ++sum_->nhc.input;
+    note(sum_->nhc, EventStream::Nhc,
+         filter_.fuse_nonholonomic(su_.C_vb, Eigen::Matrix2d(s.cwiseAbs2().asDiagonal()), su_.gate_nhc));
+  }
+  for (; next_step_ < su_.steps.size() && su_.steps[next_step_].k <= k; ++next_step_) {
+    const Step& st = su_.steps[next_step_];
+    ++sum_->steps.input;
+    // A forward axis within ~17 deg of the vertical has no usable heading: counted, not fused.
+    const Eigen::Vector3d c = filter_.orientation() * Eigen::Vector3d::UnitX();
+    if (!heading_known_ || c.head<2>().norm() < 0.3) {
+      ++sum_->steps.disabled;
+      continue;
+    }
+    const io::WalkingConfig& w = config_.walking;
+    const Eigen::Vector3d s(w.speed_noise_m_s, w.lateral_noise_m_s, w.vertical_noise_m_s);
+    note(sum_->steps, EventStream::Step,
+         filter_.fuse_pedestrian_velocity(Eigen::Vector3d(st.speed(), 0, 0), Eigen::Matrix3d(s.cwiseAbs2().asDiagonal()),
+                                          su_.gate_step));
+  }
+}
+
 void Pass::predict(std::size_t k, double dt) {
   close_record();
   filter_.predict(su_.f_b[k], su_.w_b[k], dt);
@@ -693,6 +785,7 @@ bool Pass::step(std::size_t k) {
     predict(k, tk - t_cur_);
     t_cur_ = tk;
   }
+  apply_aids(k);
   check_saturation(k);
   ++sum_->imu.used;
   emit(tk);
@@ -875,6 +968,24 @@ FuseSummary fuse(const io::Dataset& data, const io::Config& config, const RowSin
                      pn.accelerometer_bias_noise, pn.geomagnetic_vector_noise, pn.magnetometer_bias_noise};
   su.gate_gnss = fusion::chi_square_quantile<double>(3, config.gnss.gate_probability);
   su.gate_mag = fusion::chi_square_quantile<double>(3, config.mag.gate_probability);
+  // Motion aids: vehicle and walking modes bring the ZUPT with them.
+  su.nhc_on = config.vehicle.enabled;
+  su.walk_on = config.walking.enabled;
+  su.zupt_on = config.zupt.enabled || su.nhc_on || su.walk_on;
+  if (su.zupt_on) su.still_det = detect_still(su.f_b, su.w_b, su.fs, tg.g0, config.zupt);
+  if (su.walk_on) {
+    std::vector<double> t(imu.size());
+    for (std::size_t i = 0; i < imu.size(); ++i) t[i] = imu[i].t;
+    su.steps = detect_steps(su.f_b, t, su.fs, tg.g0, config.walking);
+  }
+  const Eigen::Vector3d& mount = config.vehicle.mount_rpy_deg;
+  su.C_vb = fusion::quat_from_euler(mount.x() * kDeg, mount.y() * kDeg, mount.z() * kDeg).toRotationMatrix();
+  // A smooth constant acceleration looks still to the detector (|f| ~ g, no rotation): in vehicle
+  // mode the ZUPT is gated at least as strictly as the non-holonomic constraint.
+  su.gate_zupt = fusion::chi_square_quantile<double>(
+      3, su.nhc_on ? std::min(config.zupt.gate_probability, config.vehicle.gate_probability) : config.zupt.gate_probability);
+  su.gate_nhc = fusion::chi_square_quantile<double>(2, config.vehicle.gate_probability);
+  su.gate_step = fusion::chi_square_quantile<double>(3, config.walking.gate_probability);
 
   // ---- Initial alignment: leveling, then heading -------------------------------------
   const io::InitConfig& ic = config.init;

@@ -177,6 +177,73 @@ const std::vector<Entry>& table() {
       {"smoother.checkpoint_samples", Kind::integer, IMUNAV_REF(int, smoother.checkpoint_samples), kPositive, {},
        false, "", "IMU samples per segment the smoother replays from a checkpoint (memory against time)"},
 
+      {"zupt.enabled", Kind::boolean, IMUNAV_REF(bool, zupt.enabled), kAny, {}, false, "",
+       "zero-velocity (ZUPT) and zero-angular-rate (ZARU) updates while the still detector says the device is "
+       "still (imunav fuse --zupt; on whenever vehicle or walking mode is)"},
+      {"zupt.window_s", Kind::number, IMUNAV_REF(double, zupt.window_s), kPositive, {}, false, "s",
+       "trailing window of IMU samples the still detector looks at"},
+      {"zupt.accel_std_m_s2", Kind::number, IMUNAV_REF(double, zupt.accel_std_m_s2), kPositive, {}, false, "m/s^2",
+       "still: standard deviation of the specific-force magnitude over the window below this"},
+      {"zupt.accel_gravity_tol_m_s2", Kind::number, IMUNAV_REF(double, zupt.accel_gravity_tol_m_s2), kPositive, {},
+       false, "m/s^2", "still: mean specific-force magnitude within this of gravity, and the mean specific-force vector within "
+       "this of the gravity the estimated attitude predicts (a smooth acceleration is not still)"},
+      {"zupt.gyro_rad_s", Kind::number, IMUNAV_REF(double, zupt.gyro_rad_s), kPositive, {}, false, "rad/s",
+       "still: mean angular-rate magnitude over the window below this"},
+      {"zupt.velocity_noise_m_s", Kind::number, IMUNAV_REF(double, zupt.velocity_noise_m_s), kPositive, {}, false,
+       "m/s", "ZUPT measurement 1-sigma per axis"},
+      {"zupt.zaru", Kind::boolean, IMUNAV_REF(bool, zupt.zaru), kAny, {}, false, "",
+       "with each accepted ZUPT also the ZARU: the window-mean measured rate is the gyro bias"},
+      {"zupt.rate_noise_rad_s", Kind::number, IMUNAV_REF(double, zupt.rate_noise_rad_s), kPositive, {}, false,
+       "rad/s", "ZARU measurement 1-sigma per axis (of the window-mean rate)"},
+      {"zupt.update_rate_hz", Kind::number, IMUNAV_REF(double, zupt.update_rate_hz), kPositive, {}, false, "Hz",
+       "ZUPT / ZARU updates per second while still"},
+      {"zupt.gate_probability", Kind::number, IMUNAV_REF(double, zupt.gate_probability), kProbability, {}, false, "",
+       "chi-square gate on the ZUPT and ZARU innovations (1 disables: after a free-inertial stretch the velocity error is "
+       "far outside any gate, and a still device has no velocity); a ZARU follows only an accepted ZUPT"},
+
+      {"vehicle.enabled", Kind::boolean, IMUNAV_REF(bool, vehicle.enabled), kAny, {}, false, "",
+       "land-vehicle mode (imunav fuse --vehicle): non-holonomic constraint while moving, ZUPT when stopped"},
+      {"vehicle.mount_rpy_deg", Kind::vector3, IMUNAV_REF(V, vehicle.mount_rpy_deg), kAngle, {}, false, "deg",
+       "roll, pitch, yaw of the IMU body frame in the vehicle frame (x forward, y right, z down)"},
+      {"vehicle.lateral_noise_m_s", Kind::number, IMUNAV_REF(double, vehicle.lateral_noise_m_s), kPositive, {},
+       false, "m/s", "1-sigma of the vehicle-frame lateral velocity (0)"},
+      {"vehicle.vertical_noise_m_s", Kind::number, IMUNAV_REF(double, vehicle.vertical_noise_m_s), kPositive, {},
+       false, "m/s", "1-sigma of the vehicle-frame vertical velocity (0)"},
+      {"vehicle.min_speed_m_s", Kind::number, IMUNAV_REF(double, vehicle.min_speed_m_s), kNonNegative, {}, false,
+       "m/s", "the constraint is applied while the estimated speed is above this"},
+      {"vehicle.update_rate_hz", Kind::number, IMUNAV_REF(double, vehicle.update_rate_hz), kPositive, {}, false,
+       "Hz", "non-holonomic updates per second while moving"},
+      {"vehicle.gate_probability", Kind::number, IMUNAV_REF(double, vehicle.gate_probability), kProbability, {},
+       false, "", "chi-square gate on the non-holonomic innovation (1 disables); the ZUPT of vehicle mode is gated at least as "
+       "strictly (a smooth constant acceleration looks still to the detector)"},
+
+      {"walking.enabled", Kind::boolean, IMUNAV_REF(bool, walking.enabled), kAny, {}, false, "",
+       "handheld walking mode (imunav fuse --walking): step detection and a per-step velocity update, ZUPT "
+       "when still"},
+      {"walking.peak_threshold_m_s2", Kind::number, IMUNAV_REF(double, walking.peak_threshold_m_s2), kPositive, {},
+       false, "m/s^2", "a step starts when the smoothed specific-force magnitude rises this far above its 1 s trailing mean and ends when it falls back below it"},
+      {"walking.smoothing_s", Kind::number, IMUNAV_REF(double, walking.smoothing_s), kNonNegative, {}, false, "s",
+       "moving-average window of the specific-force magnitude before the peak search"},
+      {"walking.min_step_interval_s", Kind::number, IMUNAV_REF(double, walking.min_step_interval_s), kPositive, {},
+       false, "s", "peaks closer than this are one step"},
+      {"walking.max_step_interval_s", Kind::number, IMUNAV_REF(double, walking.max_step_interval_s), kPositive, {},
+       false, "s", "a longer interval between steps is a pause: the first step after it gets the running step period"},
+      {"walking.step_length_model", Kind::string, IMUNAV_REF(std::string, walking.step_length_model), kAny,
+       {"weinberg", "fixed"}, false, "",
+       "step length: weinberg K (amax - amin)^(1/4) over the step, or the fixed step_length_m"},
+      {"walking.weinberg_k", Kind::number, IMUNAV_REF(double, walking.weinberg_k), kPositive, {}, false, "",
+       "K of the Weinberg step length (accelerations in m/s^2, length in m)"},
+      {"walking.step_length_m", Kind::number, IMUNAV_REF(double, walking.step_length_m), kPositive, {}, false, "m",
+       "step length when step_length_model is fixed"},
+      {"walking.speed_noise_m_s", Kind::number, IMUNAV_REF(double, walking.speed_noise_m_s), kPositive, {}, false,
+       "m/s", "1-sigma of the per-step forward speed (step length / step period)"},
+      {"walking.lateral_noise_m_s", Kind::number, IMUNAV_REF(double, walking.lateral_noise_m_s), kPositive, {},
+       false, "m/s", "1-sigma of the per-step lateral speed (0, across the device's forward axis)"},
+      {"walking.vertical_noise_m_s", Kind::number, IMUNAV_REF(double, walking.vertical_noise_m_s), kPositive, {},
+       false, "m/s", "1-sigma of the per-step vertical speed (0)"},
+      {"walking.gate_probability", Kind::number, IMUNAV_REF(double, walking.gate_probability), kProbability, {},
+       false, "", "chi-square gate on the step innovation (1 disables)"},
+
       {"output.rate_hz", Kind::number, IMUNAV_REF(double, output.rate_hz), kNonNegative, {}, false, "Hz",
        "rate of trajectory.csv rows; 0: one row per IMU sample"},
       {"output.extra_columns", Kind::boolean, IMUNAV_REF(bool, output.extra_columns), kAny, {}, false, "",
@@ -187,7 +254,8 @@ const std::vector<Entry>& table() {
 
 #undef IMUNAV_REF
 
-const char* const kSections[] = {"process_noise", "imu", "gnss", "mag", "init", "reference", "output", "smoother"};
+const char* const kSections[] = {"process_noise", "imu", "gnss", "mag", "init", "reference", "output", "smoother",
+                                 "zupt", "vehicle", "walking"};
 
 bool is_section(const std::string& k) {
   return std::find(std::begin(kSections), std::end(kSections), k) != std::end(kSections);

@@ -43,7 +43,7 @@ struct ImuCounts {
 };
 
 // One thing the filter did about a fault, at time t (events.csv).
-enum class EventStream { Imu, Mag, GnssPosition, GnssVelocity, Filter };
+enum class EventStream { Imu, Mag, GnssPosition, GnssVelocity, Filter, Zupt, Zaru, Nhc, Step };
 enum class EventKind { Gated, Reset, NumericalFailure, CovarianceRepair, ImuGap, Saturated };
 struct FuseEvent {
   double t = 0;
@@ -81,6 +81,9 @@ struct FuseSummary {
   Alignment alignment;
   ImuCounts imu;
   StreamCounts mag, gnss_position, gnss_velocity;
+  // Motion aids (config zupt / vehicle / walking): input = updates tried (steps: steps detected).
+  StreamCounts zupt, zaru, nhc, steps;
+  std::size_t still_periods = 0;  // times the still detector went from moving to still
   FilterCounts filter;
   std::vector<FuseEvent> events;  // in time order, at most kMaxEvents
   std::size_t events_dropped = 0;

@@ -19,7 +19,11 @@
 #include "imunav/fusion/measurements/gnss_position.hpp"
 #include "imunav/fusion/measurements/gnss_velocity.hpp"
 #include "imunav/fusion/measurements/magnetometer.hpp"
+#include "imunav/fusion/measurements/nonholonomic.hpp"
+#include "imunav/fusion/measurements/pedestrian_velocity.hpp"
 #include "imunav/fusion/measurements/state_correction.hpp"
+#include "imunav/fusion/measurements/zero_angular_rate.hpp"
+#include "imunav/fusion/measurements/zero_velocity.hpp"
 #include "imunav/fusion/propagation.hpp"
 
 namespace imunav::fusion {
@@ -94,6 +98,23 @@ class ErrorStateFilter {
   // Magnetometer z_b (uT, body axes).
   UpdateResult<T, 3> fuse_mag(const Vec& z_b, const Mat& R, T gate_nis = T(INFINITY)) {
     return update<3>(magnetometer<T>(x_), z_b, R, gate_nis);
+  }
+  // Motion aids (measurements/zero_velocity.hpp, zero_angular_rate.hpp, nonholonomic.hpp,
+  // pedestrian_velocity.hpp). ZUPT: velocity zero, noise R (m/s)^2.
+  UpdateResult<T, 3> fuse_zero_velocity(const Mat& R, T gate_nis = T(INFINITY)) {
+    return update<3>(zero_velocity<T>(x_), Vec::Zero(), R, gate_nis);
+  }
+  // ZARU: z = the measured delta angle of one sample at the nominal rate while still (rad).
+  UpdateResult<T, 3> fuse_zero_angular_rate(const Vec& z_dtheta, const Mat& R, T gate_nis = T(INFINITY)) {
+    return update<3>(zero_angular_rate<T>(x_), z_dtheta, R, gate_nis);
+  }
+  // Vehicle lateral and vertical velocity zero; C_vb: IMU body to vehicle frame.
+  UpdateResult<T, 2> fuse_nonholonomic(const Mat& C_vb, const Eigen::Matrix<T, 2, 2>& R, T gate_nis = T(INFINITY)) {
+    return update<2>(nonholonomic<T>(x_, C_vb), Eigen::Matrix<T, 2, 1>::Zero(), R, gate_nis);
+  }
+  // Heading-frame velocity (forward, lateral, vertical) from a detected step.
+  UpdateResult<T, 3> fuse_pedestrian_velocity(const Vec& z_h, const Mat& R, T gate_nis = T(INFINITY)) {
+    return update<3>(pedestrian_velocity<T>(x_), z_h, R, gate_nis);
   }
   // insfilterMARG correct(idx, z, R) with 0-based indices into the 22-element state.
   template <int M>

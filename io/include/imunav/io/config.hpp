@@ -72,6 +72,48 @@ struct OutputConfig {
   bool extra_columns = true;            // biases and field after the contract columns
 };
 
+// Motion aids (engine/src/motion_aids.hpp). Zero-velocity / zero-angular-rate updates while a
+// still detector over a trailing window of IMU samples says the device is still.
+struct ZuptConfig {
+  bool enabled = false;                 // also switched on by vehicle.enabled and walking.enabled
+  double window_s = 0.5;                // trailing window of the still detector
+  double accel_std_m_s2 = 0.15;         // still: std of |f| over the window below this
+  double accel_gravity_tol_m_s2 = 0.5;  // still: | mean |f| - g | below this
+  double gyro_rad_s = 0.05;             // still: mean |w| over the window below this
+  double velocity_noise_m_s = 0.02;     // ZUPT 1-sigma per axis
+  bool zaru = true;                     // also the zero-angular-rate update of the gyro bias
+  double rate_noise_rad_s = 0.005;      // ZARU 1-sigma per axis of the window-mean rate
+  double update_rate_hz = 10.0;         // updates per second while still
+  double gate_probability = 1.0;        // chi-square gate (1: none; a still device has no velocity)
+};
+
+// Land vehicle: non-holonomic constraint while moving; stops by ZUPT.
+struct VehicleConfig {
+  bool enabled = false;
+  Eigen::Vector3d mount_rpy_deg = Eigen::Vector3d::Zero();  // IMU body attitude in the vehicle frame
+  double lateral_noise_m_s = 0.1;       // 1-sigma of the lateral velocity
+  double vertical_noise_m_s = 0.1;      // 1-sigma of the vertical velocity
+  double min_speed_m_s = 1.0;           // applied above this speed (filter estimate)
+  double update_rate_hz = 10.0;
+  double gate_probability = 0.9999;
+};
+
+// Pedestrian (handheld) walking: step detection and a per-step heading-frame velocity.
+struct WalkingConfig {
+  bool enabled = false;
+  double peak_threshold_m_s2 = 0.3;     // a step: the smoothed |f| this far above its 1 s mean
+  double smoothing_s = 0.2;             // moving average of |f| before the peak search
+  double min_step_interval_s = 0.25;    // peaks closer than this are one step
+  double max_step_interval_s = 1.2;     // longer intervals: a pause (the step gets the running period)
+  std::string step_length_model = "weinberg";  // weinberg | fixed
+  double weinberg_k = 0.45;             // L = K (amax - amin)^(1/4), accelerations in m/s^2
+  double step_length_m = 0.7;           // L when step_length_model = fixed
+  double speed_noise_m_s = 0.15;        // 1-sigma of the forward speed L / period
+  double lateral_noise_m_s = 0.15;      // 1-sigma of the lateral speed (0)
+  double vertical_noise_m_s = 0.1;      // 1-sigma of the vertical speed (0)
+  double gate_probability = 0.9999;
+};
+
 struct Config {
   double imu_sample_rate_hz = 0.0;      // 0: estimated from the IMU time stamps (median)
   std::string frame = "NED";            // NED | ENU for the n,e,d / vn,ve,vd columns of the facade
@@ -84,6 +126,9 @@ struct Config {
   ReferenceConfig reference;
   OutputConfig output;
   SmootherConfig smoother;
+  ZuptConfig zupt;
+  VehicleConfig vehicle;
+  WalkingConfig walking;
 };
 
 }  // namespace imunav::io

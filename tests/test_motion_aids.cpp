@@ -1,0 +1,368 @@
+// Motion aids (config zupt / vehicle / walking) against truth and against plain INS:
+//   ZUPT on a simulated stop-and-go walk without GNSS bounds the velocity and position error;
+//   the still detector and the step detector on clean signals;
+//   vehicle mode (non-holonomic constraint) reduces the GNSS-outage error of car-drive-outages;
+//   walking mode keeps the indoor GNSS gap of walk-indoors bounded;
+//   on the real rectangle walks (examples/logger, 3.5 m x 4 m) walking mode closes the loop
+//   and measures the sides better than plain INS.
+// The figures are printed ("[ aids ... ]") for the README.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include "imunav/engine/evaluate.hpp"
+#include "imunav/engine/fuse.hpp"
+#include "imunav/engine/motion_aids.hpp"
+#include "imunav/io/config_loader.hpp"
+#include "imunav/io/trajectory_writer.hpp"
+#include "imunav/models/scenario.hpp"
+#include "imunav/models/simulate.hpp"
+#include "log_test_support.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace imunav;
+using Eigen::Vector2d;
+using Eigen::Vector3d;
+
+const std::string kRoot = IMUNAV_SOURCE_DIR;
+const std::string kScenarios = kRoot + "/configs/scenarios/";
+
+// As test_simulate.cpp: a forward filter whose process noise matches the simulated IMU.
+io::Config matching_config(const models::Scenario& sc) {
+  io::Config c = io::default_config();
+  c.smoother.enabled = false;
+  c.init.course_min_speed_m_s = 0.1;
+  c.imu_sample_rate_hz = sc.imu.rate_hz;
+  const fusion::ProcessNoise<double> q = models::matching_process_noise(sc.imu);
+  c.process_noise.gyroscope_noise = q.gyroscope_noise;
+  c.process_noise.accelerometer_noise = q.accelerometer_noise;
+  c.process_noise.gyroscope_bias_noise = q.gyroscope_bias_noise;
+  c.process_noise.accelerometer_bias_noise = q.accelerometer_bias_noise;
+  c.init.sigma_gyro_bias_deg_s = std::max(0.05, 3 * sc.imu.gyro.turn_on_bias.maxCoeff() * 180 / M_PI);
+  c.init.sigma_accel_bias_m_s2 = std::max(0.02, 3 * sc.imu.accel.turn_on_bias.maxCoeff());
+  return c;
+}
+
+struct FusedRun {
+  engine::FuseSummary summary;
+  std::vector<io::TrajectoryRow> rows;
+  std::vector<engine::EpochError> err;
+  double max_h(double t0, double t1) const {
+    double m = 0;
+    for (const auto& e : err)
+      if (e.t > t0 && e.t < t1) m = std::max(m, e.horizontal_m);
+    return m;
+  }
+};
+
+FusedRun fuse_run(const io::Dataset& ds, const io::Config& cfg) {
+  FusedRun r;
+  r.summary = engine::fuse(ds, cfg, [&](const io::TrajectoryRow& row) { r.rows.push_back(row); });
+  engine::evaluate(r.rows, ds.truth, &r.err);
+  return r;
+}
+
+// Velocity error (m/s, 3D) of the trajectory row nearest in time to each truth epoch in (t0, t1).
+double max_velocity_error(const FusedRun& r, const io::Dataset& ds, double t0, double t1) {
+  double m = 0;
+  std::size_t j = 0;
+  for (const io::TruthSample& tr : ds.truth) {
+    if (!(tr.t > t0 && tr.t < t1)) continue;
+    while (j + 1 < r.rows.size() && r.rows[j + 1].t <= tr.t + 1e-9) ++j;
+    m = std::max(m, (r.rows[j].v_ned - tr.v_ned).norm());
+  }
+  return m;
+}
+
+// Horizontal distance travelled along the truth in (t0, t1).
+double distance(const io::Dataset& ds, double t0, double t1) {
+  const models::LocalFrame frame({ds.truth.front().lat_deg, ds.truth.front().lon_deg, ds.truth.front().alt_m});
+  double d = 0;
+  bool have = false;
+  Vector3d prev;
+  for (const io::TruthSample& tr : ds.truth) {
+    if (!(tr.t > t0 && tr.t < t1)) continue;
+    const Vector3d p = frame.to_ned({tr.lat_deg, tr.lon_deg, tr.alt_m});
+    if (have) d += (p - prev).head<2>().norm();
+    prev = p;
+    have = true;
+  }
+  return d;
+}
+
+// ---- Detectors on clean signals ------------------------------------------------------------
+
+TEST(MotionAids, StillDetectorAndStepDetectorOnCleanSignals) {
+  const double fs = 100, g = 9.81;
+  std::vector<Vector3d> f, w;
+  std::vector<double> t;
+  // 5 s still, 10 s of steps at 2 Hz (|f| = g + 3 sin), 5 s still with a 0.01 rad/s gyro bias.
+  for (int k = 0; k < 2000; ++k) {
+    const double tk = k / fs;
+    t.push_back(tk);
+    const bool walking = tk >= 5 && tk < 15;
+    const double a = walking ? 3.0 * std::sin(2 * M_PI * 2.0 * (tk - 5)) : 0.0;
+    f.push_back(Vector3d(0, 0, -(g + a)));
+    w.push_back(walking ? Vector3d(0.3 * std::sin(2 * M_PI * tk), 0, 0) : Vector3d(0.01, -0.005, 0.002));
+  }
+  io::ZuptConfig zc;
+  const engine::StillDetection s = engine::detect_still(f, w, fs, g, zc);
+  EXPECT_EQ(s.window, 50u);
+  EXPECT_FALSE(s.still[10]);  // before the first full window
+  EXPECT_TRUE(s.still[100]);
+  EXPECT_FALSE(s.still[600]);
+  EXPECT_FALSE(s.still[1540]);  // the window still holds steps
+  EXPECT_TRUE(s.still[1600]);
+  EXPECT_NEAR(s.mean_w_b[1900].x(), 0.01, 1e-12);  // what the ZARU takes as the bias
+  EXPECT_NEAR(s.mean_w_b[1900].y(), -0.005, 1e-12);
+
+  io::WalkingConfig wc;
+  wc.smoothing_s = 0.01;  // one sample: no smoothing, the peaks keep their height
+  const std::vector<engine::Step> steps = engine::detect_steps(f, t, fs, g, wc);
+  ASSERT_EQ(steps.size(), 20u);
+  for (std::size_t i = 1; i < steps.size(); ++i) {
+    EXPECT_NEAR(steps[i].period_s, 0.5, 0.011) << i;
+    // Weinberg: K (amax - amin)^(1/4) with amax - amin = 6 m/s^2.
+    EXPECT_NEAR(steps[i].length_m, wc.weinberg_k * std::pow(6.0, 0.25), 0.01) << i;
+    EXPECT_GT(steps[i].k, steps[i].k_peak);  // known when |f| falls back below its mean
+  }
+  EXPECT_NEAR(steps[0].period_s, 0.5 * wc.max_step_interval_s, 1e-12);  // the first step after a pause
+  // Every other peak too weak to count (a missed step): the period is still one step's.
+  std::vector<Vector3d> f2 = f;
+  for (int k = 500; k < 1500; ++k)
+    if ((k - 500) / 50 % 2 == 1) f2[k] = Vector3d(0, 0, -g);  // every second period flat
+  const std::vector<engine::Step> half = engine::detect_steps(f2, t, fs, g, wc);
+  ASSERT_EQ(half.size(), 10u);
+  for (std::size_t i = 1; i < half.size(); ++i) EXPECT_NEAR(half[i].period_s, 0.5, 0.011) << i;
+}
+
+// ---- ZUPT on a simulated stop-and-go walk without GNSS -----------------------------------------
+
+TEST(MotionAids, ZuptBoundsStopAndGoWithoutGnss) {
+  const models::Scenario sc = models::scenario_from_json(nlohmann::json::parse(R"({
+    "name": "stop-and-go",
+    "start": {"lat_deg": 49.2, "lon_deg": 16.6, "alt_m": 250, "utc": "2025-07-01T06:00:00Z", "course_deg": 0},
+    "segments": [
+      {"hold": {"duration_s": 10}},
+      {"walk": {"speed_mps": 1.2, "duration_s": 15, "cadence_hz": 1.8}},
+      {"stop": {"duration_s": 1}}, {"hold": {"duration_s": 8}},
+      {"walk": {"speed_mps": 1.2, "duration_s": 15, "cadence_hz": 1.8}},
+      {"stop": {"duration_s": 1}}, {"hold": {"duration_s": 8}},
+      {"walk": {"speed_mps": 1.2, "duration_s": 15, "cadence_hz": 1.8}},
+      {"stop": {"duration_s": 1}}, {"hold": {"duration_s": 8}},
+      {"walk": {"speed_mps": 1.2, "duration_s": 15, "cadence_hz": 1.8}},
+      {"stop": {"duration_s": 1}}, {"hold": {"duration_s": 10}}
+    ],
+    "imu": {"preset": "mpu6050", "rate_hz": 100},
+    "truth_rate_hz": 10
+  })"), kScenarios + "stop-and-go.json", models::scenario_preset_dirs(kScenarios + "walk-indoors.json"));
+  const io::Dataset ds = models::simulate(sc, 1);
+  io::Config cfg = matching_config(sc);
+  cfg.init.heading_source = "fixed";
+  cfg.init.heading_deg = 0;
+  cfg.reference.set = true;  // no GNSS: positions about the true start
+  cfg.reference.lat_deg = sc.start.lat_deg;
+  cfg.reference.lon_deg = sc.start.lon_deg;
+  cfg.reference.alt_m = sc.start.alt_m;
+  const FusedRun plain = fuse_run(ds, cfg);
+  cfg.zupt.enabled = true;
+  const FusedRun zupt = fuse_run(ds, cfg);
+  const double T = sc.duration_s();
+  const double hold_t0 = T - 8, hold_t1 = T;  // the last hold
+  std::printf("[ aids zupt ] stop-and-go %.0f s, MPU-6050, no GNSS: max horizontal error plain INS %.1f m, ZUPT %.2f m; "
+              "velocity error in the last hold %.3f vs %.3f m/s; %zu still periods, zupt %zu/%zu fused, zaru %zu fused\n",
+              T, plain.max_h(0, T + 1), zupt.max_h(0, T + 1), max_velocity_error(plain, ds, hold_t0, hold_t1),
+              max_velocity_error(zupt, ds, hold_t0, hold_t1), zupt.summary.still_periods, zupt.summary.zupt.fused,
+              zupt.summary.zupt.input, zupt.summary.zaru.fused);
+  EXPECT_EQ(plain.summary.zupt.input, 0u);  // off by default
+  EXPECT_EQ(zupt.summary.still_periods, 5u);  // the five holds
+  EXPECT_GT(zupt.summary.zupt.fused, 300u);
+  EXPECT_EQ(zupt.summary.zupt.gated, 0u);  // no gate by default
+  EXPECT_EQ(zupt.summary.zaru.fused, zupt.summary.zupt.fused);
+  EXPECT_LT(max_velocity_error(zupt, ds, hold_t0, hold_t1), 0.05);
+  EXPECT_GT(max_velocity_error(plain, ds, hold_t0, hold_t1), 1.0);
+  EXPECT_LT(zupt.max_h(0, T + 1), 0.1 * plain.max_h(0, T + 1));
+}
+
+// ---- Vehicle mode on car-drive-outages ---------------------------------------------------------
+
+// Largest over the outages of (largest horizontal error inside it) / (distance travelled in it).
+double worst_outage_percent(const FusedRun& r, const io::Dataset& ds, const models::Scenario& sc, bool print,
+                            const char* name, double* worst_m = nullptr) {
+  double worst = 0;
+  if (worst_m) *worst_m = 0;
+  for (const models::TimeSpan& o : sc.gnss->outages) {
+    const double e = r.max_h(o.start_s, o.end_s + 1.0), d = distance(ds, o.start_s, o.end_s);
+    if (print) std::printf("[ aids nhc  ]   %-22s outage %3.0f..%3.0f s: %.0f m travelled, max error %.2f m (%.2f %%)\n",
+                           name, o.start_s, o.end_s, d, e, 100 * e / d);
+    worst = std::max(worst, 100 * e / d);
+    if (worst_m) *worst_m = std::max(*worst_m, e);
+  }
+  return worst;
+}
+
+TEST(MotionAids, VehicleModeReducesOutageError) {
+  const models::Scenario sc = models::load_scenario(kScenarios + "car-drive-outages.json");
+  for (std::uint64_t seed : {1, 2}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const io::Dataset ds = models::simulate(sc, seed);
+    double pct[2][2], worst_m[2][2];  // [smoothed][vehicle]
+    for (int smooth = 0; smooth < 2; ++smooth)
+      for (int vehicle = 0; vehicle < 2; ++vehicle) {
+        io::Config cfg = io::default_config();  // as `imunav fuse D [--no-smooth] [--vehicle]`
+        cfg.smoother.enabled = smooth == 1;
+        cfg.vehicle.enabled = vehicle == 1;
+        const FusedRun r = fuse_run(ds, cfg);
+        const std::string name = std::string(smooth ? "smoothed" : "forward") + (vehicle ? " + vehicle" : "");
+        pct[smooth][vehicle] = worst_outage_percent(r, ds, sc, true, name.c_str(), &worst_m[smooth][vehicle]);
+        std::printf("[ aids nhc  ] car-drive-outages seed %llu %-20s: worst outage error %.2f %% of the distance; "
+                    "nhc %zu/%zu fused, zupt %zu fused, %zu still periods\n",
+                    static_cast<unsigned long long>(seed), name.c_str(), pct[smooth][vehicle], r.summary.nhc.fused,
+                    r.summary.nhc.input, r.summary.zupt.fused, r.summary.still_periods);
+        if (vehicle) {
+          EXPECT_GT(r.summary.nhc.fused, 3000u);
+          EXPECT_GE(r.summary.still_periods, 2u);  // the two stops (the start hold is before the alignment)
+        }
+      }
+    // Locked bounds (measured: see the output and README). The forward filter's largest outage
+    // error (the 60 s outage) drops by 1.6x (seed 2) to 4.7x (seed 1); the error as a share of
+    // the distance is not better in every outage (along-track drift is not observable by the
+    // constraint), and the smoother, which already bridges each gap with the fixes after it,
+    // gains nothing systematic: both only bounded.
+    EXPECT_LT(worst_m[0][1], 0.75 * worst_m[0][0]);
+    EXPECT_LT(pct[0][1], 3.0);
+    EXPECT_LT(pct[1][1], 0.5);
+  }
+}
+
+// ---- Walking mode on walk-indoors --------------------------------------------------------------
+
+TEST(MotionAids, WalkingModeBoundsIndoorGap) {
+  const models::Scenario sc = models::load_scenario(kScenarios + "walk-indoors.json");
+  const io::Dataset ds = models::simulate(sc, 1);
+  io::Config cfg = matching_config(sc);
+  const FusedRun plain = fuse_run(ds, cfg);
+  cfg.walking.enabled = true;
+  const FusedRun walk = fuse_run(ds, cfg);
+  const double t0 = 99, t1 = 250, d = distance(ds, t0, t1);
+  std::printf("[ aids walk ] walk-indoors GNSS gap %.0f..%.0f s (%.0f m walked): max horizontal error plain INS %.1f m, "
+              "walking %.2f m; %zu steps detected, %zu fused, %zu gated; zupt %zu fused\n",
+              t0, t1, d, plain.max_h(t0, t1), walk.max_h(t0, t1), walk.summary.steps.input, walk.summary.steps.fused,
+              walk.summary.steps.gated, walk.summary.zupt.fused);
+  // About 1.75 steps/s over ~290 s of walking.
+  EXPECT_GT(walk.summary.steps.input, 400u);
+  EXPECT_LT(walk.summary.steps.input, 560u);
+  EXPECT_GT(walk.summary.steps.fused, 0.9 * static_cast<double>(walk.summary.steps.input));
+  EXPECT_LT(walk.max_h(t0, t1), 0.1 * d);
+  EXPECT_LT(walk.max_h(t0, t1), 0.2 * plain.max_h(t0, t1));
+}
+
+// ---- Real rectangle walks ----------------------------------------------------------------------
+
+// Douglas-Peucker simplification of a polyline (indices of the kept points).
+void douglas_peucker(const std::vector<Vector2d>& p, std::size_t i0, std::size_t i1, double tol,
+                     std::vector<std::size_t>& keep) {
+  double dmax = 0;
+  std::size_t imax = i0;
+  const Vector2d a = p[i0], b = p[i1], ab = b - a;
+  for (std::size_t i = i0 + 1; i < i1; ++i) {
+    const Vector2d ap = p[i] - a;
+    const double d = ab.norm() > 1e-9 ? std::abs(ab.x() * ap.y() - ab.y() * ap.x()) / ab.norm() : ap.norm();
+    if (d > dmax) {
+      dmax = d;
+      imax = i;
+    }
+  }
+  if (dmax > tol) {
+    douglas_peucker(p, i0, imax, tol, keep);
+    keep.push_back(imax);
+    douglas_peucker(p, imax, i1, tol, keep);
+  }
+}
+
+struct LoopShape {
+  double closure_m = 0;      // start to end
+  double path_m = 0;         // length of the track
+  std::vector<double> sides;  // the four longest Douglas-Peucker segments, in track order
+};
+
+// The horizontal track, the start-end distance and the sides: Douglas-Peucker with a tolerance
+// of 0.25 m, the four longest segments.
+LoopShape loop_shape(const std::vector<io::TrajectoryRow>& rows) {
+  std::vector<Vector2d> p;
+  for (const auto& r : rows) p.push_back(r.p_ned.head<2>());
+  LoopShape s;
+  s.closure_m = (p.back() - p.front()).norm();
+  for (std::size_t i = 1; i < p.size(); ++i) s.path_m += (p[i] - p[i - 1]).norm();
+  std::vector<std::size_t> keep{0};
+  douglas_peucker(p, 0, p.size() - 1, 0.25, keep);
+  keep.push_back(p.size() - 1);
+  std::vector<std::pair<double, std::size_t>> seg;
+  for (std::size_t i = 1; i < keep.size(); ++i) seg.push_back({(p[keep[i]] - p[keep[i - 1]]).norm(), i});
+  std::sort(seg.rbegin(), seg.rend());
+  seg.resize(std::min<std::size_t>(4, seg.size()));
+  std::sort(seg.begin(), seg.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
+  for (const auto& x : seg) s.sides.push_back(x.first);
+  return s;
+}
+
+LoopShape fuse_log(const std::string& file, const std::string& mode, int label) {
+  const fs::path out = fs::temp_directory_path() / ("imunav_test_motion_aids_" + std::to_string(getpid()) + "_" +
+                                                    fs::path(file).stem().string() + "_" + std::to_string(label));
+  fs::remove_all(out);
+  const std::string args = "fuse " + kRoot + "/examples/logger/" + file + " --out " + out.string() + " -q " + mode;
+  const int rc = test::run_cli(args, out.string() + ".log");
+  EXPECT_EQ(rc, 0) << args;
+  const LoopShape s = rc == 0 ? loop_shape(io::read_trajectory((out / "trajectory.csv").string())) : LoopShape{};
+  fs::remove_all(out);
+  fs::remove(out.string() + ".log");
+  return s;
+}
+
+TEST(MotionAids, RealRectangleWalksCloseBetterInWalkingMode) {
+  double total[3] = {0, 0, 0};
+  for (const char* file : {"IMUDATA-ctverecChuze.BIN", "IMUDATA-ctverecChuze2.BIN", "IMUDATA-ctverecChuze3.BIN"}) {
+    SCOPED_TRACE(file);
+    LoopShape s[3];
+    // The magnetometer of these recordings is uncalibrated (75 uT against 50): without it the
+    // heading is fixed, which changes neither the loop closure nor the side lengths.
+    const char* modes[3] = {"--no-smooth --no-mag", "--no-smooth --no-mag --zupt", "--no-smooth --no-mag --walking"};
+    for (int m = 0; m < 3; ++m) {
+      s[m] = fuse_log(file, modes[m], m);
+      std::string sides;
+      char buf[32];
+      for (double d : s[m].sides) {
+        std::snprintf(buf, sizeof buf, " %.2f", d);
+        sides += buf;
+      }
+      std::printf("[ aids real ] %-26s %-30s start-end %7.2f m, track %7.2f m, sides%s m\n", file, modes[m],
+                  s[m].closure_m, s[m].path_m, sides.c_str());
+    }
+    // Walking mode: the loop closes within 2 m and better than plain INS; ZUPT alone (at the
+    // table at the start and end) also better than plain INS. The walking track has four sides
+    // of 1 .. 4.5 m (the default Weinberg K underestimates this walker's steps: about 0.5 m
+    // instead of about 0.7 m).
+    EXPECT_LT(s[2].closure_m, 2.0);
+    EXPECT_LT(s[2].closure_m, s[0].closure_m);
+    EXPECT_LT(s[1].closure_m, s[0].closure_m);
+    ASSERT_EQ(s[2].sides.size(), 4u);
+    for (double d : s[2].sides) {
+      EXPECT_GT(d, 1.0);
+      EXPECT_LT(d, 4.5);
+    }
+    total[0] += s[0].closure_m;
+    total[2] += s[2].closure_m;
+  }
+  EXPECT_LT(total[2], 0.2 * total[0]);  // summed over the three walks
+}
+
+}  // namespace
