@@ -81,7 +81,8 @@ struct FuseSummary {
   Alignment alignment;
   ImuCounts imu;
   StreamCounts mag, gnss_position, gnss_velocity;
-  // Motion aids (config zupt / vehicle / walking): input = updates tried (steps: steps detected).
+  // Motion aids (config zupt / vehicle / walking): input = updates tried (steps: steps detected;
+  // steps.disabled: detected but not fused, heading unknown or forward axis near the vertical).
   StreamCounts zupt, zaru, nhc, steps;
   std::size_t still_periods = 0;  // times the still detector went from moving to still
   FilterCounts filter;
