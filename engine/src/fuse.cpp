@@ -645,7 +645,7 @@ void Pass::apply_aids(std::size_t k) {
   const double t = data_.imu[k].t;
   const double speed = filter_.velocity().norm();
   const bool moving = su_.nhc_on && speed > config_.vehicle.min_speed_m_s;  // vehicle: still needs a stop
-  bool still = su_.zupt_on && su_.still_det.still[k] && !moving;
+  bool still = su_.zupt_on && su_.still_det.still[k] && !moving && speed < config_.zupt.max_speed_m_s;
   if (still) {
     // Still only if the window-mean specific force (bias-corrected) is the gravity the attitude
     // predicts, f_b = -R_nb^T g_n: a smooth acceleration passes the detector but tilts f.

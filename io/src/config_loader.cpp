@@ -189,6 +189,9 @@ const std::vector<Entry>& table() {
        "this of the gravity the estimated attitude predicts (a smooth acceleration is not still)"},
       {"zupt.gyro_rad_s", Kind::number, IMUNAV_REF(double, zupt.gyro_rad_s), kPositive, {}, false, "rad/s",
        "still: mean angular-rate magnitude over the window below this"},
+      {"zupt.max_speed_m_s", Kind::number, IMUNAV_REF(double, zupt.max_speed_m_s), kPositive, {}, false, "m/s",
+       "no ZUPT while the estimated speed is above this (motion at constant velocity looks still to any IMU-only "
+       "detector)"},
       {"zupt.velocity_noise_m_s", Kind::number, IMUNAV_REF(double, zupt.velocity_noise_m_s), kPositive, {}, false,
        "m/s", "ZUPT measurement 1-sigma per axis"},
       {"zupt.zaru", Kind::boolean, IMUNAV_REF(bool, zupt.zaru), kAny, {}, false, "",

@@ -80,6 +80,7 @@ struct ZuptConfig {
   double accel_std_m_s2 = 0.15;         // still: std of |f| over the window below this
   double accel_gravity_tol_m_s2 = 0.5;  // still: | mean |f| - g | below this
   double gyro_rad_s = 0.05;             // still: mean |w| over the window below this
+  double max_speed_m_s = 3.0;           // no ZUPT while the estimated speed is above this
   double velocity_noise_m_s = 0.02;     // ZUPT 1-sigma per axis
   bool zaru = true;                     // also the zero-angular-rate update of the gyro bias
   double rate_noise_rad_s = 0.005;      // ZARU 1-sigma per axis of the window-mean rate
