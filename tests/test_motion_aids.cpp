@@ -10,6 +10,8 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -290,6 +292,8 @@ void douglas_peucker(const std::vector<Vector2d>& p, std::size_t i0, std::size_t
 }
 
 struct LoopShape {
+  nlohmann::json summary;    // summary.json of the run
+  std::string log;           // what imunav fuse printed
   double closure_m = 0;      // start to end
   double path_m = 0;         // length of the track
   std::vector<double> sides;  // the four longest Douglas-Peucker segments, in track order
@@ -319,10 +323,15 @@ LoopShape fuse_log(const std::string& file, const std::string& mode, int label) 
   const fs::path out = fs::temp_directory_path() / ("imunav_test_motion_aids_" + std::to_string(getpid()) + "_" +
                                                     fs::path(file).stem().string() + "_" + std::to_string(label));
   fs::remove_all(out);
-  const std::string args = "fuse " + kRoot + "/examples/logger/" + file + " --out " + out.string() + " -q " + mode;
+  const std::string args = "fuse " + kRoot + "/examples/logger/" + file + " --out " + out.string() + " " + mode;
   const int rc = test::run_cli(args, out.string() + ".log");
   EXPECT_EQ(rc, 0) << args;
-  const LoopShape s = rc == 0 ? loop_shape(io::read_trajectory((out / "trajectory.csv").string())) : LoopShape{};
+  LoopShape s = rc == 0 ? loop_shape(io::read_trajectory((out / "trajectory.csv").string())) : LoopShape{};
+  if (rc == 0) {
+    std::ifstream js(out / "summary.json"), lg(out.string() + ".log");
+    s.summary = nlohmann::json::parse(js);
+    s.log.assign(std::istreambuf_iterator<char>(lg), std::istreambuf_iterator<char>());
+  }
   fs::remove_all(out);
   fs::remove(out.string() + ".log");
   return s;
@@ -351,6 +360,14 @@ TEST(MotionAids, RealRectangleWalksCloseBetterInWalkingMode) {
     // table at the start and end) also better than plain INS. The walking track has four sides
     // of 1 .. 4.5 m (the default Weinberg K underestimates this walker's steps: about 0.5 m
     // instead of about 0.7 m).
+    // The counts: in summary.json and on stderr.
+    EXPECT_EQ(s[0].summary["counts"]["zupt"]["input"], 0);
+    EXPECT_GT(s[1].summary["counts"]["zupt"]["fused"].get<int>(), 5);
+    EXPECT_GE(s[1].summary["counts"]["still_periods"].get<int>(), 1);  // the table (ctverecChuze2 ends walking)
+    EXPECT_GT(s[2].summary["counts"]["steps"]["input"].get<int>(), 12);
+    EXPECT_GT(s[2].summary["counts"]["steps"]["fused"].get<int>(), 12);
+    EXPECT_NE(s[2].log.find("steps"), std::string::npos) << s[2].log;
+    EXPECT_NE(s[1].log.find("still periods detected"), std::string::npos) << s[1].log;
     EXPECT_LT(s[2].closure_m, 2.0);
     EXPECT_LT(s[2].closure_m, s[0].closure_m);
     EXPECT_LT(s[1].closure_m, s[0].closure_m);
