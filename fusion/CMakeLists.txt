@@ -5,5 +5,5 @@ target_include_directories(imunav_fusion INTERFACE
 target_link_libraries(imunav_fusion INTERFACE Eigen3::Eigen)
 target_compile_features(imunav_fusion INTERFACE cxx_std_17)
 if(IMUNAV_NATIVE)  # consumers must compile the headers with the same Eigen alignment (CMakeLists.txt)
-  target_compile_options(imunav_fusion INTERFACE -march=native)
+  target_compile_options(imunav_fusion INTERFACE ${IMUNAV_NATIVE_FLAGS})
 endif()
