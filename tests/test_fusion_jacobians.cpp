@@ -127,6 +127,9 @@ TEST(Propagation, StructuredEqualsDenseReference) {
   // A random symmetric positive definite covariance with correlations everywhere.
   Eigen::Matrix<double, kErrorDim, kErrorDim> A = Eigen::Matrix<double, kErrorDim, kErrorDim>::Random();
   ErrorCovariance<double> P = A * A.transpose() + ErrorCovariance<double>::Identity();
+  // A A^T is not bit-symmetric where the product is vectorised with fused multiply-adds; the
+  // filter keeps P exactly symmetric, so the test starts from an exactly symmetric P too.
+  P = (0.5 * (P + P.transpose())).eval();
   ErrorCovariance<double> P_dense = P;
   ProcessNoise<double> noise;
   noise.accelerometer_noise = Eigen::Vector3d(1e-3, 2e-3, 3e-3);

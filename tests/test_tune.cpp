@@ -241,7 +241,7 @@ TEST(GnssTimeOffset, IsAppliedExactly) {
   ASSERT_EQ(a.size(), b.size());
   double worst = 0;
   for (std::size_t i = 0; i < a.size(); ++i)
-    worst = std::max(worst, (Eigen::Vector3d(a[i].n, a[i].e, a[i].d) - Eigen::Vector3d(b[i].n, b[i].e, b[i].d)).norm());
+    worst = std::max(worst, (a[i].p_ned - b[i].p_ned).norm());
   EXPECT_LT(worst, 1e-6) << "the compensated late receiver must give the on-time trajectory";
   EXPECT_EQ(s.gnss_time_offset_s, 0.2);
   EXPECT_EQ(engine::summary_to_json(s)["gnss_time_offset_s"].get<double>(), 0.2);

@@ -781,11 +781,15 @@ bool Pass::step(std::size_t k) {
   }
   bool aligned = false;
   // Measurements inside (t_k-1, t_k]: propagate to each, update, continue with the same sample.
+  // Stamps within kSameInstant after t_k count as at t_k (a stamp computed as t + a - a can
+  // land one rounding step either side of the IMU stamp it equals): the row emitted at t_k
+  // then includes the update whichever way the rounding went.
+  constexpr double kSameInstant = 1e-9;  // s
   while (true) {
     const double t_mag = im_ < data_.mag.size() ? data_.mag[im_].t : INFINITY;
     const double t_gnss = ig_ < data_.gnss.size() ? data_.gnss[ig_].t : INFINITY;
     const double t_meas = std::min(t_mag, t_gnss);
-    if (t_meas > tk) break;
+    if (t_meas > tk + kSameInstant) break;
     if (t_meas > t_cur_) {
       predict(k, t_meas - t_cur_);
       t_cur_ = t_meas;

@@ -13,7 +13,7 @@ RTK_WALK = SOURCE / "examples" / "rtk-walk"
 LOGGER_BIN = SOURCE / "examples" / "logger" / "IMUDATA-ctverecChuze.BIN"
 
 # Keys of summary.json that are not fusion results (paths, wall time).
-NOT_COMPARED = {"run_time_s", "trajectory", "events", "dataset"}
+NOT_COMPARED = {"run_time_s", "trajectory", "events", "innovations", "dataset"}
 
 
 def cli_fuse(tmp_path, input_path, *flags):
