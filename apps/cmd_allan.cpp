@@ -1,11 +1,13 @@
 // imunav allan: overlapping Allan deviation of a static recording and the noise figures read off it
 // (tuning/allan_analysis.hpp): allan.json (an imu preset), allan_report.json, allan_gyro.svg, allan_accel.svg.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <memory>
 #include <stdexcept>
+#include <vector>
 
 #include "commands.hpp"
 #include "tuning_input.hpp"
@@ -18,6 +20,7 @@ struct AllanArgs {
   std::string input, out, name;
   int per_decade = 10;
   bool quiet = false;
+  double from_s = 0, to_s = INFINITY;  // window, seconds after the first IMU sample
 };
 
 void write_text(const std::filesystem::path& p, const std::string& text) {
@@ -41,8 +44,41 @@ void print_row(const char* what, const std::array<tuning::AllanAxisFigures, 3>& 
   std::printf("  %s\n", unit);
 }
 
+// Keeps the IMU samples in [from, to] seconds after the first one.
+void keep_window(io::Dataset& d, double from_s, double to_s) {
+  if (d.imu.empty() || (from_s <= 0 && to_s == INFINITY)) return;
+  const double t0 = d.imu.front().t;
+  std::vector<io::ImuSample> kept;
+  for (const auto& s : d.imu)
+    if (s.t - t0 >= from_s && s.t - t0 <= to_s) kept.push_back(s);
+  if (kept.size() < 2)
+    throw std::invalid_argument("--from " + std::to_string(from_s) + " --to " + std::to_string(to_s) +
+                                ": fewer than two IMU samples in the window");
+  d.imu = std::move(kept);
+}
+
+// A static recording has a constant |f|; says where it departs by more than 1 m/s^2 from its median.
+void warn_if_moved(const io::Dataset& d) {
+  std::vector<double> n;
+  n.reserve(d.imu.size());
+  for (const auto& s : d.imu) n.push_back(s.f_s.norm());
+  std::vector<double> sorted = n;
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
+  const double median = sorted[sorted.size() / 2];
+  for (std::size_t i = 0; i < n.size(); ++i)
+    if (std::abs(n[i] - median) > 1.0) {
+      std::fprintf(stderr,
+                   "warning: not static: |f| = %.2f m/s^2 against a median of %.2f at %.2f s after the start; the "
+                   "figures include that motion (select the still part with --from/--to)\n",
+                   n[i], median, d.imu[i].t - d.imu.front().t);
+      return;
+    }
+}
+
 int run_allan(const AllanArgs& a) {
-  const io::Dataset d = read_dataset_or_log(a.input, a.quiet);
+  io::Dataset d = read_dataset_or_log(a.input, a.quiet);
+  keep_window(d, a.from_s, a.to_s);
+  warn_if_moved(d);
   tuning::AllanOptions opt;
   opt.per_decade = a.per_decade;
   const tuning::AllanAnalysis an = tuning::analyse_allan(d.imu, opt);
@@ -84,6 +120,10 @@ void add_allan_command(CLI::App& app, Commands& out) {
   cmd->add_option("--name", a->name, "name in allan.json (default: the input's name)");
   cmd->add_option("--per-decade", a->per_decade, "averaging times per decade (default 10)")->check(CLI::Range(1, 100));
   cmd->add_flag("-q,--quiet", a->quiet, "no decode report on stderr");
+  cmd->add_option("--from", a->from_s, "use the samples from this many seconds after the first one")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--to", a->to_s, "use the samples up to this many seconds after the first one")
+      ->check(CLI::PositiveNumber);
   out.push_back({cmd, [a] { return run_allan(*a); }});
 }
 

@@ -149,4 +149,36 @@ TEST(AllanAnalysis, CommandLine) {
   fs::remove_all(dir);
 }
 
+// The logger's static recording is picked up in its last second: the whole file draws the
+// "not static" warning, the still window (--to 20) does not, and its gyro z white noise is the
+// datasheet's order (ADIS16505-2: 5.9e-5 rad/s/sqrt(Hz)) instead of inflated by the motion.
+TEST(AllanAnalysis, WindowOfTheStaticLoggerRecording) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "imunav_test_allan_window";
+  fs::remove_all(dir);
+  const std::string bin = std::string(IMUNAV_SOURCE_DIR) + "/examples/logger/IMUDATA-tiltedStationary.BIN";
+  auto run = [&](const std::string& extra, const std::string& out, int want_status = 0) {
+    const std::string cmd = std::string(IMUNAV_CLI) + " allan " + bin + " -q --out " + (dir / out).string() + extra +
+                            " > " + (dir / (out + ".txt")).string() + " 2>&1";
+    fs::create_directories(dir);
+    const int status = std::system(cmd.c_str());
+    EXPECT_EQ(status != 0, want_status != 0) << cmd;
+    std::ifstream is(dir / (out + ".txt"));
+    return std::string(std::istreambuf_iterator<char>(is), {});
+  };
+  const std::string whole = run("", "whole");
+  const std::string still = run(" --to 20", "still");
+  EXPECT_NE(whole.find("warning: not static"), std::string::npos) << whole;
+  EXPECT_EQ(still.find("warning: not static"), std::string::npos) << still;
+  const models::ImuModel w = models::load_imu_preset((dir / "whole" / "allan.json").string());
+  const models::ImuModel s = models::load_imu_preset((dir / "still" / "allan.json").string());
+  std::printf("gyro z white noise: whole file %.3g, still 20 s %.3g rad/s/sqrt(Hz)\n", w.gyro.noise_density[2],
+              s.gyro.noise_density[2]);
+  EXPECT_GT(s.gyro.noise_density[2], 2e-5);
+  EXPECT_LT(s.gyro.noise_density[2], 1.2e-4);
+  EXPECT_GT(w.gyro.noise_density[2], 2 * s.gyro.noise_density[2]);
+  EXPECT_NE(run(" --from 30", "empty", 1).find("fewer than two IMU samples"), std::string::npos);
+  fs::remove_all(dir);
+}
+
 }  // namespace
