@@ -1,6 +1,7 @@
 #include "imunav/engine/fuse.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -47,18 +48,18 @@ struct StillWindow {
   double t_end = 0;
 };
 
-StillWindow leveling_window(const std::vector<Eigen::Vector3d>& f_b, const std::vector<Eigen::Vector3d>& w_b,
-                            const std::vector<io::ImuSample>& imu, double window_s) {
+StillWindow leveling_window(const std::vector<io::ImuSample>& imu, const Eigen::Matrix3d& R_bs, double window_s) {
   StillWindow out;
   std::size_t n = 0;
   while (n < imu.size() && (imu[n].t <= imu[0].t + window_s || n < 2)) ++n;
   Eigen::Vector3d sf = Eigen::Vector3d::Zero(), sw = Eigen::Vector3d::Zero();
   Eigen::Vector3d qf = Eigen::Vector3d::Zero(), qw = Eigen::Vector3d::Zero();
   for (std::size_t i = 0; i < n; ++i) {
-    sf += f_b[i];
-    sw += w_b[i];
-    qf += f_b[i].cwiseAbs2();
-    qw += w_b[i].cwiseAbs2();
+    const Eigen::Vector3d f_b = R_bs * imu[i].f_s, w_b = R_bs * imu[i].w_s;
+    sf += f_b;
+    sw += w_b;
+    qf += f_b.cwiseAbs2();
+    qw += w_b.cwiseAbs2();
   }
   const double N = static_cast<double>(n);
   out.f_b = sf / N;
@@ -210,22 +211,41 @@ void write_events_csv(const std::vector<FuseEvent>& events, const std::string& p
 void write_innovations_csv(const std::vector<Innovation>& innovations, const std::string& path) {
   std::string text = "t,sensor,nis,dof,gated\n";
   text.reserve(text.size() + 40 * innovations.size());
-  char buf[96];
+  // std::to_chars with a precision writes exactly what printf's %.6f / %.6g would, ~5x faster
+  // (one row per magnetometer update: 360k rows for an hour at 100 Hz).
+  char buf[400];
   for (const Innovation& v : innovations) {
-    std::snprintf(buf, sizeof buf, "%.6f,%s,%.6g,%d,%d\n", v.t, to_string(v.stream), v.nis, v.dof, v.gated ? 1 : 0);
-    text += buf;
+    char* p = std::to_chars(buf, buf + sizeof buf, v.t, std::chars_format::fixed, 6).ptr;
+    *p++ = ',';
+    for (const char* c = to_string(v.stream); *c;) *p++ = *c++;
+    *p++ = ',';
+    p = std::to_chars(p, buf + sizeof buf, v.nis, std::chars_format::general, 6).ptr;
+    *p++ = ',';
+    p = std::to_chars(p, buf + sizeof buf, v.dof).ptr;
+    *p++ = ',';
+    *p++ = v.gated ? '1' : '0';
+    *p++ = '\n';
+    text.append(buf, p);
   }
   io::write_file_atomic(path, text);
 }
 
 bool repair_covariance(Eigen::Matrix<double, 21, 21>& P, double floor) {
-  // Cheap necessary conditions: finite, positive diagonal, every 2x2 principal minor >= 0.
-  bool bad = !P.allFinite();
-  for (int i = 0; i < P.rows() && !bad; ++i) {
-    bad = !(P(i, i) > 0);
-    for (int j = 0; j < i && !bad; ++j) bad = P(i, j) * P(i, j) > P(i, i) * P(j, j) * (1 + 1e-9);
+  // Cheap necessary conditions: finite positive diagonal, every 2x2 principal minor >= 0
+  // (P_ij^2 <= P_ii P_jj, which also makes P_ij finite; a NaN fails every comparison). Counted
+  // without early exits so that the column loops vectorise: this runs after every update.
+  double d[21];
+  int bad = 0;
+  for (int i = 0; i < 21; ++i) {
+    d[i] = P(i, i);
+    bad += !(d[i] > 0 && d[i] < INFINITY);
   }
-  if (!bad) return false;
+  for (int j = 0; j < 21; ++j) {
+    const double lim = d[j] * (1 + 1e-9);
+    const double* c = &P(0, j);
+    for (int i = 0; i < 21; ++i) bad += !(c[i] * c[i] <= d[i] * lim);
+  }
+  if (bad == 0) return false;
   // Non-finite entries carry no information: no correlation, the floor variance on the diagonal.
   for (int i = 0; i < P.rows(); ++i)
     for (int j = 0; j < P.cols(); ++j)
@@ -291,7 +311,12 @@ namespace {
 
 // Everything a pass needs that does not change between passes.
 struct Setup {
-  std::vector<Eigen::Vector3d> f_b, w_b;  // IMU samples in the body frame
+  // IMU sample k in the body frame, rotated when used (a body-frame copy of an hour at 400 Hz
+  // would be 69 MB written once and read once).
+  const std::vector<io::ImuSample>* imu = nullptr;
+  Eigen::Matrix3d R_bs = Eigen::Matrix3d::Identity();  // sensor axes -> FRD body
+  Eigen::Vector3d f_b(std::size_t k) const { return R_bs * (*imu)[k].f_s; }
+  Eigen::Vector3d w_b(std::size_t k) const { return R_bs * (*imu)[k].w_s; }
   double fs = 0, nominal_dt = 0;
   models::LocalFrame frame{models::Geodetic{}};
   NavFrame nav;
@@ -727,7 +752,7 @@ void Pass::apply_aids(std::size_t k) {
 
 void Pass::predict(std::size_t k, double dt) {
   close_record();
-  filter_.predict(su_.f_b[k], su_.w_b[k], dt);
+  filter_.predict(su_.f_b(k), su_.w_b(k), dt);
   if (rec_) {
     SmootherNode n;
     n.F = filter_.last_transition();
@@ -931,16 +956,12 @@ FuseSummary fuse(const io::Dataset& data, const io::Config& config, const RowSin
   sum.gnss_position.input = data.gnss.size();
   for (const auto& g : data.gnss) sum.gnss_velocity.input += has_velocity(g) ? 1 : 0;
   sum.warnings = data.warnings;
+  sum.innovations.reserve(data.mag.size() + 2 * data.gnss.size());  // one per update (aids add more)
 
   Setup su;
   // Sensor axes -> FRD body.
-  const Eigen::Matrix3d& R_bs = data.info.R_body_sensor;
-  su.f_b.resize(imu.size());
-  su.w_b.resize(imu.size());
-  for (std::size_t i = 0; i < imu.size(); ++i) {
-    su.f_b[i] = R_bs * imu[i].f_s;
-    su.w_b[i] = R_bs * imu[i].w_s;
-  }
+  su.imu = &imu;
+  su.R_bs = data.info.R_body_sensor;
   su.nominal_dt = config.imu_sample_rate_hz > 0 ? 1.0 / config.imu_sample_rate_hz : median_interval(imu);
   if (!(su.nominal_dt > 0)) throw std::runtime_error(data.dir + ": cannot determine the IMU sample interval");
   su.fs = 1.0 / su.nominal_dt;
@@ -1007,11 +1028,18 @@ FuseSummary fuse(const io::Dataset& data, const io::Config& config, const RowSin
   su.nhc_on = config.vehicle.enabled;
   su.walk_on = config.walking.enabled;
   su.zupt_on = config.zupt.enabled || su.nhc_on || su.walk_on;
-  if (su.zupt_on) su.still_det = detect_still(su.f_b, su.w_b, su.fs, tg.g0, config.zupt);
-  if (su.walk_on) {
-    std::vector<double> t(imu.size());
-    for (std::size_t i = 0; i < imu.size(); ++i) t[i] = imu[i].t;
-    su.steps = detect_steps(su.f_b, t, su.fs, tg.g0, config.walking);
+  if (su.zupt_on || su.walk_on) {
+    std::vector<Eigen::Vector3d> f_b(imu.size()), w_b(imu.size());
+    for (std::size_t i = 0; i < imu.size(); ++i) {
+      f_b[i] = su.f_b(i);
+      w_b[i] = su.w_b(i);
+    }
+    if (su.zupt_on) su.still_det = detect_still(f_b, w_b, su.fs, tg.g0, config.zupt);
+    if (su.walk_on) {
+      std::vector<double> t(imu.size());
+      for (std::size_t i = 0; i < imu.size(); ++i) t[i] = imu[i].t;
+      su.steps = detect_steps(f_b, t, su.fs, tg.g0, config.walking);
+    }
   }
   const Eigen::Vector3d& mount = config.vehicle.mount_rpy_deg;
   su.C_vb = fusion::quat_from_euler(mount.x() * kDeg, mount.y() * kDeg, mount.z() * kDeg).toRotationMatrix();
@@ -1025,7 +1053,7 @@ FuseSummary fuse(const io::Dataset& data, const io::Config& config, const RowSin
   // ---- Initial alignment: leveling, then heading -------------------------------------
   const io::InitConfig& ic = config.init;
   const double t0 = imu.front().t;
-  su.still = leveling_window(su.f_b, su.w_b, imu, ic.still_window_s);
+  su.still = leveling_window(imu, su.R_bs, ic.still_window_s);
   if (!su.still.still)
     sum.warnings.push_back("the first " + std::to_string(ic.still_window_s) +
                            " s do not look stationary: leveling from the mean specific force anyway");
@@ -1053,7 +1081,7 @@ FuseSummary fuse(const io::Dataset& data, const io::Config& config, const RowSin
     for (const auto& m : data.mag) {
       if (m.t < t0) continue;
       if (m.t > su.still.t_end && n >= 5) break;
-      m_sum += R_bs * m.m_s;
+      m_sum += su.R_bs * m.m_s;
       ++n;
     }
     if (n == 0) throw std::runtime_error("no magnetometer sample after the first IMU sample for the initial heading");

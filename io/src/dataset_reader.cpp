@@ -284,13 +284,9 @@ Dataset read_dataset(const std::string& dir) {
     check_time(t);
     const auto &tt = t.col("t"), &ax = t.col("ax"), &ay = t.col("ay"), &az = t.col("az");
     const auto &gx = t.col("gx"), &gy = t.col("gy"), &gz = t.col("gz");
-    ds.imu.resize(t.rows());
-    for (std::size_t i = 0; i < t.rows(); ++i) {
-      ImuSample& s = ds.imu[i];
-      s.t = tt[i];
-      s.f_s = Eigen::Vector3d(ax[i], ay[i], az[i]);
-      s.w_s = Eigen::Vector3d(gx[i], gy[i], gz[i]);
-    }
+    ds.imu.reserve(t.rows());  // filled once (resize would first write every sample as zeros)
+    for (std::size_t i = 0; i < t.rows(); ++i)
+      ds.imu.push_back({tt[i], Eigen::Vector3d(ax[i], ay[i], az[i]), Eigen::Vector3d(gx[i], gy[i], gz[i])});
   }
 
   // mag.csv
