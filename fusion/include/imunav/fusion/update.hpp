@@ -15,6 +15,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <type_traits>
 
 #include "imunav/fusion/loops.hpp"
 #include "imunav/fusion/rotation.hpp"
@@ -74,6 +75,53 @@ ErrorVector<T> state_difference(const NominalVector<T>& x1, const NominalVector<
 //                where every instruction counts (bench/mcu reports both).
 enum class CovarianceUpdate { Joseph, OptimalGain };
 
+// Joseph-form covariance update in its expanded form, P <- P - K B^T - B K^T + K S K^T, with
+// B = P H^T, S = L L^T and K = B S^-1 (row i: L^-T L^-1 B(i, :)^T). K, B and K S are held by
+// columns so that the column updates of P are contiguous (vectorised on hosts); the upper
+// triangle is computed and mirrored, so P stays exactly symmetric. A function of its own so
+// that its work arrays are not on the stack of the optimal-gain path (bench/mcu).
+template <typename T, int M, class Rows>
+void joseph_covariance_update(ErrorCovariance<T>& P, const Rows& B, const Eigen::Matrix<T, M, M>& L,
+                              const T (&inv_diag)[M], const Eigen::Matrix<T, M, M>& S) {
+  constexpr int N = kErrorDim;
+  Eigen::Matrix<T, N, M> K, Bc, KS;
+  for (int i = 0; i < N; ++i) {
+    T k[M];
+    IMUNAV_UNROLL for (int m = 0; m < M; ++m) {  // L^-1 b
+      T v = B(i, m);
+      IMUNAV_UNROLL for (int l = 0; l < m; ++l) v -= L(m, l) * k[l];
+      k[m] = v * inv_diag[m];
+    }
+    IMUNAV_UNROLL for (int m = M - 1; m >= 0; --m) {  // L^-T (L^-1 b)
+      T v = k[m];
+      IMUNAV_UNROLL for (int l = m + 1; l < M; ++l) v -= L(l, m) * k[l];
+      k[m] = v * inv_diag[m];
+    }
+    IMUNAV_UNROLL for (int m = 0; m < M; ++m) {
+      K(i, m) = k[m];
+      Bc(i, m) = B(i, m);
+      T ks = T(0);
+      IMUNAV_UNROLL for (int l = 0; l < M; ++l) ks += k[l] * S(l, m);
+      KS(i, m) = ks;
+    }
+  }
+  for (int j = 0; j < N; ++j) {
+    T bj[M], kj[M];
+    IMUNAV_UNROLL for (int m = 0; m < M; ++m) {
+      bj[m] = Bc(j, m);
+      kj[m] = K(j, m);
+    }
+    T* pc = &P(0, j);
+    for (int i = 0; i <= j; ++i) {
+      T a = pc[i];
+      IMUNAV_UNROLL for (int m = 0; m < M; ++m) a -= K(i, m) * bj[m] + Bc(i, m) * kj[m] - KS(i, m) * kj[m];
+      pc[i] = a;
+    }
+  }
+  for (int j = 0; j < N; ++j)
+    for (int i = 0; i < j; ++i) P(j, i) = P(i, j);
+}
+
 // The update with S = L L^T (Cholesky), W = P H^T L^-T and z = L^-1 r:
 //   NIS = z.z,   dx = K r = W z,   P as chosen above,
 // evaluated as plain loops over the nonzero blocks of H and the upper triangle of P (P stays
@@ -95,16 +143,15 @@ UpdateResult<T, M> kalman_update(NominalVector<T>& x, ErrorCovariance<T>& P, con
   // B = P H^T (N x M, row-major) over the nonzero blocks (P(i, c) read as P(c, i): contiguous);
   // S = H B + R.
   using Rows = Eigen::Matrix<T, N, M, M == 1 ? Eigen::ColMajor : Eigen::RowMajor>;
-  Rows B = Rows::Zero();
+  Rows B;
   Eigen::Matrix<T, M, M> S = R;
-  for (int b = 0; b < kBlocks; ++b) {
-    const std::uint32_t bit = 1u << b;
-    if (!(nonzero_blocks & bit)) continue;
-    const int c0 = 3 * b;
-    if (identity_blocks & bit) {
+  // The first nonzero block assigns B, the others add to it (no zero fill and re-read).
+  auto add_block = [&](int c0, bool identity, auto assign) {
+    constexpr bool kAssign = decltype(assign)::value;
+    if (identity) {
       for (int i = 0; i < N; ++i) {
         const T* pc = &P(c0, i);
-        IMUNAV_UNROLL for (int m = 0; m < M; ++m) B(i, m) += pc[m];
+        IMUNAV_UNROLL for (int m = 0; m < M; ++m) B(i, m) = (kAssign ? T(0) : B(i, m)) + pc[m];
       }
     } else {
       T h[M][3];
@@ -113,10 +160,22 @@ UpdateResult<T, M> kalman_update(NominalVector<T>& x, ErrorCovariance<T>& P, con
       for (int i = 0; i < N; ++i) {
         const T* pc = &P(c0, i);
         const T p0 = pc[0], p1 = pc[1], p2 = pc[2];
-        IMUNAV_UNROLL for (int m = 0; m < M; ++m) B(i, m) += p0 * h[m][0] + p1 * h[m][1] + p2 * h[m][2];
+        IMUNAV_UNROLL for (int m = 0; m < M; ++m)
+          B(i, m) = (kAssign ? T(0) : B(i, m)) + (p0 * h[m][0] + p1 * h[m][1] + p2 * h[m][2]);
       }
     }
+  };
+  bool first = true;
+  for (int b = 0; b < kBlocks; ++b) {
+    const std::uint32_t bit = 1u << b;
+    if (!(nonzero_blocks & bit)) continue;
+    if (first)
+      add_block(3 * b, (identity_blocks & bit) != 0, std::true_type{});
+    else
+      add_block(3 * b, (identity_blocks & bit) != 0, std::false_type{});
+    first = false;
   }
+  if (first) B.setZero();  // H without nonzero blocks
   for (int b = 0; b < kBlocks; ++b) {
     if (!(nonzero_blocks & (1u << b))) continue;
     const int c0 = 3 * b;
@@ -159,8 +218,7 @@ UpdateResult<T, M> kalman_update(NominalVector<T>& x, ErrorCovariance<T>& P, con
     out.status = UpdateStatus::Gated;
     return out;
   }
-  Rows B0;  // P H^T itself, for the Joseph form
-  if (form == CovarianceUpdate::Joseph) B0 = B;
+  if (form == CovarianceUpdate::Joseph) joseph_covariance_update<T, M>(P, B, L, inv_diag, out.S);
   // W = B L^-T (row i: L^-1 B(i, :)^T, in place in B), dx = W z.
   ErrorVector<T> dx;
   for (int i = 0; i < N; ++i) {
@@ -170,32 +228,7 @@ UpdateResult<T, M> kalman_update(NominalVector<T>& x, ErrorCovariance<T>& P, con
     IMUNAV_UNROLL for (int m = 0; m < M; ++m) d += w[m] * z[m];
     dx(i) = d;
   }
-  if (form == CovarianceUpdate::Joseph) {
-    // K = W L^-1 (row i: L^-T w_i, backward substitution) and KS = K S. Then on the upper
-    // triangle P_ij -= sum_m K_im B_jm + B_im K_jm - KS_im K_jm.
-    Rows K, KS;
-    for (int i = 0; i < N; ++i) {
-      T k[M];
-      IMUNAV_UNROLL for (int m = M - 1; m >= 0; --m) {
-        T v = B(i, m);
-        IMUNAV_UNROLL for (int l = m + 1; l < M; ++l) v -= L(l, m) * k[l];
-        k[m] = v * inv_diag[m];
-      }
-      IMUNAV_UNROLL for (int m = 0; m < M; ++m) {
-        K(i, m) = k[m];
-        T ks = T(0);
-        IMUNAV_UNROLL for (int l = 0; l < M; ++l) ks += k[l] * out.S(l, m);
-        KS(i, m) = ks;
-      }
-    }
-    for (int jj = 0; jj < N; ++jj)
-      for (int i = 0; i <= jj; ++i) {
-        T a = P(i, jj);
-        IMUNAV_UNROLL for (int m = 0; m < M; ++m) a -= K(i, m) * B0(jj, m) + B0(i, m) * K(jj, m) - KS(i, m) * K(jj, m);
-        P(i, jj) = a;
-        P(jj, i) = a;
-      }
-  } else {
+  if (form == CovarianceUpdate::OptimalGain) {
   // P <- P - W W^T: upper triangle two columns at a time, each entry mirrored as it is written.
   int j = 0;
   for (; j + 1 < N; j += 2) {
