@@ -3,4 +3,5 @@ file(GLOB IMUNAV_ENGINE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sr
 add_library(imunav_engine STATIC ${IMUNAV_ENGINE_SOURCES})
 target_include_directories(imunav_engine PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
-target_link_libraries(imunav_engine PUBLIC imunav_io imunav_models imunav_fusion PRIVATE imunav_warnings)
+find_package(Threads REQUIRED)  # engine/batch.cpp: one fuse per thread
+target_link_libraries(imunav_engine PUBLIC imunav_io imunav_models imunav_fusion Threads::Threads PRIVATE imunav_warnings)
