@@ -4,7 +4,7 @@
 #   scripts/sanitize.sh [ctest arguments...]     e.g. scripts/sanitize.sh -R 'Csv|Dataset|Fusion'
 #
 # Configures build-sanitize (override with IMUNAV_SANITIZE_BUILD) as RelWithDebInfo with
-# -fsanitize=address,undefined -fno-omit-frame-pointer (benchmarks off), builds everything and
+# -fsanitize=address,undefined -fno-omit-frame-pointer (benchmarks and the Python module off), builds everything and
 # runs ctest with the given arguments (default: the whole suite). Any sanitizer report aborts the
 # test that triggered it (halt_on_error), so a clean run is exit status 0.
 set -euo pipefail
@@ -13,8 +13,11 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${IMUNAV_SANITIZE_BUILD:-$root/build-sanitize}"
 jobs="${IMUNAV_JOBS:-$(nproc)}"
 
+# The Python module is off: Debian's python3 is not built with AddressSanitizer and aborts when
+# it loads an instrumented extension (python/tests run in the normal suite).
 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DCMAKE_CXX_FLAGS="-fsanitize=address,undefined -fno-omit-frame-pointer" -DIMUNAV_BUILD_BENCH=OFF >/dev/null
+  -DCMAKE_CXX_FLAGS="-fsanitize=address,undefined -fno-omit-frame-pointer" -DIMUNAV_BUILD_BENCH=OFF \
+  -DIMUNAV_BUILD_PYTHON=OFF >/dev/null
 cmake --build "$build" -j"$jobs"
 
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_string_checks=1}"

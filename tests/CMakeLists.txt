@@ -16,9 +16,11 @@ endforeach()
 
 # cmake --install into a temporary prefix, then a downstream project (tests/consumer) built with
 # find_package(imunav) and linked with imunav::engine must build and run.
+# The consumer is compiled with this build's CMAKE_CXX_FLAGS (a sanitizer build's static
+# libraries need the sanitizer runtime at link time).
 add_test(NAME install_consumer COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
   -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_test
-  -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
+  "-DCXX_FLAGS=${CMAKE_CXX_FLAGS}" -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
 set_tests_properties(install_consumer PROPERTIES TIMEOUT 300)
 
 # The lab guides (examples/labs/<lab>/README.md): the lab's script runs on the bundled data through
