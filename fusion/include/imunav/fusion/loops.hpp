@@ -11,10 +11,3 @@
 #else
 #define IMUNAV_UNROLL
 #endif
-
-// IMUNAV_NOINLINE keeps a rarely-taken kernel out of its caller's stack frame.
-#if defined(__GNUC__) || defined(__clang__)
-#define IMUNAV_NOINLINE __attribute__((noinline))
-#else
-#define IMUNAV_NOINLINE
-#endif

@@ -78,8 +78,8 @@ enum class CovarianceUpdate { Joseph, OptimalGain };
 // Joseph-form covariance update in its expanded form, P <- P - K B^T - B K^T + K S K^T, with
 // B = P H^T, S = L L^T and K = B S^-1 (row i: L^-T L^-1 B(i, :)^T). K, B and K S are held by
 // columns so that the column updates of P are contiguous (vectorised on hosts); the upper
-// triangle is computed and mirrored, so P stays exactly symmetric. A function of its own so
-// that its work arrays are not on the stack of the optimal-gain path (bench/mcu).
+// triangle is computed and mirrored, so P stays exactly symmetric. Called before B is turned
+// into W in place, so the caller needs no copy of B.
 template <typename T, int M, class Rows>
 void joseph_covariance_update(ErrorCovariance<T>& P, const Rows& B, const Eigen::Matrix<T, M, M>& L,
                               const T (&inv_diag)[M], const Eigen::Matrix<T, M, M>& S) {
