@@ -21,7 +21,7 @@ struct TuneArgs {
   std::string config_path, out, params, calibration;
   bool truth_free = false, quiet = false;
   int max_iterations = 30, threads = 0;
-  double log_step = 1e-2;
+  double log_step = 1e-2, prior_decades = 2.0;
   double position_weight = 1, velocity_weight = 1, attitude_weight = 0.1;
 };
 
@@ -73,6 +73,7 @@ int run_tune(const TuneArgs& a) {
   opt.max_iterations = a.max_iterations;
   opt.threads = a.threads;
   opt.log_step = a.log_step;
+  opt.prior_decades = a.prior_decades;
   opt.position_weight = a.position_weight;
   opt.velocity_weight = a.velocity_weight;
   opt.attitude_weight = a.attitude_weight;
@@ -139,6 +140,10 @@ void add_tune_command(CLI::App& app, Commands& out) {
   cmd->add_option("--max-iterations", a->max_iterations, "solver iterations (default 30)")->check(CLI::PositiveNumber);
   cmd->add_option("--threads", a->threads, "parallel filter runs (default: all cores)")->check(CLI::NonNegativeNumber);
   cmd->add_option("--log-step", a->log_step, "finite-difference step in ln(value) (default 0.01)")->check(CLI::PositiveNumber);
+  cmd->add_option("--prior-decades", a->prior_decades,
+                  "standard deviation of the log-normal prior about the start values, in decades "
+                  "(default 2; 0: no prior, plain least squares / maximum likelihood)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--position-weight", a->position_weight, "truth cost: residual per m of position error (default 1)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--velocity-weight", a->velocity_weight, "truth cost: residual per m/s of velocity error (default 1)")

@@ -2,7 +2,7 @@
 //  - truth-free tuning (negative log-likelihood of the innovations) recovers the gyro and
 //    accelerometer noise densities within a factor of 1.5 from starting values 10x off;
 //  - tuning against the reference on one seed lowers the position error on another seed compared
-//    with the untuned defaults;
+//    with the untuned defaults; the prior keeps it from over-fitting one recording;
 //  - the tuned file loads back with io::load_config (its tuning_report is ignored).
 #include <gtest/gtest.h>
 
@@ -180,6 +180,7 @@ TEST(Tune, TunedOnOneSeedLowersThePositionErrorOnAnother) {
   for (const auto& p : r.params) std::printf("  %s %.4g -> %.4g\n", p.key.c_str(), p.start, p.value);
   EXPECT_LT(r.cost_after, r.cost_before);
   EXPECT_LT(after.horizontal_rms_m, before.horizontal_rms_m);
+  for (const auto& p : r.params) EXPECT_FALSE(p.at_bound) << p.key;  // the prior keeps them determined
 
   // The same without the reference: the innovations alone also improve on the defaults.
   tuning::TuneOptions tf = opt;
@@ -190,6 +191,55 @@ TEST(Tune, TunedOnOneSeedLowersThePositionErrorOnAnother) {
               f.iterations, f.cost_before, f.cost_after, before.horizontal_rms_m, after_tf.horizontal_rms_m, seconds_since(t0));
   for (const auto& p : f.params) std::printf("  %s %.4g -> %.4g\n", p.key.c_str(), p.start, p.value);
   EXPECT_LT(after_tf.horizontal_rms_m, before.horizontal_rms_m);
+}
+
+// The log-normal prior (TuneOptions::prior_decades). Without it (prior_decades = 0), truth tuning
+// on seeds 3, 5, 7, 9, 11 left 2 to 5 parameters at their bounds each (process noises of 1e-12),
+// and the tuned filter did worse on the next seed for seeds 5 (1.04 -> 1.95 m) and 11 (diverged:
+// 1.08 -> 56 m). With it, on the same pairs the tuned noises stay inside their bounds, never do
+// much worse than the untuned start (+-20 %) and not worse on average; a very narrow prior keeps the start.
+TEST(Tune, ThePriorStopsTheOverFitToOneRecording) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const json sc = consumer_scenario();
+  io::Config defaults = io::default_config();
+  defaults.init.heading_source = "mag";
+  defaults.smoother.enabled = false;
+  tuning::TuneOptions opt;
+  opt.max_iterations = 15;
+  double log_ratio_sum = 0;
+  int pairs = 0;
+  for (std::uint64_t seed = 3; seed <= 11; seed += 2, ++pairs) {
+    const io::Dataset train = simulate(sc, seed), test = simulate(sc, seed + 1);
+    const tuning::TuneResult r = tuning::tune({train}, defaults, opt);
+    const engine::ErrorStats before = tuning::truth_errors(test, defaults);
+    const engine::ErrorStats after = tuning::truth_errors(test, r.config);
+    const double ratio = after.horizontal_rms_m / before.horizontal_rms_m;
+    log_ratio_sum += std::log(ratio);
+    std::printf("prior %.1f decades, seed %d -> %d: horizontal RMS %.3f -> %.3f m (%+.0f %%), prior cost %.3g, %.1f s\n",
+                r.prior_decades, static_cast<int>(seed), static_cast<int>(seed + 1), before.horizontal_rms_m,
+                after.horizontal_rms_m, 100 * (ratio - 1), r.prior_cost, seconds_since(t0));
+    EXPECT_LT(ratio, 1.3) << "seed " << seed;
+    EXPECT_LT(r.cost_after, r.cost_before);
+    EXPECT_GT(r.prior_cost, 0.0);
+    for (const auto& p : r.params) EXPECT_FALSE(p.at_bound) << p.key << " seed " << seed;
+  }
+  // Geometric mean of the ratios (measured 0.97): one 100 s drive holds little to tune on.
+  EXPECT_LT(std::exp(log_ratio_sum / pairs), 1.05);
+
+  const io::Dataset train = simulate(sc, 11);
+  // A prior of 0.01 decades: every parameter stays within a few percent of its start.
+  tuning::TuneOptions narrow = opt;
+  narrow.max_iterations = 5;
+  narrow.prior_decades = 0.01;
+  const tuning::TuneResult n = tuning::tune({train}, defaults, narrow);
+  for (const auto& p : n.params) EXPECT_LT(std::abs(std::log(p.value / p.start)), 0.05) << p.key << " " << p.value;
+
+  tuning::TuneOptions bad = opt;
+  bad.prior_decades = -1;
+  EXPECT_THROW(tuning::tune({train}, defaults, bad), std::invalid_argument);
+  bad = opt;
+  bad.error_correlation_s = 0;
+  EXPECT_THROW(tuning::tune({train}, defaults, bad), std::invalid_argument);
 }
 
 TEST(Tune, ParameterNamesAndValues) {
@@ -285,7 +335,7 @@ TEST(Tune, CommandLineRoundTrip) {
   const std::string cli = IMUNAV_CLI;
   const std::string tune = cli + " tune " + (dir / "drive").string() + " --config " + (dir / "base.json").string() +
                            " --out " + (dir / "tuned.json").string() +
-                           " --truth-free --params gyroscope_noise,accelerometer_noise > " + (dir / "tune.txt").string() +
+                           " --truth-free --params gyroscope_noise,accelerometer_noise --prior-decades 3 > " + (dir / "tune.txt").string() +
                            " 2>&1";
   ASSERT_EQ(std::system(tune.c_str()), 0) << tune;
   std::printf("%s", [&] {
@@ -303,6 +353,7 @@ TEST(Tune, CommandLineRoundTrip) {
   const json& rep = j["tuning_report"];
   EXPECT_LT(rep["cost"]["after"].get<double>(), rep["cost"]["before"].get<double>());
   EXPECT_GT(rep["iterations"].get<int>(), 0);
+  EXPECT_EQ(rep["cost"]["prior_decades"].get<double>(), 3.0);
   EXPECT_NEAR(rep["identified"]["gyro_noise_density"].get<double>(), ng, 1e-12);
   EXPECT_TRUE(rep["identified"].contains("accel_bias_random_walk"));
   // An object under tuning_report is ignored; anything else is an error.

@@ -35,10 +35,12 @@ def test_simulated_dict_fuses_close_to_truth():
 
 
 def test_tune_equals_cli(tmp_path):
-    args = ["--config", SIM_CONFIG, "--params", "gyroscope_noise", "--max-iterations", "2", "--threads", "1"]
+    args = ["--config", SIM_CONFIG, "--params", "gyroscope_noise", "--max-iterations", "2", "--threads", "1",
+            "--prior-decades", "3"]
     run_cli("tune", SIM_DRIVE, "--out", tmp_path / "cli.json", "-q", *args)
     cli = json.loads((tmp_path / "cli.json").read_text())
-    py = imunav.tune([SIM_DRIVE], config=SIM_CONFIG, params=["gyroscope_noise"], max_iterations=2, threads=1, out=tmp_path / "py.json")
+    py = imunav.tune([SIM_DRIVE], config=SIM_CONFIG, params=["gyroscope_noise"], max_iterations=2, threads=1,
+                      prior_decades=3, out=tmp_path / "py.json")
     written = json.loads((tmp_path / "py.json").read_text())
     for j in (cli, py, written):
         j["tuning_report"].pop("run_time_s")
@@ -46,3 +48,4 @@ def test_tune_equals_cli(tmp_path):
     assert written == py
     cost = py["tuning_report"]["cost"]
     assert cost["kind"] == "truth" and cost["after"] <= cost["before"]
+    assert cost["prior_decades"] == 3

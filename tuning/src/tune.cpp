@@ -11,6 +11,7 @@
 #include <thread>
 
 #include <ceres/ceres.h>
+#include <ceres/normal_prior.h>
 
 #include "imunav/engine/fuse.hpp"
 #include "imunav/fusion/rotation.hpp"
@@ -189,6 +190,9 @@ struct Tuner {
   std::vector<TruthLayout> layouts;
   std::atomic<std::size_t> runs{0};
   int threads = 1;
+  std::vector<double> u0;      // the start: centre of the prior
+  std::vector<double> sigma_u; // prior standard deviation in u (infinite: no prior)
+  std::vector<double> data_scale;  // truth mode, per dataset: sqrt(m_d / sum r0^2) (see tune.hpp)
 
   io::Config config_at(const double* u, std::size_t d) const {
     io::Config c = bases[d];
@@ -196,6 +200,19 @@ struct Tuner {
     return c;
   }
   std::size_t n() const { return keys.size(); }
+  bool has_prior() const { return !sigma_u.empty() && std::isfinite(sigma_u[0]); }
+  // The prior's term: truth mode 0.5 sum z^2 (Ceres' convention), truth-free sum z^2 (-2 ln p,
+  // like the NLL), z = (u - u0) / sigma_u; with the gradient in u when grad is given.
+  double prior(const double* u, double* grad = nullptr) const {
+    const double k = opt.truth_free ? 1.0 : 0.5;
+    double c = 0;
+    for (std::size_t i = 0; i < n(); ++i) {
+      const double z = has_prior() ? (u[i] - u0[i]) / sigma_u[i] : 0.0;
+      c += k * z * z;
+      if (grad) grad[i] = has_prior() ? 2 * k * z / sigma_u[i] : 0.0;
+    }
+    return c;
+  }
 
   // Truth-free: the NLL of every dataset at u and (with grad) the central-difference gradient of
   // their sum; all (2n + 1) x datasets runs in parallel.
@@ -274,11 +291,18 @@ class TruthCost : public ceres::CostFunction {
     mutable_parameter_block_sizes()->push_back(static_cast<int>(t.n()));
   }
   bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
+    double* J = jacobians && jacobians[0] ? jacobians[0] : nullptr;
     try {
-      return t_.truth(d_, params[0], residuals, jacobians && jacobians[0] ? jacobians[0] : nullptr, inner_);
+      if (!t_.truth(d_, params[0], residuals, J, inner_)) return false;
     } catch (const std::exception&) {
       return false;
     }
+    const double s = t_.data_scale[d_];
+    const std::size_t m = t_.layouts[d_].residuals();
+    for (std::size_t k = 0; k < m; ++k) residuals[k] *= s;
+    if (J)
+      for (std::size_t k = 0; k < m * t_.n(); ++k) J[k] *= s;
+    return true;
   }
 
  private:
@@ -301,8 +325,10 @@ class NllFunction : public ceres::FirstOrderFunction {
     } catch (const std::exception&) {
       return false;
     }
+    std::vector<double> gp(n);
+    *cost += t_.prior(u.data(), gp.data());
     if (gradient)
-      for (std::size_t i = 0; i < n; ++i) gradient[i] = g[i] * (1 - std::pow(std::tanh(z[i] / half(i)), 2));
+      for (std::size_t i = 0; i < n; ++i) gradient[i] = (g[i] + gp[i]) * (1 - std::pow(std::tanh(z[i] / half(i)), 2));
     return true;
   }
   double centre(std::size_t i) const { return 0.5 * (t_.lo[i] + t_.hi[i]); }
@@ -485,11 +511,13 @@ TuneResult tune(const std::vector<io::Dataset>& data, const io::Config& base_in,
   const auto wall = std::chrono::steady_clock::now();
   if (data.empty()) throw std::invalid_argument("tune: no datasets");
   if (!(opt.log_step > 0)) throw std::invalid_argument("tune: log_step must be > 0");
+  if (!(opt.prior_decades >= 0)) throw std::invalid_argument("tune: prior_decades must be >= 0");
+  if (!(opt.error_correlation_s > 0)) throw std::invalid_argument("tune: error_correlation_s must be > 0");
   if (opt.max_iterations < 1) throw std::invalid_argument("tune: max_iterations must be >= 1");
   TuneResult res;
   res.cost_kind = opt.truth_free ? "nll" : "truth";
 
-  Tuner t{data, {}, {}, {}, {}, opt, {opt.position_weight, opt.velocity_weight, opt.attitude_weight}, {}};
+  Tuner t{data, {}, {}, {}, {}, opt, {opt.position_weight, opt.velocity_weight, opt.attitude_weight}, {}, {}, 1, {}, {}, {}};
   for (const std::string& p : opt.params.empty() ? default_tune_parameters(data, base_in) : opt.params) {
     const std::string key = tunable_key(p);
     if (std::find(t.keys.begin(), t.keys.end(), key) != t.keys.end())
@@ -517,6 +545,8 @@ TuneResult tune(const std::vector<io::Dataset>& data, const io::Config& base_in,
     t.hi.push_back(u_of_value(inf.key, inf.upper));
     res.params.push_back(tp);
   }
+  t.u0 = u;
+  t.sigma_u.assign(t.n(), opt.prior_decades > 0 ? opt.prior_decades * std::log(10.0) : INFINITY);
   auto values_of = [&](const std::vector<double>& uu) {
     std::vector<double> v(uu.size());
     for (std::size_t i = 0; i < uu.size(); ++i) v[i] = value_of_u(t.keys[i], uu[i]);
@@ -539,6 +569,7 @@ TuneResult tune(const std::vector<io::Dataset>& data, const io::Config& base_in,
       res.datasets[d].updates = t.layouts.back().residuals();
     }
   }
+  t.data_scale.assign(data.size(), 1.0);
 
   // The cost of every dataset at uu with the current frozen headings.
   auto costs = [&](const std::vector<double>& uu, std::vector<double>& per, std::vector<std::size_t>* updates) {
@@ -593,6 +624,12 @@ TuneResult tune(const std::vector<io::Dataset>& data, const io::Config& base_in,
     const int inner = std::max(1, t.threads / std::max(1, outer));
     ceres::Problem problem;  // owns the cost functions
     for (std::size_t d = 0; d < data.size(); ++d) problem.AddResidualBlock(new TruthCost(t, d, inner), nullptr, uu.data());
+    if (t.has_prior()) {
+      const auto n = static_cast<Eigen::Index>(t.n());
+      const Eigen::MatrixXd A = Eigen::Map<const Eigen::VectorXd>(t.sigma_u.data(), n).cwiseInverse().asDiagonal();
+      const Eigen::VectorXd b = Eigen::Map<const Eigen::VectorXd>(t.u0.data(), n);
+      problem.AddResidualBlock(new ceres::NormalPrior(A, b), nullptr, uu.data());  // 0.5 |A (u - u0)|^2
+    }
     for (std::size_t i = 0; i < t.n(); ++i) {
       problem.SetParameterLowerBound(uu.data(), static_cast<int>(i), t.lo[i]);
       problem.SetParameterUpperBound(uu.data(), static_cast<int>(i), t.hi[i]);
@@ -621,15 +658,38 @@ TuneResult tune(const std::vector<io::Dataset>& data, const io::Config& base_in,
   std::vector<double> per0, per1;
   std::vector<std::size_t> up0, up1;
   res.cost_before = costs(u, per0, opt.truth_free ? &up0 : nullptr);
+  if (!opt.truth_free)
+    for (std::size_t d = 0; d < data.size(); ++d) {
+      // m_d independent errors (tune.hpp): 0.5 sum (s r)^2 = m_d / 2 at the start.
+      const TruthLayout& L = t.layouts[d];
+      const double span = data[d].truth[L.epochs.back()].t - data[d].truth[L.epochs.front()].t;
+      const double m = std::max(1.0, span / opt.error_correlation_s);
+      if (per0[d] > 0) t.data_scale[d] = std::sqrt(m / (2 * per0[d]));
+    }
+  // The optimised objective: the (scaled) costs plus the prior.
+  auto objective = [&](const std::vector<double>& uu, const std::vector<double>& per) {
+    double o = t.prior(uu.data());
+    for (std::size_t d = 0; d < per.size(); ++d) o += t.data_scale[d] * t.data_scale[d] * per[d];
+    return o;
+  };
+  const double objective0 = objective(u, per0);
+  double objective1 = objective0;
   const std::vector<double> u0 = u;
   for (int round = 0; round < 2; ++round) {
     const std::vector<double> u_round = u;
     optimise(u, res.iterations, res.termination);
-    double before_round = round == 0 ? res.cost_before : costs(u_round, per1, nullptr);
+    double before_round = objective0;
+    if (round > 0) {  // the headings changed: the start of this round has another cost
+      std::vector<double> per_round;
+      costs(u_round, per_round, nullptr);
+      before_round = objective(u_round, per_round);
+    }
     double after = costs(u, per1, opt.truth_free ? &up1 : nullptr);
-    if (after > before_round) {  // never worse than where the round started
+    objective1 = objective(u, per1);
+    if (objective1 > before_round) {  // never worse than where the round started
       u = u_round;
       after = costs(u, per1, opt.truth_free ? &up1 : nullptr);
+      objective1 = objective(u, per1);
     }
     res.cost_after = after;
     res.rounds = round + 1;
@@ -648,13 +708,15 @@ TuneResult tune(const std::vector<io::Dataset>& data, const io::Config& base_in,
     t.bases = bases;
     yaw = yaw1;
   }
-  if (res.cost_after > res.cost_before && res.rounds == 1) {
+  if (objective1 > objective0 && res.rounds == 1) {
     u = u0;
     res.cost_after = res.cost_before;
     per1 = per0;
     up1 = up0;
     res.warnings.push_back("tuning did not lower the cost; the start values are kept");
   }
+  res.prior_cost = t.prior(u.data());
+  res.prior_decades = opt.prior_decades;
   for (std::size_t d = 0; d < data.size(); ++d) {
     res.datasets[d].cost_before = per0[d];
     res.datasets[d].cost_after = per1[d];
@@ -722,7 +784,9 @@ nlohmann::json tuned_config_json(const TuneResult& r) {
                  {"meaning", r.cost_kind == "nll" ? "sum over datasets of ln det S + r^T S^-1 r over the fused updates (gates off)"
                                                   : "0.5 * sum of squared weighted per-epoch errors against truth.csv (gates off)"},
                  {"before", r.cost_before},
-                 {"after", r.cost_after}};
+                 {"after", r.cost_after},
+                 {"prior_decades", r.prior_decades},
+                 {"prior_cost", r.prior_cost}};
   rep["iterations"] = r.iterations;
   rep["rounds"] = r.rounds;
   rep["filter_runs"] = r.filter_runs;

@@ -38,6 +38,19 @@
 // [ln lower, ln upper]): every z is inside the bounds, the map is smooth and du/dz = 1 at the
 // centre.
 //
+// Regularisation (maximum a posteriori instead of maximum likelihood): every parameter has a
+// log-normal prior about its start value, sigma = TuneOptions::prior_decades (2 decades by default),
+// so a parameter moves only as far as the data pay for it. Truth-free, the NLL is -2 ln L of
+// independent (whitened) innovations and the prior adds sum ((u - u0) / sigma_u)^2. With a
+// reference, the residuals are errors correlated over seconds, not independent samples: dataset d
+// is treated as m_d = span_d / error_correlation_s independent errors of unknown variance, whose
+// profile -ln L = (m_d / 2) ln(sum r^2) is linearised at the start, so its residuals are scaled
+// by sqrt(m_d / sum r0^2) and Ceres' 0.5 sum r^2 over them is m_d / 2 at the start; the prior is a
+// ceres::NormalPrior block (residuals (u - u0) / sigma_u). Without it a single drive of a few
+// minutes over-fits: the noises that smooth that realisation of the GNSS errors best are driven to
+// their bounds (process noises of 1e-12) and do worse on another drive (tests/test_tune.cpp).
+// TuneResult::cost_before / cost_after and the datasets' costs are the unregularised costs.
+//
 // Identifiability: the innovations resolve a noise only where it shows in them. On a simulated
 // drive with a 10 Hz RTK-grade receiver (0.005 m/s velocity) the gyro and accelerometer noise
 // densities come out within 3 % and 12 % of the truth from 10x off (tests/test_tune.cpp); with a
@@ -98,6 +111,13 @@ struct TuneOptions {
   double position_weight = 1.0;     // residual per m
   double velocity_weight = 1.0;     // per m/s
   double attitude_weight = 0.1;     // per deg: 10 deg weigh like 1 m
+  // Regularisation (see the header comment): the standard deviation, in decades of the value, of
+  // a log-normal prior on every parameter about its start value (linear parameters: prior_decades
+  // x ln 10 x linear_unit); 0: none (maximum likelihood / plain least squares).
+  double prior_decades = 2.0;
+  // Truth mode: the per-epoch errors of a filter are correlated over about this time; a dataset
+  // weighs like (IMU time span / error_correlation_s) independent errors against the prior.
+  double error_correlation_s = 10.0;
   std::function<void(const TuneIteration&)> on_iteration;
 };
 
@@ -119,7 +139,9 @@ struct TuneResult {
   io::Config config;  // the base configuration with the tuned values (gates as in the base)
   std::vector<TunedParameter> params;
   std::string cost_kind;  // "truth" (0.5 sum of squared weighted residuals) | "nll" (sum over datasets)
-  double cost_before = 0, cost_after = 0;
+  double cost_before = 0, cost_after = 0;  // unregularised
+  double prior_decades = 0;  // TuneOptions::prior_decades used
+  double prior_cost = 0;     // the prior's term at the result, in the units of the optimised objective
   std::vector<DatasetCost> datasets;
   int iterations = 0;
   int rounds = 0;           // 2 when the tuned noises moved an initial heading and it was tuned again
