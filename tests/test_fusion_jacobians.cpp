@@ -166,6 +166,50 @@ TEST(Rotation, RightJacobian) {
   EXPECT_LT((lhs - right_jacobian<double>(v) * dv).norm(), 1e-11);
 }
 
+// The closed forms the strapdown step uses: right_jacobian's outer-product form and scale
+// against I - c1 [v]x + c2 [v]x^2 (both branches: series and sin/cos), mul_skew against R [a]x.
+TEST(Rotation, ClosedFormsEqualTheTextbookProducts) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int i = 0; i < 200; ++i) {
+    const double mag = i % 2 ? 1e-3 : 2.0;  // under and over so3_series_limit
+    const Eigen::Vector3d v = mag * Eigen::Vector3d(u(rng), u(rng), u(rng)), a(u(rng), u(rng), u(rng));
+    const double th = v.norm(), s = 3 * u(rng);
+    const Eigen::Matrix3d V = skew(v);
+    const Eigen::Matrix3d Jr = Eigen::Matrix3d::Identity() - (1 - std::cos(th)) / (th * th) * V +
+                               (th - std::sin(th)) / (th * th * th) * V * V;
+    // The textbook form itself cancels for small angles (1 - cos a): compare at its accuracy.
+    EXPECT_LT((right_jacobian<double>(v, s) - s * Jr).cwiseAbs().maxCoeff(), 1e-9 * (1 + std::abs(s)));
+    const Eigen::Matrix3d R = quat_exp<double>(Eigen::Vector3d(u(rng), u(rng), u(rng))).toRotationMatrix();
+    EXPECT_LT((mul_skew<double>(R, a) - R * skew(a)).cwiseAbs().maxCoeff(), 1e-15);
+    EXPECT_LT((mul_skew<double>(R, s, a) - R * (s * Eigen::Matrix3d::Identity() + skew(a))).cwiseAbs().maxCoeff(), 1e-14);
+  }
+}
+
+// normalize_near_unit: a product of unit quaternions comes out unit to rounding (double and
+// float), and a quaternion far from unit (the exact branch) as well; the direction is kept.
+template <typename T>
+void check_normalize_near_unit(T tol) {
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  Eigen::Quaternion<T> q = Eigen::Quaternion<T>::Identity();
+  for (int i = 0; i < 100000; ++i) {  // a long chain of products, as in predict()
+    const Eigen::Matrix<T, 3, 1> d(T(0.01 * u(rng)), T(0.01 * u(rng)), T(0.01 * u(rng)));
+    q = normalize_near_unit<T>(q * quat_exp<T>(d));
+  }
+  EXPECT_LT(std::abs(q.norm() - T(1)), tol);
+  for (const double scale : {1.0 + 1e-3, 0.5, 3.0}) {
+    const Eigen::Quaternion<T> r(T(scale * 0.5), T(scale * 0.5), T(scale * -0.5), T(scale * 0.5));
+    const Eigen::Quaternion<T> n = normalize_near_unit<T>(r);
+    EXPECT_LT(std::abs(n.norm() - T(1)), tol) << scale;
+    EXPECT_LT((n.coeffs() - r.coeffs().normalized()).norm(), tol) << scale;
+  }
+}
+TEST(Rotation, NormalizeNearUnit) {
+  check_normalize_near_unit<double>(4e-16);
+  check_normalize_near_unit<float>(2.5e-7f);
+}
+
 TEST(Rotation, EulerRoundTripAndErrorJacobian) {
   const double r = 0.3, p = -0.4, y = 2.5;
   const Eigen::Quaterniond q = quat_from_euler(r, p, y);

@@ -1,7 +1,11 @@
-// Loop hints for the hand-written small-matrix kernels (propagation.hpp, update.hpp).
+// Compiler hints for the hand-written small-matrix kernels (rotation.hpp, propagation.hpp,
+// update.hpp). They change no result.
 // IMUNAV_UNROLL before a loop with a small constant trip count (3, M) asks for complete
 // unrolling, which GCC at -O2 does not do by itself; on a Cortex-M4F it halves the
-// instruction count of those kernels. It changes no result.
+// instruction count of those kernels.
+// IMUNAV_INLINE on the small SO(3) helpers of the strapdown step: GCC otherwise keeps some of
+// them as calls whose 3x3 results go through the stack and are read back with wider loads than
+// they were written with (a store-forwarding stall: the host nominal step took twice as long).
 #pragma once
 
 #if defined(__clang__)
@@ -10,4 +14,10 @@
 #define IMUNAV_UNROLL _Pragma("GCC unroll 8")
 #else
 #define IMUNAV_UNROLL
+#endif
+
+#if defined(__GNUC__) || defined(__clang__)
+#define IMUNAV_INLINE inline __attribute__((always_inline))
+#else
+#define IMUNAV_INLINE inline
 #endif

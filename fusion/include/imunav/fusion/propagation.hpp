@@ -55,13 +55,13 @@ void propagate_nominal(NominalVector<T>& x, const Vec3<T>& f_b, const Vec3<T>& w
   seg<State::Position>(x) = p + T(0.5) * dt * (v + v1);
   seg<State::Velocity>(x) = v1;
   const Quat<T> dq = quat_exp(dtheta);
-  seg<S>(x) = vec_from_quat<T>((q * dq).normalized());
+  seg<S>(x) = vec_from_quat<T>(normalize_near_unit<T>(q * dq));
 
   F.A = dq.toRotationMatrix().transpose();
-  F.Th_bth = -F.s * right_jacobian<T>(dtheta);
-  F.V_th = -F.R_nb * skew<T>(u);
-  F.V_bth = (T(0.5) * F.s) * F.R_nb * skew<T>(dvel);
-  F.V_bv = -F.s * F.R_nb * (Mat3<T>::Identity() + T(0.5) * skew<T>(dtheta));
+  F.Th_bth = right_jacobian<T>(dtheta, -F.s);
+  F.V_th = mul_skew<T>(F.R_nb, -u);                                  // -R [u]x
+  F.V_bth = mul_skew<T>(F.R_nb, (T(0.5) * F.s) * dvel);              // s/2 R [dvel]x
+  F.V_bv = mul_skew<T>(F.R_nb, -F.s, (T(-0.5) * F.s) * dtheta);      // -s R (I + 1/2 [dtheta]x)
   F.V_p = gravity.gradient * dt;
 }
 // As above, returning the transition.

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 
+#include "imunav/fusion/loops.hpp"
 #include "imunav/fusion/state.hpp"
 
 namespace imunav::fusion {
@@ -22,6 +23,26 @@ Mat3<T> skew(const Vec3<T>& v) {
   return S;
 }
 
+// R (c I + [a]x), by columns: column j of R [a]x is R (e_j x ... ) = a combination of two columns
+// of R (18 multiply-adds instead of a 3x3 product with the zeros of the skew matrix).
+template <typename T>
+IMUNAV_INLINE Mat3<T> mul_skew(const Mat3<T>& R, T c, const Vec3<T>& a) {
+  Mat3<T> M;
+  M.col(0) = c * R.col(0) + a.z() * R.col(1) - a.y() * R.col(2);
+  M.col(1) = c * R.col(1) + a.x() * R.col(2) - a.z() * R.col(0);
+  M.col(2) = c * R.col(2) + a.y() * R.col(0) - a.x() * R.col(1);
+  return M;
+}
+// R [a]x.
+template <typename T>
+IMUNAV_INLINE Mat3<T> mul_skew(const Mat3<T>& R, const Vec3<T>& a) {
+  Mat3<T> M;
+  M.col(0) = a.z() * R.col(1) - a.y() * R.col(2);
+  M.col(1) = a.x() * R.col(2) - a.z() * R.col(0);
+  M.col(2) = a.y() * R.col(0) - a.x() * R.col(1);
+  return M;
+}
+
 // Below this squared angle (rad^2) the SO(3) functions use their Taylor series, truncated
 // where the first omitted term is under half an ulp of the result: in float up to 0.1 rad^2
 // (|angle| < 0.32 rad, every IMU increment), in double up to 1e-4 rad^2. This is both
@@ -34,7 +55,7 @@ constexpr T so3_series_limit() {
 
 // Exp: rotation vector -> unit quaternion, q = [cos(|v|/2), sin(|v|/2) v/|v|] (Sola eq. 101).
 template <typename T>
-Quat<T> quat_exp(const Vec3<T>& v) {
+IMUNAV_INLINE Quat<T> quat_exp(const Vec3<T>& v) {
   const T a2 = v.squaredNorm();
   T w, s;
   if (a2 < so3_series_limit<T>()) {
@@ -60,12 +81,11 @@ Vec3<T> quat_log(const Quat<T>& q_in) {
   return T(2) * std::atan2(n, q.w()) * u / n;
 }
 
-// Right Jacobian of SO(3): Exp(v + dv) ~ Exp(v) Exp(Jr(v) dv) (Sola eq. 143):
-//   Jr = I - (1 - cos a)/a^2 [v]x + (a - sin a)/a^3 [v]x^2.
+// Right Jacobian of SO(3): Exp(v + dv) ~ Exp(v) Exp(Jr(v) dv) (Sola eq. 143), times `scale`:
+//   Jr = I - (1 - cos a)/a^2 [v]x + (a - sin a)/a^3 [v]x^2,   [v]x^2 = v v^T - a^2 I.
 template <typename T>
-Mat3<T> right_jacobian(const Vec3<T>& v) {
+IMUNAV_INLINE Mat3<T> right_jacobian(const Vec3<T>& v, T scale = T(1)) {
   const T a2 = v.squaredNorm();
-  const Mat3<T> V = skew(v);
   T c1, c2;
   if (a2 < so3_series_limit<T>()) {
     // (1 - cos a)/a^2 = 1/2 - a^2/24 + a^4/720 - ...,  (a - sin a)/a^3 = 1/6 - a^2/120 + a^4/5040 - ...
@@ -76,7 +96,25 @@ Mat3<T> right_jacobian(const Vec3<T>& v) {
     c1 = (T(1) - std::cos(a)) / a2;
     c2 = (a - std::sin(a)) / (a2 * a);
   }
-  return Mat3<T>::Identity() - c1 * V + c2 * (V * V);
+  const Vec3<T> e = (scale * c2) * v, k = (scale * c1) * v;
+  const T d = scale * (T(1) - c2 * a2);
+  Mat3<T> J;
+  J << e.x() * v.x() + d, e.x() * v.y() + k.z(), e.x() * v.z() - k.y(),
+       e.y() * v.x() - k.z(), e.y() * v.y() + d, e.y() * v.z() + k.x(),
+       e.z() * v.x() + k.y(), e.z() * v.y() - k.x(), e.z() * v.z() + d;
+  return J;
+}
+
+// q / |q| for a q that is unit to rounding (a product of unit quaternions): one Newton step of
+// 1/sqrt(n2) about n2 = 1, k = 1 - (n2 - 1)/2, leaves |k q| - 1 = O((n2 - 1)^2), under rounding
+// while |n2 - 1| < sqrt(eps); otherwise (a quaternion set from outside) the exact division.
+// It saves a square root and a division on the serial chain from one attitude to the next.
+template <typename T>
+IMUNAV_INLINE Quat<T> normalize_near_unit(const Quat<T>& q) {
+  const T n2 = q.squaredNorm();
+  const T e = n2 - T(1);
+  const T k = std::abs(e) < std::sqrt(std::numeric_limits<T>::epsilon()) ? T(1) - T(0.5) * e : T(1) / std::sqrt(n2);
+  return Quat<T>(k * q.coeffs());
 }
 
 // Manifold operations with the body-frame (right) attitude error of conventions.hpp.
