@@ -1,4 +1,5 @@
 #include <imunav/io/csv.hpp>
+#include <imunav/io/large_buffer.hpp>
 
 #include <fast_float/fast_float.h>
 
@@ -307,8 +308,8 @@ CsvTable parse_csv(std::string_view text, const std::string& path, const std::ve
   // Reserve for the number of lines left.
   p = hl.next;
   const std::size_t estimate = static_cast<std::size_t>(std::count(p, end, '\n')) + 1;
-  t.line.reserve(estimate);
-  for (auto& d : t.data_) d.reserve(estimate);
+  reserve_large(t.line, estimate);
+  for (auto& d : t.data_) reserve_large(d, estimate);
 
   std::size_t lineno = 1;
   std::size_t pending_blank = 0, first_pending = 0;

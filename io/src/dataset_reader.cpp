@@ -1,6 +1,7 @@
 #include <imunav/io/dataset_reader.hpp>
 
 #include <imunav/io/csv.hpp>
+#include <imunav/io/large_buffer.hpp>
 
 #include "imunav/io/json_util.hpp"
 
@@ -284,7 +285,7 @@ Dataset read_dataset(const std::string& dir) {
     check_time(t);
     const auto &tt = t.col("t"), &ax = t.col("ax"), &ay = t.col("ay"), &az = t.col("az");
     const auto &gx = t.col("gx"), &gy = t.col("gy"), &gz = t.col("gz");
-    ds.imu.reserve(t.rows());  // filled once (resize would first write every sample as zeros)
+    reserve_large(ds.imu, t.rows());  // filled once (resize would first write every sample as zeros)
     for (std::size_t i = 0; i < t.rows(); ++i)
       ds.imu.push_back({tt[i], Eigen::Vector3d(ax[i], ay[i], az[i]), Eigen::Vector3d(gx[i], gy[i], gz[i])});
   }
@@ -296,6 +297,7 @@ Dataset read_dataset(const std::string& dir) {
     if (t.rows() == 0) ds.warnings.push_back(mag_path + ": no data rows");
     check_time(t);
     const auto &tt = t.col("t"), &mx = t.col("mx"), &my = t.col("my"), &mz = t.col("mz");
+    reserve_large(ds.mag, t.rows());
     ds.mag.resize(t.rows());
     for (std::size_t i = 0; i < t.rows(); ++i) {
       ds.mag[i].t = tt[i];

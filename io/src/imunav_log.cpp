@@ -5,6 +5,7 @@
 #include <imunav/io/dataset_reader.hpp>
 #include <imunav/io/dataset_writer.hpp>
 #include <imunav/io/error.hpp>
+#include <imunav/io/large_buffer.hpp>
 
 #include "bytes.hpp"
 
@@ -232,7 +233,7 @@ ImunavLog parse_imunav_bin(std::string_view bytes, const std::string& name) {
   const auto* p = reinterpret_cast<const unsigned char*>(bytes.data());
   const std::size_t size = bytes.size();
   ImunavReport& rep = log.report;
-  log.records.reserve(size / kImunavRecordSize);
+  reserve_large(log.records, size / kImunavRecordSize);
   std::size_t pos = 0;
   while (pos < size) {
     const std::size_t index = pos / kImunavRecordSize;
