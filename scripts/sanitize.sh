@@ -4,8 +4,9 @@
 #   scripts/sanitize.sh [ctest arguments...]     e.g. scripts/sanitize.sh -R 'Csv|Dataset|Fusion'
 #
 # Configures build-sanitize (override with IMUNAV_SANITIZE_BUILD) as RelWithDebInfo with
-# -fsanitize=address,undefined -fno-omit-frame-pointer (benchmarks and the Python module off), builds everything and
-# runs ctest with the given arguments (default: the whole suite). Any sanitizer report aborts the
+# -fsanitize=address,undefined -fno-omit-frame-pointer (benchmarks and the Python module off;
+# per-test timeout 3600 s: the tuner tests run ~50x slower), builds everything and runs ctest
+# with the given arguments (default: the whole suite). Any sanitizer report aborts the
 # test that triggered it (halt_on_error), so a clean run is exit status 0.
 set -euo pipefail
 
@@ -17,7 +18,7 @@ jobs="${IMUNAV_JOBS:-$(nproc)}"
 # it loads an instrumented extension (python/tests run in the normal suite).
 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_CXX_FLAGS="-fsanitize=address,undefined -fno-omit-frame-pointer" -DIMUNAV_BUILD_BENCH=OFF \
-  -DIMUNAV_BUILD_PYTHON=OFF >/dev/null
+  -DIMUNAV_BUILD_PYTHON=OFF -DIMUNAV_TEST_TIMEOUT=3600 >/dev/null
 cmake --build "$build" -j"$jobs"
 
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_string_checks=1}"

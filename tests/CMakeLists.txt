@@ -1,5 +1,7 @@
 # One GoogleTest executable per tests/test_*.cpp; every test is registered in CTest.
 include(GoogleTest)
+# Per-test timeout; the sanitizer build (scripts/sanitize.sh) runs 10-50x slower and raises it.
+set(IMUNAV_TEST_TIMEOUT 900 CACHE STRING "CTest timeout of each GoogleTest test, seconds")
 file(GLOB IMUNAV_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 foreach(src ${IMUNAV_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
@@ -11,7 +13,7 @@ foreach(src ${IMUNAV_TEST_SOURCES})
     IMUNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     IMUNAV_CLI="$<TARGET_FILE:imunav>")
   add_dependencies(${name} imunav)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${IMUNAV_TEST_TIMEOUT})
 endforeach()
 
 # cmake --install into a temporary prefix, then a downstream project (tests/consumer) built with
