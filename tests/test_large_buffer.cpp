@@ -1,8 +1,9 @@
 // io/large_buffer.hpp: reserve_large reserves like reserve and, where the kernel offers
-// transparent huge pages on request (THP mode "madvise" or "always"), the filled buffer is backed
-// by huge pages (AnonHugePages of its mapping in /proc/self/smaps).
+// transparent huge pages on request (THP mode "madvise" or "always"), the buffer's memory is
+// eligible for huge pages (THPeligible of its mappings in /proc/self/smaps).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <cstdio>
 #include <fstream>
@@ -22,13 +23,18 @@ std::string thp_mode() {
   return b == std::string::npos || e == std::string::npos ? "" : s.substr(b + 1, e - b - 1);
 }
 
-// kB of AnonHugePages of the mappings that overlap [p, p + bytes) (madvise splits the buffer's
-// mapping at the 2 MiB boundaries it advised).
-long anon_huge_kb(const void* p, std::size_t bytes) {
+// Over the mappings that overlap [p, p + bytes) (madvise splits the buffer's mapping at the
+// 2 MiB boundaries it advised): the kB of AnonHugePages, and whether any is THPeligible (-1 when
+// the kernel does not report that field).
+struct HugeInfo {
+  long anon_huge_kb = 0;
+  int eligible = -1;
+};
+HugeInfo huge_info(const void* p, std::size_t bytes) {
   std::ifstream is("/proc/self/smaps");
   const auto a = reinterpret_cast<std::uintptr_t>(p), z = a + bytes;
   bool in = false;
-  long sum = 0;
+  HugeInfo h;
   for (std::string line; std::getline(is, line);) {
     unsigned long lo = 0, hi = 0;
     // A mapping's first line: "lo-hi perms offset dev inode path"; its fields follow.
@@ -37,9 +43,11 @@ long anon_huge_kb(const void* p, std::size_t bytes) {
       continue;
     }
     long kb = 0;
-    if (in && std::sscanf(line.c_str(), "AnonHugePages: %ld kB", &kb) == 1) sum += kb;
+    int e = 0;
+    if (in && std::sscanf(line.c_str(), "AnonHugePages: %ld kB", &kb) == 1) h.anon_huge_kb += kb;
+    if (in && std::sscanf(line.c_str(), "THPeligible: %d", &e) == 1) h.eligible = std::max(h.eligible, e);
   }
-  return sum;
+  return h;
 }
 
 TEST(LargeBuffer, ReservesAndKeepsWhatIsPushed) {
@@ -56,7 +64,7 @@ TEST(LargeBuffer, ReservesAndKeepsWhatIsPushed) {
   imunav::io::advise_huge_pages(nullptr, 1 << 30);  // no-op, no crash
 }
 
-TEST(LargeBuffer, FilledBufferIsBackedByHugePages) {
+TEST(LargeBuffer, ReservedBufferIsEligibleForHugePages) {
 #if !defined(__linux__) || defined(__SANITIZE_ADDRESS__)
   GTEST_SKIP() << "Linux THP with the system allocator only";
 #else
@@ -65,9 +73,13 @@ TEST(LargeBuffer, FilledBufferIsBackedByHugePages) {
   std::vector<double> v;
   imunav::io::reserve_large(v, 8u << 20);  // 64 MiB
   for (std::size_t i = 0; i < (8u << 20); ++i) v.push_back(static_cast<double>(i));
-  const long kb = anon_huge_kb(v.data(), v.size() * sizeof(double));
-  std::printf("THP mode %s: AnonHugePages of the 64 MiB buffer's mappings %ld kB\n", mode.c_str(), kb);
-  EXPECT_GT(kb, 0);
+  const HugeInfo h = huge_info(v.data(), v.size() * sizeof(double));
+  std::printf("THP mode %s: the 64 MiB buffer's mappings: THPeligible %d, AnonHugePages %ld kB\n", mode.c_str(),
+              h.eligible, h.anon_huge_kb);
+  // Eligibility is what the advice sets (in "madvise" mode nothing else does); whether the kernel
+  // found free huge pages for it depends on the machine's memory, so it is only printed.
+  if (h.eligible >= 0) EXPECT_EQ(h.eligible, 1);
+  else EXPECT_GT(h.anon_huge_kb, 0);
 #endif
 }
 
