@@ -3,6 +3,7 @@
 // sides; these tests say they compute the same thing).
 #include <cmath>
 #include <random>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -24,20 +25,34 @@ ErrorCovariance<T> random_covariance(unsigned seed) {
   return P.cast<T>();
 }
 
-enum class Kernel { Selected, Columns, Rows };
+enum class Kernel { Selected, Columns, Rows2, Rows4, Rows8 };
+
+// The row kernel with packets of L lanes, if the build has them for T (else false).
+template <int L, typename T>
+bool propagate_rows(ErrorCovariance<T>& P, const Transition<T>& F, const ProcessNoise<T>& n, T fs) {
+  if constexpr (kRowLanes<T, L> == L) {
+    propagate_covariance_rows<T, L>(P, F, n, fs);
+    return true;
+  } else {
+    return false;
+  }
+}
 
 template <typename T>
-void propagate_with(Kernel kernel, ErrorCovariance<T>& P, const Transition<T>& F, const ProcessNoise<T>& n, T fs) {
+bool propagate_with(Kernel kernel, ErrorCovariance<T>& P, const Transition<T>& F, const ProcessNoise<T>& n, T fs) {
   switch (kernel) {
-    case Kernel::Selected: propagate_covariance(P, F, n, fs); break;
-    case Kernel::Columns: propagate_covariance_columns(P, F, n, fs); break;
-    case Kernel::Rows: propagate_covariance_rows(P, F, n, fs); break;
+    case Kernel::Selected: propagate_covariance(P, F, n, fs); return true;
+    case Kernel::Columns: propagate_covariance_columns(P, F, n, fs); return true;
+    case Kernel::Rows2: return propagate_rows<2>(P, F, n, fs);
+    case Kernel::Rows4: return propagate_rows<4>(P, F, n, fs);
+    case Kernel::Rows8: return propagate_rows<8>(P, F, n, fs);
   }
+  return false;
 }
 
 // Runs `steps` predictions with a structured kernel and the dense propagation from the same
 // state and inputs; returns the largest difference relative to the largest element of the
-// dense result.
+// dense result (-1 if the build has no such kernel).
 template <typename T>
 double structured_vs_dense(int steps, unsigned seed, Kernel kernel = Kernel::Selected) {
   std::mt19937_64 rng(seed);
@@ -53,7 +68,7 @@ double structured_vs_dense(int steps, unsigned seed, Kernel kernel = Kernel::Sel
     const Vec3<T> f_b = Vec3<T>(T(5 * u(rng)), T(5 * u(rng)), T(-9.8 + 5 * u(rng)));
     const Vec3<T> w_b = Vec3<T>(T(2 * u(rng)), T(2 * u(rng)), T(2 * u(rng)));
     const Transition<T> F = propagate_nominal(x, f_b, w_b, T(0.0025 * (1 + 0.3 * (k % 3))), T(400), g);
-    propagate_with(kernel, P, F, noise, T(400));
+    if (!propagate_with(kernel, P, F, noise, T(400))) return -1;  // no such packets in this build
     propagate_covariance_dense(P_dense, F, noise, T(400));
     EXPECT_EQ((P - P.transpose()).cwiseAbs().maxCoeff(), T(0)) << "step " << k;
     const double scale = static_cast<double>(P_dense.cwiseAbs().maxCoeff());
@@ -83,9 +98,24 @@ TEST(Propagation, ColumnKernelEqualsDenseReference) {
   EXPECT_LT(structured_vs_dense<float>(3000, 19, Kernel::Columns), 2e-5);
 }
 
-TEST(Propagation, RowKernelEqualsDenseReference) {
-  EXPECT_LT(structured_vs_dense<double>(3000, 23, Kernel::Rows), 1e-12);
-  EXPECT_LT(structured_vs_dense<float>(3000, 29, Kernel::Rows), 2e-5);
+// The row kernel with every packet width the build has (SSE: 2 doubles, 4 floats; AVX: 4
+// doubles, 8 floats; NEON: 2 doubles, 4 floats): the partial blocks and blends differ by width.
+TEST(Propagation, RowKernelEqualsDenseReferenceAtEveryPacketWidth) {
+  bool tested_selected_double = false, tested_selected_float = false;
+  for (const auto& [k, lanes] : {std::pair{Kernel::Rows2, 2}, std::pair{Kernel::Rows4, 4}, std::pair{Kernel::Rows8, 8}}) {
+    const double d = structured_vs_dense<double>(3000, 23, k), f = structured_vs_dense<float>(3000, 29, k);
+    if (d >= 0) {
+      EXPECT_LT(d, 1e-12) << "double, " << lanes << " lanes";
+    }
+    if (f >= 0) {
+      EXPECT_LT(f, 2e-5) << "float, " << lanes << " lanes";
+    }
+    tested_selected_double |= d >= 0 && lanes == kRowLanes<double>;
+    tested_selected_float |= f >= 0 && lanes == kRowLanes<float>;
+  }
+  // The widths propagate_covariance() uses on this host were among them.
+  EXPECT_TRUE(tested_selected_double) << kRowLanes<double> << " lanes";
+  EXPECT_TRUE(tested_selected_float) << kRowLanes<float> << " lanes";
 }
 
 TEST(Propagation, RowAndColumnKernelsAgree) {
