@@ -1,6 +1,7 @@
 # Host benchmarks (Google Benchmark) and the Cortex-M4F bench (mcu/, its own cross build).
 #   build-bench/bench/imunav_bench                 every host benchmark (README.md)
 #   bench/mcu/run.sh [--json]                      the MCU figures (needs gcc-arm-none-eabi, qemu-system-arm)
+#   bench/ab.sh FILTER BIN BIN...                  builds side by side, fastest of alternating runs
 find_package(benchmark REQUIRED)
 
 add_executable(imunav_bench bench_filter.cpp bench_log.cpp drive_log.cpp)
@@ -13,4 +14,15 @@ if(IMUNAV_BUILD_TESTS)
   add_test(NAME Bench.McuTargets
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mcu/check_targets.sh ${CMAKE_CURRENT_BINARY_DIR}/mcu)
   set_tests_properties(Bench.McuTargets PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+  # bench/ab.sh on this build under two names: one line per binary with its fastest time; a
+  # missing binary is refused.
+  add_test(NAME Bench.AbScriptCompares
+           COMMAND ${CMAKE_COMMAND} -E env ROUNDS=2 MIN_TIME=0.01
+                   ${CMAKE_CURRENT_SOURCE_DIR}/ab.sh "BM_FuseMag<float>" $<TARGET_FILE:imunav_bench>
+                   $<TARGET_FILE_DIR:imunav_bench>/../bench/imunav_bench)
+  set_tests_properties(Bench.AbScriptCompares PROPERTIES TIMEOUT 60 PASS_REGULAR_EXPRESSION
+                       "bench/imunav_bench BM_FuseMag<float> [0-9.]+ ns\n.*bench/imunav_bench BM_FuseMag<float> [0-9.]+ ns")
+  add_test(NAME Bench.AbScriptRefusesAMissingBinary
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/ab.sh "BM_FuseMag<float>" ${CMAKE_CURRENT_BINARY_DIR}/no-such-binary)
+  set_tests_properties(Bench.AbScriptRefusesAMissingBinary PROPERTIES TIMEOUT 60 WILL_FAIL TRUE)
 endif()
