@@ -119,6 +119,34 @@ TEST_P(JacobianTest, Propagation) {
   expect_close<kErrorDim>(analytic, numeric, 1e-7);
 }
 
+// The nominal step (written out by components for speed) against the model in propagation.hpp's
+// header written with Eigen's products: q' = q (x) Exp(dtheta), v' = v + R_nb u + g(p) dt,
+// p' = p + (v + v') dt / 2, biases and field unchanged.
+TEST_P(JacobianTest, NominalStepEqualsTheTextbookStrapdown) {
+  const NominalVector<double> x0 = state();
+  std::mt19937_64 rng(100 + GetParam());
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const Eigen::Vector3d f_b(3 * u(rng), 3 * u(rng), -9.8 + 3 * u(rng)), w_b(2 * u(rng), 2 * u(rng), 2 * u(rng));
+  const double fs = 100, dt = 0.013;
+  Gravity<double> g;
+  g.gradient = Eigen::Vector3d(-1.5e-6, -1.6e-6, 3.1e-6) * 1e4;
+  NominalVector<double> x1 = x0;
+  propagate_nominal(x1, f_b, w_b, dt, fs, g);
+
+  const double s = dt * fs;
+  const Eigen::Vector3d dtheta = w_b * dt - s * seg<State::DeltaAngleBias>(x0);
+  const Eigen::Vector3d dvel = f_b * dt - s * seg<State::DeltaVelocityBias>(x0);
+  const Eigen::Quaterniond q = quat_from_vec<double>(seg<State::Orientation>(x0));
+  const Eigen::Vector3d uu = dvel + 0.5 * dtheta.cross(dvel);
+  const Eigen::Vector3d p = seg<State::Position>(x0), v = seg<State::Velocity>(x0);
+  const Eigen::Vector3d v1 = v + q.toRotationMatrix() * uu + g.at(p) * dt;
+  NominalVector<double> expected = x0;
+  seg<State::Orientation>(expected) = vec_from_quat<double>((q * quat_exp<double>(dtheta)).normalized());
+  seg<State::Velocity>(expected) = v1;
+  seg<State::Position>(expected) = p + 0.5 * dt * (v + v1);
+  EXPECT_LT((x1 - expected).cwiseAbs().maxCoeff(), 1e-13) << (x1 - expected).transpose();
+}
+
 INSTANTIATE_TEST_SUITE_P(IdentityAndRandomAttitudes, JacobianTest, ::testing::Range(0, 8));
 
 TEST(Propagation, StructuredEqualsDenseReference) {

@@ -49,15 +49,33 @@ void propagate_nominal(NominalVector<T>& x, const Vec3<T>& f_b, const Vec3<T>& w
   const Vec3<T> dvel = f_b * dt - F.s * seg<State::DeltaVelocityBias>(x);
   const Quat<T> q = quat_from_vec<T>(seg<S>(x));
   F.R_nb = q.toRotationMatrix();
-  const Vec3<T> u = dvel + T(0.5) * dtheta.cross(dvel);
+  // u, v' and q (x) dq are written out by components: as Eigen expressions GCC kept u and the
+  // quaternion product in memory as scalars or pairs and read them back with wider loads (two
+  // store-forwarding stalls, ~6 ns of the host's ~50 ns step).
+  const Vec3<T> u(dvel(0) + T(0.5) * (dtheta(1) * dvel(2) - dtheta(2) * dvel(1)),
+                  dvel(1) + T(0.5) * (dtheta(2) * dvel(0) - dtheta(0) * dvel(2)),
+                  dvel(2) + T(0.5) * (dtheta(0) * dvel(1) - dtheta(1) * dvel(0)));
 
   const Vec3<T> p = seg<State::Position>(x);
   const Vec3<T> v = seg<State::Velocity>(x);
-  const Vec3<T> v1 = v + F.R_nb * u + gravity.at(p) * dt;
+  const Vec3<T> g = gravity.at(p);
+  const Mat3<T>& R = F.R_nb;
+  const Vec3<T> v1(v(0) + R(0, 0) * u(0) + R(0, 1) * u(1) + R(0, 2) * u(2) + g(0) * dt,
+                   v(1) + R(1, 0) * u(0) + R(1, 1) * u(1) + R(1, 2) * u(2) + g(1) * dt,
+                   v(2) + R(2, 0) * u(0) + R(2, 1) * u(1) + R(2, 2) * u(2) + g(2) * dt);
   seg<State::Position>(x) = p + T(0.5) * dt * (v + v1);
   seg<State::Velocity>(x) = v1;
   const Quat<T> dq = quat_exp(dtheta);
-  seg<S>(x) = vec_from_quat<T>(normalize_near_unit<T>(q * dq));
+  // q' = q (x) dq (Hamilton product), normalised as normalize_near_unit() does.
+  const T qw = q.w() * dq.w() - q.x() * dq.x() - q.y() * dq.y() - q.z() * dq.z();
+  const T qx = q.w() * dq.x() + q.x() * dq.w() + q.y() * dq.z() - q.z() * dq.y();
+  const T qy = q.w() * dq.y() - q.x() * dq.z() + q.y() * dq.w() + q.z() * dq.x();
+  const T qz = q.w() * dq.z() + q.x() * dq.y() - q.y() * dq.x() + q.z() * dq.w();
+  const T k = near_unit_inverse_norm(qw * qw + qx * qx + qy * qy + qz * qz);
+  x(S::idx) = k * qw;
+  x(S::idx + 1) = k * qx;
+  x(S::idx + 2) = k * qy;
+  x(S::idx + 3) = k * qz;
 
   F.A = dq.toRotationMatrix().transpose();
   F.Th_bth = right_jacobian<T>(dtheta, -F.s);

@@ -110,11 +110,13 @@ IMUNAV_INLINE Mat3<T> right_jacobian(const Vec3<T>& v, T scale = T(1)) {
 // while |n2 - 1| < sqrt(eps); otherwise (a quaternion set from outside) the exact division.
 // It saves a square root and a division on the serial chain from one attitude to the next.
 template <typename T>
-IMUNAV_INLINE Quat<T> normalize_near_unit(const Quat<T>& q) {
-  const T n2 = q.squaredNorm();
+IMUNAV_INLINE T near_unit_inverse_norm(T n2) {  // 1 / sqrt(n2), n2 = |q|^2
   const T e = n2 - T(1);
-  const T k = std::abs(e) < std::sqrt(std::numeric_limits<T>::epsilon()) ? T(1) - T(0.5) * e : T(1) / std::sqrt(n2);
-  return Quat<T>(k * q.coeffs());
+  return std::abs(e) < std::sqrt(std::numeric_limits<T>::epsilon()) ? T(1) - T(0.5) * e : T(1) / std::sqrt(n2);
+}
+template <typename T>
+IMUNAV_INLINE Quat<T> normalize_near_unit(const Quat<T>& q) {
+  return Quat<T>(near_unit_inverse_norm(q.squaredNorm()) * q.coeffs());
 }
 
 // Manifold operations with the body-frame (right) attitude error of conventions.hpp.
