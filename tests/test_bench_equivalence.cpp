@@ -118,6 +118,42 @@ TEST(Propagation, RowKernelEqualsDenseReferenceAtEveryPacketWidth) {
   EXPECT_TRUE(tested_selected_float) << kRowLanes<float> << " lanes";
 }
 
+// From P = 0 one step adds exactly the discrete noise of process_noise.hpp: Q_dtheta =
+// GyroscopeNoise dt/fs on theta, R_nb diag(AccelerometerNoise dt/fs) R_nb^T on v, the bias noises
+// dt/fs and the field / magnetometer-bias noises dt fs on their diagonals, nothing else (every
+// kernel, with a sample interval 1.3 times the nominal one).
+TEST(Propagation, OneStepFromZeroAddsTheDocumentedProcessNoise) {
+  std::mt19937_64 rng(41);
+  NominalVector<double> x = random_state(rng);
+  ProcessNoise<double> n;
+  n.gyroscope_noise = Vec3<double>(1e-5, 2e-5, 3e-5);
+  n.accelerometer_noise = Vec3<double>(1e-3, 4e-3, 9e-3);
+  n.gyroscope_bias_noise = Vec3<double>(1e-10, 2e-10, 3e-10);
+  n.accelerometer_bias_noise = Vec3<double>(1e-7, 2e-7, 3e-7);
+  n.geomagnetic_vector_noise = Vec3<double>(1e-6, 2e-6, 3e-6);
+  n.magnetometer_bias_noise = Vec3<double>(1e-4, 2e-4, 3e-4);
+  const double fs = 400, dt = 1.3 / fs;
+  const Mat3<double> R = quat_from_vec<double>(seg<State::Orientation>(x)).toRotationMatrix();
+  const Transition<double> F = propagate_nominal(x, Vec3<double>(0.3, -0.2, -9.7), Vec3<double>(0.5, -0.4, 0.9), dt, fs, Gravity<double>());
+  ErrorCovariance<double> Q = ErrorCovariance<double>::Zero();
+  using namespace State;
+  cov<Orientation, Orientation>(Q) = (n.gyroscope_noise * dt / fs).asDiagonal();
+  cov<Velocity, Velocity>(Q) = R * (n.accelerometer_noise * dt / fs).asDiagonal() * R.transpose();
+  cov<DeltaAngleBias, DeltaAngleBias>(Q) = (n.gyroscope_bias_noise * dt / fs).asDiagonal();
+  cov<DeltaVelocityBias, DeltaVelocityBias>(Q) = (n.accelerometer_bias_noise * dt / fs).asDiagonal();
+  cov<GeomagneticField, GeomagneticField>(Q) = (n.geomagnetic_vector_noise * dt * fs).asDiagonal();
+  cov<MagnetometerBias, MagnetometerBias>(Q) = (n.magnetometer_bias_noise * dt * fs).asDiagonal();
+  for (const Kernel k : {Kernel::Selected, Kernel::Columns}) {
+    ErrorCovariance<double> P = ErrorCovariance<double>::Zero();
+    ASSERT_TRUE(propagate_with(k, P, F, n, fs));
+    EXPECT_LT((P - Q).cwiseAbs().maxCoeff(), 1e-12 * Q.cwiseAbs().maxCoeff()) << "kernel " << static_cast<int>(k);
+    EXPECT_EQ((P - P.transpose()).cwiseAbs().maxCoeff(), 0.0);
+  }
+  ErrorCovariance<double> P = ErrorCovariance<double>::Zero();
+  propagate_covariance_dense(P, F, n, fs);
+  EXPECT_LT((P - Q).cwiseAbs().maxCoeff(), 1e-12 * Q.cwiseAbs().maxCoeff());
+}
+
 TEST(Propagation, RowAndColumnKernelsAgree) {
   std::mt19937_64 rng(31);
   NominalVector<double> x = random_state(rng);

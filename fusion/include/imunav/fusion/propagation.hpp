@@ -95,21 +95,25 @@ Transition<T> propagate_nominal(NominalVector<T>& x, const Vec3<T>& f_b, const V
 
 // The discrete process noise of one sample on the navigation blocks (semantics in
 // process_noise.hpp): a diagonal on theta, and on v the accelerometer noise rotated to the
-// navigation frame, R_nb diag(Q_dvel) R_nb^T, made exactly symmetric (one sum per pair, so that
-// P stays exactly symmetric whatever the compiler contracts into fused multiply-adds).
+// navigation frame, R_nb diag(Q_dvel) R_nb^T, one sum per pair (i <= j) written to both
+// triangles, so that P stays exactly symmetric whatever the compiler contracts into fused
+// multiply-adds. Written out by elements and inlined (as a call with an Eigen product it took
+// ~4 ns of the host predict).
 template <typename T>
 struct NavigationNoise {
   Vec3<T> theta;
   Mat3<T> v;
 };
 template <typename T>
-NavigationNoise<T> navigation_noise(const Transition<T>& F, const ProcessNoise<T>& n, T fs) {
+IMUNAV_INLINE NavigationNoise<T> navigation_noise(const Transition<T>& F, const ProcessNoise<T>& n, T fs) {
   const T k = F.dt / fs;  // multiplicative noises: variance * dt / fs
   NavigationNoise<T> q;
   q.theta = k * n.gyroscope_noise;
-  const Mat3<T> Qv = F.R_nb * (k * n.accelerometer_noise).asDiagonal() * F.R_nb.transpose();
+  const Vec3<T> a = k * n.accelerometer_noise;
+  const Mat3<T>& R = F.R_nb;
   IMUNAV_UNROLL for (int i = 0; i < 3; ++i)
-    IMUNAV_UNROLL for (int j = i; j < 3; ++j) q.v(i, j) = q.v(j, i) = T(0.5) * (Qv(i, j) + Qv(j, i));
+    IMUNAV_UNROLL for (int j = i; j < 3; ++j)
+      q.v(i, j) = q.v(j, i) = R(i, 0) * a(0) * R(j, 0) + R(i, 1) * a(1) * R(j, 1) + R(i, 2) * a(2) * R(j, 2);
   return q;
 }
 
