@@ -214,28 +214,33 @@ TEST(Rotation, ClosedFormsEqualTheTextbookProducts) {
   }
 }
 
-// normalize_near_unit: a product of unit quaternions comes out unit to rounding (double and
-// float), and a quaternion far from unit (the exact branch) as well; the direction is kept.
+// The attitude normalisation of the nominal step (near_unit_inverse_norm): over a long chain of
+// steps the attitude stays unit to rounding (double and float); a quaternion far from unit (the
+// exact branch) comes out unit as well, its direction kept.
 template <typename T>
-void check_normalize_near_unit(T tol) {
+void check_near_unit_normalisation(T tol) {
   std::mt19937_64 rng(9);
   std::uniform_real_distribution<double> u(-2.0, 2.0);
-  Eigen::Quaternion<T> q = Eigen::Quaternion<T>::Identity();
-  for (int i = 0; i < 100000; ++i) {  // a long chain of products, as in predict()
-    const Eigen::Matrix<T, 3, 1> d(T(0.01 * u(rng)), T(0.01 * u(rng)), T(0.01 * u(rng)));
-    q = normalize_near_unit<T>(q * quat_exp<T>(d));
+  NominalVector<T> x = NominalVector<T>::Zero();
+  x(State::Orientation::idx) = T(1);
+  Gravity<T> g;
+  g.g0_n.setZero();
+  const T fs = T(100), dt = T(0.01);
+  for (int i = 0; i < 100000; ++i) {  // rotation increments of up to 0.02 rad, as in predict()
+    const Eigen::Matrix<T, 3, 1> w(T(u(rng)), T(u(rng)), T(u(rng)));
+    propagate_nominal(x, Eigen::Matrix<T, 3, 1>::Zero().eval(), w, dt, fs, g);
   }
-  EXPECT_LT(std::abs(q.norm() - T(1)), tol);
+  EXPECT_LT(std::abs(seg<State::Orientation>(x).norm() - T(1)), tol);
   for (const double scale : {1.0 + 1e-3, 0.5, 3.0}) {
     const Eigen::Quaternion<T> r(T(scale * 0.5), T(scale * 0.5), T(scale * -0.5), T(scale * 0.5));
-    const Eigen::Quaternion<T> n = normalize_near_unit<T>(r);
+    const Eigen::Matrix<T, 4, 1> n = near_unit_inverse_norm(r.squaredNorm()) * r.coeffs();
     EXPECT_LT(std::abs(n.norm() - T(1)), tol) << scale;
-    EXPECT_LT((n.coeffs() - r.coeffs().normalized()).norm(), tol) << scale;
+    EXPECT_LT((n - r.coeffs().normalized()).norm(), tol) << scale;
   }
 }
-TEST(Rotation, NormalizeNearUnit) {
-  check_normalize_near_unit<double>(4e-16);
-  check_normalize_near_unit<float>(2.5e-7f);
+TEST(Rotation, NearUnitNormalisation) {
+  check_near_unit_normalisation<double>(4e-16);
+  check_near_unit_normalisation<float>(2.5e-7f);
 }
 
 TEST(Rotation, EulerRoundTripAndErrorJacobian) {

@@ -66,7 +66,7 @@ void propagate_nominal(NominalVector<T>& x, const Vec3<T>& f_b, const Vec3<T>& w
   seg<State::Position>(x) = p + T(0.5) * dt * (v + v1);
   seg<State::Velocity>(x) = v1;
   const Quat<T> dq = quat_exp(dtheta);
-  // q' = q (x) dq (Hamilton product), normalised as normalize_near_unit() does.
+  // q' = q (x) dq (Hamilton product), normalised by near_unit_inverse_norm().
   const T qw = q.w() * dq.w() - q.x() * dq.x() - q.y() * dq.y() - q.z() * dq.z();
   const T qx = q.w() * dq.x() + q.x() * dq.w() + q.y() * dq.z() - q.z() * dq.y();
   const T qy = q.w() * dq.y() - q.x() * dq.z() + q.y() * dq.w() + q.z() * dq.x();
@@ -144,6 +144,26 @@ void add_process_noise(ErrorCovariance<T>& P, const Transition<T>& F, const Proc
   add_bias_process_noise(P, F, n, fs);
 }
 
+// Rows theta_i and v_i of F (the rows that differ from the identity, with p_i = e(p_i) +
+// h (e(v_i) + row v_i)) times a vector x over the leading 15 error states: the sums every
+// kernel forms, in one order.
+//   theta_i: A(i,:) on theta, Th_bth(i,:) on b_dtheta
+//   v_i:     e(v_i) + V_p(i) e(p_i) + V_th(i,:) on theta + V_bth(i,:) on b_dtheta + V_bv(i,:) on b_dvel
+template <typename T>
+inline T transition_row_theta(const Transition<T>& F, int i, const T* x) {
+  constexpr int th = State::Orientation::err_idx, bth = State::DeltaAngleBias::err_idx;
+  return F.A(i, 0) * x[th] + F.A(i, 1) * x[th + 1] + F.A(i, 2) * x[th + 2] + F.Th_bth(i, 0) * x[bth] +
+         F.Th_bth(i, 1) * x[bth + 1] + F.Th_bth(i, 2) * x[bth + 2];
+}
+template <typename T>
+inline T transition_row_v(const Transition<T>& F, int i, const T* x) {
+  constexpr int th = State::Orientation::err_idx, pp = State::Position::err_idx, vv = State::Velocity::err_idx,
+                bth = State::DeltaAngleBias::err_idx, bv = State::DeltaVelocityBias::err_idx;
+  return x[vv + i] + F.V_p(i) * x[pp + i] + F.V_th(i, 0) * x[th] + F.V_th(i, 1) * x[th + 1] +
+         F.V_th(i, 2) * x[th + 2] + F.V_bth(i, 0) * x[bth] + F.V_bth(i, 1) * x[bth + 1] +
+         F.V_bth(i, 2) * x[bth + 2] + F.V_bv(i, 0) * x[bv] + F.V_bv(i, 1) * x[bv + 1] + F.V_bv(i, 2) * x[bv + 2];
+}
+
 // P <- F P F^T + Q, using the block structure of F (rows/columns theta, p, v change) and the
 // symmetry of P. Two kernels compute the same products in a different order:
 //   propagate_covariance_columns: column by column of P, scalars in registers (MCUs, no SIMD);
@@ -151,7 +171,8 @@ void add_process_noise(ErrorCovariance<T>& P, const Transition<T>& F, const Proc
 //                                 leading block and the transposed cross block on Eigen packets
 //                                 (SIMD hosts).
 // propagate_covariance() picks the one for the target; both are tested against the dense
-// reference (the row kernel with every packet width the build has). Column form, with a = (theta, p, v) and F_a the rows of F for a:
+// reference (the row kernel with every packet width the build has). Column form, with
+// a = (theta, p, v) and F_a the rows of F for a:
 //   X = F_a P (9 x 21), computed column by column from the columns of P (= its rows);
 //   P'_ab = X_b for the 12 bias/field columns b (and P'_ba its transpose);
 //   P'_aa = X F_a^T, only its upper triangle (lower one mirrored: P' is exactly symmetric).
@@ -165,7 +186,7 @@ void propagate_covariance_columns(ErrorCovariance<T>& P, const Transition<T>& F,
   static_assert(Orientation::err_idx == 0 && Position::err_idx == 3 && Velocity::err_idx == 6 &&
                     DeltaAngleBias::err_idx == 9 && DeltaVelocityBias::err_idx == 12,
                 "the structured propagation assumes theta, p, v, b_dtheta, b_dvel lead the error state");
-  constexpr int th = 0, pp = 3, vv = 6, bth = 9, bv = 12;
+  constexpr int th = 0, pp = 3, vv = 6, bv = 12;
   const T h = T(0.5) * F.dt;
 
   // X = F_a P, column j of X from column j of P. Only its columns 0..14 are kept in X (the
@@ -174,17 +195,11 @@ void propagate_covariance_columns(ErrorCovariance<T>& P, const Transition<T>& F,
   // theta rows, which the second pass then overwrites.
   Eigen::Matrix<T, kTop, bv + 3, Eigen::RowMajor> X;  // row-major: the rows are read below
   {
-    const Mat3<T>& Vt = F.V_th;
-    const Mat3<T>& Vb = F.V_bth;
-    const Mat3<T>& Vv = F.V_bv;
-    const Vec3<T>& D = F.V_p;
     for (int j = 0; j < N; ++j) {
       const T* c = &P(0, j);
       T xp[3], xv[3];
       IMUNAV_UNROLL for (int i = 0; i < 3; ++i) {
-        xv[i] = c[vv + i] + D(i) * c[pp + i] + Vt(i, 0) * c[th] + Vt(i, 1) * c[th + 1] + Vt(i, 2) * c[th + 2] +
-                Vb(i, 0) * c[bth] + Vb(i, 1) * c[bth + 1] + Vb(i, 2) * c[bth + 2] + Vv(i, 0) * c[bv] +
-                Vv(i, 1) * c[bv + 1] + Vv(i, 2) * c[bv + 2];
+        xv[i] = transition_row_v(F, i, c);
         xp[i] = c[pp + i] + h * (c[vv + i] + xv[i]);
       }
       if (j < bv + 3) {
@@ -202,14 +217,10 @@ void propagate_covariance_columns(ErrorCovariance<T>& P, const Transition<T>& F,
     }
   }
   {
-    const Mat3<T>& A = F.A;
-    const Mat3<T>& Tb = F.Th_bth;
     for (int j = 0; j < N; ++j) {
       const T* c = &P(0, j);
       T xt[3];
-      IMUNAV_UNROLL for (int i = 0; i < 3; ++i)
-        xt[i] = A(i, 0) * c[th] + A(i, 1) * c[th + 1] + A(i, 2) * c[th + 2] + Tb(i, 0) * c[bth] +
-                Tb(i, 1) * c[bth + 1] + Tb(i, 2) * c[bth + 2];
+      IMUNAV_UNROLL for (int i = 0; i < 3; ++i) xt[i] = transition_row_theta(F, i, c);
       if (j < bv + 3) {
         IMUNAV_UNROLL for (int i = 0; i < 3; ++i) X(th + i, j) = xt[i];
       }
@@ -219,27 +230,15 @@ void propagate_covariance_columns(ErrorCovariance<T>& P, const Transition<T>& F,
     }
   }
 
-  // P'_aa(r, s) = X(r, :) . F_a(s, :) for s >= r; row s of F_a is sparse:
-  //   theta_i: A(i,:) on theta, Th_bth(i,:) on b_dtheta
-  //   v_i:     e(v_i) + V_p(i) e(p_i) + V_th(i,:) on theta + V_bth(i,:) on b_dtheta + V_bv(i,:) on b_dvel
-  //   p_i:     e(p_i) + h (e(v_i) + row v_i)
+  // P'_aa(r, s) = X(r, :) . F_a(s, :) for s >= r (the sparse rows of transition_row_*()).
   // Rows theta need the theta, p and v columns, rows p the p and v columns, rows v the v ones.
-  auto y_theta = [&](const T* x, int i) {
-    return F.A(i, 0) * x[th] + F.A(i, 1) * x[th + 1] + F.A(i, 2) * x[th + 2] + F.Th_bth(i, 0) * x[bth] +
-           F.Th_bth(i, 1) * x[bth + 1] + F.Th_bth(i, 2) * x[bth + 2];
-  };
-  auto y_v = [&](const T* x, int i) {
-    return x[vv + i] + F.V_p(i) * x[pp + i] + F.V_th(i, 0) * x[th] + F.V_th(i, 1) * x[th + 1] +
-           F.V_th(i, 2) * x[th + 2] + F.V_bth(i, 0) * x[bth] + F.V_bth(i, 1) * x[bth + 1] +
-           F.V_bth(i, 2) * x[bth + 2] + F.V_bv(i, 0) * x[bv] + F.V_bv(i, 1) * x[bv + 1] + F.V_bv(i, 2) * x[bv + 2];
-  };
   for (int r = 0; r < kTop; ++r) {
     const T* x = &X(r, 0);
     if (r < pp) {
-      for (int i = r; i < 3; ++i) P(r, th + i) = y_theta(x, i);
+      for (int i = r; i < 3; ++i) P(r, th + i) = transition_row_theta(F, i, x);
     }
     IMUNAV_UNROLL for (int i = 0; i < 3; ++i) {
-      const T yv = y_v(x, i);
+      const T yv = transition_row_v(F, i, x);
       if (vv + i >= r) P(r, vv + i) = yv;
       if (pp + i >= r) P(r, pp + i) = x[pp + i] + h * (x[vv + i] + yv);
     }
@@ -408,11 +407,7 @@ void propagate_covariance_rows(ErrorCovariance<T>& P, const Transition<T>& F, co
   }
   // P'(8, 8) with its noise: row 8 of X^T is row 8 of X.
   constexpr int kLast = kTop - 1;
-  const T* x8 = X[kLast];
-  const T p88 = x8[vv + 2] + F.V_p(2) * x8[pp + 2] + F.V_th(2, 0) * x8[th] + F.V_th(2, 1) * x8[th + 1] +
-                F.V_th(2, 2) * x8[th + 2] + F.V_bth(2, 0) * x8[bth] + F.V_bth(2, 1) * x8[bth + 1] +
-                F.V_bth(2, 2) * x8[bth + 2] + F.V_bv(2, 0) * x8[bv] + F.V_bv(2, 1) * x8[bv + 1] +
-                F.V_bv(2, 2) * x8[bv + 2] + q.v(2, 2);
+  const T p88 = transition_row_v(F, 2, X[kLast]) + q.v(2, 2);
 
   // Rows 8..20 of columns 0..8 from the rows of X, loaded at the alignment they were stored
   // with (a load that straddles two earlier stores cannot be forwarded from them); row 8 is

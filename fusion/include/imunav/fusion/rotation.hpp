@@ -105,18 +105,15 @@ IMUNAV_INLINE Mat3<T> right_jacobian(const Vec3<T>& v, T scale = T(1)) {
   return J;
 }
 
-// q / |q| for a q that is unit to rounding (a product of unit quaternions): one Newton step of
-// 1/sqrt(n2) about n2 = 1, k = 1 - (n2 - 1)/2, leaves |k q| - 1 = O((n2 - 1)^2), under rounding
-// while |n2 - 1| < sqrt(eps); otherwise (a quaternion set from outside) the exact division.
-// It saves a square root and a division on the serial chain from one attitude to the next.
+// 1 / |q| from n2 = |q|^2, for a q that is unit to rounding (a product of unit quaternions): one
+// Newton step of 1/sqrt(n2) about n2 = 1, k = 1 - (n2 - 1)/2, leaves |k q| - 1 = O((n2 - 1)^2),
+// under rounding while |n2 - 1| < sqrt(eps); otherwise (a quaternion set from outside) the exact
+// 1/sqrt(n2). It saves a square root and a division on the serial chain from one attitude to
+// the next (propagate_nominal).
 template <typename T>
-IMUNAV_INLINE T near_unit_inverse_norm(T n2) {  // 1 / sqrt(n2), n2 = |q|^2
+IMUNAV_INLINE T near_unit_inverse_norm(T n2) {
   const T e = n2 - T(1);
   return std::abs(e) < std::sqrt(std::numeric_limits<T>::epsilon()) ? T(1) - T(0.5) * e : T(1) / std::sqrt(n2);
-}
-template <typename T>
-IMUNAV_INLINE Quat<T> normalize_near_unit(const Quat<T>& q) {
-  return Quat<T>(near_unit_inverse_norm(q.squaredNorm()) * q.coeffs());
 }
 
 // Manifold operations with the body-frame (right) attitude error of conventions.hpp.
