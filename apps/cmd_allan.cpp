@@ -11,7 +11,7 @@
 
 #include "commands.hpp"
 #include "tuning_input.hpp"
-#include "imunav/tuning/allan_analysis.hpp"
+#include "imunav/analysis/allan_analysis.hpp"
 
 namespace imunav::cli {
 namespace {
@@ -33,7 +33,7 @@ void write_text(const std::filesystem::path& p, const std::string& text) {
   std::filesystem::rename(tmp, p);
 }
 
-void print_row(const char* what, const std::array<tuning::AllanAxisFigures, 3>& ax, double tuning::AllanAxisFigures::*f,
+void print_row(const char* what, const std::array<analysis::AllanAxisFigures, 3>& ax, double analysis::AllanAxisFigures::*f,
                const char* unit) {
   std::printf("  %-22s", what);
   for (const auto& a : ax) {
@@ -45,10 +45,10 @@ void print_row(const char* what, const std::array<tuning::AllanAxisFigures, 3>& 
 }
 
 // Keeps the IMU samples in [from, to] seconds after the first one.
-void keep_window(io::Dataset& d, double from_s, double to_s) {
+void keep_window(imunav::Dataset& d, double from_s, double to_s) {
   if (d.imu.empty() || (from_s <= 0 && to_s == INFINITY)) return;
   const double t0 = d.imu.front().t;
-  std::vector<io::ImuSample> kept;
+  std::vector<imunav::ImuSample> kept;
   for (const auto& s : d.imu)
     if (s.t - t0 >= from_s && s.t - t0 <= to_s) kept.push_back(s);
   if (kept.size() < 2)
@@ -58,7 +58,7 @@ void keep_window(io::Dataset& d, double from_s, double to_s) {
 }
 
 // A static recording has a constant |f|; says where it departs by more than 1 m/s^2 from its median.
-void warn_if_moved(const io::Dataset& d) {
+void warn_if_moved(const imunav::Dataset& d) {
   std::vector<double> n;
   n.reserve(d.imu.size());
   for (const auto& s : d.imu) n.push_back(s.f_s.norm());
@@ -76,23 +76,23 @@ void warn_if_moved(const io::Dataset& d) {
 }
 
 int run_allan(const AllanArgs& a) {
-  io::Dataset d = read_dataset_or_log(a.input, a.quiet);
+  imunav::Dataset d = read_dataset_or_log(a.input, a.quiet);
   keep_window(d, a.from_s, a.to_s);
   warn_if_moved(d);
-  tuning::AllanOptions opt;
+  analysis::AllanOptions opt;
   opt.per_decade = a.per_decade;
-  const tuning::AllanAnalysis an = tuning::analyse_allan(d.imu, opt);
+  const analysis::AllanAnalysis an = analysis::analyse_allan(d.imu, opt);
   namespace fs = std::filesystem;
   fs::create_directories(a.out);
   const std::string name = a.name.empty() ? fs::path(a.input).filename().string() : a.name;
-  write_text(fs::path(a.out) / "allan.json", tuning::allan_preset_json(an, name, a.input).dump(2) + "\n");
-  write_text(fs::path(a.out) / "allan_report.json", tuning::allan_report_json(an).dump(2) + "\n");
-  write_text(fs::path(a.out) / "allan_gyro.svg", tuning::allan_svg(an, true, "Gyroscope Allan deviation: " + name));
-  write_text(fs::path(a.out) / "allan_accel.svg", tuning::allan_svg(an, false, "Accelerometer Allan deviation: " + name));
+  write_text(fs::path(a.out) / "allan.json", analysis::allan_preset_json(an, name, a.input).dump(2) + "\n");
+  write_text(fs::path(a.out) / "allan_report.json", analysis::allan_report_json(an).dump(2) + "\n");
+  write_text(fs::path(a.out) / "allan_gyro.svg", analysis::allan_svg(an, true, "Gyroscope Allan deviation: " + name));
+  write_text(fs::path(a.out) / "allan_accel.svg", analysis::allan_svg(an, false, "Accelerometer Allan deviation: " + name));
   std::printf("%s: %zu samples at %.6g Hz, %.1f s, %zu gap(s)\n", a.input.c_str(), an.samples, an.rate_hz, an.duration_s,
               an.gaps);
   std::printf("  %-22s %12s %12s %12s\n", "", "x", "y", "z");
-  using F = tuning::AllanAxisFigures;
+  using F = analysis::AllanAxisFigures;
   print_row("gyro_noise_density", an.gyro, &F::noise_density, "rad/s/sqrt(Hz)");
   print_row("gyro_bias_instability", an.gyro, &F::bias_instability, "rad/s (ADEV minimum)");
   print_row("  (IEEE B = min/0.664)", an.gyro, &F::bias_instability_coefficient, "rad/s");

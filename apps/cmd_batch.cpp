@@ -23,7 +23,7 @@ struct BatchArgs {
 };
 
 int run_batch_command(const BatchArgs& a) {
-  io::Config config = a.config_path.empty() ? io::default_config() : io::load_config(a.config_path);
+  imunav::Config config = a.config_path.empty() ? io::default_config() : io::load_config(a.config_path);
   if (a.smooth || a.no_smooth) config.smoother.enabled = a.smooth;
   const std::vector<engine::BatchInput> inputs = engine::find_batch_inputs(a.roots, a.out);
   if (inputs.empty())

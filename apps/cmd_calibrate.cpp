@@ -7,8 +7,8 @@
 
 #include "commands.hpp"
 #include "tuning_input.hpp"
-#include "imunav/models/earth.hpp"
-#include "imunav/models/magnetic.hpp"
+#include "imunav/earth/earth.hpp"
+#include "imunav/earth/magnetic.hpp"
 #include "imunav/tuning/calibrate.hpp"
 
 namespace imunav::cli {
@@ -21,7 +21,7 @@ struct CalibrateArgs {
 };
 
 // The mean of the dataset's GNSS fixes, if any.
-bool mean_fix(const io::Dataset& d, models::Geodetic& g) {
+bool mean_fix(const imunav::Dataset& d, earth::Geodetic& g) {
   double lat = 0, lon = 0, alt = 0;
   std::size_t n = 0;
   for (const auto& s : d.gnss)
@@ -37,11 +37,11 @@ bool mean_fix(const io::Dataset& d, models::Geodetic& g) {
 }
 
 // Sections already in `path` are kept unless replaced now.
-tuning::Calibration merge_existing(const std::string& path, tuning::Calibration now, bool quiet) {
+io::Calibration merge_existing(const std::string& path, io::Calibration now, bool quiet) {
   if (!std::filesystem::exists(path)) return now;
-  tuning::Calibration old;
+  io::Calibration old;
   try {
-    old = tuning::load_calibration(path);
+    old = io::load_calibration(path);
   } catch (const std::exception& e) {
     throw std::invalid_argument(path + " exists and is not a calibration file (" + e.what() + "); not overwritten");
   }
@@ -61,7 +61,7 @@ void m3(const char* name, const Eigen::Matrix3d& M) {
 }
 
 int run_accel(const CalibrateArgs& a) {
-  const io::Dataset d = read_dataset_or_log(a.input, a.quiet);
+  const imunav::Dataset d = read_dataset_or_log(a.input, a.quiet);
   tuning::StaticDetectionOptions so;
   so.window_s = a.window;
   so.min_duration_s = a.min_duration;
@@ -71,11 +71,11 @@ int run_accel(const CalibrateArgs& a) {
   tuning::AccelCalibrationOptions ao;
   ao.try_full = !a.no_full;
   std::string gsrc = "given";
-  models::Geodetic at;
+  earth::Geodetic at;
   if (a.gravity > 0) {
     ao.gravity_m_s2 = a.gravity;
   } else if (mean_fix(d, at)) {
-    ao.gravity_m_s2 = models::tangent_gravity(at).g0;
+    ao.gravity_m_s2 = earth::tangent_gravity(at).g0;
     gsrc = "WGS84 normal gravity at the mean GNSS fix";
   } else {
     ao.gravity_m_s2 = 9.80665;
@@ -87,13 +87,13 @@ int run_accel(const CalibrateArgs& a) {
     std::printf("  %8.2f .. %8.2f s  %6zu samples  mean f [% .4f, % .4f, % .4f]  |f| %.4f\n", s.t_start, s.t_end,
                 s.samples(), s.mean_f[0], s.mean_f[1], s.mean_f[2], s.mean_f.norm());
   const tuning::AccelCalibrationResult r = tuning::calibrate_accel(det.segments, ao);
-  tuning::Calibration cal;
+  io::Calibration cal;
   cal.source = a.input;
   cal.accel = r.accel;
   cal.accel->report["gravity_source"] = gsrc;
   cal.accel->report["thresholds"] = {{"accel_m_s2", det.accel_threshold_m_s2}, {"gyro_rad_s", det.gyro_threshold_rad_s}};
   cal.gyro = r.gyro;
-  tuning::save_calibration(merge_existing(a.out, cal, a.quiet), a.out);
+  io::save_calibration(merge_existing(a.out, cal, a.quiet), a.out);
   std::printf("gravity %.5f m/s^2 (%s)\n", ao.gravity_m_s2, gsrc.c_str());
   std::printf("model: %s\n", r.message.c_str());
   std::printf("RMS of |f| - g over the poses: %.5f m/s^2 before, %.6f m/s^2 after (gain/offset %.6f%s)\n",
@@ -107,16 +107,16 @@ int run_accel(const CalibrateArgs& a) {
 }
 
 int run_mag(const CalibrateArgs& a) {
-  const io::Dataset d = read_dataset_or_log(a.input, a.quiet);
+  const imunav::Dataset d = read_dataset_or_log(a.input, a.quiet);
   if (d.mag.empty()) throw std::invalid_argument(a.input + ": no magnetometer samples");
   tuning::MagCalibrationOptions mo;
   std::string fsrc = "the volume-equivalent radius of the raw ellipsoid";
   if (a.field == "wmm") {
-    models::Geodetic at;
+    earth::Geodetic at;
     if (!mean_fix(d, at) || d.info.start_utc.empty())
       throw std::invalid_argument("--field wmm needs GNSS fixes and a start_utc in the dataset");
-    const models::MagneticField wmm;
-    mo.field_ut = wmm.field_ned_ut(at, models::decimal_year_from_iso8601(d.info.start_utc)).norm();
+    const earth::MagneticField wmm;
+    mo.field_ut = wmm.field_ned_ut(at, earth::decimal_year_from_iso8601(d.info.start_utc)).norm();
     fsrc = "WMM2025 at the mean GNSS fix";
   } else if (a.field != "fit") {
     std::size_t used = 0;
@@ -130,11 +130,11 @@ int run_mag(const CalibrateArgs& a) {
     fsrc = "given";
   }
   const tuning::MagCalibrationResult r = tuning::calibrate_mag(d.mag, mo);
-  tuning::Calibration cal;
+  io::Calibration cal;
   cal.source = a.input;
   cal.mag = r.mag;
   cal.mag->report["field_source"] = fsrc;
-  tuning::save_calibration(merge_existing(a.out, cal, a.quiet), a.out);
+  io::save_calibration(merge_existing(a.out, cal, a.quiet), a.out);
   std::printf("%s: %zu magnetometer samples (%zu used for the fit), field %.3f uT (%s)\n", a.input.c_str(), r.samples,
               r.used, r.field_ut, fsrc.c_str());
   std::printf("field magnitude: before %.3f +- %.3f uT, after %.3f +- %.3f uT (std %.2f %% -> %.2f %% of the mean)\n",

@@ -7,10 +7,10 @@
 #include "log_input.hpp"
 #include "imunav/io/csv.hpp"
 #include "imunav/io/dataset_writer.hpp"
-#include "imunav/io/error.hpp"
+#include "imunav/base/error.hpp"
 #include "imunav/io/nmea.hpp"
 #include "imunav/io/ubx.hpp"
-#include "imunav/tuning/calibration.hpp"
+#include "imunav/io/calibration.hpp"
 
 namespace imunav::cli {
 namespace {
@@ -31,8 +31,8 @@ int run_imunav(const DecodeArgs& a, const std::string& bytes, io::LogType type) 
     io::ImunavOptions opt;
     opt.imu = a.imu == "mpu" ? io::ImunavImu::mpu : io::ImunavImu::adis;
     if (!a.rpy.empty()) opt.R_body_sensor = parse_rpy_option(a.rpy, "--sensor-to-body-rpy");
-    io::Dataset ds = imunav_dataset(log, opt, a.quiet);
-    if (!a.calibration.empty()) tuning::apply_calibration(ds, tuning::load_calibration(a.calibration));
+    imunav::Dataset ds = imunav_dataset(log, opt, a.quiet);
+    if (!a.calibration.empty()) io::apply_calibration(ds, io::load_calibration(a.calibration));
     io::write_dataset(ds, a.dataset);
     std::printf("dataset: %s (imu.csv %zu rows, mag.csv %zu rows, gnss.csv %zu rows, dataset.json)\n", a.dataset.c_str(),
                 ds.imu.size(), ds.mag.size(), ds.gnss.size());
@@ -40,11 +40,11 @@ int run_imunav(const DecodeArgs& a, const std::string& bytes, io::LogType type) 
   return 0;
 }
 
-int write_gnss(const DecodeArgs& a, const std::vector<io::GnssSample>& rows) {
+int write_gnss(const DecodeArgs& a, const std::vector<imunav::GnssSample>& rows) {
   if (!a.dataset.empty())
     throw std::invalid_argument(a.file + ": a GNSS log has no IMU data, so it cannot make a dataset (--dataset); "
                                 "write its gnss.csv with --out and put it into a dataset directory");
-  if (rows.empty()) throw io::InputError(a.file, 0, "", "no GNSS epochs decoded", io::FieldKind::none);
+  if (rows.empty()) throw imunav::InputError(a.file, 0, "", "no GNSS epochs decoded", imunav::FieldKind::none);
   if (!a.out.empty()) {
     io::write_gnss_csv(rows, a.out);
     std::printf("gnss.csv: %s (%zu rows)\n", a.out.c_str(), rows.size());
@@ -55,7 +55,7 @@ int write_gnss(const DecodeArgs& a, const std::vector<io::GnssSample>& rows) {
 int decode_ubx(const DecodeArgs& a, const std::string& bytes) {
   const io::UbxLog log = io::parse_ubx(bytes, a.file);
   io::DecodeReport conv;
-  const std::vector<io::GnssSample> rows = io::ubx_to_gnss(log, conv);
+  const std::vector<imunav::GnssSample> rows = io::ubx_to_gnss(log, conv);
   if (!a.quiet) {
     const io::UbxReport& r = log.report;
     std::fprintf(stderr, "%s: UBX, %zu valid frames, %zu NAV-PVT -> %zu gnss rows (t = iTOW / 1000, GPS time of week)\n",
@@ -100,7 +100,7 @@ int decode_nmea(const DecodeArgs& a, const std::string& bytes) {
 }
 
 int run_decode(const DecodeArgs& a) {
-  const std::string bytes = io::read_file(a.file);
+  const std::string bytes = imunav::read_file(a.file);
   const io::LogType type = log_type_of(a.file, bytes, parse_log_type_option(a.type));
   const bool imunav = type == io::LogType::imunav_bin || type == io::LogType::imunav_csv;
   if (!imunav && (a.imu != "adis" || !a.rpy.empty()))

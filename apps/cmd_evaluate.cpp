@@ -3,7 +3,7 @@
 #include <memory>
 
 #include "commands.hpp"
-#include "imunav/engine/evaluate.hpp"
+#include "imunav/analysis/evaluate.hpp"
 #include "imunav/io/config_loader.hpp"
 #include "imunav/io/dataset_reader.hpp"
 
@@ -11,10 +11,10 @@ namespace imunav::cli {
 namespace {
 
 int run_evaluate(const std::string& traj, const std::string& dataset) {
-  const io::Dataset data = io::read_dataset(dataset);
+  const imunav::Dataset data = io::read_dataset(dataset);
   if (data.truth.empty()) throw std::runtime_error(dataset + ": no truth.csv to evaluate against");
-  const engine::ErrorStats e = engine::evaluate(io::read_trajectory(traj), data.truth);
-  std::printf("%s\n", engine::error_stats_to_json(e).dump(2).c_str());
+  const analysis::ErrorStats e = analysis::evaluate(io::read_trajectory(traj), data.truth);
+  std::printf("%s\n", analysis::error_stats_to_json(e).dump(2).c_str());
   return 0;
 }
 

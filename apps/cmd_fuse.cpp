@@ -7,12 +7,12 @@
 
 #include "commands.hpp"
 #include "log_input.hpp"
-#include "imunav/engine/evaluate.hpp"
+#include "imunav/analysis/evaluate.hpp"
 #include "imunav/engine/fuse.hpp"
 #include "imunav/io/config_loader.hpp"
 #include "imunav/io/csv.hpp"
 #include "imunav/io/dataset_reader.hpp"
-#include "imunav/tuning/calibration.hpp"
+#include "imunav/io/calibration.hpp"
 
 namespace imunav::cli {
 namespace {
@@ -32,9 +32,9 @@ void print_counts(const char* name, const engine::StreamCounts& c) {
 int run_fuse(const std::string& dataset, const std::string& config_path, std::string out, double output_rate,
              bool no_mag, bool no_gnss_velocity, bool quiet, int smooth, const std::string& calibration, bool zupt,
              bool vehicle, bool walking, bool report) {
-  io::Config config = config_path.empty() ? io::default_config() : io::load_config(config_path);
-  std::optional<tuning::Calibration> cal;  // imunav calibrate: applied to the samples before fusing
-  if (!calibration.empty()) cal = tuning::load_calibration(calibration);
+  imunav::Config config = config_path.empty() ? io::default_config() : io::load_config(config_path);
+  std::optional<io::Calibration> cal;  // imunav calibrate: applied to the samples before fusing
+  if (!calibration.empty()) cal = io::load_calibration(calibration);
   if (smooth >= 0) config.smoother.enabled = smooth == 1;
   if (output_rate >= 0) config.output.rate_hz = output_rate;
   if (no_mag) config.mag.enabled = false;
@@ -59,17 +59,17 @@ int run_fuse(const std::string& dataset, const std::string& config_path, std::st
     };
   engine::FuseSummary s;
   if (fs::is_regular_file(dataset)) {  // a device log in place of a dataset directory: decode in memory
-    const std::string bytes = io::read_file(dataset);
+    const std::string bytes = imunav::read_file(dataset);
     const io::LogType type = log_type_of(dataset, bytes);
     if (type != io::LogType::imunav_bin && type != io::LogType::imunav_csv)
       throw std::invalid_argument(dataset + ": a " + io::log_type_name(type) +
                                   " file has no IMU data; fuse takes a dataset directory or an IMUnav .BIN / logger CSV");
-    io::Dataset data = imunav_dataset(decode_imunav(dataset, bytes, type, quiet), io::ImunavOptions{}, quiet);
-    if (cal) tuning::apply_calibration(data, *cal);
+    imunav::Dataset data = imunav_dataset(decode_imunav(dataset, bytes, type, quiet), io::ImunavOptions{}, quiet);
+    if (cal) io::apply_calibration(data, *cal);
     s = engine::fuse_dataset_to_directory(data, dataset, config, out, progress);
   } else if (cal) {
-    io::Dataset data = io::read_dataset(dataset);
-    tuning::apply_calibration(data, *cal);
+    imunav::Dataset data = io::read_dataset(dataset);
+    io::apply_calibration(data, *cal);
     s = engine::fuse_dataset_to_directory(data, dataset, config, out, progress);
   } else {
     s = engine::fuse_to_directory(dataset, config, out, progress);
@@ -94,8 +94,8 @@ int run_fuse(const std::string& dataset, const std::string& config_path, std::st
     for (const auto& w : s.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   }
   if (fs::exists(fs::path(dataset) / "truth.csv")) {
-    const io::Dataset data = io::read_dataset(dataset);
-    const engine::ErrorStats e = engine::evaluate(io::read_trajectory(traj), data.truth);
+    const imunav::Dataset data = io::read_dataset(dataset);
+    const analysis::ErrorStats e = analysis::evaluate(io::read_trajectory(traj), data.truth);
     std::printf("error against truth.csv (%zu epochs): horizontal RMS %.3f m, 95%% %.3f m, max %.3f m, vertical RMS %.3f m\n",
                 e.epochs, e.horizontal_rms_m, e.horizontal_p95_m, e.horizontal_max_m, e.vertical_rms_m);
   }

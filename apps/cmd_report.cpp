@@ -4,7 +4,7 @@
 #include <memory>
 
 #include "commands.hpp"
-#include "imunav/io/report.hpp"
+#include "imunav/analysis/report.hpp"
 
 namespace imunav::cli {
 namespace {
@@ -18,9 +18,9 @@ struct ReportArgs {
 
 int run_report(const std::string& run_dir, std::string out, const std::string& dataset, bool quiet) {
   if (out.empty()) out = (std::filesystem::path(run_dir) / "report.html").string();
-  io::ReportOptions opt;
+  analysis::ReportOptions opt;
   opt.dataset = dataset;
-  const io::Report r = io::write_report(run_dir, out, opt);
+  const analysis::Report r = analysis::write_report(run_dir, out, opt);
   std::printf("report:     %s (%zu plots, %.0f kB)\n", out.c_str(), r.plots, static_cast<double>(r.html.size()) / 1024.0);
   if (!quiet)
     for (const auto& n : r.notes) std::fprintf(stderr, "note: %s\n", n.c_str());

@@ -6,8 +6,9 @@
 #include <vector>
 
 #include "commands.hpp"
-#include "imunav/models/scenario.hpp"
-#include "imunav/models/simulate.hpp"
+#include "imunav/io/dataset_writer.hpp"
+#include "imunav/sim/scenario.hpp"
+#include "imunav/sim/simulate.hpp"
 
 namespace imunav::cli {
 namespace {
@@ -21,9 +22,10 @@ struct SimulateArgs {
 
 int run_simulate(const SimulateArgs& a) {
   const auto wall = std::chrono::steady_clock::now();
-  const models::Scenario sc = models::load_scenario(a.scenario, models::PresetDirs{a.sensor_dirs});
+  const sim::Scenario sc = sim::load_scenario(a.scenario, sim::PresetDirs{a.sensor_dirs});
   const std::uint64_t seed = a.seed >= 0 ? static_cast<std::uint64_t>(a.seed) : sc.seed;
-  const models::SimulationReport r = models::simulate_to_directory(sc, seed, a.out);
+  sim::SimulationReport r;
+  io::write_dataset(sim::simulate(sc, seed, &r), a.out);
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall).count();
   std::printf("dataset: %s (%s, %.1f s, seed %llu)\n", a.out.c_str(), sc.name.c_str(), r.duration_s,
               static_cast<unsigned long long>(seed));

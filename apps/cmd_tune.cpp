@@ -10,7 +10,7 @@
 #include "commands.hpp"
 #include "tuning_input.hpp"
 #include "imunav/io/config_loader.hpp"
-#include "imunav/tuning/calibration.hpp"
+#include "imunav/io/calibration.hpp"
 #include "imunav/tuning/tune.hpp"
 
 namespace imunav::cli {
@@ -35,7 +35,7 @@ std::vector<std::string> split(const std::string& s) {
   return out;
 }
 
-std::string errors_text(const engine::ErrorStats& e) {
+std::string errors_text(const analysis::ErrorStats& e) {
   char b[200];
   std::snprintf(b, sizeof b, "horizontal RMS %.3f m, vertical RMS %.3f m", e.horizontal_rms_m, e.vertical_rms_m);
   std::string s = b;
@@ -51,15 +51,15 @@ std::string errors_text(const engine::ErrorStats& e) {
 }
 
 int run_tune(const TuneArgs& a) {
-  const io::Config base = a.config_path.empty() ? io::default_config() : io::load_config(a.config_path);
-  std::vector<io::Dataset> data;
+  const imunav::Config base = a.config_path.empty() ? io::default_config() : io::load_config(a.config_path);
+  std::vector<imunav::Dataset> data;
   for (const auto& d : a.datasets) {
     data.push_back(read_dataset_or_log(d, a.quiet));
     if (data.back().info.name.empty()) data.back().info.name = d;
   }
   if (!a.calibration.empty()) {
-    const tuning::Calibration cal = tuning::load_calibration(a.calibration);
-    for (auto& d : data) tuning::apply_calibration(d, cal);
+    const io::Calibration cal = io::load_calibration(a.calibration);
+    for (auto& d : data) io::apply_calibration(d, cal);
   }
   if (!a.truth_free)
     for (std::size_t i = 0; i < data.size(); ++i)

@@ -5,20 +5,20 @@
 #include <stdexcept>
 
 #include "imunav/io/dataset_reader.hpp"
-#include "imunav/io/error.hpp"
+#include "imunav/base/error.hpp"
 
 namespace imunav::cli {
 
 io::LogType log_type_of(const std::string& path, const std::string& bytes, io::LogType forced) {
-  if (bytes.empty()) throw io::InputError(path, 0, "", "file is empty", io::FieldKind::none);
+  if (bytes.empty()) throw imunav::InputError(path, 0, "", "file is empty", imunav::FieldKind::none);
   if (forced != io::LogType::unknown) return forced;
   const io::LogType t = io::detect_log_type(std::string_view(bytes).substr(0, 1 << 16), path);
   if (t == io::LogType::unknown)
-    throw io::InputError(path, 0, "",
+    throw imunav::InputError(path, 0, "",
                          "not a known device log: expected an IMUnav .BIN (160-byte records ending in A5 A5 A5 A5), "
                          "an IMUnav logger CSV (header adisAccelX,...), UBX (starting with B5 62) or NMEA ('$' sentences); "
                          "force a type with --type",
-                         io::FieldKind::none);
+                         imunav::FieldKind::none);
   return t;
 }
 
@@ -47,7 +47,7 @@ Eigen::Matrix3d parse_rpy_option(const std::string& s, const char* option) {
       throw std::invalid_argument(std::string(option) + ": expected three angles in degrees 'roll,pitch,yaw', got '" + s + "'");
     pos = comma + 1;
   }
-  return io::rotation_from_rpy_deg(v[0], v[1], v[2]);
+  return imunav::rotation_from_rpy_deg(v[0], v[1], v[2]);
 }
 
 void print_messages(const io::DecodeReport& report) {
@@ -72,13 +72,13 @@ io::ImunavLog decode_imunav(const std::string& path, const std::string& bytes, i
                  rep.rejected_blocks[2], rep.rejected_blocks[3], rep.garbage_bytes, rep.truncated_bytes);
     print_messages(rep);
   }
-  if (log.records.empty()) throw io::InputError(path, 0, "", "no usable records", io::FieldKind::none);
+  if (log.records.empty()) throw imunav::InputError(path, 0, "", "no usable records", imunav::FieldKind::none);
   return log;
 }
 
-io::Dataset imunav_dataset(const io::ImunavLog& log, const io::ImunavOptions& options, bool quiet) {
+imunav::Dataset imunav_dataset(const io::ImunavLog& log, const io::ImunavOptions& options, bool quiet) {
   io::ImunavConversion c;
-  io::Dataset ds = io::imunav_to_dataset(log, options, &c);
+  imunav::Dataset ds = io::imunav_to_dataset(log, options, &c);
   if (!quiet) {
     std::fprintf(stderr,
                  "  dataset: %zu IMU samples (%s), %zu magnetometer samples, %zu GNSS 3D fixes, t = %.4f .. %.4f s\n",
@@ -92,7 +92,7 @@ io::Dataset imunav_dataset(const io::ImunavLog& log, const io::ImunavOptions& op
     std::fprintf(stderr, "\n");
     for (const auto& w : ds.warnings) std::fprintf(stderr, "  warning: %s\n", w.c_str());
   }
-  if (ds.imu.size() < 2) throw io::InputError(log.path, 0, "", "fewer than two IMU samples decoded", io::FieldKind::none);
+  if (ds.imu.size() < 2) throw imunav::InputError(log.path, 0, "", "fewer than two IMU samples decoded", imunav::FieldKind::none);
   return ds;
 }
 

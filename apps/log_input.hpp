@@ -4,7 +4,7 @@
 
 #include <string>
 
-#include "imunav/io/dataset.hpp"
+#include "imunav/base/dataset.hpp"
 #include "imunav/io/imunav_log.hpp"
 #include "imunav/io/log_type.hpp"
 
@@ -17,14 +17,14 @@ io::LogType log_type_of(const std::string& path, const std::string& bytes, io::L
 // "bin" | "csv" | "ubx" | "nmea" | "auto" (unknown); std::invalid_argument otherwise.
 io::LogType parse_log_type_option(const std::string& s);
 
-// "r,p,y" in degrees -> rotation (io::rotation_from_rpy_deg); std::invalid_argument naming the option.
+// "r,p,y" in degrees -> rotation (imunav::rotation_from_rpy_deg); std::invalid_argument naming the option.
 Eigen::Matrix3d parse_rpy_option(const std::string& s, const char* option);
 
 // Decodes an IMUnav .BIN or logger CSV and prints the decode report (unless quiet).
 io::ImunavLog decode_imunav(const std::string& path, const std::string& bytes, io::LogType type, bool quiet);
 
 // imunav_to_dataset() with its conversion counts and warnings printed (unless quiet).
-io::Dataset imunav_dataset(const io::ImunavLog& log, const io::ImunavOptions& options, bool quiet);
+imunav::Dataset imunav_dataset(const io::ImunavLog& log, const io::ImunavOptions& options, bool quiet);
 
 // Prints "  problem: <message>" lines and "... and N more".
 void print_messages(const io::DecodeReport& report);

@@ -4,12 +4,12 @@
 
 #include <string>
 
-#include "imunav/io/dataset.hpp"
+#include "imunav/base/dataset.hpp"
 
 namespace imunav::cli {
 
 // A directory: io::read_dataset(); a regular file: an IMUnav log (decode report on stderr unless
 // quiet); anything else is an error naming the path.
-io::Dataset read_dataset_or_log(const std::string& path, bool quiet);
+imunav::Dataset read_dataset_or_log(const std::string& path, bool quiet);
 
 }  // namespace imunav::cli

@@ -5,7 +5,7 @@
 find_package(benchmark REQUIRED)
 
 add_executable(imunav_bench bench_filter.cpp bench_log.cpp drive_log.cpp)
-target_link_libraries(imunav_bench PRIVATE imunav_engine benchmark::benchmark_main imunav_warnings)
+target_link_libraries(imunav_bench PRIVATE imunav_engine imunav_sim benchmark::benchmark_main imunav_warnings)
 # The generated one-hour drive is cached here (override at run time with IMUNAV_BENCH_CACHE).
 target_compile_definitions(imunav_bench PRIVATE IMUNAV_BENCH_CACHE_DIR="${CMAKE_CURRENT_BINARY_DIR}/cache")
 

@@ -42,7 +42,7 @@ void set_counters(benchmark::State& state, double log_s, std::size_t output_rows
 // state.range(0): 0 forward filter (the real-time path), 1 with the RTS smoother (the default).
 void BM_LogThroughput(benchmark::State& state) {
   const std::string dir = drive().dir;
-  const io::Config config = bench::drive_config(state.range(0) == 1);
+  const imunav::Config config = bench::drive_config(state.range(0) == 1);
   const std::string out = dir + "-out-" + std::to_string(::getpid());
   std::size_t rows = 0;
   double log_s = 0;
@@ -62,19 +62,19 @@ void BM_LogThroughput(benchmark::State& state) {
 void BM_LogParse(benchmark::State& state) {
   const std::string dir = drive().dir;
   for (auto _ : state) {
-    const io::Dataset d = io::read_dataset(dir);
+    const imunav::Dataset d = io::read_dataset(dir);
     benchmark::DoNotOptimize(d.imu.data());
   }
   set_counters(state, static_cast<double>(drive().imu_rows - 1) / 400.0, 0);
 }
 
 void BM_LogFuseInMemory(benchmark::State& state) {
-  const io::Dataset data = io::read_dataset(drive().dir);
-  const io::Config config = bench::drive_config();
+  const imunav::Dataset data = io::read_dataset(drive().dir);
+  const imunav::Config config = bench::drive_config();
   std::size_t rows = 0;
   double sink_sum = 0;
   for (auto _ : state) {
-    const engine::FuseSummary s = engine::fuse(data, config, [&](const io::TrajectoryRow& r) { sink_sum += r.t; });
+    const engine::FuseSummary s = engine::fuse(data, config, [&](const imunav::TrajectoryRow& r) { sink_sum += r.t; });
     rows = s.output_rows;
   }
   benchmark::DoNotOptimize(sink_sum);

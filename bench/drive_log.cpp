@@ -12,9 +12,9 @@
 #include <string>
 #include <vector>
 
-#include "imunav/models/earth.hpp"
-#include "imunav/models/magnetic.hpp"
-#include "imunav/models/trajectory.hpp"
+#include "imunav/earth/earth.hpp"
+#include "imunav/earth/magnetic.hpp"
+#include "imunav/sim/trajectory.hpp"
 
 #ifndef IMUNAV_BENCH_CACHE_DIR
 #define IMUNAV_BENCH_CACHE_DIR "/tmp/imunav-bench-cache"
@@ -25,13 +25,13 @@ namespace {
 
 namespace fs = std::filesystem;
 using Eigen::Vector3d;
-using models::Change;
-using models::Segment;
+using sim::Change;
+using sim::Segment;
 
 constexpr int kVersion = 1;  // bump when the generated data changes
 constexpr double kImuHz = 400, kMagHz = 100, kGnssHz = 1;
 constexpr double kMagOffsetS = 0.001;  // magnetometer stamps are not on the IMU grid
-const models::Geodetic kReference{48.137, 11.575, 520.0};
+const earth::Geodetic kReference{48.137, 11.575, 520.0};
 constexpr const char* kStartUtc = "2025-06-02T09:00:00Z";
 const Vector3d kLeverArm_b(0.8, 0.0, -1.2);
 constexpr unsigned long long kSeed = 0x1a4d2025;
@@ -48,8 +48,8 @@ constexpr double kHAcc = 0.8, kVAcc = 1.5, kSAcc = 0.1;  // GNSS 1 sigma (m, m, 
 Change to(double target, double blend_s) { return Change{target, blend_s}; }
 
 // 10 s stop, then 2-minute blocks (speeds 10/15/20/25 m/s), cut at duration_s.
-models::TrajectorySpec drive_spec(double duration_s) {
-  models::TrajectorySpec spec;
+sim::TrajectorySpec drive_spec(double duration_s) {
+  sim::TrajectorySpec spec;
   spec.initial.course_rad = 0.3;
   spec.sway_frequency_hz = 1.3;
   std::vector<Segment> plan;
@@ -161,14 +161,14 @@ fs::path cache_root() {
 DriveLogInfo generate(const fs::path& dir, double duration_s) {
   DriveLogInfo info;
   info.dir = dir.string();
-  const models::Trajectory traj(drive_spec(duration_s));
-  const models::LocalFrame frame(kReference);
-  const models::TangentGravity tg = models::tangent_gravity(kReference);
+  const sim::Trajectory traj(drive_spec(duration_s));
+  const earth::LocalFrame frame(kReference);
+  const earth::TangentGravity tg = earth::tangent_gravity(kReference);
   fusion::Gravity<double> g;
   g.g0_n = Vector3d(0, 0, tg.g0);
   g.gradient = tg.gradient;
-  const models::MagneticField wmm;
-  const Vector3d m_n = wmm.field_ned_ut(kReference, models::decimal_year_from_iso8601(kStartUtc));
+  const earth::MagneticField wmm;
+  const Vector3d m_n = wmm.field_ned_ut(kReference, earth::decimal_year_from_iso8601(kStartUtc));
 
   std::mt19937_64 rng(kSeed);
   std::normal_distribution<double> n01(0.0, 1.0);
@@ -179,11 +179,11 @@ DriveLogInfo generate(const fs::path& dir, double duration_s) {
   fs::create_directories(tmp);
 
   {  // imu.csv: t_k = k / 400 (the sample averages over (t_k-1, t_k]); the first stamp is 0.
-    const std::vector<models::ImuTruthSample> imu = models::exact_imu(traj, kImuHz, g);
+    const std::vector<sim::ImuTruthSample> imu = sim::exact_imu(traj, kImuHz, g);
     Text t;
     t.str("t,ax,ay,az,gx,gy,gz\n");
     // A first sample at the start, so that the log starts at t = 0 (its values are not used).
-    const models::ImuTruthSample& s1 = imu.front();
+    const sim::ImuTruthSample& s1 = imu.front();
     t.num(traj.start_time(), 6).c(',').vec(s1.f_b + kAccelBias, 6).c(',').vec(s1.w_b + kGyroBias, 8).c('\n');
     for (const auto& s : imu)
       t.num(s.t, 6).c(',').vec(s.f_b + kAccelBias + noise3(kSigmaAccel), 6).c(',')
@@ -210,15 +210,15 @@ DriveLogInfo generate(const fs::path& dir, double duration_s) {
     for (long k = 0;; ++k) {
       const double tg_s = traj.start_time() + k / kGnssHz;
       if (tg_s > traj.end_time()) break;
-      const models::TrajectoryPoint pt = traj.at(tg_s);
+      const sim::TrajectoryPoint pt = traj.at(tg_s);
       const Eigen::Matrix3d R_nb = pt.q_nb.toRotationMatrix();
       const Vector3d p_ant = pt.p_n + R_nb * kLeverArm_b;
       const Vector3d v_ant = pt.v_n + R_nb * pt.w_b.cross(kLeverArm_b);
       const Vector3d noise_p(kHAcc * n01(rng), kHAcc * n01(rng), kVAcc * n01(rng));
-      const models::Geodetic geo = frame.to_geodetic(p_ant + noise_p);
+      const earth::Geodetic geo = frame.to_geodetic(p_ant + noise_p);
       gt.num(tg_s, 3).c(',').num(geo.lat_deg, 9).c(',').num(geo.lon_deg, 9).c(',').num(geo.alt_m, 3).c(',')
           .num(kHAcc, 3).c(',').num(kVAcc, 3).c(',').vec(v_ant + noise3(kSAcc), 3).c(',').num(kSAcc, 3).str(",3\n");
-      const models::Geodetic tgeo = frame.to_geodetic(pt.p_n);
+      const earth::Geodetic tgeo = frame.to_geodetic(pt.p_n);
       tt.num(tg_s, 3).c(',').num(tgeo.lat_deg, 9).c(',').num(tgeo.lon_deg, 9).c(',').num(tgeo.alt_m, 4).c(',')
           .vec(pt.v_n, 4).c(',').num(pt.q_nb.w(), 9).c(',').num(pt.q_nb.x(), 9).c(',').num(pt.q_nb.y(), 9).c(',')
           .num(pt.q_nb.z(), 9).c('\n');
@@ -278,8 +278,8 @@ DriveLogInfo drive_log(double duration_s) {
   return info;
 }
 
-io::Config drive_config(bool smooth) {
-  io::Config c;
+imunav::Config drive_config(bool smooth) {
+  imunav::Config c;
   c.output.rate_hz = 10;
   c.smoother.enabled = smooth;
   // Per-sample variances at the IMU rate (process_noise.hpp), twice the generated ones.

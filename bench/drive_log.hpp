@@ -1,7 +1,7 @@
 // The benchmark drive: a generated one-hour vehicle log (400 Hz IMU, 100 Hz magnetometer,
 // 1 Hz GNSS) in the dataset contract, written once into a cache directory.
 //
-// Truth comes from the analytic trajectory generator (models/trajectory.hpp): a 10 s stop for
+// Truth comes from the analytic trajectory generator (sim/trajectory.hpp): a 10 s stop for
 // the leveling, then repeated 2-minute blocks of acceleration, turns both ways, a climb and
 // descent, braking to a stop, with a small body sway. The sensors are the exact IMU averages
 // (exact_imu) plus constant biases and white noise, the magnetometer R_nb^T m_n (WMM2025 at
@@ -13,7 +13,7 @@
 
 #include <string>
 
-#include "imunav/io/config.hpp"
+#include "imunav/base/config.hpp"
 
 namespace imunav::bench {
 
@@ -31,6 +31,6 @@ DriveLogInfo drive_log(double duration_s = 3600.0);
 // The configuration the benchmarks fuse the drive with: defaults, output at 10 Hz, process
 // noise matching the generated sensor noise.
 // The benchmark configuration: 10 Hz output; forward filter unless smooth (RTS smoother).
-io::Config drive_config(bool smooth = false);
+imunav::Config drive_config(bool smooth = false);
 
 }  // namespace imunav::bench

@@ -1,4 +1,5 @@
-# cmake --install: headers, static libraries, the models/data files and the imunav CMake package
+# cmake --install: headers, static libraries, the earth/data files, the imunav CMake package
+# and (python/CMakeLists.txt) the Python module
 # (imunavConfig.cmake, imunavTargets.cmake with the imunav:: targets).
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -6,7 +7,8 @@ include(CMakePackageConfigHelpers)
 set(IMUNAV_INSTALL_CMAKEDIR "${CMAKE_INSTALL_LIBDIR}/cmake/imunav")
 set(IMUNAV_INSTALL_DATADIR "${CMAKE_INSTALL_DATADIR}/imunav")
 
-set(_imunav_targets imunav_fusion imunav_models imunav_io imunav_engine imunav_warnings)
+set(_imunav_targets imunav_fusion imunav_base imunav_earth imunav_sim imunav_io imunav_analysis imunav_engine
+  imunav_models imunav_warnings)
 set(IMUNAV_INSTALL_TUNING OFF)
 if(TARGET imunav_tuning)
   list(APPEND _imunav_targets imunav_tuning)
@@ -22,13 +24,13 @@ install(TARGETS ${_imunav_targets} EXPORT imunavTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
-foreach(dir fusion models io engine)
+foreach(dir fusion base earth sim io analysis engine)
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/${dir}/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 endforeach()
 if(IMUNAV_INSTALL_TUNING)
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/tuning/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 endif()
-install(DIRECTORY ${PROJECT_SOURCE_DIR}/models/data/ DESTINATION ${IMUNAV_INSTALL_DATADIR})
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/earth/data/ DESTINATION ${IMUNAV_INSTALL_DATADIR})
 
 install(EXPORT imunavTargets NAMESPACE imunav:: DESTINATION ${IMUNAV_INSTALL_CMAKEDIR})
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/imunavConfig.cmake.in

@@ -6,7 +6,7 @@ file(GLOB IMUNAV_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test
 foreach(src ${IMUNAV_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE imunav_engine imunav_tuning GTest::gtest_main imunav_warnings)
+  target_link_libraries(${name} PRIVATE imunav_engine imunav_tuning imunav_sim GTest::gtest_main imunav_warnings)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     IMUNAV_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
@@ -22,7 +22,7 @@ endforeach()
 # libraries need the sanitizer runtime at link time).
 add_test(NAME install_consumer COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
   -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_test
-  "-DCXX_FLAGS=${CMAKE_CXX_FLAGS}" -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
+  "-DCXX_FLAGS=${CMAKE_CXX_FLAGS}" "-DPYTHON=$<$<TARGET_EXISTS:imunav_python>:${Python3_EXECUTABLE}>" -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
 set_tests_properties(install_consumer PROPERTIES TIMEOUT 300)
 
 # The lab guides (examples/labs/<lab>/README.md): the lab's script runs on the bundled data through

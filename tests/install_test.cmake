@@ -15,6 +15,22 @@ foreach(f lib/cmake/imunav/imunavConfig.cmake lib/cmake/imunav/imunavTargets.cma
     message(FATAL_ERROR "not installed: ${f}")
   endif()
 endforeach()
+# The Python module (when the build has one): installed into the prefix and importable from there.
+if(PYTHON)
+  file(GLOB py_init "${prefix}/lib/*/*/imunav/__init__.py")
+  file(GLOB py_ext "${prefix}/lib/*/*/imunav/_imunav*.so")
+  if(NOT py_init OR NOT py_ext)
+    message(FATAL_ERROR "the Python module was not installed under ${prefix}/lib")
+  endif()
+  get_filename_component(py_pkg "${py_init}" DIRECTORY)
+  get_filename_component(py_site "${py_pkg}" DIRECTORY)
+  execute_process(COMMAND ${CMAKE_COMMAND} -E env "PYTHONPATH=${py_site}" PYTHONDONTWRITEBYTECODE=1
+    "${PYTHON}" -c "import imunav; print(imunav.__file__); print(len(imunav.trajectory_columns(False)))"
+    RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0 OR NOT out MATCHES "^${py_pkg}/__init__.py")
+    message(FATAL_ERROR "importing the installed Python module failed (${rc}):\n${out}\n${err}")
+  endif()
+endif()
 execute_process(COMMAND ${CMAKE_COMMAND} -S "${SOURCE_DIR}/tests/consumer" -B "${WORK_DIR}/build"
   -DCMAKE_BUILD_TYPE=Release "-DCMAKE_PREFIX_PATH=${prefix}" "-DCMAKE_CXX_FLAGS=${CXX_FLAGS}"
   RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)

@@ -1,5 +1,5 @@
 // Allan deviation analysis (tuning/allan_analysis.hpp) on simulated static IMUs with known noise
-// (models::ImuErrorModel): the figures read off the curve recover the configured ones within 10 %.
+// (sim::ImuErrorModel): the figures read off the curve recover the configured ones within 10 %.
 // Two IMUs, because one recording of test length cannot show all three terms cleanly: white noise
 // plus bias instability (flicker), and white noise plus bias random walk.
 #include <gtest/gtest.h>
@@ -11,17 +11,17 @@
 #include <fstream>
 #include <sstream>
 
-#include "imunav/models/sensors.hpp"
-#include "imunav/tuning/allan_analysis.hpp"
+#include "imunav/sim/sensors.hpp"
+#include "imunav/analysis/allan_analysis.hpp"
 
 namespace {
 
 using namespace imunav;
 
-std::vector<io::ImuSample> static_imu(const models::ImuModel& m, double duration_s, std::uint64_t seed) {
-  models::ImuErrorModel e(m, seed);
+std::vector<imunav::ImuSample> static_imu(const sim::ImuModel& m, double duration_s, std::uint64_t seed) {
+  sim::ImuErrorModel e(m, seed);
   const std::size_t n = static_cast<std::size_t>(duration_s * m.rate_hz);
-  std::vector<io::ImuSample> out(n);
+  std::vector<imunav::ImuSample> out(n);
   const Eigen::Vector3d f(0, 0, -9.81), w = Eigen::Vector3d::Zero();
   for (std::size_t k = 0; k < n; ++k) {
     out[k].t = static_cast<double>(k + 1) / m.rate_hz;
@@ -33,12 +33,12 @@ std::vector<io::ImuSample> static_imu(const models::ImuModel& m, double duration
 double rel(double got, double want) { return std::abs(got / want - 1); }
 
 TEST(AllanAnalysis, RecoversNoiseDensityAndBiasInstability) {
-  models::ImuModel m;
+  sim::ImuModel m;
   m.rate_hz = 10;
   // White noise falls below the flicker floor B after a few seconds; a weak random walk makes the
   // curve rise again after the floor (the Gauss-Markov sum that realises flicker noise falls
   // beyond its longest correlation time), so that the minimum is the floor: the model curve
-  // (models::model_allan_deviation) has its minimum 1.034 B at tau = 25 s (1.044 B at 100 s).
+  // (sim::model_allan_deviation) has its minimum 1.034 B at tau = 25 s (1.044 B at 100 s).
   const Eigen::Vector3d Bg(1e-4, 1.5e-4, 2e-4), Ba = Eigen::Vector3d::Constant(5e-4);
   m.gyro.noise_density = Bg;                  // rad/s/sqrt(Hz): white = B at tau = 1 s
   m.gyro.bias_instability = Bg;               // rad/s, the ADEV floor
@@ -46,10 +46,10 @@ TEST(AllanAnalysis, RecoversNoiseDensityAndBiasInstability) {
   m.accel.noise_density = Ba;
   m.accel.bias_instability = Ba;
   m.accel.bias_random_walk = 0.06 * Ba;
-  m.bias_instability_model = models::BiasInstabilityModel::Flicker;
+  m.bias_instability_model = sim::BiasInstabilityModel::Flicker;
   m.flicker_min_correlation_s = 1;
   m.bias_instability_correlation_s = 300;
-  const tuning::AllanAnalysis a = tuning::analyse_allan(static_imu(m, 20000, 11));
+  const analysis::AllanAnalysis a = analysis::analyse_allan(static_imu(m, 20000, 11));
   EXPECT_NEAR(a.rate_hz, 10, 1e-9);
   for (int i = 0; i < 3; ++i) {
     const auto& g = a.gyro[static_cast<std::size_t>(i)];
@@ -69,14 +69,14 @@ TEST(AllanAnalysis, RecoversNoiseDensityAndBiasInstability) {
 }
 
 TEST(AllanAnalysis, RecoversNoiseDensityAndRandomWalk) {
-  models::ImuModel m;
+  sim::ImuModel m;
   m.rate_hz = 10;
   // The white noise and the random walk cross at tau = sqrt(3) N / K = 17 s.
   m.gyro.noise_density = Eigen::Vector3d(1e-3, 2e-3, 5e-4);
   m.gyro.bias_random_walk = Eigen::Vector3d(1e-4, 2e-4, 5e-5);  // rad/s^2/sqrt(Hz)
   m.accel.noise_density = Eigen::Vector3d::Constant(3e-3);
   m.accel.bias_random_walk = Eigen::Vector3d::Constant(3e-4);
-  const tuning::AllanAnalysis a = tuning::analyse_allan(static_imu(m, 40000, 12));
+  const analysis::AllanAnalysis a = analysis::analyse_allan(static_imu(m, 40000, 12));
   for (int i = 0; i < 3; ++i) {
     const auto& g = a.gyro[static_cast<std::size_t>(i)];
     const auto& f = a.accel[static_cast<std::size_t>(i)];
@@ -91,32 +91,32 @@ TEST(AllanAnalysis, RecoversNoiseDensityAndRandomWalk) {
     EXPECT_LT(rel(f.bias_random_walk, m.accel.bias_random_walk[i]), 0.10);
   }
   // The preset JSON carries the simulator's key names; the report the curves.
-  const nlohmann::json j = tuning::allan_preset_json(a, "sim", "test");
+  const nlohmann::json j = analysis::allan_preset_json(a, "sim", "test");
   EXPECT_EQ(j["type"], "imu");
   EXPECT_EQ(j["gyro_noise_density"].size(), 3u);
   EXPECT_TRUE(j.contains("accel_bias_random_walk"));
-  const nlohmann::json r = tuning::allan_report_json(a);
+  const nlohmann::json r = analysis::allan_report_json(a);
   EXPECT_EQ(r["gyro"]["curve"]["tau_s"].size(), a.gyro[0].curve.size());
 }
 
 TEST(AllanAnalysis, ShortRecordingHasNoRandomWalkButAnUpperBound) {
-  models::ImuModel m;
+  sim::ImuModel m;
   m.rate_hz = 100;
   m.gyro.noise_density = Eigen::Vector3d::Constant(1e-3);
   m.accel.noise_density = Eigen::Vector3d::Constant(1e-3);
-  const tuning::AllanAnalysis a = tuning::analyse_allan(static_imu(m, 60, 13));
+  const analysis::AllanAnalysis a = analysis::analyse_allan(static_imu(m, 60, 13));
   EXPECT_LT(rel(a.gyro[0].noise_density, 1e-3), 0.10);
   EXPECT_TRUE(std::isnan(a.gyro[0].bias_random_walk));
   EXPECT_TRUE(std::isfinite(a.gyro[0].bias_random_walk_upper_bound));
   EXPECT_TRUE(a.gyro[0].minimum_at_edge);  // white noise only: the curve falls to the end
-  const nlohmann::json j = tuning::allan_preset_json(a, "short", "test");
+  const nlohmann::json j = analysis::allan_preset_json(a, "short", "test");
   EXPECT_FALSE(j.contains("gyro_bias_random_walk"));  // not observable: left out (the preset default 0)
-  const std::string svg = tuning::allan_svg(a, true, "gyro <test>");
+  const std::string svg = analysis::allan_svg(a, true, "gyro <test>");
   EXPECT_EQ(svg.rfind("<?xml", 0), 0u);
   EXPECT_NE(svg.find("<polyline"), std::string::npos);
   EXPECT_NE(svg.find("gyro &lt;test&gt;"), std::string::npos);
   EXPECT_NE(svg.find("</svg>"), std::string::npos);
-  EXPECT_THROW(tuning::analyse_allan(static_imu(m, 0.5, 1)), std::invalid_argument);
+  EXPECT_THROW(analysis::analyse_allan(static_imu(m, 0.5, 1)), std::invalid_argument);
 }
 
 // The CLI on a dataset directory: allan.json loads as an imu preset, the SVGs are written.
@@ -125,7 +125,7 @@ TEST(AllanAnalysis, CommandLine) {
   const fs::path dir = fs::temp_directory_path() / "imunav_test_allan";
   fs::remove_all(dir);
   fs::create_directories(dir / "static");
-  models::ImuModel m;
+  sim::ImuModel m;
   m.rate_hz = 100;
   m.gyro.noise_density = Eigen::Vector3d::Constant(1e-3);
   m.accel.noise_density = Eigen::Vector3d::Constant(2e-3);
@@ -142,7 +142,7 @@ TEST(AllanAnalysis, CommandLine) {
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   for (const char* f : {"allan.json", "allan_report.json", "allan_gyro.svg", "allan_accel.svg"})
     EXPECT_TRUE(fs::exists(dir / "out" / f)) << f;
-  const models::ImuModel p = models::load_imu_preset((dir / "out" / "allan.json").string());
+  const sim::ImuModel p = sim::load_imu_preset((dir / "out" / "allan.json").string());
   EXPECT_LT(rel(p.gyro.noise_density[0], 1e-3), 0.10);
   EXPECT_LT(rel(p.accel.noise_density[2], 2e-3), 0.10);
   EXPECT_NEAR(p.rate_hz, 100, 1e-6);
@@ -170,8 +170,8 @@ TEST(AllanAnalysis, WindowOfTheStaticLoggerRecording) {
   const std::string still = run(" --to 20", "still");
   EXPECT_NE(whole.find("warning: not static"), std::string::npos) << whole;
   EXPECT_EQ(still.find("warning: not static"), std::string::npos) << still;
-  const models::ImuModel w = models::load_imu_preset((dir / "whole" / "allan.json").string());
-  const models::ImuModel s = models::load_imu_preset((dir / "still" / "allan.json").string());
+  const sim::ImuModel w = sim::load_imu_preset((dir / "whole" / "allan.json").string());
+  const sim::ImuModel s = sim::load_imu_preset((dir / "still" / "allan.json").string());
   std::printf("gyro z white noise: whole file %.3g, still 20 s %.3g rad/s/sqrt(Hz)\n", w.gyro.noise_density[2],
               s.gyro.noise_density[2]);
   EXPECT_GT(s.gyro.noise_density[2], 2e-5);

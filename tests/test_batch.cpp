@@ -120,7 +120,7 @@ TEST_F(BatchTest, CliFusesTheGoodOnesLikeFuseAndReportsTheBrokenOne) {
 TEST_F(BatchTest, ResultsDoNotDependOnTheNumberOfThreads) {
   auto inputs = engine::find_batch_inputs({(root_ / "in").string()});
   inputs.push_back(inputs[1]);  // the same log twice: two runs of it at the same time
-  io::Config cfg = io::default_config();
+  imunav::Config cfg = io::default_config();
   cfg.output.rate_hz = 10;
   std::size_t calls = 0;
   engine::BatchOptions one;

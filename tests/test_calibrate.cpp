@@ -13,10 +13,10 @@
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 
-#include "imunav/io/error.hpp"
-#include "imunav/models/random.hpp"
+#include "imunav/base/error.hpp"
+#include "imunav/sim/random.hpp"
 #include "imunav/tuning/calibrate.hpp"
-#include "imunav/tuning/calibration.hpp"
+#include "imunav/io/calibration.hpp"
 
 namespace {
 
@@ -31,19 +31,19 @@ constexpr double kG = 9.80665;
 // raw = M_true^-1 f + b_true + noise, with f = R^T (0, 0, -g) the true specific force at rest
 // (sensor = body, z down) and, while rotating, the gyro rate plus a small vibration.
 struct Recording {
-  std::vector<io::ImuSample> imu;
+  std::vector<imunav::ImuSample> imu;
   std::vector<std::pair<double, double>> holds;  // [start, end] of each pose
 };
 
 Recording six_position_recording(const std::vector<Quaterniond>& poses, const Matrix3d& M_true, const Vector3d& b_true,
                                  const Vector3d& bg_true, double noise, std::uint64_t seed, double hold_s = 3.0) {
-  models::Rng rng(seed);
+  sim::Rng rng(seed);
   Recording rec;
   const double fs = 100, move_s = 1.5;
   const Matrix3d Minv = M_true.inverse();
   double t = 0;
   auto sample = [&](const Quaterniond& q, const Vector3d& w, const Vector3d& vib) {
-    io::ImuSample s;
+    imunav::ImuSample s;
     t += 1 / fs;
     s.t = t;
     const Vector3d f = q.conjugate() * Vector3d(0, 0, -kG) + vib;
@@ -100,7 +100,7 @@ TEST(Calibrate, StaticSegmentsAreFoundAutomatically) {
   }
   std::printf("static segments: %zu found, thresholds accel %.4f m/s^2 gyro %.4f rad/s\n", det.segments.size(),
               det.accel_threshold_m_s2, det.gyro_threshold_rad_s);
-  EXPECT_THROW(tuning::detect_static_segments(std::vector<io::ImuSample>(3)), std::invalid_argument);
+  EXPECT_THROW(tuning::detect_static_segments(std::vector<imunav::ImuSample>(3)), std::invalid_argument);
 }
 
 TEST(Calibrate, SixPositionRecoversGainAndOffset) {
@@ -159,10 +159,10 @@ TEST(Calibrate, FullModelRecoversMisalignmentWhenThePosesAllowIt) {
 
 // The device tumbled smoothly through all orientations (a rotation of 2 deg per sample about an
 // axis that wanders), the field through hard and soft iron.
-std::vector<io::MagSample> mag_samples(const Matrix3d& W_soft, const Vector3d& hard, double noise, std::size_t n,
+std::vector<imunav::MagSample> mag_samples(const Matrix3d& W_soft, const Vector3d& hard, double noise, std::size_t n,
                                        std::uint64_t seed, const Vector3d& field_ned = Vector3d(20.5, 1.3, 44.0)) {
-  models::Rng rng(seed);
-  std::vector<io::MagSample> out(n);
+  sim::Rng rng(seed);
+  std::vector<imunav::MagSample> out(n);
   Quaterniond q = Quaterniond::Identity();
   Vector3d axis = rng.unit_vector();
   for (std::size_t i = 0; i < n; ++i) {
@@ -178,7 +178,7 @@ TEST(Calibrate, EllipsoidFitRecoversHardAndSoftIron) {
   Matrix3d W;
   W << 1.06, 0.03, -0.02, 0.03, 0.95, 0.04, -0.02, 0.04, 1.02;  // symmetric soft iron
   const Vector3d hard(12.0, -7.5, 30.0);
-  const std::vector<io::MagSample> mag = mag_samples(W, hard, 0.2, 3000, 5);
+  const std::vector<imunav::MagSample> mag = mag_samples(W, hard, 0.2, 3000, 5);
   const double B = Vector3d(20.5, 1.3, 44.0).norm();
   tuning::MagCalibrationOptions o;
   o.field_ut = B;
@@ -203,41 +203,41 @@ TEST(Calibrate, EllipsoidFitRecoversHardAndSoftIron) {
   EXPECT_NEAR(r.noise_ut, 0.2, 0.05);
 
   // Turned about the vertical only (a level walk): refused, not a wrong ellipsoid.
-  std::vector<io::MagSample> level(2000);
+  std::vector<imunav::MagSample> level(2000);
   for (std::size_t i = 0; i < level.size(); ++i) {
     const Quaterniond q(Eigen::AngleAxisd(0.01 * static_cast<double>(i), Vector3d::UnitZ()));
     level[i].t = 0.02 * static_cast<double>(i + 1);
-    level[i].m_s = W * (q.conjugate() * Vector3d(20.5, 1.3, 44.0)) + hard + 0.2 * models::Rng(i).normal3();
+    level[i].m_s = W * (q.conjugate() * Vector3d(20.5, 1.3, 44.0)) + hard + 0.2 * sim::Rng(i).normal3();
   }
   EXPECT_THROW(tuning::calibrate_mag(level), std::invalid_argument);
 }
 
 TEST(Calibrate, FileRoundTripAndApplication) {
-  tuning::Calibration c;
+  io::Calibration c;
   c.source = "test";
-  c.accel = tuning::TriadCorrection{};
+  c.accel = io::TriadCorrection{};
   c.accel->matrix << 1.01, 0.002, 0, 0, 0.99, 0.001, 0, 0, 1.003;
   c.accel->bias = Vector3d(0.1, -0.2, 0.3);
   c.accel->report = {{"rms_after_m_s2", 1e-4}};
-  c.mag = tuning::TriadCorrection{};
+  c.mag = io::TriadCorrection{};
   c.mag->bias = Vector3d(5, 6, 7);
   const std::filesystem::path p = std::filesystem::temp_directory_path() / "imunav_test_calibration.json";
-  tuning::save_calibration(c, p.string());
-  const tuning::Calibration back = tuning::load_calibration(p.string());
+  io::save_calibration(c, p.string());
+  const io::Calibration back = io::load_calibration(p.string());
   ASSERT_TRUE(back.accel && back.mag);
   EXPECT_FALSE(back.gyro);
   EXPECT_TRUE(back.accel->matrix.isApprox(c.accel->matrix, 1e-15));
   EXPECT_TRUE(back.accel->bias.isApprox(c.accel->bias, 1e-15));
   EXPECT_TRUE(back.mag->matrix.isIdentity());
 
-  io::Dataset d;
+  imunav::Dataset d;
   d.imu.resize(1);
   d.imu[0].f_s = Vector3d(1, 2, 3);
   d.imu[0].w_s = Vector3d(0.1, 0.2, 0.3);
   d.mag.resize(1);
   d.mag[0].m_s = Vector3d(10, 10, 10);
   const Vector3d raw = d.imu[0].f_s;
-  tuning::apply_calibration(d, back);
+  io::apply_calibration(d, back);
   EXPECT_TRUE(d.imu[0].f_s.isApprox(c.accel->matrix * (raw - c.accel->bias)));
   EXPECT_TRUE(d.imu[0].w_s.isApprox(Vector3d(0.1, 0.2, 0.3)));  // no gyro section
   EXPECT_TRUE(d.mag[0].m_s.isApprox(Vector3d(5, 4, 3)));
@@ -247,9 +247,9 @@ TEST(Calibrate, FileRoundTripAndApplication) {
   // Strict reading: unknown keys and bad shapes name the key.
   auto bad = [](const nlohmann::json& j, const std::string& what) {
     try {
-      tuning::calibration_from_json(j, "cal.json");
+      io::calibration_from_json(j, "cal.json");
       ADD_FAILURE() << "no error for " << j.dump();
-    } catch (const io::InputError& e) {
+    } catch (const imunav::InputError& e) {
       EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
     }
   };
@@ -273,7 +273,7 @@ TEST(Calibrate, CommandLine) {
   const Recording rec = six_position_recording(eighteen_poses(), M_true, b_true, Vector3d(0.01, 0, -0.01), 0.02, 6);
   Matrix3d W;
   W << 1.06, 0.03, -0.02, 0.03, 0.95, 0.04, -0.02, 0.04, 1.02;
-  const std::vector<io::MagSample> mag = mag_samples(W, Vector3d(12, -7.5, 30), 0.2, rec.imu.size() / 2, 7);
+  const std::vector<imunav::MagSample> mag = mag_samples(W, Vector3d(12, -7.5, 30), 0.2, rec.imu.size() / 2, 7);
   {
     std::ofstream os(dir / "rec" / "imu.csv");
     os.precision(17);
@@ -295,7 +295,7 @@ TEST(Calibrate, CommandLine) {
   const std::string m = cli + " calibrate mag " + (dir / "rec").string() + " --field 48.6 --out " + cal + " > " +
                         (dir / "mag.txt").string() + " 2>&1";
   ASSERT_EQ(std::system(m.c_str()), 0) << m;
-  const tuning::Calibration c = tuning::load_calibration(cal);
+  const io::Calibration c = io::load_calibration(cal);
   ASSERT_TRUE(c.accel && c.gyro && c.mag);  // the mag run kept the accel and gyro sections
   EXPECT_LT((c.accel->matrix - M_true).cwiseAbs().maxCoeff(), 1e-3);
   EXPECT_LT((c.gyro->bias - Vector3d(0.01, 0, -0.01)).cwiseAbs().maxCoeff(), 5e-4);

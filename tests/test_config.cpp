@@ -11,11 +11,11 @@
 #include <unistd.h>
 
 namespace fs = std::filesystem;
-using imunav::io::Config;
+using imunav::Config;
 using imunav::io::config_from_json;
 using imunav::io::config_to_json;
 using imunav::io::default_config;
-using imunav::io::InputError;
+using imunav::InputError;
 using imunav::io::load_config;
 using nlohmann::json;
 

@@ -23,7 +23,7 @@
 #include <gtest/gtest.h>
 
 #include "imunav/fusion/filter.hpp"
-#include "imunav/models/trajectory.hpp"
+#include "imunav/sim/trajectory.hpp"
 
 namespace {
 
@@ -31,9 +31,9 @@ namespace fu = imunav::fusion;
 namespace S = imunav::fusion::State;
 using Eigen::Matrix3d;
 using Eigen::Vector3d;
-using imunav::models::ImuTruthSample;
-using imunav::models::Trajectory;
-using imunav::models::TrajectoryPoint;
+using imunav::sim::ImuTruthSample;
+using imunav::sim::Trajectory;
+using imunav::sim::TrajectoryPoint;
 
 constexpr double kDeg = M_PI / 180.0;
 constexpr double kFs = 100.0;          // IMU rate, Hz
@@ -149,9 +149,9 @@ struct MonteCarlo {
 };
 
 MonteCarlo run_monte_carlo() {
-  const Trajectory traj = imunav::models::test_route(imunav::models::TestRoute::Combined);
+  const Trajectory traj = imunav::sim::test_route(imunav::sim::TestRoute::Combined);
   const fu::Gravity<double> g = test_gravity();
-  const std::vector<ImuTruthSample> imu = imunav::models::exact_imu(traj, kFs, g);
+  const std::vector<ImuTruthSample> imu = imunav::sim::exact_imu(traj, kFs, g);
   std::vector<TrajectoryPoint> truth;  // at the IMU stamps
   truth.reserve(imu.size());
   for (const ImuTruthSample& s : imu) truth.push_back(traj.at(s.t));

@@ -17,8 +17,8 @@
 #include <unistd.h>
 
 namespace fs = std::filesystem;
-using imunav::io::Dataset;
-using imunav::io::InputError;
+using imunav::Dataset;
+using imunav::InputError;
 using imunav::io::read_dataset;
 
 namespace {
@@ -132,7 +132,7 @@ TEST_F(IoDatasetDir, GnssWithoutOptionalColumns) {
 }
 
 TEST(IoRotationFromRpy, Convention) {
-  using imunav::io::rotation_from_rpy_deg;
+  using imunav::rotation_from_rpy_deg;
   const double d = 3.14159265358979323846 / 180;
   const Eigen::Matrix3d R = rotation_from_rpy_deg(10, 20, 30);
   const Eigen::Matrix3d expect = (Eigen::AngleAxisd(30 * d, Eigen::Vector3d::UnitZ()) *
@@ -149,7 +149,7 @@ TEST(IoRotationFromRpy, Convention) {
 }
 
 TEST(IoIso8601, Accepts) {
-  using imunav::io::is_iso8601;
+  using imunav::is_iso8601;
   for (const char* s : {"2025-08-28", "2025-08-28T17:30", "2025-08-28T17:30:22", "2025-08-28T17:30:22.961Z",
                         "2025-08-28 17:30:22", "2024-02-29T00:00:00+02:00", "2025-08-28T17:30:22-0700", "2016-12-31T23:59:60Z"})
     EXPECT_TRUE(is_iso8601(s)) << s;

@@ -13,6 +13,7 @@
 #include <stdexcept>
 
 namespace fs = std::filesystem;
+using namespace imunav;
 using namespace imunav::io;
 
 namespace {

@@ -10,12 +10,12 @@
 #include <GeographicLib/Utility.hpp>
 #include <gtest/gtest.h>
 
-#include "imunav/models/earth.hpp"
+#include "imunav/earth/earth.hpp"
 
 namespace {
 
-using imunav::models::Geodetic;
-using imunav::models::LocalFrame;
+using imunav::earth::Geodetic;
+using imunav::earth::LocalFrame;
 
 // Reference points: equator, Brno, Sydney (south), high Arctic, north pole; some above the ellipsoid.
 const Geodetic kRefs[] = {{0.0, 0.0, 0.0},         {49.2265, 16.5762, 250.0},
@@ -72,8 +72,8 @@ TEST(LocalFrame, AxesPointNorthEastDown) {
 
 TEST(LocalFrame, NedEnuSwap) {
   const Eigen::Vector3d ned(1.0, 2.0, 3.0);
-  EXPECT_EQ(imunav::models::ned_to_enu(ned), Eigen::Vector3d(2.0, 1.0, -3.0));
-  EXPECT_EQ(imunav::models::enu_to_ned(imunav::models::ned_to_enu(ned)), ned);
+  EXPECT_EQ(imunav::earth::ned_to_enu(ned), Eigen::Vector3d(2.0, 1.0, -3.0));
+  EXPECT_EQ(imunav::earth::enu_to_ned(imunav::earth::ned_to_enu(ned)), ned);
 }
 
 TEST(LocalFrame, RotationMatchesGeographicLib) {
@@ -88,25 +88,25 @@ TEST(LocalFrame, RotationMatchesGeographicLib) {
     Eigen::Matrix3d R_ned_enu;
     R_ned_enu << 0, 1, 0, 1, 0, 0, 0, 0, -1;
     const Eigen::Matrix3d expected = R_ned_enu * R_ecef_enu.transpose();
-    EXPECT_LT((imunav::models::R_ned_ecef(ref) - expected).norm(), 1e-15);
+    EXPECT_LT((imunav::earth::R_ned_ecef(ref) - expected).norm(), 1e-15);
   }
 }
 
 // WGS84 normal gravity on the ellipsoid (NIMA TR8350.2, table 3.4).
 TEST(Gravity, KnownWgs84Values) {
-  EXPECT_NEAR(imunav::models::tangent_gravity({0.0, 0.0, 0.0}).g0, 9.7803253359, 1e-10);
-  EXPECT_NEAR(imunav::models::tangent_gravity({90.0, 0.0, 0.0}).g0, 9.8321849378, 1e-9);
-  EXPECT_NEAR(imunav::models::tangent_gravity({-90.0, 0.0, 0.0}).g0, 9.8321849378, 1e-9);
+  EXPECT_NEAR(imunav::earth::tangent_gravity({0.0, 0.0, 0.0}).g0, 9.7803253359, 1e-10);
+  EXPECT_NEAR(imunav::earth::tangent_gravity({90.0, 0.0, 0.0}).g0, 9.8321849378, 1e-9);
+  EXPECT_NEAR(imunav::earth::tangent_gravity({-90.0, 0.0, 0.0}).g0, 9.8321849378, 1e-9);
   for (const Geodetic ref : {Geodetic{0, 0, 0}, Geodetic{90, 0, 0}}) {
-    const Eigen::Vector3d g = imunav::models::normal_gravity_ned(ref, LocalFrame(ref));
-    EXPECT_NEAR(g.z(), imunav::models::tangent_gravity(ref).g0, 1e-12);
+    const Eigen::Vector3d g = imunav::earth::normal_gravity_ned(ref, LocalFrame(ref));
+    EXPECT_NEAR(g.z(), imunav::earth::tangent_gravity(ref).g0, 1e-12);
     EXPECT_NEAR(g.head<2>().norm(), 0.0, 1e-12);
   }
 }
 
 TEST(Gravity, GradientMagnitudes) {
   for (const auto& ref : kRefs) {
-    const auto tg = imunav::models::tangent_gravity(ref);
+    const auto tg = imunav::earth::tangent_gravity(ref);
     // Horizontal: -g0 / R with R the radius of curvature, 6.33e6..6.40e6 m.
     EXPECT_NEAR(tg.gradient(0), -tg.g0 / 6.37e6, 0.02e-6);
     EXPECT_NEAR(tg.gradient(1), -tg.g0 / 6.37e6, 0.02e-6);
@@ -125,13 +125,13 @@ TEST(Gravity, GradientMagnitudes) {
     EXPECT_NEAR(tg.gradient(2), 3.086e-6, 0.006e-6);
   }
   // At the pole M = N.
-  const auto pole = imunav::models::tangent_gravity({90.0, 0.0, 0.0});
+  const auto pole = imunav::earth::tangent_gravity({90.0, 0.0, 0.0});
   EXPECT_NEAR(pole.gradient(0), pole.gradient(1), 1e-18);
 }
 
 // Gravity of the tangent-plane model at NED position p about ref.
 Eigen::Vector3d linear_model(const Geodetic& ref, const Eigen::Vector3d& p) {
-  const auto tg = imunav::models::tangent_gravity(ref);
+  const auto tg = imunav::earth::tangent_gravity(ref);
   return Eigen::Vector3d(0, 0, tg.g0) + tg.gradient.cwiseProduct(p);
 }
 
@@ -145,7 +145,7 @@ TEST(Gravity, LinearModelAtEquatorAndPole) {
   for (const Geodetic ref : {Geodetic{0, 0, 0}, Geodetic{0, 100, 0}, Geodetic{90, 0, 0}}) {
     const LocalFrame frame(ref);
     for (const auto& p : kSteps) {
-      const Eigen::Vector3d truth = imunav::models::normal_gravity_ned(frame.to_geodetic(p), frame);
+      const Eigen::Vector3d truth = imunav::earth::normal_gravity_ned(frame.to_geodetic(p), frame);
       EXPECT_LT((truth - linear_model(ref, p)).norm(), 1e-6)
           << "lat " << ref.lat_deg << " step " << p.transpose();
     }
@@ -160,12 +160,12 @@ TEST(Gravity, LinearModelAtEquatorAndPole) {
 TEST(Gravity, LinearModelDiagonalTerms) {
   for (const auto& ref : kRefs) {
     const LocalFrame frame(ref);
-    const auto tg = imunav::models::tangent_gravity(ref);
-    const Eigen::Vector3d at_ref = imunav::models::normal_gravity_ned(ref, frame);
+    const auto tg = imunav::earth::tangent_gravity(ref);
+    const Eigen::Vector3d at_ref = imunav::earth::normal_gravity_ned(ref, frame);
     EXPECT_NEAR(at_ref.norm(), tg.g0, 1e-12);
     for (int axis = 0; axis < 3; ++axis) {
       const Eigen::Vector3d& p = kSteps[axis];
-      const Eigen::Vector3d truth = imunav::models::normal_gravity_ned(frame.to_geodetic(p), frame);
+      const Eigen::Vector3d truth = imunav::earth::normal_gravity_ned(frame.to_geodetic(p), frame);
       EXPECT_NEAR(truth(axis) - at_ref(axis), tg.gradient(axis) * p(axis), 1e-6)
           << "lat " << ref.lat_deg << " axis " << axis;
       const double off_diagonal_bound =
@@ -177,7 +177,7 @@ TEST(Gravity, LinearModelDiagonalTerms) {
 }
 
 TEST(DecimalYear, DatesAndTimes) {
-  using imunav::models::decimal_year_from_iso8601;
+  using imunav::earth::decimal_year_from_iso8601;
   EXPECT_DOUBLE_EQ(decimal_year_from_iso8601("2025-01-01"), 2025.0);
   EXPECT_DOUBLE_EQ(decimal_year_from_iso8601("2025-01-01T00:00:00Z"), 2025.0);
   EXPECT_DOUBLE_EQ(decimal_year_from_iso8601("2025-07-02T12:00:00Z"), 2025.0 + 182.5 / 365);
@@ -192,7 +192,7 @@ TEST(DecimalYear, DatesAndTimes) {
 }
 
 TEST(DecimalYear, LeapYears) {
-  using imunav::models::decimal_year_from_iso8601;
+  using imunav::earth::decimal_year_from_iso8601;
   EXPECT_DOUBLE_EQ(decimal_year_from_iso8601("2024-02-29"), 2024.0 + 59.0 / 366);
   EXPECT_DOUBLE_EQ(decimal_year_from_iso8601("2024-03-01"), 2024.0 + 60.0 / 366);
   EXPECT_DOUBLE_EQ(decimal_year_from_iso8601("2024-12-31T12:00:00Z"), 2024.0 + 365.5 / 366);
@@ -204,13 +204,13 @@ TEST(DecimalYear, LeapYears) {
 
 TEST(DecimalYear, AgreesWithGeographicLib) {
   for (const char* date : {"2024-01-01", "2024-02-29", "2024-12-31", "2025-06-15", "2030-01-01"})
-    EXPECT_NEAR(imunav::models::decimal_year_from_iso8601(date),
+    EXPECT_NEAR(imunav::earth::decimal_year_from_iso8601(date),
                 GeographicLib::Utility::fractionalyear<double>(date), 1e-12)
         << date;
 }
 
 TEST(DecimalYear, RejectsMalformedInput) {
-  using imunav::models::decimal_year_from_iso8601;
+  using imunav::earth::decimal_year_from_iso8601;
   for (const char* bad : {"", "2025", "2025-1-01", "2025-13-01", "2025-00-10", "2025-04-31",
                           "2025-01-01T", "2025-01-01 12:00:00", "2025-01-01T24:00:00Z",
                           "2025-01-01T12:60:00Z", "2025-01-01T12:00:60Z", "2025-01-01T12:00Z",

@@ -16,14 +16,14 @@
 #include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
 
-#include "imunav/engine/evaluate.hpp"
+#include "imunav/analysis/evaluate.hpp"
 #include "imunav/engine/fuse.hpp"
 #include "imunav/io/config_loader.hpp"
 #include "imunav/io/dataset_reader.hpp"
 #include "imunav/io/dataset_writer.hpp"
 #include "imunav/io/trajectory_writer.hpp"
-#include "imunav/models/scenario.hpp"
-#include "imunav/models/simulate.hpp"
+#include "imunav/sim/scenario.hpp"
+#include "imunav/sim/simulate.hpp"
 
 namespace {
 
@@ -42,7 +42,7 @@ fs::path temp_dir(const std::string& name) {
 }
 
 // 290 s: still, town, a long straight, turns, stop. Turns fall inside the long outage.
-models::Scenario drive(bool with_mag) {
+sim::Scenario drive(bool with_mag) {
   nlohmann::json j = nlohmann::json::parse(R"({
     "name": "faults-drive",
     "start": {"lat_deg": 48.1372, "lon_deg": 11.5756, "alt_m": 560.0, "utc": "2025-06-01T09:30:00Z", "course_deg": 30},
@@ -67,17 +67,17 @@ models::Scenario drive(bool with_mag) {
     "truth_rate_hz": 10
   })");
   if (with_mag) j["mag"] = nlohmann::json::parse(R"({"preset": "lsm303agr", "rate_hz": 10})");
-  return models::scenario_from_json(j, kRoot + "/configs/scenarios/faults-drive.json",
-                                    models::scenario_preset_dirs(kRoot + "/configs/scenarios/car-drive-short.json"));
+  return sim::scenario_from_json(j, kRoot + "/configs/scenarios/faults-drive.json",
+                                    sim::scenario_preset_dirs(kRoot + "/configs/scenarios/car-drive-short.json"));
 }
 
 // A filter configuration matching the simulated sensors (as in test_simulate.cpp), forward only.
-io::Config matching_config(const models::Scenario& sc) {
-  io::Config c = io::default_config();
+imunav::Config matching_config(const sim::Scenario& sc) {
+  imunav::Config c = io::default_config();
   c.smoother.enabled = false;
   c.init.course_min_speed_m_s = 0.1;
   c.imu_sample_rate_hz = sc.imu.rate_hz;
-  const fusion::ProcessNoise<double> q = models::matching_process_noise(sc.imu);
+  const fusion::ProcessNoise<double> q = sim::matching_process_noise(sc.imu);
   c.process_noise.gyroscope_noise = q.gyroscope_noise;
   c.process_noise.accelerometer_noise = q.accelerometer_noise;
   c.process_noise.gyroscope_bias_noise = q.gyroscope_bias_noise;
@@ -89,7 +89,7 @@ io::Config matching_config(const models::Scenario& sc) {
 
 struct FaultRun {
   engine::FuseSummary summary;
-  engine::ErrorStats stats;
+  analysis::ErrorStats stats;
   std::vector<double> t, e_h;           // per truth epoch (evaluate(): trajectory interpolated)
   std::vector<double> t_yaw, e_yaw_deg;  // per truth epoch: |yaw error| of the row at or before it
   double at(double when) const {
@@ -108,21 +108,21 @@ struct FaultRun {
 
 double wrap_deg(double d) { return std::remainder(d, 360.0); }
 
-FaultRun fuse_and_score(const io::Dataset& ds, const io::Config& cfg) {
+FaultRun fuse_and_score(const imunav::Dataset& ds, const imunav::Config& cfg) {
   FaultRun out;
-  std::vector<io::TrajectoryRow> rows;
-  out.summary = engine::fuse(ds, cfg, [&](const io::TrajectoryRow& r) { rows.push_back(r); });
-  std::vector<engine::EpochError> per_epoch;  // trajectory interpolated to the truth epochs
-  out.stats = engine::evaluate(rows, ds.truth, &per_epoch);
-  for (const engine::EpochError& e : per_epoch) {
+  std::vector<imunav::TrajectoryRow> rows;
+  out.summary = engine::fuse(ds, cfg, [&](const imunav::TrajectoryRow& r) { rows.push_back(r); });
+  std::vector<analysis::EpochError> per_epoch;  // trajectory interpolated to the truth epochs
+  out.stats = analysis::evaluate(rows, ds.truth, &per_epoch);
+  for (const analysis::EpochError& e : per_epoch) {
     out.t.push_back(e.t);
     out.e_h.push_back(e.horizontal_m);
   }
   std::size_t j = 0;
-  for (const io::TruthSample& tr : ds.truth) {
+  for (const imunav::TruthSample& tr : ds.truth) {
     if (tr.t < rows.front().t || tr.t > rows.back().t) continue;
     while (j + 1 < rows.size() && rows[j + 1].t <= tr.t + 1e-9) ++j;
-    const io::TrajectoryRow& r = rows[j];
+    const imunav::TrajectoryRow& r = rows[j];
     const Eigen::Quaterniond q(tr.q_nb(0), tr.q_nb(1), tr.q_nb(2), tr.q_nb(3));
     const double yaw_true = std::atan2(2 * (q.w() * q.z() + q.x() * q.y()), 1 - 2 * (q.y() * q.y() + q.z() * q.z()));
     out.t_yaw.push_back(tr.t);
@@ -147,8 +147,8 @@ std::size_t count_events(const engine::FuseSummary& s, engine::EventStream st, e
 // The clean run, shared by the cases that compare against it.
 const FaultRun& clean_run() {
   static const FaultRun r = [] {
-    const models::Scenario sc = drive(false);
-    return fuse_and_score(models::simulate(sc, 1), matching_config(sc));
+    const sim::Scenario sc = drive(false);
+    return fuse_and_score(sim::simulate(sc, 1), matching_config(sc));
   }();
   return r;
 }
@@ -165,10 +165,10 @@ TEST(FaultsGnss, CleanRunIsTheReference) {
 }
 
 TEST(FaultsGnss, LongOutageBoundedAndRecovers) {
-  models::Scenario sc = drive(false);
+  sim::Scenario sc = drive(false);
   sc.gnss->outages = {{100, 220}};
-  const io::Dataset ds = models::simulate(sc, 1);
-  io::Config cfg = matching_config(sc);
+  const imunav::Dataset ds = sim::simulate(sc, 1);
+  imunav::Config cfg = matching_config(sc);
   const FaultRun r = fuse_and_score(ds, cfg);
   print("outage 120 s", r);
   const double e0 = r.at(99.9), e1 = r.at(219.9), e2 = r.at(240);
@@ -189,12 +189,12 @@ TEST(FaultsGnss, LongOutageBoundedAndRecovers) {
 }
 
 TEST(FaultsGnss, OutliersAreGatedAndCostLittle) {
-  models::Scenario sc = drive(false);
+  sim::Scenario sc = drive(false);
   sc.gnss->outlier_probability = 0.05;
   sc.gnss->outlier_min_m = 20;
   sc.gnss->outlier_max_m = 200;
-  models::SimulationReport rep;
-  const io::Dataset ds = models::simulate(sc, 1, &rep);
+  sim::SimulationReport rep;
+  const imunav::Dataset ds = sim::simulate(sc, 1, &rep);
   const FaultRun r = fuse_and_score(ds, matching_config(sc));
   const FaultRun& c = clean_run();
   print("outliers 5 %", r);
@@ -216,12 +216,12 @@ TEST(FaultsGnss, OutliersAreGatedAndCostLittle) {
 }
 
 TEST(FaultsGnss, OptimisticReceiverDoesNotDiverge) {
-  models::Scenario sc = drive(false);
+  sim::Scenario sc = drive(false);
   sc.gnss->horizontal_sigma_m = 3.0;
   sc.gnss->vertical_sigma_m = 5.0;
   sc.gnss->reported_h_acc_m = 0.5;
   sc.gnss->reported_v_acc_m = 0.8;
-  const FaultRun r = fuse_and_score(models::simulate(sc, 1), matching_config(sc));
+  const FaultRun r = fuse_and_score(sim::simulate(sc, 1), matching_config(sc));
   print("optimistic h_acc", r);
   EXPECT_LT(r.stats.horizontal_rms_m, 5.0);
   EXPECT_LT(r.stats.horizontal_max_m, 15.0);
@@ -231,13 +231,13 @@ TEST(FaultsGnss, OptimisticReceiverDoesNotDiverge) {
 }
 
 TEST(FaultsGnss, ReacquisitionJumpBoundedAndRecovers) {
-  models::Scenario sc = drive(false);
+  sim::Scenario sc = drive(false);
   sc.gnss->outages = {{100, 130}};
-  io::Dataset ds = models::simulate(sc, 1);
+  imunav::Dataset ds = sim::simulate(sc, 1);
   // After the outage the receiver reports 15 m north of the truth for 20 s.
   const double dlat = 15.0 / 6371000.0 / kDeg;
   std::size_t shifted = 0;
-  for (io::GnssSample& g : ds.gnss)
+  for (imunav::GnssSample& g : ds.gnss)
     if (g.t >= 130 && g.t < 150) {
       g.lat_deg += dlat;
       ++shifted;
@@ -255,12 +255,12 @@ TEST(FaultsGnss, ReacquisitionJumpBoundedAndRecovers) {
 // ---- Magnetometer ----------------------------------------------------------------------------
 
 TEST(FaultsMag, SteelDisturbanceIsGatedAndHeadingHolds) {
-  models::Scenario sc = drive(true);
-  const models::Scenario clean_sc = sc;
+  sim::Scenario sc = drive(true);
+  const sim::Scenario clean_sc = sc;
   sc.mag->disturbances = {{150, 160, Vector3d(30, -30, 28.3), false}};  // |offset| = 51 uT, NED
-  const io::Config cfg = matching_config(sc);
-  const FaultRun c = fuse_and_score(models::simulate(clean_sc, 1), cfg);
-  const FaultRun r = fuse_and_score(models::simulate(sc, 1), cfg);
+  const imunav::Config cfg = matching_config(sc);
+  const FaultRun c = fuse_and_score(sim::simulate(clean_sc, 1), cfg);
+  const FaultRun r = fuse_and_score(sim::simulate(sc, 1), cfg);
   print("mag clean", c);
   print("mag 50 uT for 10 s", r);
   const double yaw_in = r.max_yaw_error(150, 160), yaw_after = r.max_yaw_error(160, 200);
@@ -287,11 +287,11 @@ TEST(FaultsMag, NoMagnetometerFusesFine) {
 // ---- IMU -------------------------------------------------------------------------------------
 
 TEST(FaultsImu, MissingSamplesAreCountedAndBridged) {
-  const models::Scenario sc = drive(false);
-  io::Dataset ds = models::simulate(sc, 1);
+  const sim::Scenario sc = drive(false);
+  imunav::Dataset ds = sim::simulate(sc, 1);
   // Gaps of 0.05, 0.3 and 1.0 s (in motion).
   auto drop = [&](double a, double b) {
-    ds.imu.erase(std::remove_if(ds.imu.begin(), ds.imu.end(), [&](const io::ImuSample& s) { return s.t > a && s.t < b; }),
+    ds.imu.erase(std::remove_if(ds.imu.begin(), ds.imu.end(), [&](const imunav::ImuSample& s) { return s.t > a && s.t < b; }),
                  ds.imu.end());
   };
   drop(60.0, 60.055);
@@ -318,19 +318,19 @@ TEST(FaultsImu, MissingSamplesAreCountedAndBridged) {
 // A gyro that clips at 0.25 rad/s (the drive's sharpest turn needs 0.28): the clipped samples are
 // counted with imu.saturation_gyro_rad_s, reported as events and in a warning; the run survives.
 TEST(FaultsImu, SaturatedSamplesAreCounted) {
-  const models::Scenario sc = drive(false);
-  io::Dataset ds = models::simulate(sc, 1);
+  const sim::Scenario sc = drive(false);
+  imunav::Dataset ds = sim::simulate(sc, 1);
   const double range = 0.25;
   std::size_t clipped = 0;
-  for (io::ImuSample& s : ds.imu) {
+  for (imunav::ImuSample& s : ds.imu) {
     const Vector3d w = s.w_s.cwiseMax(-range).cwiseMin(range);
     clipped += (w - s.w_s).norm() > 0;
     s.w_s = w;
   }
-  io::Config cfg = io::config_from_json(nlohmann::json::parse(R"({"imu": {"saturation_gyro_rad_s": 0.25}})"), "test");
+  imunav::Config cfg = io::config_from_json(nlohmann::json::parse(R"({"imu": {"saturation_gyro_rad_s": 0.25}})"), "test");
   EXPECT_EQ(cfg.imu.saturation_gyro_rad_s, 0.25);
   EXPECT_EQ(cfg.imu.saturation_accel_m_s2, 0.0);
-  const io::Config m = matching_config(sc);
+  const imunav::Config m = matching_config(sc);
   cfg.process_noise = m.process_noise;
   cfg.init = m.init;
   cfg.imu_sample_rate_hz = m.imu_sample_rate_hz;
@@ -354,11 +354,11 @@ TEST(FaultsImu, SaturatedSamplesAreCounted) {
 std::string read_with_imu_line(const std::string& name, std::size_t line,
                                const std::function<std::string(const std::string&, const std::string&)>& edit) {
   const fs::path d = temp_dir(name);
-  const models::Scenario sc = models::scenario_from_json(nlohmann::json::parse(R"({
+  const sim::Scenario sc = sim::scenario_from_json(nlohmann::json::parse(R"({
     "start": {"lat_deg": 48.1, "lon_deg": 11.5, "utc": "2025-06-01T09:30:00Z"},
     "segments": [{"hold": {"duration_s": 2}}], "imu": {"preset": "adis16505-2", "rate_hz": 100}})"),
-      kRoot + "/configs/scenarios/x.json", models::scenario_preset_dirs(kRoot + "/configs/scenarios/car-drive-short.json"));
-  io::write_dataset(models::simulate(sc, 1), d.string());
+      kRoot + "/configs/scenarios/x.json", sim::scenario_preset_dirs(kRoot + "/configs/scenarios/car-drive-short.json"));
+  io::write_dataset(sim::simulate(sc, 1), d.string());
   std::ifstream in(d / "imu.csv");
   std::vector<std::string> lines;
   for (std::string s; std::getline(in, s);) lines.push_back(s);
@@ -417,14 +417,14 @@ TEST(FaultsFilter, CovarianceRepair) {
 // ---- What --out writes -----------------------------------------------------------------------
 
 TEST(FaultsOutput, OutWritesOnlyItsThreeFilesAndEventsCsv) {
-  models::Scenario sc = drive(false);
+  sim::Scenario sc = drive(false);
   sc.gnss->outlier_probability = 0.05;
   sc.gnss->outlier_min_m = 20;
   sc.gnss->outlier_max_m = 200;
-  const io::Dataset ds = models::simulate(sc, 1);
+  const imunav::Dataset ds = sim::simulate(sc, 1);
   const fs::path parent = temp_dir("out");
   const fs::path out = parent / "run";
-  io::Config cfg = matching_config(sc);
+  imunav::Config cfg = matching_config(sc);
   cfg.smoother.enabled = true;
   const engine::FuseSummary s = engine::fuse_dataset_to_directory(ds, "sim", cfg, out.string());
   std::set<std::string> names, in_parent;
@@ -457,7 +457,7 @@ TEST(FaultsOutput, InterruptedWriterLeavesNoTrajectory) {
   const std::string path = (d / "trajectory.csv").string();
   {
     io::TrajectoryWriter w(path, false);
-    io::TrajectoryRow r;
+    imunav::TrajectoryRow r;
     for (int i = 0; i < 1000; ++i) {
       r.t = i * 0.01;
       w.write(r);

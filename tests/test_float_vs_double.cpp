@@ -12,7 +12,7 @@
 #include "imunav/engine/fuse.hpp"
 #include "imunav/fusion/filter.hpp"
 #include "imunav/io/dataset_reader.hpp"
-#include "imunav/models/earth.hpp"
+#include "imunav/earth/earth.hpp"
 
 namespace {
 
@@ -26,9 +26,9 @@ struct Epoch {
 };
 
 template <typename T>
-std::vector<Epoch> replay(const io::Dataset& d, const engine::FuseSummary& sum, const io::Config& cfg) {
+std::vector<Epoch> replay(const imunav::Dataset& d, const engine::FuseSummary& sum, const imunav::Config& cfg) {
   using V = fu::Vec3<T>;
-  const models::LocalFrame frame(sum.reference);
+  const earth::LocalFrame frame(sum.reference);
   const double fs = sum.imu_sample_rate_hz;
   fu::FilterParams<T> params;
   params.imu_sample_rate_hz = T(fs);
@@ -59,7 +59,7 @@ std::vector<Epoch> replay(const io::Dataset& d, const engine::FuseSummary& sum, 
   for (std::size_t k = 1; k < d.imu.size(); ++k) {
     const V f_b = (R_bs * d.imu[k].f_s).cast<T>(), w_b = (R_bs * d.imu[k].w_s).cast<T>();
     while (ig < d.gnss.size() && d.gnss[ig].t <= d.imu[k].t) {
-      const io::GnssSample& g = d.gnss[ig++];
+      const imunav::GnssSample& g = d.gnss[ig++];
       if (g.t > t_cur) {
         f.predict(f_b, w_b, T(g.t - t_cur));
         t_cur = g.t;
@@ -82,9 +82,9 @@ std::vector<Epoch> replay(const io::Dataset& d, const engine::FuseSummary& sum, 
 }
 
 TEST(FloatVsDouble, RtkWalkReplayAgrees) {
-  const io::Dataset d = io::read_dataset(std::string(IMUNAV_SOURCE_DIR) + "/examples/rtk-walk");
-  const io::Config cfg;
-  const engine::FuseSummary sum = engine::fuse(d, cfg, [](const io::TrajectoryRow&) {});
+  const imunav::Dataset d = io::read_dataset(std::string(IMUNAV_SOURCE_DIR) + "/examples/rtk-walk");
+  const imunav::Config cfg;
+  const engine::FuseSummary sum = engine::fuse(d, cfg, [](const imunav::TrajectoryRow&) {});
   const std::vector<Epoch> a = replay<double>(d, sum, cfg), b = replay<float>(d, sum, cfg);
   ASSERT_EQ(a.size(), b.size());
   ASSERT_GT(a.size(), 400u);

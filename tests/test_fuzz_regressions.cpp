@@ -56,7 +56,7 @@ TEST(FuzzRegressions, SavedInputs) {
   for (const Target& t : targets())
     for (const fs::path& f : files_in(fs::path(IMUNAV_TEST_DATA_DIR) / "fuzz-regressions" / t.name)) {
       SCOPED_TRACE(f.string());
-      feed(t.entry, imunav::io::read_file(f.string()));
+      feed(t.entry, imunav::read_file(f.string()));
       ++n;
     }
   std::printf("[ replayed ] %zu saved fuzz input(s)\n", n);
@@ -69,7 +69,7 @@ TEST(FuzzRegressions, SeedCorpusAndDeterministicMutations) {
     ASSERT_FALSE(seeds.empty()) << t.name;
     for (const fs::path& f : seeds) {
       SCOPED_TRACE(f.string());
-      const std::string seed = imunav::io::read_file(f.string());
+      const std::string seed = imunav::read_file(f.string());
       feed(t.entry, seed);
       feed(t.entry, "");
       for (std::size_t cut = 1; cut < seed.size(); cut += 1 + seed.size() / 64) feed(t.entry, seed.substr(0, cut));

@@ -5,7 +5,7 @@
 #include <stdexcept>
 
 #include "imunav/engine/insfilter_marg.hpp"
-#include "imunav/models/earth.hpp"
+#include "imunav/earth/earth.hpp"
 
 using imunav::InsFilterMARG;
 using namespace imunav::fusion;
@@ -17,7 +17,7 @@ const Eigen::Vector3d kRef(40.0966916, -105.1471665, 1580.0);
 // The core filter configured as the facade's NED filter at kRef.
 ErrorStateFilter<double> core_at_ref() {
   FilterParams<double> p;
-  const imunav::models::TangentGravity tg = imunav::models::tangent_gravity({kRef.x(), kRef.y(), kRef.z()});
+  const imunav::earth::TangentGravity tg = imunav::earth::tangent_gravity({kRef.x(), kRef.y(), kRef.z()});
   p.gravity.g0_n = Eigen::Vector3d(0, 0, tg.g0);
   p.gravity.gradient = tg.gradient;
   ErrorStateFilter<double> f(p);
@@ -62,7 +62,7 @@ TEST(InsFilterMARG, PredictFusegpsFusemagMatchTheCore) {
   InsFilterMARG f;
   f.ReferenceLocation = kRef;
   ErrorStateFilter<double> c = core_at_ref();
-  const imunav::models::LocalFrame frame({kRef.x(), kRef.y(), kRef.z()});
+  const imunav::earth::LocalFrame frame({kRef.x(), kRef.y(), kRef.z()});
   for (int k = 0; k < 100; ++k) {
     f.predict(accel(k), gyro(k));
     c.predict(accel(k), gyro(k));

@@ -15,7 +15,7 @@
 namespace fs = std::filesystem;
 using imunav::io::CsvOptions;
 using imunav::io::CsvTable;
-using imunav::io::InputError;
+using imunav::InputError;
 using imunav::io::parse_csv;
 using imunav::io::read_csv;
 

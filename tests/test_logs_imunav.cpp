@@ -7,7 +7,7 @@
 #include <imunav/io/csv.hpp>
 #include <imunav/io/dataset_reader.hpp>
 #include <imunav/io/dataset_writer.hpp>
-#include <imunav/io/error.hpp>
+#include <imunav/base/error.hpp>
 #include <imunav/io/imunav_log.hpp>
 
 #include <Eigen/LU>
@@ -23,6 +23,7 @@
 #include <type_traits>
 
 namespace fs = std::filesystem;
+using namespace imunav;
 using namespace imunav::io;
 
 using namespace imunav::test;

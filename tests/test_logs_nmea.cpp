@@ -6,7 +6,7 @@
 
 #include <imunav/io/csv.hpp>
 #include <imunav/io/dataset_writer.hpp>
-#include <imunav/io/error.hpp>
+#include <imunav/base/error.hpp>
 #include <imunav/io/nmea.hpp>
 #include <imunav/io/ubx.hpp>
 
@@ -17,6 +17,7 @@
 #include <string>
 
 namespace fs = std::filesystem;
+using namespace imunav;
 using namespace imunav::io;
 
 using namespace imunav::test;

@@ -6,7 +6,7 @@
 
 #include <imunav/io/csv.hpp>
 #include <imunav/io/dataset_writer.hpp>
-#include <imunav/io/error.hpp>
+#include <imunav/base/error.hpp>
 #include <imunav/io/imunav_log.hpp>
 #include <imunav/io/log_type.hpp>
 #include <imunav/io/ubx.hpp>
@@ -21,6 +21,7 @@
 #include <vector>
 
 namespace fs = std::filesystem;
+using namespace imunav;
 using namespace imunav::io;
 
 using namespace imunav::test;

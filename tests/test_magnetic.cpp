@@ -13,16 +13,16 @@
 
 #include <gtest/gtest.h>
 
-#include "imunav/models/magnetic.hpp"
-#include "imunav/models/wmm_convert.hpp"
+#include "imunav/earth/magnetic.hpp"
+#include "imunav/earth/wmm_convert.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
-using imunav::models::Geodetic;
-using imunav::models::MagneticField;
+using imunav::earth::Geodetic;
+using imunav::earth::MagneticField;
 
-const std::string kShippedDir = std::string(IMUNAV_SOURCE_DIR) + "/models/data/magnetic";
+const std::string kShippedDir = std::string(IMUNAV_SOURCE_DIR) + "/earth/data/magnetic";
 
 std::string read_bytes(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
@@ -161,7 +161,7 @@ TEST(MagneticField, DataDirFromEnvironment) {
   for (const char* file : {"wmm2025.wmm", "wmm2025.wmm.cof"})
     fs::copy_file(fs::path(kShippedDir) / file, magnetic / file);
   const ScopedEnv env("IMUNAV_DATA_DIR", dir.path().string());
-  EXPECT_EQ(imunav::models::default_data_dir(), dir.path().string());
+  EXPECT_EQ(imunav::earth::default_data_dir(), dir.path().string());
   EXPECT_NO_THROW(MagneticField());
   fs::remove(magnetic / "wmm2025.wmm.cof");
   const std::string msg = error_of([] { MagneticField(); });
@@ -181,7 +181,7 @@ TEST(MagneticField, MovesKeepTheModel) {
 // committed WMM2025.COF.
 TEST(WmmConversion, ShippedFilesAreReproducible) {
   const ScratchDir dir;
-  imunav::models::convert_wmm_cof(kShippedDir + "/WMM2025.COF", dir.path().string(), "wmm2025");
+  imunav::earth::convert_wmm_cof(kShippedDir + "/WMM2025.COF", dir.path().string(), "wmm2025");
   for (const char* file : {"wmm2025.wmm", "wmm2025.wmm.cof"}) {
     const std::string fresh = read_bytes(dir.path() / file);
     EXPECT_FALSE(fresh.empty()) << file;
@@ -200,7 +200,7 @@ TEST(WmmConversion, RejectsBadInput) {
   const ScratchDir dir;
   const std::string missing = (dir.path() / "nope.COF").string();
   std::string msg = error_of(
-      [&] { imunav::models::convert_wmm_cof(missing, dir.path().string(), "x"); });
+      [&] { imunav::earth::convert_wmm_cof(missing, dir.path().string(), "x"); });
   EXPECT_NE(msg.find(missing), std::string::npos) << msg;
 
   // Truncated: the header and the first rows only, no terminating line.
@@ -210,11 +210,11 @@ TEST(WmmConversion, RejectsBadInput) {
     out << "    2025.0            WMM-2025        11/13/2024\n"
         << "  1  0  -29351.8       0.0       12.0        0.0\n";
   }
-  msg = error_of([&] { imunav::models::convert_wmm_cof(truncated, dir.path().string(), "x"); });
+  msg = error_of([&] { imunav::earth::convert_wmm_cof(truncated, dir.path().string(), "x"); });
   EXPECT_NE(msg.find(truncated), std::string::npos) << msg;
 
   // A model name that does not fit the 8-byte ID.
-  EXPECT_THROW(imunav::models::convert_wmm_cof(kShippedDir + "/WMM2025.COF",
+  EXPECT_THROW(imunav::earth::convert_wmm_cof(kShippedDir + "/WMM2025.COF",
                                                dir.path().string(), "wmm2025long"),
                std::runtime_error);
 }

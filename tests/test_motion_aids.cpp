@@ -19,13 +19,13 @@
 
 #include <gtest/gtest.h>
 
-#include "imunav/engine/evaluate.hpp"
+#include "imunav/analysis/evaluate.hpp"
 #include "imunav/engine/fuse.hpp"
 #include "imunav/engine/motion_aids.hpp"
 #include "imunav/io/config_loader.hpp"
 #include "imunav/io/trajectory_writer.hpp"
-#include "imunav/models/scenario.hpp"
-#include "imunav/models/simulate.hpp"
+#include "imunav/sim/scenario.hpp"
+#include "imunav/sim/simulate.hpp"
 #include "log_test_support.hpp"
 
 namespace {
@@ -39,12 +39,12 @@ const std::string kRoot = IMUNAV_SOURCE_DIR;
 const std::string kScenarios = kRoot + "/configs/scenarios/";
 
 // As test_simulate.cpp: a forward filter whose process noise matches the simulated IMU.
-io::Config matching_config(const models::Scenario& sc) {
-  io::Config c = io::default_config();
+imunav::Config matching_config(const sim::Scenario& sc) {
+  imunav::Config c = io::default_config();
   c.smoother.enabled = false;
   c.init.course_min_speed_m_s = 0.1;
   c.imu_sample_rate_hz = sc.imu.rate_hz;
-  const fusion::ProcessNoise<double> q = models::matching_process_noise(sc.imu);
+  const fusion::ProcessNoise<double> q = sim::matching_process_noise(sc.imu);
   c.process_noise.gyroscope_noise = q.gyroscope_noise;
   c.process_noise.accelerometer_noise = q.accelerometer_noise;
   c.process_noise.gyroscope_bias_noise = q.gyroscope_bias_noise;
@@ -56,8 +56,8 @@ io::Config matching_config(const models::Scenario& sc) {
 
 struct FusedRun {
   engine::FuseSummary summary;
-  std::vector<io::TrajectoryRow> rows;
-  std::vector<engine::EpochError> err;
+  std::vector<imunav::TrajectoryRow> rows;
+  std::vector<analysis::EpochError> err;
   double max_h(double t0, double t1) const {
     double m = 0;
     for (const auto& e : err)
@@ -66,18 +66,18 @@ struct FusedRun {
   }
 };
 
-FusedRun fuse_run(const io::Dataset& ds, const io::Config& cfg) {
+FusedRun fuse_run(const imunav::Dataset& ds, const imunav::Config& cfg) {
   FusedRun r;
-  r.summary = engine::fuse(ds, cfg, [&](const io::TrajectoryRow& row) { r.rows.push_back(row); });
-  engine::evaluate(r.rows, ds.truth, &r.err);
+  r.summary = engine::fuse(ds, cfg, [&](const imunav::TrajectoryRow& row) { r.rows.push_back(row); });
+  analysis::evaluate(r.rows, ds.truth, &r.err);
   return r;
 }
 
 // Velocity error (m/s, 3D) of the trajectory row nearest in time to each truth epoch in (t0, t1).
-double max_velocity_error(const FusedRun& r, const io::Dataset& ds, double t0, double t1) {
+double max_velocity_error(const FusedRun& r, const imunav::Dataset& ds, double t0, double t1) {
   double m = 0;
   std::size_t j = 0;
-  for (const io::TruthSample& tr : ds.truth) {
+  for (const imunav::TruthSample& tr : ds.truth) {
     if (!(tr.t > t0 && tr.t < t1)) continue;
     while (j + 1 < r.rows.size() && r.rows[j + 1].t <= tr.t + 1e-9) ++j;
     m = std::max(m, (r.rows[j].v_ned - tr.v_ned).norm());
@@ -86,12 +86,12 @@ double max_velocity_error(const FusedRun& r, const io::Dataset& ds, double t0, d
 }
 
 // Horizontal distance travelled along the truth in (t0, t1).
-double distance(const io::Dataset& ds, double t0, double t1) {
-  const models::LocalFrame frame({ds.truth.front().lat_deg, ds.truth.front().lon_deg, ds.truth.front().alt_m});
+double distance(const imunav::Dataset& ds, double t0, double t1) {
+  const earth::LocalFrame frame({ds.truth.front().lat_deg, ds.truth.front().lon_deg, ds.truth.front().alt_m});
   double d = 0;
   bool have = false;
   Vector3d prev;
-  for (const io::TruthSample& tr : ds.truth) {
+  for (const imunav::TruthSample& tr : ds.truth) {
     if (!(tr.t > t0 && tr.t < t1)) continue;
     const Vector3d p = frame.to_ned({tr.lat_deg, tr.lon_deg, tr.alt_m});
     if (have) d += (p - prev).head<2>().norm();
@@ -116,7 +116,7 @@ TEST(MotionAids, StillDetectorAndStepDetectorOnCleanSignals) {
     f.push_back(Vector3d(0, 0, -(g + a)));
     w.push_back(walking ? Vector3d(0.3 * std::sin(2 * M_PI * tk), 0, 0) : Vector3d(0.01, -0.005, 0.002));
   }
-  io::ZuptConfig zc;
+  imunav::ZuptConfig zc;
   const engine::StillDetection s = engine::detect_still(f, w, fs, g, zc);
   EXPECT_EQ(s.window, 50u);
   EXPECT_FALSE(s.still[10]);  // before the first full window
@@ -127,7 +127,7 @@ TEST(MotionAids, StillDetectorAndStepDetectorOnCleanSignals) {
   EXPECT_NEAR(s.mean_w_b[1900].x(), 0.01, 1e-12);  // what the ZARU takes as the bias
   EXPECT_NEAR(s.mean_w_b[1900].y(), -0.005, 1e-12);
 
-  io::WalkingConfig wc;
+  imunav::WalkingConfig wc;
   wc.smoothing_s = 0.01;  // one sample: no smoothing, the peaks keep their height
   const std::vector<engine::Step> steps = engine::detect_steps(f, t, fs, g, wc);
   ASSERT_EQ(steps.size(), 20u);
@@ -150,7 +150,7 @@ TEST(MotionAids, StillDetectorAndStepDetectorOnCleanSignals) {
 // ---- ZUPT on a simulated stop-and-go walk without GNSS -----------------------------------------
 
 TEST(MotionAids, ZuptBoundsStopAndGoWithoutGnss) {
-  const models::Scenario sc = models::scenario_from_json(nlohmann::json::parse(R"({
+  const sim::Scenario sc = sim::scenario_from_json(nlohmann::json::parse(R"({
     "name": "stop-and-go",
     "start": {"lat_deg": 49.2, "lon_deg": 16.6, "alt_m": 250, "utc": "2025-07-01T06:00:00Z", "course_deg": 0},
     "segments": [
@@ -166,9 +166,9 @@ TEST(MotionAids, ZuptBoundsStopAndGoWithoutGnss) {
     ],
     "imu": {"preset": "mpu6050", "rate_hz": 100},
     "truth_rate_hz": 10
-  })"), kScenarios + "stop-and-go.json", models::scenario_preset_dirs(kScenarios + "walk-indoors.json"));
-  const io::Dataset ds = models::simulate(sc, 1);
-  io::Config cfg = matching_config(sc);
+  })"), kScenarios + "stop-and-go.json", sim::scenario_preset_dirs(kScenarios + "walk-indoors.json"));
+  const imunav::Dataset ds = sim::simulate(sc, 1);
+  imunav::Config cfg = matching_config(sc);
   cfg.init.heading_source = "fixed";
   cfg.init.heading_deg = 0;
   cfg.reference.set = true;  // no GNSS: positions about the true start
@@ -198,11 +198,11 @@ TEST(MotionAids, ZuptBoundsStopAndGoWithoutGnss) {
 // ---- Vehicle mode on car-drive-outages ---------------------------------------------------------
 
 // Largest over the outages of (largest horizontal error inside it) / (distance travelled in it).
-double worst_outage_percent(const FusedRun& r, const io::Dataset& ds, const models::Scenario& sc, bool print,
+double worst_outage_percent(const FusedRun& r, const imunav::Dataset& ds, const sim::Scenario& sc, bool print,
                             const char* name, double* worst_m = nullptr) {
   double worst = 0;
   if (worst_m) *worst_m = 0;
-  for (const models::TimeSpan& o : sc.gnss->outages) {
+  for (const sim::TimeSpan& o : sc.gnss->outages) {
     const double e = r.max_h(o.start_s, o.end_s + 1.0), d = distance(ds, o.start_s, o.end_s);
     if (print) std::printf("[ aids nhc  ]   %-22s outage %3.0f..%3.0f s: %.0f m travelled, max error %.2f m (%.2f %%)\n",
                            name, o.start_s, o.end_s, d, e, 100 * e / d);
@@ -213,14 +213,14 @@ double worst_outage_percent(const FusedRun& r, const io::Dataset& ds, const mode
 }
 
 TEST(MotionAids, VehicleModeReducesOutageError) {
-  const models::Scenario sc = models::load_scenario(kScenarios + "car-drive-outages.json");
+  const sim::Scenario sc = sim::load_scenario(kScenarios + "car-drive-outages.json");
   for (std::uint64_t seed : {1, 2}) {
     SCOPED_TRACE("seed " + std::to_string(seed));
-    const io::Dataset ds = models::simulate(sc, seed);
+    const imunav::Dataset ds = sim::simulate(sc, seed);
     double pct[2][2], worst_m[2][2];  // [smoothed][vehicle]
     for (int smooth = 0; smooth < 2; ++smooth)
       for (int vehicle = 0; vehicle < 2; ++vehicle) {
-        io::Config cfg = io::default_config();  // as `imunav fuse D [--no-smooth] [--vehicle]`
+        imunav::Config cfg = io::default_config();  // as `imunav fuse D [--no-smooth] [--vehicle]`
         cfg.smoother.enabled = smooth == 1;
         cfg.vehicle.enabled = vehicle == 1;
         const FusedRun r = fuse_run(ds, cfg);
@@ -249,9 +249,9 @@ TEST(MotionAids, VehicleModeReducesOutageError) {
 // ---- Walking mode on walk-indoors --------------------------------------------------------------
 
 TEST(MotionAids, WalkingModeBoundsIndoorGap) {
-  const models::Scenario sc = models::load_scenario(kScenarios + "walk-indoors.json");
-  const io::Dataset ds = models::simulate(sc, 1);
-  io::Config cfg = matching_config(sc);
+  const sim::Scenario sc = sim::load_scenario(kScenarios + "walk-indoors.json");
+  const imunav::Dataset ds = sim::simulate(sc, 1);
+  imunav::Config cfg = matching_config(sc);
   const FusedRun plain = fuse_run(ds, cfg);
   cfg.walking.enabled = true;
   const FusedRun walk = fuse_run(ds, cfg);
@@ -301,7 +301,7 @@ struct LoopShape {
 
 // The horizontal track, the start-end distance and the sides: Douglas-Peucker with a tolerance
 // of 0.25 m, the four longest segments.
-LoopShape loop_shape(const std::vector<io::TrajectoryRow>& rows) {
+LoopShape loop_shape(const std::vector<imunav::TrajectoryRow>& rows) {
   std::vector<Vector2d> p;
   for (const auto& r : rows) p.push_back(r.p_ned.head<2>());
   LoopShape s;

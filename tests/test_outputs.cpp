@@ -42,9 +42,9 @@ double metres(const io::GeoPoint& a, const io::GeoPoint& b) {
 
 struct WalkRun {
   fs::path dir;
-  io::Dataset data;
+  imunav::Dataset data;
   engine::FuseSummary summary;
-  std::vector<io::TrajectoryRow> rows;
+  std::vector<imunav::TrajectoryRow> rows;
 };
 
 const WalkRun& walk_run() {
@@ -53,7 +53,7 @@ const WalkRun& walk_run() {
     run.dir = fs::temp_directory_path() / ("imunav_test_outputs_" + std::to_string(::getpid()));
     fs::remove_all(run.dir);
     run.data = io::read_dataset(std::string(IMUNAV_SOURCE_DIR) + "/examples/rtk-walk");
-    io::Config c = io::default_config();
+    imunav::Config c = io::default_config();
     c.smoother.enabled = false;
     c.output.rate_hz = 10;
     run.summary = engine::fuse_dataset_to_directory(run.data, "rtk-walk", c, run.dir.string());
@@ -123,7 +123,7 @@ TEST(MapFiles, GeoJsonCoordinatesAreTrajectoryRowsLonLatAlt) {
   ASSERT_EQ(coords.size(), times.size());
   ASSERT_GE(coords.size(), 100u);
   EXPECT_LT(coords.size(), r.rows.size());  // decimated
-  std::map<long long, const io::TrajectoryRow*> by_t;  // keyed by t in microseconds
+  std::map<long long, const imunav::TrajectoryRow*> by_t;  // keyed by t in microseconds
   for (const auto& row : r.rows) by_t[std::llround(row.t * 1e6)] = &row;
   for (std::size_t i = 0; i < coords.size(); ++i) {
     const auto it = by_t.find(std::llround(times[i].get<double>() * 1e6));
@@ -181,7 +181,7 @@ bool tags_balance(const std::string& xml, std::string& why) {
 
 TEST(MapFiles, KmlIsWellFormedWithTheGeoJsonCoordinates) {
   const WalkRun& r = walk_run();
-  const std::string kml = io::read_file((r.dir / "trajectory.kml").string());
+  const std::string kml = imunav::read_file((r.dir / "trajectory.kml").string());
   EXPECT_EQ(kml.rfind("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<kml xmlns=\"http://www.opengis.net/kml/2.2\">", 0), 0u);
   std::string why;
   EXPECT_TRUE(tags_balance(kml, why)) << why;
@@ -266,10 +266,10 @@ TEST(Innovations, OneRowPerFusedOrGatedUpdateMatchingTheCounts) {
 
 TEST(Innovations, SmootherRecordsEachUpdateOnce) {
   const WalkRun& r = walk_run();
-  io::Config c = io::default_config();
+  imunav::Config c = io::default_config();
   c.smoother.enabled = true;
   c.output.rate_hz = 10;
-  const engine::FuseSummary s = engine::fuse(r.data, c, [](const io::TrajectoryRow&) {});
+  const engine::FuseSummary s = engine::fuse(r.data, c, [](const imunav::TrajectoryRow&) {});
   // The forward pass is the same filter: the same updates, counted once despite the replays.
   EXPECT_EQ(s.innovations.size(), r.summary.innovations.size());
   EXPECT_EQ(s.innovations.size(), s.gnss_position.fused + s.gnss_position.gated + s.gnss_velocity.fused +

@@ -18,8 +18,8 @@
 #include <nlohmann/json.hpp>
 
 #include "imunav/io/csv.hpp"
-#include "imunav/io/report.hpp"
-#include "imunav/io/svg_plot.hpp"
+#include "imunav/analysis/report.hpp"
+#include "imunav/analysis/svg_plot.hpp"
 #include "imunav/io/trajectory_writer.hpp"
 #include "log_test_support.hpp"
 
@@ -54,7 +54,7 @@ const fs::path& walk_run() {
     const int rc = test::run_cli("fuse \"" + std::string(IMUNAV_SOURCE_DIR) + "/examples/rtk-walk\" --out \"" +
                                      o.string() + "\" --no-smooth --output-rate 10 --report -q",
                                  work_dir() / "fuse.log");
-    EXPECT_EQ(rc, 0) << io::read_file((work_dir() / "fuse.log").string());
+    EXPECT_EQ(rc, 0) << imunav::read_file((work_dir() / "fuse.log").string());
     return o;
   }();
   return out;
@@ -92,7 +92,7 @@ bool png_size(const std::string& png, unsigned& w, unsigned& h) {
 TEST(Report, PageIsSelfContainedAndSmall) {
   const fs::path html = walk_run() / "report.html";
   ASSERT_TRUE(fs::exists(html));
-  const std::string page = io::read_file(html.string());
+  const std::string page = imunav::read_file(html.string());
   EXPECT_LT(page.size(), 3u * 1024 * 1024);
   EXPECT_EQ(count(page, "<script"), 0u);
   EXPECT_EQ(count(page, "<link"), 0u);
@@ -112,14 +112,14 @@ TEST(Report, MissingDatasetIsANoteNotAnError) {
   fs::remove_all(run);
   fs::create_directories(run);
   for (const char* f : {"trajectory.csv", "innovations.csv", "trajectory.geojson"}) fs::copy_file(walk_run() / f, run / f);
-  nlohmann::json j = nlohmann::json::parse(io::read_file((walk_run() / "summary.json").string()));
+  nlohmann::json j = nlohmann::json::parse(imunav::read_file((walk_run() / "summary.json").string()));
   j["dataset"] = (work_dir() / "gone").string();
   std::ofstream(run / "summary.json") << j.dump();
-  const io::Report r = io::build_report(run.string());
+  const analysis::Report r = analysis::build_report(run.string());
   ASSERT_FALSE(r.notes.empty());
   EXPECT_NE(r.notes[0].find("was not found"), std::string::npos) << r.notes[0];
   EXPECT_EQ(r.html.find("reference epochs"), std::string::npos);
-  const io::Report full = io::build_report(walk_run().string());
+  const analysis::Report full = analysis::build_report(walk_run().string());
   EXPECT_LT(r.plots, full.plots);  // no error plots
   EXPECT_EQ(r.plots, 1u + 9u + 4u + 2u);  // track, 9 states, 4 bias / field plots, 2 NIS
   // The track plot has the fixes and the reference from trajectory.geojson.
@@ -131,7 +131,7 @@ TEST(Report, MissingDatasetIsANoteNotAnError) {
   std::ofstream(work_dir() / "log.bin") << "x";
   j["dataset"] = (work_dir() / "log.bin").string();
   std::ofstream(run / "summary.json") << j.dump();
-  const io::Report log = io::build_report(run.string());
+  const analysis::Report log = analysis::build_report(run.string());
   ASSERT_FALSE(log.notes.empty());
   EXPECT_NE(log.notes[0].find("device log"), std::string::npos) << log.notes[0];
 }
@@ -145,7 +145,7 @@ TEST(SvgPlot, MinMaxDecimationKeepsSpikesAndInputPoints) {
   y[54321] = 50;   // spikes
   y[77777] = -40;
   std::vector<double> xd, yd;
-  io::decimate_min_max(x, y, 500, xd, yd);
+  analysis::decimate_min_max(x, y, 500, xd, yd);
   ASSERT_EQ(xd.size(), yd.size());
   EXPECT_LE(xd.size(), 1000u);
   EXPECT_GE(xd.size(), 900u);
@@ -161,24 +161,24 @@ TEST(SvgPlot, MinMaxDecimationKeepsSpikesAndInputPoints) {
   // A short series is kept as it is; a NaN break survives decimation.
   std::vector<double> xs(10), ys(10, 1.0);
   for (int i = 0; i < 10; ++i) xs[i] = i;
-  io::decimate_min_max(xs, ys, 500, xd, yd);
+  analysis::decimate_min_max(xs, ys, 500, xd, yd);
   EXPECT_EQ(xd, xs);
   y[30000] = NAN;
-  io::decimate_min_max(x, y, 500, xd, yd);
+  analysis::decimate_min_max(x, y, 500, xd, yd);
   EXPECT_TRUE(std::any_of(yd.begin(), yd.end(), [](double v) { return std::isnan(v); }));
 }
 
 TEST(SvgPlot, TrackIsDrawnAsGivenNotDecimatedAlongX) {
-  io::Plot p;
+  analysis::Plot p;
   p.x_is_time = false;
   p.equal_aspect = true;
-  io::PlotSeries circle{"c", "#000", {}, {}, io::PlotSeries::Style::Line};
+  analysis::PlotSeries circle{"c", "#000", {}, {}, analysis::PlotSeries::Style::Line};
   for (int i = 0; i <= 3000; ++i) {  // x goes back and forth: min/max decimation along x would wreck it
     circle.x.push_back(100 * std::cos(i * 2 * M_PI / 3000));
     circle.y.push_back(100 * std::sin(i * 2 * M_PI / 3000));
   }
   p.series.push_back(circle);
-  const std::string svg = io::render_svg(p);
+  const std::string svg = analysis::render_svg(p);
   EXPECT_EQ(count(svg, "L"), 3000u);  // one segment per point after the first
   // Equal aspect: the circle's bounding box in pixels is square.
   double xmin = 1e9, xmax = -1e9, ymin = 1e9, ymax = -1e9;
@@ -198,7 +198,7 @@ TEST(Report, HourLongRunStaysSmall) {
   fs::create_directories(run);
   {
     io::TrajectoryWriter w((run / "trajectory.csv").string(), true);
-    io::TrajectoryRow r;
+    imunav::TrajectoryRow r;
     for (int i = 0; i < 360000; ++i) {
       const double t = i * 0.01;
       r.t = t;
@@ -226,7 +226,7 @@ TEST(Report, HourLongRunStaysSmall) {
     for (int i = 0; i < 36000; ++i)
       os << i * 0.1 << ",gnss_position," << (i % 500 == 0 ? 40.0 : 1.0 + (i % 7)) << ",3," << (i % 500 == 0) << "\n";
   }
-  const io::Report r = io::build_report(run.string());
+  const analysis::Report r = analysis::build_report(run.string());
   EXPECT_EQ(r.plots, 1u + 9u + 4u + 1u);  // track, states, biases and field, one sensor's NIS
   EXPECT_LT(r.html.size(), 2u * 1024 * 1024);
   std::printf("hour at 100 Hz: %zu kB\n", r.html.size() / 1024);
@@ -238,7 +238,7 @@ TEST(Report, RendersInHeadlessChromium) {
   if (chrome.empty()) GTEST_SKIP() << "chromium is not installed (scripts/setup.sh installs it): report not rendered";
   const fs::path html = walk_run() / "report.html";
   ASSERT_TRUE(fs::exists(html));
-  const io::Report r = io::build_report(walk_run().string());
+  const analysis::Report r = analysis::build_report(walk_run().string());
   const fs::path profile = work_dir() / "chromium-profile";
   // timeout: a hung browser fails the test instead of stalling the suite.
   const std::string base = "timeout 120 \"" + chrome +
@@ -248,9 +248,9 @@ TEST(Report, RendersInHeadlessChromium) {
   ASSERT_EQ(run(base + "--dump-dom \"file://" + fs::absolute(html).string() + "\" > \"" + dom.string() + "\" 2> \"" +
                 err.string() + "\""),
             0)
-      << io::read_file(err.string());
-  const std::string d = io::read_file(dom.string());
-  const std::string log = io::read_file(err.string());
+      << imunav::read_file(err.string());
+  const std::string d = imunav::read_file(dom.string());
+  const std::string log = imunav::read_file(err.string());
   EXPECT_EQ(count(log, "CONSOLE"), 0u) << log;  // console messages (JS errors among them)
   EXPECT_EQ(count(log, "Uncaught"), 0u) << log;
   // One <svg class="plot"> per plot, each with path data.
@@ -273,7 +273,7 @@ TEST(Report, RendersInHeadlessChromium) {
   ASSERT_EQ(run(base + "--window-size=1000,4000 --screenshot=\"" + blank_png.string() + "\" \"file://" +
                 fs::absolute(blank).string() + "\" > /dev/null 2>&1"),
             0);
-  const std::string png = io::read_file(shot.string()), png0 = io::read_file(blank_png.string());
+  const std::string png = imunav::read_file(shot.string()), png0 = imunav::read_file(blank_png.string());
   unsigned w = 0, h = 0;
   ASSERT_TRUE(png_size(png, w, h));
   EXPECT_EQ(w, 1000u);

@@ -6,36 +6,36 @@
 
 #include <cstdio>
 
-#include "imunav/engine/evaluate.hpp"
+#include "imunav/analysis/evaluate.hpp"
 #include "imunav/engine/fuse.hpp"
 #include "imunav/engine/gnss_outages.hpp"
 #include "imunav/io/config_loader.hpp"
 #include "imunav/io/dataset_reader.hpp"
-#include "imunav/models/earth.hpp"
+#include "imunav/earth/earth.hpp"
 
 namespace {
 
 using namespace imunav;
 
-const io::Dataset& walk() {
-  static const io::Dataset d = io::read_dataset(std::string(IMUNAV_SOURCE_DIR) + "/examples/rtk-walk");
+const imunav::Dataset& walk() {
+  static const imunav::Dataset d = io::read_dataset(std::string(IMUNAV_SOURCE_DIR) + "/examples/rtk-walk");
   return d;
 }
 
 struct FuseRun {
   engine::FuseSummary summary;
-  std::vector<io::TrajectoryRow> rows;
+  std::vector<imunav::TrajectoryRow> rows;
 };
 
-io::Config forward_config() {
-  io::Config c = io::default_config();
+imunav::Config forward_config() {
+  imunav::Config c = io::default_config();
   c.smoother.enabled = false;
   return c;
 }
 
-FuseRun fuse(const io::Dataset& d, const io::Config& c = forward_config()) {
+FuseRun fuse(const imunav::Dataset& d, const imunav::Config& c = forward_config()) {
   FuseRun r;
-  r.summary = engine::fuse(d, c, [&](const io::TrajectoryRow& row) { r.rows.push_back(row); });
+  r.summary = engine::fuse(d, c, [&](const imunav::TrajectoryRow& row) { r.rows.push_back(row); });
   return r;
 }
 
@@ -45,7 +45,7 @@ engine::ThinnedGnss thinned() { return engine::thin_gnss(walk().gnss, 1.0, 10.0,
 
 double baseline_rms_in_gaps(const engine::ThinnedGnss& th, double* max_out) {
   const auto& truth = walk().truth;
-  const models::LocalFrame frame({truth.front().lat_deg, truth.front().lon_deg, truth.front().alt_m});
+  const earth::LocalFrame frame({truth.front().lat_deg, truth.front().lon_deg, truth.front().alt_m});
   double s2 = 0, mx = 0;
   int n = 0;
   for (const auto& ref : truth) {
@@ -65,7 +65,7 @@ double baseline_rms_in_gaps(const engine::ThinnedGnss& th, double* max_out) {
 
 TEST(RtkWalk, FullRateGnssFollowsTheRtkReference) {
   const FuseRun r = fuse(walk());
-  const engine::ErrorStats e = engine::evaluate(r.rows, walk().truth);
+  const analysis::ErrorStats e = analysis::evaluate(r.rows, walk().truth);
   std::printf("full 4 Hz GNSS: horizontal RMS %.3f m, max %.3f m, vertical RMS %.3f m (%zu epochs)\n",
               e.horizontal_rms_m, e.horizontal_max_m, e.vertical_rms_m, e.epochs);
   EXPECT_EQ(r.rows.size(), walk().imu.size());
@@ -81,7 +81,7 @@ TEST(RtkWalk, FullRateGnssFollowsTheRtkReference) {
 TEST(RtkWalk, BridgesTenSecondGapsInOneHertzGnss) {
   const engine::ThinnedGnss th = thinned();
   ASSERT_GE(th.gaps.size(), 3u);
-  io::Dataset d = walk();
+  imunav::Dataset d = walk();
   d.gnss = th.gnss;
   const FuseRun r = fuse(d);
   auto in_gap = [&](double t) {
@@ -89,8 +89,8 @@ TEST(RtkWalk, BridgesTenSecondGapsInOneHertzGnss) {
       if (w.contains(t)) return true;
     return false;
   };
-  const engine::ErrorStats all = engine::evaluate(r.rows, walk().truth);
-  const engine::ErrorStats gaps = engine::evaluate(r.rows, walk().truth, nullptr, in_gap);
+  const analysis::ErrorStats all = analysis::evaluate(r.rows, walk().truth);
+  const analysis::ErrorStats gaps = analysis::evaluate(r.rows, walk().truth, nullptr, in_gap);
   double base_max = 0;
   const double base_rms = baseline_rms_in_gaps(th, &base_max);
   std::printf("1 Hz GNSS with %zu gaps of 10 s: overall horizontal RMS %.3f m; in the gaps RMS %.3f m, max %.3f m "
@@ -106,11 +106,11 @@ TEST(RtkWalk, BridgesTenSecondGapsInOneHertzGnss) {
 }
 
 TEST(RtkWalk, GateRejectsAFiftyMetreOutlierAndTheTrajectoryDoesNotJump) {
-  io::Dataset clean = walk();
+  imunav::Dataset clean = walk();
   clean.gnss = thinned().gnss;
   // 50 m north on one fix in the middle of the walk, outside the gaps.
   const std::size_t k = clean.gnss.size() / 2;
-  io::Dataset bad = clean, worse = clean;
+  imunav::Dataset bad = clean, worse = clean;
   bad.gnss[k].lat_deg += 50.0 / 111'000.0;
   worse.gnss[k].lat_deg += 500.0 / 111'000.0;
   const FuseRun a = fuse(clean), b = fuse(bad), c = fuse(worse);
@@ -136,9 +136,9 @@ namespace {
 // The core is frame-agnostic: running the filter in ENU (gravity, GNSS and field rotated in,
 // outputs rotated back) gives the NED trajectory.
 TEST(RtkWalk, EnuNavigationFrameGivesTheSameTrajectory) {
-  io::Dataset d = walk();
+  imunav::Dataset d = walk();
   d.gnss = thinned().gnss;
-  io::Config enu = forward_config();
+  imunav::Config enu = forward_config();
   enu.frame = "ENU";
   const FuseRun a = fuse(d), b = fuse(d, enu);
   ASSERT_EQ(a.rows.size(), b.rows.size());
@@ -159,9 +159,9 @@ namespace {
 // The Rauch-Tung-Striebel smoother uses the fixes after each gap as well as those before it.
 TEST(RtkWalk, SmootherBridgesTheGapsFarBetterThanTheForwardFilter) {
   const engine::ThinnedGnss th = thinned();
-  io::Dataset d = walk();
+  imunav::Dataset d = walk();
   d.gnss = th.gnss;
-  io::Config fwd_cfg = io::default_config(), smooth_cfg = io::default_config();
+  imunav::Config fwd_cfg = io::default_config(), smooth_cfg = io::default_config();
   fwd_cfg.smoother.enabled = false;
   smooth_cfg.smoother.enabled = true;
   smooth_cfg.smoother.checkpoint_samples = 1000;  // several replayed segments
@@ -173,9 +173,9 @@ TEST(RtkWalk, SmootherBridgesTheGapsFarBetterThanTheForwardFilter) {
       if (w.contains(t)) return true;
     return false;
   };
-  const engine::ErrorStats ef = engine::evaluate(f.rows, walk().truth, nullptr, in_gap);
-  const engine::ErrorStats es = engine::evaluate(s.rows, walk().truth, nullptr, in_gap);
-  const engine::ErrorStats all = engine::evaluate(s.rows, walk().truth);
+  const analysis::ErrorStats ef = analysis::evaluate(f.rows, walk().truth, nullptr, in_gap);
+  const analysis::ErrorStats es = analysis::evaluate(s.rows, walk().truth, nullptr, in_gap);
+  const analysis::ErrorStats all = analysis::evaluate(s.rows, walk().truth);
   std::printf("smoothed, 1 Hz GNSS with 10 s gaps: overall horizontal RMS %.3f m, max %.3f m; in the gaps RMS %.3f m, "
               "max %.3f m (forward: %.3f m, %.3f m)\n",
               all.horizontal_rms_m, all.horizontal_max_m, es.horizontal_rms_m, es.horizontal_max_m, ef.horizontal_rms_m,

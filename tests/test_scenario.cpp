@@ -1,4 +1,4 @@
-// Scenario files (models/scenario.hpp): every shipped scenario passes the filter's exact-IMU
+// Scenario files (sim/scenario.hpp): every shipped scenario passes the filter's exact-IMU
 // strapdown check, the segments do what they say, the walking motion is exact, and bad files
 // are errors that name the file and the key path.
 #include <algorithm>
@@ -13,14 +13,16 @@
 #include <gtest/gtest.h>
 
 #include "imunav/fusion/filter.hpp"
-#include "imunav/io/error.hpp"
-#include "imunav/models/scenario.hpp"
-#include "imunav/models/simulate.hpp"
+#include "imunav/base/error.hpp"
+#include "imunav/sim/scenario.hpp"
+#include "imunav/sim/simulate.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
-using namespace imunav::models;
+using namespace imunav;
+using namespace imunav::earth;
+using namespace imunav::sim;
 using imunav::fusion::boxminus;
 using Eigen::Vector3d;
 
@@ -248,7 +250,7 @@ std::string error_of(const std::string& text, const std::string& name = "drive.j
   std::ofstream(file) << text;
   try {
     (void)load_scenario(file.string(), PresetDirs{{kScenarioDir + "/../sensors"}});
-  } catch (const imunav::io::InputError& e) {
+  } catch (const imunav::InputError& e) {
     std::string w = e.what();
     const std::string prefix = dir.string() + "/";
     if (w.rfind(prefix, 0) == 0) w = w.substr(prefix.size());

@@ -1,4 +1,4 @@
-// The simulator's sensor error models (models/sensors.hpp) against their parameters:
+// The simulator's sensor error models (sim/sensors.hpp) against their parameters:
 // Allan deviations of long static IMU runs (white noise, bias random walk, bias instability),
 // turn-on biases, deterministic errors, saturation and quantisation, IMU time stamps and gaps,
 // GNSS errors, outliers and outages, magnetometer errors and disturbances.
@@ -10,15 +10,19 @@
 
 #include <gtest/gtest.h>
 
-#include "imunav/models/allan.hpp"
-#include "imunav/models/magnetic.hpp"
-#include "imunav/models/scenario.hpp"
-#include "imunav/models/sensors.hpp"
-#include "imunav/models/simulate.hpp"
+#include "imunav/analysis/allan.hpp"
+#include "imunav/sim/allan_variance.hpp"
+#include "imunav/earth/magnetic.hpp"
+#include "imunav/sim/scenario.hpp"
+#include "imunav/sim/sensors.hpp"
+#include "imunav/sim/simulate.hpp"
 
 namespace {
 
-using namespace imunav::models;
+using namespace imunav;
+using namespace imunav::earth;
+using namespace imunav::sim;
+using namespace imunav::analysis;
 using Eigen::Vector3d;
 
 constexpr double kDeg = M_PI / 180.0;
@@ -263,7 +267,7 @@ TEST(ImuErrors, MissingSamplesAndJitter) {
     "imu": {"rate_hz": 100, "missing_sample_probability": 0.002, "missing_burst_samples": 5, "time_jitter_s": 0.0005}
   })");
   SimulationReport rep;
-  const imunav::io::Dataset ds = simulate(sc, 3, &rep);
+  const imunav::Dataset ds = simulate(sc, 3, &rep);
   const std::size_t n = 60000;
   ASSERT_EQ(rep.imu_samples + rep.imu_dropped, n);
   // Each sample not already in a gap starts one with p, of mean length 3: a fraction 3p / (1 + 2p).
@@ -299,7 +303,7 @@ TEST(GnssErrors, SpreadOutliersOutagesLatency) {
     "gnss_lever_arm_m": [1.0, 0.5, -1.5]
   })");
   SimulationReport rep;
-  const imunav::io::Dataset ds = simulate(sc, 21, &rep);
+  const imunav::Dataset ds = simulate(sc, 21, &rep);
   const Trajectory traj(sc.trajectory);
   const LocalFrame frame(sc.start);
   ASSERT_EQ(rep.gnss_fixes + rep.gnss_outage_slots, 10000u);
@@ -352,7 +356,7 @@ TEST(GnssErrors, SpreadOutliersOutagesLatency) {
   sc2.gnss->latency_s = 0;
   sc2.gnss->outages.clear();
   sc2.gnss->correlation_s = 5;
-  const imunav::io::Dataset d2 = simulate(sc2, 22);
+  const imunav::Dataset d2 = simulate(sc2, 22);
   std::vector<double> x;
   for (const auto& g : d2.gnss) {
     const TrajectoryPoint pt = traj.at(g.t);
@@ -384,7 +388,7 @@ TEST(MagErrors, NoiseHardSoftIronDisturbances) {
                              {"start_s": 150, "end_s": 170, "offset_ut": [0, 8, 0], "frame": "body"}]},
     "sensor_to_body": {"rpy_deg": [180, 0, 90]}
   })");
-  const imunav::io::Dataset ds = simulate(sc, 31);
+  const imunav::Dataset ds = simulate(sc, 31);
   const Trajectory traj(sc.trajectory);
   const LocalFrame frame(sc.start);
   const MagneticField wmm;

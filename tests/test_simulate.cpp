@@ -17,12 +17,12 @@
 
 #include <gtest/gtest.h>
 
-#include "imunav/engine/evaluate.hpp"
+#include "imunav/analysis/evaluate.hpp"
 #include "imunav/engine/fuse.hpp"
 #include "imunav/io/config_loader.hpp"
 #include "imunav/io/dataset_reader.hpp"
-#include "imunav/models/scenario.hpp"
-#include "imunav/models/simulate.hpp"
+#include "imunav/sim/scenario.hpp"
+#include "imunav/sim/simulate.hpp"
 
 namespace {
 
@@ -78,7 +78,7 @@ TEST(SimulateCli, SameSeedSameBytesOtherSeedOtherNoise) {
   EXPECT_EQ(slurp(a / "truth.csv"), slurp(c / "truth.csv"));  // the motion has no randomness
 
   // A valid contract dataset: read back without warnings, with every optional column.
-  const io::Dataset ds = io::read_dataset(a.string());
+  const imunav::Dataset ds = io::read_dataset(a.string());
   EXPECT_TRUE(ds.warnings.empty()) << ds.warnings.front();
   EXPECT_EQ(ds.info.name, "car-drive-short");
   EXPECT_EQ(ds.info.start_utc, "2025-06-01T09:30:00Z");
@@ -105,7 +105,7 @@ TEST(SimulateCli, SameSeedSameBytesOtherSeedOtherNoise) {
                     out),
             0)
       << out;
-  const io::Dataset dm = io::read_dataset(c.string());
+  const imunav::Dataset dm = io::read_dataset(c.string());
   EXPECT_FALSE(fs::exists(c / "gnss.csv"));  // the stale one of the earlier run is removed
   EXPECT_EQ(dm.mag.size(), 50u);
   EXPECT_NEAR((dm.info.R_body_sensor * Vector3d::UnitZ() + Vector3d::UnitZ()).norm(), 0, 1e-12);
@@ -141,8 +141,8 @@ TEST(SimulateExample, BundledCopyMatchesItsScenario) {
   std::uintmax_t bytes = 0;
   for (const auto& e : fs::directory_iterator(ex)) bytes += fs::file_size(e.path());
   EXPECT_LT(bytes, 3u * 1024 * 1024);
-  const io::Dataset shipped = io::read_dataset(ex.string());
-  const io::Dataset fresh = models::simulate(models::load_scenario(kShort), 1);
+  const imunav::Dataset shipped = io::read_dataset(ex.string());
+  const imunav::Dataset fresh = sim::simulate(sim::load_scenario(kShort), 1);
   ASSERT_EQ(shipped.imu.size(), fresh.imu.size());
   ASSERT_EQ(shipped.gnss.size(), fresh.gnss.size());
   ASSERT_EQ(shipped.truth.size(), fresh.truth.size());
@@ -165,12 +165,12 @@ TEST(SimulateExample, BundledCopyMatchesItsScenario) {
 // smooth start (0.2 m/s) are fused while the yaw is unknown (sigma pi), which rotates the
 // free-yaw frame under the in-motion alignment: it then ends 50+ deg off even with a perfect
 // IMU (an engine issue, reported; not a simulator one).
-io::Config matching_config(const models::Scenario& sc) {
-  io::Config c = io::default_config();
+imunav::Config matching_config(const sim::Scenario& sc) {
+  imunav::Config c = io::default_config();
   c.smoother.enabled = false;
   c.init.course_min_speed_m_s = 0.1;
   c.imu_sample_rate_hz = sc.imu.rate_hz;
-  const fusion::ProcessNoise<double> q = models::matching_process_noise(sc.imu);
+  const fusion::ProcessNoise<double> q = sim::matching_process_noise(sc.imu);
   c.process_noise.gyroscope_noise = q.gyroscope_noise;
   c.process_noise.accelerometer_noise = q.accelerometer_noise;
   c.process_noise.gyroscope_bias_noise = q.gyroscope_bias_noise;
@@ -183,7 +183,7 @@ io::Config matching_config(const models::Scenario& sc) {
 struct FusionErrors {
   std::vector<double> t, e_h, sigma_h;  // per truth epoch: horizontal error and its 1-sigma (RSS of n, e)
   double inside_3sigma = 0;             // fraction with |dn| <= 3 sigma_n and |de| <= 3 sigma_e
-  engine::ErrorStats stats;
+  analysis::ErrorStats stats;
   engine::FuseSummary summary;
   std::size_t index(double when) const {  // the first truth epoch at or after `when`
     const auto it = std::lower_bound(t.begin(), t.end(), when - 1e-9);
@@ -194,17 +194,17 @@ struct FusionErrors {
   double sigma_at(double when) const { return sigma_h[index(when)]; }
 };
 
-FusionErrors fuse_and_score(const io::Dataset& ds, const io::Config& cfg) {
+FusionErrors fuse_and_score(const imunav::Dataset& ds, const imunav::Config& cfg) {
   FusionErrors out;
-  std::vector<io::TrajectoryRow> rows;
-  out.summary = engine::fuse(ds, cfg, [&](const io::TrajectoryRow& r) { rows.push_back(r); });
-  out.stats = engine::evaluate(rows, ds.truth);
-  const models::LocalFrame frame({ds.truth.front().lat_deg, ds.truth.front().lon_deg, ds.truth.front().alt_m});
+  std::vector<imunav::TrajectoryRow> rows;
+  out.summary = engine::fuse(ds, cfg, [&](const imunav::TrajectoryRow& r) { rows.push_back(r); });
+  out.stats = analysis::evaluate(rows, ds.truth);
+  const earth::LocalFrame frame({ds.truth.front().lat_deg, ds.truth.front().lon_deg, ds.truth.front().alt_m});
   std::size_t j = 0, inside = 0;
-  for (const io::TruthSample& tr : ds.truth) {
+  for (const imunav::TruthSample& tr : ds.truth) {
     if (tr.t < rows.front().t || tr.t > rows.back().t) continue;
     while (j + 1 < rows.size() && rows[j + 1].t <= tr.t + 1e-9) ++j;
-    const io::TrajectoryRow& r = rows[j];  // the row at (or just before) the truth epoch
+    const imunav::TrajectoryRow& r = rows[j];  // the row at (or just before) the truth epoch
     const Vector3d d = frame.to_ned({r.lat, r.lon, r.alt}) - frame.to_ned({tr.lat_deg, tr.lon_deg, tr.alt_m});
     out.t.push_back(tr.t);
     out.e_h.push_back(std::hypot(d.x(), d.y()));
@@ -221,11 +221,11 @@ FusionErrors fuse_and_score(const io::Dataset& ds, const io::Config& cfg) {
 TEST(SimulateFusion, ErrorsMatchSigmasAndOutagesRecover) {
   struct Case {
     std::string name;
-    models::Scenario sc;
+    sim::Scenario sc;
   };
   std::vector<Case> cases;
-  cases.push_back({"car-drive-short", models::load_scenario(kShort)});
-  cases.push_back({"drive-4min", models::scenario_from_json(nlohmann::json::parse(R"({
+  cases.push_back({"car-drive-short", sim::load_scenario(kShort)});
+  cases.push_back({"drive-4min", sim::scenario_from_json(nlohmann::json::parse(R"({
     "name": "drive-4min",
     "start": {"lat_deg": 45.0, "lon_deg": 7.6, "alt_m": 250, "utc": "2025-07-01T06:00:00Z", "course_deg": -40},
     "segments": [
@@ -248,18 +248,18 @@ TEST(SimulateFusion, ErrorsMatchSigmasAndOutagesRecover) {
     "imu": {"preset": "adis16505-2", "rate_hz": 100},
     "gnss": {"preset": "neo-m8u", "outages": [{"start_s": 70, "end_s": 100}, {"start_s": 150, "end_s": 180}]},
     "truth_rate_hz": 10
-  })"), kRoot + "/configs/scenarios/drive-4min.json", models::scenario_preset_dirs(kShort))});
+  })"), kRoot + "/configs/scenarios/drive-4min.json", sim::scenario_preset_dirs(kShort))});
 
-  cases.push_back({"car-drive-outages", models::load_scenario(kRoot + "/configs/scenarios/car-drive-outages.json")});
+  cases.push_back({"car-drive-outages", sim::load_scenario(kRoot + "/configs/scenarios/car-drive-outages.json")});
 
   for (const Case& c : cases) {
-    const io::Config cfg = matching_config(c.sc);
-    const std::vector<models::TimeSpan>& outages = c.sc.gnss->outages;
+    const imunav::Config cfg = matching_config(c.sc);
+    const std::vector<sim::TimeSpan>& outages = c.sc.gnss->outages;
     const std::vector<std::uint64_t> seeds = c.name == "car-drive-outages" ? std::vector<std::uint64_t>{1}
                                                                            : std::vector<std::uint64_t>{1, 2, 3};
     for (std::uint64_t seed : seeds) {
       SCOPED_TRACE(c.name + " seed " + std::to_string(seed));
-      const io::Dataset ds = models::simulate(c.sc, seed);
+      const imunav::Dataset ds = sim::simulate(c.sc, seed);
       const FusionErrors f = fuse_and_score(ds, cfg);
       std::printf("[ fusion   ] %-16s seed %llu: %zu epochs, horizontal RMS %.2f m, p95 %.2f m, max %.2f m, vertical RMS "
                   "%.2f m, velocity RMS %.3f m/s, attitude RMS %.3f deg; inside 3 sigma %.1f %%; heading %s at %.1f s\n",
@@ -270,7 +270,7 @@ TEST(SimulateFusion, ErrorsMatchSigmasAndOutagesRecover) {
       EXPECT_EQ(f.summary.gnss_position.resets, 0u);
       EXPECT_TRUE(f.summary.alignment.heading_known);
       EXPECT_GT(f.inside_3sigma, 0.90);
-      for (const models::TimeSpan& o : outages) {
+      for (const sim::TimeSpan& o : outages) {
         const double e0 = f.at(o.start_s - 0.1), e1 = f.at(o.end_s - 0.1), e2 = f.at(o.end_s + 20);
         const double s0 = f.sigma_at(o.start_s - 0.1), s1 = f.sigma_at(o.end_s - 0.1), s2 = f.sigma_at(o.end_s + 20);
         std::printf("[ outage   ]   %3.0f .. %3.0f s: error %.2f -> %.2f m at its end -> %.2f m 20 s later "

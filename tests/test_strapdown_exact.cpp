@@ -1,6 +1,6 @@
 // Strapdown propagation against analytic trajectories with exact, noise-free IMU samples.
 //
-// The generator (models/trajectory.hpp) is first checked against closed forms and against its
+// The generator (sim/trajectory.hpp) is first checked against closed forms and against its
 // own derivatives; then ErrorStateFilter::predict(), started at the true state and never
 // updated, must reproduce each test route. What remains is the filter's own discretisation:
 //   - gravity is taken at the start of each interval: error G v dt^2/2 per sample
@@ -15,7 +15,7 @@
 #include <gtest/gtest.h>
 
 #include "imunav/fusion/filter.hpp"
-#include "imunav/models/trajectory.hpp"
+#include "imunav/sim/trajectory.hpp"
 
 namespace {
 
@@ -24,11 +24,11 @@ using imunav::fusion::ErrorStateFilter;
 using imunav::fusion::FilterParams;
 using imunav::fusion::Gravity;
 using imunav::fusion::NominalVector;
-using imunav::models::ImuTruthSample;
-using imunav::models::TestRoute;
-using imunav::models::Trajectory;
-using imunav::models::TrajectoryPoint;
-using imunav::models::TrajectorySpec;
+using imunav::sim::ImuTruthSample;
+using imunav::sim::TestRoute;
+using imunav::sim::Trajectory;
+using imunav::sim::TrajectoryPoint;
+using imunav::sim::TrajectorySpec;
 using Eigen::Quaterniond;
 using Eigen::Vector3d;
 
@@ -54,7 +54,7 @@ const TestRoute kRoutes[] = {TestRoute::StraightAccelerating, TestRoute::LevelTu
 TEST(Trajectory, StraightLineClosedForm) {
   const Vector3d p0_n(10, -20, -30);
   const double V = 12, chi = 30 * kDeg, gam = 5 * kDeg;
-  const Trajectory traj = imunav::models::straight_line(p0_n, V, chi, 60, gam);
+  const Trajectory traj = imunav::sim::straight_line(p0_n, V, chi, 60, gam);
   const Vector3d v_n = V * Vector3d(std::cos(gam) * std::cos(chi), std::cos(gam) * std::sin(chi), -std::sin(gam));
   const Quaterniond q_nb = imunav::fusion::quat_from_euler<double>(0, gam, chi);
   for (double t = 0; t <= 60; t += 0.37) {
@@ -66,7 +66,7 @@ TEST(Trajectory, StraightLineClosedForm) {
     EXPECT_LT(boxminus<double>(pt.q_nb, q_nb).norm(), 1e-14);
   }
   const Gravity<double> g = test_gravity();
-  const std::vector<ImuTruthSample> imu = imunav::models::exact_imu(traj, 100.0, g);
+  const std::vector<ImuTruthSample> imu = imunav::sim::exact_imu(traj, 100.0, g);
   ASSERT_EQ(imu.size(), 6000u);
   EXPECT_NEAR(imu.back().t, 60.0, 1e-12);
   const Eigen::Matrix3d R_bn = q_nb.toRotationMatrix().transpose();
@@ -82,9 +82,9 @@ TEST(Trajectory, SpeedBlendDistance) {
   TrajectorySpec spec;
   spec.initial.speed_mps = 5;
   spec.initial.course_rad = -60 * kDeg;
-  imunav::models::Segment s;
+  imunav::sim::Segment s;
   s.duration_s = 20;
-  s.speed_mps = imunav::models::Change{20, 0};
+  s.speed_mps = imunav::sim::Change{20, 0};
   spec.segments.push_back(s);
   const Trajectory traj(spec);
   const Vector3d u_n(std::cos(-60 * kDeg), std::sin(-60 * kDeg), 0);
@@ -120,7 +120,7 @@ TEST(Trajectory, SteadyTurnIsACircle) {
 // p, v, q and their derivatives a, w_b agree (central differences) on the Combined route,
 // and the position integral agrees with an independent composite Simpson rule.
 TEST(Trajectory, DerivativesAreConsistent) {
-  const Trajectory traj = imunav::models::test_route(TestRoute::Combined);
+  const Trajectory traj = imunav::sim::test_route(TestRoute::Combined);
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> U(0.01, 59.99);
   const double h = 1e-4;
@@ -148,11 +148,11 @@ TEST(Trajectory, DerivativesAreConsistent) {
 
 // Each sample is the average over its interval, also for irregular stamps across breakpoints.
 TEST(Trajectory, ImuSamplesAreIntervalAverages) {
-  const Trajectory traj = imunav::models::test_route(TestRoute::Combined);
+  const Trajectory traj = imunav::sim::test_route(TestRoute::Combined);
   const Gravity<double> g = test_gravity();
   // Intervals crossing the breakpoints 5, 9, 11, 20, 24, 26, 30, 35 and 45 s.
   const std::vector<double> stamps = {0.013, 4.9987, 5.0021, 5.3, 25.0, 29.0001, 29.1, 45.5};
-  const std::vector<ImuTruthSample> imu = imunav::models::exact_imu(traj, stamps, g);
+  const std::vector<ImuTruthSample> imu = imunav::sim::exact_imu(traj, stamps, g);
   ASSERT_EQ(imu.size(), stamps.size());
   double a = 0;
   for (size_t k = 0; k < stamps.size(); ++k) {
@@ -172,7 +172,7 @@ TEST(Trajectory, ImuSamplesAreIntervalAverages) {
     EXPECT_LT((imu[k].f_b - int_f).norm(), 1e-9) << b;
     a = b;
   }
-  EXPECT_THROW(imunav::models::exact_imu(traj, std::vector<double>{1.0, 1.0}, g), std::invalid_argument);
+  EXPECT_THROW(imunav::sim::exact_imu(traj, std::vector<double>{1.0, 1.0}, g), std::invalid_argument);
   EXPECT_THROW(traj.at(60.5), std::out_of_range);
 }
 
@@ -181,11 +181,11 @@ TEST(Trajectory, RejectsBadSegments) {
   EXPECT_THROW(Trajectory{spec}, std::invalid_argument);  // no segments
   spec.segments.resize(1);
   spec.segments[0].duration_s = 10;
-  spec.segments[0].roll_rad = imunav::models::Change{0.1, 11};
+  spec.segments[0].roll_rad = imunav::sim::Change{0.1, 11};
   EXPECT_THROW(Trajectory{spec}, std::invalid_argument);  // blend longer than the segment
   spec.segments[0].roll_rad.reset();
-  spec.segments[0].course_rate_rps = imunav::models::Change{0.1, 1};
-  spec.segments[0].turn_radius_m = imunav::models::Change{100, 1};
+  spec.segments[0].course_rate_rps = imunav::sim::Change{0.1, 1};
+  spec.segments[0].turn_radius_m = imunav::sim::Change{100, 1};
   EXPECT_THROW(Trajectory{spec}, std::invalid_argument);  // rate and radius
 }
 
@@ -230,7 +230,7 @@ Errors propagate(const Trajectory& traj, const std::vector<ImuTruthSample>& imu,
 
 void report(const char* what, TestRoute route, const Errors& e) {
   std::printf("[ %-8s ] %-22s after 60 s: p %.2e m, v %.2e m/s, att %.2e rad (max %.2e m, %.2e m/s, %.2e rad)\n",
-              what, imunav::models::to_string(route), e.p, e.v, e.att, e.max_p, e.max_v, e.max_att);
+              what, imunav::sim::to_string(route), e.p, e.v, e.att, e.max_p, e.max_v, e.max_att);
 }
 
 class StrapdownExact : public ::testing::TestWithParam<TestRoute> {};
@@ -240,10 +240,10 @@ class StrapdownExact : public ::testing::TestWithParam<TestRoute> {};
 //   LevelTurnLeft 3.6e-6 / 4.9e-7 / 1.6e-14;  Climb 7.0e-5 / 2.3e-6 / 9.0e-15;
 //   Combined 5.0e-4 / 4.9e-5 / 1.4e-6 (coning).
 TEST_P(StrapdownExact, DoubleReproducesTrajectory) {
-  const Trajectory traj = imunav::models::test_route(GetParam());
+  const Trajectory traj = imunav::sim::test_route(GetParam());
   ASSERT_DOUBLE_EQ(traj.duration(), 60.0);
   const Gravity<double> g = test_gravity();
-  const Errors e = propagate<double>(traj, imunav::models::exact_imu(traj, kImuRateHz, g), g);
+  const Errors e = propagate<double>(traj, imunav::sim::exact_imu(traj, kImuRateHz, g), g);
   report("double", GetParam(), e);
   EXPECT_LT(e.p, 0.01);
   EXPECT_LT(e.max_p, 0.01);
@@ -258,7 +258,7 @@ TEST_P(StrapdownExact, DoubleReproducesTrajectory) {
 // tilts gravity into the horizontal channels: 0.4 .. 3 cm after 60 s per dropped sample.
 // Measured final position: 4e-6 .. 1.4e-4 m for the first four routes, 3.5e-2 m for Combined.
 TEST_P(StrapdownExact, IrregularStampsAndDroppedSamples) {
-  const Trajectory traj = imunav::models::test_route(GetParam());
+  const Trajectory traj = imunav::sim::test_route(GetParam());
   const Gravity<double> g = test_gravity();
   std::mt19937_64 rng(20240611 + static_cast<int>(GetParam()));
   std::uniform_real_distribution<double> jitter(-0.2 / kImuRateHz, 0.2 / kImuRateHz);
@@ -267,7 +267,7 @@ TEST_P(StrapdownExact, IrregularStampsAndDroppedSamples) {
   for (int k = 1; k < n; ++k) stamps.push_back(traj.start_time() + k / kImuRateHz + jitter(rng));
   stamps.push_back(traj.end_time());
   // The sensor measures over its own intervals; the filter does not receive some samples.
-  const std::vector<ImuTruthSample> measured = imunav::models::exact_imu(traj, stamps, g);
+  const std::vector<ImuTruthSample> measured = imunav::sim::exact_imu(traj, stamps, g);
   std::vector<bool> dropped(measured.size(), false);
   std::uniform_int_distribution<size_t> pick(1, measured.size() - 2);
   for (int i = 0; i < 6; ++i) dropped[pick(rng)] = true;
@@ -287,9 +287,9 @@ TEST_P(StrapdownExact, IrregularStampsAndDroppedSamples) {
 // Single precision (the embedded build): round-off dominates. Measured final position
 // 8e-3 .. 0.17 m (max 0.17 m, Climb), velocity <= 1.1e-2 m/s, attitude <= 7e-5 rad.
 TEST_P(StrapdownExact, FloatStaysClose) {
-  const Trajectory traj = imunav::models::test_route(GetParam());
+  const Trajectory traj = imunav::sim::test_route(GetParam());
   const Gravity<double> g = test_gravity();
-  const Errors e = propagate<float>(traj, imunav::models::exact_imu(traj, kImuRateHz, g), g);
+  const Errors e = propagate<float>(traj, imunav::sim::exact_imu(traj, kImuRateHz, g), g);
   report("float", GetParam(), e);
   EXPECT_LT(e.max_p, 0.5);
   EXPECT_LT(e.max_v, 0.05);
@@ -298,7 +298,7 @@ TEST_P(StrapdownExact, FloatStaysClose) {
 
 INSTANTIATE_TEST_SUITE_P(Routes, StrapdownExact, ::testing::ValuesIn(kRoutes),
                          [](const ::testing::TestParamInfo<TestRoute>& param_info) {
-                           return std::string(imunav::models::to_string(param_info.param));
+                           return std::string(imunav::sim::to_string(param_info.param));
                          });
 
 }  // namespace

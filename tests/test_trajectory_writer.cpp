@@ -17,9 +17,9 @@
 #include <unistd.h>
 
 namespace fs = std::filesystem;
-using imunav::io::InputError;
+using imunav::InputError;
 using imunav::io::read_trajectory;
-using imunav::io::TrajectoryRow;
+using imunav::TrajectoryRow;
 using imunav::io::TrajectoryWriter;
 
 namespace {

@@ -1,4 +1,4 @@
-// Noise tuning (tuning/tune.hpp) on simulated drives with known sensors (models/simulate.hpp):
+// Noise tuning (tuning/tune.hpp) on simulated drives with known sensors (sim/simulate.hpp):
 //  - truth-free tuning (negative log-likelihood of the innovations) recovers the gyro and
 //    accelerometer noise densities within a factor of 1.5 from starting values 10x off;
 //  - tuning against the reference on one seed lowers the position error on another seed compared
@@ -15,9 +15,10 @@
 
 #include "imunav/engine/fuse.hpp"
 #include "imunav/io/config_loader.hpp"
-#include "imunav/models/scenario.hpp"
-#include "imunav/models/sensors.hpp"
-#include "imunav/models/simulate.hpp"
+#include "imunav/io/dataset_writer.hpp"
+#include "imunav/sim/scenario.hpp"
+#include "imunav/sim/sensors.hpp"
+#include "imunav/sim/simulate.hpp"
 #include "imunav/tuning/tune.hpp"
 
 namespace {
@@ -86,18 +87,18 @@ json consumer_scenario() {
           {"truth_rate_hz", 10}};
 }
 
-io::Dataset simulate(const json& scenario, std::uint64_t seed) {
-  const models::Scenario sc = models::scenario_from_json(scenario, "test_tune", models::PresetDirs{});
-  io::Dataset d = models::simulate(sc, seed);
+imunav::Dataset simulate(const json& scenario, std::uint64_t seed) {
+  const sim::Scenario sc = sim::scenario_from_json(scenario, "test_tune", sim::PresetDirs{});
+  imunav::Dataset d = sim::simulate(sc, seed);
   d.info.name = sc.name + "-seed" + std::to_string(seed);
   return d;
 }
 
-// The filter configuration that matches the simulated sensors (models::matching_process_noise).
-io::Config matching_config(const json& scenario, double mag_noise) {
-  const models::Scenario sc = models::scenario_from_json(scenario, "test_tune", models::PresetDirs{});
-  const fusion::ProcessNoise<double> q = models::matching_process_noise(sc.imu);
-  io::Config c = io::default_config();
+// The filter configuration that matches the simulated sensors (sim::matching_process_noise).
+imunav::Config matching_config(const json& scenario, double mag_noise) {
+  const sim::Scenario sc = sim::scenario_from_json(scenario, "test_tune", sim::PresetDirs{});
+  const fusion::ProcessNoise<double> q = sim::matching_process_noise(sc.imu);
+  imunav::Config c = io::default_config();
   c.imu_sample_rate_hz = sc.imu.rate_hz;
   c.process_noise.gyroscope_noise = q.gyroscope_noise;
   c.process_noise.accelerometer_noise = q.accelerometer_noise;
@@ -122,14 +123,14 @@ void print_iteration(const tuning::TuneIteration& it) {
 TEST(Tune, TruthFreeRecoversImuNoiseDensities) {
   const auto t0 = std::chrono::steady_clock::now();
   const json sc = precise_scenario();
-  const io::Dataset data = simulate(sc, 7);
-  const io::Config truth_cfg = matching_config(sc, 0.05);
+  const imunav::Dataset data = simulate(sc, 7);
+  const imunav::Config truth_cfg = matching_config(sc, 0.05);
   const double fs = 100;
   const double Ng = std::sqrt(truth_cfg.process_noise.gyroscope_noise[0] / fs);
   const double Na = std::sqrt(truth_cfg.process_noise.accelerometer_noise[0] / fs);
 
   // Densities 10x off (variances 100x): gyro too large, accelerometer too small.
-  io::Config start_cfg = truth_cfg;
+  imunav::Config start_cfg = truth_cfg;
   start_cfg.process_noise.gyroscope_noise *= 100.0;
   start_cfg.process_noise.accelerometer_noise /= 100.0;
 
@@ -153,26 +154,26 @@ TEST(Tune, TruthFreeRecoversImuNoiseDensities) {
 TEST(Tune, TunedOnOneSeedLowersThePositionErrorOnAnother) {
   const auto t0 = std::chrono::steady_clock::now();
   const json sc = consumer_scenario();
-  const io::Dataset train = simulate(sc, 1), test = simulate(sc, 2);
+  const imunav::Dataset train = simulate(sc, 1), test = simulate(sc, 2);
   // The untuned defaults, with the heading from the magnetometer (the GNSS in-motion alignment is
   // not what is tested here) and the forward filter only (the smoother costs 30x the run time).
-  io::Config defaults = io::default_config();
+  imunav::Config defaults = io::default_config();
   defaults.init.heading_source = "mag";
   defaults.smoother.enabled = false;
 
   tuning::TuneOptions opt;
   opt.max_iterations = 15;
   opt.on_iteration = print_iteration;
-  const engine::ErrorStats matched = tuning::truth_errors(test, [&] {
-    io::Config c = matching_config(sc, 0.5);
+  const analysis::ErrorStats matched = tuning::truth_errors(test, [&] {
+    imunav::Config c = matching_config(sc, 0.5);
     c.init.heading_source = "mag";
     c.smoother.enabled = false;
     return c;
   }());
   std::printf("seed 2 with the matching noises: horizontal RMS %.3f m\n", matched.horizontal_rms_m);
   const tuning::TuneResult r = tuning::tune({train}, defaults, opt);
-  const engine::ErrorStats before = tuning::truth_errors(test, defaults);
-  const engine::ErrorStats after = tuning::truth_errors(test, r.config);
+  const analysis::ErrorStats before = tuning::truth_errors(test, defaults);
+  const analysis::ErrorStats after = tuning::truth_errors(test, r.config);
   std::printf("truth tuning on seed 1 (%d iterations, %zu runs, cost %.4g -> %.4g): seed 2 horizontal RMS %.3f -> %.3f m, "
               "vertical RMS %.3f -> %.3f m, %.1f s\n",
               r.iterations, r.filter_runs, r.cost_before, r.cost_after, before.horizontal_rms_m, after.horizontal_rms_m,
@@ -186,7 +187,7 @@ TEST(Tune, TunedOnOneSeedLowersThePositionErrorOnAnother) {
   tuning::TuneOptions tf = opt;
   tf.truth_free = true;
   const tuning::TuneResult f = tuning::tune({train}, defaults, tf);
-  const engine::ErrorStats after_tf = tuning::truth_errors(test, f.config);
+  const analysis::ErrorStats after_tf = tuning::truth_errors(test, f.config);
   std::printf("truth-free tuning on seed 1 (%d iterations, NLL %.6g -> %.6g): seed 2 horizontal RMS %.3f -> %.3f m, %.1f s\n",
               f.iterations, f.cost_before, f.cost_after, before.horizontal_rms_m, after_tf.horizontal_rms_m, seconds_since(t0));
   for (const auto& p : f.params) std::printf("  %s %.4g -> %.4g\n", p.key.c_str(), p.start, p.value);
@@ -208,7 +209,7 @@ TEST(Tune, TunedOnOneSeedLowersThePositionErrorOnAnother) {
 TEST(Tune, ThePriorStopsTheOverFitToOneRecording) {
   const auto t0 = std::chrono::steady_clock::now();
   const json sc = consumer_scenario();
-  io::Config defaults = io::default_config();
+  imunav::Config defaults = io::default_config();
   defaults.init.heading_source = "mag";
   defaults.smoother.enabled = false;
   tuning::TuneOptions opt;
@@ -216,10 +217,10 @@ TEST(Tune, ThePriorStopsTheOverFitToOneRecording) {
   double log_ratio_sum = 0;
   int pairs = 0;
   for (std::uint64_t seed = 3; seed <= 11; seed += 2, ++pairs) {
-    const io::Dataset train = simulate(sc, seed), test = simulate(sc, seed + 1);
+    const imunav::Dataset train = simulate(sc, seed), test = simulate(sc, seed + 1);
     const tuning::TuneResult r = tuning::tune({train}, defaults, opt);
-    const engine::ErrorStats before = tuning::truth_errors(test, defaults);
-    const engine::ErrorStats after = tuning::truth_errors(test, r.config);
+    const analysis::ErrorStats before = tuning::truth_errors(test, defaults);
+    const analysis::ErrorStats after = tuning::truth_errors(test, r.config);
     const double ratio = after.horizontal_rms_m / before.horizontal_rms_m;
     log_ratio_sum += std::log(ratio);
     std::printf("prior %.1f decades, seed %d -> %d: horizontal RMS %.3f -> %.3f m (%+.0f %%), prior cost %.3g, %.1f s\n",
@@ -234,7 +235,7 @@ TEST(Tune, ThePriorStopsTheOverFitToOneRecording) {
   // little to tune on.
   EXPECT_LT(std::exp(log_ratio_sum / pairs), 1.15);
 
-  const io::Dataset train = simulate(sc, 11);
+  const imunav::Dataset train = simulate(sc, 11);
   // A prior of 0.01 decades: every parameter stays within a few percent of its start.
   tuning::TuneOptions narrow = opt;
   narrow.max_iterations = 5;
@@ -256,7 +257,7 @@ TEST(Tune, ParameterNamesAndValues) {
   EXPECT_EQ(tuning::tunable_key("noise_ut"), "mag.noise_ut");
   EXPECT_EQ(tuning::tunable_key("time_offset_s"), "gnss.time_offset_s");
   EXPECT_THROW(tuning::tunable_key("gyro_noise"), std::invalid_argument);
-  io::Config c = io::default_config();
+  imunav::Config c = io::default_config();
   c.process_noise.accelerometer_noise = Eigen::Vector3d(1, 2, 4);
   EXPECT_NEAR(tuning::get_parameter(c, "process_noise.accelerometer_noise"), 2.0, 1e-12);  // geometric mean
   tuning::set_parameter(c, "process_noise.accelerometer_noise", 4.0);                     // ratios kept
@@ -265,7 +266,7 @@ TEST(Tune, ParameterNamesAndValues) {
   tuning::set_parameter(c, "gnss.velocity_noise_scale", 2.5);
   EXPECT_EQ(c.gnss.velocity_noise_scale, 2.5);
   // The default set follows the data: no magnetometer, GNSS with reported accuracies.
-  const io::Dataset d = simulate(precise_scenario(), 3);
+  const imunav::Dataset d = simulate(precise_scenario(), 3);
   const std::vector<std::string> k = tuning::default_tune_parameters({d}, io::default_config());
   EXPECT_EQ(k, (std::vector<std::string>{"process_noise.gyroscope_noise", "process_noise.accelerometer_noise",
                                           "process_noise.gyroscope_bias_noise", "process_noise.accelerometer_bias_noise",
@@ -273,14 +274,14 @@ TEST(Tune, ParameterNamesAndValues) {
 }
 
 // GNSS time offset (gnss.time_offset_s): a receiver that stamps its fixes 0.2 s late.
-io::Dataset stamped_late(const io::Dataset& d, double latency_s) {
-  io::Dataset late = d;
+imunav::Dataset stamped_late(const imunav::Dataset& d, double latency_s) {
+  imunav::Dataset late = d;
   for (auto& g : late.gnss) g.t += latency_s;
   return late;
 }
 
-io::Config forward_config(const json& scenario) {
-  io::Config c = matching_config(scenario, 0.05);
+imunav::Config forward_config(const json& scenario) {
+  imunav::Config c = matching_config(scenario, 0.05);
   c.smoother.enabled = false;
   c.init.heading_source = "course";
   return c;
@@ -288,14 +289,14 @@ io::Config forward_config(const json& scenario) {
 
 TEST(GnssTimeOffset, IsAppliedExactly) {
   const json sc = precise_scenario();
-  const io::Dataset d = simulate(sc, 11);
-  const io::Dataset late = stamped_late(d, 0.2);
-  const io::Config c = forward_config(sc);
-  io::Config compensated = c;
+  const imunav::Dataset d = simulate(sc, 11);
+  const imunav::Dataset late = stamped_late(d, 0.2);
+  const imunav::Config c = forward_config(sc);
+  imunav::Config compensated = c;
   compensated.gnss.time_offset_s = 0.2;
-  std::vector<io::TrajectoryRow> a, b;
-  engine::fuse(d, c, [&](const io::TrajectoryRow& r) { a.push_back(r); });
-  const engine::FuseSummary s = engine::fuse(late, compensated, [&](const io::TrajectoryRow& r) { b.push_back(r); });
+  std::vector<imunav::TrajectoryRow> a, b;
+  engine::fuse(d, c, [&](const imunav::TrajectoryRow& r) { a.push_back(r); });
+  const engine::FuseSummary s = engine::fuse(late, compensated, [&](const imunav::TrajectoryRow& r) { b.push_back(r); });
   ASSERT_EQ(a.size(), b.size());
   double worst = 0;
   for (std::size_t i = 0; i < a.size(); ++i)
@@ -313,7 +314,7 @@ TEST(GnssTimeOffset, IsAppliedExactly) {
 
 TEST(GnssTimeOffset, TunerFindsTheLatency) {
   const json sc = precise_scenario();
-  const io::Dataset late = stamped_late(simulate(sc, 12), 0.2);
+  const imunav::Dataset late = stamped_late(simulate(sc, 12), 0.2);
   tuning::TuneOptions opt;
   opt.params = {"time_offset_s"};
   opt.on_iteration = print_iteration;
@@ -334,8 +335,8 @@ TEST(Tune, CommandLineRoundTrip) {
   namespace fs = std::filesystem;
   const fs::path dir = fs::temp_directory_path() / "imunav_test_tune";
   fs::remove_all(dir);
-  const models::Scenario sc = models::scenario_from_json(precise_scenario(), "test_tune", models::PresetDirs{});
-  models::simulate_to_directory(sc, 5, (dir / "drive").string());
+  const sim::Scenario sc = sim::scenario_from_json(precise_scenario(), "test_tune", sim::PresetDirs{});
+  io::write_dataset(sim::simulate(sc, 5), (dir / "drive").string());
   {
     std::ofstream os(dir / "base.json");
     os << R"({"init": {"heading_source": "course"}, "smoother": {"enabled": false}, "process_noise": {"gyroscope_noise": 0.01, "accelerometer_noise": 1e-5}})";
@@ -350,7 +351,7 @@ TEST(Tune, CommandLineRoundTrip) {
     std::ifstream is(dir / "tune.txt");
     return std::string(std::istreambuf_iterator<char>(is), {});
   }().c_str());
-  const io::Config tuned = io::load_config((dir / "tuned.json").string());  // tuning_report accepted
+  const imunav::Config tuned = io::load_config((dir / "tuned.json").string());  // tuning_report accepted
   EXPECT_EQ(tuned.init.heading_source, "course");  // the base's other keys are kept
   EXPECT_FALSE(tuned.smoother.enabled);
   const double ng = std::sqrt(tuned.process_noise.gyroscope_noise[0] / 100);
@@ -366,7 +367,7 @@ TEST(Tune, CommandLineRoundTrip) {
   EXPECT_TRUE(rep["identified"].contains("accel_bias_random_walk"));
   // An object under tuning_report is ignored; anything else is an error.
   EXPECT_NO_THROW(io::config_from_json(json{{"tuning_report", json::object()}}, "x.json"));
-  EXPECT_THROW(io::config_from_json(json{{"tuning_report", 1}}, "x.json"), io::InputError);
+  EXPECT_THROW(io::config_from_json(json{{"tuning_report", 1}}, "x.json"), imunav::InputError);
   const std::string fuse = cli + " fuse " + (dir / "drive").string() + " --config " + (dir / "tuned.json").string() +
                            " --out " + (dir / "out").string() + " -q > /dev/null";
   EXPECT_EQ(std::system(fuse.c_str()), 0) << fuse;

@@ -16,7 +16,7 @@
 
 #include "imunav/io/csv.hpp"
 #include "imunav/io/dataset_reader.hpp"
-#include "imunav/io/error.hpp"
+#include "imunav/base/error.hpp"
 #include "imunav/io/imunav_log.hpp"
 #include "imunav/io/log_type.hpp"
 
@@ -26,11 +26,11 @@ namespace fs = std::filesystem;
 
 const char* to_string(RecordingKind k) { return k == RecordingKind::dataset ? "dataset" : "log"; }
 
-io::Dataset read_recording(const std::string& path) {
+imunav::Dataset read_recording(const std::string& path) {
   if (fs::is_directory(path)) return io::read_dataset(path);
   if (!fs::is_regular_file(path)) throw std::invalid_argument(path + ": no such dataset directory or log file");
-  const std::string bytes = io::read_file(path);
-  if (bytes.empty()) throw io::InputError(path, 0, "", "file is empty", io::FieldKind::none);
+  const std::string bytes = imunav::read_file(path);
+  if (bytes.empty()) throw imunav::InputError(path, 0, "", "file is empty", imunav::FieldKind::none);
   const io::LogType type = io::detect_log_type(std::string_view(bytes).substr(0, 1 << 16), path);
   if (type != io::LogType::imunav_bin && type != io::LogType::imunav_csv)
     throw std::invalid_argument(path + ": " +
@@ -39,9 +39,9 @@ io::Dataset read_recording(const std::string& path) {
                                 "; give a dataset directory or an IMUnav .BIN / logger CSV");
   const io::ImunavLog log =
       type == io::LogType::imunav_bin ? io::parse_imunav_bin(bytes, path) : io::parse_imunav_csv(bytes, path);
-  if (log.records.empty()) throw io::InputError(path, 0, "", "no usable records", io::FieldKind::none);
-  io::Dataset d = io::imunav_to_dataset(log, io::ImunavOptions{});
-  if (d.imu.size() < 2) throw io::InputError(path, 0, "", "fewer than two IMU samples decoded", io::FieldKind::none);
+  if (log.records.empty()) throw imunav::InputError(path, 0, "", "no usable records", imunav::FieldKind::none);
+  imunav::Dataset d = io::imunav_to_dataset(log, io::ImunavOptions{});
+  if (d.imu.size() < 2) throw imunav::InputError(path, 0, "", "fewer than two IMU samples decoded", imunav::FieldKind::none);
   if (d.dir.empty()) d.dir = path;
   return d;
 }
@@ -100,17 +100,17 @@ std::string num(double v, int decimals) {
   return buf;
 }
 
-BatchResult run_one(const BatchInput& in, const io::Config& config, const std::string& out_dir) {
+BatchResult run_one(const BatchInput& in, const imunav::Config& config, const std::string& out_dir) {
   BatchResult r;
   r.input = in;
   r.out_dir = out_dir;
   const auto wall = std::chrono::steady_clock::now();
   try {
-    const io::Dataset data = read_recording(in.path);
+    const imunav::Dataset data = read_recording(in.path);
     r.summary = fuse_dataset_to_directory(data, in.path, config, out_dir);
     if (!data.truth.empty()) {
       r.has_truth = true;
-      r.errors = evaluate(io::read_trajectory((fs::path(out_dir) / "trajectory.csv").string()), data.truth);
+      r.errors = analysis::evaluate(io::read_trajectory((fs::path(out_dir) / "trajectory.csv").string()), data.truth);
     }
     r.ok = true;
   } catch (const std::exception& e) {
@@ -159,7 +159,7 @@ std::vector<std::string> batch_output_names(const std::vector<BatchInput>& input
   return names;
 }
 
-std::vector<BatchResult> run_batch(const std::vector<BatchInput>& inputs, const io::Config& config,
+std::vector<BatchResult> run_batch(const std::vector<BatchInput>& inputs, const imunav::Config& config,
                                    const std::string& out_dir, const BatchOptions& options) {
   const std::vector<std::string> names = batch_output_names(inputs);
   std::vector<BatchResult> results(inputs.size());

@@ -19,7 +19,7 @@
 #include "imunav/io/dataset_writer.hpp"
 #include "imunav/io/geojson_writer.hpp"
 #include "imunav/io/kml_writer.hpp"
-#include "imunav/models/magnetic.hpp"
+#include "imunav/earth/magnetic.hpp"
 
 namespace imunav::engine {
 namespace {
@@ -31,15 +31,15 @@ namespace State = fusion::State;
 using Filter = ErrorStateFilter<double>;
 constexpr double kDeg = M_PI / 180.0;
 
-double median_interval(const std::vector<io::ImuSample>& imu) {
+double median_interval(const std::vector<imunav::ImuSample>& imu) {
   std::vector<double> dt(imu.size() - 1);
   for (std::size_t i = 1; i < imu.size(); ++i) dt[i - 1] = imu[i].t - imu[i - 1].t;
   std::nth_element(dt.begin(), dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2), dt.end());
   return dt[dt.size() / 2];
 }
 
-bool gnss_usable(const io::GnssSample& g, const io::GnssConfig& c) { return g.fix < 0 || g.fix >= c.min_fix; }
-bool has_velocity(const io::GnssSample& g) { return g.v_ned.allFinite(); }
+bool gnss_usable(const imunav::GnssSample& g, const imunav::GnssConfig& c) { return g.fix < 0 || g.fix >= c.min_fix; }
+bool has_velocity(const imunav::GnssSample& g) { return g.v_ned.allFinite(); }
 
 // Mean specific force and rate over the leveling window, and whether it looked stationary.
 struct StillWindow {
@@ -48,7 +48,7 @@ struct StillWindow {
   double t_end = 0;
 };
 
-StillWindow leveling_window(const std::vector<io::ImuSample>& imu, const Eigen::Matrix3d& R_bs, double window_s) {
+StillWindow leveling_window(const std::vector<imunav::ImuSample>& imu, const Eigen::Matrix3d& R_bs, double window_s) {
   StillWindow out;
   std::size_t n = 0;
   while (n < imu.size() && (imu[n].t <= imu[0].t + window_s || n < 2)) ++n;
@@ -103,12 +103,12 @@ struct NavFrame {
   Eigen::Quaterniond out(const Eigen::Quaterniond& q_f_b) const { return q_C.conjugate() * q_f_b; }
 };
 
-io::TrajectoryRow make_row(double t, const fusion::NominalVector<double>& x, const fusion::ErrorCovariance<double>& P,
-                           double fs, const NavFrame& nav, const models::LocalFrame& frame) {
-  io::TrajectoryRow r;
+imunav::TrajectoryRow make_row(double t, const fusion::NominalVector<double>& x, const fusion::ErrorCovariance<double>& P,
+                           double fs, const NavFrame& nav, const earth::LocalFrame& frame) {
+  imunav::TrajectoryRow r;
   r.t = t;
   const Eigen::Vector3d p = nav.out(Eigen::Vector3d(seg<State::Position>(x)));
-  const models::Geodetic g = frame.to_geodetic(p);
+  const earth::Geodetic g = frame.to_geodetic(p);
   r.lat = g.lat_deg;
   r.lon = g.lon_deg;
   r.alt = g.alt_m;
@@ -227,7 +227,7 @@ void write_innovations_csv(const std::vector<Innovation>& innovations, const std
     *p++ = '\n';
     text.append(buf, p);
   }
-  io::write_file_atomic(path, text);
+  imunav::write_file_atomic(path, text);
 }
 
 bool repair_covariance(Eigen::Matrix<double, 21, 21>& P, double floor) {
@@ -313,12 +313,12 @@ namespace {
 struct Setup {
   // IMU sample k in the body frame, rotated when used (a body-frame copy of an hour at 400 Hz
   // would be 69 MB written once and read once).
-  const std::vector<io::ImuSample>* imu = nullptr;
+  const std::vector<imunav::ImuSample>* imu = nullptr;
   Eigen::Matrix3d R_bs = Eigen::Matrix3d::Identity();  // sensor axes -> FRD body
   Eigen::Vector3d f_b(std::size_t k) const { return R_bs * (*imu)[k].f_s; }
   Eigen::Vector3d w_b(std::size_t k) const { return R_bs * (*imu)[k].w_s; }
   double fs = 0, nominal_dt = 0;
-  models::LocalFrame frame{models::Geodetic{}};
+  earth::LocalFrame frame{earth::Geodetic{}};
   NavFrame nav;
   fusion::FilterParams<double> params;
   StillWindow still;
@@ -352,7 +352,7 @@ struct AlignmentResult {
 // One forward pass of the filter over the dataset.
 class Pass {
  public:
-  Pass(const io::Dataset& data, const io::Config& config, const Setup& setup, FuseSummary& sum)
+  Pass(const imunav::Dataset& data, const imunav::Config& config, const Setup& setup, FuseSummary& sum)
       : data_(data), config_(config), ic_(config.init), su_(setup), sum_(&sum), filter_(setup.params) {}
 
   // A copy that continues from this pass's state but counts into `scratch` (smoother replays).
@@ -386,8 +386,8 @@ class Pass {
   }
   void emit(double t);
   void initialise(const InitialHeading& h);
-  void apply_gnss(const io::GnssSample& g);
-  void apply_mag(const io::MagSample& m);
+  void apply_gnss(const imunav::GnssSample& g);
+  void apply_mag(const imunav::MagSample& m);
   void apply_aids(std::size_t k);  // ZUPT / ZARU, non-holonomic constraint, steps at IMU sample k
   // Counts an update's outcome, records a gated / failed one as an event, and repairs the
   // covariance if the update left it non-finite or not positive.
@@ -396,20 +396,20 @@ class Pass {
   void event(EventStream stream, EventKind kind, double value = NAN);
   void check_covariance();
   void check_saturation(std::size_t k);
-  bool try_align(const io::GnssSample& g);  // true: the fix was consumed by the alignment
-  void align_heading(double yaw_n, double sigma_yaw, const io::GnssSample& g);
-  void reset_to_fix(const io::GnssSample& g);
-  Eigen::Matrix3d gnss_position_noise(const io::GnssSample& g) const;
+  bool try_align(const imunav::GnssSample& g);  // true: the fix was consumed by the alignment
+  void align_heading(double yaw_n, double sigma_yaw, const imunav::GnssSample& g);
+  void reset_to_fix(const imunav::GnssSample& g);
+  Eigen::Matrix3d gnss_position_noise(const imunav::GnssSample& g) const;
   // The filter's attitude, velocity in NED whatever its navigation frame.
   Eigen::Quaterniond q_nb_ned() const { return su_.nav.out(filter_.orientation()); }
   Eigen::Vector3d v_ned() const { return su_.nav.out(filter_.velocity()); }
-  double gnss_velocity_sigma(const io::GnssSample& g) const {
+  double gnss_velocity_sigma(const imunav::GnssSample& g) const {
     return (std::isfinite(g.s_acc_m_s) ? g.s_acc_m_s : config_.gnss.default_s_acc_m_s) * config_.gnss.velocity_noise_scale;
   }
 
-  const io::Dataset& data_;
-  const io::Config& config_;
-  const io::InitConfig& ic_;
+  const imunav::Dataset& data_;
+  const imunav::Config& config_;
+  const imunav::InitConfig& ic_;
   const Setup& su_;
   FuseSummary* sum_;
   Filter filter_;
@@ -423,8 +423,8 @@ class Pass {
   bool aligned_now_ = false;  // set by align_heading() in this step
   double align_rotation_ = 0;  // yaw rotation (rad) from the free-yaw frame to n found by the alignment
   YawFromVelocityIncrements aligner_;
-  io::GnssSample prev_fix_;
-  io::GnssSample course_anchor_;  // start of the chord for the course alignment without velocity
+  imunav::GnssSample prev_fix_;
+  imunav::GnssSample course_anchor_;  // start of the chord for the course alignment without velocity
   bool have_prev_fix_ = false;
   bool moved_ = false;  // the GNSS speed has exceeded init.course_min_speed_m_s
   Eigen::Vector3d prev_v_ins_ = Eigen::Vector3d::Zero();
@@ -444,8 +444,8 @@ void Pass::event(EventStream stream, EventKind kind, double value) {
 
 // A sample at the sensor's range (raw sensor axes) is counted and reported; it is still used.
 void Pass::check_saturation(std::size_t k) {
-  const io::ImuConfig& c = config_.imu;
-  const io::ImuSample& s = data_.imu[k];
+  const imunav::ImuConfig& c = config_.imu;
+  const imunav::ImuSample& s = data_.imu[k];
   const double ra = c.saturation_accel_m_s2 > 0 ? s.f_s.cwiseAbs().maxCoeff() / c.saturation_accel_m_s2 : 0.0;
   const double rg = c.saturation_gyro_rad_s > 0 ? s.w_s.cwiseAbs().maxCoeff() / c.saturation_gyro_rad_s : 0.0;
   const double r = std::max(ra, rg);
@@ -503,7 +503,7 @@ void Pass::initialise(const InitialHeading& h) {
   filter_.set_error_covariance(P0);
 }
 
-Eigen::Matrix3d Pass::gnss_position_noise(const io::GnssSample& g) const {
+Eigen::Matrix3d Pass::gnss_position_noise(const imunav::GnssSample& g) const {
   const double k = config_.gnss.position_noise_scale;
   const double h = (std::isfinite(g.h_acc_m) ? g.h_acc_m : config_.gnss.default_h_acc_m) * k;
   const double v = (std::isfinite(g.v_acc_m) ? g.v_acc_m : config_.gnss.default_v_acc_m) * k;
@@ -512,7 +512,7 @@ Eigen::Matrix3d Pass::gnss_position_noise(const io::GnssSample& g) const {
 
 // Divergence reset: position (antenna minus lever arm) and, where the fix has it, velocity
 // restart from the fix; their correlations with the other states are dropped.
-void Pass::reset_to_fix(const io::GnssSample& g) {
+void Pass::reset_to_fix(const imunav::GnssSample& g) {
   const Eigen::Vector3d& lever_b = data_.info.gnss_lever_arm_b;
   fusion::NominalVector<double> x = filter_.state();
   seg<State::Position>(x) = su_.nav.in(Eigen::Vector3d(su_.frame.to_ned({g.lat_deg, g.lon_deg, g.alt_m}) - q_nb_ned() * lever_b));
@@ -534,7 +534,7 @@ void Pass::reset_to_fix(const io::GnssSample& g) {
 
 // Heading alignment: rotate the free-yaw attitude by yaw_n about the navigation z axis and
 // restart the states that were integrated in the wrong frame (velocity, position, accel bias).
-void Pass::align_heading(double yaw_n, double sigma_yaw, const io::GnssSample& g) {
+void Pass::align_heading(double yaw_n, double sigma_yaw, const imunav::GnssSample& g) {
   const Eigen::Quaterniond q =
       (Eigen::Quaterniond(Eigen::AngleAxisd(yaw_n, Eigen::Vector3d::UnitZ())) * q_nb_ned()).normalized();
   fusion::NominalVector<double> x = filter_.state();
@@ -566,7 +566,7 @@ void Pass::align_heading(double yaw_n, double sigma_yaw, const io::GnssSample& g
 
 // In-motion alignment (alignment.hpp). While still, fixes are fused (yaw does not matter at
 // rest); once moving they only feed the yaw fit until it is good enough.
-bool Pass::try_align(const io::GnssSample& g) {
+bool Pass::try_align(const imunav::GnssSample& g) {
   const bool vel = has_velocity(g);
   double yaw_fix = NAN, sigma_fix = NAN;
   if (vel) {
@@ -607,7 +607,7 @@ bool Pass::try_align(const io::GnssSample& g) {
   return vel && moved_;
 }
 
-void Pass::apply_gnss(const io::GnssSample& g) {
+void Pass::apply_gnss(const imunav::GnssSample& g) {
   const bool vel = has_velocity(g);
   if (!config_.gnss.enabled) {
     ++sum_->gnss_position.disabled;
@@ -668,7 +668,7 @@ void Pass::apply_gnss(const io::GnssSample& g) {
   prev_v_ins_ = v_ned();
 }
 
-void Pass::apply_mag(const io::MagSample& m) {
+void Pass::apply_mag(const imunav::MagSample& m) {
   if (!config_.mag.enabled) {
     ++sum_->mag.disabled;
     return;
@@ -742,7 +742,7 @@ void Pass::apply_aids(std::size_t k) {
       ++sum_->steps.disabled;
       continue;
     }
-    const io::WalkingConfig& w = config_.walking;
+    const imunav::WalkingConfig& w = config_.walking;
     const Eigen::Vector3d s(w.speed_noise_m_s, w.lateral_noise_m_s, w.vertical_noise_m_s);
     note(sum_->steps, EventStream::Step,
          filter_.fuse_pedestrian_velocity(Eigen::Vector3d(st.speed(), 0, 0), Eigen::Matrix3d(s.cwiseAbs2().asDiagonal()),
@@ -793,7 +793,7 @@ void Pass::begin(const InitialHeading& h, const RowSink* sink) {
 }
 
 bool Pass::step(std::size_t k) {
-  const std::vector<io::ImuSample>& imu = data_.imu;
+  const std::vector<imunav::ImuSample>& imu = data_.imu;
   const double tk = imu[k].t;
   const double gap = tk - imu[k - 1].t;
   if (gap > 1.5 * su_.nominal_dt) {
@@ -877,7 +877,7 @@ AlignmentResult Pass::run(const InitialHeading& h, const RowSink* sink, const Pr
 // Forward pass with checkpoints, then segment by segment backwards: replay the segment from
 // its checkpoint to regenerate its nodes, smooth them (smoother.hpp), keep the output rows.
 // Memory: one Pass copy per checkpoint (~4 kB) + one segment of nodes (~8 kB each) + the rows.
-void smooth(const io::Dataset& data, const io::Config& config, const Setup& su, FuseSummary& sum,
+void smooth(const imunav::Dataset& data, const imunav::Config& config, const Setup& su, FuseSummary& sum,
             const InitialHeading& heading, const RowSink& sink, const Progress& progress) {
   const std::size_t n = data.imu.size();
   const std::size_t every = static_cast<std::size_t>(std::max(1, config.smoother.checkpoint_samples));
@@ -899,7 +899,7 @@ void smooth(const io::Dataset& data, const io::Config& config, const Setup& su, 
   fwd.finish();
   first_sample.push_back(n);
 
-  std::vector<io::TrajectoryRow> rows;  // in reverse time order
+  std::vector<imunav::TrajectoryRow> rows;  // in reverse time order
   rows.reserve(sum.output_rows);
   fusion::NominalVector<double> xs = fwd.filter().state();
   fusion::ErrorCovariance<double> Ps = fwd.filter().error_covariance();
@@ -935,13 +935,13 @@ void smooth(const io::Dataset& data, const io::Config& config, const Setup& su, 
 
 }  // namespace
 
-FuseSummary fuse(const io::Dataset& data, const io::Config& config, const RowSink& sink, const Progress& progress) {
+FuseSummary fuse(const imunav::Dataset& data, const imunav::Config& config, const RowSink& sink, const Progress& progress) {
   if (config.gnss.time_offset_s != 0) {
     // Receiver latency: every fix is the state at its stamp minus the offset. The updates are
     // applied at their own times between IMU samples, so moving the stamps applies it exactly.
-    io::Dataset shifted = data;
+    imunav::Dataset shifted = data;
     for (auto& g : shifted.gnss) g.t -= config.gnss.time_offset_s;
-    io::Config c = config;
+    imunav::Config c = config;
     c.gnss.time_offset_s = 0;
     FuseSummary s = fuse(shifted, c, sink, progress);
     s.gnss_time_offset_s = config.gnss.time_offset_s;
@@ -949,7 +949,7 @@ FuseSummary fuse(const io::Dataset& data, const io::Config& config, const RowSin
   }
   const auto wall_start = std::chrono::steady_clock::now();
   FuseSummary sum;
-  const std::vector<io::ImuSample>& imu = data.imu;
+  const std::vector<imunav::ImuSample>& imu = data.imu;
   if (imu.size() < 2) throw std::runtime_error(data.dir + ": imu.csv needs at least two samples");
   sum.imu.input = imu.size();
   sum.mag.input = data.mag.size();
@@ -968,7 +968,7 @@ FuseSummary fuse(const io::Dataset& data, const io::Config& config, const RowSin
   sum.imu_sample_rate_hz = su.fs;
 
   // Reference location: configured, else the first usable GNSS fix.
-  const io::GnssSample* first_fix = nullptr;
+  const imunav::GnssSample* first_fix = nullptr;
   if (config.gnss.enabled)
     for (const auto& g : data.gnss)
       if (gnss_usable(g, config.gnss)) {
@@ -987,19 +987,19 @@ FuseSummary fuse(const io::Dataset& data, const io::Config& config, const RowSin
         "no GNSS fix and no configured reference: positions are relative to the start, lat/lon/alt "
         "are about 0 N 0 E 0 m and the geomagnetic field is taken there");
   }
-  su.frame = models::LocalFrame(sum.reference);
+  su.frame = earth::LocalFrame(sum.reference);
 
   // Earth models at the reference.
-  const models::TangentGravity tg = models::tangent_gravity(sum.reference);
+  const earth::TangentGravity tg = earth::tangent_gravity(sum.reference);
   sum.gravity_m_s2 = tg.g0;
   sum.start_utc = !config.start_utc.empty() ? config.start_utc : data.info.start_utc;
-  const models::MagneticField wmm;
+  const earth::MagneticField wmm;
   if (sum.start_utc.empty()) {
     sum.decimal_year = wmm.min_year();
     sum.warnings.push_back("no start_utc in dataset.json or config: geomagnetic field taken at " +
                            std::to_string(sum.decimal_year));
   } else {
-    sum.decimal_year = models::decimal_year_from_iso8601(sum.start_utc);
+    sum.decimal_year = earth::decimal_year_from_iso8601(sum.start_utc);
   }
   // The field changes by ~0.1 %/year: outside the model's validity the nearest valid epoch is a
   // far better guess than no field at all (say so).
@@ -1019,7 +1019,7 @@ FuseSummary fuse(const io::Dataset& data, const io::Config& config, const RowSin
   su.nav = NavFrame::make(config.frame);
   su.params.gravity.g0_n = su.nav.in(Eigen::Vector3d(0, 0, tg.g0));
   su.params.gravity.gradient = su.nav.C.cwiseAbs() * tg.gradient;
-  const io::ProcessNoiseConfig& pn = config.process_noise;
+  const imunav::ProcessNoiseConfig& pn = config.process_noise;
   su.params.noise = {pn.gyroscope_noise,          pn.accelerometer_noise,     pn.gyroscope_bias_noise,
                      pn.accelerometer_bias_noise, pn.geomagnetic_vector_noise, pn.magnetometer_bias_noise};
   su.gate_gnss = fusion::chi_square_quantile<double>(3, config.gnss.gate_probability);
@@ -1051,7 +1051,7 @@ FuseSummary fuse(const io::Dataset& data, const io::Config& config, const RowSin
   su.gate_step = fusion::chi_square_quantile<double>(3, config.walking.gate_probability);
 
   // ---- Initial alignment: leveling, then heading -------------------------------------
-  const io::InitConfig& ic = config.init;
+  const imunav::InitConfig& ic = config.init;
   const double t0 = imu.front().t;
   su.still = leveling_window(imu, su.R_bs, ic.still_window_s);
   if (!su.still.still)
@@ -1104,7 +1104,7 @@ FuseSummary fuse(const io::Dataset& data, const io::Config& config, const RowSin
 
   // Initial position: the fix closest in time to t0, its uncertainty grown by 2 m/s of motion.
   if (su.gnss_on) {
-    const io::GnssSample* best = nullptr;
+    const imunav::GnssSample* best = nullptr;
     for (const auto& g : data.gnss)
       if (gnss_usable(g, config.gnss) && (!best || std::abs(g.t - t0) < std::abs(best->t - t0))) best = &g;
     su.p0 = su.frame.to_ned({best->lat_deg, best->lon_deg, best->alt_m});
@@ -1165,12 +1165,12 @@ FuseSummary fuse(const io::Dataset& data, const io::Config& config, const RowSin
   return sum;
 }
 
-FuseSummary fuse_to_directory(const std::string& dataset_dir, const io::Config& config, const std::string& out_dir,
+FuseSummary fuse_to_directory(const std::string& dataset_dir, const imunav::Config& config, const std::string& out_dir,
                               const Progress& progress) {
   return fuse_dataset_to_directory(io::read_dataset(dataset_dir), dataset_dir, config, out_dir, progress);
 }
 
-FuseSummary fuse_dataset_to_directory(const io::Dataset& data, const std::string& source, const io::Config& config,
+FuseSummary fuse_dataset_to_directory(const imunav::Dataset& data, const std::string& source, const imunav::Config& config,
                                       const std::string& out_dir, const Progress& progress) {
   const std::string& dataset_dir = source;
   std::filesystem::create_directories(out_dir);
@@ -1179,7 +1179,7 @@ FuseSummary fuse_dataset_to_directory(const io::Dataset& data, const std::string
   std::vector<io::GeoPoint> track;  // for the map files
   FuseSummary s = fuse(
       data, config,
-      [&](const io::TrajectoryRow& r) {
+      [&](const imunav::TrajectoryRow& r) {
         writer.write(r);
         track.push_back({r.t, r.lat, r.lon, r.alt});
       },

@@ -5,7 +5,7 @@
 
 namespace imunav::engine {
 
-ThinnedGnss thin_gnss(const std::vector<io::GnssSample>& gnss, double rate_hz, double gap_s, double period_s,
+ThinnedGnss thin_gnss(const std::vector<imunav::GnssSample>& gnss, double rate_hz, double gap_s, double period_s,
                       double first_gap_after_s) {
   ThinnedGnss out;
   if (gnss.empty()) return out;
@@ -26,12 +26,12 @@ ThinnedGnss thin_gnss(const std::vector<io::GnssSample>& gnss, double rate_hz, d
   return out;
 }
 
-bool interpolate_gnss(const std::vector<io::GnssSample>& gnss, double t, double& lat_deg, double& lon_deg,
+bool interpolate_gnss(const std::vector<imunav::GnssSample>& gnss, double t, double& lat_deg, double& lon_deg,
                       double& alt_m) {
-  const auto it = std::upper_bound(gnss.begin(), gnss.end(), t, [](double v, const io::GnssSample& g) { return v < g.t; });
+  const auto it = std::upper_bound(gnss.begin(), gnss.end(), t, [](double v, const imunav::GnssSample& g) { return v < g.t; });
   if (it == gnss.begin() || it == gnss.end()) return false;
-  const io::GnssSample& a = *(it - 1);
-  const io::GnssSample& b = *it;
+  const imunav::GnssSample& a = *(it - 1);
+  const imunav::GnssSample& b = *it;
   const double u = (t - a.t) / (b.t - a.t);
   lat_deg = a.lat_deg + u * (b.lat_deg - a.lat_deg);
   lon_deg = a.lon_deg + u * (b.lon_deg - a.lon_deg);

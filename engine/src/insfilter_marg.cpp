@@ -3,7 +3,7 @@
 #include <stdexcept>
 #include <utility>
 
-#include "imunav/models/earth.hpp"
+#include "imunav/earth/earth.hpp"
 
 namespace imunav {
 
@@ -75,8 +75,8 @@ InsFilterMARG::Residual correct_dispatch(std::integer_sequence<int, Ms...>, fusi
 struct InsFilterMARG::Impl {
   Eigen::Matrix3d C = Eigen::Matrix3d::Identity();
   Eigen::Vector3d ref = Eigen::Vector3d::Constant(NAN);  // ReferenceLocation the cache is for
-  std::unique_ptr<models::LocalFrame> local;
-  models::TangentGravity tg{9.80665, Eigen::Vector3d::Zero()};
+  std::unique_ptr<earth::LocalFrame> local;
+  earth::TangentGravity tg{9.80665, Eigen::Vector3d::Zero()};
 };
 
 InsFilterMARG::InsFilterMARG(const std::string& reference_frame) : frame_(reference_frame), impl_(new Impl) {
@@ -119,9 +119,9 @@ void InsFilterMARG::sync() const {
     throw std::invalid_argument("InsFilterMARG: IMUSampleRate must be positive");
   check_finite(ReferenceLocation, "ReferenceLocation");
   if (!impl_->local || ReferenceLocation != impl_->ref) {
-    const models::Geodetic g{ReferenceLocation.x(), ReferenceLocation.y(), ReferenceLocation.z()};
-    impl_->local = std::make_unique<models::LocalFrame>(g);
-    impl_->tg = models::tangent_gravity(g);
+    const earth::Geodetic g{ReferenceLocation.x(), ReferenceLocation.y(), ReferenceLocation.z()};
+    impl_->local = std::make_unique<earth::LocalFrame>(g);
+    impl_->tg = earth::tangent_gravity(g);
     impl_->ref = ReferenceLocation;
   }
   fusion::FilterParams<double> p = filter_.params();
@@ -135,7 +135,7 @@ void InsFilterMARG::sync() const {
 
 InsFilterMARG::Vector3 InsFilterMARG::lla_to_frame(const Vector3& lla) const {
   check_finite(lla, "GPS position");
-  return impl_->C * impl_->local->to_ned(models::Geodetic{lla.x(), lla.y(), lla.z()});
+  return impl_->C * impl_->local->to_ned(earth::Geodetic{lla.x(), lla.y(), lla.z()});
 }
 
 InsFilterMARG::StateVector InsFilterMARG::State() const { return filter_.state(); }

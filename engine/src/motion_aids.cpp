@@ -6,7 +6,7 @@
 namespace imunav::engine {
 
 StillDetection detect_still(const std::vector<Eigen::Vector3d>& f_b, const std::vector<Eigen::Vector3d>& w_b,
-                            double fs, double g, const io::ZuptConfig& c) {
+                            double fs, double g, const imunav::ZuptConfig& c) {
   const std::size_t n = f_b.size();
   StillDetection out;
   out.window = static_cast<std::size_t>(std::max(2.0, std::round(c.window_s * fs)));
@@ -44,7 +44,7 @@ StillDetection detect_still(const std::vector<Eigen::Vector3d>& f_b, const std::
 }
 
 std::vector<Step> detect_steps(const std::vector<Eigen::Vector3d>& f_b, const std::vector<double>& t, double fs,
-                               double /*g*/, const io::WalkingConfig& c) {
+                               double /*g*/, const imunav::WalkingConfig& c) {
   const std::size_t n = f_b.size();
   std::vector<Step> steps;
   if (n < 3) return steps;

@@ -22,7 +22,7 @@
 
 int main(int argc, char** argv) {
   const std::string dir = argc > 1 ? argv[1] : IMUNAV_EXAMPLES_DIR "/rtk-walk";
-  const imunav::io::Dataset d = imunav::io::read_dataset(dir);
+  const imunav::Dataset d = imunav::io::read_dataset(dir);
   if (d.imu.size() < 200 || d.gnss.empty()) {
     std::fprintf(stderr, "%s: needs IMU samples and GNSS fixes\n", dir.c_str());
     return 1;
@@ -54,10 +54,10 @@ int main(int argc, char** argv) {
   size_t g = 0, m = 0, fixes = 0;
   while (g < d.gnss.size() && d.gnss[g].t < d.imu.front().t) ++g;
   for (size_t k = 0; k < d.imu.size(); ++k) {
-    const imunav::io::ImuSample& s = d.imu[k];
+    const imunav::ImuSample& s = d.imu[k];
     filt.predict(d.info.R_body_sensor * s.f_s, d.info.R_body_sensor * s.w_s);
     for (; g < d.gnss.size() && d.gnss[g].t <= s.t; ++g) {
-      const imunav::io::GnssSample& fix = d.gnss[g];
+      const imunav::GnssSample& fix = d.gnss[g];
       if (fix.fix == 0 || !std::isfinite(fix.h_acc_m)) continue;
       const double sh = std::max(fix.h_acc_m, 0.02), sv = std::max(fix.v_acc_m, 0.02);
       const double ss = std::isfinite(fix.s_acc_m_s) ? std::max(fix.s_acc_m_s, 0.05) : 0.2;

@@ -3,7 +3,7 @@
 #include <imunav/io/csv.hpp>
 #include <imunav/io/dataset_reader.hpp>
 
-#include "imunav/io/json_util.hpp"
+#include "imunav/base/strict_json.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -319,7 +319,7 @@ json get_value(const Entry& e, const Config& cfg) {
   std::string best;
   std::size_t best_d = std::max<std::size_t>(3, key.size() / 4) + 1;
   for (const auto& e : table()) {
-    const std::size_t d = detail::edit_distance(key, e.key);
+    const std::size_t d = strict_json::edit_distance(key, e.key);
     if (d < best_d) {
       best_d = d;
       best = e.key;
@@ -346,7 +346,7 @@ json get_value(const Entry& e, const Config& cfg) {
 
 [[noreturn]] void type_error(const std::string& src, const std::string& key, const std::string& expected,
                              const json& v) {
-  throw InputError(src, 0, key, "expected " + expected + ", got " + detail::describe(v), FieldKind::key);
+  throw InputError(src, 0, key, "expected " + expected + ", got " + strict_json::describe(v), FieldKind::key);
 }
 
 double number_in(const Entry& e, const json& v, const std::string& src, const std::string& key) {
@@ -432,7 +432,7 @@ Config default_config() { return Config{}; }
 Config config_from_json(const nlohmann::json& j, const std::string& source_name) {
   const std::string& src = source_name;
   if (!j.is_object())
-    throw InputError(src, 0, "", "expected a JSON object at the top level, got " + detail::describe(j),
+    throw InputError(src, 0, "", "expected a JSON object at the top level, got " + strict_json::describe(j),
                      FieldKind::none);
   Config c = default_config();
   bool ref_given = false, ref_set_given = false;
@@ -496,7 +496,7 @@ Config load_config(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec))
     throw InputError(path, 0, "", "config file does not exist", FieldKind::none);
-  return config_from_json(detail::parse_json_file(path), path);
+  return config_from_json(strict_json::parse_json_file(path), path);
 }
 
 }  // namespace imunav::io

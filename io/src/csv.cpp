@@ -1,4 +1,5 @@
 #include <imunav/io/csv.hpp>
+#include <imunav/base/files.hpp>
 #include <imunav/io/large_buffer.hpp>
 
 #include <fast_float/fast_float.h>
@@ -161,30 +162,6 @@ const std::vector<double>& CsvTable::col(std::string_view name) const {
 InputError CsvTable::error(std::size_t row, std::string_view column, const std::string& message) const {
   return InputError(path, row < line.size() ? line[row] : 0, std::string(column), message,
                     column.empty() ? FieldKind::none : FieldKind::column);
-}
-
-std::string read_file(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec))
-    throw InputError(path, 0, "", "is a directory, not a file", FieldKind::none);
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(path.c_str(), "rb"), &std::fclose);
-  if (!f) throw InputError(path, 0, "", std::string("cannot open file: ") + std::strerror(errno), FieldKind::none);
-  std::string text;
-  const auto size = std::filesystem::file_size(path, ec);
-  if (!ec && size > 0) {
-    // Read straight into the string; fall through to the loop for anything appended meanwhile.
-    text.resize(static_cast<std::size_t>(size));
-    text.resize(std::fread(text.data(), 1, text.size(), f.get()));
-  }
-  char buf[1 << 16];
-  while (!std::ferror(f.get()) && !std::feof(f.get())) {
-    const std::size_t n = std::fread(buf, 1, sizeof buf, f.get());
-    text.append(buf, n);
-    if (n == 0) break;
-  }
-  if (std::ferror(f.get()))
-    throw InputError(path, 0, "", std::string("cannot read file: ") + std::strerror(errno), FieldKind::none);
-  return text;
 }
 
 namespace {

@@ -3,7 +3,7 @@
 #include <imunav/io/csv.hpp>
 #include <imunav/io/large_buffer.hpp>
 
-#include "imunav/io/json_util.hpp"
+#include "imunav/base/strict_json.hpp"
 
 #include <Eigen/Geometry>
 
@@ -17,7 +17,6 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-constexpr double kPi = 3.14159265358979323846;
 
 std::string join(const std::string& dir, const char* name) { return (fs::path(dir) / name).string(); }
 
@@ -113,7 +112,7 @@ void time_span_warning(const std::vector<double>& t, const Dataset& ds, const st
 // ---- dataset.json ----
 
 double json_number(const json& v, const std::string& path, const std::string& key) {
-  if (!v.is_number()) throw InputError(path, 0, key, "expected a number, got " + detail::describe(v), FieldKind::key);
+  if (!v.is_number()) throw InputError(path, 0, key, "expected a number, got " + strict_json::describe(v), FieldKind::key);
   const double d = v.get<double>();
   if (!std::isfinite(d)) throw InputError(path, 0, key, "not a finite number", FieldKind::key);
   return d;
@@ -121,14 +120,14 @@ double json_number(const json& v, const std::string& path, const std::string& ke
 
 Eigen::Vector3d json_vector3(const json& v, const std::string& path, const std::string& key) {
   if (!v.is_array() || v.size() != 3)
-    throw InputError(path, 0, key, "expected an array of 3 numbers, got " + detail::describe(v), FieldKind::key);
+    throw InputError(path, 0, key, "expected an array of 3 numbers, got " + strict_json::describe(v), FieldKind::key);
   Eigen::Vector3d r;
   for (int i = 0; i < 3; ++i) r[i] = json_number(v[static_cast<std::size_t>(i)], path, key + "[" + std::to_string(i) + "]");
   return r;
 }
 
 std::string json_string(const json& v, const std::string& path, const std::string& key) {
-  if (!v.is_string()) throw InputError(path, 0, key, "expected a string, got " + detail::describe(v), FieldKind::key);
+  if (!v.is_string()) throw InputError(path, 0, key, "expected a string, got " + strict_json::describe(v), FieldKind::key);
   return v.get<std::string>();
 }
 
@@ -137,7 +136,7 @@ Eigen::Matrix3d read_sensor_to_body(const json& v, const std::string& path) {
   if (!v.is_object())
     throw InputError(path, 0, key,
                      "expected an object {\"rpy_deg\": [r, p, y]} or {\"matrix\": [[...], [...], [...]]}, got " +
-                         detail::describe(v),
+                         strict_json::describe(v),
                      FieldKind::key);
   for (const auto& [k, _] : v.items())
     if (k != "rpy_deg" && k != "matrix")
@@ -152,7 +151,7 @@ Eigen::Matrix3d read_sensor_to_body(const json& v, const std::string& path) {
   const json& m = v["matrix"];
   const std::string mkey = key + ".matrix";
   if (!m.is_array() || m.size() != 3)
-    throw InputError(path, 0, mkey, "expected an array of 3 rows of 3 numbers, got " + detail::describe(m),
+    throw InputError(path, 0, mkey, "expected an array of 3 rows of 3 numbers, got " + strict_json::describe(m),
                      FieldKind::key);
   Eigen::Matrix3d R;
   for (std::size_t r = 0; r < 3; ++r) {
@@ -170,9 +169,9 @@ Eigen::Matrix3d read_sensor_to_body(const json& v, const std::string& path) {
 }
 
 void read_info(const std::string& path, DatasetInfo& info, std::vector<std::string>& warnings) {
-  const json j = detail::parse_json_file(path);
+  const json j = strict_json::parse_json_file(path);
   if (!j.is_object())
-    throw InputError(path, 0, "", "expected a JSON object at the top level, got " + detail::describe(j),
+    throw InputError(path, 0, "", "expected a JSON object at the top level, got " + strict_json::describe(j),
                      FieldKind::none);
   for (const auto& [k, v] : j.items()) {
     if (k == "name") {
@@ -199,62 +198,8 @@ void read_info(const std::string& path, DatasetInfo& info, std::vector<std::stri
   }
 }
 
-bool digits(const std::string& s, std::size_t pos, std::size_t n, int& value) {
-  if (pos + n > s.size()) return false;
-  value = 0;
-  for (std::size_t i = pos; i < pos + n; ++i) {
-    if (s[i] < '0' || s[i] > '9') return false;
-    value = value * 10 + (s[i] - '0');
-  }
-  return true;
-}
 
 }  // namespace
-
-Eigen::Matrix3d rotation_from_rpy_deg(double roll_deg, double pitch_deg, double yaw_deg) {
-  const double d = kPi / 180.0;
-  return (Eigen::AngleAxisd(yaw_deg * d, Eigen::Vector3d::UnitZ()) *
-          Eigen::AngleAxisd(pitch_deg * d, Eigen::Vector3d::UnitY()) *
-          Eigen::AngleAxisd(roll_deg * d, Eigen::Vector3d::UnitX()))
-      .toRotationMatrix();
-}
-
-bool is_iso8601(const std::string& s) {
-  int y, mo, d;
-  if (!digits(s, 0, 4, y) || s.size() < 10 || s[4] != '-' || !digits(s, 5, 2, mo) || s[7] != '-' ||
-      !digits(s, 8, 2, d))
-    return false;
-  static const int kDays[12] = {31, 29, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31};
-  if (mo < 1 || mo > 12 || d < 1 || d > kDays[mo - 1]) return false;
-  if (mo == 2 && d == 29 && !((y % 4 == 0 && y % 100 != 0) || y % 400 == 0)) return false;
-  std::size_t p = 10;
-  if (p == s.size()) return true;
-  if (s[p] != 'T' && s[p] != 't' && s[p] != ' ') return false;
-  int h, mi, sec;
-  if (!digits(s, p + 1, 2, h) || s.size() < p + 6 || s[p + 3] != ':' || !digits(s, p + 4, 2, mi)) return false;
-  if (h > 23 || mi > 59) return false;
-  p += 6;
-  if (p < s.size() && s[p] == ':') {
-    if (!digits(s, p + 1, 2, sec) || sec > 60) return false;
-    p += 3;
-    if (p < s.size() && (s[p] == '.' || s[p] == ',')) {
-      const std::size_t q = ++p;
-      while (p < s.size() && s[p] >= '0' && s[p] <= '9') ++p;
-      if (p == q) return false;
-    }
-  }
-  if (p == s.size()) return true;
-  if ((s[p] == 'Z' || s[p] == 'z') && p + 1 == s.size()) return true;
-  if (s[p] == '+' || s[p] == '-') {
-    int oh, om = 0;
-    if (!digits(s, p + 1, 2, oh) || oh > 23) return false;
-    std::size_t q = p + 3;
-    if (q == s.size()) return true;
-    if (s[q] == ':') ++q;
-    return digits(s, q, 2, om) && om <= 59 && q + 2 == s.size();
-  }
-  return false;
-}
 
 Dataset read_dataset(const std::string& dir) {
   Dataset ds;

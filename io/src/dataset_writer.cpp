@@ -157,27 +157,6 @@ std::string dataset_json_text(const DatasetInfo& info) {
   return j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
 }
 
-void write_file_atomic(const std::string& path, std::string_view content) {
-  const std::string tmp = path + ".tmp";
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(tmp.c_str(), "wb"), &std::fclose);
-  if (!f) throw std::runtime_error(tmp + ": cannot open for writing: " + std::strerror(errno));
-  const bool wrote = std::fwrite(content.data(), 1, content.size(), f.get()) == content.size();
-  const bool flushed = std::fflush(f.get()) == 0;
-  const int err = errno;
-  const bool closed = std::fclose(f.release()) == 0;
-  std::error_code ec;
-  if (!wrote || !flushed || !closed) {
-    fs::remove(tmp, ec);
-    throw std::runtime_error(tmp + ": write failed: " + std::strerror(err));
-  }
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    std::error_code ec2;
-    fs::remove(tmp, ec2);
-    throw std::runtime_error(tmp + ": cannot rename to " + path + ": " + ec.message());
-  }
-}
-
 void write_gnss_csv(const std::vector<GnssSample>& gnss, const std::string& path) {
   write_file_atomic(path, gnss_csv_text(gnss));
 }

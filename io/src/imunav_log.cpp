@@ -4,7 +4,7 @@
 #include <imunav/io/csv.hpp>
 #include <imunav/io/dataset_reader.hpp>
 #include <imunav/io/dataset_writer.hpp>
-#include <imunav/io/error.hpp>
+#include <imunav/base/error.hpp>
 #include <imunav/io/large_buffer.hpp>
 
 #include "bytes.hpp"

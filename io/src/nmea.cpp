@@ -2,7 +2,7 @@
 #include <imunav/io/nmea.hpp>
 
 #include <imunav/io/csv.hpp>
-#include <imunav/io/error.hpp>
+#include <imunav/base/error.hpp>
 
 #include <fast_float/fast_float.h>
 

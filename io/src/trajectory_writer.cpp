@@ -1,7 +1,7 @@
 #include <imunav/io/trajectory_writer.hpp>
 
 #include <imunav/io/csv.hpp>
-#include <imunav/io/error.hpp>
+#include <imunav/base/error.hpp>
 
 #include <cerrno>
 #include <charconv>

@@ -3,7 +3,7 @@
 #include <imunav/io/ubx.hpp>
 
 #include <imunav/io/csv.hpp>
-#include <imunav/io/error.hpp>
+#include <imunav/base/error.hpp>
 
 #include "bytes.hpp"
 

@@ -20,7 +20,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "imunav/io/dataset.hpp"
+#include "imunav/base/dataset.hpp"
 #include "imunav/io/imunav_log.hpp"
 #include "imunav/io/trajectory_writer.hpp"
 
@@ -68,7 +68,7 @@ inline std::size_t stream_length(const py::dict& d, const std::string& stream) {
   return static_cast<std::size_t>(t.size());
 }
 
-inline py::dict imu_dict(const std::vector<io::ImuSample>& s) {
+inline py::dict imu_dict(const std::vector<imunav::ImuSample>& s) {
   std::vector<double> c[7];
   for (auto& v : c) v.reserve(s.size());
   for (const auto& x : s) {
@@ -81,7 +81,7 @@ inline py::dict imu_dict(const std::vector<io::ImuSample>& s) {
   return d;
 }
 
-inline py::dict mag_dict(const std::vector<io::MagSample>& s) {
+inline py::dict mag_dict(const std::vector<imunav::MagSample>& s) {
   std::vector<double> c[4];
   for (const auto& x : s) {
     c[0].push_back(x.t);
@@ -93,7 +93,7 @@ inline py::dict mag_dict(const std::vector<io::MagSample>& s) {
   return d;
 }
 
-inline py::dict gnss_dict(const std::vector<io::GnssSample>& s) {
+inline py::dict gnss_dict(const std::vector<imunav::GnssSample>& s) {
   std::vector<double> c[10];
   std::vector<std::int64_t> fix;
   for (const auto& x : s) {
@@ -108,7 +108,7 @@ inline py::dict gnss_dict(const std::vector<io::GnssSample>& s) {
   return d;
 }
 
-inline py::dict truth_dict(const std::vector<io::TruthSample>& s) {
+inline py::dict truth_dict(const std::vector<imunav::TruthSample>& s) {
   std::vector<double> c[11];
   for (const auto& x : s) {
     const double v[11] = {x.t, x.lat_deg, x.lon_deg, x.alt_m, x.v_ned.x(), x.v_ned.y(), x.v_ned.z(),
@@ -121,7 +121,7 @@ inline py::dict truth_dict(const std::vector<io::TruthSample>& s) {
   return d;
 }
 
-inline py::dict dataset_dict(const io::Dataset& ds) {
+inline py::dict dataset_dict(const imunav::Dataset& ds) {
   py::dict info;
   info["name"] = ds.info.name;
   info["description"] = ds.info.description;
@@ -142,8 +142,8 @@ inline py::dict dataset_dict(const io::Dataset& ds) {
 
 // The reverse of dataset_dict() (streams other than imu may be absent). The filter validates
 // timing itself; here only shapes are checked.
-inline io::Dataset dataset_from_dict(const py::dict& d) {
-  io::Dataset ds;
+inline imunav::Dataset dataset_from_dict(const py::dict& d) {
+  imunav::Dataset ds;
   if (d.contains("dir") && !d["dir"].is_none()) ds.dir = py::str(d["dir"]).cast<std::string>();
   if (d.contains("info")) {
     const py::dict info = d["info"].cast<py::dict>();
@@ -189,7 +189,7 @@ inline io::Dataset dataset_from_dict(const py::dict& d) {
     std::vector<double> fix = column(s, "fix", n, false, "gnss");
     ds.gnss.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
-      io::GnssSample& g = ds.gnss[i];
+      imunav::GnssSample& g = ds.gnss[i];
       g.t = c[0][i], g.lat_deg = c[1][i], g.lon_deg = c[2][i], g.alt_m = c[3][i];
       g.h_acc_m = c[4][i], g.v_acc_m = c[5][i], g.v_ned = {c[6][i], c[7][i], c[8][i]}, g.s_acc_m_s = c[9][i];
       g.fix = std::isfinite(fix[i]) ? static_cast<int>(fix[i]) : -1;
@@ -203,7 +203,7 @@ inline io::Dataset dataset_from_dict(const py::dict& d) {
     for (int k = 0; k < 11; ++k) c[k] = column(s, names[k], n, k < 4, "truth");
     ds.truth.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
-      io::TruthSample& g = ds.truth[i];
+      imunav::TruthSample& g = ds.truth[i];
       g.t = c[0][i], g.lat_deg = c[1][i], g.lon_deg = c[2][i], g.alt_m = c[3][i];
       g.v_ned = {c[4][i], c[5][i], c[6][i]};
       g.q_nb = {c[7][i], c[8][i], c[9][i], c[10][i]};
@@ -235,7 +235,7 @@ inline std::vector<std::string> all_trajectory_columns(bool extra) {
   return c;
 }
 
-inline py::dict trajectory_dict(const std::vector<io::TrajectoryRow>& rows, bool extra) {
+inline py::dict trajectory_dict(const std::vector<imunav::TrajectoryRow>& rows, bool extra) {
   const std::vector<std::string> names = all_trajectory_columns(extra);
   const std::size_t nc = names.size(), n = rows.size();
   std::vector<py::array_t<double>> cols;
@@ -255,13 +255,13 @@ inline py::dict trajectory_dict(const std::vector<io::TrajectoryRow>& rows, bool
 }
 
 // The reverse: every contract column required; the extra columns all or none (*extra tells).
-inline std::vector<io::TrajectoryRow> trajectory_rows(const py::dict& d, bool* extra) {
+inline std::vector<imunav::TrajectoryRow> trajectory_rows(const py::dict& d, bool* extra) {
   const std::size_t n = stream_length(d, "trajectory");
   *extra = d.contains(io::trajectory_extra_columns().front().c_str());
   const std::vector<std::string> names = all_trajectory_columns(*extra);
   std::vector<std::vector<double>> cols;
   for (const auto& name : names) cols.push_back(column(d, name.c_str(), n, true, "trajectory"));
-  std::vector<io::TrajectoryRow> rows(n);
+  std::vector<imunav::TrajectoryRow> rows(n);
   for (std::size_t i = 0; i < n; ++i) {
     std::size_t k = 0;
     for_each_trajectory_value(rows[i], [&](double& v) {

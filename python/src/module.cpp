@@ -2,7 +2,7 @@
 // re-exports these and documents them; the conversions between the C++ structures and numpy
 // arrays / dicts live in convert.hpp.
 //
-// Errors: io::InputError becomes imunav.InputError (a ValueError) whose message is what() of the
+// Errors: imunav::InputError becomes imunav.InputError (a ValueError) whose message is what() of the
 // C++ error ("<file>:<line>: column 'x': ...") and whose attributes file, line, field carry the
 // location; std::invalid_argument becomes ValueError, other std::exception RuntimeError.
 // Long calls (reading, decoding, fusing, simulating, tuning) release the GIL.
@@ -21,22 +21,22 @@
 
 #include "convert.hpp"
 #include "imunav/engine/batch.hpp"
-#include "imunav/engine/evaluate.hpp"
+#include "imunav/analysis/evaluate.hpp"
 #include "imunav/engine/fuse.hpp"
 #include "imunav/engine/insfilter_marg.hpp"
 #include "imunav/io/config_loader.hpp"
 #include "imunav/io/csv.hpp"
 #include "imunav/io/dataset_reader.hpp"
 #include "imunav/io/dataset_writer.hpp"
-#include "imunav/io/error.hpp"
+#include "imunav/base/error.hpp"
 #include "imunav/io/imunav_log.hpp"
 #include "imunav/io/log_type.hpp"
 #include "imunav/io/nmea.hpp"
 #include "imunav/io/trajectory_writer.hpp"
 #include "imunav/io/ubx.hpp"
-#include "imunav/models/scenario.hpp"
-#include "imunav/models/simulate.hpp"
-#include "imunav/tuning/calibration.hpp"
+#include "imunav/sim/scenario.hpp"
+#include "imunav/sim/simulate.hpp"
+#include "imunav/io/calibration.hpp"
 #include "imunav/tuning/tune.hpp"
 
 namespace py = pybind11;
@@ -48,7 +48,7 @@ namespace {
 // ---- Configuration -------------------------------------------------------------------------
 
 // None: the defaults; str / os.PathLike: a JSON file (io::load_config); dict: the same keys.
-io::Config config_from_object(const py::object& config) {
+imunav::Config config_from_object(const py::object& config) {
   if (config.is_none()) return io::default_config();
   if (py::isinstance<py::dict>(config)) return io::config_from_json(to_json(config), "config");
   return io::load_config(path_string(config));
@@ -57,9 +57,9 @@ io::Config config_from_object(const py::object& config) {
 // ---- Recordings ------------------------------------------------------------------------------
 
 // A path (dataset directory or IMUnav log) or a dataset dict (read_dataset(), decode()["dataset"]).
-io::Dataset recording_from_object(const py::object& input, std::string* source) {
+imunav::Dataset recording_from_object(const py::object& input, std::string* source) {
   if (py::isinstance<py::dict>(input)) {
-    io::Dataset d = dataset_from_dict(input.cast<py::dict>());
+    imunav::Dataset d = dataset_from_dict(input.cast<py::dict>());
     *source = d.dir.empty() ? std::string("<dataset dict>") : d.dir;
     return d;
   }
@@ -92,15 +92,15 @@ py::dict decode(const py::object& path_obj, const std::string& type_name, const 
   std::string bytes;
   {
     py::gil_scoped_release nogil;
-    bytes = io::read_file(path);
+    bytes = imunav::read_file(path);
   }
-  if (bytes.empty()) throw io::InputError(path, 0, "", "file is empty", io::FieldKind::none);
+  if (bytes.empty()) throw imunav::InputError(path, 0, "", "file is empty", imunav::FieldKind::none);
   if (type == io::LogType::unknown) type = io::detect_log_type(std::string_view(bytes).substr(0, 1 << 16), path);
   if (type == io::LogType::unknown)
-    throw io::InputError(path, 0, "",
+    throw imunav::InputError(path, 0, "",
                          "not a known device log: expected an IMUnav .BIN, an IMUnav logger CSV, UBX or NMEA; "
                          "force a type with type=",
-                         io::FieldKind::none);
+                         imunav::FieldKind::none);
   py::dict out;
   out["path"] = path;
   out["type"] = io::log_type_name(type);
@@ -109,17 +109,17 @@ py::dict decode(const py::object& path_obj, const std::string& type_name, const 
     opt.imu = imu == "mpu" ? io::ImunavImu::mpu : io::ImunavImu::adis;
     if (!rpy.is_none()) {
       const Eigen::Vector3d a = rpy.cast<Eigen::Vector3d>();
-      opt.R_body_sensor = io::rotation_from_rpy_deg(a.x(), a.y(), a.z());
+      opt.R_body_sensor = imunav::rotation_from_rpy_deg(a.x(), a.y(), a.z());
     }
     io::ImunavLog log;
     io::ImunavConversion conv;
-    io::Dataset ds;
+    imunav::Dataset ds;
     {
       py::gil_scoped_release nogil;
       log = type == io::LogType::imunav_bin ? io::parse_imunav_bin(bytes, path) : io::parse_imunav_csv(bytes, path);
       if (!log.records.empty()) ds = io::imunav_to_dataset(log, opt, &conv);
     }
-    if (log.records.empty()) throw io::InputError(path, 0, "", "no usable records", io::FieldKind::none);
+    if (log.records.empty()) throw imunav::InputError(path, 0, "", "no usable records", imunav::FieldKind::none);
     out["records"] = imunav_records_dict(log);
     py::dict rep = report_dict(log.report);
     rep["records"] = log.report.records;
@@ -149,7 +149,7 @@ py::dict decode(const py::object& path_obj, const std::string& type_name, const 
   if (type == io::LogType::ubx) {
     io::UbxLog log;
     io::DecodeReport conv;
-    std::vector<io::GnssSample> rows;
+    std::vector<imunav::GnssSample> rows;
     {
       py::gil_scoped_release nogil;
       log = io::parse_ubx(bytes, path);
@@ -199,7 +199,7 @@ py::dict decode(const py::object& path_obj, const std::string& type_name, const 
 
 py::tuple fuse(const py::object& input, const py::object& config_obj, const py::object& smooth,
                const py::object& output_rate, bool mag, bool gnss_velocity, const py::object& calibration) {
-  io::Config config = config_from_object(config_obj);
+  imunav::Config config = config_from_object(config_obj);
   if (!smooth.is_none()) config.smoother.enabled = smooth.cast<bool>();
   if (!output_rate.is_none()) {
     const double r = output_rate.cast<double>();
@@ -210,13 +210,13 @@ py::tuple fuse(const py::object& input, const py::object& config_obj, const py::
   if (!gnss_velocity) config.gnss.use_velocity = false;
   const std::string cal_path = calibration.is_none() ? std::string() : path_string(calibration);
   std::string source;
-  io::Dataset data = recording_from_object(input, &source);
-  std::vector<io::TrajectoryRow> rows;
+  imunav::Dataset data = recording_from_object(input, &source);
+  std::vector<imunav::TrajectoryRow> rows;
   engine::FuseSummary s;
   {
     py::gil_scoped_release nogil;
-    if (!cal_path.empty()) tuning::apply_calibration(data, tuning::load_calibration(cal_path));
-    s = engine::fuse(data, config, [&](const io::TrajectoryRow& r) { rows.push_back(r); });
+    if (!cal_path.empty()) io::apply_calibration(data, io::load_calibration(cal_path));
+    s = engine::fuse(data, config, [&](const imunav::TrajectoryRow& r) { rows.push_back(r); });
   }
   nlohmann::json j = engine::summary_to_json(s);
   j["dataset"] = source;
@@ -230,14 +230,14 @@ py::dict simulate(const py::object& scenario, const py::object& seed, const py::
   const bool has_seed = !seed.is_none();
   const long long seed_value = has_seed ? seed.cast<long long>() : 0;
   if (has_seed && seed_value < 0) throw std::invalid_argument("seed: must be >= 0");
-  io::Dataset d;
-  models::SimulationReport r;
+  imunav::Dataset d;
+  sim::SimulationReport r;
   std::uint64_t used_seed = 0;
   {
     py::gil_scoped_release nogil;
-    const models::Scenario sc = models::load_scenario(path, models::PresetDirs{sensor_dirs});
+    const sim::Scenario sc = sim::load_scenario(path, sim::PresetDirs{sensor_dirs});
     used_seed = has_seed ? static_cast<std::uint64_t>(seed_value) : sc.seed;
-    d = models::simulate(sc, used_seed, &r);
+    d = sim::simulate(sc, used_seed, &r);
     if (!out_dir.empty()) io::write_dataset(d, out_dir);
   }
   py::dict ds = dataset_dict(d);
@@ -270,8 +270,8 @@ py::list path_list(const py::object& o) {
 
 py::dict tune(const py::object& inputs_obj, const py::object& config_obj, const std::vector<std::string>& params,
               bool truth_free, int max_iterations, int threads, double prior_decades, const py::object& out) {
-  const io::Config base = config_from_object(config_obj);
-  std::vector<io::Dataset> data;
+  const imunav::Config base = config_from_object(config_obj);
+  std::vector<imunav::Dataset> data;
   std::vector<std::string> names;
   const py::list inputs = path_list(inputs_obj);
   for (const py::handle h : inputs) {
@@ -472,11 +472,11 @@ MATLAB's accelReadings are its negative. correct() and stateinfo() use MATLAB's 
 PYBIND11_MODULE(_imunav, m) {
   m.doc() = "imunav: GNSS/INS fusion (C++ engine bindings)";
 
-  static py::exception<io::InputError> input_error(m, "InputError", PyExc_ValueError);
+  static py::exception<imunav::InputError> input_error(m, "InputError", PyExc_ValueError);
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
-    } catch (const io::InputError& e) {
+    } catch (const imunav::InputError& e) {
       py::object inst = py::handle(input_error.ptr())(e.what());
       inst.attr("file") = e.file();
       inst.attr("line") = e.line();
@@ -490,7 +490,7 @@ PYBIND11_MODULE(_imunav, m) {
 
   m.def("read_dataset", [](const py::object& dir) {
         const std::string d = path_string(dir);
-        io::Dataset ds;
+        imunav::Dataset ds;
         {
           py::gil_scoped_release nogil;
           ds = io::read_dataset(d);
@@ -507,7 +507,7 @@ PYBIND11_MODULE(_imunav, m) {
       py::arg("path"),
       "A dataset directory or an IMUnav log decoded as `imunav fuse FILE` does, as read_dataset() returns it.");
   m.def("write_dataset", [](const py::dict& d, const py::object& dir) {
-        const io::Dataset ds = dataset_from_dict(d);
+        const imunav::Dataset ds = dataset_from_dict(d);
         const std::string p = path_string(dir);
         py::gil_scoped_release nogil;
         io::write_dataset(ds, p);
@@ -520,7 +520,7 @@ PYBIND11_MODULE(_imunav, m) {
         "type: 'auto', 'bin', 'csv', 'ubx', 'nmea'; imu: 'adis' or 'mpu'; sensor_to_body_rpy: [r, p, y] deg.");
   m.def("read_trajectory", [](const py::object& path) {
         const std::string p = path_string(path);
-        std::vector<io::TrajectoryRow> rows;
+        std::vector<imunav::TrajectoryRow> rows;
         {
           py::gil_scoped_release nogil;
           rows = io::read_trajectory(p);
@@ -532,7 +532,7 @@ PYBIND11_MODULE(_imunav, m) {
       py::arg("path"));
   m.def("write_trajectory", [](const py::dict& traj, const py::object& path) {
         bool extra = false;
-        const std::vector<io::TrajectoryRow> rows = trajectory_rows(traj, &extra);
+        const std::vector<imunav::TrajectoryRow> rows = trajectory_rows(traj, &extra);
         const std::string p = path_string(path);
         py::gil_scoped_release nogil;
         io::TrajectoryWriter w(p, extra);
@@ -555,8 +555,8 @@ PYBIND11_MODULE(_imunav, m) {
         "calibration: a file from `imunav calibrate`.");
   m.def("evaluate", [](const py::dict& traj, const py::object& truth) {
         bool extra = false;
-        const std::vector<io::TrajectoryRow> rows = trajectory_rows(traj, &extra);
-        io::Dataset ref;
+        const std::vector<imunav::TrajectoryRow> rows = trajectory_rows(traj, &extra);
+        imunav::Dataset ref;
         if (py::isinstance<py::dict>(truth)) {
           ref = dataset_from_dict(truth.cast<py::dict>());
         } else {
@@ -564,7 +564,7 @@ PYBIND11_MODULE(_imunav, m) {
           py::gil_scoped_release nogil;
           ref = io::read_dataset(p);
         }
-        return from_json(engine::error_stats_to_json(engine::evaluate(rows, ref.truth)));
+        return from_json(analysis::error_stats_to_json(analysis::evaluate(rows, ref.truth)));
       },
       py::arg("trajectory"), py::arg("truth"));
   m.def("simulate", &simulate, py::arg("scenario"), py::arg("seed") = py::none(), py::arg("out") = py::none(),

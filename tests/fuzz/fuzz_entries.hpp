@@ -12,12 +12,12 @@
 #include <imunav/io/config_loader.hpp>
 #include <imunav/io/csv.hpp>
 #include <imunav/io/dataset_writer.hpp>
-#include <imunav/io/error.hpp>
+#include <imunav/base/error.hpp>
 #include <imunav/io/imunav_log.hpp>
 #include <imunav/io/nmea.hpp>
 #include <imunav/io/ubx.hpp>
 
-#include <imunav/io/json_util.hpp>
+#include <imunav/base/strict_json.hpp>
 
 #include <cstddef>
 #include <cstdint>
@@ -35,7 +35,7 @@ inline std::string_view view(const std::uint8_t* data, std::size_t size) {
 }
 
 // A gnss.csv text must read back with the contract's column rules (InputError is a bug here).
-inline void check_gnss_rows(const std::vector<io::GnssSample>& rows) {
+inline void check_gnss_rows(const std::vector<imunav::GnssSample>& rows) {
   const std::string text = io::gnss_csv_text(rows);
   const io::CsvTable t = io::parse_csv(text, "gnss.csv", {"t", "lat", "lon", "alt"},
                                        {"h_acc", "v_acc", "vn", "ve", "vd", "s_acc", "fix"});
@@ -51,7 +51,7 @@ inline int imunav_bin(const std::uint8_t* data, std::size_t size) {
   io::ImunavLog log;
   try {
     log = io::parse_imunav_bin(view(data, size), "fuzz.BIN");
-  } catch (const io::InputError&) {
+  } catch (const imunav::InputError&) {
     return 0;  // empty input
   }
   check(log.records.size() <= size / io::kImunavRecordSize);
@@ -63,7 +63,7 @@ inline int imunav_bin(const std::uint8_t* data, std::size_t size) {
   for (const io::ImunavImu imu : {io::ImunavImu::adis, io::ImunavImu::mpu}) {
     io::ImunavOptions opt;
     opt.imu = imu;
-    const io::Dataset ds = io::imunav_to_dataset(log, opt);
+    const imunav::Dataset ds = io::imunav_to_dataset(log, opt);
     for (std::size_t i = 1; i < ds.imu.size(); ++i) check(ds.imu[i].t > ds.imu[i - 1].t);
     (void)io::imu_csv_text(ds.imu);
     (void)io::mag_csv_text(ds.mag);
@@ -77,7 +77,7 @@ inline int ubx(const std::uint8_t* data, std::size_t size) {
   io::UbxLog log;
   try {
     log = io::parse_ubx(view(data, size), "fuzz.ubx");
-  } catch (const io::InputError&) {
+  } catch (const imunav::InputError&) {
     return 0;
   }
   io::DecodeReport rep;
@@ -93,7 +93,7 @@ inline int nmea(const std::uint8_t* data, std::size_t size) {
     try {
       const io::NmeaLog log = io::parse_nmea(view(data, size), "fuzz.nmea", opt);
       check_gnss_rows(io::nmea_to_gnss(log, opt).rows);
-    } catch (const io::InputError&) {
+    } catch (const imunav::InputError&) {
       check(size == 0);
     }
   }
@@ -104,27 +104,27 @@ inline int csv(const std::uint8_t* data, std::size_t size) {
   const std::string_view text = view(data, size);
   try {
     (void)io::parse_csv(text, "fuzz.csv", {"t", "lat", "lon", "alt"}, {"h_acc", "v_acc", "vn", "ve", "vd", "s_acc", "fix"});
-  } catch (const io::InputError&) {
+  } catch (const imunav::InputError&) {
   }
   io::CsvOptions lax;
   lax.required_must_have_values = false;
   try {
     (void)io::parse_csv(text, "fuzz.csv", {"t"}, {"ax", "ay", "az"}, lax);
-  } catch (const io::InputError&) {
+  } catch (const imunav::InputError&) {
   }
   try {
     const io::ImunavLog log = io::parse_imunav_csv(text, "fuzz.csv");
     check(io::parse_imunav_csv(io::imunav_csv_text(log), "again.csv").records.size() == log.records.size());
-  } catch (const io::InputError&) {
+  } catch (const imunav::InputError&) {
   }
   return 0;
 }
 
 inline int config(const std::uint8_t* data, std::size_t size) {
   try {
-    const nlohmann::json j = io::detail::parse_json_text(std::string(view(data, size)), "fuzz.json");
+    const nlohmann::json j = strict_json::parse_json_text(std::string(view(data, size)), "fuzz.json");
     (void)io::config_from_json(j, "fuzz.json");
-  } catch (const io::InputError&) {
+  } catch (const imunav::InputError&) {
   }
   return 0;
 }

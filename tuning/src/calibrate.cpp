@@ -18,7 +18,7 @@ using nlohmann::json;
 
 json vec_json(const Eigen::Vector3d& v) { return json::array({v[0], v[1], v[2]}); }
 
-double median_dt(const std::vector<io::ImuSample>& imu) {
+double median_dt(const std::vector<imunav::ImuSample>& imu) {
   std::vector<double> dt;
   dt.reserve(imu.size());
   for (std::size_t i = 1; i < imu.size(); ++i) dt.push_back(imu[i].t - imu[i - 1].t);
@@ -111,7 +111,7 @@ ceres::Solver::Options solver_options() {
   return o;
 }
 
-double rms_magnitude_error(const std::vector<StaticSegment>& seg, const TriadCorrection& c, double g) {
+double rms_magnitude_error(const std::vector<StaticSegment>& seg, const io::TriadCorrection& c, double g) {
   double s = 0;
   for (const auto& x : seg) s += std::pow(c.apply(x.mean_f).norm() - g, 2);
   return std::sqrt(s / static_cast<double>(seg.size()));
@@ -134,7 +134,7 @@ double relative_singular_value(ceres::Problem& problem) {
   return s.size() && s(0) > 0 ? s(s.size() - 1) / s(0) : 0.0;
 }
 
-json segments_json(const std::vector<StaticSegment>& seg, const TriadCorrection& c, double g) {
+json segments_json(const std::vector<StaticSegment>& seg, const io::TriadCorrection& c, double g) {
   json a = json::array();
   for (const auto& x : seg)
     a.push_back({{"t_start", x.t_start},
@@ -148,7 +148,7 @@ json segments_json(const std::vector<StaticSegment>& seg, const TriadCorrection&
 
 }  // namespace
 
-StaticDetection detect_static_segments(const std::vector<io::ImuSample>& imu, const StaticDetectionOptions& opt) {
+StaticDetection detect_static_segments(const std::vector<imunav::ImuSample>& imu, const StaticDetectionOptions& opt) {
   if (imu.size() < 4) throw std::invalid_argument("static segment detection needs at least 4 IMU samples");
   const double dt = median_dt(imu);
   if (!(dt > 0)) throw std::invalid_argument("static segment detection: the IMU time stamps do not increase");
@@ -214,7 +214,7 @@ AccelCalibrationResult calibrate_accel(const std::vector<StaticSegment>& seg, co
   const double g = opt.gravity_m_s2;
   AccelCalibrationResult res;
   res.segments = seg.size();
-  res.rms_before_m_s2 = rms_magnitude_error(seg, TriadCorrection{}, g);
+  res.rms_before_m_s2 = rms_magnitude_error(seg, io::TriadCorrection{}, g);
 
   // Gyro bias: the sample-weighted mean rate over the static segments (the earth's rotation,
   // which the filter neglects too, is part of it).
@@ -293,7 +293,7 @@ AccelCalibrationResult calibrate_accel(const std::vector<StaticSegment>& seg, co
   return res;
 }
 
-MagCalibrationResult calibrate_mag(const std::vector<io::MagSample>& mag, const MagCalibrationOptions& opt) {
+MagCalibrationResult calibrate_mag(const std::vector<imunav::MagSample>& mag, const MagCalibrationOptions& opt) {
   if (mag.size() < 9) throw std::invalid_argument("the magnetometer calibration needs at least 9 samples");
   MagCalibrationResult res;
   res.samples = mag.size();

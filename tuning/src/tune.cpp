@@ -16,7 +16,7 @@
 #include "imunav/engine/fuse.hpp"
 #include "imunav/fusion/rotation.hpp"
 #include "imunav/io/config_loader.hpp"
-#include "imunav/models/earth.hpp"
+#include "imunav/earth/earth.hpp"
 
 namespace imunav::tuning {
 namespace {
@@ -26,8 +26,8 @@ constexpr double kRadToDeg = 180.0 / M_PI;
 
 // ---- Parameters -------------------------------------------------------------------------------
 
-Eigen::Vector3d* vector_param(io::Config& c, const std::string& key) {
-  io::ProcessNoiseConfig& p = c.process_noise;
+Eigen::Vector3d* vector_param(imunav::Config& c, const std::string& key) {
+  imunav::ProcessNoiseConfig& p = c.process_noise;
   if (key == "process_noise.gyroscope_noise") return &p.gyroscope_noise;
   if (key == "process_noise.accelerometer_noise") return &p.accelerometer_noise;
   if (key == "process_noise.gyroscope_bias_noise") return &p.gyroscope_bias_noise;
@@ -37,7 +37,7 @@ Eigen::Vector3d* vector_param(io::Config& c, const std::string& key) {
   return nullptr;
 }
 
-double* scalar_param(io::Config& c, const std::string& key) {
+double* scalar_param(imunav::Config& c, const std::string& key) {
   if (key == "gnss.position_noise_scale") return &c.gnss.position_noise_scale;
   if (key == "gnss.velocity_noise_scale") return &c.gnss.velocity_noise_scale;
   if (key == "gnss.default_h_acc_m") return &c.gnss.default_h_acc_m;
@@ -101,18 +101,18 @@ struct TruthLayout {
   std::vector<Eigen::Vector3d> p;   // truth positions, NED about the first truth sample
   bool velocity = false, attitude = false;
   int per_epoch = 3;
-  std::unique_ptr<models::LocalFrame> frame;
+  std::unique_ptr<earth::LocalFrame> frame;
   std::size_t residuals() const { return epochs.size() * static_cast<std::size_t>(per_epoch); }
 };
 
-TruthLayout truth_layout(const io::Dataset& d) {
+TruthLayout truth_layout(const imunav::Dataset& d) {
   TruthLayout L;
   if (d.truth.empty() || d.imu.size() < 2) return L;
-  L.frame = std::make_unique<models::LocalFrame>(
-      models::Geodetic{d.truth.front().lat_deg, d.truth.front().lon_deg, d.truth.front().alt_m});
+  L.frame = std::make_unique<earth::LocalFrame>(
+      earth::Geodetic{d.truth.front().lat_deg, d.truth.front().lon_deg, d.truth.front().alt_m});
   const double t0 = d.imu.front().t, t1 = d.imu.back().t;
   for (std::size_t i = 0; i < d.truth.size(); ++i) {
-    const io::TruthSample& s = d.truth[i];
+    const imunav::TruthSample& s = d.truth[i];
     if (s.t < t0 || s.t > t1) continue;
     L.epochs.push_back(i);
     L.p.push_back(L.frame->to_ned({s.lat_deg, s.lon_deg, s.alt_m}));
@@ -129,23 +129,23 @@ struct Weights {
 
 // Runs the filter and writes the weighted per-epoch residuals (layout L) to r. False if the run
 // produced non-finite values.
-bool truth_residuals(const io::Dataset& d, const io::Config& cfg, const TruthLayout& L, const Weights& w, double* r) {
-  std::vector<io::TrajectoryRow> rows;
+bool truth_residuals(const imunav::Dataset& d, const imunav::Config& cfg, const TruthLayout& L, const Weights& w, double* r) {
+  std::vector<imunav::TrajectoryRow> rows;
   rows.reserve(d.imu.size() + 1);
-  io::Config run = cfg;
+  imunav::Config run = cfg;
   run.output.rate_hz = 0;  // every IMU sample: interpolated at the truth epochs
-  engine::fuse(d, run, [&](const io::TrajectoryRow& row) { rows.push_back(row); });
+  engine::fuse(d, run, [&](const imunav::TrajectoryRow& row) { rows.push_back(row); });
   if (!std::is_sorted(rows.begin(), rows.end(), [](const auto& a, const auto& b) { return a.t < b.t; }))
     std::stable_sort(rows.begin(), rows.end(), [](const auto& a, const auto& b) { return a.t < b.t; });
   const int k = L.per_epoch;
   std::size_t i = 0;
   for (std::size_t j = 0; j < L.epochs.size(); ++j) {
-    const io::TruthSample& ref = d.truth[L.epochs[j]];
+    const imunav::TruthSample& ref = d.truth[L.epochs[j]];
     double* o = r + j * static_cast<std::size_t>(k);
     while (i + 1 < rows.size() && rows[i + 1].t < ref.t) ++i;
     if (rows.empty()) return false;
-    const io::TrajectoryRow& a = rows[i];
-    const io::TrajectoryRow& b = rows[std::min(i + 1, rows.size() - 1)];
+    const imunav::TrajectoryRow& a = rows[i];
+    const imunav::TrajectoryRow& b = rows[std::min(i + 1, rows.size() - 1)];
     const double u = b.t > a.t ? std::clamp((ref.t - a.t) / (b.t - a.t), 0.0, 1.0) : 0.0;
     const Eigen::Vector3d pa = L.frame->to_ned({a.lat, a.lon, a.alt});
     const Eigen::Vector3d pb = L.frame->to_ned({b.lat, b.lon, b.alt});
@@ -181,8 +181,8 @@ double nll_of(const engine::FuseSummary& s, std::size_t* updates) {
 // ---- The problem: datasets, parameters, evaluations -------------------------------------------
 
 struct Tuner {
-  const std::vector<io::Dataset>& data;
-  std::vector<io::Config> bases;  // per dataset: the tuning configuration (gates off, heading frozen)
+  const std::vector<imunav::Dataset>& data;
+  std::vector<imunav::Config> bases;  // per dataset: the tuning configuration (gates off, heading frozen)
   std::vector<std::string> keys;
   std::vector<double> lo, hi;  // bounds of u = ln(value)
   TuneOptions opt;
@@ -194,8 +194,8 @@ struct Tuner {
   std::vector<double> sigma_u; // prior standard deviation in u (infinite: no prior)
   std::vector<double> data_scale;  // truth mode, per dataset: sqrt(m_d / sum r0^2) (see tune.hpp)
 
-  io::Config config_at(const double* u, std::size_t d) const {
-    io::Config c = bases[d];
+  imunav::Config config_at(const double* u, std::size_t d) const {
+    imunav::Config c = bases[d];
     for (std::size_t i = 0; i < keys.size(); ++i) set_parameter(c, keys[i], value_of_u(keys[i], u[i]));
     return c;
   }
@@ -367,7 +367,7 @@ class Progress : public ceres::IterationCallback {
   std::function<std::vector<double>()> values_;
 };
 
-bool all_report(const std::vector<io::Dataset>& data, double io::GnssSample::*field) {
+bool all_report(const std::vector<imunav::Dataset>& data, double imunav::GnssSample::*field) {
   bool any = false;
   for (const auto& d : data)
     for (const auto& g : d.gnss) {
@@ -380,15 +380,15 @@ bool all_report(const std::vector<io::Dataset>& data, double io::GnssSample::*fi
 // The initial heading each dataset gets with configuration c, frozen into it (heading_source
 // fixed): the GNSS in-motion alignment is a discrete decision (which fix completes it) that
 // depends on the noises, and would make the cost jump. Returns the headings (NaN: never known).
-std::vector<double> freeze_headings(const std::vector<io::Dataset>& data, const io::Config& c, int threads,
-                                    std::vector<io::Config>& out) {
+std::vector<double> freeze_headings(const std::vector<imunav::Dataset>& data, const imunav::Config& c, int threads,
+                                    std::vector<imunav::Config>& out) {
   out.assign(data.size(), c);
   std::vector<double> yaw(data.size(), NAN);
   parallel_for(data.size(), threads, [&](std::size_t d) {
-    io::Config x = c;
+    imunav::Config x = c;
     x.output.rate_hz = 1e-3;
     x.smoother.enabled = false;
-    const engine::FuseSummary s = engine::fuse(data[d], x, [](const io::TrajectoryRow&) {});
+    const engine::FuseSummary s = engine::fuse(data[d], x, [](const imunav::TrajectoryRow&) {});
     if (!s.alignment.heading_known) return;
     yaw[d] = std::remainder(s.alignment.yaw_deg, 360.0);
     out[d].init.heading_source = "fixed";
@@ -434,8 +434,8 @@ std::string tunable_key(const std::string& name) {
   throw std::invalid_argument("unknown tunable parameter '" + name + "' (tunable: " + names + ")");
 }
 
-double get_parameter(const io::Config& c0, const std::string& key) {
-  io::Config c = c0;
+double get_parameter(const imunav::Config& c0, const std::string& key) {
+  imunav::Config c = c0;
   if (Eigen::Vector3d* v = vector_param(c, key)) {
     if (v->minCoeff() <= 0) return v->mean();
     return std::cbrt(v->prod());
@@ -444,7 +444,7 @@ double get_parameter(const io::Config& c0, const std::string& key) {
   throw std::invalid_argument("not a tunable parameter: " + key);
 }
 
-void set_parameter(io::Config& c, const std::string& key, double value) {
+void set_parameter(imunav::Config& c, const std::string& key, double value) {
   if (Eigen::Vector3d* v = vector_param(c, key)) {
     if (v->minCoeff() <= 0) v->setConstant(value);
     else *v *= value / std::cbrt(v->prod());
@@ -457,7 +457,7 @@ void set_parameter(io::Config& c, const std::string& key, double value) {
   throw std::invalid_argument("not a tunable parameter: " + key);
 }
 
-std::vector<std::string> default_tune_parameters(const std::vector<io::Dataset>& data, const io::Config& base) {
+std::vector<std::string> default_tune_parameters(const std::vector<imunav::Dataset>& data, const imunav::Config& base) {
   bool mag = false, gnss = false, vel = false;
   for (const auto& d : data) {
     mag = mag || (!d.mag.empty() && base.mag.enabled);
@@ -471,43 +471,43 @@ std::vector<std::string> default_tune_parameters(const std::vector<io::Dataset>&
     k.push_back("process_noise.magnetometer_bias_noise");
   }
   if (gnss) {
-    if (all_report(data, &io::GnssSample::h_acc_m) && all_report(data, &io::GnssSample::v_acc_m)) {
+    if (all_report(data, &imunav::GnssSample::h_acc_m) && all_report(data, &imunav::GnssSample::v_acc_m)) {
       k.push_back("gnss.position_noise_scale");
     } else {
       k.push_back("gnss.default_h_acc_m");
       k.push_back("gnss.default_v_acc_m");
     }
-    if (vel) k.push_back(all_report(data, &io::GnssSample::s_acc_m_s) ? "gnss.velocity_noise_scale" : "gnss.default_s_acc_m_s");
+    if (vel) k.push_back(all_report(data, &imunav::GnssSample::s_acc_m_s) ? "gnss.velocity_noise_scale" : "gnss.default_s_acc_m_s");
   }
   if (mag) k.push_back("mag.noise_ut");
   return k;
 }
 
-io::Config tuning_config(const io::Config& c) {
-  io::Config t = c;
+imunav::Config tuning_config(const imunav::Config& c) {
+  imunav::Config t = c;
   t.gnss.gate_probability = 1.0;
   t.mag.gate_probability = 1.0;
   t.gnss.reset_after_gated = 0;
   return t;
 }
 
-double negative_log_likelihood(const io::Dataset& data, const io::Config& config, std::size_t* updates) {
-  io::Config c = tuning_config(config);
+double negative_log_likelihood(const imunav::Dataset& data, const imunav::Config& config, std::size_t* updates) {
+  imunav::Config c = tuning_config(config);
   c.output.rate_hz = 1e-3;  // the rows are not needed
   c.smoother.enabled = false;  // the innovations are those of the forward filter
-  const engine::FuseSummary s = engine::fuse(data, c, [](const io::TrajectoryRow&) {});
+  const engine::FuseSummary s = engine::fuse(data, c, [](const imunav::TrajectoryRow&) {});
   return nll_of(s, updates);
 }
 
-engine::ErrorStats truth_errors(const io::Dataset& data, const io::Config& config) {
-  std::vector<io::TrajectoryRow> rows;
-  io::Config c = config;
+analysis::ErrorStats truth_errors(const imunav::Dataset& data, const imunav::Config& config) {
+  std::vector<imunav::TrajectoryRow> rows;
+  imunav::Config c = config;
   c.output.rate_hz = 0;
-  engine::fuse(data, c, [&](const io::TrajectoryRow& r) { rows.push_back(r); });
-  return engine::evaluate(rows, data.truth);
+  engine::fuse(data, c, [&](const imunav::TrajectoryRow& r) { rows.push_back(r); });
+  return analysis::evaluate(rows, data.truth);
 }
 
-TuneResult tune(const std::vector<io::Dataset>& data, const io::Config& base_in, const TuneOptions& opt) {
+TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& base_in, const TuneOptions& opt) {
   const auto wall = std::chrono::steady_clock::now();
   if (data.empty()) throw std::invalid_argument("tune: no datasets");
   if (!(opt.log_step > 0)) throw std::invalid_argument("tune: log_step must be > 0");
@@ -553,7 +553,7 @@ TuneResult tune(const std::vector<io::Dataset>& data, const io::Config& base_in,
     return v;
   };
   auto config_of = [&](const std::vector<double>& uu) {
-    io::Config c = base_in;
+    imunav::Config c = base_in;
     for (std::size_t i = 0; i < t.n(); ++i) set_parameter(c, t.keys[i], value_of_u(t.keys[i], uu[i]));
     return c;
   };
@@ -694,7 +694,7 @@ TuneResult tune(const std::vector<io::Dataset>& data, const io::Config& base_in,
     res.cost_after = after;
     res.rounds = round + 1;
     if (round == 1) break;
-    std::vector<io::Config> bases;
+    std::vector<imunav::Config> bases;
     const std::vector<double> yaw1 = freeze_headings(data, tuning_config(config_of(u)), t.threads, bases);
     bool moved = false;
     for (std::size_t d = 0; d < data.size(); ++d) {
@@ -746,19 +746,19 @@ TuneResult tune(const std::vector<io::Dataset>& data, const io::Config& base_in,
     else res.datasets[d].errors_after = truth_errors(data[d], res.config);
   });
   {
-    io::Config c = base_in;
+    imunav::Config c = base_in;
     c.output.rate_hz = 1e-3;
     c.smoother.enabled = false;
     res.imu_sample_rate_hz =
-        c.imu_sample_rate_hz > 0 ? c.imu_sample_rate_hz : engine::fuse(data[0], c, [](const io::TrajectoryRow&) {}).imu_sample_rate_hz;
+        c.imu_sample_rate_hz > 0 ? c.imu_sample_rate_hz : engine::fuse(data[0], c, [](const imunav::TrajectoryRow&) {}).imu_sample_rate_hz;
   }
   res.filter_runs = t.runs.load();
   res.run_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall).count();
   return res;
 }
 
-nlohmann::json identified_sensor_figures(const io::Config& c, double fs) {
-  const io::ProcessNoiseConfig& p = c.process_noise;
+nlohmann::json identified_sensor_figures(const imunav::Config& c, double fs) {
+  const imunav::ProcessNoiseConfig& p = c.process_noise;
   json j;
   j["imu_sample_rate_hz"] = fs;
   j["gyro_noise_density"] = value_json((p.gyroscope_noise / fs).cwiseSqrt());
@@ -802,8 +802,8 @@ nlohmann::json tuned_config_json(const TuneResult& r) {
     json x = {{"name", d.name}, {"cost_before", d.cost_before}, {"cost_after", d.cost_after},
               {r.cost_kind == "nll" ? "updates" : "residuals", d.updates}};
     if (d.has_truth) {
-      x["errors_before"] = engine::error_stats_to_json(d.errors_before);
-      x["errors_after"] = engine::error_stats_to_json(d.errors_after);
+      x["errors_before"] = analysis::error_stats_to_json(d.errors_before);
+      x["errors_after"] = analysis::error_stats_to_json(d.errors_after);
     }
     ds.push_back(x);
   }

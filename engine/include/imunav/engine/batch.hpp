@@ -12,10 +12,10 @@
 #include <string>
 #include <vector>
 
-#include "imunav/engine/evaluate.hpp"
+#include "imunav/analysis/evaluate.hpp"
 #include "imunav/engine/fuse.hpp"
-#include "imunav/io/config.hpp"
-#include "imunav/io/dataset.hpp"
+#include "imunav/base/config.hpp"
+#include "imunav/base/dataset.hpp"
 
 namespace imunav::engine {
 
@@ -24,9 +24,9 @@ const char* to_string(RecordingKind k);  // "dataset" | "log"
 
 // A directory: io::read_dataset(). A regular file: an IMUnav .BIN or logger CSV, decoded exactly as
 // `imunav fuse FILE` does (default ImunavOptions: ADIS16505, the logger's sensor-to-body rotation).
-// Throws io::InputError / std::invalid_argument naming the path (no such path, empty file, not a
+// Throws imunav::InputError / std::invalid_argument naming the path (no such path, empty file, not a
 // known log, a GNSS-only log, no usable records, fewer than two IMU samples).
-io::Dataset read_recording(const std::string& path);
+imunav::Dataset read_recording(const std::string& path);
 
 struct BatchInput {
   std::string path;  // as found (root joined with the relative path)
@@ -52,7 +52,7 @@ struct BatchResult {
   FuseSummary summary;  // valid when ok
   double run_time_s = 0;  // wall time of read + fuse + write + evaluate
   bool has_truth = false;
-  ErrorStats errors;    // of trajectory.csv against truth.csv, when has_truth
+  analysis::ErrorStats errors;    // of trajectory.csv against truth.csv, when has_truth
 };
 
 struct BatchOptions {
@@ -64,7 +64,7 @@ struct BatchOptions {
 // Fuses every input with `config` into out_dir/<batch_output_names()[i]> (trajectory.csv,
 // summary.json, events.csv, as `imunav fuse`). A failing input is recorded (ok = false, error)
 // and does not stop the others. Results are in input order.
-std::vector<BatchResult> run_batch(const std::vector<BatchInput>& inputs, const io::Config& config,
+std::vector<BatchResult> run_batch(const std::vector<BatchInput>& inputs, const imunav::Config& config,
                                    const std::string& out_dir, const BatchOptions& options = {});
 
 // batch.csv: one row per result: input,kind,status,error,out_dir,imu_samples,output_rows,

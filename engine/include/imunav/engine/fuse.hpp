@@ -11,10 +11,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include "imunav/io/config.hpp"
-#include "imunav/io/dataset.hpp"
+#include "imunav/base/config.hpp"
+#include "imunav/base/dataset.hpp"
 #include "imunav/io/trajectory_writer.hpp"
-#include "imunav/models/earth.hpp"
+#include "imunav/earth/earth.hpp"
 
 namespace imunav::engine {
 
@@ -80,7 +80,7 @@ struct Alignment {
 };
 
 struct FuseSummary {
-  models::Geodetic reference;
+  earth::Geodetic reference;
   std::string reference_source;  // config | first_fix | none
   std::string start_utc;
   double decimal_year = 0;
@@ -119,7 +119,7 @@ void write_innovations_csv(const std::vector<Innovation>& innovations, const std
 // eigenvalues >= floor and returns true. The engine runs it after every update.
 bool repair_covariance(Eigen::Matrix<double, 21, 21>& P, double floor = 1e-30);
 
-using RowSink = std::function<void(const io::TrajectoryRow&)>;
+using RowSink = std::function<void(const imunav::TrajectoryRow&)>;
 // Called with the fraction done (0..1) about every percent; with the smoother, 0..0.5 is the
 // forward pass and 0.5..1 the backward (smoothing) pass.
 using Progress = std::function<void(double)>;
@@ -127,7 +127,7 @@ using Progress = std::function<void(double)>;
 // Fuses `data` with `config`; every output epoch goes to `sink`. Throws std::runtime_error
 // for data that cannot be fused (fewer than two IMU samples, a geomagnetic date outside the
 // model, ...).
-FuseSummary fuse(const io::Dataset& data, const io::Config& config, const RowSink& sink,
+FuseSummary fuse(const imunav::Dataset& data, const imunav::Config& config, const RowSink& sink,
                  const Progress& progress = nullptr);
 
 // Reads DATASET_DIR, fuses it and writes OUT_DIR/trajectory.csv, OUT_DIR/summary.json,
@@ -135,12 +135,12 @@ FuseSummary fuse(const io::Dataset& data, const io::Config& config, const RowSin
 // OUT_DIR/trajectory.kml (io/geojson_writer.hpp, io/kml_writer.hpp; each written to a temporary FILE.tmp and renamed;
 // nothing else is written).
 // Creates OUT_DIR if needed.
-FuseSummary fuse_to_directory(const std::string& dataset_dir, const io::Config& config, const std::string& out_dir,
+FuseSummary fuse_to_directory(const std::string& dataset_dir, const imunav::Config& config, const std::string& out_dir,
                               const Progress& progress = nullptr);
 
 // As fuse_to_directory() for a dataset already in memory (e.g. decoded from a device log);
 // `source` names it in summary.json ("dataset").
-FuseSummary fuse_dataset_to_directory(const io::Dataset& data, const std::string& source, const io::Config& config,
+FuseSummary fuse_dataset_to_directory(const imunav::Dataset& data, const std::string& source, const imunav::Config& config,
                                       const std::string& out_dir, const Progress& progress = nullptr);
 
 }  // namespace imunav::engine

@@ -5,7 +5,7 @@
 
 #include <vector>
 
-#include "imunav/io/dataset.hpp"
+#include "imunav/base/dataset.hpp"
 
 namespace imunav::engine {
 
@@ -15,19 +15,19 @@ struct TimeWindow {
 };
 
 struct ThinnedGnss {
-  std::vector<io::GnssSample> gnss;
+  std::vector<imunav::GnssSample> gnss;
   std::vector<TimeWindow> gaps;
 };
 
 // Keeps at most one fix per 1/rate_hz seconds (the first of each period, aligned to the first
 // fix), then removes every fix inside gaps of gap_s seconds that start first_gap_after_s after
 // the first fix and repeat every period_s. gap_s = 0: no gaps.
-ThinnedGnss thin_gnss(const std::vector<io::GnssSample>& gnss, double rate_hz, double gap_s, double period_s,
+ThinnedGnss thin_gnss(const std::vector<imunav::GnssSample>& gnss, double rate_hz, double gap_s, double period_s,
                       double first_gap_after_s);
 
 // Position of the straight line between the fixes bracketing t (lat, lon, alt interpolated
 // linearly in time); false when t is not between two fixes.
-bool interpolate_gnss(const std::vector<io::GnssSample>& gnss, double t, double& lat_deg, double& lon_deg,
+bool interpolate_gnss(const std::vector<imunav::GnssSample>& gnss, double t, double& lat_deg, double& lon_deg,
                       double& alt_m);
 
 }  // namespace imunav::engine

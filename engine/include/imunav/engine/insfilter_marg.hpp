@@ -41,7 +41,7 @@
 //   (gravity (0,0,-g), GNSS positions/velocities and the field in ENU): the core is frame
 //   agnostic (fusion/conventions.hpp). fusegps() always takes geodetic [lat lon alt] and a
 //   velocity in ReferenceFrame axes, like MATLAB. Gravity is WGS84 normal gravity at
-//   ReferenceLocation with its linear tangent-plane gradient (models::tangent_gravity), as in
+//   ReferenceLocation with its linear tangent-plane gradient (earth::tangent_gravity), as in
 //   `imunav fuse`; MATLAB uses a constant magnitude, so long runs differ slightly.
 //
 // Indices: correct() takes 1-BASED state indices, like MATLAB. Residuals returned are z - h(x)

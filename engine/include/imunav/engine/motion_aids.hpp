@@ -9,7 +9,7 @@
 
 #include <Eigen/Core>
 
-#include "imunav/io/config.hpp"
+#include "imunav/base/config.hpp"
 
 namespace imunav::engine {
 
@@ -25,7 +25,7 @@ struct StillDetection {
   std::size_t window = 0;  // samples
 };
 StillDetection detect_still(const std::vector<Eigen::Vector3d>& f_b, const std::vector<Eigen::Vector3d>& w_b,
-                            double fs, double g, const io::ZuptConfig& c);
+                            double fs, double g, const imunav::ZuptConfig& c);
 
 // One detected step. h = s - b with s the trailing moving average of |f| over smoothing_s and
 // b over 1 s (gravity and accelerometer scale drop out): a step starts when h rises above
@@ -42,6 +42,6 @@ struct Step {
   double speed() const { return length_m / period_s; }
 };
 std::vector<Step> detect_steps(const std::vector<Eigen::Vector3d>& f_b, const std::vector<double>& t, double fs,
-                               double g, const io::WalkingConfig& c);
+                               double g, const imunav::WalkingConfig& c);
 
 }  // namespace imunav::engine

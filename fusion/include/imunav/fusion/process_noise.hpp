@@ -36,7 +36,7 @@ struct ProcessNoise {
 //   g_n(p_n) = g0_n + diag(gradient) p_n
 // g0_n is normal gravity at the reference ((0,0,g) in NED); the gradient tilts it towards the
 // earth's centre away from the reference (-g/(M+h), -g/(N+h)) and adds the free-air gradient
-// (+2g/R) downwards (values from models/earth.hpp tangent_gravity()).
+// (+2g/R) downwards (values from earth/earth.hpp tangent_gravity()).
 template <typename T>
 struct Gravity {
   Vec3<T> g0_n = Vec3<T>(T(0), T(0), T(9.80665));

@@ -10,8 +10,8 @@
 // of them is an error; an explicit "set": false keeps the values but does not use them.
 #pragma once
 
-#include <imunav/io/config.hpp>
-#include <imunav/io/error.hpp>
+#include <imunav/base/config.hpp>
+#include <imunav/base/error.hpp>
 
 #include <nlohmann/json.hpp>
 

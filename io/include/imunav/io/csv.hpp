@@ -17,7 +17,8 @@
 // ignored_columns and their cells are not looked at.
 #pragma once
 
-#include <imunav/io/error.hpp>
+#include <imunav/base/error.hpp>
+#include <imunav/base/files.hpp>
 
 #include <cstddef>
 #include <string>
@@ -68,9 +69,6 @@ CsvTable read_csv(const std::string& path, const std::vector<std::string>& requi
 CsvTable parse_csv(std::string_view text, const std::string& path,
                    const std::vector<std::string>& required,
                    const std::vector<std::string>& optional = {}, const CsvOptions& options = {});
-
-// Reads a whole file into a string; InputError(path, 0, ...) if it cannot be opened or read.
-std::string read_file(const std::string& path);
 
 // Shortest text that reads back as the same double (for messages).
 std::string format_number(double v);

@@ -1,8 +1,9 @@
 // Reading a dataset directory (docs/dataset-format.md) with full validation.
 #pragma once
 
-#include <imunav/io/dataset.hpp>
-#include <imunav/io/error.hpp>
+#include <imunav/base/dataset.hpp>
+#include <imunav/base/error.hpp>
+#include <imunav/base/rpy_and_dates.hpp>
 
 #include <Eigen/Core>
 #include <string>
@@ -33,12 +34,5 @@ namespace imunav::io {
 // The samples are kept in the sensor axes exactly as read; info.R_body_sensor maps them to body.
 Dataset read_dataset(const std::string& dir);
 
-// sensor_to_body {"rpy_deg": [r, p, y]}: R_body_sensor = Rz(y) * Ry(p) * Rx(r) (angles in degrees,
-// right-handed rotations about the body axes), so that v_body = R_body_sensor * v_sensor.
-Eigen::Matrix3d rotation_from_rpy_deg(double roll_deg, double pitch_deg, double yaw_deg);
-
-// True for "YYYY-MM-DD", optionally followed by "THH:MM", ":SS", ".fraction" and "Z" or "+HH:MM"/"-HH:MM"
-// (a space may replace the 'T'); the calendar fields are range-checked.
-bool is_iso8601(const std::string& s);
 
 }  // namespace imunav::io

@@ -7,7 +7,8 @@
 // Every file is written to "<file>.tmp" and renamed, so a reader never sees half a file.
 #pragma once
 
-#include <imunav/io/dataset.hpp>
+#include <imunav/base/files.hpp>
+#include <imunav/base/dataset.hpp>
 
 #include <string>
 #include <string_view>
@@ -33,8 +34,5 @@ std::string dataset_json_text(const DatasetInfo& info);
 // gnss.csv alone (e.g. converted from UBX or NMEA), written atomically.
 void write_gnss_csv(const std::vector<GnssSample>& gnss, const std::string& path);
 
-// Writes `content` to path + ".tmp", then renames it to `path`; std::runtime_error naming the
-// file on failure (the temporary file is removed).
-void write_file_atomic(const std::string& path, std::string_view content);
 
 }  // namespace imunav::io

@@ -26,7 +26,7 @@
 // is not the logger's.
 #pragma once
 
-#include <imunav/io/dataset.hpp>
+#include <imunav/base/dataset.hpp>
 #include <imunav/io/decode_report.hpp>
 
 #include <Eigen/Core>

@@ -2,7 +2,7 @@
 // distance, the GNSS fixes and the reference (truth.csv) track, all WGS84 geodetic.
 #pragma once
 
-#include <imunav/io/dataset.hpp>
+#include <imunav/base/dataset.hpp>
 
 #include <cmath>
 #include <cstddef>

@@ -17,7 +17,7 @@
 // malformed field (the sentence is dropped), a line that is not a sentence.
 #pragma once
 
-#include <imunav/io/dataset.hpp>
+#include <imunav/base/dataset.hpp>
 #include <imunav/io/decode_report.hpp>
 
 #include <cmath>

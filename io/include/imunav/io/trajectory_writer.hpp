@@ -12,6 +12,8 @@
 // as an empty cell ("no value" in the contract) and counted in nonfinite_cells().
 #pragma once
 
+#include <imunav/base/trajectory_row.hpp>
+
 #include <Eigen/Core>
 
 #include <cstddef>
@@ -21,24 +23,6 @@
 #include <vector>
 
 namespace imunav::io {
-
-struct TrajectoryRow {
-  static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-  double t = kNaN;                                   // s
-  double lat = kNaN, lon = kNaN, alt = kNaN;         // deg, deg, m above the WGS84 ellipsoid
-  Eigen::Vector3d p_ned = Eigen::Vector3d::Constant(kNaN);  // n,e,d (m) about the reference point
-  Eigen::Vector3d v_ned = Eigen::Vector3d::Constant(kNaN);  // vn,ve,vd (m/s)
-  Eigen::Vector4d q_nb = Eigen::Vector4d::Constant(kNaN);   // qw,qx,qy,qz (Hamilton, body -> nav)
-  Eigen::Vector3d rpy_deg = Eigen::Vector3d::Constant(kNaN);        // roll, pitch, yaw (deg)
-  Eigen::Vector3d sigma_p = Eigen::Vector3d::Constant(kNaN);        // 1-sigma n,e,d (m)
-  Eigen::Vector3d sigma_v = Eigen::Vector3d::Constant(kNaN);        // 1-sigma vn,ve,vd (m/s)
-  Eigen::Vector3d sigma_rpy_deg = Eigen::Vector3d::Constant(kNaN);  // 1-sigma roll, pitch, yaw (deg)
-  // Extra columns (written only with extra_columns; NaN when read from a file without them).
-  Eigen::Vector3d b_g = Eigen::Vector3d::Constant(kNaN);  // gyro bias, rad/s
-  Eigen::Vector3d b_a = Eigen::Vector3d::Constant(kNaN);  // accel bias, m/s^2
-  Eigen::Vector3d m_n = Eigen::Vector3d::Constant(kNaN);  // geomagnetic field, NED, uT
-  Eigen::Vector3d b_m = Eigen::Vector3d::Constant(kNaN);  // magnetometer bias, uT
-};
 
 // The contract columns, in order; and the extra columns, in order.
 const std::vector<std::string>& trajectory_columns();

@@ -13,7 +13,7 @@
 // the bytes are counted (garbage_bytes) and every bad frame is reported with its byte offset.
 #pragma once
 
-#include <imunav/io/dataset.hpp>
+#include <imunav/base/dataset.hpp>
 #include <imunav/io/decode_report.hpp>
 
 #include <cstddef>

@@ -14,8 +14,8 @@
 
 #include <Eigen/Core>
 
-#include "imunav/io/dataset.hpp"
-#include "imunav/tuning/calibration.hpp"
+#include "imunav/base/dataset.hpp"
+#include "imunav/io/calibration.hpp"
 
 namespace imunav::tuning {
 
@@ -51,7 +51,7 @@ struct StaticDetection {
 };
 
 // Needs at least two window lengths of samples; std::invalid_argument otherwise.
-StaticDetection detect_static_segments(const std::vector<io::ImuSample>& imu, const StaticDetectionOptions& opt = {});
+StaticDetection detect_static_segments(const std::vector<imunav::ImuSample>& imu, const StaticDetectionOptions& opt = {});
 
 // ---- Accelerometer (six-position and full model) --------------------------------------------
 
@@ -70,11 +70,11 @@ struct AccelCalibrationOptions {
 };
 
 struct AccelCalibrationResult {
-  TriadCorrection accel;          // the chosen model (report filled in)
-  TriadCorrection gyro;           // bias from the static segments (matrix identity)
+  io::TriadCorrection accel;          // the chosen model (report filled in)
+  io::TriadCorrection gyro;           // bias from the static segments (matrix identity)
   AccelModel model = AccelModel::gain_offset;
-  TriadCorrection gain_offset;    // always fitted
-  TriadCorrection full;           // fitted when try_full and >= 9 segments
+  io::TriadCorrection gain_offset;    // always fitted
+  io::TriadCorrection full;           // fitted when try_full and >= 9 segments
   bool full_fitted = false, full_usable = false;
   double rms_before_m_s2 = 0;     // RMS over segments of |f| - g, raw
   double rms_gain_offset_m_s2 = 0, rms_full_m_s2 = 0, rms_after_m_s2 = 0;
@@ -99,7 +99,7 @@ struct MagCalibrationOptions {
 };
 
 struct MagCalibrationResult {
-  TriadCorrection mag;               // M = inverse soft iron (symmetric), bias = hard iron
+  io::TriadCorrection mag;               // M = inverse soft iron (symmetric), bias = hard iron
   double field_ut = 0;               // the target magnitude
   double mean_before_ut = 0, std_before_ut = 0;  // magnitude spread of the raw samples
   double mean_after_ut = 0, std_after_ut = 0;    // and of the corrected ones (all samples)
@@ -113,6 +113,6 @@ struct MagCalibrationResult {
 // Ellipsoid fit of raw magnetometer samples (sensor axes): an algebraic fit for the start, then
 // Ceres on |M (m - b)| - B with M symmetric. Needs >= 9 samples that span an ellipsoid;
 // std::invalid_argument when they do not cover the orientations or the fit is implausible.
-MagCalibrationResult calibrate_mag(const std::vector<io::MagSample>& mag, const MagCalibrationOptions& opt = {});
+MagCalibrationResult calibrate_mag(const std::vector<imunav::MagSample>& mag, const MagCalibrationOptions& opt = {});
 
 }  // namespace imunav::tuning

@@ -67,9 +67,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "imunav/engine/evaluate.hpp"
-#include "imunav/io/config.hpp"
-#include "imunav/io/dataset.hpp"
+#include "imunav/analysis/evaluate.hpp"
+#include "imunav/base/config.hpp"
+#include "imunav/base/dataset.hpp"
 
 namespace imunav::tuning {
 
@@ -87,13 +87,13 @@ std::string tunable_key(const std::string& name);
 
 // The current value of a tunable parameter in `c` (vectors: the geometric mean of the axes), and
 // setting it (vectors: scaled to the new geometric mean, or all axes = value when one is 0).
-double get_parameter(const io::Config& c, const std::string& key);
-void set_parameter(io::Config& c, const std::string& key, double value);
+double get_parameter(const imunav::Config& c, const std::string& key);
+void set_parameter(imunav::Config& c, const std::string& key, double value);
 
 // The default parameter set for these datasets: the process noises (the magnetometer ones only
 // with magnetometer data), the GNSS position and velocity noise (the scale when every row reports
 // its accuracy, else the defaults) when there is GNSS, mag.noise_ut when there is a magnetometer.
-std::vector<std::string> default_tune_parameters(const std::vector<io::Dataset>& data, const io::Config& base);
+std::vector<std::string> default_tune_parameters(const std::vector<imunav::Dataset>& data, const imunav::Config& base);
 
 struct TuneIteration {
   int iteration = 0;
@@ -132,11 +132,11 @@ struct DatasetCost {
   double cost_before = 0, cost_after = 0;  // truth: 0.5 sum r^2; truth-free: NLL
   std::size_t updates = 0;                 // fused updates (truth-free) or residuals (truth)
   bool has_truth = false;
-  engine::ErrorStats errors_before, errors_after;  // against truth.csv, with the output config's gates
+  analysis::ErrorStats errors_before, errors_after;  // against truth.csv, with the output config's gates
 };
 
 struct TuneResult {
-  io::Config config;  // the base configuration with the tuned values (gates as in the base)
+  imunav::Config config;  // the base configuration with the tuned values (gates as in the base)
   std::vector<TunedParameter> params;
   std::string cost_kind;  // "truth" (0.5 sum of squared weighted residuals) | "nll" (sum over datasets)
   double cost_before = 0, cost_after = 0;  // unregularised
@@ -152,21 +152,21 @@ struct TuneResult {
   std::vector<std::string> warnings;
 };
 
-TuneResult tune(const std::vector<io::Dataset>& data, const io::Config& base, const TuneOptions& opt);
+TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& base, const TuneOptions& opt);
 
 // The configuration used inside the tuner: gates off, no divergence resets.
-io::Config tuning_config(const io::Config& c);
+imunav::Config tuning_config(const imunav::Config& c);
 // The truth-free cost of one configuration on one dataset (gates off, as the tuner): the sum of
 // ln det S + r^T S^-1 r over all fused updates; `updates` receives their number.
-double negative_log_likelihood(const io::Dataset& data, const io::Config& config, std::size_t* updates = nullptr);
+double negative_log_likelihood(const imunav::Dataset& data, const imunav::Config& config, std::size_t* updates = nullptr);
 // Errors of a fused run against data.truth (the configuration as given, gates included).
-engine::ErrorStats truth_errors(const io::Dataset& data, const io::Config& config);
+analysis::ErrorStats truth_errors(const imunav::Dataset& data, const imunav::Config& config);
 
 // The equivalent sensor figures in datasheet units with the simulator's names (configs/sensors):
 // gyro_noise_density = sqrt(GyroscopeNoise / fs) rad/s/sqrt(Hz), accel_noise_density (m/s^2/sqrt(Hz)),
 // gyro_bias_random_walk = sqrt(GyroscopeBiasNoise * fs) rad/s^2/sqrt(Hz), accel_bias_random_walk
 // (m/s^3/sqrt(Hz)); one number when the three axes agree, else [x, y, z]. Plus the measurement noises.
-nlohmann::json identified_sensor_figures(const io::Config& c, double fs);
+nlohmann::json identified_sensor_figures(const imunav::Config& c, double fs);
 
 // The tuned configuration file: io::config_to_json(result.config) plus "tuning_report" (ignored by
 // io::load_config): identified figures, parameters, cost before / after, iterations, datasets.

@@ -1,0 +1,37 @@
+// Errors of a trajectory against a reference (truth.csv), compared at the reference epochs
+// with the trajectory interpolated linearly in time (quaternions by slerp).
+#pragma once
+
+#include <functional>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "imunav/base/dataset.hpp"
+#include "imunav/io/trajectory_writer.hpp"
+
+namespace imunav::analysis {
+
+struct ErrorStats {
+  std::size_t epochs = 0;
+  double horizontal_rms_m = 0, horizontal_max_m = 0, horizontal_p95_m = 0;
+  double vertical_rms_m = 0;
+  double velocity_rms_m_s = NAN;   // 3D, when the reference has velocity
+  double attitude_rms_deg = NAN;   // rotation angle, when the reference has attitude
+};
+
+// Per-epoch horizontal error (m) at each reference epoch inside the trajectory's time span.
+struct EpochError {
+  double t;
+  double horizontal_m;
+  double vertical_m;
+};
+
+// `in_window`, when given, selects the reference epochs to score (e.g. those inside GNSS gaps).
+ErrorStats evaluate(const std::vector<imunav::TrajectoryRow>& trajectory, const std::vector<imunav::TruthSample>& truth,
+                    std::vector<EpochError>* per_epoch = nullptr,
+                    const std::function<bool(double)>& in_window = nullptr);
+
+nlohmann::json error_stats_to_json(const ErrorStats& e);
+
+}  // namespace imunav::analysis

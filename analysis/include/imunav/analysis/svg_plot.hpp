@@ -1,0 +1,46 @@
+// Static SVG line / point plots for the HTML report (report.hpp): no scripts, no fonts, no
+// external resources. Long series are decimated by time buckets keeping each bucket's minimum
+// and maximum, so spikes survive and a plot stays a few tens of kB whatever the length.
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace imunav::analysis {
+
+struct PlotSeries {
+  std::string label;
+  std::string color;                // CSS colour
+  std::vector<double> x, y;         // same length; a NaN y breaks the line
+  enum class Style { Line, Dashed, Dots, Crosses } style = Style::Line;
+};
+
+// A filled band between lo and hi (e.g. estimate -/+ 3 sigma).
+struct PlotBand {
+  std::string label;
+  std::string color;
+  std::vector<double> x, lo, hi;
+};
+
+struct Plot {
+  std::string title, x_label, y_label;
+  std::vector<PlotBand> bands;      // drawn first
+  std::vector<PlotSeries> series;
+  std::vector<double> h_lines;      // horizontal reference lines (e.g. a chi-square gate)
+  bool equal_aspect = false;        // same metres per pixel on both axes (tracks)
+  bool log_y = false;               // log10 y axis (values <= 0 are left out)
+  bool x_is_time = true;            // x increases along each series: lines are min/max decimated
+                                    // (false, e.g. a track: drawn as given, the caller decimates)
+  int width = 900, height = 240;    // the SVG's size in pixels
+};
+
+// Decimates (x, y) to at most about 2 * buckets points: per bucket of equal x width the first
+// point's x with the minimum and the maximum y, in x order. Shorter series are returned as they are.
+void decimate_min_max(const std::vector<double>& x, const std::vector<double>& y, std::size_t buckets,
+                      std::vector<double>& x_out, std::vector<double>& y_out);
+
+// The plot as an <svg> element (with a legend and axis ticks at 1-2-5 steps).
+std::string render_svg(const Plot& p);
+
+}  // namespace imunav::analysis

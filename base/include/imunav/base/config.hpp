@@ -1,0 +1,136 @@
+// Run configuration: every key of configs/default.json, with its default and unit.
+// configs/README.md documents each key; load_config() rejects unknown keys and wrong types.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+
+namespace imunav {
+
+// insfilterMARG process noises: variances per IMU sample at IMUSampleRate (see fusion/process_noise.hpp).
+struct ProcessNoiseConfig {
+  Eigen::Vector3d gyroscope_noise = Eigen::Vector3d::Constant(1e-4);           // (rad/s)^2
+  Eigen::Vector3d accelerometer_noise = Eigen::Vector3d::Constant(1.0);       // (m/s^2)^2
+  Eigen::Vector3d gyroscope_bias_noise = Eigen::Vector3d::Constant(1e-10);     // (rad/s)^2
+  Eigen::Vector3d accelerometer_bias_noise = Eigen::Vector3d::Constant(1e-7);  // (m/s^2)^2
+  Eigen::Vector3d geomagnetic_vector_noise = Eigen::Vector3d::Constant(1e-6);  // uT^2
+  Eigen::Vector3d magnetometer_bias_noise = Eigen::Vector3d::Constant(1e-6);   // uT^2
+};
+
+struct ImuConfig {
+  double saturation_accel_m_s2 = 0.0;   // accelerometer range: |component| >= this is saturated (0: unknown)
+  double saturation_gyro_rad_s = 0.0;   // gyro range: |component| >= this is saturated (0: unknown)
+};
+
+struct GnssConfig {
+  bool enabled = true;
+  bool use_velocity = true;
+  int min_fix = 3;                      // contract fix code; rows below are not fused (counted)
+  double position_noise_scale = 1.0;    // multiplies the reported h_acc / v_acc
+  double velocity_noise_scale = 1.0;    // multiplies the reported s_acc
+  double default_h_acc_m = 3.0;         // 1-sigma when a row reports no h_acc
+  double default_v_acc_m = 5.0;         // 1-sigma when a row reports no v_acc
+  double default_s_acc_m_s = 0.3;       // 1-sigma when a row reports no s_acc
+  double gate_probability = 0.9999;     // chi-square gate on the innovation (1 disables)
+  int reset_after_gated = 3;            // consecutive gated fixes after which the position is reset to GNSS (0: never)
+  double time_offset_s = 0.0;           // receiver latency: a fix stamped t describes t - time_offset_s
+};
+
+struct MagConfig {
+  bool enabled = true;
+  double noise_ut = 2.0;                // 1-sigma per axis
+  double gate_probability = 0.999;
+};
+
+struct InitConfig {
+  double still_window_s = 1.0;          // leveling window at the start
+  std::string heading_source = "auto";  // auto | mag | course | fixed
+  double heading_deg = 0.0;             // used when heading_source = fixed
+  double course_min_speed_m_s = 0.2;    // GNSS speed above which fixes are used for the alignment
+  double alignment_min_dv_m_s = 1.0;    // velocity change the GNSS alignment needs (root sum square)
+  double alignment_max_sigma_yaw_deg = 5.0;  // the GNSS alignment waits until its yaw is this good
+  double sigma_roll_pitch_deg = 2.0;
+  double sigma_yaw_deg = 30.0;          // after magnetometer or course alignment
+  double sigma_velocity_m_s = 0.5;
+  double sigma_gyro_bias_deg_s = 0.5;
+  double sigma_accel_bias_m_s2 = 0.2;
+  double sigma_mag_field_ut = 5.0;
+  double sigma_mag_bias_ut = 20.0;
+};
+
+struct ReferenceConfig {
+  bool set = false;                     // false: the first fused GNSS fix is the reference
+  double lat_deg = 0, lon_deg = 0, alt_m = 0;
+};
+
+struct SmootherConfig {
+  bool enabled = true;                  // Rauch-Tung-Striebel smoothing over the forward filter
+  int checkpoint_samples = 4000;        // IMU samples per replayed segment (memory vs. time)
+};
+
+struct OutputConfig {
+  double rate_hz = 0.0;                 // 0: one row per IMU sample
+  bool extra_columns = true;            // biases and field after the contract columns
+};
+
+// Motion aids (engine/src/motion_aids.hpp). Zero-velocity / zero-angular-rate updates while a
+// still detector over a trailing window of IMU samples says the device is still.
+struct ZuptConfig {
+  bool enabled = false;                 // also switched on by vehicle.enabled and walking.enabled
+  double window_s = 0.5;                // trailing window of the still detector
+  double accel_std_m_s2 = 0.15;         // still: std of |f| over the window below this
+  double accel_gravity_tol_m_s2 = 0.5;  // still: | mean |f| - g | below this
+  double gyro_rad_s = 0.05;             // still: mean |w| over the window below this
+  double max_speed_m_s = 3.0;           // no ZUPT while the estimated speed is above this
+  double velocity_noise_m_s = 0.02;     // ZUPT 1-sigma per axis
+  bool zaru = true;                     // also the zero-angular-rate update of the gyro bias
+  double rate_noise_rad_s = 0.005;      // ZARU 1-sigma per axis of the window-mean rate
+  double update_rate_hz = 10.0;         // updates per second while still
+  double gate_probability = 1.0;        // chi-square gate (1: none; a still device has no velocity)
+};
+
+// Land vehicle: non-holonomic constraint while moving; stops by ZUPT.
+struct VehicleConfig {
+  bool enabled = false;
+  Eigen::Vector3d mount_rpy_deg = Eigen::Vector3d::Zero();  // IMU body attitude in the vehicle frame
+  double lateral_noise_m_s = 0.1;       // 1-sigma of the lateral velocity
+  double vertical_noise_m_s = 0.1;      // 1-sigma of the vertical velocity
+  double min_speed_m_s = 1.0;           // applied above this speed (filter estimate)
+  double update_rate_hz = 10.0;
+  double gate_probability = 0.9999;
+};
+
+// Pedestrian (handheld) walking: step detection and a per-step heading-frame velocity.
+struct WalkingConfig {
+  bool enabled = false;
+  double peak_threshold_m_s2 = 0.3;     // a step: the smoothed |f| this far above its 1 s mean
+  double smoothing_s = 0.2;             // moving average of |f| before the peak search
+  double min_step_interval_s = 0.25;    // peaks closer than this are one step
+  double max_step_interval_s = 1.2;     // longer intervals: a pause (the step gets the running period)
+  std::string step_length_model = "weinberg";  // weinberg | fixed
+  double weinberg_k = 0.45;             // L = K (amax - amin)^(1/4), accelerations in m/s^2
+  double step_length_m = 0.7;           // L when step_length_model = fixed
+  double speed_noise_m_s = 0.15;        // 1-sigma of the forward speed L / period
+  double lateral_noise_m_s = 0.15;      // 1-sigma of the lateral speed (0)
+  double vertical_noise_m_s = 0.1;      // 1-sigma of the vertical speed (0)
+  double gate_probability = 0.9999;
+};
+
+struct Config {
+  double imu_sample_rate_hz = 0.0;      // 0: estimated from the IMU time stamps (median)
+  std::string frame = "NED";            // NED | ENU for the n,e,d / vn,ve,vd columns of the facade
+  std::string start_utc;                // overrides dataset.json start_utc when not empty
+  ProcessNoiseConfig process_noise;
+  ImuConfig imu;
+  GnssConfig gnss;
+  MagConfig mag;
+  InitConfig init;
+  ReferenceConfig reference;
+  OutputConfig output;
+  SmootherConfig smoother;
+  ZuptConfig zupt;
+  VehicleConfig vehicle;
+  WalkingConfig walking;
+};
+
+}  // namespace imunav
