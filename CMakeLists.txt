@@ -22,7 +22,7 @@ check_cxx_compiler_flag(-march=native IMUNAV_HAVE_MARCH_NATIVE)
 option(IMUNAV_NATIVE "Optimise for the build machine's CPU (-march=native)" ${IMUNAV_HAVE_MARCH_NATIVE})
 set(IMUNAV_NATIVE_FLAGS -march=native)
 # GCC 12's AVX-512 intrinsics draw false -Wmaybe-uninitialized warnings (GCC bug 105593, fixed
-# in 13) from Eigen's packets; AVX-512 is worth keeping (the covariance rows run ~20 % faster).
+# in 13) from Eigen's packets; AVX-512 is worth keeping (the covariance rows run faster with it).
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
   list(APPEND IMUNAV_NATIVE_FLAGS -Wno-maybe-uninitialized)
 endif()

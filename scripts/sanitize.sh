@@ -5,7 +5,7 @@
 #
 # Configures build-sanitize (override with IMUNAV_SANITIZE_BUILD) as RelWithDebInfo with
 # -fsanitize=address,undefined -fno-omit-frame-pointer (benchmarks and the Python module off;
-# per-test timeout 3600 s: the tuner tests run ~50x slower), builds everything and runs ctest
+# per-test timeout 3600 s: the tuner tests run far slower), builds everything and runs ctest
 # with the given arguments (default: the whole suite). Any sanitizer report aborts the
 # test that triggered it (halt_on_error), so a clean run is exit status 0.
 set -euo pipefail

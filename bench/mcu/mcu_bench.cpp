@@ -103,7 +103,7 @@ void warm_up() {
   g_params.gravity.g0_n = V3(0.0f, 0.0f, 9.8086f);
   g_params.gravity.gradient = V3(-1.54e-6f, -1.54e-6f, 3.086e-6f);
   // IMUNAV_MCU_JOSEPH=1 measures the default Joseph form; the firmware default here is the
-  // optimal-gain form (fusion/update.hpp), the same covariance at a third of the cost.
+  // optimal-gain form (fusion/update.hpp), the same covariance at a lower cost.
 #if defined(IMUNAV_MCU_JOSEPH) && IMUNAV_MCU_JOSEPH
   g_params.covariance_update = fu::CovarianceUpdate::Joseph;
 #else

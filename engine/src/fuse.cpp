@@ -211,7 +211,7 @@ void write_events_csv(const std::vector<FuseEvent>& events, const std::string& p
 void write_innovations_csv(const std::vector<Innovation>& innovations, const std::string& path) {
   std::string text = "t,sensor,nis,dof,gated\n";
   text.reserve(text.size() + 40 * innovations.size());
-  // std::to_chars with a precision writes exactly what printf's %.6f / %.6g would, ~5x faster
+  // std::to_chars with a precision writes exactly what printf's %.6f / %.6g would, much faster
   // (one row per magnetometer update: 360k rows for an hour at 100 Hz).
   char buf[400];
   for (const Innovation& v : innovations) {

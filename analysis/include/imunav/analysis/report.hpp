@@ -10,8 +10,8 @@
 // The input dataset is summary.json's "dataset" (tried as given, then relative to the run
 // directory), or ReportOptions::dataset. When it is a device log, or missing, the errors are left
 // out with a note on the page, and the track plot takes the GNSS fixes and the (decimated)
-// reference from the run's trajectory.geojson. Long series are decimated (svg_plot.hpp): the page
-// stays about 1-2 MB whatever the recording's length.
+// reference from the run's trajectory.geojson. Long series are decimated (svg_plot.hpp), so the
+// page size does not grow with the recording's length.
 #pragma once
 
 #include <cstddef>

@@ -1,11 +1,11 @@
 // Compiler hints for the hand-written small-matrix kernels (rotation.hpp, propagation.hpp,
 // update.hpp). They change no result.
 // IMUNAV_UNROLL before a loop with a small constant trip count (3, M) asks for complete
-// unrolling, which GCC at -O2 does not do by itself; on a Cortex-M4F it halves the
-// instruction count of those kernels.
+// unrolling, which GCC at -O2 does not do by itself; on a Cortex-M4F it cuts the
+// instruction count of those kernels (docs/performance.md).
 // IMUNAV_INLINE on the small SO(3) helpers of the strapdown step: GCC otherwise keeps some of
 // them as calls whose 3x3 results go through the stack and are read back with wider loads than
-// they were written with (a store-forwarding stall: the host nominal step took twice as long).
+// they were written with (a store-forwarding stall that slowed the host nominal step).
 #pragma once
 
 #if defined(__clang__)

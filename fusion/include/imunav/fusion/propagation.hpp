@@ -12,8 +12,8 @@
 //   dtheta' = Exp(-dtheta) dtheta - s Jr(dtheta) db_dtheta
 //   dv'     = dv + G dt dp - R[u]x dtheta + s/2 R[dvel]x db_dtheta - s R (I + 1/2[dtheta]x) db_dvel
 //   dp'     = dp + (dv + dv') dt / 2        (G = diag(gravity gradient))
-// The covariance is propagated through these blocks (about 1.4k multiply-adds instead of the
-// 18.5k of a dense 21x21 F P F^T); propagate_covariance_dense() is the reference it must equal.
+// The covariance is propagated through these blocks (a small fraction of the multiply-adds of a
+// dense 21x21 F P F^T); propagate_covariance_dense() is the reference it must equal.
 #pragma once
 
 #include <type_traits>
@@ -51,7 +51,7 @@ void propagate_nominal(NominalVector<T>& x, const Vec3<T>& f_b, const Vec3<T>& w
   F.R_nb = q.toRotationMatrix();
   // u, v' and q (x) dq are written out by components: as Eigen expressions GCC kept u and the
   // quaternion product in memory as scalars or pairs and read them back with wider loads (two
-  // store-forwarding stalls, ~6 ns of the host's ~50 ns step).
+  // store-forwarding stalls on the host; docs/performance.md).
   const Vec3<T> u(dvel(0) + T(0.5) * (dtheta(1) * dvel(2) - dtheta(2) * dvel(1)),
                   dvel(1) + T(0.5) * (dtheta(2) * dvel(0) - dtheta(0) * dvel(2)),
                   dvel(2) + T(0.5) * (dtheta(0) * dvel(1) - dtheta(1) * dvel(0)));
@@ -97,8 +97,8 @@ Transition<T> propagate_nominal(NominalVector<T>& x, const Vec3<T>& f_b, const V
 // process_noise.hpp): a diagonal on theta, and on v the accelerometer noise rotated to the
 // navigation frame, R_nb diag(Q_dvel) R_nb^T, one sum per pair (i <= j) written to both
 // triangles, so that P stays exactly symmetric whatever the compiler contracts into fused
-// multiply-adds. Written out by elements and inlined (as a call with an Eigen product it took
-// ~4 ns of the host predict).
+// multiply-adds. Written out by elements and inlined (as a call with an Eigen product it cost
+// the host predict measurably more).
 template <typename T>
 struct NavigationNoise {
   Vec3<T> theta;
@@ -176,8 +176,8 @@ inline T transition_row_v(const Transition<T>& F, int i, const T* x) {
 //   X = F_a P (9 x 21), computed column by column from the columns of P (= its rows);
 //   P'_ab = X_b for the 12 bias/field columns b (and P'_ba its transpose);
 //   P'_aa = X F_a^T, only its upper triangle (lower one mirrored: P' is exactly symmetric).
-// About 1.5k multiply-adds; written as plain loops over scalars so that the 3x3 blocks of F
-// stay in registers (on a Cortex-M4F this is about 3x faster than the Eigen expressions).
+// Written as plain loops over scalars so that the 3x3 blocks of F stay in registers (on a
+// Cortex-M4F much faster than the Eigen expressions; docs/performance.md).
 template <typename T>
 void propagate_covariance_columns(ErrorCovariance<T>& P, const Transition<T>& F, const ProcessNoise<T>& n, T fs) {
   using namespace State;
@@ -275,7 +275,7 @@ constexpr int kRowLanes = Eigen::internal::unpacket_traits<RowPacket<T, MaxLanes
 
 // Row form of the same product, for SIMD hosts. Row r of X = F_a P is sum_k F(r,k) P(k,:), and
 // P(k,:) is the contiguous column k of the symmetric P: every row of X is a few AXPYs over
-// contiguous elements (about 1.2k of the 1.5k multiply-adds; the compiler vectorises them).
+// contiguous elements (most of the multiply-adds; the compiler vectorises them).
 // What is left is mostly moving data, on Eigen packets of L = 2, 4 or 8 lanes (Pk):
 //   rows 8..20 of columns 0..8 of P' are the rows of X (contiguous copies);
 //   rows 0..7 of columns 9..20 are its columns, from L x L transposes of X (ptranspose);
@@ -283,8 +283,8 @@ constexpr int kRowLanes = Eigen::internal::unpacket_traits<RowPacket<T, MaxLanes
 //   upper triangle is used: the lower one is its transpose, so P' is exactly symmetric);
 //   row and column 8 (v_z) are scalars.
 // The process noise of theta and v is added to the upper triangle before it is written. On an
-// AVX-512 host (AMD Zen 5) this takes 0.65x the time of the previous form, whose transposed cross
-// block was written by scalar stores (bench/README.md).
+// AVX-512 host (AMD Zen 5) this is faster than the previous form, whose transposed cross
+// block was written by scalar stores (docs/performance.md).
 template <typename T, int Lanes = kRowLanes<T>>
 void propagate_covariance_rows(ErrorCovariance<T>& P, const Transition<T>& F, const ProcessNoise<T>& n, T fs) {
   using namespace State;

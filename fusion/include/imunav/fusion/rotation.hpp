@@ -46,7 +46,7 @@ IMUNAV_INLINE Mat3<T> mul_skew(const Mat3<T>& R, const Vec3<T>& a) {
 // Below this squared angle (rad^2) the SO(3) functions use their Taylor series, truncated
 // where the first omitted term is under half an ulp of the result: in float up to 0.1 rad^2
 // (|angle| < 0.32 rad, every IMU increment), in double up to 1e-4 rad^2. This is both
-// cheaper than sin/cos (on a Cortex-M4F the series is ~20 instructions, sinf + cosf ~200)
+// cheaper than sin/cos (on a Cortex-M4F by an order of magnitude; docs/performance.md)
 // and avoids the cancellation in 1 - cos(a) and a - sin(a) in float.
 template <typename T>
 constexpr T so3_series_limit() {

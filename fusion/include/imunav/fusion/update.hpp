@@ -71,8 +71,8 @@ ErrorVector<T> state_difference(const NominalVector<T>& x1, const NominalVector<
 //                P - K B^T - B K^T + K S K^T with B = P H^T and S = H B + R computed separately,
 //                so that rounding in K does not enter P to first order (the default).
 //   OptimalGain: P - K S K^T = P - W W^T with W = B L^-T (S = L L^T): algebraically the same
-//                for the optimal gain used here, at about a third of the cost; for targets
-//                where every instruction counts (bench/mcu reports both).
+//                for the optimal gain used here, and cheaper; for targets where every
+//                instruction counts (bench/mcu reports both, docs/performance.md).
 enum class CovarianceUpdate { Joseph, OptimalGain };
 
 // Joseph-form covariance update in its expanded form, P <- P - K B^T - B K^T + K S K^T, with

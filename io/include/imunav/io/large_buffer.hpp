@@ -1,8 +1,8 @@
 // Large buffers filled once (CSV columns, the sample vectors of a dataset): on Linux they are
 // advised as transparent huge pages (madvise MADV_HUGEPAGE; Debian's default THP mode is
 // "madvise"), so that filling them takes one page fault per 2 MiB instead of one per 4 KiB. On a
-// one-hour 400 Hz log the faults of fresh 4 KiB pages were more than half of the parse time
-// (bench/README.md). Elsewhere, and for buffers under 4 MiB, it only reserves.
+// one-hour 400 Hz log the faults of fresh 4 KiB pages dominated the parse time
+// (docs/performance.md). Elsewhere, and for buffers under 4 MiB, it only reserves.
 #pragma once
 
 #include <cstddef>

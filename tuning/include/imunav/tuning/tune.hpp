@@ -53,9 +53,9 @@
 //
 // Identifiability: the innovations resolve a noise only where it shows in them. On a simulated
 // drive with a 10 Hz RTK-grade receiver (0.005 m/s velocity) the gyro and accelerometer noise
-// densities come out within 3 % and 12 % of the truth from 10x off (tests/test_tune.cpp); with a
-// consumer receiver the process noises trade off against the GNSS noise scales, and parameters that
-// end at a bound are reported (TunedParameter::at_bound, TuneResult::warnings).
+// densities come out close to the truth from 10x off (tests/test_tune.cpp, docs/validation.md);
+// with a consumer receiver the process noises trade off against the GNSS noise scales, and
+// parameters that end at a bound are reported (TunedParameter::at_bound, TuneResult::warnings).
 //
 // Library code: throws (std::invalid_argument for bad options, std::runtime_error from the
 // engine), never exits; progress goes to TuneOptions::on_iteration.
