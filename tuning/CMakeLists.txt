@@ -1,6 +1,6 @@
-# Noise tuning (Ceres), sensor calibration (six-position accelerometer, magnetometer ellipsoid),
-# Allan deviation analysis. Library code never exits; the CLI (apps/cmd_tune.cpp, cmd_calibrate.cpp,
-# cmd_allan.cpp) parses and reports.
+# Noise tuning (Ceres), sensor calibration (six-position accelerometer, magnetometer ellipsoid);
+# Allan deviation is analysis/'s. Library code never exits; the CLI (apps/cmd_tune.cpp,
+# cmd_calibrate.cpp) parses and reports.
 find_package(Ceres REQUIRED)
 find_package(Threads REQUIRED)
 file(GLOB IMUNAV_TUNING_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)

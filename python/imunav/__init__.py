@@ -5,7 +5,7 @@ Recordings are given as paths (a dataset directory, docs/dataset-format.md, or a
 float64 numpy arrays named like the CSV columns; GNSS "fix" is int64 with -1 for no value.
 
     traj, summary = imunav.fuse("examples/rtk-walk")          # smoothed, default config
-    traj["lat"], traj["sigma_n"], summary["gnss_position"]["fused"]
+    traj["lat"], traj["sigma_n"], summary["counts"]["gnss_position"]["fused"]
     traj, summary = imunav.fuse(path, config={"smoother": {"enabled": False}})
 
 Functions (all long ones release the GIL, so threads run them in parallel):
