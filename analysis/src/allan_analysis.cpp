@@ -1,5 +1,7 @@
 #include "imunav/analysis/allan_analysis.hpp"
 
+#include "imunav/io/xml_escape.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -221,12 +223,7 @@ std::string allan_svg(const AllanAnalysis& a, bool gyro, const std::string& titl
     << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << W << "\" height=\"" << H << "\" viewBox=\"0 0 " << W
     << " " << H << "\" font-family=\"sans-serif\" font-size=\"12\">\n"
     << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
-  auto esc = [](std::string s) {
-    std::string r;
-    for (char ch : s) r += ch == '<' ? "&lt;" : ch == '>' ? "&gt;" : ch == '&' ? "&amp;" : std::string(1, ch);
-    return r;
-  };
-  o << "<text x=\"" << W / 2 << "\" y=\"28\" text-anchor=\"middle\" font-size=\"15\">" << esc(title) << "</text>\n";
+  o << "<text x=\"" << W / 2 << "\" y=\"28\" text-anchor=\"middle\" font-size=\"15\">" << io::xml_escape(title) << "</text>\n";
   if (!(tmax > tmin) || !(amax > amin) || !std::isfinite(tmin)) {
     o << "<text x=\"" << W / 2 << "\" y=\"" << H / 2 << "\" text-anchor=\"middle\">no data</text>\n</svg>\n";
     return o.str();

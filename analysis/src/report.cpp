@@ -6,6 +6,7 @@
 #include <imunav/base/error.hpp>
 #include <imunav/analysis/svg_plot.hpp>
 #include <imunav/io/trajectory_writer.hpp>
+#include <imunav/io/xml_escape.hpp>
 #include <imunav/earth/earth.hpp>
 
 #include <nlohmann/json.hpp>
@@ -28,18 +29,6 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr std::size_t kMaxTrackPoints = 4000;  // per series of the east-north plot
 
 const char* const kAxisColor[3] = {"#1f77b4", "#2ca02c", "#d62728"};
-
-std::string esc(const std::string& in) {
-  std::string out;
-  for (char c : in) {
-    if (c == '&') out += "&amp;";
-    else if (c == '<') out += "&lt;";
-    else if (c == '>') out += "&gt;";
-    else if (c == '"') out += "&quot;";
-    else out += c;
-  }
-  return out;
-}
 
 std::string fmt(double v, int prec = 3) {
   char buf[64];
@@ -145,13 +134,13 @@ std::string summary_tables(const nlohmann::json& j) {
                               }),
                cols.end());
     h += "<table class=\"counts\"><tr><th>stream</th>";
-    for (const auto& k : cols) h += "<th>" + esc(k) + "</th>";
+    for (const auto& k : cols) h += "<th>" + io::xml_escape(k) + "</th>";
     h += "</tr>\n";
     for (auto it = c.begin(); it != c.end(); ++it) {
       if (!it.value().is_object()) continue;
-      h += "<tr><td>" + esc(it.key()) + "</td>";
+      h += "<tr><td>" + io::xml_escape(it.key()) + "</td>";
       for (const auto& k : cols)
-        h += "<td>" + (it.value().contains(k) && !it.value()[k].is_structured() ? esc(json_scalar(it.value()[k])) : "") + "</td>";
+        h += "<td>" + (it.value().contains(k) && !it.value()[k].is_structured() ? io::xml_escape(json_scalar(it.value()[k])) : "") + "</td>";
       h += "</tr>\n";
     }
     h += "</table>\n";
@@ -161,16 +150,16 @@ std::string summary_tables(const nlohmann::json& j) {
   std::vector<std::pair<std::string, std::string>> kv;
   flatten(rest, "", kv);
   h += "<table class=\"kv\">\n";
-  for (const auto& [k, v] : kv) h += "<tr><td>" + esc(k) + "</td><td>" + esc(v) + "</td></tr>\n";
+  for (const auto& [k, v] : kv) h += "<tr><td>" + io::xml_escape(k) + "</td><td>" + io::xml_escape(v) + "</td></tr>\n";
   h += "</table>\n";
   return h;
 }
 
 class Page {
  public:
-  void section(const std::string& title) { body_ += "<h2>" + esc(title) + "</h2>\n"; }
+  void section(const std::string& title) { body_ += "<h2>" + io::xml_escape(title) + "</h2>\n"; }
   void note(const std::string& text, std::vector<std::string>& notes) {
-    body_ += "<p class=\"note\">" + esc(text) + "</p>\n";
+    body_ += "<p class=\"note\">" + io::xml_escape(text) + "</p>\n";
     notes.push_back(text);
   }
   void html(const std::string& h) { body_ += h; }
@@ -516,7 +505,7 @@ Report build_report(const std::string& run_dir, const ReportOptions& options) {
 
   std::string title = "imunav report: " + (data.info.name.empty() ? fs::path(run_dir).lexically_normal().filename().string()
                                                                  : data.info.name);
-  rep.html = "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>" + esc(title) +
+  rep.html = "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>" + io::xml_escape(title) +
              "</title>\n<style>\n"
              "body{font-family:sans-serif;margin:1em 2em;color:#222;max-width:960px}\n"
              "h2{border-bottom:1px solid #ccc;margin-top:1.6em}\n"
@@ -529,8 +518,8 @@ Report build_report(const std::string& run_dir, const ReportOptions& options) {
              "svg .frame{fill:none;stroke:#888}\nsvg .grid{stroke:#eee}\nsvg .tick text{fill:#444}\n"
              ".note{color:#8a5a00;background:#fff6e0;padding:4px 8px}\n"
              "</style>\n</head>\n<body>\n<h1>" +
-             esc(title) + "</h1>\n<p>run directory: " + esc(run_dir) +
-             (dataset.empty() ? std::string() : ", input: " + esc(dataset)) + ", " + std::to_string(rows.size()) +
+             io::xml_escape(title) + "</h1>\n<p>run directory: " + io::xml_escape(run_dir) +
+             (dataset.empty() ? std::string() : ", input: " + io::xml_escape(dataset)) + ", " + std::to_string(rows.size()) +
              " trajectory rows, t " + fmt(rows.front().t, 3) + " .. " + fmt(rows.back().t, 3) + " s</p>\n" +
              page.body() + "</body>\n</html>\n";
   rep.plots = page.plots();

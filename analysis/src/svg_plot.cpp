@@ -1,5 +1,7 @@
 #include <imunav/analysis/svg_plot.hpp>
 
+#include <imunav/io/xml_escape.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -10,18 +12,6 @@ namespace imunav::analysis {
 namespace {
 
 constexpr std::size_t kBuckets = 700;  // per series: at most ~1400 points
-
-std::string esc(const std::string& in) {
-  std::string out;
-  for (char c : in) {
-    if (c == '&') out += "&amp;";
-    else if (c == '<') out += "&lt;";
-    else if (c == '>') out += "&gt;";
-    else if (c == '"') out += "&quot;";
-    else out += c;
-  }
-  return out;
-}
 
 std::string num(double v, int prec = 1) {
   char buf[48];
@@ -113,7 +103,7 @@ std::string render_svg(const Plot& p) {
   for (double h : p.h_lines) ry.add(ty(h));
   std::string s = "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"plot\" width=\"" + num(W, 0) + "\" height=\"" +
                   num(H, 0) + "\" viewBox=\"0 0 " + num(W, 0) + " " + num(H, 0) + "\">\n";
-  s += "<text x=\"" + num(ml) + "\" y=\"16\" class=\"title\">" + esc(p.title) + "</text>\n";
+  s += "<text x=\"" + num(ml) + "\" y=\"16\" class=\"title\">" + io::xml_escape(p.title) + "</text>\n";
   if (!rx.ok() || !ry.ok()) {
     s += "<text x=\"" + num(W / 2) + "\" y=\"" + num(H / 2) + "\" text-anchor=\"middle\">no data</text>\n</svg>\n";
     return s;
@@ -150,8 +140,8 @@ std::string render_svg(const Plot& p) {
          "\" class=\"grid\"/><text x=\"" + num(ml - 4) + "\" y=\"" + num(Yt(v) + 4) + "\" text-anchor=\"end\">" +
          (p.log_y ? tick_label(std::pow(10.0, v), std::pow(10.0, std::min(v, 0.0))) : tick_label(v, sy)) + "</text>";
   s += "</g>\n<text x=\"" + num(ml + pw / 2) + "\" y=\"" + num(H - 4) + "\" text-anchor=\"middle\" class=\"label\">" +
-       esc(p.x_label) + "</text>\n<text transform=\"translate(12," + num(mt + ph / 2) +
-       ") rotate(-90)\" text-anchor=\"middle\" class=\"label\">" + esc(p.y_label) + "</text>\n";
+       io::xml_escape(p.x_label) + "</text>\n<text transform=\"translate(12," + num(mt + ph / 2) +
+       ") rotate(-90)\" text-anchor=\"middle\" class=\"label\">" + io::xml_escape(p.y_label) + "</text>\n";
   s += "<svg x=\"" + num(ml) + "\" y=\"" + num(mt) + "\" width=\"" + num(pw) + "\" height=\"" + num(ph) +
        "\" viewBox=\"" + num(ml) + " " + num(mt) + " " + num(pw) + " " + num(ph) + "\" overflow=\"hidden\">\n";
   for (const auto& b : p.bands) {
@@ -228,7 +218,7 @@ std::string render_svg(const Plot& p) {
                          "\" fill-opacity=\"0.3\"/>"
                    : "<line x1=\"" + num(lx) + "\" y1=\"" + num(mt + 9) + "\" x2=\"" + num(lx + 14) + "\" y2=\"" +
                          num(mt + 9) + "\" stroke=\"" + color + "\" stroke-width=\"3\"/>";
-    legend += "<text x=\"" + num(lx + 18) + "\" y=\"" + num(mt + 13) + "\">" + esc(label) + "</text>";
+    legend += "<text x=\"" + num(lx + 18) + "\" y=\"" + num(mt + 13) + "\">" + io::xml_escape(label) + "</text>";
   };
   for (auto it = p.series.rbegin(); it != p.series.rend(); ++it) entry(it->label, it->color, false);
   for (auto it = p.bands.rbegin(); it != p.bands.rend(); ++it) entry(it->label, it->color, true);

@@ -1,26 +1,12 @@
 #include <imunav/io/kml_writer.hpp>
 
 #include <imunav/io/dataset_writer.hpp>
+#include <imunav/io/xml_escape.hpp>
 
 #include <cstdio>
 
 namespace imunav::io {
 namespace {
-
-std::string xml_escape(const std::string& in) {
-  std::string out;
-  for (char c : in) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&apos;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
 
 void put_coord(std::string& s, const GeoPoint& p) {
   char buf[96];
