@@ -31,7 +31,7 @@ ErrorStats evaluate(const std::vector<imunav::TrajectoryRow>& traj, const std::v
     const double h = std::hypot(d.x(), d.y());
     eh.push_back(h);
     sz += d.z() * d.z();
-    if (per_epoch) per_epoch->push_back({ref.t, h, d.z()});
+    EpochError e{ref.t, h, d.z(), d, NAN};
     if (ref.v_ned.allFinite() && a.v_ned.allFinite() && b.v_ned.allFinite()) {
       sv += (a.v_ned + u * (b.v_ned - a.v_ned) - ref.v_ned).squaredNorm();
       ++nv;
@@ -40,10 +40,16 @@ ErrorStats evaluate(const std::vector<imunav::TrajectoryRow>& traj, const std::v
       const Eigen::Quaterniond qa = fusion::quat_from_vec<double>(a.q_nb);
       const Eigen::Quaterniond qb = fusion::quat_from_vec<double>(b.q_nb);
       const Eigen::Quaterniond qr = fusion::quat_from_vec<double>(ref.q_nb).normalized();
-      const double ang = fusion::boxminus<double>(qa.slerp(u, qb), qr).norm();
+      const Eigen::Quaterniond q = qa.slerp(u, qb);
+      const double ang = fusion::boxminus<double>(q, qr).norm();
       sa += ang * ang;
       ++na;
+      if (per_epoch) {
+        const double dyaw = fusion::euler_from_quat<double>(q.normalized()).z() - fusion::euler_from_quat<double>(qr).z();
+        e.yaw_deg = std::remainder(dyaw * 180.0 / M_PI, 360.0);
+      }
     }
+    if (per_epoch) per_epoch->push_back(e);
   }
   st.epochs = eh.size();
   if (eh.empty()) return st;

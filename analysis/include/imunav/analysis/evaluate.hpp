@@ -20,11 +20,14 @@ struct ErrorStats {
   double attitude_rms_deg = NAN;   // rotation angle, when the reference has attitude
 };
 
-// Per-epoch horizontal error (m) at each reference epoch inside the trajectory's time span.
+// The error (estimate - reference) at one reference epoch inside the trajectory's time span, in
+// the local north-east-down frame about the first reference epoch.
 struct EpochError {
   double t;
   double horizontal_m;
-  double vertical_m;
+  double vertical_m;  // down
+  Eigen::Vector3d dp_n = Eigen::Vector3d::Constant(NAN);  // north, east, down (m)
+  double yaw_deg = NAN;  // ZYX Euler yaw, wrapped to -180 .. 180; NaN when either has no attitude
 };
 
 // `in_window`, when given, selects the reference epochs to score (e.g. those inside GNSS gaps).
