@@ -47,6 +47,11 @@ struct Range {
 
 }  // namespace
 
+const char kPlotCss[] =
+    "svg.plot{font-family:sans-serif;font-size:11px;background:#fff}\n"
+    "svg .title{font-size:13px;font-weight:bold}\n"
+    "svg .frame{fill:none;stroke:#888}\nsvg .grid{stroke:#eee}\nsvg .tick text{fill:#444}\n";
+
 void decimate_min_max(const std::vector<double>& x, const std::vector<double>& y, std::size_t buckets,
                       std::vector<double>& x_out, std::vector<double>& y_out) {
   x_out.clear();

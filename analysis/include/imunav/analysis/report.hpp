@@ -4,7 +4,7 @@
 //   - the track in the local east-north plane about the run's reference, with the GNSS fixes and
 //     the reference track (truth.csv) when the input dataset has them;
 //   - position, velocity and attitude against time with -/+ 3 sigma bands (the sigma_* columns);
-//   - the errors against truth.csv with -/+ 3 sigma bands, and their RMS;
+//   - the errors against truth.csv as evaluate.hpp scores them, with -/+ 3 sigma bands, and their RMS;
 //   - the estimated biases and geomagnetic field (the extra columns of trajectory.csv);
 //   - the normalised innovations (innovations.csv) per sensor, gated updates marked.
 // The input dataset is summary.json's "dataset" (tried as given, then relative to the run

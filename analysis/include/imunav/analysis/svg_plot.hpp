@@ -40,7 +40,11 @@ struct Plot {
 void decimate_min_max(const std::vector<double>& x, const std::vector<double>& y, std::size_t buckets,
                       std::vector<double>& x_out, std::vector<double>& y_out);
 
-// The plot as an <svg> element (with a legend and axis ticks at 1-2-5 steps).
+// The plot as an <svg> element (with a legend and axis ticks at 1-2-5 steps). Its look comes
+// from the style rules kPlotCss, which the page around it carries.
 std::string render_svg(const Plot& p);
+
+// The style rules of the plots' classes (plot, title, frame, grid, tick), one per line.
+extern const char kPlotCss[];
 
 }  // namespace imunav::analysis
