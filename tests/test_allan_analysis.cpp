@@ -113,7 +113,7 @@ TEST(AllanAnalysis, ShortRecordingHasNoRandomWalkButAnUpperBound) {
   EXPECT_FALSE(j.contains("gyro_bias_random_walk"));  // not observable: left out (the preset default 0)
   const std::string svg = analysis::allan_svg(a, true, "gyro <test>");
   EXPECT_EQ(svg.rfind("<?xml", 0), 0u);
-  EXPECT_NE(svg.find("<polyline"), std::string::npos);
+  EXPECT_NE(svg.find("<path d=\"M"), std::string::npos);  // the curves
   EXPECT_NE(svg.find("gyro &lt;test&gt;"), std::string::npos);
   EXPECT_NE(svg.find("</svg>"), std::string::npos);
   EXPECT_THROW(analysis::analyse_allan(static_imu(m, 0.5, 1)), std::invalid_argument);

@@ -1,11 +1,10 @@
 #include "imunav/analysis/allan_analysis.hpp"
 
-#include "imunav/io/xml_escape.hpp"
+#include "imunav/analysis/svg_plot.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <sstream>
 #include <stdexcept>
 
 namespace imunav::analysis {
@@ -209,7 +208,6 @@ nlohmann::json allan_report_json(const AllanAnalysis& a) {
 
 std::string allan_svg(const AllanAnalysis& a, bool gyro, const std::string& title) {
   const auto& ax = gyro ? a.gyro : a.accel;
-  const double W = 760, H = 500, L = 90, R = 150, T = 50, B = 60;
   double tmin = INFINITY, tmax = 0, amin = INFINITY, amax = 0;
   for (const auto& f : ax)
     for (const auto& p : f.curve) {
@@ -218,72 +216,48 @@ std::string allan_svg(const AllanAnalysis& a, bool gyro, const std::string& titl
       amin = std::min(amin, p.adev);
       amax = std::max(amax, p.adev);
     }
-  std::ostringstream o;
-  o << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
-    << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << W << "\" height=\"" << H << "\" viewBox=\"0 0 " << W
-    << " " << H << "\" font-family=\"sans-serif\" font-size=\"12\">\n"
-    << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
-  o << "<text x=\"" << W / 2 << "\" y=\"28\" text-anchor=\"middle\" font-size=\"15\">" << io::xml_escape(title) << "</text>\n";
-  if (!(tmax > tmin) || !(amax > amin) || !std::isfinite(tmin)) {
-    o << "<text x=\"" << W / 2 << "\" y=\"" << H / 2 << "\" text-anchor=\"middle\">no data</text>\n</svg>\n";
-    return o.str();
-  }
-  const double x0 = std::floor(std::log10(tmin)), x1 = std::ceil(std::log10(tmax));
-  const double y0 = std::floor(std::log10(amin)), y1 = std::ceil(std::log10(amax));
-  auto X = [&](double tau) { return L + (std::log10(tau) - x0) / (x1 - x0) * (W - L - R); };
-  auto Y = [&](double v) { return H - B - (std::log10(v) - y0) / (y1 - y0) * (H - T - B); };
-  // Grid and decade labels.
-  o << "<g stroke=\"#dddddd\" stroke-width=\"1\">\n";
-  for (double d = x0; d <= x1 + 1e-9; ++d)
-    o << "<line x1=\"" << X(std::pow(10, d)) << "\" y1=\"" << T << "\" x2=\"" << X(std::pow(10, d)) << "\" y2=\"" << H - B
-      << "\"/>\n";
-  for (double d = y0; d <= y1 + 1e-9; ++d)
-    o << "<line x1=\"" << L << "\" y1=\"" << Y(std::pow(10, d)) << "\" x2=\"" << W - R << "\" y2=\"" << Y(std::pow(10, d))
-      << "\"/>\n";
-  o << "</g>\n<g fill=\"black\">\n";
-  for (double d = x0; d <= x1 + 1e-9; ++d)
-    o << "<text x=\"" << X(std::pow(10, d)) << "\" y=\"" << H - B + 18 << "\" text-anchor=\"middle\">1e" << d
-      << "</text>\n";
-  for (double d = y0; d <= y1 + 1e-9; ++d)
-    o << "<text x=\"" << L - 8 << "\" y=\"" << Y(std::pow(10, d)) + 4 << "\" text-anchor=\"end\">1e" << d << "</text>\n";
-  o << "<text x=\"" << L + (W - L - R) / 2 << "\" y=\"" << H - 15 << "\" text-anchor=\"middle\">averaging time tau (s)</text>\n"
-    << "<text x=\"20\" y=\"" << T + (H - T - B) / 2 << "\" text-anchor=\"middle\" transform=\"rotate(-90 20 "
-    << T + (H - T - B) / 2 << ")\">Allan deviation (" << (gyro ? "rad/s" : "m/s^2") << ")</text>\n</g>\n";
-  o << "<rect x=\"" << L << "\" y=\"" << T << "\" width=\"" << W - L - R << "\" height=\"" << H - T - B
-    << "\" fill=\"none\" stroke=\"black\"/>\n";
+  Plot plot;
+  plot.title = title;
+  plot.note = "dashed: the -1/2 and +1/2 slope fits; circle: the minimum";
+  plot.x_label = "averaging time tau (s)";
+  plot.y_label = std::string("Allan deviation (") + (gyro ? "rad/s" : "m/s^2") + ")";
+  plot.log_x = plot.log_y = true;
+  plot.x_is_time = false;  // a few points per decade: drawn as they are
+  plot.width = 760;
+  plot.height = 500;
+  if (!(tmax > tmin) || !(amax > amin) || !std::isfinite(tmin)) return render_svg_document(plot);  // "no data"
+  // Whole decades about the curves; the fitted lines are clipped to them.
+  plot.x_min = std::pow(10.0, std::floor(std::log10(tmin)));
+  plot.x_max = std::pow(10.0, std::ceil(std::log10(tmax)));
+  plot.y_min = std::pow(10.0, std::floor(std::log10(amin)));
+  plot.y_max = std::pow(10.0, std::ceil(std::log10(amax)));
   const char* colors[3] = {"#d62728", "#2ca02c", "#1f77b4"};
-  const char* names[3] = {"x", "y", "z"};
-  for (int i = 0; i < 3; ++i) {
-    const AllanAxisFigures& f = ax[static_cast<std::size_t>(i)];
-    o << "<polyline fill=\"none\" stroke=\"" << colors[i] << "\" stroke-width=\"2\" points=\"";
-    for (const auto& p : f.curve) o << X(p.tau_s) << "," << Y(p.adev) << " ";
-    o << "\"/>\n";
-    // Fitted asymptotes, dashed, clipped to the plotted range.
-    auto dashed = [&](double ta, double tb, auto fn) {
+  const char* names[3] = {"x axis", "y axis", "z axis"};
+  std::vector<PlotSeries> fits, minima;
+  for (std::size_t i = 0; i < 3; ++i) {
+    const AllanAxisFigures& f = ax[i];
+    PlotSeries curve{names[i], colors[i], {}, {}, PlotSeries::Style::Line};
+    for (const auto& p : f.curve) {
+      curve.x.push_back(p.tau_s);
+      curve.y.push_back(p.adev);
+    }
+    plot.series.push_back(std::move(curve));
+    // A fitted asymptote between two averaging times, inside the curves' span.
+    auto fit = [&](double ta, double tb, auto fn) {
       ta = std::max(ta, tmin);
       tb = std::min(tb, tmax);
-      if (!(tb > ta)) return;
-      const double va = fn(ta), vb = fn(tb);
-      if (!(va > 0) || !(vb > 0)) return;
-      o << "<line x1=\"" << X(ta) << "\" y1=\"" << std::clamp(Y(va), T, H - B) << "\" x2=\"" << X(tb) << "\" y2=\""
-        << std::clamp(Y(vb), T, H - B) << "\" stroke=\"" << colors[i] << "\" stroke-width=\"1\" stroke-dasharray=\"5,4\"/>\n";
+      if (!(tb > ta) || !(fn(ta) > 0) || !(fn(tb) > 0)) return;
+      fits.push_back({"", colors[i], {ta, tb}, {fn(ta), fn(tb)}, PlotSeries::Style::Dashed});
     };
     if (std::isfinite(f.noise_density))
-      dashed(tmin, f.tau_at_minimum_s, [&](double t) { return f.noise_density / std::sqrt(t); });
+      fit(tmin, f.tau_at_minimum_s, [&](double t) { return f.noise_density / std::sqrt(t); });
     if (std::isfinite(f.bias_random_walk))
-      dashed(f.tau_at_minimum_s, tmax, [&](double t) { return f.bias_random_walk * std::sqrt(t / 3.0); });
+      fit(f.tau_at_minimum_s, tmax, [&](double t) { return f.bias_random_walk * std::sqrt(t / 3.0); });
     if (std::isfinite(f.tau_at_minimum_s))
-      o << "<circle cx=\"" << X(f.tau_at_minimum_s) << "\" cy=\"" << Y(f.bias_instability) << "\" r=\"4\" fill=\"none\" stroke=\""
-        << colors[i] << "\"/>\n";
-    const double ly = T + 20 + 20 * i;
-    o << "<line x1=\"" << W - R + 15 << "\" y1=\"" << ly << "\" x2=\"" << W - R + 45 << "\" y2=\"" << ly << "\" stroke=\""
-      << colors[i] << "\" stroke-width=\"2\"/>\n<text x=\"" << W - R + 52 << "\" y=\"" << ly + 4 << "\">" << names[i]
-      << " axis</text>\n";
+      minima.push_back({"", colors[i], {f.tau_at_minimum_s}, {f.bias_instability}, PlotSeries::Style::Circles});
   }
-  o << "<text x=\"" << W - R + 15 << "\" y=\"" << T + 90 << "\" font-size=\"10\">dashed: -1/2, +1/2 fits</text>\n"
-    << "<text x=\"" << W - R + 15 << "\" y=\"" << T + 104 << "\" font-size=\"10\">circle: minimum</text>\n";
-  o << "</svg>\n";
-  return o.str();
+  for (auto* v : {&fits, &minima}) plot.series.insert(plot.series.end(), v->begin(), v->end());
+  return render_svg_document(plot);
 }
 
 }  // namespace imunav::analysis

@@ -88,62 +88,80 @@ void decimate_min_max(const std::vector<double>& x, const std::vector<double>& y
   }
 }
 
-std::string render_svg(const Plot& p) {
-  const double ml = 64, mr = 12, mt = 24, mb = 36;  // margins
+namespace {
+
+// The plot's <svg> element; `standalone`: with its own style rules and background.
+std::string render(const Plot& p, bool standalone) {
+  const double ml = 64, mr = 12, mt = p.note.empty() ? 24 : 38, mb = 36;  // margins
   const double W = p.width, H = p.height, pw = W - ml - mr, ph = H - mt - mb;
-  auto ty = [&](double v) { return p.log_y ? (v > 0 ? std::log10(v) : std::numeric_limits<double>::quiet_NaN()) : v; };
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  auto tx = [&](double v) { return p.log_x ? (v > 0 ? std::log10(v) : kNaN) : v; };
+  auto ty = [&](double v) { return p.log_y ? (v > 0 ? std::log10(v) : kNaN) : v; };
   Range rx, ry;
   for (const auto& s : p.series)
     for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i)
       if (std::isfinite(ty(s.y[i]))) {
-        rx.add(s.x[i]);
+        rx.add(tx(s.x[i]));
         ry.add(ty(s.y[i]));
       }
   for (const auto& b : p.bands)
     for (std::size_t i = 0; i < b.x.size(); ++i) {
-      rx.add(b.x[i]);
+      rx.add(tx(b.x[i]));
       ry.add(ty(b.lo[i]));
       ry.add(ty(b.hi[i]));
     }
   for (double h : p.h_lines) ry.add(ty(h));
-  std::string s = "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"plot\" width=\"" + num(W, 0) + "\" height=\"" +
-                  num(H, 0) + "\" viewBox=\"0 0 " + num(W, 0) + " " + num(H, 0) + "\">\n";
+  std::string s = standalone ? "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n" : "";
+  s += "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"plot\" width=\"" + num(W, 0) + "\" height=\"" + num(H, 0) +
+       "\" viewBox=\"0 0 " + num(W, 0) + " " + num(H, 0) + "\">\n";
+  if (standalone)
+    s += "<style>\n" + std::string(kPlotCss) + "</style>\n<rect width=\"100%\" height=\"100%\" fill=\"#fff\"/>\n";
   s += "<text x=\"" + num(ml) + "\" y=\"16\" class=\"title\">" + io::xml_escape(p.title) + "</text>\n";
+  if (!p.note.empty()) s += "<text x=\"" + num(ml) + "\" y=\"30\">" + io::xml_escape(p.note) + "</text>\n";
   if (!rx.ok() || !ry.ok()) {
     s += "<text x=\"" + num(W / 2) + "\" y=\"" + num(H / 2) + "\" text-anchor=\"middle\">no data</text>\n</svg>\n";
     return s;
   }
-  if (rx.hi - rx.lo < 1e-9) { rx.lo -= 0.5; rx.hi += 0.5; }
-  if (ry.hi - ry.lo < 1e-9 * std::max(1.0, std::abs(ry.hi))) {
-    const double d = ry.hi != 0 ? 0.05 * std::abs(ry.hi) : 1.0;  // a constant: a band about it
-    ry.lo -= d;
-    ry.hi += d;
+  const bool fixed_x = tx(p.x_max) > tx(p.x_min), fixed_y = ty(p.y_max) > ty(p.y_min);
+  if (fixed_x) rx = {tx(p.x_min), tx(p.x_max)};
+  else if (rx.hi - rx.lo < 1e-9) { rx.lo -= 0.5; rx.hi += 0.5; }
+  if (fixed_y) {
+    ry = {ty(p.y_min), ty(p.y_max)};
+  } else {
+    if (ry.hi - ry.lo < 1e-9 * std::max(1.0, std::abs(ry.hi))) {
+      const double d = ry.hi != 0 ? 0.05 * std::abs(ry.hi) : 1.0;  // a constant: a band about it
+      ry.lo -= d;
+      ry.hi += d;
+    }
+    const double pad = 0.04 * (ry.hi - ry.lo);
+    ry.lo -= pad;
+    ry.hi += pad;
   }
-  const double pad = 0.04 * (ry.hi - ry.lo);
-  ry.lo -= pad;
-  ry.hi += pad;
   if (p.equal_aspect) {  // widen the smaller span so that one unit is as long on both axes
     const double sx = (rx.hi - rx.lo) / pw, sy = (ry.hi - ry.lo) / ph, sc = std::max(sx, sy);
     const double cx = 0.5 * (rx.lo + rx.hi), cy = 0.5 * (ry.lo + ry.hi);
     rx = {cx - 0.5 * sc * pw, cx + 0.5 * sc * pw};
     ry = {cy - 0.5 * sc * ph, cy + 0.5 * sc * ph};
   }
-  auto X = [&](double v) { return ml + (v - rx.lo) / (rx.hi - rx.lo) * pw; };
+  auto X = [&](double v) { return ml + (tx(v) - rx.lo) / (rx.hi - rx.lo) * pw; };
+  auto Xt = [&](double v) { return ml + (v - rx.lo) / (rx.hi - rx.lo) * pw; };  // v already transformed
   auto Y = [&](double v) { return mt + (ry.hi - ty(v)) / (ry.hi - ry.lo) * ph; };
   auto Yt = [&](double v) { return mt + (ry.hi - v) / (ry.hi - ry.lo) * ph; };  // v already transformed
   // Axes, grid and ticks.
   s += "<rect x=\"" + num(ml) + "\" y=\"" + num(mt) + "\" width=\"" + num(pw) + "\" height=\"" + num(ph) +
        "\" class=\"frame\"/>\n<g class=\"tick\">";
-  const double sx = nice_step(rx.hi - rx.lo, 8);
+  // A log axis has a tick per decade, labelled with the value itself.
+  auto log_tick = [](double v) { return tick_label(std::pow(10.0, v), std::pow(10.0, std::min(v, 0.0))); };
+  const double sx = p.log_x ? 1.0 : nice_step(rx.hi - rx.lo, 8);
   for (double v = std::ceil(rx.lo / sx) * sx; v <= rx.hi; v += sx)
-    s += "<line x1=\"" + num(X(v)) + "\" y1=\"" + num(mt) + "\" x2=\"" + num(X(v)) + "\" y2=\"" + num(mt + ph) +
-         "\" class=\"grid\"/><text x=\"" + num(X(v)) + "\" y=\"" + num(mt + ph + 14) + "\" text-anchor=\"middle\">" +
-         tick_label(v, sx) + "</text>";
+    s += "<line x1=\"" + num(Xt(v)) + "\" y1=\"" + num(mt) + "\" x2=\"" + num(Xt(v)) + "\" y2=\"" + num(mt + ph) +
+         "\" class=\"grid\"/><text x=\"" + num(Xt(v)) + "\" y=\"" + num(mt + ph + 14) + "\" text-anchor=\"middle\">" +
+         (p.log_x ? log_tick(v) : tick_label(v, sx)) + "</text>";
   const double sy = p.log_y ? 1.0 : nice_step(ry.hi - ry.lo, 5);
   for (double v = std::ceil(ry.lo / sy) * sy; v <= ry.hi; v += sy)
     s += "<line x1=\"" + num(ml) + "\" y1=\"" + num(Yt(v)) + "\" x2=\"" + num(ml + pw) + "\" y2=\"" + num(Yt(v)) +
          "\" class=\"grid\"/><text x=\"" + num(ml - 4) + "\" y=\"" + num(Yt(v) + 4) + "\" text-anchor=\"end\">" +
-         (p.log_y ? tick_label(std::pow(10.0, v), std::pow(10.0, std::min(v, 0.0))) : tick_label(v, sy)) + "</text>";
+         (p.log_y ? log_tick(v) : tick_label(v, sy)) + "</text>";
   s += "</g>\n<text x=\"" + num(ml + pw / 2) + "\" y=\"" + num(H - 4) + "\" text-anchor=\"middle\" class=\"label\">" +
        io::xml_escape(p.x_label) + "</text>\n<text transform=\"translate(12," + num(mt + ph / 2) +
        ") rotate(-90)\" text-anchor=\"middle\" class=\"label\">" + io::xml_escape(p.y_label) + "</text>\n";
@@ -186,7 +204,7 @@ std::string render_svg(const Plot& p) {
     std::string d;
     bool pen = false;
     for (std::size_t i = 0; i < xs.size() && i < ys.size(); ++i) {
-      if (!std::isfinite(ty(ys[i])) || !std::isfinite(xs[i])) {
+      if (!std::isfinite(ty(ys[i])) || !std::isfinite(tx(xs[i]))) {
         pen = false;
         continue;
       }
@@ -201,12 +219,15 @@ std::string render_svg(const Plot& p) {
         case PlotSeries::Style::Crosses:
           d += "M" + num(X(xs[i]) - 3) + "," + num(Y(ys[i]) - 3) + "l6,6m0,-6l-6,6";
           break;
+        case PlotSeries::Style::Circles:  // radius 4, as two arcs
+          d += "M" + num(X(xs[i]) - 4) + "," + py + "a4,4 0 1,0 8,0a4,4 0 1,0 -8,0";
+          break;
       }
     }
     if (d.empty()) continue;
     s += "<path d=\"" + d + "\" fill=\"none\" stroke=\"" + se.color + "\"";
     if (se.style == PlotSeries::Style::Dots) s += " stroke-width=\"3\" stroke-linecap=\"round\"";
-    else if (se.style == PlotSeries::Style::Crosses) s += " stroke-width=\"1.5\"";
+    else if (se.style == PlotSeries::Style::Crosses || se.style == PlotSeries::Style::Circles) s += " stroke-width=\"1.5\"";
     else s += " stroke-width=\"1.3\" stroke-linejoin=\"round\"";
     if (se.style == PlotSeries::Style::Dashed) s += " stroke-dasharray=\"5 3\"";
     s += "/>\n";
@@ -230,5 +251,11 @@ std::string render_svg(const Plot& p) {
   s += "<g class=\"legend\">" + legend + "</g>\n</svg>\n";
   return s;
 }
+
+}  // namespace
+
+std::string render_svg(const Plot& p) { return render(p, false); }
+
+std::string render_svg_document(const Plot& p) { return render(p, true); }
 
 }  // namespace imunav::analysis

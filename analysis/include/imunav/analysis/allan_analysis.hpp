@@ -72,7 +72,8 @@ nlohmann::json allan_preset_json(const AllanAnalysis& a, const std::string& name
 // counts and the upper bounds.
 nlohmann::json allan_report_json(const AllanAnalysis& a);
 // A log-log SVG of the three axes' ADEV of the gyro (gyro = true, rad/s) or the accelerometer
-// (m/s^2), with the fitted -1/2 and +1/2 lines dashed and the minimum circled.
+// (m/s^2), with the fitted -1/2 and +1/2 lines dashed and the minimum circled: a standalone
+// svg_plot.hpp document.
 std::string allan_svg(const AllanAnalysis& a, bool gyro, const std::string& title);
 
 }  // namespace imunav::analysis
