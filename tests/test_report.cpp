@@ -17,6 +17,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "imunav/analysis/evaluate.hpp"
+#include "imunav/earth/earth.hpp"
 #include "imunav/io/csv.hpp"
 #include "imunav/analysis/report.hpp"
 #include "imunav/analysis/svg_plot.hpp"
@@ -190,6 +192,77 @@ TEST(SvgPlot, TrackIsDrawnAsGivenNotDecimatedAlongX) {
     xmin = std::min(xmin, px), xmax = std::max(xmax, px), ymin = std::min(ymin, py), ymax = std::max(ymax, py);
   }
   EXPECT_NEAR(xmax - xmin, ymax - ymin, 0.3);
+}
+
+// Log-log axes with a fixed range (the Allan plot): a tick per decade, what lies outside the range
+// does not widen it, circle markers, and the standalone document with its own style rules.
+TEST(SvgPlot, LogAxesFixedRangeAndStandaloneDocument) {
+  analysis::Plot p;
+  p.log_x = p.log_y = true;
+  p.x_is_time = false;
+  p.x_min = 1e-2;
+  p.x_max = 1e2;
+  p.y_min = 1e-5;
+  p.y_max = 1e-3;
+  p.note = "circle: <minimum>";
+  p.series.push_back({"curve", "#000", {0.02, 0.2, 2, 20}, {5e-4, 1e-4, 3e-5, 2e-5}, analysis::PlotSeries::Style::Line});
+  p.series.push_back({"", "#000", {0.0, 0.01, 1e3}, {1e-4, 1e-2, 1e-6}, analysis::PlotSeries::Style::Dashed});
+  p.series.push_back({"", "#000", {2}, {3e-5}, analysis::PlotSeries::Style::Circles});
+  const std::string svg = analysis::render_svg(p);
+  for (const char* tick : {">0.01<", ">0.1<", ">1<", ">10<", ">100<", ">1e-05<", ">0.0001<", ">0.001<"})
+    EXPECT_NE(svg.find(tick), std::string::npos) << tick;
+  EXPECT_EQ(svg.find(">1000<"), std::string::npos);  // the dashed line's far end is clipped, not in range
+  EXPECT_EQ(svg.find(">0.01<", svg.find(">0.01<") + 1), std::string::npos);  // one tick per decade
+  EXPECT_NE(svg.find("a4,4 0 1,0 8,0"), std::string::npos);
+  EXPECT_NE(svg.find("circle: &lt;minimum&gt;"), std::string::npos);
+  EXPECT_EQ(svg.find("<style>"), std::string::npos);  // the page carries kPlotCss
+  const std::string doc = analysis::render_svg_document(p);
+  EXPECT_EQ(doc.rfind("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<svg ", 0), 0u);
+  EXPECT_NE(doc.find(std::string("<style>\n") + analysis::kPlotCss + "</style>"), std::string::npos);
+  // The same plot otherwise.
+  EXPECT_NE(doc.find(svg.substr(svg.find("<text"))), std::string::npos);
+}
+
+// evaluate()'s per-epoch errors: the north-east-down vector in the frame about the first
+// reference epoch and the yaw error across the -180 / 180 wrap.
+TEST(Evaluate, PerEpochErrorVectorAndWrappedYaw) {
+  const earth::LocalFrame frame({48.0, 11.0, 500.0});
+  const Eigen::Vector3d dp_n(1.0, -2.0, 0.5);
+  auto q_yaw = [](double deg) {
+    const double h = 0.5 * deg * M_PI / 180;
+    return Eigen::Vector4d(std::cos(h), 0, 0, std::sin(h));
+  };
+  std::vector<TrajectoryRow> rows;
+  std::vector<TruthSample> truth;
+  for (int i = 0; i <= 10; ++i) {
+    // The reference moves along p_n(t) = (3 t, t, 0); the estimate is offset by dp_n.
+    const earth::Geodetic g = frame.to_geodetic(Eigen::Vector3d(3.0 * i, 1.0 * i, 0.0) + dp_n);
+    const earth::Geodetic r = frame.to_geodetic(Eigen::Vector3d(3.0 * (i + 0.5), 1.0 * (i + 0.5), 0.0));
+    TrajectoryRow row;
+    row.t = i;
+    row.lat = g.lat_deg, row.lon = g.lon_deg, row.alt = g.alt_m;
+    row.q_nb = q_yaw(-179.0);
+    rows.push_back(row);
+    TruthSample q;
+    q.t = i + 0.5;
+    q.lat_deg = r.lat_deg, q.lon_deg = r.lon_deg, q.alt_m = r.alt_m;
+    q.q_nb = q_yaw(179.0);
+    truth.push_back(q);
+  }
+  std::vector<analysis::EpochError> epochs;
+  const analysis::ErrorStats st = analysis::evaluate(rows, truth, &epochs);
+  ASSERT_EQ(st.epochs, 10u);  // the last reference epoch is after the trajectory
+  ASSERT_EQ(epochs.size(), 10u);
+  for (const analysis::EpochError& e : epochs) {
+    EXPECT_NEAR((e.dp_n - dp_n).norm(), 0.0, 1e-3) << e.t;  // the interpolated estimate, offset by dp_n
+    EXPECT_NEAR(e.horizontal_m, std::hypot(1.0, 2.0), 1e-3);
+    EXPECT_NEAR(e.vertical_m, 0.5, 1e-3);
+    EXPECT_NEAR(e.yaw_deg, 2.0, 1e-9);  // -179 - 179 = -358 = +2
+  }
+  truth.front().q_nb.setConstant(NAN);
+  epochs.clear();
+  analysis::evaluate(rows, truth, &epochs);
+  EXPECT_TRUE(std::isnan(epochs.front().yaw_deg));  // no reference attitude: no yaw error
 }
 
 // An hour at 100 Hz with the extra columns and 10 Hz innovations: the page stays small.
