@@ -1,4 +1,5 @@
-// Geomagnetic field: WMM2025 through GeographicLib against the official test values, and the
+// Geomagnetic field: the shipped World Magnetic Models (WMM2015v2, WMM2020, WMM2025) through
+// GeographicLib against independent check values, the choice of the model of a date, and the
 // WMM.COF -> GeographicLib conversion of the shipped model files.
 #include <chrono>
 #include <cstdlib>
@@ -65,8 +66,8 @@ struct Crosscheck {
   double year, lat, lon, height_km, north, east, down, decl, incl;
 };
 
-std::vector<Crosscheck> read_crosscheck() {
-  const std::string path = std::string(IMUNAV_TEST_DATA_DIR) + "/wmm2025_crosscheck.csv";
+std::vector<Crosscheck> read_crosscheck(const std::string& model) {
+  const std::string path = std::string(IMUNAV_TEST_DATA_DIR) + "/wmm/" + model + "_crosscheck.csv";
   std::ifstream in(path);
   EXPECT_TRUE(in.good()) << "cannot open " << path;
   std::string line;
@@ -86,10 +87,8 @@ std::vector<Crosscheck> read_crosscheck() {
   return rows;
 }
 
-// Every row of the WMM2025 test values: field components within 10 nT, angles within 0.01 deg.
-TEST(MagneticField, MatchesWmm2025TestValues) {
-  const MagneticField field;  // the shipped model, from default_data_dir()
-  const auto rows = read_crosscheck();
+// Every row of each model's check values: field components within 10 nT, angles within 0.01 deg.
+void expect_matches_crosscheck(const MagneticField& field, const std::vector<Crosscheck>& rows) {
   ASSERT_EQ(rows.size(), 30u);
   for (const auto& r : rows) {
     const Geodetic at{r.lat, r.lon, r.height_km * 1000};
@@ -102,6 +101,52 @@ TEST(MagneticField, MatchesWmm2025TestValues) {
     EXPECT_NEAR(field.declination_deg(at, r.year), r.decl, 0.01) << where;
     EXPECT_NEAR(field.inclination_deg(at, r.year), r.incl, 0.01) << where;
   }
+}
+
+TEST(MagneticField, MatchesWmm2025TestValues) {
+  expect_matches_crosscheck(MagneticField(), read_crosscheck("wmm2025"));  // the default model
+}
+TEST(MagneticField, MatchesWmm2020TestValues) {
+  expect_matches_crosscheck(MagneticField("wmm2020", kShippedDir), read_crosscheck("wmm2020"));
+}
+TEST(MagneticField, MatchesWmm2015v2TestValues) {
+  expect_matches_crosscheck(MagneticField("wmm2015", kShippedDir), read_crosscheck("wmm2015v2"));
+}
+
+// The model of a date: the newest whose interval holds it; outside all, the nearest edge.
+TEST(WmmForDate, PicksTheModelOfTheDate) {
+  using imunav::earth::wmm_for_date;
+  const struct {
+    double year;
+    const char* name;
+    double used;
+    bool clamped;
+  } cases[] = {{2018.3, "wmm2015", 2018.3, false}, {2020.0, "wmm2020", 2020.0, false},
+               {2024.99, "wmm2020", 2024.99, false}, {2025.0, "wmm2025", 2025.0, false},
+               {2029.5, "wmm2025", 2029.5, false}, {2030.0, "wmm2025", 2030.0, false},
+               {2012.0, "wmm2015", 2015.0, true}, {2031.2, "wmm2025", 2030.0, true}};
+  for (const auto& c : cases) {
+    const auto w = wmm_for_date(c.year);
+    EXPECT_EQ(w.name, c.name) << c.year;
+    EXPECT_EQ(w.decimal_year, c.used) << c.year;
+    EXPECT_EQ(w.clamped, c.clamped) << c.year;
+    // The chosen model's own file agrees with the table and can evaluate the date it is given.
+    const MagneticField f(w.name, kShippedDir);
+    EXPECT_LE(f.min_year(), w.decimal_year) << w.name;
+    EXPECT_GE(f.max_year(), w.decimal_year) << w.name;
+    EXPECT_NO_THROW(f.field_ned_ut({49.2, 16.6, 250}, w.decimal_year));
+  }
+  EXPECT_EQ(wmm_for_date(2018.3).title, "WMM2015v2");
+}
+
+// A recording of 2018 evaluated with WMM2025 at 2025.0 (what a single model would do) is
+// measurably off; with the model of its date it matches the check values (Brno, 2018).
+TEST(WmmForDate, TheModelOfTheDateDiffersFromTheNewestOne) {
+  const Geodetic brno{49.2265, 16.5762, 0};
+  const auto w = imunav::earth::wmm_for_date(2018.0);
+  const Eigen::Vector3d b_2018 = MagneticField(w.name, kShippedDir).field_ned_ut(brno, 2018.0);
+  const Eigen::Vector3d b_2025 = MagneticField("wmm2025", kShippedDir).field_ned_ut(brno, 2025.0);
+  EXPECT_GT((b_2018 - b_2025).norm(), 0.1);  // uT: secular variation over seven years
 }
 
 TEST(MagneticField, ValidityInterval) {
@@ -177,23 +222,27 @@ TEST(MagneticField, MovesKeepTheModel) {
   EXPECT_NEAR(b.norm(), 57.0, 3.0);  // microtesla
 }
 
-// The committed wmm2025.wmm / wmm2025.wmm.cof are exactly what the converter makes from the
-// committed WMM2025.COF.
+// The committed NAME.wmm / NAME.wmm.cof are exactly what the converter makes from the committed
+// WMM*.COF of each shipped model.
 TEST(WmmConversion, ShippedFilesAreReproducible) {
-  const ScratchDir dir;
-  imunav::earth::convert_wmm_cof(kShippedDir + "/WMM2025.COF", dir.path().string(), "wmm2025");
-  for (const char* file : {"wmm2025.wmm", "wmm2025.wmm.cof"}) {
-    const std::string fresh = read_bytes(dir.path() / file);
-    EXPECT_FALSE(fresh.empty()) << file;
-    EXPECT_TRUE(fresh == read_bytes(fs::path(kShippedDir) / file))
-        << file << " differs from a fresh conversion; rerun imunav_wmm_convert";
+  for (const auto& [cof, name] : {std::pair{"WMM2025.COF", "wmm2025"}, std::pair{"WMM2020.COF", "wmm2020"},
+                                  std::pair{"WMM2015v2.COF", "wmm2015"}}) {
+    const ScratchDir dir;
+    imunav::earth::convert_wmm_cof(kShippedDir + "/" + cof, dir.path().string(), name);
+    for (const std::string& file : {std::string(name) + ".wmm", std::string(name) + ".wmm.cof"}) {
+      const std::string fresh = read_bytes(dir.path() / file);
+      EXPECT_FALSE(fresh.empty()) << file;
+      EXPECT_TRUE(fresh == read_bytes(fs::path(kShippedDir) / file))
+          << file << " differs from a fresh conversion; rerun imunav_wmm_convert";
+    }
+    // 8-byte ID + 2 x (N, M, 91 cosine + 78 sine doubles) for degree 12.
+    EXPECT_EQ(fs::file_size(dir.path() / (std::string(name) + ".wmm.cof")), 8u + 2 * (8 + (91 + 78) * 8));
+    const MagneticField fresh(name, dir.path().string());
+    const MagneticField shipped(name, kShippedDir);
+    const Geodetic at{64.15, -21.94, 100};
+    const double year = shipped.min_year() + 3.0;
+    EXPECT_EQ(fresh.field_ned_ut(at, year), shipped.field_ned_ut(at, year));
   }
-  // 8-byte ID + 2 x (N, M, 91 cosine + 78 sine doubles) for degree 12.
-  EXPECT_EQ(fs::file_size(dir.path() / "wmm2025.wmm.cof"), 8u + 2 * (8 + (91 + 78) * 8));
-  const MagneticField fresh("wmm2025", dir.path().string());
-  const MagneticField shipped("wmm2025", kShippedDir);
-  const Geodetic at{64.15, -21.94, 100};
-  EXPECT_EQ(fresh.field_ned_ut(at, 2028.0), shipped.field_ned_ut(at, 2028.0));
 }
 
 TEST(WmmConversion, RejectsBadInput) {

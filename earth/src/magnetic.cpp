@@ -1,6 +1,7 @@
 #include "imunav/earth/magnetic.hpp"
 
 #include <cmath>
+#include <cstddef>
 #include <filesystem>
 #include <iomanip>
 #include <sstream>
@@ -55,5 +56,26 @@ double MagneticField::inclination_deg(const Geodetic& at, double decimal_year) c
 
 double MagneticField::min_year() const { return model_->MinTime(); }
 double MagneticField::max_year() const { return model_->MaxTime(); }
+
+WmmChoice wmm_for_date(double decimal_year) {
+  struct Model {
+    const char* name;
+    const char* title;
+    double min_year, max_year;  // as in the model files (a test holds them to each other)
+  };
+  static constexpr Model kModels[] = {  // oldest first
+      {"wmm2015", "WMM2015v2", 2015.0, 2020.0},
+      {"wmm2020", "WMM2020", 2020.0, 2025.0},
+      {"wmm2025", "WMM2025", 2025.0, 2030.0},
+  };
+  constexpr std::size_t kCount = sizeof kModels / sizeof kModels[0];
+  for (std::size_t i = kCount; i-- > 0;) {
+    const Model& m = kModels[i];
+    if (decimal_year >= m.min_year && decimal_year <= m.max_year) return {m.name, m.title, decimal_year, false};
+  }
+  const bool before = !(decimal_year > kModels[0].min_year);  // NaN: the oldest model's start
+  const Model& m = before ? kModels[0] : kModels[kCount - 1];
+  return {m.name, m.title, before ? m.min_year : m.max_year, true};
+}
 
 }  // namespace imunav::earth

@@ -1,6 +1,7 @@
 // imunav_wmm_convert: converts NOAA's WMM.COF coefficient file to a GeographicLib magnetic
 // model (NAME.wmm + NAME.wmm.cof). The shipped earth/data/magnetic/wmm2025.* were made with
 //   imunav_wmm_convert earth/data/magnetic/WMM2025.COF earth/data/magnetic wmm2025
+// (likewise WMM2020.COF -> wmm2020 and WMM2015v2.COF -> wmm2015: names have at most 8 characters).
 #include <exception>
 #include <iostream>
 

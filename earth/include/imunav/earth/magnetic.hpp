@@ -1,5 +1,6 @@
-// The geomagnetic main field from a spherical-harmonic model (by default WMM2025, the
-// US/UK World Magnetic Model for 2025-2030, NOAA NCEI / BGS), evaluated with
+// The geomagnetic main field from a spherical-harmonic model (the US/UK World Magnetic Model,
+// NOAA NCEI / BGS: WMM2015v2, WMM2020 and WMM2025 are shipped, each valid for five years from
+// its epoch; wmm_for_date() picks the one of a recording's date), evaluated with
 // GeographicLib::MagneticModel (https://geographiclib.sourceforge.io/C++/doc/magnetic.html).
 // Only the core field is modelled: no crustal anomalies, no ionospheric or magnetospheric
 // (daily, storm) variations.
@@ -44,5 +45,17 @@ class MagneticField {
  private:
   std::unique_ptr<GeographicLib::MagneticModel> model_;
 };
+
+// Which shipped World Magnetic Model to use at a date. The newest model whose validity interval
+// holds the date is chosen (at 2020.0 WMM2020, not the end of WMM2015v2). The secular variation
+// of a model is linear and meant for its five years only, so outside every shipped model the
+// nearest model is evaluated at its nearest edge (clamped): the caller must say so.
+struct WmmChoice {
+  std::string name;          // file name in the data directory: "wmm2015", "wmm2020", "wmm2025"
+  std::string title;         // the model's own name: "WMM2015v2", "WMM2020", "WMM2025"
+  double decimal_year = 0;   // the date to evaluate the model at (the date itself unless clamped)
+  bool clamped = false;      // the date lies outside every shipped model
+};
+WmmChoice wmm_for_date(double decimal_year);
 
 }  // namespace imunav::earth
