@@ -69,7 +69,7 @@ void check_non_negative(const CsvTable& t, const char* name) {
     if ((*c)[i] < 0.0) throw t.error(i, name, "negative accuracy " + format_number((*c)[i]) + " (a 1-sigma must be >= 0)");
 }
 
-// Columns that only make sense together (vn,ve,vd or qw,qx,qy,qz): all present or none; and in each
+// Columns that only make sense together (vn,ve or qw,qx,qy,qz): all present or none; and in each
 // row all cells given or all empty. Returns true if the group is present.
 bool check_group(const CsvTable& t, const std::vector<std::string>& names) {
   std::vector<std::string> present, absent;
@@ -260,7 +260,11 @@ Dataset read_dataset(const std::string& dir) {
     check_time(t);
     check_lat_lon(t);
     for (const char* c : {"h_acc", "v_acc", "s_acc"}) check_non_negative(t, c);
-    const bool has_v = check_group(t, {"vn", "ve", "vd"});
+    // vn,ve together; vd may be absent or empty where the source gives horizontal velocity only
+    // (NMEA RMC/VTG, phones), but never given without vn,ve.
+    const bool has_v = check_group(t, {"vn", "ve"});
+    const auto* vd = t.find("vd");
+    if (vd && !has_v) throw InputError(t.path, 1, "vd", "vd given without vn,ve", FieldKind::column);
     const auto* fix = t.find("fix");
     const auto* h_acc = t.find("h_acc");
     const auto* v_acc = t.find("v_acc");
@@ -276,7 +280,11 @@ Dataset read_dataset(const std::string& dir) {
       if (h_acc) s.h_acc_m = (*h_acc)[i];
       if (v_acc) s.v_acc_m = (*v_acc)[i];
       if (s_acc) s.s_acc_m_s = (*s_acc)[i];
-      if (has_v) s.v_ned = Eigen::Vector3d(t.col("vn")[i], t.col("ve")[i], t.col("vd")[i]);
+      if (has_v) {
+        s.v_ned = Eigen::Vector3d(t.col("vn")[i], t.col("ve")[i], vd ? (*vd)[i] : NAN);
+        if (std::isnan(s.v_ned.x()) && !std::isnan(s.v_ned.z()))
+          throw t.error(i, "vd", "vd has a value while vn,ve are empty");
+      }
       if (fix && !std::isnan((*fix)[i])) {
         const double f = (*fix)[i];
         if (!(f >= 0.0 && f <= 6.0) || f != std::floor(f))

@@ -89,7 +89,10 @@ std::string gnss_csv_text(const std::vector<GnssSample>& gnss) {
     const GnssSample& g = gnss[i];
     h = h || !std::isnan(g.h_acc_m);
     v = v || !std::isnan(g.v_acc_m);
-    vel = group_given(g.v_ned.data(), 3, "gnss.csv", i, "vn") || vel;
+    // vd may be empty (horizontal velocity only); vn,ve go together, and vd needs them.
+    const bool horizontal = group_given(g.v_ned.data(), 2, "gnss.csv", i, "vn");
+    if (!horizontal && !std::isnan(g.v_ned.z())) bad("gnss.csv", i, "vd", "vd has a value while vn,ve are empty");
+    vel = horizontal || vel;
     s = s || !std::isnan(g.s_acc_m_s);
     fix = fix || g.fix >= 0;
   }

@@ -16,6 +16,7 @@ namespace imunav::io {
 namespace {
 
 constexpr double kKnot = 1852.0 / 3600.0;  // m/s
+constexpr double kPi = 3.14159265358979323846;
 
 struct BadField {
   std::size_t index;
@@ -434,6 +435,12 @@ NmeaGnss nmea_to_gnss(const NmeaLog& log, const NmeaOptions& options) {
     else g.alt_m += e.geoid_sep_m;
     g.h_acc_m = e.hdop * options.uere_m;
     g.fix = e.gga_quality >= 0 ? nmea_fix_from_gga_quality(e.gga_quality) : nmea_fix_from_gns_mode(e.gns_mode);
+    // Speed and course over ground give the horizontal velocity; NMEA has no vertical rate (vd empty).
+    // At a standstill receivers leave the course empty: the velocity is zero whatever it is.
+    if (!std::isnan(e.speed_m_s) && (!std::isnan(e.course_deg) || e.speed_m_s == 0.0)) {
+      const double c = std::isnan(e.course_deg) ? 0.0 : e.course_deg * (kPi / 180.0);
+      g.v_ned = Eigen::Vector3d(e.speed_m_s * std::cos(c), e.speed_m_s * std::sin(c), NAN);
+    }
     if (!out.rows.empty() && !(g.t > out.rows.back().t)) {
       ++out.not_increasing;
       if (out.not_increasing == 1)

@@ -20,7 +20,8 @@ namespace imunav::io {
 //    with both values and lines);
 //  - lat outside [-90, 90], lon outside [-180, 360);
 //  - gnss `fix` not an integer in 0..6; negative h_acc, v_acc or s_acc;
-//  - vn,ve,vd given only partly (columns, or cells of a row); truth qw,qx,qy,qz likewise
+//  - gnss vn,ve given only partly (columns, or cells of a row), vd without vn,ve (vd alone may be
+//    absent or empty: horizontal velocity only); truth vn,ve,vd and qw,qx,qy,qz all or none
 //    (all four or none), or a truth quaternion whose norm is not 1 within 1e-3;
 //  - dataset.json: invalid JSON (with line), duplicate keys, a wrong type for a known key,
 //    start_utc not ISO 8601, a sensor_to_body matrix that is not a rotation (orthonormal with

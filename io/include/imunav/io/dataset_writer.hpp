@@ -3,7 +3,8 @@
 //
 // Numbers are written with the shortest text that reads back as the same double (std::to_chars),
 // an empty cell for "no value" (NaN, or fix -1). Optional columns are written when at least one row
-// has a value (gnss h_acc, v_acc, s_acc, fix; the groups vn,ve,vd and qw,qx,qy,qz as a whole).
+// has a value (gnss h_acc, v_acc, s_acc, fix; the groups vn,ve(,vd) and qw,qx,qy,qz as a whole; gnss vd may be
+// empty).
 // Every file is written to "<file>.tmp" and renamed, so a reader never sees half a file.
 #pragma once
 
@@ -20,7 +21,8 @@ namespace imunav::io {
 // they have samples (a stale one left from an earlier write is removed), dataset.json always
 // (name, description, start_utc, time_origin when not empty; sensor_to_body as a matrix;
 // gnss_lever_arm_m). Throws std::invalid_argument for data the contract cannot hold (a non-finite
-// required value, infinite optional values, vn,ve,vd or a quaternion given only partly in a row,
+// required value, infinite optional values, gnss vn,ve given only partly or vd without them,
+// truth vn,ve,vd or a quaternion given only partly in a row,
 // sensor_to_body not a rotation) and std::runtime_error if a file cannot be written.
 void write_dataset(const Dataset& ds, const std::string& dir);
 

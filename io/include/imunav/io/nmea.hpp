@@ -103,9 +103,9 @@ struct NmeaGnss {
 };
 
 // Rows: t (above), lat, lon, alt = MSL altitude + geoid separation (height above the ellipsoid),
-// h_acc = HDOP * uere_m, no v_acc (NMEA has no vertical accuracy), no velocity (speed and course
-// give only the horizontal velocity; the contract takes vn,ve,vd together and NMEA has no vertical
-// rate), fix from the GGA quality (else the GNS mode).
+// h_acc = HDOP * uere_m, no v_acc (NMEA has no vertical accuracy), vn,ve from the speed and course
+// over ground of RMC / VTG (vd empty: NMEA has no vertical rate; no s_acc), fix from the GGA
+// quality (else the GNS mode).
 NmeaGnss nmea_to_gnss(const NmeaLog& log, const NmeaOptions& options = {});
 
 }  // namespace imunav::io
