@@ -237,11 +237,28 @@ TEST_F(IoDatasetDir, GnssFixAndAccuracies) {
 
 TEST_F(IoDatasetDir, GroupsAllOrNone) {
   write_imu();
-  write("gnss.csv", "t,lat,lon,alt,vn,ve\n0,0,0,0,1,2\n");
-  EXPECT_EQ(error_of([&] { read_dataset(dir); }), path("gnss.csv") + ":1: columns vn,ve,vd must be given together: missing 'vd'");
+  // vn,ve go together; vd may be absent or empty (horizontal velocity only), never alone.
+  write("gnss.csv", "t,lat,lon,alt,vn\n0,0,0,0,1\n");
+  EXPECT_EQ(error_of([&] { read_dataset(dir); }), path("gnss.csv") + ":1: columns vn,ve must be given together: missing 've'");
   write("gnss.csv", "t,lat,lon,alt,vn,ve,vd\n0,0,0,0,1,,3\n");
   EXPECT_EQ(error_of([&] { read_dataset(dir); }),
-            path("gnss.csv") + ":2: column 've': empty cell while 'vn' has a value: vn,ve,vd must be all given or all empty");
+            path("gnss.csv") + ":2: column 've': empty cell while 'vn' has a value: vn,ve must be all given or all empty");
+  write("gnss.csv", "t,lat,lon,alt,vd\n0,0,0,0,1\n");
+  EXPECT_EQ(error_of([&] { read_dataset(dir); }), path("gnss.csv") + ":1: column 'vd': vd given without vn,ve");
+  write("gnss.csv", "t,lat,lon,alt,vn,ve,vd\n0,0,0,0,,,3\n");
+  EXPECT_EQ(error_of([&] { read_dataset(dir); }), path("gnss.csv") + ":2: column 'vd': vd has a value while vn,ve are empty");
+  write("gnss.csv", "t,lat,lon,alt,vn,ve\n0,0,0,0,1,2\n");
+  {
+    const Dataset ds = read_dataset(dir);
+    EXPECT_EQ(ds.gnss[0].v_ned.head<2>(), Eigen::Vector2d(1, 2));
+    EXPECT_TRUE(std::isnan(ds.gnss[0].v_ned.z()));
+  }
+  write("gnss.csv", "t,lat,lon,alt,vn,ve,vd\n0,0,0,0,1,2,\n1,0,0,0,1,2,3\n");
+  {
+    const Dataset ds = read_dataset(dir);
+    EXPECT_TRUE(std::isnan(ds.gnss[0].v_ned.z()));
+    EXPECT_EQ(ds.gnss[1].v_ned, Eigen::Vector3d(1, 2, 3));
+  }
   write("gnss.csv", "t,lat,lon,alt\n");
   write("truth.csv", "t,lat,lon,alt,qw,qx,qy\n0,0,0,0,1,0,0\n");
   EXPECT_EQ(error_of([&] { read_dataset(dir); }),

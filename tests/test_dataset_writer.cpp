@@ -174,8 +174,11 @@ TEST(DatasetWriter, RefusesDataTheContractCannotHold) {
   const fs::path d = temp_dir("refuse");
   Dataset ds = random_dataset(5);
   Dataset a = ds;
-  a.gnss[1].v_ned[2] = NAN;  // vn,ve given, vd not
+  a.gnss[1].v_ned[1] = NAN;  // vn given, ve not
   EXPECT_THROW(write_dataset(a, d.string()), std::invalid_argument);
+  Dataset a2 = ds;
+  a2.gnss[1].v_ned.head<2>().setConstant(NAN);  // vd without vn,ve
+  EXPECT_THROW(write_dataset(a2, d.string()), std::invalid_argument);
   EXPECT_FALSE(fs::exists(d));  // nothing written
   Dataset b = ds;
   b.imu[3].f_s[0] = INFINITY;
@@ -193,6 +196,23 @@ TEST(DatasetWriter, RefusesDataTheContractCannotHold) {
     write_dataset(a, d.string());
   } catch (const std::invalid_argument& x) {
     EXPECT_NE(std::string(x.what()).find("gnss.csv row 2: column 'vn'"), std::string::npos) << x.what();
+  }
+}
+
+// Horizontal-only velocity (vd empty, as NMEA and phones give it) reads back as written.
+TEST(DatasetWriter, HorizontalOnlyVelocityRoundTrips) {
+  const fs::path d = temp_dir("horizontal");
+  Dataset ds = random_dataset(5);
+  for (auto& g : ds.gnss) g.v_ned.z() = NAN;
+  ds.gnss[2].v_ned.setConstant(NAN);  // and one row without any velocity
+  write_dataset(ds, d.string());
+  const Dataset back = imunav::io::read_dataset(d.string());
+  ASSERT_EQ(back.gnss.size(), ds.gnss.size());
+  for (std::size_t i = 0; i < ds.gnss.size(); ++i) {
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_EQ(std::isnan(back.gnss[i].v_ned[k]), std::isnan(ds.gnss[i].v_ned[k])) << i << " " << k;
+      if (!std::isnan(ds.gnss[i].v_ned[k])) EXPECT_EQ(back.gnss[i].v_ned[k], ds.gnss[i].v_ned[k]);
+    }
   }
 }
 

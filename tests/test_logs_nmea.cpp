@@ -84,7 +84,11 @@ TEST(Nmea, HandMadeFile) {
   EXPECT_DOUBLE_EQ(a.alt_m, 545.4 + 46.9);  // height above the ellipsoid
   EXPECT_DOUBLE_EQ(a.h_acc_m, 0.9 * 2.5);
   EXPECT_TRUE(std::isnan(a.v_acc_m));
-  EXPECT_TRUE(a.v_ned.array().isNaN().all());  // no vertical rate in NMEA: no velocity at all
+  // Speed and course over ground (22.4 kn at 84.4 deg) give vn,ve; NMEA has no vertical rate.
+  const double v = 22.4 * 1852 / 3600, c = 84.4 * M_PI / 180;
+  EXPECT_NEAR(a.v_ned.x(), v * std::cos(c), 1e-12);
+  EXPECT_NEAR(a.v_ned.y(), v * std::sin(c), 1e-12);
+  EXPECT_TRUE(std::isnan(a.v_ned.z()));
   EXPECT_EQ(a.fix, 3);
   EXPECT_EQ(g.rows[1].fix, 6);  // GNS mode RR
   EXPECT_DOUBLE_EQ(g.rows[1].alt_m, 545.5 + 46.9);
