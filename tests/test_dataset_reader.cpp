@@ -276,6 +276,42 @@ TEST_F(IoDatasetDir, GroupsAllOrNone) {
                 imunav::io::format_number(std::sqrt(1.01)) + ", need 1 within 1e-3)");
 }
 
+// A value no sensor can give is an input error naming file, line and column, not a number to
+// integrate (one 1e300 in imu.csv used to run to the end and write NaN).
+TEST_F(IoDatasetDir, ValuesBeyondAnySensorsRangeAreErrors) {
+  write_imu();
+  write("imu.csv", "t,ax,ay,az,gx,gy,gz\n0,0,0,-9.8,0,0,0\n0.01,1e300,0,-9.8,0,0,0\n");
+  EXPECT_EQ(error_of([&] { read_dataset(dir); }),
+            path("imu.csv") + ":3: column 'ax': value 1e+300 m/s^2 is beyond any accelerometer's range (|value| <= 20000 m/s^2)");
+  write("imu.csv", "t,ax,ay,az,gx,gy,gz\n0,0,0,-9.8,0,0,0\n0.01,0,0,-9.8,0,-1e6,0\n");
+  EXPECT_EQ(error_of([&] { read_dataset(dir); }),
+            path("imu.csv") + ":3: column 'gy': value -1e+06 rad/s is beyond any gyroscope's range (|value| <= 1000 rad/s)");
+  write("imu.csv", "t,ax,ay,az,gx,gy,gz\n0,0,0,-9.8,0,0,0\n1e300,0,0,-9.8,0,0,0\n");
+  EXPECT_NE(error_of([&] { read_dataset(dir); }).find(path("imu.csv") + ":3: column 't': time 1e+300 s"), std::string::npos);
+  write_imu();
+  write("mag.csv", "t,mx,my,mz\n0,20,1,40\n0.01,20,1e5,40\n");
+  EXPECT_NE(error_of([&] { read_dataset(dir); }).find(path("mag.csv") + ":3: column 'my': value 1e+05 uT"), std::string::npos);
+  std::filesystem::remove(fs::path(dir) / "mag.csv");
+  write("gnss.csv", "t,lat,lon,alt,vn,ve,vd\n0,49,16,300,0,0,0\n1,49,16,3e7,0,0,0\n");
+  EXPECT_NE(error_of([&] { read_dataset(dir); }).find(path("gnss.csv") + ":3: column 'alt'"), std::string::npos);
+  write("gnss.csv", "t,lat,lon,alt,vn,ve,vd\n0,49,16,300,0,0,0\n1,49,16,300,0,2e4,0\n");
+  EXPECT_NE(error_of([&] { read_dataset(dir); }).find(path("gnss.csv") + ":3: column 've'"), std::string::npos);
+  // The largest values real sensors give still read.
+  write("imu.csv", "t,ax,ay,az,gx,gy,gz\n0,3900,0,-9.8,0,0,0\n0.01,0,-3900,-9.8,35,0,-35\n");
+  write("gnss.csv", "t,lat,lon,alt,vn,ve,vd\n0,49,16,-100,0,0,0\n1,49,16,20000,500,0,-100\n");
+  EXPECT_NO_THROW(read_dataset(dir));
+}
+
+// A misspelt optional column is named with the column it was probably meant to be.
+TEST_F(IoDatasetDir, MisspeltOptionalColumnsAreNamedWithAHint) {
+  write_imu();
+  write("gnss.csv", "t,lat,lon,alt,hacc,V_ACC,numSV\n0,49,16,300,0.5,0.8,12\n");
+  const Dataset ds = read_dataset(dir);
+  ASSERT_EQ(ds.warnings.size(), 1u);
+  EXPECT_EQ(ds.warnings[0], path("gnss.csv") + ": columns 'hacc', 'V_ACC', 'numSV' are not in the dataset contract and "
+                            "were ignored; 'hacc': did you mean 'h_acc'?; 'V_ACC': did you mean 'v_acc'?");
+}
+
 TEST_F(IoDatasetDir, Warnings) {
   write("imu.csv", "t,ax,ay,az,gx,gy,gz,temp\n0,0,0,0,0,0,0,25\n\n1,0,0,0,0,0,0,25\n");
   write("gnss.csv", "t,lat,lon,alt,numSV,pdop\n100,0,0,0,12,1.1\n");

@@ -7,7 +7,9 @@
 
 #include <Eigen/Geometry>
 
+#include <cctype>
 #include <cmath>
+#include <initializer_list>
 #include <filesystem>
 #include <system_error>
 
@@ -26,21 +28,73 @@ std::string quoted_list(const std::vector<std::string>& names) {
   return s;
 }
 
-// Warnings common to every CSV file of a dataset.
-void csv_warnings(const CsvTable& t, std::vector<std::string>& warnings) {
-  if (!t.ignored_columns.empty())
+// The contract column an ignored column was probably meant to be ("hacc" -> "h_acc"): the nearest
+// by edit distance once case and '_' / '-' / ' ' are set aside, if it is near enough.
+std::string meant_column(const std::string& name, const std::vector<std::string>& contract) {
+  const auto fold = [](const std::string& c) {
+    std::string f;
+    for (char ch : c)
+      if (ch != '_' && ch != '-' && ch != ' ') f += static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    return f;
+  };
+  std::string best;
+  std::size_t best_d = 3;  // at most two edits
+  for (const auto& c : contract) {
+    const std::size_t d = strict_json::edit_distance(fold(name), fold(c));
+    if (d < best_d) best_d = d, best = c;
+  }
+  return best_d <= (fold(name).size() > 3 ? 2u : 0u) ? best : std::string();
+}
+
+// Warnings common to every CSV file of a dataset. `contract`: the columns the contract defines
+// for the file (for "did you mean" hints on the ignored ones).
+void csv_warnings(const CsvTable& t, std::vector<std::string>& warnings, const std::vector<std::string>& contract) {
+  if (!t.ignored_columns.empty()) {
+    std::string hints;
+    for (const auto& c : t.ignored_columns) {
+      const std::string m = meant_column(c, contract);
+      if (!m.empty() && !t.has(m)) hints += "; '" + c + "': did you mean '" + m + "'?";
+    }
     warnings.push_back(t.path + ": column" + (t.ignored_columns.size() > 1 ? "s " : " ") +
                        quoted_list(t.ignored_columns) + (t.ignored_columns.size() > 1 ? " are" : " is") +
                        " not in the dataset contract and " + (t.ignored_columns.size() > 1 ? "were" : "was") +
-                       " ignored");
+                       " ignored" + hints);
+  }
   if (t.blank_lines_skipped > 0)
     warnings.push_back(t.path + ": " + std::to_string(t.blank_lines_skipped) + " blank line" +
                        (t.blank_lines_skipped > 1 ? "s" : "") + " between data rows skipped (first at line " +
                        std::to_string(t.first_blank_line) + ")");
 }
 
+// Values no sensor can give are input errors, not numbers to integrate: larger than any IMU,
+// magnetometer or GNSS receiver measures (high-g accelerometers reach a few hundred g, the fastest
+// gyros tens of rad/s, magnetometers a few thousand uT; GNSS receivers work below 100 km and are
+// limited to about 500 m/s), with a wide margin so that no real recording is refused.
+constexpr double kMaxSpecificForce = 2e4;  // m/s^2 (about 2000 g)
+constexpr double kMaxRate = 1e3;           // rad/s
+constexpr double kMaxField = 1e4;          // uT (100 gauss)
+constexpr double kMaxHeight = 1e6;         // m above or below the ellipsoid
+constexpr double kMaxSpeed = 1e4;          // m/s
+constexpr double kMaxTime = 1e11;          // s: any clock origin in seconds (UNIX, GPS, boot)
+
+void check_range(const CsvTable& t, std::initializer_list<const char*> columns, double limit, const char* unit,
+                 const char* what) {
+  for (const char* c : columns) {
+    const auto* v = t.find(c);
+    if (!v) continue;
+    for (std::size_t i = 0; i < v->size(); ++i)
+      if (std::abs((*v)[i]) > limit)  // NaN (an empty optional cell) passes
+        throw t.error(i, c, "value " + format_number((*v)[i]) + " " + unit + " is beyond any " + what +
+                                "'s range (|value| <= " + format_number(limit) + " " + unit + ")");
+  }
+}
+
 void check_time(const CsvTable& t) {
   const auto& tt = t.col("t");
+  for (std::size_t i = 0; i < tt.size(); ++i)
+    if (!(std::abs(tt[i]) <= kMaxTime))
+      throw t.error(i, "t", "time " + format_number(tt[i]) + " s is not a time in seconds (|t| <= " +
+                                format_number(kMaxTime) + " s)");
   for (std::size_t i = 1; i < tt.size(); ++i) {
     if (tt[i] > tt[i - 1]) continue;
     if (tt[i] == tt[i - 1])
@@ -225,9 +279,11 @@ Dataset read_dataset(const std::string& dir) {
   // imu.csv (required)
   {
     const CsvTable t = read_csv(imu_path, {"t", "ax", "ay", "az", "gx", "gy", "gz"});
-    csv_warnings(t, ds.warnings);
+    csv_warnings(t, ds.warnings, {"t", "ax", "ay", "az", "gx", "gy", "gz"});
     if (t.rows() == 0) throw InputError(imu_path, 0, "", "no data rows (only a header)", FieldKind::none);
     check_time(t);
+    check_range(t, {"ax", "ay", "az"}, kMaxSpecificForce, "m/s^2", "accelerometer");
+    check_range(t, {"gx", "gy", "gz"}, kMaxRate, "rad/s", "gyroscope");
     const auto &tt = t.col("t"), &ax = t.col("ax"), &ay = t.col("ay"), &az = t.col("az");
     const auto &gx = t.col("gx"), &gy = t.col("gy"), &gz = t.col("gz");
     reserve_large(ds.imu, t.rows());  // filled once (resize would first write every sample as zeros)
@@ -238,9 +294,10 @@ Dataset read_dataset(const std::string& dir) {
   // mag.csv
   if (fs::exists(mag_path, ec)) {
     const CsvTable t = read_csv(mag_path, {"t", "mx", "my", "mz"});
-    csv_warnings(t, ds.warnings);
+    csv_warnings(t, ds.warnings, {"t", "mx", "my", "mz"});
     if (t.rows() == 0) ds.warnings.push_back(mag_path + ": no data rows");
     check_time(t);
+    check_range(t, {"mx", "my", "mz"}, kMaxField, "uT", "magnetometer");
     const auto &tt = t.col("t"), &mx = t.col("mx"), &my = t.col("my"), &mz = t.col("mz");
     reserve_large(ds.mag, t.rows());
     ds.mag.resize(t.rows());
@@ -255,10 +312,12 @@ Dataset read_dataset(const std::string& dir) {
   if (fs::exists(gnss_path, ec)) {
     const CsvTable t = read_csv(gnss_path, {"t", "lat", "lon", "alt"},
                                 {"h_acc", "v_acc", "vn", "ve", "vd", "s_acc", "fix"});
-    csv_warnings(t, ds.warnings);
+    csv_warnings(t, ds.warnings, {"t", "lat", "lon", "alt", "h_acc", "v_acc", "vn", "ve", "vd", "s_acc", "fix"});
     if (t.rows() == 0) ds.warnings.push_back(gnss_path + ": no data rows");
     check_time(t);
     check_lat_lon(t);
+    check_range(t, {"alt"}, kMaxHeight, "m", "GNSS receiver");
+    check_range(t, {"vn", "ve", "vd"}, kMaxSpeed, "m/s", "GNSS receiver");
     for (const char* c : {"h_acc", "v_acc", "s_acc"}) check_non_negative(t, c);
     // vn,ve together; vd may be absent or empty where the source gives horizontal velocity only
     // (NMEA RMC/VTG, phones), but never given without vn,ve.
@@ -300,10 +359,12 @@ Dataset read_dataset(const std::string& dir) {
   // truth.csv
   if (fs::exists(truth_path, ec)) {
     const CsvTable t = read_csv(truth_path, {"t", "lat", "lon", "alt"}, {"vn", "ve", "vd", "qw", "qx", "qy", "qz"});
-    csv_warnings(t, ds.warnings);
+    csv_warnings(t, ds.warnings, {"t", "lat", "lon", "alt", "vn", "ve", "vd", "qw", "qx", "qy", "qz"});
     if (t.rows() == 0) ds.warnings.push_back(truth_path + ": no data rows");
     check_time(t);
     check_lat_lon(t);
+    check_range(t, {"alt"}, kMaxHeight, "m", "reference");
+    check_range(t, {"vn", "ve", "vd"}, kMaxSpeed, "m/s", "reference");
     const bool has_v = check_group(t, {"vn", "ve", "vd"});
     const bool has_q = check_group(t, {"qw", "qx", "qy", "qz"});
     const auto &tt = t.col("t"), &lat = t.col("lat"), &lon = t.col("lon"), &alt = t.col("alt");
