@@ -1,12 +1,15 @@
 // imunav: command-line front end. Library errors become messages and exit codes here.
 #include <cstdio>
 #include <exception>
+#include <string>
 
 #include "commands.hpp"
+#include "imunav/base/version.hpp"
 
 int main(int argc, char** argv) {
   using namespace imunav::cli;
   CLI::App app{"imunav: IMU / magnetometer / GNSS fusion with a 22-state error-state Kalman filter"};
+  app.set_version_flag("--version", std::string("imunav ") + imunav::version());
   app.require_subcommand(1);
   Commands commands;
   add_fuse_command(app, commands);

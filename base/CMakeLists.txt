@@ -6,3 +6,4 @@ add_library(imunav_base STATIC ${IMUNAV_BASE_SOURCES})
 target_include_directories(imunav_base PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(imunav_base PUBLIC imunav_fusion nlohmann_json::nlohmann_json PRIVATE imunav_warnings)
+set_property(SOURCE src/version.cpp APPEND PROPERTY COMPILE_DEFINITIONS IMUNAV_VERSION="${PROJECT_VERSION}")

@@ -69,6 +69,17 @@ TEST(Cli, FuseWritesContractTrajectoryAndSummary) {
   fs::remove_all(out);
 }
 
+// --version prints the CMake project version (the one in the top-level CMakeLists.txt).
+TEST(Cli, VersionIsTheProjectVersion) {
+  const Result r = run("--version");
+  EXPECT_EQ(r.code, 0) << r.out;
+  const std::string cmake = slurp(fs::path(IMUNAV_SOURCE_DIR) / "CMakeLists.txt");
+  const auto at = cmake.find("project(imunav VERSION ");
+  ASSERT_NE(at, std::string::npos);
+  const std::string v = cmake.substr(at + 23, cmake.find(' ', at + 23) - at - 23);
+  EXPECT_EQ(r.out, "imunav " + v + "\n");
+}
+
 TEST(Cli, OutputRateThinsTheRows) {
   const fs::path out = temp_dir("rate");
   const Result r = run("fuse " + kWalk + " --out " + out.string() + " -q --output-rate 10");

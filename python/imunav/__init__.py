@@ -22,6 +22,7 @@ Functions (all long ones release the GIL, so threads run them in parallel):
 Errors: InputError (a ValueError) names file, line and field (attributes file, line, field).
 """
 
+from ._imunav import __version__  # noqa: F401
 from ._imunav import (  # noqa: F401
     InputError,
     InsFilterMARG,
@@ -43,7 +44,7 @@ from ._imunav import (  # noqa: F401
 )
 
 __all__ = [
-    "InputError", "InsFilterMARG", "Residual", "decode", "default_config", "evaluate", "find_inputs",
+    "__version__", "InputError", "InsFilterMARG", "Residual", "decode", "default_config", "evaluate", "find_inputs",
     "fuse", "load_config", "read_dataset", "read_recording", "read_trajectory", "simulate",
     "trajectory_columns", "tune", "write_dataset", "write_trajectory",
 ]

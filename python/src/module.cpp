@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "convert.hpp"
+#include "imunav/base/version.hpp"
 #include "imunav/engine/batch.hpp"
 #include "imunav/analysis/evaluate.hpp"
 #include "imunav/engine/fuse.hpp"
@@ -471,6 +472,7 @@ MATLAB's accelReadings are its negative. correct() and stateinfo() use MATLAB's 
 
 PYBIND11_MODULE(_imunav, m) {
   m.doc() = "imunav: GNSS/INS fusion (C++ engine bindings)";
+  m.attr("__version__") = imunav::version();
 
   static py::exception<imunav::InputError> input_error(m, "InputError", PyExc_ValueError);
   py::register_exception_translator([](std::exception_ptr p) {

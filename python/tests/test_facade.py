@@ -1,11 +1,19 @@
 """imunav.InsFilterMARG (the MATLAB insfilterMARG facade) from Python: defaults, property and
 state round trips, Kalman updates with known answers, and argument errors."""
 import copy
+import os
+import subprocess
 
 import numpy as np
 import pytest
 
 import imunav
+
+
+def test_version_is_the_cli_version():
+    assert imunav.__version__ and imunav.__version__[0].isdigit()
+    out = subprocess.run([os.environ["IMUNAV_CLI"], "--version"], capture_output=True, text=True, check=True)
+    assert out.stdout == f"imunav {imunav.__version__}\n"
 
 
 def test_defaults_are_matlabs():
