@@ -1,10 +1,13 @@
-// The one exception type for bad input (datasets, configuration, trajectories).
-// Library code never exits: it throws InputError, and the application prints what().
+// The exception types of the library's edges: InputError for bad input (datasets, configuration,
+// trajectories), OutputError for an output that was refused (it would replace a user's files) or
+// could not be written. Library code never exits: it throws, and the application prints what()
+// and turns the type into an exit code.
 #pragma once
 
 #include <cstddef>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace imunav {
 
@@ -39,6 +42,18 @@ class InputError : public std::runtime_error {
   std::string field_;
   std::string message_;
   FieldKind kind_;
+};
+
+// what() is "<path>: <message>", e.g. "out/run: holds a dataset (imu.csv, gnss.csv); pass --force
+// to write into it anyway".
+class OutputError : public std::runtime_error {
+ public:
+  OutputError(std::string path, const std::string& message)
+      : std::runtime_error(path + ": " + message), path_(std::move(path)) {}
+  const std::string& path() const noexcept { return path_; }
+
+ private:
+  std::string path_;
 };
 
 }  // namespace imunav
