@@ -4,6 +4,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "imunav/base/temp_files.hpp"
 #include "imunav/base/version.hpp"
 
 int main(int argc, char** argv) {
@@ -25,6 +26,7 @@ int main(int argc, char** argv) {
   add_report_command(app, commands);
 
   CLI11_PARSE(app, argc, argv);
+  imunav::install_temp_file_cleanup();  // an interrupted run leaves no *.tmp behind
   try {
     for (const Command& c : commands)
       if (c.app->parsed()) return c.run();

@@ -8,7 +8,14 @@
 #include <fstream>
 #include <sstream>
 
+#include <csignal>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <nlohmann/json.hpp>
+
+extern char** environ;
 
 namespace {
 
@@ -78,6 +85,30 @@ TEST(Cli, VersionIsTheProjectVersion) {
   ASSERT_NE(at, std::string::npos);
   const std::string v = cmake.substr(at + 23, cmake.find(' ', at + 23) - at - 23);
   EXPECT_EQ(r.out, "imunav " + v + "\n");
+}
+
+// SIGTERM in the middle of a run: the process ends by the signal and leaves no temporary file.
+TEST(Cli, AnInterruptedRunLeavesNoTemporaryFile) {
+  const fs::path out = temp_dir("sigterm");
+  const std::string cli = IMUNAV_CLI, walk = kWalk, out_s = out.string();
+  const char* argv[] = {cli.c_str(), "fuse", walk.c_str(), "--out", out_s.c_str(), "-q", nullptr};
+  pid_t pid = 0;
+  ASSERT_EQ(posix_spawn(&pid, cli.c_str(), nullptr, nullptr, const_cast<char* const*>(argv), environ), 0);
+  const fs::path tmp = out / "trajectory.csv.tmp";
+  bool seen = false;
+  for (int i = 0; i < 20000 && !seen; ++i) {  // up to 20 s
+    seen = fs::exists(tmp);
+    if (!seen) usleep(1000);
+  }
+  ASSERT_TRUE(seen) << "the run never wrote " << tmp;
+  kill(pid, SIGTERM);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "the run finished before the signal; status " << status;
+  EXPECT_EQ(WTERMSIG(status), SIGTERM);
+  for (const auto& e : fs::directory_iterator(out))
+    EXPECT_NE(e.path().extension(), ".tmp") << e.path() << " left behind";
+  fs::remove_all(out);
 }
 
 TEST(Cli, OutputRateThinsTheRows) {

@@ -1,6 +1,7 @@
 #include <imunav/base/files.hpp>
 
 #include <imunav/base/error.hpp>
+#include <imunav/base/temp_files.hpp>
 
 #include <cerrno>
 #include <cstdio>
@@ -40,6 +41,7 @@ std::string read_file(const std::string& path) {
 
 void write_file_atomic(const std::string& path, std::string_view content) {
   const std::string tmp = path + ".tmp";
+  const TempFileGuard guard(tmp);
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(tmp.c_str(), "wb"), &std::fclose);
   if (!f) throw std::runtime_error(tmp + ": cannot open for writing: " + std::strerror(errno));
   const bool wrote = std::fwrite(content.data(), 1, content.size(), f.get()) == content.size();

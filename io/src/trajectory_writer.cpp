@@ -83,7 +83,7 @@ std::string trajectory_header(bool extra_columns) {
 }
 
 TrajectoryWriter::TrajectoryWriter(const std::string& path, bool extra_columns)
-    : path_(path), tmp_path_(path + ".tmp"), extra_(extra_columns), buf_(kBufferSize) {
+    : path_(path), tmp_path_(path + ".tmp"), tmp_guard_(tmp_path_), extra_(extra_columns), buf_(kBufferSize) {
   file_ = std::fopen(tmp_path_.c_str(), "wb");
   if (!file_)
     throw std::runtime_error(tmp_path_ + ": cannot open for writing: " + std::strerror(errno));

@@ -12,6 +12,7 @@
 // as an empty cell ("no value" in the contract) and counted in nonfinite_cells().
 #pragma once
 
+#include <imunav/base/temp_files.hpp>
 #include <imunav/base/trajectory_row.hpp>
 
 #include <Eigen/Core>
@@ -53,6 +54,7 @@ class TrajectoryWriter {
   void fail(const char* what);
 
   std::string path_, tmp_path_;
+  TempFileGuard tmp_guard_;  // removes the temporary file if the process is interrupted
   bool extra_;
   std::FILE* file_ = nullptr;
   std::vector<char> buf_;
