@@ -7,6 +7,7 @@
 #include "log_input.hpp"
 #include "imunav/io/csv.hpp"
 #include "imunav/io/dataset_writer.hpp"
+#include "imunav/io/output_dir.hpp"
 #include "imunav/base/error.hpp"
 #include "imunav/io/nmea.hpp"
 #include "imunav/io/ubx.hpp"
@@ -17,13 +18,14 @@ namespace {
 
 struct DecodeArgs {
   std::string file, out, dataset, type = "auto", imu = "adis", rpy, calibration;
-  bool allow_no_checksum = false, quiet = false;
+  bool allow_no_checksum = false, quiet = false, force = false;
   double uere = 2.5;
 };
 
 int run_imunav(const DecodeArgs& a, const std::string& bytes, io::LogType type) {
   const io::ImunavLog log = decode_imunav(a.file, bytes, type, a.quiet);
   if (!a.out.empty()) {
+    io::check_output_file(a.out, a.force);
     io::write_imunav_csv(log, a.out);
     std::printf("logger CSV: %s (%zu records)\n", a.out.c_str(), log.records.size());
   }
@@ -33,6 +35,7 @@ int run_imunav(const DecodeArgs& a, const std::string& bytes, io::LogType type) 
     if (!a.rpy.empty()) opt.R_body_sensor = parse_rpy_option(a.rpy, "--sensor-to-body-rpy");
     imunav::Dataset ds = imunav_dataset(log, opt, a.quiet);
     if (!a.calibration.empty()) io::apply_calibration(ds, io::load_calibration(a.calibration));
+    io::prepare_output_dir(a.dataset, io::OutputKind::dataset, a.force);
     io::write_dataset(ds, a.dataset);
     std::printf("dataset: %s (imu.csv %zu rows, mag.csv %zu rows, gnss.csv %zu rows, dataset.json)\n", a.dataset.c_str(),
                 ds.imu.size(), ds.mag.size(), ds.gnss.size());
@@ -46,6 +49,7 @@ int write_gnss(const DecodeArgs& a, const std::vector<imunav::GnssSample>& rows)
                                 "write its gnss.csv with --out and put it into a dataset directory");
   if (rows.empty()) throw imunav::InputError(a.file, 0, "", "no GNSS epochs decoded", imunav::FieldKind::none);
   if (!a.out.empty()) {
+    io::check_output_file(a.out, a.force);
     io::write_gnss_csv(rows, a.out);
     std::printf("gnss.csv: %s (%zu rows)\n", a.out.c_str(), rows.size());
   }
@@ -133,6 +137,7 @@ void add_decode_command(CLI::App& app, Commands& out) {
                   "y_body = x_sensor, z_body = -z_sensor)");
   cmd->add_option("--calibration", args->calibration,
                   "IMUnav dataset: apply a sensor calibration from 'imunav calibrate' to the samples written");
+  cmd->add_flag("--force", args->force, "replace an existing --out file or the dataset files of an existing --dataset folder");
   cmd->add_flag("--allow-no-checksum", args->allow_no_checksum, "NMEA: accept sentences without *hh");
   cmd->add_option("--uere", args->uere, "NMEA: h_acc = HDOP * UERE (m, default 2.5)")->check(CLI::PositiveNumber);
   cmd->add_flag("-q,--quiet", args->quiet, "no report on stderr");

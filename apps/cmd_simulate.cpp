@@ -7,6 +7,7 @@
 
 #include "commands.hpp"
 #include "imunav/io/dataset_writer.hpp"
+#include "imunav/io/output_dir.hpp"
 #include "imunav/sim/scenario.hpp"
 #include "imunav/sim/simulate.hpp"
 
@@ -18,6 +19,7 @@ struct SimulateArgs {
   std::vector<std::string> sensor_dirs;
   long long seed = -1;
   bool quiet = false;
+  bool force = false;
 };
 
 int run_simulate(const SimulateArgs& a) {
@@ -25,6 +27,7 @@ int run_simulate(const SimulateArgs& a) {
   const sim::Scenario sc = sim::load_scenario(a.scenario, sim::PresetDirs{a.sensor_dirs});
   const std::uint64_t seed = a.seed >= 0 ? static_cast<std::uint64_t>(a.seed) : sc.seed;
   sim::SimulationReport r;
+  io::prepare_output_dir(a.out, io::OutputKind::dataset, a.force);
   io::write_dataset(sim::simulate(sc, seed, &r), a.out);
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall).count();
   std::printf("dataset: %s (%s, %.1f s, seed %llu)\n", a.out.c_str(), sc.name.c_str(), r.duration_s,
@@ -60,6 +63,7 @@ void add_simulate_command(CLI::App& app, Commands& out) {
   cmd->add_option("--sensors", args->sensor_dirs,
                   "extra folder(s) where sensor preset names are looked up first (then the scenario's folder, "
                   "../sensors next to it, and configs/sensors)");
+  cmd->add_flag("--force", args->force, "write into a folder that already holds a dataset or other files (its dataset files are replaced)");
   cmd->add_flag("-q,--quiet", args->quiet, "only the one-line result on stdout");
   out.push_back({cmd, [args] { return run_simulate(*args); }});
 }

@@ -1,14 +1,18 @@
 // imunav: command-line front end. Library errors become messages and exit codes here.
 #include <cstdio>
 #include <exception>
+#include <stdexcept>
 #include <string>
 
 #include "commands.hpp"
+#include "imunav/base/error.hpp"
+#include "imunav/base/exit_codes.hpp"
 #include "imunav/base/temp_files.hpp"
 #include "imunav/base/version.hpp"
 
 int main(int argc, char** argv) {
   using namespace imunav::cli;
+  namespace exit_code = imunav::exit_code;
   CLI::App app{"imunav: IMU / magnetometer / GNSS fusion with a 22-state error-state Kalman filter"};
   app.set_version_flag("--version", std::string("imunav ") + imunav::version());
   app.require_subcommand(1);
@@ -25,14 +29,28 @@ int main(int argc, char** argv) {
   add_batch_command(app, commands);
   add_report_command(app, commands);
 
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);  // prints the help, the version or the usage error
+    return rc == 0 ? exit_code::kOk : exit_code::kUsage;
+  }
   imunav::install_temp_file_cleanup();  // an interrupted run leaves no *.tmp behind
   try {
     for (const Command& c : commands)
       if (c.app->parsed()) return c.run();
+  } catch (const imunav::InputError& e) {
+    std::fprintf(stderr, "imunav: error: %s\n", e.what());
+    return exit_code::kInputError;
+  } catch (const imunav::OutputError& e) {
+    std::fprintf(stderr, "imunav: error: %s\n", e.what());
+    return exit_code::kOutputError;
+  } catch (const std::invalid_argument& e) {  // options that do not fit together or the input
+    std::fprintf(stderr, "imunav: error: %s\n", e.what());
+    return exit_code::kUsage;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "imunav: error: %s\n", e.what());
-    return 1;
+    return exit_code::kInternal;
   }
-  return 0;
+  return exit_code::kOk;
 }

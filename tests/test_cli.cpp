@@ -142,7 +142,7 @@ TEST(Cli, BadConfigKeyIsAnErrorNamingTheKey) {
   fs::create_directories(dir);
   std::ofstream(dir / "bad.json") << R"({"gnss": {"positon_noise_scale": 2}})";
   const Result r = run("fuse " + kWalk + " --out " + (dir / "out").string() + " --config " + (dir / "bad.json").string());
-  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.code, 3);  // bad input
   EXPECT_NE(r.out.find("gnss.positon_noise_scale"), std::string::npos) << r.out;
   EXPECT_FALSE(fs::exists(dir / "out" / "trajectory.csv"));
   fs::remove_all(dir);
@@ -153,17 +153,41 @@ TEST(Cli, BadDatasetCellNamesFileLineAndColumn) {
   fs::create_directories(dir);
   std::ofstream(dir / "imu.csv") << "t,ax,ay,az,gx,gy,gz\n0.00,0,0,-9.8,0,0,0\n0.01,0,0,-9.8,abc,0,0\n";
   const Result r = run("fuse " + dir.string() + " --out " + (dir / "out").string());
-  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.code, 3);  // bad input
   EXPECT_NE(r.out.find("imu.csv:3"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("'gx'"), std::string::npos) << r.out;
   fs::remove_all(dir);
 }
 
 TEST(Cli, MissingDatasetAndUsageErrors) {
-  EXPECT_EQ(run("fuse /nonexistent/dataset").code, 1);
+  EXPECT_EQ(run("fuse /nonexistent/dataset").code, 3);  // bad input
   EXPECT_NE(run("fuse /nonexistent/dataset").out.find("/nonexistent/dataset"), std::string::npos);
-  EXPECT_NE(run("fuse").code, 0);              // DATASET_DIR is required
-  EXPECT_NE(run("no-such-command").code, 0);
+  EXPECT_EQ(run("fuse").code, 2);  // usage: DATASET_DIR is required
+  EXPECT_EQ(run("no-such-command").code, 2);
+  EXPECT_EQ(run("--help").code, 0);
+}
+
+// decode and simulate never replace a user's files unless told to (exit 4, the folder named).
+TEST(Cli, OutputsThatWouldReplaceFilesAreRefusedUnlessForced) {
+  const fs::path dir = temp_dir("refuse");
+  const std::string bin = std::string(IMUNAV_SOURCE_DIR) + "/examples/logger/IMUDATA-ctverecChuze.BIN";
+  const std::string ds = (dir / "ds").string();
+  ASSERT_EQ(run("decode " + bin + " --dataset " + ds + " -q").code, 0);
+  const std::string imu = slurp(dir / "ds" / "imu.csv");
+  std::ofstream(dir / "ds" / "truth.csv") << "t,lat,lon,alt\n0,49,16,300\n";
+  Result r = run("decode " + bin + " --dataset " + ds + " -q");
+  EXPECT_EQ(r.code, 4) << r.out;
+  EXPECT_NE(r.out.find(ds + ": already holds a dataset"), std::string::npos) << r.out;
+  EXPECT_TRUE(fs::exists(dir / "ds" / "truth.csv"));  // nothing deleted
+  r = run("simulate --scenario " + std::string(IMUNAV_SOURCE_DIR) + "/configs/scenarios/static.json --out " + ds + " -q");
+  EXPECT_EQ(r.code, 4) << r.out;
+  EXPECT_EQ(slurp(dir / "ds" / "imu.csv"), imu);
+  r = run("decode " + bin + " --out " + (dir / "ds" / "imu.csv").string() + " -q");
+  EXPECT_EQ(r.code, 4) << r.out;
+  EXPECT_EQ(slurp(dir / "ds" / "imu.csv"), imu);
+  EXPECT_EQ(run("decode " + bin + " --dataset " + ds + " -q --force").code, 0);
+  EXPECT_FALSE(fs::exists(dir / "ds" / "truth.csv"));  // forced: the dataset's own files replaced
+  fs::remove_all(dir);
 }
 
 }  // namespace

@@ -76,4 +76,10 @@ void prepare_output_dir(const std::string& dir, OutputKind kind, bool force) {
   }
 }
 
+void check_output_file(const std::string& path, bool force) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw OutputError(path, "is a folder, not a file");
+  if (!force && fs::exists(path, ec)) throw OutputError(path, "already exists; pass --force to replace it");
+}
+
 }  // namespace imunav::io

@@ -20,4 +20,7 @@ enum class OutputKind { dataset, run };
 // folder and what it holds; std::filesystem errors become OutputError too.
 void prepare_output_dir(const std::string& dir, OutputKind kind, bool force);
 
+// A single output file (decode --out): an existing file is refused (OutputError) unless `force`.
+void check_output_file(const std::string& path, bool force);
+
 }  // namespace imunav::io
