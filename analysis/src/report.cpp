@@ -317,6 +317,47 @@ void innovation_plots(Page& page, const fs::path& innov_path, double t0, const s
 
 }  // namespace
 
+// The page's first screen answers "can I trust this run?": the verdict with its reasons, the
+// accuracy against the reference when there is one, the warnings as a list.
+void trust_section(Page& page, const nlohmann::json& summary, const std::vector<TrajectoryRow>& rows,
+                   const Dataset* data) {
+  page.section("Can I trust this run?");
+  std::string h;
+  const nlohmann::json* verdict = summary.is_object() && summary.contains("verdict") ? &summary["verdict"] : nullptr;
+  if (verdict && verdict->contains("status") && (*verdict)["status"].is_string()) {
+    const std::string status = (*verdict)["status"].get<std::string>();
+    h += "<p class=\"verdict verdict-" + io::xml_escape(status) + "\">verdict: <b>" + io::xml_escape(status) + "</b>";
+    h += status == "ok" ? " (nothing the filter counted speaks against the result)</p>\n" : "</p>\n";
+    if (verdict->contains("reasons") && (*verdict)["reasons"].is_array() && !(*verdict)["reasons"].empty()) {
+      h += "<ul>\n";
+      for (const auto& r : (*verdict)["reasons"]) h += "<li>" + io::xml_escape(r.is_string() ? r.get<std::string>() : r.dump()) + "</li>\n";
+      h += "</ul>\n";
+    }
+  } else {
+    h += "<p class=\"verdict\">verdict: not available (summary.json has none)</p>\n";
+  }
+  if (data && !data->truth.empty()) {
+    const ErrorStats st = evaluate(rows, data->truth);
+    if (st.epochs == 0)
+      h += "<p>accuracy against the reference: not available (truth.csv does not overlap the trajectory)</p>\n";
+    else
+      h += "<p>accuracy against the reference (" + std::to_string(st.epochs) + " epochs): horizontal RMS " +
+           fmt(st.horizontal_rms_m) + " m, 95 % " + fmt(st.horizontal_p95_m) + " m, max " + fmt(st.horizontal_max_m) +
+           " m; vertical RMS " + fmt(st.vertical_rms_m) + " m</p>\n";
+  } else {
+    h += "<p>accuracy against the reference: not available (no truth.csv)</p>\n";
+  }
+  const nlohmann::json* warnings = summary.is_object() && summary.contains("warnings") ? &summary["warnings"] : nullptr;
+  if (warnings && warnings->is_array() && !warnings->empty()) {
+    h += "<p>warnings:</p>\n<ul>\n";
+    for (const auto& w : *warnings) h += "<li>" + io::xml_escape(w.is_string() ? w.get<std::string>() : w.dump()) + "</li>\n";
+    h += "</ul>\n";
+  } else {
+    h += "<p>warnings: none</p>\n";
+  }
+  page.html(h);
+}
+
 Report build_report(const std::string& run_dir, const ReportOptions& options) {
   Report rep;
   Page page;
@@ -368,6 +409,8 @@ Report build_report(const std::string& run_dir, const ReportOptions& options) {
   const double t0 = rows.front().t;  // plots run from the first trajectory row
   for (const auto& r : rows) t.push_back(r.t - t0);
   const std::string x_label = "t - t0 (s), t0 = " + fmt(t0, 3) + " s";
+
+  trust_section(page, summary, rows, have_data ? &data : nullptr);
 
   page.section("Summary");
   if (summary.is_null()) page.note("no summary.json in " + run_dir, rep.notes);

@@ -107,6 +107,9 @@ std::string html_document(const std::string& title, const std::string& header, c
          "figure{margin:0.6em 0}\n" +
          std::string(kPlotCss) +
          ".note{color:#8a5a00;background:#fff6e0;padding:4px 8px}\n"
+         ".verdict{font-size:1.15em;padding:6px 10px;border-left:6px solid #888}\n"
+         ".verdict-ok{border-color:#2ca02c;background:#eef8ee}.verdict-degraded{border-color:#e0a000;background:#fff6e0}"
+         ".verdict-failed{border-color:#d62728;background:#fdecec}\n"
          "</style>\n</head>\n<body>\n<h1>" +
          xml_escape(title) + "</h1>\n<p>" + header + "</p>\n" + body + "</body>\n</html>\n";
 }
