@@ -4,6 +4,7 @@
 
 #include "commands.hpp"
 #include "imunav/analysis/evaluate.hpp"
+#include "imunav/base/error.hpp"
 #include "imunav/io/config_loader.hpp"
 #include "imunav/io/dataset_reader.hpp"
 
@@ -14,6 +15,12 @@ int run_evaluate(const std::string& traj, const std::string& dataset) {
   const imunav::Dataset data = io::read_dataset(dataset);
   if (data.truth.empty()) throw std::runtime_error(dataset + ": no truth.csv to evaluate against");
   const analysis::ErrorStats e = analysis::evaluate(io::read_trajectory(traj), data.truth);
+  if (e.epochs == 0)  // never a 0.0 for nothing
+    throw InputError(traj, 0, "",
+                     "no epoch can be scored against " + dataset +
+                         "/truth.csv: it does not overlap the trajectory in time, or the trajectory has no geodetic "
+                         "position (lat, lon, alt empty)",
+                     FieldKind::none);
   std::printf("%s\n", analysis::error_stats_to_json(e).dump(2).c_str());
   return 0;
 }
