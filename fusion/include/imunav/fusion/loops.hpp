@@ -1,5 +1,5 @@
-// Compiler hints for the hand-written small-matrix kernels (rotation.hpp, propagation.hpp,
-// update.hpp). They change no result.
+// Compiler hints for the hand-written small-matrix kernels (rotation.hpp, propagation.hpp and
+// the covariance kernels, update.hpp). They change no result.
 // IMUNAV_UNROLL before a loop with a small constant trip count (3, M) asks for complete
 // unrolling, which GCC at -O2 does not do by itself; on a Cortex-M4F it halves the
 // instruction count of those kernels.
