@@ -3,6 +3,7 @@
 #include <imunav/io/csv.hpp>
 #include <imunav/io/dataset_reader.hpp>
 #include <imunav/io/dataset_writer.hpp>
+#include <imunav/io/run_csv.hpp>
 #include <imunav/base/error.hpp>
 #include <imunav/analysis/svg_plot.hpp>
 #include <imunav/io/trajectory_writer.hpp>
@@ -47,31 +48,10 @@ std::string fmt(double v, int prec = 3) {
   return buf;
 }
 
-struct InnovationRow {
-  double t, nis;
-  int dof;
-  bool gated;
-};
-
-// innovations.csv: t,sensor,nis,dof,gated (the sensor is text, so not read_csv).
-std::map<std::string, std::vector<InnovationRow>> read_innovations(const std::string& path) {
-  std::map<std::string, std::vector<InnovationRow>> out;
-  std::istringstream in(read_file(path));
-  std::string line;
-  std::getline(in, line);
-  if (line.rfind("t,sensor,nis,dof,gated", 0) != 0)
-    throw InputError(path, 1, "", "expected the header t,sensor,nis,dof,gated", FieldKind::none);
-  for (std::size_t ln = 2; std::getline(in, line); ++ln) {
-    if (line.empty()) continue;
-    std::string f[5];
-    std::istringstream ls(line);
-    for (auto& c : f) std::getline(ls, c, ',');
-    try {
-      out[f[1]].push_back({std::stod(f[0]), f[2].empty() ? kNaN : std::stod(f[2]), std::stoi(f[3]), f[4] == "1"});
-    } catch (const std::exception&) {
-      throw InputError(path, ln, "", "malformed row '" + line + "'", FieldKind::none);
-    }
-  }
+// innovations.csv (io/run_csv.hpp), grouped by sensor name.
+std::map<std::string, std::vector<io::Innovation>> read_innovations(const std::string& path) {
+  std::map<std::string, std::vector<io::Innovation>> out;
+  for (const io::Innovation& v : io::read_innovations_csv(path)) out[io::to_string(v.stream)].push_back(v);
   return out;
 }
 
