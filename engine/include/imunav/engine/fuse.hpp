@@ -13,6 +13,7 @@
 
 #include "imunav/base/config.hpp"
 #include "imunav/base/dataset.hpp"
+#include "imunav/io/run_csv.hpp"
 #include "imunav/io/trajectory_writer.hpp"
 #include "imunav/earth/earth.hpp"
 
@@ -42,28 +43,15 @@ struct ImuCounts {
   std::size_t saturated = 0;  // samples at or above imu.saturation_* (raw sensor axes)
 };
 
-// One thing the filter did about a fault, at time t (events.csv).
-enum class EventStream { Imu, Mag, GnssPosition, GnssVelocity, Filter, Zupt, Zaru, Nhc, Step };
-enum class EventKind { Gated, Reset, NumericalFailure, CovarianceRepair, ImuGap, Saturated };
-struct FuseEvent {
-  double t = 0;
-  EventStream stream = EventStream::Filter;
-  EventKind kind = EventKind::Gated;
-  double value = NAN;  // gated / numerical_failure: the NIS; imu_gap: the gap (s); saturated: max |x| / range
-};
-const char* to_string(EventStream s);
-const char* to_string(EventKind k);
+// What the filter did about a fault (events.csv) and the normalised innovation of every GNSS
+// position / velocity, magnetometer or motion-aid update, fused or gated (innovations.csv):
+// the row types and both file formats are io's (io/run_csv.hpp).
+using io::EventKind;
+using io::EventStream;
+using io::FuseEvent;
+using io::Innovation;
+using io::to_string;
 constexpr std::size_t kMaxEvents = 100000;  // more are counted in FuseSummary::events_dropped
-
-// The normalised innovation of one GNSS position / velocity or magnetometer update, fused or gated
-// (innovations.csv): NIS = r^T S^-1 r, chi-square with `dof` degrees of freedom when consistent.
-struct Innovation {
-  double t = 0;
-  EventStream stream = EventStream::Filter;
-  double nis = NAN;
-  int dof = 0;
-  bool gated = false;
-};
 
 struct FilterCounts {
   std::size_t covariance_repairs = 0;  // covariance found non-finite / not positive and repaired
@@ -107,14 +95,12 @@ struct FuseSummary {
 
 nlohmann::json summary_to_json(const FuseSummary& s);
 
-// events.csv: t,sensor,event,nis (nis: the NIS for gated / numerical_failure, the gap in s for
-// imu_gap, the largest |component| / range for saturated, empty otherwise). Written to PATH.tmp and renamed.
-void write_events_csv(const std::vector<FuseEvent>& events, const std::string& path);
+// events.csv and innovations.csv (io/run_csv.hpp), each written to PATH.tmp and renamed.
+using io::write_events_csv;
+using io::write_innovations_csv;
 
-// innovations.csv: t,sensor,nis,dof,gated (gated 1 / 0). Written to PATH.tmp and renamed.
-void write_innovations_csv(const std::vector<Innovation>& innovations, const std::string& path);
-
-// Checks the cheap necessary conditions of a covariance (finite, positive diagonal, every 2x2
+// fusion::repair_covariance() (fusion/covariance_repair.hpp) on the engine's covariance: checks
+// the cheap necessary conditions of a covariance (finite, positive diagonal, every 2x2
 // principal minor non-negative); when one fails, makes P symmetric with finite entries and
 // eigenvalues >= floor and returns true. The engine runs it after every update.
 bool repair_covariance(Eigen::Matrix<double, 21, 21>& P, double floor = 1e-30);

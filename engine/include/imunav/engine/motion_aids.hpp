@@ -1,7 +1,7 @@
 // Motion aids that need no extra sensor: when is the device still (ZUPT / ZARU), and where
 // are the steps of a walker (pedestrian dead reckoning). Both look at the IMU samples in the
 // body frame only; the measurement models are in fusion/measurements/ (zero_velocity.hpp,
-// zero_angular_rate.hpp, pedestrian_velocity.hpp), the engine applies them (fuse.cpp).
+// zero_angular_rate.hpp, pedestrian_velocity.hpp), the engine applies them (engine/src/updates.cpp).
 #pragma once
 
 #include <cstdint>

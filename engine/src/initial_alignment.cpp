@@ -1,0 +1,241 @@
+#include "initial_alignment.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "pass.hpp"
+
+namespace imunav::engine {
+
+using fusion::cov;
+using fusion::seg;
+namespace State = fusion::State;
+
+namespace {
+
+StillWindow leveling_window(const std::vector<imunav::ImuSample>& imu, const Eigen::Matrix3d& R_bs, double window_s) {
+  StillWindow out;
+  std::size_t n = 0;
+  while (n < imu.size() && (imu[n].t <= imu[0].t + window_s || n < 2)) ++n;
+  Eigen::Vector3d sf = Eigen::Vector3d::Zero(), sw = Eigen::Vector3d::Zero();
+  Eigen::Vector3d qf = Eigen::Vector3d::Zero(), qw = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d f_b = R_bs * imu[i].f_s, w_b = R_bs * imu[i].w_s;
+    sf += f_b;
+    sw += w_b;
+    qf += f_b.cwiseAbs2();
+    qw += w_b.cwiseAbs2();
+  }
+  const double N = static_cast<double>(n);
+  out.f_b = sf / N;
+  out.w_b = sw / N;
+  const Eigen::Vector3d sd_f = (qf / N - out.f_b.cwiseAbs2()).cwiseMax(0.0).cwiseSqrt();
+  const Eigen::Vector3d sd_w = (qw / N - out.w_b.cwiseAbs2()).cwiseMax(0.0).cwiseSqrt();
+  // Stationary: small accelerometer and gyro scatter, a plausible gravity magnitude.
+  out.still = sd_f.maxCoeff() < 0.3 && sd_w.maxCoeff() < 0.03 && out.w_b.norm() < 0.1 &&
+              std::abs(out.f_b.norm() - 9.8) < 1.0;
+  out.t_end = imu[n - 1].t;
+  return out;
+}
+
+// Tilt-compensated magnetometer heading from the mean field over the leveling window.
+void mag_heading(const imunav::Dataset& data, const imunav::InitConfig& ic, const Setup& su, FuseSummary& sum,
+                 InitialHeading& h) {
+  const double t0 = data.imu.front().t;
+  Eigen::Vector3d m_sum = Eigen::Vector3d::Zero();
+  int n = 0;
+  for (const auto& m : data.mag) {
+    if (m.t < t0) continue;
+    if (m.t > su.still.t_end && n >= 5) break;
+    m_sum += su.R_bs * m.m_s;
+    ++n;
+  }
+  if (n == 0) throw std::runtime_error("no magnetometer sample after the first IMU sample for the initial heading");
+  const Eigen::Vector3d m_b = m_sum / n;
+  const double ratio = m_b.norm() / sum.field_ned_ut.norm();
+  if (ratio < 0.75 || ratio > 1.33)
+    sum.warnings.push_back("magnetometer magnitude " + std::to_string(m_b.norm()) + " uT against " +
+                           std::to_string(sum.field_ned_ut.norm()) +
+                           " uT of the field model: uncalibrated? (imunav calibrate mag); the initial heading may be wrong");
+  const Eigen::Vector3d m_level = fusion::quat_from_euler(su.roll, su.pitch, 0.0) * m_b;
+  h.source = "mag";
+  h.known = true;
+  h.sigma = ic.sigma_yaw_deg * kDeg;
+  h.yaw = std::atan2(sum.field_ned_ut.y(), sum.field_ned_ut.x()) - std::atan2(m_level.y(), m_level.x());
+}
+
+}  // namespace
+
+Eigen::Matrix3d attitude_covariance(const Eigen::Quaterniond& q_nb, double s_rp, double s_yaw) {
+  const Eigen::Matrix3d R = q_nb.toRotationMatrix();
+  const Eigen::Vector3d var_n(s_rp * s_rp, s_rp * s_rp, s_yaw * s_yaw);
+  return R.transpose() * var_n.asDiagonal() * R;
+}
+
+void level(const imunav::InitConfig& ic, Setup& su, FuseSummary& sum) {
+  su.still = leveling_window(*su.imu, su.R_bs, ic.still_window_s);
+  if (!su.still.still)
+    sum.warnings.push_back("the first " + std::to_string(ic.still_window_s) +
+                           " s do not look stationary: leveling from the mean specific force anyway");
+  su.roll = std::atan2(-su.still.f_b.y(), -su.still.f_b.z());
+  su.pitch = std::atan2(su.still.f_b.x(), std::hypot(su.still.f_b.y(), su.still.f_b.z()));
+}
+
+// auto: GNSS in-motion alignment when there is GNSS (it needs no magnetometer calibration),
+// else the magnetometer, else init.heading_deg; a GNSS alignment that never happens falls back
+// the same way (align()).
+InitialHeading initial_heading(const imunav::Dataset& data, const imunav::Config& config, const Setup& su,
+                               FuseSummary& sum) {
+  const imunav::InitConfig& ic = config.init;
+  InitialHeading heading;
+  heading.source = ic.heading_source;
+  if (heading.source == "auto") heading.source = su.gnss_on ? "course" : su.mag_on ? "mag" : "fixed";
+  if (heading.source == "mag" && !su.mag_on)
+    throw std::runtime_error("init.heading_source is 'mag' but there is no magnetometer data (or mag.enabled is false)");
+  if (heading.source == "course" && !su.gnss_on)
+    throw std::runtime_error("init.heading_source is 'course' but there is no usable GNSS data");
+  if (ic.heading_source == "auto" && heading.source == "fixed")
+    sum.warnings.push_back("no magnetometer and no GNSS: the initial heading is init.heading_deg and cannot be corrected");
+  heading.known = heading.source != "course";
+  heading.yaw = heading.source == "fixed" ? ic.heading_deg * kDeg : 0.0;
+  heading.sigma = heading.known ? ic.sigma_yaw_deg * kDeg : M_PI;
+  if (heading.source == "mag") mag_heading(data, ic, su, sum, heading);
+  return heading;
+}
+
+void initial_position(const imunav::Dataset& data, const imunav::Config& config, Setup& su) {
+  if (!su.gnss_on) return;
+  const double t0 = data.imu.front().t;
+  const imunav::GnssSample* best = nullptr;
+  for (const auto& g : data.gnss)
+    if (gnss_usable(g, config.gnss) && (!best || std::abs(g.t - t0) < std::abs(best->t - t0))) best = &g;
+  su.p0 = su.frame.to_ned({best->lat_deg, best->lon_deg, best->alt_m});
+  const double grow = 2.0 * std::abs(best->t - t0);
+  const double h = std::isfinite(best->h_acc_m) ? best->h_acc_m : config.gnss.default_h_acc_m;
+  const double v = std::isfinite(best->v_acc_m) ? best->v_acc_m : config.gnss.default_v_acc_m;
+  su.sigma_p0 = Eigen::Vector3d(h + grow, h + grow, v + grow);
+}
+
+void align(const imunav::Dataset& data, const imunav::Config& config, const Setup& su, FuseSummary& sum,
+           InitialHeading& heading) {
+  const double t0 = data.imu.front().t;
+  Alignment& al = sum.alignment;
+  al.t = t0;
+  al.still = su.still.still;
+  al.roll_deg = su.roll / kDeg;
+  al.pitch_deg = su.pitch / kDeg;
+  al.heading_source = heading.source;
+
+  // GNSS in-motion alignment, post-processed: a first pass runs to the alignment, the heading
+  // it finds is carried back to t0 (the free-yaw frame does not change while moving before
+  // the alignment), and the trajectory comes from a second pass that knows it from the start.
+  if (!heading.known) {
+    FuseSummary scratch = sum;
+    const AlignmentResult a = Pass(data, config, su, scratch).run(heading, nullptr, nullptr, true);
+    if (a.aligned) {
+      heading.yaw = a.yaw0;
+      heading.sigma = a.sigma_yaw0;
+      heading.known = true;
+      al.heading_t = a.t;
+    } else if (config.init.heading_source == "auto" && su.mag_on) {
+      sum.warnings.push_back("not enough motion for the GNSS heading alignment: heading from the magnetometer");
+      mag_heading(data, config.init, su, sum, heading);
+    }
+  }
+  al.heading_source = heading.source;
+  al.yaw_deg = heading.yaw / kDeg;
+  al.heading_known = heading.known;
+  if (heading.known && heading.source != "course") al.heading_t = t0;
+  al.heading_sigma_deg = heading.sigma / kDeg;
+}
+
+// Heading alignment: rotate the free-yaw attitude by yaw_n about the navigation z axis and
+// restart the states that were integrated in the wrong frame (velocity, position, accel bias).
+void Pass::align_heading(double yaw_n, double sigma_yaw, const imunav::GnssSample& g) {
+  const Eigen::Quaterniond q =
+      (Eigen::Quaterniond(Eigen::AngleAxisd(yaw_n, Eigen::Vector3d::UnitZ())) * q_nb_ned()).normalized();
+  fusion::NominalVector<double> x = filter_.state();
+  seg<State::Orientation>(x) = fusion::vec_from_quat<double>(su_.nav.in(q));
+  seg<State::DeltaVelocityBias>(x).setZero();
+  filter_.set_state(x);
+  fusion::ErrorCovariance<double> P = filter_.error_covariance();
+  const Eigen::Matrix3d R = q.toRotationMatrix();
+  const Eigen::Matrix3d P_th_n = R * cov<State::Orientation, State::Orientation>(P) * R.transpose();
+  const double s_rp = std::sqrt(0.5 * (P_th_n(0, 0) + P_th_n(1, 1)));
+  for (int idx : {State::Orientation::err_idx, State::DeltaVelocityBias::err_idx}) {
+    P.middleRows<3>(idx).setZero();
+    P.middleCols<3>(idx).setZero();
+  }
+  cov<State::Orientation, State::Orientation>(P) = attitude_covariance(q, s_rp, sigma_yaw);
+  cov<State::DeltaVelocityBias, State::DeltaVelocityBias>(P) =
+      Eigen::Matrix3d::Identity() * std::pow(ic_.sigma_accel_bias_m_s2 / su_.fs, 2);
+  filter_.set_error_covariance(P);
+  reset_to_fix(g);
+  heading_known_ = true;
+  aligned_now_ = true;
+  align_rotation_ = yaw_n;
+  Alignment& al = sum_->alignment;
+  al.heading_known = true;
+  al.heading_t = g.t;
+  al.yaw_deg = fusion::euler_from_quat<double>(q).z() / kDeg;
+  al.heading_sigma_deg = sigma_yaw / kDeg;
+}
+
+// In-motion alignment (alignment.hpp). While still, fixes are fused (yaw does not matter at
+// rest); once moving they only feed the yaw fit until it is good enough.
+bool Pass::try_align(const imunav::GnssSample& g) {
+  const bool vel = has_velocity(g);
+  double yaw_fix = NAN, sigma_fix = NAN;
+  if (vel) {
+    const double speed = std::hypot(g.v_ned.x(), g.v_ned.y());
+    if (speed >= ic_.course_min_speed_m_s) moved_ = true;
+    // Increments over at least ~1 s, whatever the GNSS rate, so that each pair carries signal.
+    if (have_prev_fix_ && moved_ && g.t - prev_fix_.t < 0.9) return true;
+    if (have_prev_fix_) aligner_.add((v_ned() - prev_v_ins_).head<2>(), (g.v_ned - prev_fix_.v_ned).head<2>());
+    if (aligner_.pairs() >= 5 && aligner_.excitation() >= ic_.alignment_min_dv_m_s &&
+        aligner_.sigma_yaw() <= ic_.alignment_max_sigma_yaw_deg * kDeg) {
+      yaw_fix = aligner_.yaw();
+      sigma_fix = std::max(aligner_.sigma_yaw(), 1.0 * kDeg);
+    }
+  } else if (have_prev_fix_) {
+    // No velocity in the file: course over ground along the chord from an anchor fix (body x
+    // forward, straight travel), once the chord stands well above the noise of its two fixes.
+    if (g.t - course_anchor_.t > 30.0) course_anchor_ = prev_fix_;
+    const Eigen::Vector3d d = su_.frame.to_ned({g.lat_deg, g.lon_deg, g.alt_m}) -
+                              su_.frame.to_ned({course_anchor_.lat_deg, course_anchor_.lon_deg, course_anchor_.alt_m});
+    const double dt = g.t - course_anchor_.t;
+    const double noise = std::sqrt(gnss_position_noise(g)(0, 0) + gnss_position_noise(course_anchor_)(0, 0));
+    if (dt > 0 && d.head<2>().norm() / dt >= ic_.course_min_speed_m_s && d.head<2>().norm() > 5.0 * noise) {
+      yaw_fix = std::atan2(d.y(), d.x()) - fusion::euler_from_quat<double>(q_nb_ned()).z();
+      sigma_fix = ic_.sigma_yaw_deg * kDeg;
+    }
+  } else {
+    course_anchor_ = g;
+  }
+  prev_fix_ = g;
+  have_prev_fix_ = true;
+  if (std::isfinite(yaw_fix)) {
+    align_heading(yaw_fix, sigma_fix, g);
+    return false;  // fuse this fix normally
+  }
+  // Once moving, an update with an unknown heading would corrupt the biases and rotate the
+  // free-yaw frame under the collected increments: the fix only feeds the alignment.
+  prev_v_ins_ = v_ned();
+  return vel && moved_;
+}
+
+// Heading at t0 = the free-yaw start heading rotated like the free frame; its uncertainty
+// grows with the z gyro bias uncertainty over the time to the alignment.
+AlignmentResult Pass::alignment_result() const {
+  AlignmentResult r;
+  r.aligned = true;
+  r.t = t_cur_;
+  r.yaw0 = start_heading_.yaw + align_rotation_;  // Rz(psi) Rz(yaw) Ry Rx = Rz(yaw + psi) Ry Rx
+  const double s_bg =
+      std::sqrt(filter_.error_covariance()(State::DeltaAngleBias::err_idx + 2, State::DeltaAngleBias::err_idx + 2)) * su_.fs;
+  r.sigma_yaw0 = std::hypot(sum_->alignment.heading_sigma_deg * kDeg, s_bg * (t_cur_ - t0_));
+  return r;
+}
+
+}  // namespace imunav::engine

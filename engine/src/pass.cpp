@@ -1,0 +1,183 @@
+#include "pass.hpp"
+
+#include <algorithm>
+
+#include "imunav/fusion/covariance_repair.hpp"
+
+namespace imunav::engine {
+
+using fusion::cov;
+using fusion::seg;
+namespace State = fusion::State;
+
+void Pass::event(EventStream stream, EventKind kind, double value) {
+  if (sum_->events.size() >= kMaxEvents) {
+    ++sum_->events_dropped;
+    return;
+  }
+  sum_->events.push_back({t_cur_, stream, kind, value});
+}
+
+// A sample at the sensor's range (raw sensor axes) is counted and reported; it is still used.
+void Pass::check_saturation(std::size_t k) {
+  const imunav::ImuConfig& c = config_.imu;
+  const imunav::ImuSample& s = data_.imu[k];
+  const double ra = c.saturation_accel_m_s2 > 0 ? s.f_s.cwiseAbs().maxCoeff() / c.saturation_accel_m_s2 : 0.0;
+  const double rg = c.saturation_gyro_rad_s > 0 ? s.w_s.cwiseAbs().maxCoeff() / c.saturation_gyro_rad_s : 0.0;
+  const double r = std::max(ra, rg);
+  if (!(r >= 1.0)) return;
+  ++sum_->imu.saturated;
+  event(EventStream::Imu, EventKind::Saturated, r);
+}
+
+void Pass::check_covariance() {
+  fusion::ErrorCovariance<double> P = filter_.error_covariance();
+  if (!fusion::repair_covariance(P)) return;
+  ++sum_->filter.covariance_repairs;
+  event(EventStream::Filter, EventKind::CovarianceRepair);
+  filter_.set_error_covariance(P);
+}
+
+void Pass::initialise(const InitialHeading& h) {
+  heading_known_ = h.known;
+  const Eigen::Quaterniond q0 = fusion::quat_from_euler(su_.roll, su_.pitch, h.yaw);
+  fusion::NominalVector<double> x0 = filter_.state();
+  seg<State::Orientation>(x0) = fusion::vec_from_quat<double>(q0);
+  seg<State::Position>(x0) = su_.p0;
+  seg<State::Velocity>(x0).setZero();
+  seg<State::DeltaAngleBias>(x0) = su_.still.still ? Eigen::Vector3d(su_.still.w_b / su_.fs) : Eigen::Vector3d::Zero();
+  seg<State::GeomagneticField>(x0) = sum_->field_ned_ut;
+  fusion::ErrorCovariance<double> P0 = fusion::ErrorCovariance<double>::Zero();
+  cov<State::Orientation, State::Orientation>(P0) = attitude_covariance(q0, ic_.sigma_roll_pitch_deg * kDeg, h.sigma);
+  cov<State::Position, State::Position>(P0) = su_.sigma_p0.cwiseAbs2().asDiagonal();
+  cov<State::Velocity, State::Velocity>(P0) = Eigen::Matrix3d::Identity() * std::pow(ic_.sigma_velocity_m_s, 2);
+  cov<State::DeltaAngleBias, State::DeltaAngleBias>(P0) =
+      Eigen::Matrix3d::Identity() * std::pow(ic_.sigma_gyro_bias_deg_s * kDeg / su_.fs, 2);
+  cov<State::DeltaVelocityBias, State::DeltaVelocityBias>(P0) =
+      Eigen::Matrix3d::Identity() * std::pow(ic_.sigma_accel_bias_m_s2 / su_.fs, 2);
+  cov<State::GeomagneticField, State::GeomagneticField>(P0) =
+      Eigen::Matrix3d::Identity() * std::pow(ic_.sigma_mag_field_ut, 2);
+  cov<State::MagnetometerBias, State::MagnetometerBias>(P0) =
+      Eigen::Matrix3d::Identity() * std::pow(ic_.sigma_mag_bias_ut, 2);
+  // Built in NED above; into the filter's navigation frame.
+  const NavFrame& nav = su_.nav;
+  seg<State::Orientation>(x0) = fusion::vec_from_quat<double>(nav.in(q0));
+  seg<State::Position>(x0) = nav.in(Eigen::Vector3d(seg<State::Position>(x0)));
+  seg<State::GeomagneticField>(x0) = nav.in(Eigen::Vector3d(seg<State::GeomagneticField>(x0)));
+  cov<State::Position, State::Position>(P0) = nav.in(Eigen::Matrix3d(cov<State::Position, State::Position>(P0)));
+  filter_.set_state(x0);
+  filter_.set_error_covariance(P0);
+}
+
+void Pass::predict(std::size_t k, double dt) {
+  close_record();
+  filter_.predict(su_.f_b(k), su_.w_b(k), dt);
+  if (rec_) {
+    SmootherNode n;
+    n.F = filter_.last_transition();
+    n.x_pred = n.x_post = filter_.state();
+    n.P_pred = n.P_post = filter_.error_covariance();
+    rec_->push_back(n);
+  }
+}
+
+void Pass::emit(double t) {
+  const double out_dt = config_.output.rate_hz > 0 ? 1.0 / config_.output.rate_hz : 0.0;
+  if (out_dt > 0) {
+    if (t + 1e-9 < next_out_) return;
+    next_out_ = t0_ + (std::floor((t - t0_) / out_dt + 1e-9) + 1) * out_dt;
+  }
+  if (rec_ && !rec_->empty()) {
+    rec_->back().output = true;
+    rec_->back().t = t;
+  }
+  if (sink_ && *sink_) (*sink_)(make_row(t, filter_.state(), filter_.error_covariance(), su_.fs, su_.nav, su_.frame));
+  ++sum_->output_rows;
+}
+
+void Pass::begin(const InitialHeading& h, const RowSink* sink) {
+  start_heading_ = h;
+  sink_ = sink;
+  initialise(h);
+  t0_ = t_cur_ = next_out_ = data_.imu.front().t;
+  // Measurements before the first IMU sample are counted, not used.
+  for (; im_ < data_.mag.size() && data_.mag[im_].t < t0_; ++im_) ++sum_->mag.outside_imu;
+  for (; ig_ < data_.gnss.size() && data_.gnss[ig_].t < t0_; ++ig_) {
+    ++sum_->gnss_position.outside_imu;
+    if (has_velocity(data_.gnss[ig_])) ++sum_->gnss_velocity.outside_imu;
+  }
+  check_saturation(0);
+  emit(t0_);
+  sum_->imu.used = 1;
+}
+
+bool Pass::step(std::size_t k) {
+  const std::vector<imunav::ImuSample>& imu = data_.imu;
+  const double tk = imu[k].t;
+  const double gap = tk - imu[k - 1].t;
+  if (gap > 1.5 * su_.nominal_dt) {
+    ++sum_->imu.gaps;
+    event(EventStream::Imu, EventKind::ImuGap, gap);  // at t_k-1, where the gap starts
+    if (gap > sum_->imu.max_gap_s) {
+      sum_->imu.max_gap_s = gap;
+      sum_->imu.max_gap_at_t = imu[k - 1].t;
+    }
+  }
+  bool aligned = false;
+  // Measurements inside (t_k-1, t_k]: propagate to each, update, continue with the same sample.
+  // Stamps within kSameInstant after t_k count as at t_k (a stamp computed as t + a - a can
+  // land one rounding step either side of the IMU stamp it equals): the row emitted at t_k
+  // then includes the update whichever way the rounding went.
+  constexpr double kSameInstant = 1e-9;  // s
+  while (true) {
+    const double t_mag = im_ < data_.mag.size() ? data_.mag[im_].t : INFINITY;
+    const double t_gnss = ig_ < data_.gnss.size() ? data_.gnss[ig_].t : INFINITY;
+    const double t_meas = std::min(t_mag, t_gnss);
+    if (t_meas > tk + kSameInstant) break;
+    if (t_meas > t_cur_) {
+      predict(k, t_meas - t_cur_);
+      t_cur_ = t_meas;
+    }
+    if (t_gnss <= t_mag) {
+      aligned_now_ = false;
+      apply_gnss(data_.gnss[ig_++]);
+      aligned = aligned || aligned_now_;
+    } else {
+      apply_mag(data_.mag[im_++]);
+    }
+  }
+  if (tk > t_cur_) {
+    predict(k, tk - t_cur_);
+    t_cur_ = tk;
+  }
+  apply_aids(k);
+  check_saturation(k);
+  ++sum_->imu.used;
+  emit(tk);
+  return aligned;
+}
+
+void Pass::finish() {
+  close_record();
+  sum_->mag.outside_imu += data_.mag.size() - im_;
+  for (; ig_ < data_.gnss.size(); ++ig_) {
+    ++sum_->gnss_position.outside_imu;
+    if (has_velocity(data_.gnss[ig_])) ++sum_->gnss_velocity.outside_imu;
+  }
+  if (!heading_known_)
+    sum_->warnings.push_back("the heading never became known (not enough motion for the GNSS alignment)");
+}
+
+AlignmentResult Pass::run(const InitialHeading& h, const RowSink* sink, const Progress& progress, bool stop_at_alignment) {
+  begin(h, sink);
+  const std::size_t n = data_.imu.size();
+  const std::size_t progress_step = std::max<std::size_t>(1, n / 100);
+  for (std::size_t k = 1; k < n; ++k) {
+    if (step(k) && stop_at_alignment) return alignment_result();
+    if (progress && k % progress_step == 0) progress(static_cast<double>(k) / static_cast<double>(n));
+  }
+  finish();
+  return {};
+}
+
+}  // namespace imunav::engine

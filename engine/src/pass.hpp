@@ -1,0 +1,132 @@
+// One forward pass of the filter over a dataset (engine internal): the time-ordered merge of
+// IMU, magnetometer and GNSS, predict / update / emit, and the counts of what was fused,
+// gated or skipped. pass.cpp has the loop, updates.cpp the measurement and motion-aid
+// updates, initial_alignment.cpp the in-motion heading alignment.
+#pragma once
+
+#include <cmath>
+#include <cstddef>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "imunav/base/config.hpp"
+#include "imunav/base/dataset.hpp"
+#include "imunav/engine/alignment.hpp"
+#include "imunav/engine/fuse.hpp"
+#include "initial_alignment.hpp"
+#include "setup.hpp"
+#include "smoothing.hpp"
+
+namespace imunav::engine {
+
+class Pass {
+ public:
+  Pass(const imunav::Dataset& data, const imunav::Config& config, const Setup& setup, FuseSummary& sum)
+      : data_(data), config_(config), ic_(config.init), su_(setup), sum_(&sum), filter_(setup.params) {}
+
+  // A copy that continues from this pass's state but counts into `scratch` (smoother replays).
+  Pass(const Pass& other, FuseSummary& scratch) : Pass(other) { sum_ = &scratch; }
+
+  // Runs the pass; with stop_at_alignment it returns as soon as the in-motion alignment is done
+  // (no rows, counts meaningless) and reports the initial heading it implies.
+  AlignmentResult run(const InitialHeading& h, const RowSink* sink, const Progress& progress, bool stop_at_alignment);
+
+  // The same, step by step: begin() sets the initial state (epoch 0), step(k) processes IMU
+  // sample k >= 1 and the measurements before it, finish() counts what is left.
+  void begin(const InitialHeading& h, const RowSink* sink);
+  bool step(std::size_t k);  // true: the in-motion alignment happened in this step
+  void finish();
+  AlignmentResult alignment_result() const;
+
+  // With a recorder every propagation sub-step is kept for the smoother (smoothing.hpp).
+  void record_into(std::vector<SmootherNode>* rec) { rec_ = rec; }
+  void close_record() {
+    if (rec_ && !rec_->empty()) {
+      rec_->back().x_post = filter_.state();
+      rec_->back().P_post = filter_.error_covariance();
+    }
+  }
+  const Filter& filter() const { return filter_; }
+
+ private:
+  void predict(std::size_t k, double dt);
+  void mark_reset() {
+    if (rec_ && !rec_->empty()) rec_->back().reset = true;
+  }
+  void emit(double t);
+  void initialise(const InitialHeading& h);
+  void apply_gnss(const imunav::GnssSample& g);
+  void apply_mag(const imunav::MagSample& m);
+  void apply_aids(std::size_t k);  // ZUPT / ZARU, non-holonomic constraint, steps at IMU sample k
+  // Counts an update's outcome, records a gated / failed one as an event, and repairs the
+  // covariance if the update left it non-finite or not positive.
+  template <int M>
+  void note(StreamCounts& c, EventStream stream, const fusion::UpdateResult<double, M>& u);
+  void event(EventStream stream, EventKind kind, double value = NAN);
+  void check_covariance();
+  void check_saturation(std::size_t k);
+  bool try_align(const imunav::GnssSample& g);  // true: the fix was consumed by the alignment
+  void align_heading(double yaw_n, double sigma_yaw, const imunav::GnssSample& g);
+  void reset_to_fix(const imunav::GnssSample& g);
+  Eigen::Matrix3d gnss_position_noise(const imunav::GnssSample& g) const;
+  // The filter's attitude, velocity in NED whatever its navigation frame.
+  Eigen::Quaterniond q_nb_ned() const { return su_.nav.out(filter_.orientation()); }
+  Eigen::Vector3d v_ned() const { return su_.nav.out(filter_.velocity()); }
+  double gnss_velocity_sigma(const imunav::GnssSample& g) const {
+    return (std::isfinite(g.s_acc_m_s) ? g.s_acc_m_s : config_.gnss.default_s_acc_m_s) * config_.gnss.velocity_noise_scale;
+  }
+
+  const imunav::Dataset& data_;
+  const imunav::Config& config_;
+  const imunav::InitConfig& ic_;
+  const Setup& su_;
+  FuseSummary* sum_;
+  Filter filter_;
+  // Loop state.
+  std::size_t im_ = 0, ig_ = 0;
+  double t0_ = 0, t_cur_ = 0, next_out_ = 0;
+  const RowSink* sink_ = nullptr;
+  std::vector<SmootherNode>* rec_ = nullptr;
+  InitialHeading start_heading_;
+  bool heading_known_ = false;
+  bool aligned_now_ = false;  // set by align_heading() in this step
+  double align_rotation_ = 0;  // yaw rotation (rad) from the free-yaw frame to n found by the alignment
+  YawFromVelocityIncrements aligner_;
+  imunav::GnssSample prev_fix_;
+  imunav::GnssSample course_anchor_;  // start of the chord for the course alignment without velocity
+  bool have_prev_fix_ = false;
+  bool moved_ = false;  // the GNSS speed has exceeded init.course_min_speed_m_s
+  Eigen::Vector3d prev_v_ins_ = Eigen::Vector3d::Zero();
+  std::size_t consecutive_gated_ = 0;
+  double next_zupt_t_ = -INFINITY, next_nhc_t_ = -INFINITY;
+  std::size_t next_step_ = 0;
+  bool was_still_ = false;
+};
+
+// Counts the update's outcome; accepted ones add to the innovation statistics (the NIS sum and
+// the negative log-likelihood sum of ln det S + r^T S^-1 r that truth-free tuning minimises).
+template <int M>
+void count(StreamCounts& c, const fusion::UpdateResult<double, M>& u) {
+  switch (u.status) {
+    case fusion::UpdateStatus::Accepted:
+      ++c.fused;
+      c.nis_sum += u.nis;
+      c.nll_sum += std::log(u.S.determinant()) + u.nis;
+      break;
+    case fusion::UpdateStatus::Gated: ++c.gated; break;
+    case fusion::UpdateStatus::NumericalFailure: ++c.failed; break;
+  }
+}
+
+template <int M>
+void Pass::note(StreamCounts& c, EventStream stream, const fusion::UpdateResult<double, M>& u) {
+  count(c, u);
+  if (u.status != fusion::UpdateStatus::NumericalFailure)
+    sum_->innovations.push_back({t_cur_, stream, u.nis, static_cast<int>(u.residual.size()), u.status == fusion::UpdateStatus::Gated});
+  if (u.status == fusion::UpdateStatus::Gated) event(stream, EventKind::Gated, u.nis);
+  if (u.status == fusion::UpdateStatus::NumericalFailure) event(stream, EventKind::NumericalFailure, u.nis);
+  check_covariance();
+}
+
+}  // namespace imunav::engine

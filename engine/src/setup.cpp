@@ -1,0 +1,136 @@
+#include "setup.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+
+#include "imunav/earth/magnetic.hpp"
+
+namespace imunav::engine {
+namespace {
+
+double median_interval(const std::vector<imunav::ImuSample>& imu) {
+  std::vector<double> dt(imu.size() - 1);
+  for (std::size_t i = 1; i < imu.size(); ++i) dt[i - 1] = imu[i].t - imu[i - 1].t;
+  std::nth_element(dt.begin(), dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2), dt.end());
+  return dt[dt.size() / 2];
+}
+
+// Reference location: configured, else the first usable GNSS fix (returned; nullptr if none).
+const imunav::GnssSample* choose_reference(const imunav::Dataset& data, const imunav::Config& config, FuseSummary& sum) {
+  const imunav::GnssSample* first_fix = nullptr;
+  if (config.gnss.enabled)
+    for (const auto& g : data.gnss)
+      if (gnss_usable(g, config.gnss)) {
+        first_fix = &g;
+        break;
+      }
+  if (config.reference.set) {
+    sum.reference = {config.reference.lat_deg, config.reference.lon_deg, config.reference.alt_m};
+    sum.reference_source = "config";
+  } else if (first_fix) {
+    sum.reference = {first_fix->lat_deg, first_fix->lon_deg, first_fix->alt_m};
+    sum.reference_source = "first_fix";
+  } else {
+    sum.reference_source = "none";
+    sum.warnings.push_back(
+        "no GNSS fix and no configured reference: positions are relative to the start, lat/lon/alt "
+        "are about 0 N 0 E 0 m and the geomagnetic field is taken there");
+  }
+  return first_fix;
+}
+
+// Earth models at the reference: gravity (returned) and the geomagnetic field at the date.
+earth::TangentGravity earth_models(const imunav::Dataset& data, const imunav::Config& config, FuseSummary& sum) {
+  const earth::TangentGravity tg = earth::tangent_gravity(sum.reference);
+  sum.gravity_m_s2 = tg.g0;
+  sum.start_utc = !config.start_utc.empty() ? config.start_utc : data.info.start_utc;
+  const earth::MagneticField wmm;
+  if (sum.start_utc.empty()) {
+    sum.decimal_year = wmm.min_year();
+    sum.warnings.push_back("no start_utc in dataset.json or config: geomagnetic field taken at " +
+                           std::to_string(sum.decimal_year));
+  } else {
+    sum.decimal_year = earth::decimal_year_from_iso8601(sum.start_utc);
+  }
+  // The field changes by ~0.1 %/year: outside the model's validity the nearest valid epoch is a
+  // far better guess than no field at all (say so).
+  if (sum.decimal_year < wmm.min_year() || sum.decimal_year > wmm.max_year()) {
+    const double clamped = std::clamp(sum.decimal_year, wmm.min_year(), wmm.max_year());
+    sum.warnings.push_back("recording date " + std::to_string(sum.decimal_year) + " is outside WMM2025 (" +
+                           std::to_string(wmm.min_year()) + "-" + std::to_string(wmm.max_year()) +
+                           "): geomagnetic field taken at " + std::to_string(clamped));
+    sum.decimal_year = clamped;
+  }
+  sum.field_ned_ut = wmm.field_ned_ut(sum.reference, sum.decimal_year);
+  sum.declination_deg = wmm.declination_deg(sum.reference, sum.decimal_year);
+  return tg;
+}
+
+// The filter's parameters in its navigation frame, and the GNSS and magnetometer gates.
+void filter_params(const imunav::Config& config, const earth::TangentGravity& tg, Setup& su) {
+  su.params.imu_sample_rate_hz = su.fs;
+  // Gravity g_n(p) = g0_n + diag(gradient) p in the filter's frame: in ENU the vertical flips
+  // sign (g_up = -g0 + G_d up) and the horizontal gradients swap places.
+  su.nav = NavFrame::make(config.frame);
+  su.params.gravity.g0_n = su.nav.in(Eigen::Vector3d(0, 0, tg.g0));
+  su.params.gravity.gradient = su.nav.C.cwiseAbs() * tg.gradient;
+  const imunav::ProcessNoiseConfig& pn = config.process_noise;
+  su.params.noise = {pn.gyroscope_noise,          pn.accelerometer_noise,     pn.gyroscope_bias_noise,
+                     pn.accelerometer_bias_noise, pn.geomagnetic_vector_noise, pn.magnetometer_bias_noise};
+  su.gate_gnss = fusion::chi_square_quantile<double>(3, config.gnss.gate_probability);
+  su.gate_mag = fusion::chi_square_quantile<double>(3, config.mag.gate_probability);
+}
+
+// Motion aids: vehicle and walking modes bring the ZUPT with them.
+void motion_aids(const imunav::Config& config, double g0, Setup& su) {
+  const std::vector<imunav::ImuSample>& imu = *su.imu;
+  su.nhc_on = config.vehicle.enabled;
+  su.walk_on = config.walking.enabled;
+  su.zupt_on = config.zupt.enabled || su.nhc_on || su.walk_on;
+  if (su.zupt_on || su.walk_on) {
+    std::vector<Eigen::Vector3d> f_b(imu.size()), w_b(imu.size());
+    for (std::size_t i = 0; i < imu.size(); ++i) {
+      f_b[i] = su.f_b(i);
+      w_b[i] = su.w_b(i);
+    }
+    if (su.zupt_on) su.still_det = detect_still(f_b, w_b, su.fs, g0, config.zupt);
+    if (su.walk_on) {
+      std::vector<double> t(imu.size());
+      for (std::size_t i = 0; i < imu.size(); ++i) t[i] = imu[i].t;
+      su.steps = detect_steps(f_b, t, su.fs, g0, config.walking);
+    }
+  }
+  const Eigen::Vector3d& mount = config.vehicle.mount_rpy_deg;
+  su.C_vb = fusion::quat_from_euler(mount.x() * kDeg, mount.y() * kDeg, mount.z() * kDeg).toRotationMatrix();
+  // A smooth constant acceleration looks still to the detector (|f| ~ g, no rotation): in vehicle
+  // mode the ZUPT is gated at least as strictly as the non-holonomic constraint.
+  su.gate_zupt = fusion::chi_square_quantile<double>(
+      3, su.nhc_on ? std::min(config.zupt.gate_probability, config.vehicle.gate_probability) : config.zupt.gate_probability);
+  su.gate_nhc = fusion::chi_square_quantile<double>(2, config.vehicle.gate_probability);
+  su.gate_step = fusion::chi_square_quantile<double>(3, config.walking.gate_probability);
+}
+
+}  // namespace
+
+Setup make_setup(const imunav::Dataset& data, const imunav::Config& config, FuseSummary& sum) {
+  Setup su;
+  // Sensor axes -> FRD body.
+  su.imu = &data.imu;
+  su.R_bs = data.info.R_body_sensor;
+  su.nominal_dt = config.imu_sample_rate_hz > 0 ? 1.0 / config.imu_sample_rate_hz : median_interval(data.imu);
+  if (!(su.nominal_dt > 0)) throw std::runtime_error(data.dir + ": cannot determine the IMU sample interval");
+  su.fs = 1.0 / su.nominal_dt;
+  sum.imu_sample_rate_hz = su.fs;
+
+  const imunav::GnssSample* first_fix = choose_reference(data, config, sum);
+  su.frame = earth::LocalFrame(sum.reference);
+  const earth::TangentGravity tg = earth_models(data, config, sum);
+  filter_params(config, tg, su);
+  motion_aids(config, tg.g0, su);
+  su.mag_on = config.mag.enabled && !data.mag.empty();
+  su.gnss_on = config.gnss.enabled && first_fix != nullptr;
+  return su;
+}
+
+}  // namespace imunav::engine

@@ -1,0 +1,65 @@
+// Everything a pass of the filter over a dataset needs that does not change between passes
+// (engine internal): the body-frame IMU, the reference frame and earth models, the filter
+// parameters and gates, the motion aids, the leveling and the initial position.
+#pragma once
+
+#include <cmath>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "imunav/base/config.hpp"
+#include "imunav/base/dataset.hpp"
+#include "imunav/engine/fuse.hpp"
+#include "imunav/engine/motion_aids.hpp"
+#include "imunav/fusion/filter.hpp"
+#include "nav_frame.hpp"
+
+namespace imunav::engine {
+
+using Filter = fusion::ErrorStateFilter<double>;
+constexpr double kDeg = M_PI / 180.0;
+
+inline bool gnss_usable(const imunav::GnssSample& g, const imunav::GnssConfig& c) { return g.fix < 0 || g.fix >= c.min_fix; }
+inline bool has_velocity(const imunav::GnssSample& g) { return g.v_ned.allFinite(); }
+
+// Mean specific force and rate over the leveling window, and whether it looked stationary.
+struct StillWindow {
+  Eigen::Vector3d f_b = Eigen::Vector3d::Zero(), w_b = Eigen::Vector3d::Zero();
+  bool still = false;
+  double t_end = 0;
+};
+
+struct Setup {
+  // IMU sample k in the body frame, rotated when used (a body-frame copy of an hour at 400 Hz
+  // would be 69 MB written once and read once).
+  const std::vector<imunav::ImuSample>* imu = nullptr;
+  Eigen::Matrix3d R_bs = Eigen::Matrix3d::Identity();  // sensor axes -> FRD body
+  Eigen::Vector3d f_b(std::size_t k) const { return R_bs * (*imu)[k].f_s; }
+  Eigen::Vector3d w_b(std::size_t k) const { return R_bs * (*imu)[k].w_s; }
+  double fs = 0, nominal_dt = 0;
+  earth::LocalFrame frame{earth::Geodetic{}};
+  NavFrame nav;
+  fusion::FilterParams<double> params;
+  StillWindow still;
+  double roll = 0, pitch = 0;
+  bool mag_on = false, gnss_on = false;
+  Eigen::Vector3d sigma_p0 = Eigen::Vector3d::Constant(1e-3);
+  Eigen::Vector3d p0 = Eigen::Vector3d::Zero();
+  double gate_gnss = 0, gate_mag = 0;
+  // Motion aids (motion_aids.hpp): which are on, the still flags and steps, the gates.
+  bool zupt_on = false, nhc_on = false, walk_on = false;
+  StillDetection still_det;
+  std::vector<Step> steps;
+  Eigen::Matrix3d C_vb = Eigen::Matrix3d::Identity();  // IMU body -> vehicle frame
+  double gate_zupt = 0, gate_nhc = 0, gate_step = 0;
+};
+
+// The IMU rate, the reference location (configured, else the first usable fix), the earth
+// models there, the filter parameters and gates, the motion aid detections, and which of the
+// magnetometer and GNSS are used; records the reference and the models in `sum` (with a
+// warning where one had to be guessed). The leveling and the initial position are the
+// alignment's (initial_alignment.hpp).
+Setup make_setup(const imunav::Dataset& data, const imunav::Config& config, FuseSummary& sum);
+
+}  // namespace imunav::engine

@@ -1,0 +1,67 @@
+#include "smoothing.hpp"
+
+#include <algorithm>
+#include <utility>
+#include <vector>
+
+#include "pass.hpp"
+
+namespace imunav::engine {
+
+void smooth(const imunav::Dataset& data, const imunav::Config& config, const Setup& su, FuseSummary& sum,
+            const InitialHeading& heading, const RowSink& sink, const Progress& progress) {
+  const std::size_t n = data.imu.size();
+  const std::size_t every = static_cast<std::size_t>(std::max(1, config.smoother.checkpoint_samples));
+  FuseSummary scratch = sum;
+  Pass fwd(data, config, su, sum);
+  const RowSink none;
+  fwd.begin(heading, &none);
+  std::vector<Pass> checkpoints{Pass(fwd, scratch)};
+  std::vector<std::size_t> first_sample{1};  // segment i processes samples first_sample[i] ..
+  const std::size_t progress_step = std::max<std::size_t>(1, n / 100);
+  for (std::size_t k = 1; k < n; ++k) {
+    fwd.step(k);
+    if (k % every == 0 && k + 1 < n) {
+      checkpoints.emplace_back(fwd, scratch);
+      first_sample.push_back(k + 1);
+    }
+    if (progress && k % progress_step == 0) progress(0.5 * static_cast<double>(k) / static_cast<double>(n));
+  }
+  fwd.finish();
+  first_sample.push_back(n);
+
+  std::vector<imunav::TrajectoryRow> rows;  // in reverse time order
+  rows.reserve(sum.output_rows);
+  fusion::NominalVector<double> xs = fwd.filter().state();
+  fusion::ErrorCovariance<double> Ps = fwd.filter().error_covariance();
+  std::vector<SmootherNode> nodes;
+  std::vector<FuseEvent> events = std::move(sum.events);  // the replays' copies need none
+  sum.events.clear();
+  std::vector<Innovation> innovations = std::move(sum.innovations);
+  sum.innovations.clear();
+  for (std::size_t i = checkpoints.size(); i-- > 0;) {
+    FuseSummary replay_sum = sum;
+    Pass rp(checkpoints[i], replay_sum);
+    nodes.clear();
+    SmootherNode start;
+    start.x_post = start.x_pred = rp.filter().state();
+    start.P_post = start.P_pred = rp.filter().error_covariance();
+    start.output = i == 0;  // the first epoch; later checkpoints end the segment before them
+    start.t = data.imu.front().t;
+    nodes.push_back(start);
+    rp.record_into(&nodes);
+    for (std::size_t k = first_sample[i]; k < first_sample[i + 1]; ++k) rp.step(k);
+    rp.close_record();
+    // nodes.back() is the state at the next checkpoint, whose smoothed value (xs, Ps) is known.
+    for (std::size_t j = nodes.size(); j-- > 0;) {
+      if (j + 1 < nodes.size()) fusion::rts_step(nodes[j], nodes[j + 1], xs, Ps);
+      if (nodes[j].output) rows.push_back(make_row(nodes[j].t, xs, Ps, su.fs, su.nav, su.frame));
+    }
+    if (progress) progress(0.5 + 0.5 * static_cast<double>(checkpoints.size() - i) / static_cast<double>(checkpoints.size()));
+  }
+  sum.events = std::move(events);
+  sum.innovations = std::move(innovations);
+  for (auto it = rows.rbegin(); it != rows.rend(); ++it) sink(*it);
+}
+
+}  // namespace imunav::engine

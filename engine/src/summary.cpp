@@ -1,0 +1,61 @@
+// summary.json's content: what was fused, gated or skipped, and the setup it was fused with.
+#include "imunav/engine/fuse.hpp"
+
+namespace imunav::engine {
+namespace {
+
+nlohmann::json counts_json(const StreamCounts& c) {
+  return {{"input", c.input},           {"fused", c.fused},
+          {"gated", c.gated},           {"failed", c.failed},
+          {"below_min_fix", c.below_min_fix}, {"outside_imu_time", c.outside_imu},
+          {"before_alignment", c.before_alignment}, {"disabled", c.disabled}, {"resets", c.resets},
+          {"mean_nis", c.fused ? c.nis_sum / static_cast<double>(c.fused) : 0.0}};
+}
+
+}  // namespace
+
+nlohmann::json summary_to_json(const FuseSummary& s) {
+  nlohmann::json j;
+  j["reference"] = {{"lat_deg", s.reference.lat_deg}, {"lon_deg", s.reference.lon_deg},
+                    {"alt_m", s.reference.alt_m},     {"source", s.reference_source}};
+  j["start_utc"] = s.start_utc;
+  j["decimal_year"] = s.decimal_year;
+  j["gnss_time_offset_s"] = s.gnss_time_offset_s;
+  j["imu_sample_rate_hz"] = s.imu_sample_rate_hz;
+  j["gravity_m_s2"] = s.gravity_m_s2;
+  j["geomagnetic_field_ned_ut"] = {s.field_ned_ut.x(), s.field_ned_ut.y(), s.field_ned_ut.z()};
+  j["declination_deg"] = s.declination_deg;
+  const Alignment& a = s.alignment;
+  j["alignment"] = {{"t", a.t},
+                    {"still", a.still},
+                    {"roll_deg", a.roll_deg},
+                    {"pitch_deg", a.pitch_deg},
+                    {"yaw_deg", a.yaw_deg},
+                    {"heading_source", a.heading_source},
+                    {"heading_known", a.heading_known},
+                    {"heading_t", a.heading_t},
+                    {"heading_sigma_deg", a.heading_sigma_deg}};
+  j["counts"] = {{"imu",
+                  {{"input", s.imu.input},
+                   {"used", s.imu.used},
+                   {"gaps", s.imu.gaps},
+                   {"max_gap_s", s.imu.max_gap_s},
+                   {"max_gap_at_t", s.imu.max_gap_at_t},
+                   {"saturated", s.imu.saturated}}},
+                 {"mag", counts_json(s.mag)},
+                 {"gnss_position", counts_json(s.gnss_position)},
+                 {"gnss_velocity", counts_json(s.gnss_velocity)},
+                 {"zupt", counts_json(s.zupt)},
+                 {"zaru", counts_json(s.zaru)},
+                 {"nhc", counts_json(s.nhc)},
+                 {"steps", counts_json(s.steps)},
+                 {"still_periods", s.still_periods},
+                 {"filter", {{"covariance_repairs", s.filter.covariance_repairs}}},
+                 {"events", {{"recorded", s.events.size()}, {"dropped", s.events_dropped}}}};
+  j["output_rows"] = s.output_rows;
+  j["run_time_s"] = s.run_time_s;
+  j["warnings"] = s.warnings;
+  return j;
+}
+
+}  // namespace imunav::engine

@@ -1,0 +1,184 @@
+// The measurement and motion-aid updates of a pass: GNSS position and velocity (with the
+// divergence reset), magnetometer, ZUPT / ZARU, non-holonomic constraint and steps.
+#include "pass.hpp"
+
+namespace imunav::engine {
+
+using fusion::cov;
+using fusion::seg;
+namespace State = fusion::State;
+
+namespace {
+
+// While the heading is unknown (the still phase before an in-motion alignment) the updates must
+// not turn the free-yaw frame: freeze_yaw() takes the variance and the correlations of the yaw
+// component of the attitude error (body axis u = R_nb^T z_n) out of the covariance, thaw_yaw()
+// gives its prior variance back after the updates. Always inlined: the compiler's fused
+// multiply-adds in var_yaw depend on the code around it, and inline the result is bit for bit
+// the one of the code these replace (not inlined, or kept in a struct, its last bit changes).
+IMUNAV_INLINE void freeze_yaw(Filter& filter, const NavFrame& nav, Eigen::Vector3d& u_yaw, double& var_yaw) {
+  u_yaw = filter.orientation().conjugate() * nav.in(Eigen::Vector3d(Eigen::Vector3d::UnitZ()));
+  fusion::ErrorCovariance<double> P = filter.error_covariance();
+  var_yaw = u_yaw.dot(cov<State::Orientation, State::Orientation>(P) * u_yaw);
+  fusion::ErrorCovariance<double> T = fusion::ErrorCovariance<double>::Identity();
+  cov<State::Orientation, State::Orientation>(T) -= u_yaw * u_yaw.transpose();
+  filter.set_error_covariance(T * P * T.transpose());
+}
+
+IMUNAV_INLINE void thaw_yaw(Filter& filter, const Eigen::Vector3d& u_yaw, double var_yaw) {
+  fusion::ErrorCovariance<double> P = filter.error_covariance();
+  cov<State::Orientation, State::Orientation>(P) += var_yaw * u_yaw * u_yaw.transpose();
+  filter.set_error_covariance(P);
+}
+
+}  // namespace
+
+Eigen::Matrix3d Pass::gnss_position_noise(const imunav::GnssSample& g) const {
+  const double k = config_.gnss.position_noise_scale;
+  const double h = (std::isfinite(g.h_acc_m) ? g.h_acc_m : config_.gnss.default_h_acc_m) * k;
+  const double v = (std::isfinite(g.v_acc_m) ? g.v_acc_m : config_.gnss.default_v_acc_m) * k;
+  return Eigen::Vector3d(h * h, h * h, v * v).asDiagonal();
+}
+
+// Divergence reset: position (antenna minus lever arm) and, where the fix has it, velocity
+// restart from the fix; their correlations with the other states are dropped.
+void Pass::reset_to_fix(const imunav::GnssSample& g) {
+  const Eigen::Vector3d& lever_b = data_.info.gnss_lever_arm_b;
+  fusion::NominalVector<double> x = filter_.state();
+  seg<State::Position>(x) = su_.nav.in(Eigen::Vector3d(su_.frame.to_ned({g.lat_deg, g.lon_deg, g.alt_m}) - q_nb_ned() * lever_b));
+  if (has_velocity(g)) seg<State::Velocity>(x) = su_.nav.in(g.v_ned);
+  filter_.set_state(x);
+  fusion::ErrorCovariance<double> P = filter_.error_covariance();
+  const Eigen::Matrix3d P_vv = cov<State::Velocity, State::Velocity>(P);
+  for (int idx : {State::Position::err_idx, State::Velocity::err_idx}) {
+    P.middleRows<3>(idx).setZero();
+    P.middleCols<3>(idx).setZero();
+  }
+  cov<State::Position, State::Position>(P) = su_.nav.in(gnss_position_noise(g));
+  const double s_v = gnss_velocity_sigma(g);
+  cov<State::Velocity, State::Velocity>(P) = has_velocity(g) ? Eigen::Matrix3d(Eigen::Matrix3d::Identity() * (s_v * s_v))
+                                                             : Eigen::Matrix3d(P_vv + Eigen::Matrix3d::Identity());
+  filter_.set_error_covariance(P);
+  mark_reset();  // the smoother does not carry information across a restart
+}
+
+void Pass::apply_gnss(const imunav::GnssSample& g) {
+  const bool vel = has_velocity(g);
+  if (!config_.gnss.enabled) {
+    ++sum_->gnss_position.disabled;
+    if (vel) ++sum_->gnss_velocity.disabled;
+    return;
+  }
+  if (!gnss_usable(g, config_.gnss)) {
+    ++sum_->gnss_position.below_min_fix;
+    if (vel) ++sum_->gnss_velocity.below_min_fix;
+    return;
+  }
+  if (!heading_known_ && try_align(g)) {
+    ++sum_->gnss_position.before_alignment;
+    if (vel) ++sum_->gnss_velocity.before_alignment;
+    return;
+  }
+  const Eigen::Vector3d& lever_b = data_.info.gnss_lever_arm_b;
+  // Without a heading (still phase) the gate is meaningless: fuse ungated, with the yaw frozen.
+  const double gate = heading_known_ ? su_.gate_gnss : INFINITY;
+  const bool freeze = !heading_known_;
+  Eigen::Vector3d u_yaw = Eigen::Vector3d::Zero();
+  double var_yaw = 0;
+  if (freeze) freeze_yaw(filter_, su_.nav, u_yaw, var_yaw);
+  const Eigen::Vector3d z = su_.nav.in(su_.frame.to_ned({g.lat_deg, g.lon_deg, g.alt_m}));
+  const auto upd = filter_.fuse_gnss_position(z, su_.nav.in(gnss_position_noise(g)), lever_b, gate);
+  note(sum_->gnss_position, EventStream::GnssPosition, upd);
+  const fusion::UpdateStatus st = upd.status;
+  consecutive_gated_ = st == fusion::UpdateStatus::Gated ? consecutive_gated_ + 1 : 0;
+  if (config_.gnss.reset_after_gated > 0 && consecutive_gated_ >= static_cast<std::size_t>(config_.gnss.reset_after_gated)) {
+    reset_to_fix(g);
+    ++sum_->gnss_position.resets;
+    event(EventStream::GnssPosition, EventKind::Reset);
+    consecutive_gated_ = 0;
+  }
+  if (vel) {
+    if (!config_.gnss.use_velocity) {
+      ++sum_->gnss_velocity.disabled;
+    } else {
+      const double s = gnss_velocity_sigma(g);
+      note(sum_->gnss_velocity, EventStream::GnssVelocity,
+           filter_.fuse_gnss_velocity(su_.nav.in(g.v_ned), Eigen::Matrix3d::Identity() * (s * s), lever_b, gate));
+    }
+  }
+  if (freeze) thaw_yaw(filter_, u_yaw, var_yaw);
+  prev_v_ins_ = v_ned();
+}
+
+void Pass::apply_mag(const imunav::MagSample& m) {
+  if (!config_.mag.enabled) {
+    ++sum_->mag.disabled;
+    return;
+  }
+  if (!heading_known_) {
+    ++sum_->mag.before_alignment;
+    return;
+  }
+  const double r = config_.mag.noise_ut * config_.mag.noise_ut;
+  note(sum_->mag, EventStream::Mag, filter_.fuse_mag(data_.info.R_body_sensor * m.m_s, Eigen::Matrix3d::Identity() * r, su_.gate_mag));
+}
+
+// Motion aids at IMU sample k (after the propagation to it). Before the heading is known (GNSS
+// in-motion alignment still to come) only ZUPT / ZARU run, with the yaw frozen as for GNSS.
+void Pass::apply_aids(std::size_t k) {
+  const double t = data_.imu[k].t;
+  const double speed = filter_.velocity().norm();
+  const bool moving = su_.nhc_on && speed > config_.vehicle.min_speed_m_s;  // vehicle: still needs a stop
+  bool still = su_.zupt_on && su_.still_det.still[k] && !moving && speed < config_.zupt.max_speed_m_s;
+  if (still) {
+    // Still only if the window-mean specific force (bias-corrected) is the gravity the attitude
+    // predicts, f_b = -R_nb^T g_n: a smooth acceleration passes the detector but tilts f.
+    const Eigen::Vector3d f_pred = -(filter_.orientation().conjugate() * su_.params.gravity.at(filter_.position()));
+    still = (su_.still_det.mean_f_b[k] - filter_.accel_bias() - f_pred).norm() < config_.zupt.accel_gravity_tol_m_s2;
+  }
+  if (still && !was_still_) ++sum_->still_periods;
+  was_still_ = still;
+  if (still && t + 1e-9 >= next_zupt_t_) {
+    next_zupt_t_ = t + 1.0 / config_.zupt.update_rate_hz;
+    const bool freeze = !heading_known_;  // as in apply_gnss()
+    Eigen::Vector3d u_yaw = Eigen::Vector3d::Zero();
+    double var_yaw = 0;
+    if (freeze) freeze_yaw(filter_, su_.nav, u_yaw, var_yaw);
+    const double sv = config_.zupt.velocity_noise_m_s;
+    ++sum_->zupt.input;
+    const auto u = filter_.fuse_zero_velocity(Eigen::Matrix3d::Identity() * (sv * sv), su_.gate_zupt);
+    note(sum_->zupt, EventStream::Zupt, u);
+    if (u.accepted() && config_.zupt.zaru) {
+      const double sr = config_.zupt.rate_noise_rad_s / su_.fs;
+      ++sum_->zaru.input;
+      note(sum_->zaru, EventStream::Zaru,
+           filter_.fuse_zero_angular_rate(su_.still_det.mean_w_b[k] / su_.fs, Eigen::Matrix3d::Identity() * (sr * sr),
+                                          su_.gate_zupt));
+    }
+    if (freeze) thaw_yaw(filter_, u_yaw, var_yaw);
+  }
+  if (moving && heading_known_ && t + 1e-9 >= next_nhc_t_) {
+    next_nhc_t_ = t + 1.0 / config_.vehicle.update_rate_hz;
+    const Eigen::Vector2d s(config_.vehicle.lateral_noise_m_s, config_.vehicle.vertical_noise_m_s);
+    ++sum_->nhc.input;
+    note(sum_->nhc, EventStream::Nhc,
+         filter_.fuse_nonholonomic(su_.C_vb, Eigen::Matrix2d(s.cwiseAbs2().asDiagonal()), su_.gate_nhc));
+  }
+  for (; next_step_ < su_.steps.size() && su_.steps[next_step_].k <= k; ++next_step_) {
+    const Step& st = su_.steps[next_step_];
+    ++sum_->steps.input;
+    // A forward axis within ~17 deg of the vertical has no usable heading: counted, not fused.
+    const Eigen::Vector3d c = filter_.orientation() * Eigen::Vector3d::UnitX();
+    if (!heading_known_ || c.head<2>().norm() < 0.3) {
+      ++sum_->steps.disabled;
+      continue;
+    }
+    const imunav::WalkingConfig& w = config_.walking;
+    const Eigen::Vector3d s(w.speed_noise_m_s, w.lateral_noise_m_s, w.vertical_noise_m_s);
+    note(sum_->steps, EventStream::Step,
+         filter_.fuse_pedestrian_velocity(Eigen::Vector3d(st.speed(), 0, 0), Eigen::Matrix3d(s.cwiseAbs2().asDiagonal()),
+                                          su_.gate_step));
+  }
+}
+
+}  // namespace imunav::engine
