@@ -8,6 +8,8 @@
 #include "commands.hpp"
 #include "log_input.hpp"
 #include "imunav/analysis/evaluate.hpp"
+#include "imunav/base/exit_codes.hpp"
+#include "imunav/io/output_dir.hpp"
 #include "imunav/engine/fuse.hpp"
 #include "imunav/io/config_loader.hpp"
 #include "imunav/io/csv.hpp"
@@ -31,7 +33,7 @@ void print_counts(const char* name, const engine::StreamCounts& c) {
 
 int run_fuse(const std::string& dataset, const std::string& config_path, std::string out, double output_rate,
              bool no_mag, bool no_gnss_velocity, bool quiet, int smooth, const std::string& calibration, bool zupt,
-             bool vehicle, bool walking, bool report) {
+             bool vehicle, bool walking, bool report, bool force) {
   imunav::Config config = config_path.empty() ? io::default_config() : io::load_config(config_path);
   std::optional<io::Calibration> cal;  // imunav calibrate: applied to the samples before fusing
   if (!calibration.empty()) cal = io::load_calibration(calibration);
@@ -43,6 +45,7 @@ int run_fuse(const std::string& dataset, const std::string& config_path, std::st
   if (vehicle) config.vehicle.enabled = true;
   if (walking) config.walking.enabled = true;
   if (out.empty()) out = (fs::path("imunav-out") / fs::path(dataset).lexically_normal().filename()).string();
+  io::prepare_output_dir(out, io::OutputKind::run, force);  // a run's folder holds that run's files only
   const bool tty = isatty(fileno(stderr));
   engine::Progress progress;
   int last = -1;
@@ -93,14 +96,21 @@ int run_fuse(const std::string& dataset, const std::string& config_path, std::st
     if (s.steps.input) print_counts("steps", s.steps);
     for (const auto& w : s.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   }
+  // The verdict, always (also with -q): can the result be trusted?
+  std::fprintf(stderr, "verdict: %s\n", s.verdict.status.c_str());
+  for (const auto& r : s.verdict.reasons) std::fprintf(stderr, "  - %s\n", r.c_str());
   if (fs::exists(fs::path(dataset) / "truth.csv")) {
     const imunav::Dataset data = io::read_dataset(dataset);
     const analysis::ErrorStats e = analysis::evaluate(io::read_trajectory(traj), data.truth);
-    std::printf("error against truth.csv (%zu epochs): horizontal RMS %.3f m, 95%% %.3f m, max %.3f m, vertical RMS %.3f m\n",
-                e.epochs, e.horizontal_rms_m, e.horizontal_p95_m, e.horizontal_max_m, e.vertical_rms_m);
+    if (e.epochs == 0)  // never a figure for nothing
+      std::printf("error against truth.csv: not available (no reference epoch overlaps the trajectory with a geodetic "
+                  "position)\n");
+    else
+      std::printf("error against truth.csv (%zu epochs): horizontal RMS %.3f m, 95%% %.3f m, max %.3f m, vertical RMS %.3f m\n",
+                  e.epochs, e.horizontal_rms_m, e.horizontal_p95_m, e.horizontal_max_m, e.vertical_rms_m);
   }
   if (report) run_report(out, "", fs::is_directory(dataset) ? dataset : "", quiet);
-  return 0;
+  return s.verdict.status == "failed" ? imunav::exit_code::kRunFailed : imunav::exit_code::kOk;
 }
 
 struct FuseArgs {
@@ -110,6 +120,7 @@ struct FuseArgs {
   bool smooth = false, no_smooth = false;
   bool zupt = false, vehicle = false, walking = false;
   bool report = false;
+  bool force = false;
 };
 
 }  // namespace
@@ -139,11 +150,13 @@ void add_fuse_command(CLI::App& app, Commands& out) {
       ->excludes("--vehicle");
   fuse->add_option("--calibration", args->calibration, "sensor calibration JSON from 'imunav calibrate' (applied to the samples)");
   fuse->add_flag("--report", args->report, "also write OUT_DIR/report.html (as 'imunav report OUT_DIR')");
+  fuse->add_flag("--force", args->force,
+                 "write into an OUT_DIR that already holds a run, a dataset or other files (an earlier run's files are removed)");
   out.push_back({fuse, [args] {
                    return run_fuse(args->dataset, args->config_path, args->out, args->output_rate, args->no_mag,
                                    args->no_gnss_velocity, args->quiet,
                                    args->no_smooth ? 0 : args->smooth ? 1 : -1, args->calibration, args->zupt,
-                                   args->vehicle, args->walking, args->report);
+                                   args->vehicle, args->walking, args->report, args->force);
                  }});
 }
 

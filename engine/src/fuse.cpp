@@ -2,10 +2,13 @@
 // one pass in pass.cpp or the smoother in smoothing.cpp).
 #include "imunav/engine/fuse.hpp"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
+#include "imunav/engine/verdict.hpp"
 #include "imunav/fusion/covariance_repair.hpp"
 #include "initial_alignment.hpp"
 #include "pass.hpp"
@@ -36,7 +39,7 @@ FuseSummary count_inputs(const imunav::Dataset& data) {
   sum.imu.input = imu.size();
   sum.mag.input = data.mag.size();
   sum.gnss_position.input = data.gnss.size();
-  for (const auto& g : data.gnss) sum.gnss_velocity.input += has_velocity(g) ? 1 : 0;
+  for (const auto& g : data.gnss) sum.gnss_velocity.input += has_horizontal_velocity(g) ? 1 : 0;
   sum.warnings = data.warnings;
   sum.innovations.reserve(data.mag.size() + 2 * data.gnss.size());  // one per update (aids add more)
   return sum;
@@ -68,16 +71,31 @@ FuseSummary fuse(const imunav::Dataset& data, const imunav::Config& config, cons
   initial_position(data, config, su);
   align(data, config, su, sum, heading);
 
+  // The output as it leaves: what the verdict is judged from besides the counts.
+  RunHealth health;
+  health.t_begin = data.imu.front().t;
+  health.t_end = data.imu.back().t;
+  const RowSink judged_sink = [&](const imunav::TrajectoryRow& r) {
+    const double sigma_h = std::hypot(r.sigma_p.x(), r.sigma_p.y());
+    if (std::isfinite(sigma_h)) {
+      health.max_sigma_h_m = std::max(health.max_sigma_h_m, sigma_h);
+      health.final_sigma_h_m = sigma_h;
+    }
+    if (!(std::isfinite(r.t) && r.p_ned.allFinite() && r.v_ned.allFinite() && r.q_nb.allFinite() && std::isfinite(sigma_h)))
+      ++health.nonfinite_cells;
+    sink(r);
+  };
   const Alignment aligned = sum.alignment;
   if (config.smoother.enabled) {
-    smooth(data, config, su, sum, heading, sink, progress);
+    smooth(data, config, su, sum, heading, judged_sink, progress);
   } else {
-    Pass(data, config, su, sum).run(heading, &sink, progress, false);
+    Pass(data, config, su, sum).run(heading, &judged_sink, progress, false);
   }
   // The second pass knows the heading from t0; keep what the alignment pass found.
   sum.alignment = aligned;
 
   warn_about_imu(sum);
+  sum.verdict = judge_run(sum, health);
   if (progress) progress(1.0);
   sum.run_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   return sum;

@@ -185,7 +185,7 @@ void Pass::align_heading(double yaw_n, double sigma_yaw, const imunav::GnssSampl
 // In-motion alignment (alignment.hpp). While still, fixes are fused (yaw does not matter at
 // rest); once moving they only feed the yaw fit until it is good enough.
 bool Pass::try_align(const imunav::GnssSample& g) {
-  const bool vel = has_velocity(g);
+  const bool vel = has_horizontal_velocity(g);
   double yaw_fix = NAN, sigma_fix = NAN;
   if (vel) {
     const double speed = std::hypot(g.v_ned.x(), g.v_ned.y());

@@ -104,7 +104,7 @@ void Pass::begin(const InitialHeading& h, const RowSink* sink) {
   for (; im_ < data_.mag.size() && data_.mag[im_].t < t0_; ++im_) ++sum_->mag.outside_imu;
   for (; ig_ < data_.gnss.size() && data_.gnss[ig_].t < t0_; ++ig_) {
     ++sum_->gnss_position.outside_imu;
-    if (has_velocity(data_.gnss[ig_])) ++sum_->gnss_velocity.outside_imu;
+    if (has_horizontal_velocity(data_.gnss[ig_])) ++sum_->gnss_velocity.outside_imu;
   }
   check_saturation(0);
   emit(t0_);
@@ -162,7 +162,7 @@ void Pass::finish() {
   sum_->mag.outside_imu += data_.mag.size() - im_;
   for (; ig_ < data_.gnss.size(); ++ig_) {
     ++sum_->gnss_position.outside_imu;
-    if (has_velocity(data_.gnss[ig_])) ++sum_->gnss_velocity.outside_imu;
+    if (has_horizontal_velocity(data_.gnss[ig_])) ++sum_->gnss_velocity.outside_imu;
   }
   if (!heading_known_)
     sum_->warnings.push_back("the heading never became known (not enough motion for the GNSS alignment)");

@@ -45,23 +45,24 @@ earth::TangentGravity earth_models(const imunav::Dataset& data, const imunav::Co
   const earth::TangentGravity tg = earth::tangent_gravity(sum.reference);
   sum.gravity_m_s2 = tg.g0;
   sum.start_utc = !config.start_utc.empty() ? config.start_utc : data.info.start_utc;
-  const earth::MagneticField wmm;
   if (sum.start_utc.empty()) {
-    sum.decimal_year = wmm.min_year();
+    sum.decimal_year = earth::wmm_for_date(2025.0).decimal_year;  // the newest shipped model's epoch
     sum.warnings.push_back("no start_utc in dataset.json or config: geomagnetic field taken at " +
                            std::to_string(sum.decimal_year));
   } else {
     sum.decimal_year = earth::decimal_year_from_iso8601(sum.start_utc);
   }
-  // The field changes by ~0.1 %/year: outside the model's validity the nearest valid epoch is a
-  // far better guess than no field at all (say so).
-  if (sum.decimal_year < wmm.min_year() || sum.decimal_year > wmm.max_year()) {
-    const double clamped = std::clamp(sum.decimal_year, wmm.min_year(), wmm.max_year());
-    sum.warnings.push_back("recording date " + std::to_string(sum.decimal_year) + " is outside WMM2025 (" +
-                           std::to_string(wmm.min_year()) + "-" + std::to_string(wmm.max_year()) +
-                           "): geomagnetic field taken at " + std::to_string(clamped));
-    sum.decimal_year = clamped;
+  // The model of the recording's date (WMM2015v2, WMM2020 or WMM2025). The field changes by
+  // ~0.1 %/year: outside every model the nearest valid epoch is a far better guess than no field.
+  const earth::WmmChoice model = earth::wmm_for_date(sum.decimal_year);
+  if (model.clamped) {
+    sum.warnings.push_back("recording date " + std::to_string(sum.decimal_year) + " is outside the shipped magnetic "
+                           "models (WMM2015v2 to WMM2025): geomagnetic field of " + model.title + " taken at " +
+                           std::to_string(model.decimal_year));
+    sum.decimal_year = model.decimal_year;
   }
+  sum.magnetic_model = model.title;
+  const earth::MagneticField wmm(model.name);
   sum.field_ned_ut = wmm.field_ned_ut(sum.reference, sum.decimal_year);
   sum.declination_deg = wmm.declination_deg(sum.reference, sum.decimal_year);
   return tg;
@@ -79,6 +80,7 @@ void filter_params(const imunav::Config& config, const earth::TangentGravity& tg
   su.params.noise = {pn.gyroscope_noise,          pn.accelerometer_noise,     pn.gyroscope_bias_noise,
                      pn.accelerometer_bias_noise, pn.geomagnetic_vector_noise, pn.magnetometer_bias_noise};
   su.gate_gnss = fusion::chi_square_quantile<double>(3, config.gnss.gate_probability);
+  su.gate_gnss_h = fusion::chi_square_quantile<double>(2, config.gnss.gate_probability);
   su.gate_mag = fusion::chi_square_quantile<double>(3, config.mag.gate_probability);
 }
 

@@ -22,6 +22,8 @@ constexpr double kDeg = M_PI / 180.0;
 
 inline bool gnss_usable(const imunav::GnssSample& g, const imunav::GnssConfig& c) { return g.fix < 0 || g.fix >= c.min_fix; }
 inline bool has_velocity(const imunav::GnssSample& g) { return g.v_ned.allFinite(); }
+// North and east given (vd may be empty: NMEA RMC / VTG, phones): any velocity at all.
+inline bool has_horizontal_velocity(const imunav::GnssSample& g) { return g.v_ned.head<2>().allFinite(); }
 
 // Mean specific force and rate over the leveling window, and whether it looked stationary.
 struct StillWindow {
@@ -46,7 +48,7 @@ struct Setup {
   bool mag_on = false, gnss_on = false;
   Eigen::Vector3d sigma_p0 = Eigen::Vector3d::Constant(1e-3);
   Eigen::Vector3d p0 = Eigen::Vector3d::Zero();
-  double gate_gnss = 0, gate_mag = 0;
+  double gate_gnss = 0, gate_gnss_h = 0, gate_mag = 0;  // gate_gnss_h: 2 dof (horizontal velocity)
   // Motion aids (motion_aids.hpp): which are on, the still flags and steps, the gates.
   bool zupt_on = false, nhc_on = false, walk_on = false;
   StillDetection still_det;

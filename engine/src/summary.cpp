@@ -20,6 +20,7 @@ nlohmann::json summary_to_json(const FuseSummary& s) {
                     {"alt_m", s.reference.alt_m},     {"source", s.reference_source}};
   j["start_utc"] = s.start_utc;
   j["decimal_year"] = s.decimal_year;
+  j["magnetic_model"] = s.magnetic_model;
   j["gnss_time_offset_s"] = s.gnss_time_offset_s;
   j["imu_sample_rate_hz"] = s.imu_sample_rate_hz;
   j["gravity_m_s2"] = s.gravity_m_s2;
@@ -55,6 +56,7 @@ nlohmann::json summary_to_json(const FuseSummary& s) {
   j["output_rows"] = s.output_rows;
   j["run_time_s"] = s.run_time_s;
   j["warnings"] = s.warnings;
+  j["verdict"] = {{"status", s.verdict.status}, {"reasons", s.verdict.reasons}};
   return j;
 }
 

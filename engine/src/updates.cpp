@@ -63,7 +63,7 @@ void Pass::reset_to_fix(const imunav::GnssSample& g) {
 }
 
 void Pass::apply_gnss(const imunav::GnssSample& g) {
-  const bool vel = has_velocity(g);
+  const bool vel = has_horizontal_velocity(g);
   if (!config_.gnss.enabled) {
     ++sum_->gnss_position.disabled;
     if (vel) ++sum_->gnss_velocity.disabled;
@@ -102,8 +102,15 @@ void Pass::apply_gnss(const imunav::GnssSample& g) {
       ++sum_->gnss_velocity.disabled;
     } else {
       const double s = gnss_velocity_sigma(g);
-      note(sum_->gnss_velocity, EventStream::GnssVelocity,
-           filter_.fuse_gnss_velocity(su_.nav.in(g.v_ned), Eigen::Matrix3d::Identity() * (s * s), lever_b, gate));
+      if (has_velocity(g)) {
+        note(sum_->gnss_velocity, EventStream::GnssVelocity,
+             filter_.fuse_gnss_velocity(su_.nav.in(g.v_ned), Eigen::Matrix3d::Identity() * (s * s), lever_b, gate));
+      } else {  // north and east only: the horizontal rows of the velocity model
+        const Eigen::Vector3d v_nav = su_.nav.in(Eigen::Vector3d(g.v_ned.x(), g.v_ned.y(), 0.0));
+        note(sum_->gnss_velocity, EventStream::GnssVelocity,
+             filter_.fuse_gnss_horizontal_velocity(v_nav.head<2>(), Eigen::Matrix2d::Identity() * (s * s), lever_b,
+                                                   heading_known_ ? su_.gate_gnss_h : INFINITY));
+      }
     }
   }
   if (freeze) thaw_yaw(filter_, u_yaw, var_yaw);

@@ -69,7 +69,7 @@ Verdict judge_run(const FuseSummary& s, const RunHealth& h) {
   Judge j;
   if (h.nonfinite_cells > 0)
     j.failed.push_back("the filter's state became non-finite (" + std::to_string(h.nonfinite_cells) +
-                       " trajectory cells written empty)");
+                       " output epochs)");
   j.gated_share(s.gnss_position, "GNSS position", kGnssGatedDegraded, kGnssGatedFailed);
   j.gated_share(s.gnss_velocity, "GNSS velocity", kGnssGatedDegraded, kGnssGatedFailed);
   j.gated_share(s.mag, "magnetometer", kMagGatedDegraded, 2.0);
@@ -103,7 +103,5 @@ Verdict judge_run(const FuseSummary& s, const RunHealth& h) {
   v.reasons.insert(v.reasons.end(), j.degraded.begin(), j.degraded.end());
   return v;
 }
-
-nlohmann::json verdict_to_json(const Verdict& v) { return {{"status", v.status}, {"reasons", v.reasons}}; }
 
 }  // namespace imunav::engine

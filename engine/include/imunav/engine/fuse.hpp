@@ -67,11 +67,18 @@ struct Alignment {
   double heading_sigma_deg = 0;  // 1-sigma of the initial heading
 };
 
+// Can the run be trusted (engine/verdict.hpp): ok | degraded | failed, with the reasons.
+struct Verdict {
+  std::string status = "ok";
+  std::vector<std::string> reasons;  // one sentence each, the worst first; empty when ok
+};
+
 struct FuseSummary {
   earth::Geodetic reference;
   std::string reference_source;  // config | first_fix | none
   std::string start_utc;
   double decimal_year = 0;
+  std::string magnetic_model;     // the World Magnetic Model of the date (WMM2015v2, WMM2020, WMM2025)
   double gnss_time_offset_s = 0;  // gnss.time_offset_s applied to the fix time stamps
   double imu_sample_rate_hz = 0;
   double gravity_m_s2 = 0;
@@ -91,6 +98,7 @@ struct FuseSummary {
   std::size_t output_rows = 0;
   double run_time_s = 0;
   std::vector<std::string> warnings;
+  Verdict verdict;  // judged at the end of fuse()
 };
 
 nlohmann::json summary_to_json(const FuseSummary& s);

@@ -24,12 +24,7 @@ struct RunHealth {
   double t_begin = 0, t_end = 0;     // the IMU time span of the run (s)
   double max_sigma_h_m = 0;          // the largest horizontal 1-sigma of the output epochs (m)
   double final_sigma_h_m = 0;        // the horizontal 1-sigma of the last output epoch (m)
-  std::size_t nonfinite_cells = 0;   // trajectory cells that were not finite (written empty)
-};
-
-struct Verdict {
-  std::string status = "ok";         // ok | degraded | failed
-  std::vector<std::string> reasons;  // one sentence each, the worst first; empty when ok
+  std::size_t nonfinite_cells = 0;   // output epochs whose state or sigma was not finite
 };
 
 Verdict judge_run(const FuseSummary& s, const RunHealth& h);
@@ -37,7 +32,5 @@ Verdict judge_run(const FuseSummary& s, const RunHealth& h);
 // Share of the span [t_begin, t_end] within reach of a fused GNSS position update (each covers
 // up to 1.5 of the median interval between fixes on either side; at most 2 s).
 double gnss_coverage(const FuseSummary& s, double t_begin, double t_end);
-
-nlohmann::json verdict_to_json(const Verdict& v);
 
 }  // namespace imunav::engine

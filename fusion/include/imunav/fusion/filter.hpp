@@ -16,6 +16,7 @@
 #include <array>
 
 #include "imunav/fusion/chi_square.hpp"
+#include "imunav/fusion/measurements/gnss_horizontal_velocity.hpp"
 #include "imunav/fusion/measurements/gnss_position.hpp"
 #include "imunav/fusion/measurements/gnss_velocity.hpp"
 #include "imunav/fusion/measurements/magnetometer.hpp"
@@ -94,6 +95,11 @@ class ErrorStateFilter {
   UpdateResult<T, 3> fuse_gnss_velocity(const Vec& z_n, const Mat& R, const Vec& l_b,
                                         T gate_nis = T(INFINITY)) {
     return update<3>(gnss_velocity<T>(x_, l_b, w_meas_b_, params_.imu_sample_rate_hz), z_n, R, gate_nis);
+  }
+  // North and east antenna velocity z_n (receivers without a vertical rate), noise R (m/s)^2.
+  UpdateResult<T, 2> fuse_gnss_horizontal_velocity(const Eigen::Matrix<T, 2, 1>& z_n, const Eigen::Matrix<T, 2, 2>& R,
+                                                   const Vec& l_b, T gate_nis = T(INFINITY)) {
+    return update<2>(gnss_horizontal_velocity<T>(x_, l_b, w_meas_b_, params_.imu_sample_rate_hz), z_n, R, gate_nis);
   }
   // Magnetometer z_b (uT, body axes).
   UpdateResult<T, 3> fuse_mag(const Vec& z_b, const Mat& R, T gate_nis = T(INFINITY)) {
