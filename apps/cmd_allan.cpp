@@ -4,7 +4,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <memory>
 #include <stdexcept>
 #include <vector>
@@ -12,6 +11,7 @@
 #include "commands.hpp"
 #include "tuning_input.hpp"
 #include "imunav/analysis/allan_analysis.hpp"
+#include "imunav/base/files.hpp"
 
 namespace imunav::cli {
 namespace {
@@ -23,15 +23,7 @@ struct AllanArgs {
   double from_s = 0, to_s = INFINITY;  // window, seconds after the first IMU sample
 };
 
-void write_text(const std::filesystem::path& p, const std::string& text) {
-  const std::string tmp = p.string() + ".tmp";
-  {
-    std::ofstream os(tmp);
-    os << text;
-    if (!os) throw std::runtime_error(p.string() + ": cannot write");
-  }
-  std::filesystem::rename(tmp, p);
-}
+void write_text(const std::filesystem::path& p, const std::string& text) { imunav::write_file_atomic(p.string(), text); }
 
 void print_row(const char* what, const std::array<analysis::AllanAxisFigures, 3>& ax, double analysis::AllanAxisFigures::*f,
                const char* unit) {

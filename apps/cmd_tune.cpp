@@ -2,13 +2,13 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <memory>
 #include <sstream>
 #include <stdexcept>
 
 #include "commands.hpp"
 #include "tuning_input.hpp"
+#include "imunav/base/files.hpp"
 #include "imunav/io/config_loader.hpp"
 #include "imunav/io/calibration.hpp"
 #include "imunav/tuning/tune.hpp"
@@ -97,12 +97,7 @@ int run_tune(const TuneArgs& a) {
   const nlohmann::json j = tuning::tuned_config_json(r);
   const std::filesystem::path outp(a.out);
   if (outp.has_parent_path()) std::filesystem::create_directories(outp.parent_path());
-  {
-    std::ofstream os(a.out + ".tmp");
-    os << j.dump(2) << "\n";
-    if (!os) throw std::runtime_error(a.out + ": cannot write");
-  }
-  std::filesystem::rename(a.out + ".tmp", a.out);
+  imunav::write_file_atomic(a.out, j.dump(2) + "\n");
 
   std::printf("tuned configuration: %s\n", a.out.c_str());
   std::printf("cost (%s): %.8g -> %.8g after %d iteration(s), %zu filter runs, %.1f s (%s)\n", r.cost_kind.c_str(),

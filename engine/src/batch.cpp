@@ -17,6 +17,7 @@
 #include "imunav/io/csv.hpp"
 #include "imunav/io/dataset_reader.hpp"
 #include "imunav/base/error.hpp"
+#include "imunav/base/files.hpp"
 #include "imunav/io/imunav_log.hpp"
 #include "imunav/io/log_type.hpp"
 
@@ -211,13 +212,7 @@ void write_batch_csv(const std::vector<BatchResult>& results, const std::string&
       os << ",,,,";
     os << '\n';
   }
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary);
-    f << os.str();
-    if (!f) throw std::runtime_error(path + ": cannot write");
-  }
-  fs::rename(tmp, path);
+  imunav::write_file_atomic(path, os.str());
 }
 
 }  // namespace imunav::engine

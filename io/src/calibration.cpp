@@ -1,14 +1,12 @@
 #include "imunav/io/calibration.hpp"
 
 #include <cmath>
-#include <filesystem>
-#include <fstream>
-#include <stdexcept>
 #include <vector>
 
 #include <Eigen/LU>
 
 #include "imunav/base/error.hpp"
+#include "imunav/base/files.hpp"
 #include "imunav/base/strict_json.hpp"
 
 namespace imunav::io {
@@ -127,13 +125,7 @@ Calibration load_calibration(const std::string& path) {
 }
 
 void save_calibration(const Calibration& cal, const std::string& path) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream os(tmp);
-    os << calibration_to_json(cal).dump(2) << "\n";
-    if (!os) throw std::runtime_error(path + ": cannot write");
-  }
-  std::filesystem::rename(tmp, path);
+  imunav::write_file_atomic(path, calibration_to_json(cal).dump(2) + "\n");
 }
 
 }  // namespace imunav::io

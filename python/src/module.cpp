@@ -12,8 +12,6 @@
 #include <pybind11/stl.h>
 
 #include <cmath>
-#include <filesystem>
-#include <fstream>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -29,6 +27,7 @@
 #include "imunav/io/dataset_reader.hpp"
 #include "imunav/io/dataset_writer.hpp"
 #include "imunav/base/error.hpp"
+#include "imunav/base/files.hpp"
 #include "imunav/io/imunav_log.hpp"
 #include "imunav/io/log_type.hpp"
 #include "imunav/io/nmea.hpp"
@@ -298,12 +297,7 @@ py::dict tune(const py::object& inputs_obj, const py::object& config_obj, const 
     j = tuning::tuned_config_json(tuning::tune(data, base, opt));
   }
   if (!out.is_none()) {
-    const std::string p = path_string(out);
-    std::ofstream os(p + ".tmp");
-    os << j.dump(2) << "\n";
-    if (!os) throw std::runtime_error(p + ": cannot write");
-    os.close();
-    std::filesystem::rename(p + ".tmp", p);
+    imunav::write_file_atomic(path_string(out), j.dump(2) + "\n");
   }
   return from_json(j);
 }
