@@ -1,0 +1,144 @@
+// The tunable parameters: their table, how a parameter is read from and written into a
+// configuration (one value per key: the geometric mean of a process noise's three axes), the
+// optimiser's coordinate u, and the default choice for a set of datasets.
+#include "parameters.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace imunav::tuning {
+namespace {
+
+Eigen::Vector3d* vector_param(imunav::Config& c, const std::string& key) {
+  imunav::ProcessNoiseConfig& p = c.process_noise;
+  if (key == "process_noise.gyroscope_noise") return &p.gyroscope_noise;
+  if (key == "process_noise.accelerometer_noise") return &p.accelerometer_noise;
+  if (key == "process_noise.gyroscope_bias_noise") return &p.gyroscope_bias_noise;
+  if (key == "process_noise.accelerometer_bias_noise") return &p.accelerometer_bias_noise;
+  if (key == "process_noise.geomagnetic_vector_noise") return &p.geomagnetic_vector_noise;
+  if (key == "process_noise.magnetometer_bias_noise") return &p.magnetometer_bias_noise;
+  return nullptr;
+}
+
+double* scalar_param(imunav::Config& c, const std::string& key) {
+  if (key == "gnss.position_noise_scale") return &c.gnss.position_noise_scale;
+  if (key == "gnss.velocity_noise_scale") return &c.gnss.velocity_noise_scale;
+  if (key == "gnss.default_h_acc_m") return &c.gnss.default_h_acc_m;
+  if (key == "gnss.default_v_acc_m") return &c.gnss.default_v_acc_m;
+  if (key == "gnss.default_s_acc_m_s") return &c.gnss.default_s_acc_m_s;
+  if (key == "mag.noise_ut") return &c.mag.noise_ut;
+  if (key == "gnss.time_offset_s") return &c.gnss.time_offset_s;
+  return nullptr;
+}
+
+bool all_report(const std::vector<imunav::Dataset>& data, double imunav::GnssSample::*field) {
+  bool any = false;
+  for (const auto& d : data)
+    for (const auto& g : d.gnss) {
+      if (!std::isfinite(g.*field)) return false;
+      any = true;
+    }
+  return any;
+}
+
+}  // namespace
+
+namespace detail {
+
+const TunableInfo& info(const std::string& key) {
+  for (const auto& t : tunable_parameters())
+    if (t.key == key) return t;
+  throw std::invalid_argument("not a tunable parameter: " + key);
+}
+
+// The optimiser's coordinate u of a parameter value, and back (header: ln, or linear).
+double u_of_value(const std::string& key, double v) {
+  const TunableInfo& p = info(key);
+  return p.linear_unit > 0 ? v / p.linear_unit : std::log(v);
+}
+double value_of_u(const std::string& key, double u) {
+  const TunableInfo& p = info(key);
+  return p.linear_unit > 0 ? u * p.linear_unit : std::exp(u);
+}
+
+}  // namespace detail
+
+const std::vector<TunableInfo>& tunable_parameters() {
+  static const std::vector<TunableInfo> t = {
+      {"process_noise.gyroscope_noise", "(rad/s)^2", 1e-14, 1.0},
+      {"process_noise.accelerometer_noise", "(m/s^2)^2", 1e-12, 100.0},
+      {"process_noise.gyroscope_bias_noise", "(rad/s)^2", 1e-24, 1e-4},
+      {"process_noise.accelerometer_bias_noise", "(m/s^2)^2", 1e-22, 1e-1},
+      {"process_noise.geomagnetic_vector_noise", "uT^2", 1e-14, 10.0},
+      {"process_noise.magnetometer_bias_noise", "uT^2", 1e-14, 10.0},
+      {"gnss.position_noise_scale", "-", 0.01, 100.0},
+      {"gnss.velocity_noise_scale", "-", 0.01, 100.0},
+      {"gnss.default_h_acc_m", "m", 1e-3, 100.0},
+      {"gnss.default_v_acc_m", "m", 1e-3, 100.0},
+      {"gnss.default_s_acc_m_s", "m/s", 1e-4, 10.0},
+      {"mag.noise_ut", "uT", 1e-3, 100.0},
+      {"gnss.time_offset_s", "s", -1.0, 1.0, 0.1},
+  };
+  return t;
+}
+
+std::string tunable_key(const std::string& name) {
+  std::string names;
+  for (const auto& t : tunable_parameters()) {
+    const std::string leaf = t.key.substr(t.key.find('.') + 1);
+    if (name == t.key || name == leaf) return t.key;
+    names += (names.empty() ? "" : ", ") + t.key;
+  }
+  throw std::invalid_argument("unknown tunable parameter '" + name + "' (tunable: " + names + ")");
+}
+
+double get_parameter(const imunav::Config& c0, const std::string& key) {
+  imunav::Config c = c0;
+  if (Eigen::Vector3d* v = vector_param(c, key)) {
+    if (v->minCoeff() <= 0) return v->mean();
+    return std::cbrt(v->prod());
+  }
+  if (double* s = scalar_param(c, key)) return *s;
+  throw std::invalid_argument("not a tunable parameter: " + key);
+}
+
+void set_parameter(imunav::Config& c, const std::string& key, double value) {
+  if (Eigen::Vector3d* v = vector_param(c, key)) {
+    if (v->minCoeff() <= 0) v->setConstant(value);
+    else *v *= value / std::cbrt(v->prod());
+    return;
+  }
+  if (double* s = scalar_param(c, key)) {
+    *s = value;
+    return;
+  }
+  throw std::invalid_argument("not a tunable parameter: " + key);
+}
+
+std::vector<std::string> default_tune_parameters(const std::vector<imunav::Dataset>& data, const imunav::Config& base) {
+  bool mag = false, gnss = false, vel = false;
+  for (const auto& d : data) {
+    mag = mag || (!d.mag.empty() && base.mag.enabled);
+    gnss = gnss || (!d.gnss.empty() && base.gnss.enabled);
+    for (const auto& g : d.gnss) vel = vel || (g.v_ned.allFinite() && base.gnss.use_velocity && base.gnss.enabled);
+  }
+  std::vector<std::string> k = {"process_noise.gyroscope_noise", "process_noise.accelerometer_noise",
+                                "process_noise.gyroscope_bias_noise", "process_noise.accelerometer_bias_noise"};
+  if (mag) {
+    k.push_back("process_noise.geomagnetic_vector_noise");
+    k.push_back("process_noise.magnetometer_bias_noise");
+  }
+  if (gnss) {
+    if (all_report(data, &imunav::GnssSample::h_acc_m) && all_report(data, &imunav::GnssSample::v_acc_m)) {
+      k.push_back("gnss.position_noise_scale");
+    } else {
+      k.push_back("gnss.default_h_acc_m");
+      k.push_back("gnss.default_v_acc_m");
+    }
+    if (vel) k.push_back(all_report(data, &imunav::GnssSample::s_acc_m_s) ? "gnss.velocity_noise_scale" : "gnss.default_s_acc_m_s");
+  }
+  if (mag) k.push_back("mag.noise_ut");
+  return k;
+}
+
+}  // namespace imunav::tuning

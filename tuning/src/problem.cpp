@@ -1,0 +1,73 @@
+#include "problem.hpp"
+
+#include "likelihood.hpp"
+#include "parallel.hpp"
+
+namespace imunav::tuning::detail {
+
+bool Tuner::nll(const double* u, double* total, double* grad, std::vector<double>* per_dataset,
+               std::vector<std::size_t>* updates) {
+  const std::size_t D = data.size(), P = grad ? 2 * n() + 1 : 1;
+  std::vector<double> v(D * P, NAN);
+  std::vector<std::size_t> up(D * P, 0);
+  parallel_for(D * P, threads, [&](std::size_t idx) {
+    const std::size_t d = idx / P, p = idx % P;
+    std::vector<double> x(u, u + n());
+    if (p > 0) x[(p - 1) / 2] += ((p - 1) % 2 == 0 ? 1.0 : -1.0) * opt.log_step;
+    ++runs;
+    v[idx] = negative_log_likelihood(data[d], config_at(x.data(), d), &up[idx]);
+  });
+  *total = 0;
+  for (std::size_t d = 0; d < D; ++d) *total += v[d * P];
+  if (per_dataset) {
+    per_dataset->resize(D);
+    for (std::size_t d = 0; d < D; ++d) (*per_dataset)[d] = v[d * P];
+  }
+  if (updates) {
+    updates->resize(D);
+    for (std::size_t d = 0; d < D; ++d) (*updates)[d] = up[d * P];
+  }
+  if (!std::isfinite(*total)) return false;
+  if (grad) {
+    for (std::size_t i = 0; i < n(); ++i) {
+      double g = 0;
+      for (std::size_t d = 0; d < D; ++d) {
+        const double fp = v[d * P + 1 + 2 * i], fm = v[d * P + 2 + 2 * i], f0 = v[d * P];
+        if (std::isfinite(fp) && std::isfinite(fm)) g += (fp - fm) / (2 * opt.log_step);
+        else if (std::isfinite(fp)) g += (fp - f0) / opt.log_step;
+        else if (std::isfinite(fm)) g += (f0 - fm) / opt.log_step;
+        else return false;
+      }
+      grad[i] = g;
+    }
+  }
+  return true;
+}
+
+bool Tuner::truth(std::size_t d, const double* u, double* r, double* J, int inner_threads) {
+  const TruthLayout& L = layouts[d];
+  const std::size_t m = L.residuals(), P = J ? 2 * n() + 1 : 1;
+  std::vector<std::vector<double>> res(P, std::vector<double>(m));
+  std::vector<char> ok(P, 0);
+  parallel_for(P, inner_threads, [&](std::size_t p) {
+    std::vector<double> x(u, u + n());
+    if (p > 0) x[(p - 1) / 2] += ((p - 1) % 2 == 0 ? 1.0 : -1.0) * opt.log_step;
+    ++runs;
+    ok[p] = truth_residuals(data[d], config_at(x.data(), d), L, w, res[p].data());
+  });
+  if (!ok[0]) return false;
+  std::copy(res[0].begin(), res[0].end(), r);
+  if (J) {
+    for (std::size_t i = 0; i < n(); ++i) {
+      const bool okp = ok[1 + 2 * i], okm = ok[2 + 2 * i];
+      if (!okp && !okm) return false;
+      const double h = okp && okm ? 2 * opt.log_step : opt.log_step;
+      const std::vector<double>& a = okp ? res[1 + 2 * i] : res[0];
+      const std::vector<double>& b = okm ? res[2 + 2 * i] : res[0];
+      for (std::size_t k = 0; k < m; ++k) J[k * n() + i] = (a[k] - b[k]) / h;
+    }
+  }
+  return true;
+}
+
+}  // namespace imunav::tuning::detail

@@ -1,0 +1,40 @@
+// Private: the truth-mode cost of one filter run (tune.hpp): the weighted per-epoch errors of
+// the output against truth.csv, in a layout fixed before tuning starts.
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "imunav/base/config.hpp"
+#include "imunav/base/dataset.hpp"
+#include "imunav/earth/earth.hpp"
+
+namespace imunav::tuning::detail {
+
+
+// The truth epochs inside the IMU time span and what they carry: a fixed residual layout.
+struct TruthLayout {
+  std::vector<std::size_t> epochs;  // indices into data.truth
+  std::vector<Eigen::Vector3d> p;   // truth positions, NED about the first truth sample
+  bool velocity = false, attitude = false;
+  int per_epoch = 3;
+  std::unique_ptr<earth::LocalFrame> frame;
+  std::size_t residuals() const { return epochs.size() * static_cast<std::size_t>(per_epoch); }
+};
+
+// Truth epochs inside the IMU time span, positions in NED about the first truth sample (empty
+// without truth or with fewer than two IMU samples).
+TruthLayout truth_layout(const imunav::Dataset& d);
+
+struct Weights {
+  double p = 1, v = 1, a = 1;
+};
+
+// Runs the filter and writes the weighted per-epoch residuals (layout L) to r. False if the run
+// produced non-finite values.
+bool truth_residuals(const imunav::Dataset& d, const imunav::Config& cfg, const TruthLayout& L, const Weights& w, double* r);
+
+}  // namespace imunav::tuning::detail

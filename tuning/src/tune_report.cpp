@@ -1,0 +1,75 @@
+// The tuned configuration file of imunav tune: the configuration with its tuning_report
+// (identified sensor figures, costs, parameters, datasets, warnings).
+#include "imunav/tuning/tune.hpp"
+
+#include "imunav/io/config_loader.hpp"
+
+namespace imunav::tuning {
+namespace {
+
+using nlohmann::json;
+
+json value_json(const Eigen::Vector3d& v) {
+  if (v[0] == v[1] && v[1] == v[2]) return v[0];
+  return json::array({v[0], v[1], v[2]});
+}
+
+}  // namespace
+
+nlohmann::json identified_sensor_figures(const imunav::Config& c, double fs) {
+  const imunav::ProcessNoiseConfig& p = c.process_noise;
+  json j;
+  j["imu_sample_rate_hz"] = fs;
+  j["gyro_noise_density"] = value_json((p.gyroscope_noise / fs).cwiseSqrt());
+  j["accel_noise_density"] = value_json((p.accelerometer_noise / fs).cwiseSqrt());
+  j["gyro_bias_random_walk"] = value_json((p.gyroscope_bias_noise * fs).cwiseSqrt());
+  j["accel_bias_random_walk"] = value_json((p.accelerometer_bias_noise * fs).cwiseSqrt());
+  j["mag_noise_ut"] = c.mag.noise_ut;
+  j["gnss_position_noise_scale"] = c.gnss.position_noise_scale;
+  j["gnss_velocity_noise_scale"] = c.gnss.velocity_noise_scale;
+  j["units"] = {{"gyro_noise_density", "rad/s/sqrt(Hz)"},
+                {"accel_noise_density", "m/s^2/sqrt(Hz)"},
+                {"gyro_bias_random_walk", "rad/s^2/sqrt(Hz)"},
+                {"accel_bias_random_walk", "m/s^3/sqrt(Hz)"},
+                {"mag_noise_ut", "uT"}};
+  return j;
+}
+
+nlohmann::json tuned_config_json(const TuneResult& r) {
+  json j = io::config_to_json(r.config);
+  json rep;
+  rep["identified"] = identified_sensor_figures(r.config, r.imu_sample_rate_hz);
+  rep["cost"] = {{"kind", r.cost_kind},
+                 {"meaning", r.cost_kind == "nll" ? "sum over datasets of ln det S + r^T S^-1 r over the fused updates (gates off)"
+                                                  : "0.5 * sum of squared weighted per-epoch errors against truth.csv (gates off)"},
+                 {"before", r.cost_before},
+                 {"after", r.cost_after},
+                 {"prior_decades", r.prior_decades},
+                 {"prior_cost", r.prior_cost}};
+  rep["iterations"] = r.iterations;
+  rep["rounds"] = r.rounds;
+  rep["filter_runs"] = r.filter_runs;
+  rep["termination"] = r.termination;
+  rep["run_time_s"] = r.run_time_s;
+  json ps = json::array();
+  for (const auto& p : r.params)
+    ps.push_back({{"key", p.key}, {"unit", p.unit}, {"start", p.start}, {"value", p.value}, {"lower", p.lower},
+                  {"upper", p.upper}, {"at_bound", p.at_bound}});
+  rep["parameters"] = ps;
+  json ds = json::array();
+  for (const auto& d : r.datasets) {
+    json x = {{"name", d.name}, {"cost_before", d.cost_before}, {"cost_after", d.cost_after},
+              {r.cost_kind == "nll" ? "updates" : "residuals", d.updates}};
+    if (d.has_truth) {
+      x["errors_before"] = analysis::error_stats_to_json(d.errors_before);
+      x["errors_after"] = analysis::error_stats_to_json(d.errors_after);
+    }
+    ds.push_back(x);
+  }
+  rep["datasets"] = ds;
+  rep["warnings"] = r.warnings;
+  j["tuning_report"] = rep;
+  return j;
+}
+
+}  // namespace imunav::tuning
