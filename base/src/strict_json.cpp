@@ -89,6 +89,19 @@ std::size_t edit_distance(const std::string& a, const std::string& b) {
   return d[b.size()];
 }
 
+std::string closest_key(const std::string& key, const std::vector<std::string>& candidates, std::size_t max_distance) {
+  std::string best;
+  std::size_t best_d = max_distance + 1;
+  for (const std::string& k : candidates) {
+    const std::size_t d = edit_distance(key, k);
+    if (d < best_d) {
+      best_d = d;
+      best = k;
+    }
+  }
+  return best;
+}
+
 nlohmann::json parse_json_file(const std::string& path) { return parse_json_text(read_file(path), path); }
 
 std::string describe(const nlohmann::json& j) {

@@ -24,23 +24,18 @@ enum class Kind { number, integer, boolean, string, vector3 };
 using Ref = std::variant<double& (*)(Config&), int& (*)(Config&), bool& (*)(Config&), std::string& (*)(Config&),
                          Eigen::Vector3d& (*)(Config&)>;
 
-struct Range {
-  double lo = -kInf, hi = kInf;
-  bool lo_open = false, hi_open = false;
+using Range = strict_json::Bounds;
 
-  bool contains(double v) const {
-    return (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
-  }
-  bool unbounded() const { return lo == -kInf && hi == kInf; }
-  std::string text(bool integer) const {
-    if (unbounded()) return "";
-    if (hi == kInf) return std::string(lo_open ? "> " : ">= ") + format_number(lo);
-    if (lo == -kInf) return std::string(hi_open ? "< " : "<= ") + format_number(hi);
-    if (integer && !lo_open && !hi_open) return format_number(lo) + ".." + format_number(hi);
-    return std::string("in ") + (lo_open ? "(" : "[") + format_number(lo) + ", " + format_number(hi) +
-           (hi_open ? ")" : "]");
-  }
-};
+// A range in messages and in the key reference: as Bounds::text(), but numbers in their shortest
+// round-trip form and a closed integer range as "lo..hi".
+std::string range_text(const Range& r, bool integer) {
+  if (r.lo == -kInf && r.hi == kInf) return "";
+  if (r.hi == kInf) return std::string(r.lo_open ? "> " : ">= ") + format_number(r.lo);
+  if (r.lo == -kInf) return std::string(r.hi_open ? "< " : "<= ") + format_number(r.hi);
+  if (integer && !r.lo_open && !r.hi_open) return format_number(r.lo) + ".." + format_number(r.hi);
+  return std::string("in ") + (r.lo_open ? "(" : "[") + format_number(r.lo) + ", " + format_number(r.hi) +
+         (r.hi_open ? ")" : "]");
+}
 
 const Range kAny{};
 const Range kNonNegative{0.0, kInf, false, false};
@@ -284,15 +279,15 @@ std::string type_text(const Entry& e) {
       return s;
     }
     case Kind::integer: {
-      const std::string r = e.range.text(true);
+      const std::string r = range_text(e.range, true);
       return r.empty() ? "integer" : "integer " + r;
     }
     case Kind::number: {
-      const std::string r = e.range.text(false);
+      const std::string r = range_text(e.range, false);
       return r.empty() ? "number" : "number " + r;
     }
     case Kind::vector3: {
-      const std::string r = e.range.text(false);
+      const std::string r = range_text(e.range, false);
       return "number or [x, y, z]" + (r.empty() ? std::string() : ", each " + r);
     }
   }
@@ -316,15 +311,12 @@ json get_value(const Entry& e, const Config& cfg) {
 }
 
 [[noreturn]] void unknown_key(const std::string& src, const std::string& key) {
-  std::string best;
-  std::size_t best_d = std::max<std::size_t>(3, key.size() / 4) + 1;
-  for (const auto& e : table()) {
-    const std::size_t d = strict_json::edit_distance(key, e.key);
-    if (d < best_d) {
-      best_d = d;
-      best = e.key;
-    }
-  }
+  static const std::vector<std::string> keys = [] {
+    std::vector<std::string> k;
+    for (const auto& e : table()) k.emplace_back(e.key);
+    return k;
+  }();
+  std::string best = strict_json::closest_key(key, keys, std::max<std::size_t>(3, key.size() / 4));
   // A key given at the top level that exists inside a section, or vice versa.
   if (best.empty()) {
     for (const auto& e : table()) {
@@ -354,7 +346,7 @@ double number_in(const Entry& e, const json& v, const std::string& src, const st
   const double d = v.get<double>();
   if (!std::isfinite(d)) throw InputError(src, 0, key, "not a finite number", FieldKind::key);
   if (!e.range.contains(d))
-    throw InputError(src, 0, key, "must be " + e.range.text(e.kind == Kind::integer) + ", got " + format_number(d),
+    throw InputError(src, 0, key, "must be " + range_text(e.range, e.kind == Kind::integer) + ", got " + format_number(d),
                      FieldKind::key);
   return d;
 }

@@ -9,15 +9,15 @@
 
 #include "imunav/base/rpy_and_dates.hpp"
 #include "imunav/earth/magnetic.hpp"
-#include "json_reader.hpp"
+#include "imunav/base/strict_json.hpp"
 
 namespace imunav::sim {
 
 namespace {
 
 namespace fs = std::filesystem;
-using detail::Bounds;
-using detail::ObjectReader;
+using strict_json::Bounds;
+using strict_json::ObjectReader;
 using nlohmann::json;
 
 constexpr double kPi = 3.14159265358979323846;
@@ -36,20 +36,20 @@ class Builder {
     InitialState& s0 = sc_.trajectory.initial;
     s0.t0 = 0;
     s0.p_n.setZero();
-    speed_ = s0.speed_mps = r.number("speed_mps", 0.0, detail::closed(0, 1000));
-    s0.course_rad = r.number("course_deg", 0.0, detail::closed(-360, 360)) * kDeg;
-    roll_ = s0.roll_rad = r.number("roll_deg", 0.0, detail::closed(-90, 90)) * kDeg;
-    pitch_ = s0.pitch_offset_rad = r.number("pitch_deg", 0.0, detail::closed(-90, 90)) * kDeg;
-    yaw_offset_ = s0.yaw_offset_rad = r.number("yaw_offset_deg", 0.0, detail::closed(-180, 180)) * kDeg;
+    speed_ = s0.speed_mps = r.number("speed_mps", 0.0, strict_json::closed(0, 1000));
+    s0.course_rad = r.number("course_deg", 0.0, strict_json::closed(-360, 360)) * kDeg;
+    roll_ = s0.roll_rad = r.number("roll_deg", 0.0, strict_json::closed(-90, 90)) * kDeg;
+    pitch_ = s0.pitch_offset_rad = r.number("pitch_deg", 0.0, strict_json::closed(-90, 90)) * kDeg;
+    yaw_offset_ = s0.yaw_offset_rad = r.number("yaw_offset_deg", 0.0, strict_json::closed(-180, 180)) * kDeg;
   }
 
   void segment(const json& j, const std::string& path) {
     if (!j.is_object() || j.size() != 1)
-      detail::fail(sc_.source, path,
+      strict_json::fail(sc_.source, path,
                    "expected an object with exactly one key, the segment kind (hold, accelerate, cruise, turn, "
-                   "climb, stop, walk, attitude), got " + detail::describe(j));
+                   "climb, stop, walk, attitude), got " + strict_json::describe(j));
     const std::string kind = j.begin().key();
-    ObjectReader r(j.begin().value(), sc_.source, detail::join_path(path, kind));
+    ObjectReader r(j.begin().value(), sc_.source, strict_json::join_path(path, kind));
     const double t0 = t_;
     if (kind == "hold") hold(r);
     else if (kind == "accelerate") accelerate(r);
@@ -60,14 +60,14 @@ class Builder {
     else if (kind == "walk") walk(r);
     else if (kind == "attitude") attitude(r);
     else
-      detail::fail(sc_.source, detail::join_path(path, kind),
+      strict_json::fail(sc_.source, strict_json::join_path(path, kind),
                    "unknown segment kind (expected hold, accelerate, cruise, turn, climb, stop, walk or attitude)");
     r.finish();
     sc_.segments.push_back({kind, t0, t_});
   }
 
  private:
-  static double duration(ObjectReader& r) { return r.required_number("duration_s", detail::positive()); }
+  static double duration(ObjectReader& r) { return r.required_number("duration_s", strict_json::positive()); }
 
   Segment& push(double d) {
     Segment s;
@@ -99,9 +99,9 @@ class Builder {
 
   void accelerate(ObjectReader& r) {
     r.known_keys({"to_speed_mps", "duration_s", "max_accel_mps2"});
-    const double v = r.required_number("to_speed_mps", detail::closed(0, 1000));
-    const auto d = r.opt_number("duration_s", detail::positive());
-    const auto a = r.opt_number("max_accel_mps2", detail::positive());
+    const double v = r.required_number("to_speed_mps", strict_json::closed(0, 1000));
+    const auto d = r.opt_number("duration_s", strict_json::positive());
+    const auto a = r.opt_number("max_accel_mps2", strict_json::positive());
     if (d.has_value() == a.has_value()) r.fail_key("duration_s", "give either duration_s or max_accel_mps2");
     double T = d ? *d : kSmoothstepPeak * std::abs(v - speed_) / *a;
     if (!(T > 0)) r.fail_key("to_speed_mps", "the speed is already " + std::to_string(speed_) + " m/s (use cruise)");
@@ -117,7 +117,7 @@ class Builder {
 
   void turn(ObjectReader& r) {
     r.known_keys({"rate_deg_s", "radius_m", "angle_deg", "duration_s", "blend_s", "roll_deg"});
-    const auto rate_deg = r.opt_number("rate_deg_s", detail::closed(-360, 360));
+    const auto rate_deg = r.opt_number("rate_deg_s", strict_json::closed(-360, 360));
     const auto radius = r.opt_number("radius_m");
     if (rate_deg.has_value() == radius.has_value()) r.fail_key("rate_deg_s", "give either rate_deg_s or radius_m");
     double rate;
@@ -129,11 +129,11 @@ class Builder {
       if (!(speed_ > kStill)) r.fail_key("radius_m", "a turn on a radius needs a speed > 0 at its start");
       rate = speed_ / *radius;
     }
-    const auto angle_deg = r.opt_number("angle_deg", detail::positive());
-    const auto dur = r.opt_number("duration_s", detail::positive());
+    const auto angle_deg = r.opt_number("angle_deg", strict_json::positive());
+    const auto dur = r.opt_number("duration_s", strict_json::positive());
     if (angle_deg.has_value() == dur.has_value()) r.fail_key("angle_deg", "give either angle_deg or duration_s");
-    const double blend = r.number("blend_s", 2.0, detail::positive());
-    const double roll = r.number("roll_deg", roll_ / kDeg, detail::closed(-80, 80)) * kDeg;
+    const double blend = r.number("blend_s", 2.0, strict_json::positive());
+    const double roll = r.number("roll_deg", roll_ / kDeg, strict_json::closed(-80, 80)) * kDeg;
     // Time at the rate, counting each blend half: the course changes by rate * T1.
     double T1, b;
     if (angle_deg) {
@@ -155,7 +155,7 @@ class Builder {
     r.known_keys({"angle_deg", "duration_s", "blend_s"});
     const double gam = r.required_number("angle_deg", Bounds{-60, 60, true, true}) * kDeg;
     const double d = duration(r);
-    const double b = std::min(r.number("blend_s", 3.0, detail::positive()), d / 2);
+    const double b = std::min(r.number("blend_s", 3.0, strict_json::positive()), d / 2);
     if (!(speed_ > kStill)) r.fail_key("angle_deg", "a climb needs a speed > 0 at its start");
     Segment& up = push(d - b);
     up.flight_path_rad = Change{gam, b};
@@ -165,8 +165,8 @@ class Builder {
 
   void stop(ObjectReader& r) {
     r.known_keys({"duration_s", "max_decel_mps2"});
-    const auto d = r.opt_number("duration_s", detail::positive());
-    const auto a = r.opt_number("max_decel_mps2", detail::positive());
+    const auto d = r.opt_number("duration_s", strict_json::positive());
+    const auto a = r.opt_number("max_decel_mps2", strict_json::positive());
     if (d.has_value() == a.has_value()) r.fail_key("duration_s", "give either duration_s or max_decel_mps2");
     double T = d ? *d : kSmoothstepPeak * speed_ / *a;
     if (!(T > 0)) r.fail_key("max_decel_mps2", "already stopped (use hold)");
@@ -179,14 +179,14 @@ class Builder {
   void walk(ObjectReader& r) {
     r.known_keys({"speed_mps", "duration_s", "cadence_hz", "bounce_m", "lateral_sway_m", "roll_sway_deg",
                   "pitch_sway_deg", "blend_s"});
-    const double v = r.number("speed_mps", 1.4, detail::closed(0, 5));
+    const double v = r.number("speed_mps", 1.4, strict_json::closed(0, 5));
     const double d = duration(r);
     const double f = r.number("cadence_hz", 1.8, Bounds{0, 5, true, false});
-    const double bounce = r.number("bounce_m", 0.03, detail::closed(0, 0.5));
-    const double lateral = r.number("lateral_sway_m", 0.02, detail::closed(0, 0.5));
-    const double roll = r.number("roll_sway_deg", 2.0, detail::closed(0, 30)) * kDeg;
-    const double pitch = r.number("pitch_sway_deg", 1.5, detail::closed(0, 30)) * kDeg;
-    const double b = std::min(r.number("blend_s", 2.0, detail::positive()), d);
+    const double bounce = r.number("bounce_m", 0.03, strict_json::closed(0, 0.5));
+    const double lateral = r.number("lateral_sway_m", 0.02, strict_json::closed(0, 0.5));
+    const double roll = r.number("roll_sway_deg", 2.0, strict_json::closed(0, 30)) * kDeg;
+    const double pitch = r.number("pitch_sway_deg", 1.5, strict_json::closed(0, 30)) * kDeg;
+    const double b = std::min(r.number("blend_s", 2.0, strict_json::positive()), d);
     TrajectorySpec& spec = sc_.trajectory;
     if (!walked_) {  // the first walk: start the cadence there (the phase starts at 0 at t = 0)
       spec.sway_frequency_hz = f;
@@ -212,17 +212,17 @@ class Builder {
   void attitude(ObjectReader& r) {
     r.known_keys({"duration_s", "roll_deg", "pitch_deg", "yaw_offset_deg", "blend_s"});
     const double d = duration(r);
-    const double b = std::min(r.number("blend_s", d, detail::positive()), d);
+    const double b = std::min(r.number("blend_s", d, strict_json::positive()), d);
     Segment& s = push(d);
-    if (auto v = r.opt_number("roll_deg", detail::closed(-90, 90))) {
+    if (auto v = r.opt_number("roll_deg", strict_json::closed(-90, 90))) {
       roll_ = *v * kDeg;
       s.roll_rad = Change{roll_, b};
     }
-    if (auto v = r.opt_number("pitch_deg", detail::closed(-90, 90))) {
+    if (auto v = r.opt_number("pitch_deg", strict_json::closed(-90, 90))) {
       pitch_ = *v * kDeg;
       s.pitch_offset_rad = Change{pitch_, b};
     }
-    if (auto v = r.opt_number("yaw_offset_deg", detail::closed(-180, 180))) {
+    if (auto v = r.opt_number("yaw_offset_deg", strict_json::closed(-180, 180))) {
       yaw_offset_ = *v * kDeg;
       s.yaw_offset_rad = Change{yaw_offset_, b};
     }
@@ -238,7 +238,7 @@ Eigen::Matrix3d read_mounting(ObjectReader& top, const std::string& key) {
   const json* v = top.get(key);
   if (!v) return Eigen::Matrix3d::Identity();
   ObjectReader r(*v, top.source(), top.key_path(key));
-  const auto rpy = r.opt_vector3("rpy_deg", detail::closed(-360, 360));
+  const auto rpy = r.opt_vector3("rpy_deg", strict_json::closed(-360, 360));
   const auto m = r.opt_matrix3("matrix");
   if (rpy.has_value() == m.has_value()) r.fail_key("rpy_deg", "give either rpy_deg [r, p, y] or matrix [[...]]");
   r.finish();
@@ -261,7 +261,7 @@ PresetDirs scenario_preset_dirs(const std::string& scenario_path, const PresetDi
 }
 
 Scenario load_scenario(const std::string& path, const PresetDirs& extra) {
-  return scenario_from_json(detail::parse_json_file_strict(path), path, scenario_preset_dirs(path, extra));
+  return scenario_from_json(strict_json::parse_json_file(path), path, scenario_preset_dirs(path, extra));
 }
 
 Scenario scenario_from_json(const json& j, const std::string& source, const PresetDirs& dirs) {
@@ -272,7 +272,7 @@ Scenario scenario_from_json(const json& j, const std::string& source, const Pres
                   "sensor_to_body", "gnss_lever_arm_m"});
   sc.name = top.opt_string("name").value_or(fs::path(source).stem().string());
   sc.description = top.opt_text("description").value_or("");
-  if (auto seed = top.opt_integer("seed", detail::closed(0, 9.007199254740992e15))) sc.seed = static_cast<std::uint64_t>(*seed);
+  if (auto seed = top.opt_integer("seed", strict_json::closed(0, 9.007199254740992e15))) sc.seed = static_cast<std::uint64_t>(*seed);
 
   Builder b(sc);
   {
@@ -281,9 +281,9 @@ Scenario scenario_from_json(const json& j, const std::string& source, const Pres
     ObjectReader r(*st, source, "start");
     r.known_keys({"lat_deg", "lon_deg", "alt_m", "utc", "speed_mps", "course_deg", "roll_deg", "pitch_deg",
                   "yaw_offset_deg"});
-    sc.start.lat_deg = r.required_number("lat_deg", detail::closed(-90, 90));
-    sc.start.lon_deg = r.required_number("lon_deg", detail::half_open(-180, 360));
-    sc.start.alt_m = r.number("alt_m", 0.0, detail::closed(-1000, 1e5));
+    sc.start.lat_deg = r.required_number("lat_deg", strict_json::closed(-90, 90));
+    sc.start.lon_deg = r.required_number("lon_deg", strict_json::half_open(-180, 360));
+    sc.start.alt_m = r.number("alt_m", 0.0, strict_json::closed(-1000, 1e5));
     const auto utc = r.opt_string("utc");
     if (!utc) r.fail_key("utc", "missing (the start time, ISO 8601 UTC, e.g. \"2025-06-01T09:30:00Z\")");
     if (!imunav::is_iso8601(*utc)) r.fail_key("utc", "not an ISO 8601 date/time: \"" + *utc + "\"");
@@ -300,8 +300,8 @@ Scenario scenario_from_json(const json& j, const std::string& source, const Pres
     const json* segs = top.get("segments");
     if (!segs) top.fail_key("segments", "missing (a non-empty array of segments)");
     if (!segs->is_array() || segs->empty())
-      top.fail_key("segments", "expected a non-empty array of segments, got " + detail::describe(*segs));
-    for (std::size_t i = 0; i < segs->size(); ++i) b.segment((*segs)[i], detail::index_path("segments", i));
+      top.fail_key("segments", "expected a non-empty array of segments, got " + strict_json::describe(*segs));
+    for (std::size_t i = 0; i < segs->size(); ++i) b.segment((*segs)[i], strict_json::index_path("segments", i));
   }
   {
     const json* imu = top.get("imu");
@@ -310,15 +310,15 @@ Scenario scenario_from_json(const json& j, const std::string& source, const Pres
   }
   if (const json* mag = top.get("mag")) sc.mag = mag_from_json(*mag, source, "mag", dirs);
   if (const json* gnss = top.get("gnss")) sc.gnss = gnss_from_json(*gnss, source, "gnss", dirs);
-  sc.truth_rate_hz = top.number("truth_rate_hz", std::min(sc.imu.rate_hz, 100.0), detail::positive());
+  sc.truth_rate_hz = top.number("truth_rate_hz", std::min(sc.imu.rate_hz, 100.0), strict_json::positive());
   sc.R_body_sensor = read_mounting(top, "sensor_to_body");
-  if (auto l = top.opt_vector3("gnss_lever_arm_m", detail::closed(-100, 100))) sc.gnss_lever_arm_b = *l;
+  if (auto l = top.opt_vector3("gnss_lever_arm_m", strict_json::closed(-100, 100))) sc.gnss_lever_arm_b = *l;
   top.finish();
 
   if (sc.mag) {
     const earth::MagneticField wmm;
     if (sc.decimal_year < wmm.min_year() || sc.decimal_year > wmm.max_year())
-      detail::fail(source, "start.utc",
+      strict_json::fail(source, "start.utc",
                    "the date " + std::to_string(sc.decimal_year) + " is outside the geomagnetic model's validity (" +
                        std::to_string(wmm.min_year()) + " .. " + std::to_string(wmm.max_year()) + ")");
   }
@@ -326,7 +326,7 @@ Scenario scenario_from_json(const json& j, const std::string& source, const Pres
   try {
     (void)Trajectory(sc.trajectory);
   } catch (const std::invalid_argument& e) {
-    detail::fail(source, "segments", e.what());
+    strict_json::fail(source, "segments", e.what());
   }
   return sc;
 }

@@ -5,7 +5,7 @@
 #include <Eigen/LU>
 
 #include "imunav/sim/sensors.hpp"
-#include "json_reader.hpp"
+#include "imunav/base/strict_json.hpp"
 
 #ifndef IMUNAV_DEFAULT_SENSOR_DIR
 #error "IMUNAV_DEFAULT_SENSOR_DIR must be defined by the build (see sim/CMakeLists.txt)"
@@ -16,8 +16,8 @@ namespace imunav::sim {
 namespace {
 
 namespace fs = std::filesystem;
-using detail::Bounds;
-using detail::ObjectReader;
+using strict_json::Bounds;
+using strict_json::ObjectReader;
 using nlohmann::json;
 
 void read_meta(ObjectReader& r, const char* type, std::string& name, std::string& description, std::string& datasheet,
@@ -31,16 +31,16 @@ void read_meta(ObjectReader& r, const char* type, std::string& name, std::string
 }
 
 void read_triad(ObjectReader& r, const std::string& p, const char* range_key, const char* lsb_key, TriadModel& t) {
-  if (auto v = r.opt_axes(p + "noise_density", detail::non_negative())) t.noise_density = *v;
-  if (auto v = r.opt_axes(p + "bias_instability", detail::non_negative())) t.bias_instability = *v;
-  if (auto v = r.opt_axes(p + "bias_random_walk", detail::non_negative())) t.bias_random_walk = *v;
-  if (auto v = r.opt_axes(p + "turn_on_bias", detail::non_negative())) t.turn_on_bias = *v;
+  if (auto v = r.opt_axes(p + "noise_density", strict_json::non_negative())) t.noise_density = *v;
+  if (auto v = r.opt_axes(p + "bias_instability", strict_json::non_negative())) t.bias_instability = *v;
+  if (auto v = r.opt_axes(p + "bias_random_walk", strict_json::non_negative())) t.bias_random_walk = *v;
+  if (auto v = r.opt_axes(p + "turn_on_bias", strict_json::non_negative())) t.turn_on_bias = *v;
   if (auto v = r.opt_axes(p + "bias")) t.bias = *v;
-  if (auto v = r.opt_axes(p + "scale_factor_ppm", detail::closed(-1e5, 1e5))) t.scale_factor_ppm = *v;
+  if (auto v = r.opt_axes(p + "scale_factor_ppm", strict_json::closed(-1e5, 1e5))) t.scale_factor_ppm = *v;
   const std::string mis = p + "misalignment_rad";
   if (const json* v = r.get(mis)) {
     if (v->is_number()) {
-      const double a = detail::read_number(*v, r.source(), r.key_path(mis), detail::closed(-0.1, 0.1));
+      const double a = strict_json::read_number(*v, r.source(), r.key_path(mis), strict_json::closed(-0.1, 0.1));
       t.misalignment = Eigen::Matrix3d::Constant(a);
       t.misalignment.diagonal().setZero();
     } else if (v->is_array() && v->size() == 3 && (*v)[0].is_array()) {
@@ -53,16 +53,16 @@ void read_triad(ObjectReader& r, const std::string& p, const char* range_key, co
       t.misalignment = m;
     } else {
       r.fail_key(mis, "expected a number (every off-diagonal element) or a 3x3 matrix with a zero diagonal, got " +
-                          detail::describe(*v));
+                          strict_json::describe(*v));
     }
   }
-  if (auto v = r.opt_axes(range_key, detail::positive())) t.range = *v;
-  if (auto v = r.opt_axes(lsb_key, detail::non_negative())) t.lsb = *v;
+  if (auto v = r.opt_axes(range_key, strict_json::positive())) t.range = *v;
+  if (auto v = r.opt_axes(lsb_key, strict_json::non_negative())) t.lsb = *v;
 }
 
 void read_imu(ObjectReader& r, ImuModel& m) {
   read_meta(r, "imu", m.name, m.description, m.datasheet, m.notes);
-  m.rate_hz = r.number("rate_hz", m.rate_hz, detail::positive());
+  m.rate_hz = r.number("rate_hz", m.rate_hz, strict_json::positive());
   read_triad(r, "gyro_", "gyro_range_rad_s", "gyro_lsb_rad_s", m.gyro);
   read_triad(r, "accel_", "accel_range_m_s2", "accel_lsb_m_s2", m.accel);
   if (auto v = r.opt_string("bias_instability_model")) {
@@ -70,18 +70,18 @@ void read_imu(ObjectReader& r, ImuModel& m) {
     else if (*v == "flicker") m.bias_instability_model = BiasInstabilityModel::Flicker;
     else r.fail_key("bias_instability_model", "expected \"gauss_markov\" or \"flicker\", got \"" + *v + "\"");
   }
-  m.bias_instability_correlation_s = r.number("bias_instability_correlation_s", m.bias_instability_correlation_s, detail::positive());
-  m.flicker_min_correlation_s = r.number("flicker_min_correlation_s", m.flicker_min_correlation_s, detail::positive());
-  m.time_jitter_s = r.number("time_jitter_s", m.time_jitter_s, detail::non_negative());
+  m.bias_instability_correlation_s = r.number("bias_instability_correlation_s", m.bias_instability_correlation_s, strict_json::positive());
+  m.flicker_min_correlation_s = r.number("flicker_min_correlation_s", m.flicker_min_correlation_s, strict_json::positive());
+  m.time_jitter_s = r.number("time_jitter_s", m.time_jitter_s, strict_json::non_negative());
   m.missing_sample_probability =
-      r.number("missing_sample_probability", m.missing_sample_probability, detail::half_open(0, 1));
-  if (auto v = r.opt_integer("missing_burst_samples", detail::closed(1, 1e6))) m.missing_burst_samples = static_cast<int>(*v);
+      r.number("missing_sample_probability", m.missing_sample_probability, strict_json::half_open(0, 1));
+  if (auto v = r.opt_integer("missing_burst_samples", strict_json::closed(1, 1e6))) m.missing_burst_samples = static_cast<int>(*v);
 }
 
 void read_mag(ObjectReader& r, MagModel& m) {
   read_meta(r, "magnetometer", m.name, m.description, m.datasheet, m.notes);
-  m.rate_hz = r.number("rate_hz", m.rate_hz, detail::positive());
-  if (auto v = r.opt_axes("noise_ut", detail::non_negative())) m.noise_ut = *v;
+  m.rate_hz = r.number("rate_hz", m.rate_hz, strict_json::positive());
+  if (auto v = r.opt_axes("noise_ut", strict_json::non_negative())) m.noise_ut = *v;
   if (auto v = r.opt_axes("hard_iron_ut")) m.hard_iron_ut = *v;
   if (const json* v = r.get("soft_iron")) {
     const json wrapped = json::object({{"soft_iron", *v}});
@@ -89,20 +89,20 @@ void read_mag(ObjectReader& r, MagModel& m) {
     if (v->is_array() && v->size() == 3 && (*v)[0].is_array()) {
       m.soft_iron = *tmp.opt_matrix3("soft_iron");
     } else if (v->is_number() || v->is_array()) {
-      m.soft_iron = Eigen::Matrix3d(tmp.opt_axes("soft_iron", detail::positive())->asDiagonal());
+      m.soft_iron = Eigen::Matrix3d(tmp.opt_axes("soft_iron", strict_json::positive())->asDiagonal());
     } else {
-      r.fail_key("soft_iron", "expected a 3x3 matrix, [x, y, z] (a diagonal) or a number, got " + detail::describe(*v));
+      r.fail_key("soft_iron", "expected a 3x3 matrix, [x, y, z] (a diagonal) or a number, got " + strict_json::describe(*v));
     }
     if (!(std::abs(m.soft_iron.determinant()) > 1e-6)) r.fail_key("soft_iron", "the matrix is singular");
   }
-  if (auto v = r.opt_axes("range_ut", detail::positive())) m.range_ut = *v;
-  if (auto v = r.opt_axes("lsb_ut", detail::non_negative())) m.lsb_ut = *v;
+  if (auto v = r.opt_axes("range_ut", strict_json::positive())) m.range_ut = *v;
+  if (auto v = r.opt_axes("lsb_ut", strict_json::non_negative())) m.lsb_ut = *v;
   if (const json* v = r.get("disturbances")) {
     const std::string p = r.key_path("disturbances");
-    if (!v->is_array()) detail::fail(r.source(), p, "expected an array of objects, got " + detail::describe(*v));
+    if (!v->is_array()) strict_json::fail(r.source(), p, "expected an array of objects, got " + strict_json::describe(*v));
     m.disturbances.clear();
     for (std::size_t i = 0; i < v->size(); ++i) {
-      ObjectReader d((*v)[i], r.source(), detail::index_path(p, i));
+      ObjectReader d((*v)[i], r.source(), strict_json::index_path(p, i));
       MagDisturbance md;
       md.start_s = d.required_number("start_s");
       md.end_s = d.required_number("end_s");
@@ -124,14 +124,14 @@ std::vector<TimeSpan> read_spans(ObjectReader& r, const std::string& key, std::v
   const json* v = r.get(key);
   if (!v) return out;
   const std::string p = r.key_path(key);
-  if (!v->is_array()) detail::fail(r.source(), p, "expected an array of objects, got " + detail::describe(*v));
+  if (!v->is_array()) strict_json::fail(r.source(), p, "expected an array of objects, got " + strict_json::describe(*v));
   for (std::size_t i = 0; i < v->size(); ++i) {
-    ObjectReader d((*v)[i], r.source(), detail::index_path(p, i));
+    ObjectReader d((*v)[i], r.source(), strict_json::index_path(p, i));
     TimeSpan s;
     s.start_s = d.required_number("start_s");
     s.end_s = d.required_number("end_s");
     if (!(s.end_s > s.start_s)) d.fail_key("end_s", "must be after start_s");
-    if (scales) scales->push_back(d.required_number("sigma_scale", detail::positive()));
+    if (scales) scales->push_back(d.required_number("sigma_scale", strict_json::positive()));
     d.finish();
     out.push_back(s);
   }
@@ -140,22 +140,22 @@ std::vector<TimeSpan> read_spans(ObjectReader& r, const std::string& key, std::v
 
 void read_gnss(ObjectReader& r, GnssModel& m) {
   read_meta(r, "gnss", m.name, m.description, m.datasheet, m.notes);
-  m.rate_hz = r.number("rate_hz", m.rate_hz, detail::positive());
-  m.horizontal_sigma_m = r.number("horizontal_sigma_m", m.horizontal_sigma_m, detail::non_negative());
-  m.vertical_sigma_m = r.number("vertical_sigma_m", m.vertical_sigma_m, detail::non_negative());
-  m.velocity_sigma_m_s = r.number("velocity_sigma_m_s", m.velocity_sigma_m_s, detail::non_negative());
-  m.correlation_s = r.number("correlation_s", m.correlation_s, detail::non_negative());
-  m.reported_h_acc_m = r.number("reported_h_acc_m", m.reported_h_acc_m, detail::positive());
-  m.reported_v_acc_m = r.number("reported_v_acc_m", m.reported_v_acc_m, detail::positive());
-  m.reported_s_acc_m_s = r.number("reported_s_acc_m_s", m.reported_s_acc_m_s, detail::positive());
-  m.reported_accuracy_factor = r.number("reported_accuracy_factor", m.reported_accuracy_factor, detail::positive());
-  m.latency_s = r.number("latency_s", m.latency_s, detail::non_negative());
-  m.first_fix_s = r.number("first_fix_s", m.first_fix_s, detail::non_negative());
-  if (auto v = r.opt_integer("fix", detail::closed(0, 6))) m.fix = static_cast<int>(*v);
+  m.rate_hz = r.number("rate_hz", m.rate_hz, strict_json::positive());
+  m.horizontal_sigma_m = r.number("horizontal_sigma_m", m.horizontal_sigma_m, strict_json::non_negative());
+  m.vertical_sigma_m = r.number("vertical_sigma_m", m.vertical_sigma_m, strict_json::non_negative());
+  m.velocity_sigma_m_s = r.number("velocity_sigma_m_s", m.velocity_sigma_m_s, strict_json::non_negative());
+  m.correlation_s = r.number("correlation_s", m.correlation_s, strict_json::non_negative());
+  m.reported_h_acc_m = r.number("reported_h_acc_m", m.reported_h_acc_m, strict_json::positive());
+  m.reported_v_acc_m = r.number("reported_v_acc_m", m.reported_v_acc_m, strict_json::positive());
+  m.reported_s_acc_m_s = r.number("reported_s_acc_m_s", m.reported_s_acc_m_s, strict_json::positive());
+  m.reported_accuracy_factor = r.number("reported_accuracy_factor", m.reported_accuracy_factor, strict_json::positive());
+  m.latency_s = r.number("latency_s", m.latency_s, strict_json::non_negative());
+  m.first_fix_s = r.number("first_fix_s", m.first_fix_s, strict_json::non_negative());
+  if (auto v = r.opt_integer("fix", strict_json::closed(0, 6))) m.fix = static_cast<int>(*v);
   m.velocity = r.boolean("velocity", m.velocity);
-  m.outlier_probability = r.number("outlier_probability", m.outlier_probability, detail::closed(0, 1));
-  m.outlier_min_m = r.number("outlier_min_m", m.outlier_min_m, detail::non_negative());
-  m.outlier_max_m = r.number("outlier_max_m", m.outlier_max_m, detail::non_negative());
+  m.outlier_probability = r.number("outlier_probability", m.outlier_probability, strict_json::closed(0, 1));
+  m.outlier_min_m = r.number("outlier_min_m", m.outlier_min_m, strict_json::non_negative());
+  m.outlier_max_m = r.number("outlier_max_m", m.outlier_max_m, strict_json::non_negative());
   if (m.outlier_max_m < m.outlier_min_m)
     r.fail_key(r.has("outlier_max_m") ? "outlier_max_m" : "outlier_min_m", "outlier_max_m must be >= outlier_min_m");
   if (r.has("outages")) m.outages = read_spans(r, "outages", nullptr);
@@ -176,7 +176,7 @@ void check_imu(const ImuModel& m, ObjectReader& r) {
 
 template <class Model, class Read>
 Model load_preset(const std::string& path, Read read) {
-  const json j = detail::parse_json_file_strict(path);
+  const json j = strict_json::parse_json_file(path);
   ObjectReader r(j, path, "");
   Model m;
   read(r, m);
@@ -190,7 +190,7 @@ std::string resolve_preset(const std::string& name, const std::string& source, c
   if (is_path) {
     fs::path p(name);
     if (p.is_relative()) p = fs::path(source).parent_path() / p;
-    if (!fs::is_regular_file(p)) detail::fail(source, path, "no sensor preset file '" + p.string() + "'");
+    if (!fs::is_regular_file(p)) strict_json::fail(source, path, "no sensor preset file '" + p.string() + "'");
     return p.string();
   }
   std::string looked;
@@ -199,14 +199,14 @@ std::string resolve_preset(const std::string& name, const std::string& source, c
     if (fs::is_regular_file(p)) return p.string();
     looked += (looked.empty() ? "" : ", ") + d;
   }
-  detail::fail(source, path, "no sensor preset '" + name + "' (looked for " + name + ".json in: " + looked + ")");
+  strict_json::fail(source, path, "no sensor preset '" + name + "' (looked for " + name + ".json in: " + looked + ")");
 }
 
 template <class Model, class Read>
 Model from_json(const json& j, const std::string& source, const std::string& path, const PresetDirs& dirs, Read read) {
   if (j.is_string()) return load_preset<Model>(resolve_preset(j.get<std::string>(), source, path, dirs), read);
   if (!j.is_object())
-    detail::fail(source, path, "expected a preset name or an object of model keys, got " + detail::describe(j));
+    strict_json::fail(source, path, "expected a preset name or an object of model keys, got " + strict_json::describe(j));
   ObjectReader r(j, source, path);
   Model m;
   if (auto preset = r.opt_string("preset"))

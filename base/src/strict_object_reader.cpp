@@ -1,14 +1,15 @@
-#include "json_reader.hpp"
+// The strict reader of one JSON object (strict_json.hpp: ObjectReader).
+#include "imunav/base/strict_json.hpp"
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <sstream>
 
 #include "imunav/base/error.hpp"
-#include "imunav/base/strict_json.hpp"
 
-namespace imunav::sim::detail {
+namespace imunav::strict_json {
+
+using nlohmann::json;
 
 namespace {
 
@@ -27,8 +28,6 @@ std::string format_bound(double v) {
 std::string join_path(const std::string& path, const std::string& key) { return path.empty() ? key : path + "." + key; }
 std::string index_path(const std::string& path, std::size_t i) { return path + "[" + std::to_string(i) + "]"; }
 
-std::string describe(const json& j) { return strict_json::describe(j); }
-
 std::string Bounds::text() const {
   const double inf = std::numeric_limits<double>::infinity();
   if (lo == -inf && hi == inf) return "";
@@ -36,14 +35,6 @@ std::string Bounds::text() const {
   if (lo == -inf) return std::string(hi_open ? "< " : "<= ") + format_bound(hi);
   return std::string("in ") + (lo_open ? "(" : "[") + format_bound(lo) + ", " + format_bound(hi) + (hi_open ? ")" : "]");
 }
-
-// One strict JSON reader for the project (io/json_util.hpp): duplicate keys and syntax errors
-// become InputErrors naming the file, line and key path.
-json parse_json_text_strict(const std::string& text, const std::string& source) {
-  return strict_json::parse_json_text(text, source);
-}
-
-json parse_json_file_strict(const std::string& path) { return strict_json::parse_json_file(path); }
 
 double read_number(const json& j, const std::string& source, const std::string& path, const Bounds& b) {
   if (!j.is_number()) fail(source, path, "expected a number, got " + describe(j));
@@ -167,17 +158,9 @@ void ObjectReader::known_keys(const std::vector<std::string>& keys) {
 void ObjectReader::finish() const {
   for (auto it = j_.begin(); it != j_.end(); ++it) {
     if (used_.count(it.key())) continue;
-    std::string best;
-    std::size_t best_d = std::max<std::size_t>(2, it.key().size() / 4) + 1;
-    for (const std::string& k : asked_) {
-      const std::size_t d = strict_json::edit_distance(it.key(), k);
-      if (d < best_d) {
-        best_d = d;
-        best = k;
-      }
-    }
+    const std::string best = closest_key(it.key(), asked_, std::max<std::size_t>(2, it.key().size() / 4));
     fail(source_, key_path(it.key()), "unknown key" + (best.empty() ? std::string() : " (did you mean '" + best + "'?)"));
   }
 }
 
-}  // namespace imunav::sim::detail
+}  // namespace imunav::strict_json
