@@ -14,12 +14,10 @@
 #include <stdexcept>
 #include <thread>
 
-#include "imunav/io/csv.hpp"
-#include "imunav/io/dataset_reader.hpp"
-#include "imunav/base/error.hpp"
 #include "imunav/base/files.hpp"
 #include "imunav/io/imunav_log.hpp"
-#include "imunav/io/log_type.hpp"
+#include "imunav/io/open_input.hpp"
+#include "imunav/io/trajectory_writer.hpp"
 
 namespace imunav::engine {
 
@@ -27,25 +25,7 @@ namespace fs = std::filesystem;
 
 const char* to_string(RecordingKind k) { return k == RecordingKind::dataset ? "dataset" : "log"; }
 
-imunav::Dataset read_recording(const std::string& path) {
-  if (fs::is_directory(path)) return io::read_dataset(path);
-  if (!fs::is_regular_file(path)) throw std::invalid_argument(path + ": no such dataset directory or log file");
-  const std::string bytes = imunav::read_file(path);
-  if (bytes.empty()) throw imunav::InputError(path, 0, "", "file is empty", imunav::FieldKind::none);
-  const io::LogType type = io::detect_log_type(std::string_view(bytes).substr(0, 1 << 16), path);
-  if (type != io::LogType::imunav_bin && type != io::LogType::imunav_csv)
-    throw std::invalid_argument(path + ": " +
-                                (type == io::LogType::unknown ? std::string("not a known device log")
-                                                              : "a " + std::string(io::log_type_name(type)) + " file has no IMU data") +
-                                "; give a dataset directory or an IMUnav .BIN / logger CSV");
-  const io::ImunavLog log =
-      type == io::LogType::imunav_bin ? io::parse_imunav_bin(bytes, path) : io::parse_imunav_csv(bytes, path);
-  if (log.records.empty()) throw imunav::InputError(path, 0, "", "no usable records", imunav::FieldKind::none);
-  imunav::Dataset d = io::imunav_to_dataset(log, io::ImunavOptions{});
-  if (d.imu.size() < 2) throw imunav::InputError(path, 0, "", "fewer than two IMU samples decoded", imunav::FieldKind::none);
-  if (d.dir.empty()) d.dir = path;
-  return d;
-}
+imunav::Dataset read_recording(const std::string& path) { return io::open_input(path).dataset; }
 
 namespace {
 

@@ -60,4 +60,13 @@ LogType detect_log_type(std::string_view head, const std::string& path) {
   return LogType::unknown;
 }
 
+std::optional<LogType> log_type_from_option(const std::string& name) {
+  if (name == "auto" || name.empty()) return LogType::unknown;
+  if (name == "bin") return LogType::imunav_bin;
+  if (name == "csv") return LogType::imunav_csv;
+  if (name == "ubx") return LogType::ubx;
+  if (name == "nmea") return LogType::nmea;
+  return std::nullopt;
+}
+
 }  // namespace imunav::io

@@ -2,6 +2,7 @@
 // only where the content is not conclusive (e.g. a .BIN whose first record is damaged).
 #pragma once
 
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -19,5 +20,9 @@ const char* log_type_name(LogType t);
 // .bin -> IMUnav .BIN, .ubx -> UBX (if a sync pair appears), .nmea / .nma / .gps / .txt / .log -> NMEA
 // (if a '$' appears).
 LogType detect_log_type(std::string_view head, const std::string& path);
+
+// A type forced by name (imunav decode --type, Python's decode(type=)): "bin", "csv", "ubx",
+// "nmea"; "auto" or "" -> unknown (told by the content); nullopt for any other name.
+std::optional<LogType> log_type_from_option(const std::string& name);
 
 }  // namespace imunav::io

@@ -1,0 +1,86 @@
+#include <imunav/io/open_input.hpp>
+
+#include <imunav/base/error.hpp>
+#include <imunav/base/files.hpp>
+#include <imunav/io/dataset_reader.hpp>
+
+#include <filesystem>
+#include <stdexcept>
+#include <string_view>
+
+namespace imunav::io {
+namespace {
+
+[[noreturn]] void file_error(const std::string& path, const std::string& message) {
+  throw InputError(path, 0, "", message, FieldKind::none);
+}
+
+void notify(const InputEvent& event, const OpenedInput& in, const InputOptions& options) {
+  if (event) event(in, options);
+}
+
+bool is_imunav(LogType t) { return t == LogType::imunav_bin || t == LogType::imunav_csv; }
+
+// The log type of `bytes` (forced, or told by the content), or the error of a file of no known
+// type / no IMU data where a recording was asked for.
+LogType log_type(const std::string& path, const std::string& bytes, const InputOptions& options) {
+  if (bytes.empty()) file_error(path, "file is empty");
+  const InputMessages& m = options.messages;
+  const LogType t = options.type != LogType::unknown
+                        ? options.type
+                        : detect_log_type(std::string_view(bytes).substr(0, 1 << 16), path);
+  if (t == LogType::unknown) {
+    if (!m.unknown_type.empty()) file_error(path, m.unknown_type);
+    throw std::invalid_argument(path + ": not a known device log; " + m.takes);
+  }
+  if (options.take == InputTake::recording && !is_imunav(t))
+    throw std::invalid_argument(path + ": a " + std::string(log_type_name(t)) + " file has no IMU data; " + m.takes);
+  return t;
+}
+
+}  // namespace
+
+OpenedInput open_input(const std::string& path, const InputOptions& options) {
+  namespace fs = std::filesystem;
+  OpenedInput in;
+  in.path = path;
+  if (options.take == InputTake::recording) {
+    if (fs::is_directory(path)) {
+      in.dataset = read_dataset(path);
+      return in;
+    }
+    if (!fs::is_regular_file(path)) throw std::invalid_argument(path + ": no such dataset directory or log file");
+  }
+  const std::string bytes = read_file(path);
+  in.type = log_type(path, bytes, options);
+  notify(options.events.type_known, in, options);
+  switch (in.type) {
+    case LogType::imunav_bin:
+    case LogType::imunav_csv:
+      in.imunav = in.type == LogType::imunav_bin ? parse_imunav_bin(bytes, path) : parse_imunav_csv(bytes, path);
+      notify(options.events.decoded, in, options);
+      if (in.imunav.records.empty()) file_error(path, "no usable records");
+      if (options.take == InputTake::recording || options.make_dataset) make_input_dataset(in, options);
+      break;
+    case LogType::ubx:
+      in.ubx = parse_ubx(bytes, path);
+      in.ubx_gnss = ubx_to_gnss(in.ubx, in.ubx_dropped);
+      notify(options.events.decoded, in, options);
+      break;
+    default:
+      in.nmea = parse_nmea(bytes, path, options.nmea);
+      in.nmea_gnss = nmea_to_gnss(in.nmea, options.nmea);
+      notify(options.events.decoded, in, options);
+      break;
+  }
+  return in;
+}
+
+void make_input_dataset(OpenedInput& in, const InputOptions& options) {
+  in.dataset = imunav_to_dataset(in.imunav, options.imunav, &in.conversion);
+  notify(options.events.converted, in, options);
+  if (in.dataset.imu.size() < 2) file_error(in.path, "fewer than two IMU samples decoded");
+  if (in.dataset.dir.empty()) in.dataset.dir = in.path;
+}
+
+}  // namespace imunav::io
