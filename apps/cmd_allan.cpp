@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "commands.hpp"
-#include "tuning_input.hpp"
+#include "log_input.hpp"
 #include "imunav/analysis/allan_analysis.hpp"
 #include "imunav/base/files.hpp"
 

@@ -6,7 +6,7 @@
 #include <stdexcept>
 
 #include "commands.hpp"
-#include "tuning_input.hpp"
+#include "log_input.hpp"
 #include "imunav/earth/earth.hpp"
 #include "imunav/earth/magnetic.hpp"
 #include "imunav/tuning/calibrate.hpp"

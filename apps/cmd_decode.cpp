@@ -21,17 +21,18 @@ struct DecodeArgs {
   double uere = 2.5;
 };
 
-int run_imunav(const DecodeArgs& a, const std::string& bytes, io::LogType type) {
-  const io::ImunavLog log = decode_imunav(a.file, bytes, type, a.quiet);
+// The logger CSV of the records (--out), written before the conversion to a dataset (--dataset),
+// which may still fail.
+int write_imunav(const DecodeArgs& a, io::OpenedInput& in, io::InputOptions options) {
   if (!a.out.empty()) {
-    io::write_imunav_csv(log, a.out);
-    std::printf("logger CSV: %s (%zu records)\n", a.out.c_str(), log.records.size());
+    io::write_imunav_csv(in.imunav, a.out);
+    std::printf("logger CSV: %s (%zu records)\n", a.out.c_str(), in.imunav.records.size());
   }
   if (!a.dataset.empty()) {
-    io::ImunavOptions opt;
-    opt.imu = a.imu == "mpu" ? io::ImunavImu::mpu : io::ImunavImu::adis;
-    if (!a.rpy.empty()) opt.R_body_sensor = parse_rpy_option(a.rpy, "--sensor-to-body-rpy");
-    imunav::Dataset ds = imunav_dataset(log, opt, a.quiet);
+    options.imunav.imu = a.imu == "mpu" ? io::ImunavImu::mpu : io::ImunavImu::adis;
+    if (!a.rpy.empty()) options.imunav.R_body_sensor = parse_rpy_option(a.rpy, "--sensor-to-body-rpy");
+    io::make_input_dataset(in, options);
+    imunav::Dataset& ds = in.dataset;
     if (!a.calibration.empty()) io::apply_calibration(ds, io::load_calibration(a.calibration));
     io::write_dataset(ds, a.dataset);
     std::printf("dataset: %s (imu.csv %zu rows, mag.csv %zu rows, gnss.csv %zu rows, dataset.json)\n", a.dataset.c_str(),
@@ -52,65 +53,26 @@ int write_gnss(const DecodeArgs& a, const std::vector<imunav::GnssSample>& rows)
   return 0;
 }
 
-int decode_ubx(const DecodeArgs& a, const std::string& bytes) {
-  const io::UbxLog log = io::parse_ubx(bytes, a.file);
-  io::DecodeReport conv;
-  const std::vector<imunav::GnssSample> rows = io::ubx_to_gnss(log, conv);
-  if (!a.quiet) {
-    const io::UbxReport& r = log.report;
-    std::fprintf(stderr, "%s: UBX, %zu valid frames, %zu NAV-PVT -> %zu gnss rows (t = iTOW / 1000, GPS time of week)\n",
-                 a.file.c_str(), r.frames, r.nav_pvt, rows.size());
-    std::string skipped;
-    for (const auto& [key, n] : r.skipped)
-      skipped += (skipped.empty() ? "" : ", ") + io::ubx_message_name(static_cast<std::uint8_t>(key >> 8),
-                                                                     static_cast<std::uint8_t>(key & 0xFF)) +
-                 " " + std::to_string(n);
-    std::fprintf(stderr, "  skipped messages: %s\n", skipped.empty() ? "none" : skipped.c_str());
-    if (r.nmea_sentences) std::fprintf(stderr, "  NMEA sentences between frames: %zu (skipped)\n", r.nmea_sentences);
-    std::fprintf(stderr, "  problems: %zu bad checksum(s), %zu bad length(s), %zu truncated frame(s), %zu garbage byte(s), %zu epoch(s) dropped\n",
-                 r.bad_checksum, r.bad_length, r.truncated, r.garbage_bytes, conv.problems);
-    print_messages(r);
-    print_messages(conv);
-  }
-  return write_gnss(a, rows);
-}
-
-int decode_nmea(const DecodeArgs& a, const std::string& bytes) {
-  io::NmeaOptions opt;
-  opt.allow_missing_checksum = a.allow_no_checksum;
-  opt.uere_m = a.uere;
-  const io::NmeaLog log = io::parse_nmea(bytes, a.file, opt);
-  const io::NmeaGnss g = io::nmea_to_gnss(log, opt);
-  if (!a.quiet) {
-    const io::NmeaReport& r = log.report;
-    std::fprintf(stderr, "%s: NMEA 0183, %zu lines, %zu sentences used, %zu epochs -> %zu gnss rows\n", a.file.c_str(),
-                 r.lines, r.sentences, log.epochs.size(), g.rows.size());
-    std::fprintf(stderr, "  t: %s; h_acc = HDOP * %.3g m\n", g.time_origin.c_str(), opt.uere_m);
-    std::string skipped;
-    for (const auto& [type, n] : r.skipped) skipped += (skipped.empty() ? "" : ", ") + type + " " + std::to_string(n);
-    std::fprintf(stderr, "  skipped sentences: %s\n", skipped.empty() ? "none" : skipped.c_str());
-    std::fprintf(stderr,
-                 "  problems: %zu bad checksum(s), %zu without checksum%s, %zu malformed, %zu not sentences, %zu untimed\n",
-                 r.bad_checksum, r.missing_checksum, opt.allow_missing_checksum ? " (accepted)" : " (rejected)", r.malformed,
-                 r.not_sentences, r.untimed);
-    print_messages(r);
-    for (const auto& w : g.warnings) std::fprintf(stderr, "  warning: %s\n", w.c_str());
-  }
-  return write_gnss(a, g.rows);
-}
+bool is_imunav(io::LogType t) { return t == io::LogType::imunav_bin || t == io::LogType::imunav_csv; }
 
 int run_decode(const DecodeArgs& a) {
-  const std::string bytes = imunav::read_file(a.file);
-  const io::LogType type = log_type_of(a.file, bytes, parse_log_type_option(a.type));
-  const bool imunav = type == io::LogType::imunav_bin || type == io::LogType::imunav_csv;
-  if (!imunav && (a.imu != "adis" || !a.rpy.empty()))
-    throw std::invalid_argument("--imu and --sensor-to-body-rpy apply to IMUnav logs only (" + a.file + " is " +
-                                io::log_type_name(type) + ")");
-  if (a.out.empty() && a.dataset.empty() && !a.quiet)
-    std::fprintf(stderr, "(nothing written: give --out FILE%s)\n", imunav ? " and/or --dataset DIR" : "");
-  if (imunav) return run_imunav(a, bytes, type);
-  if (type == io::LogType::ubx) return decode_ubx(a, bytes);
-  return decode_nmea(a, bytes);
+  io::InputOptions options = input_options(a.quiet);
+  options.take = io::InputTake::device_log;
+  options.type = parse_log_type_option(a.type);
+  options.make_dataset = false;  // after the logger CSV (write_imunav)
+  options.nmea.allow_missing_checksum = a.allow_no_checksum;
+  options.nmea.uere_m = a.uere;
+  options.events.type_known = [&a](const io::OpenedInput& in, const io::InputOptions&) {
+    const bool imunav = is_imunav(in.type);
+    if (!imunav && (a.imu != "adis" || !a.rpy.empty()))
+      throw std::invalid_argument("--imu and --sensor-to-body-rpy apply to IMUnav logs only (" + a.file + " is " +
+                                  io::log_type_name(in.type) + ")");
+    if (a.out.empty() && a.dataset.empty() && !a.quiet)
+      std::fprintf(stderr, "(nothing written: give --out FILE%s)\n", imunav ? " and/or --dataset DIR" : "");
+  };
+  io::OpenedInput in = io::open_input(a.file, options);
+  if (is_imunav(in.type)) return write_imunav(a, in, options);
+  return write_gnss(a, in.type == io::LogType::ubx ? in.ubx_gnss : in.nmea_gnss.rows);
 }
 
 }  // namespace

@@ -59,12 +59,9 @@ int run_fuse(const std::string& dataset, const std::string& config_path, std::st
     };
   engine::FuseSummary s;
   if (fs::is_regular_file(dataset)) {  // a device log in place of a dataset directory: decode in memory
-    const std::string bytes = imunav::read_file(dataset);
-    const io::LogType type = log_type_of(dataset, bytes);
-    if (type != io::LogType::imunav_bin && type != io::LogType::imunav_csv)
-      throw std::invalid_argument(dataset + ": a " + io::log_type_name(type) +
-                                  " file has no IMU data; fuse takes a dataset directory or an IMUnav .BIN / logger CSV");
-    imunav::Dataset data = imunav_dataset(decode_imunav(dataset, bytes, type, quiet), io::ImunavOptions{}, quiet);
+    io::InputOptions input = input_options(quiet);
+    input.messages.takes = "fuse takes a dataset directory or an IMUnav .BIN / logger CSV";
+    imunav::Dataset data = io::open_input(dataset, input).dataset;
     if (cal) io::apply_calibration(data, *cal);
     s = engine::fuse_dataset_to_directory(data, dataset, config, out, progress);
   } else if (cal) {

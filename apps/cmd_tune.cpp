@@ -7,7 +7,7 @@
 #include <stdexcept>
 
 #include "commands.hpp"
-#include "tuning_input.hpp"
+#include "log_input.hpp"
 #include "imunav/base/files.hpp"
 #include "imunav/io/config_loader.hpp"
 #include "imunav/io/calibration.hpp"

@@ -4,30 +4,103 @@
 #include <cstdio>
 #include <stdexcept>
 
-#include "imunav/io/dataset_reader.hpp"
-#include "imunav/base/error.hpp"
+#include "imunav/base/rpy_and_dates.hpp"
 
 namespace imunav::cli {
+namespace {
 
-io::LogType log_type_of(const std::string& path, const std::string& bytes, io::LogType forced) {
-  if (bytes.empty()) throw imunav::InputError(path, 0, "", "file is empty", imunav::FieldKind::none);
-  if (forced != io::LogType::unknown) return forced;
-  const io::LogType t = io::detect_log_type(std::string_view(bytes).substr(0, 1 << 16), path);
-  if (t == io::LogType::unknown)
-    throw imunav::InputError(path, 0, "",
-                         "not a known device log: expected an IMUnav .BIN (160-byte records ending in A5 A5 A5 A5), "
-                         "an IMUnav logger CSV (header adisAccelX,...), UBX (starting with B5 62) or NMEA ('$' sentences); "
-                         "force a type with --type",
-                         imunav::FieldKind::none);
-  return t;
+void print_imunav(const io::OpenedInput& in) {
+  const io::ImunavLog& log = in.imunav;
+  std::size_t blocks[io::kImunavBlocks] = {};
+  for (const auto& r : log.records)
+    for (std::size_t b = 0; b < io::kImunavBlocks; ++b) blocks[b] += r.present[b] ? 1 : 0;
+  const io::ImunavReport& rep = log.report;
+  std::fprintf(stderr, "%s: %s, %zu records (blocks: adis %zu, mag %zu, mpu %zu, gnss %zu)\n", in.path.c_str(),
+               io::log_type_name(in.type), log.records.size(), blocks[0], blocks[1], blocks[2], blocks[3]);
+  std::fprintf(stderr,
+               "  skipped: %zu bad record(s), %zu rejected block(s) (adis %zu, mag %zu, mpu %zu, gnss %zu), "
+               "%zu garbage byte(s), %zu truncated byte(s) at the end\n",
+               rep.bad_records, rep.rejected_total(), rep.rejected_blocks[0], rep.rejected_blocks[1],
+               rep.rejected_blocks[2], rep.rejected_blocks[3], rep.garbage_bytes, rep.truncated_bytes);
+  print_messages(rep);
+}
+
+void print_ubx(const io::OpenedInput& in) {
+  const io::UbxReport& r = in.ubx.report;
+  std::fprintf(stderr, "%s: UBX, %zu valid frames, %zu NAV-PVT -> %zu gnss rows (t = iTOW / 1000, GPS time of week)\n",
+               in.path.c_str(), r.frames, r.nav_pvt, in.ubx_gnss.size());
+  std::string skipped;
+  for (const auto& [key, n] : r.skipped)
+    skipped += (skipped.empty() ? "" : ", ") + io::ubx_message_name(static_cast<std::uint8_t>(key >> 8),
+                                                                   static_cast<std::uint8_t>(key & 0xFF)) +
+               " " + std::to_string(n);
+  std::fprintf(stderr, "  skipped messages: %s\n", skipped.empty() ? "none" : skipped.c_str());
+  if (r.nmea_sentences) std::fprintf(stderr, "  NMEA sentences between frames: %zu (skipped)\n", r.nmea_sentences);
+  std::fprintf(stderr, "  problems: %zu bad checksum(s), %zu bad length(s), %zu truncated frame(s), %zu garbage byte(s), %zu epoch(s) dropped\n",
+               r.bad_checksum, r.bad_length, r.truncated, r.garbage_bytes, in.ubx_dropped.problems);
+  print_messages(r);
+  print_messages(in.ubx_dropped);
+}
+
+void print_nmea(const io::OpenedInput& in, const io::NmeaOptions& opt) {
+  const io::NmeaReport& r = in.nmea.report;
+  const io::NmeaGnss& g = in.nmea_gnss;
+  std::fprintf(stderr, "%s: NMEA 0183, %zu lines, %zu sentences used, %zu epochs -> %zu gnss rows\n", in.path.c_str(),
+               r.lines, r.sentences, in.nmea.epochs.size(), g.rows.size());
+  std::fprintf(stderr, "  t: %s; h_acc = HDOP * %.3g m\n", g.time_origin.c_str(), opt.uere_m);
+  std::string skipped;
+  for (const auto& [type, n] : r.skipped) skipped += (skipped.empty() ? "" : ", ") + type + " " + std::to_string(n);
+  std::fprintf(stderr, "  skipped sentences: %s\n", skipped.empty() ? "none" : skipped.c_str());
+  std::fprintf(stderr,
+               "  problems: %zu bad checksum(s), %zu without checksum%s, %zu malformed, %zu not sentences, %zu untimed\n",
+               r.bad_checksum, r.missing_checksum, opt.allow_missing_checksum ? " (accepted)" : " (rejected)", r.malformed,
+               r.not_sentences, r.untimed);
+  print_messages(r);
+  for (const auto& w : g.warnings) std::fprintf(stderr, "  warning: %s\n", w.c_str());
+}
+
+void print_decoded(const io::OpenedInput& in, const io::InputOptions& options) {
+  if (in.type == io::LogType::ubx) print_ubx(in);
+  else if (in.type == io::LogType::nmea) print_nmea(in, options.nmea);
+  else print_imunav(in);
+}
+
+void print_conversion(const io::OpenedInput& in, const io::InputOptions& options) {
+  const io::ImunavConversion& c = in.conversion;
+  std::fprintf(stderr,
+               "  dataset: %zu IMU samples (%s), %zu magnetometer samples, %zu GNSS 3D fixes, t = %.4f .. %.4f s\n",
+               c.imu_samples, options.imunav.imu == io::ImunavImu::mpu ? "MPU6050" : "ADIS16505", c.mag_samples,
+               c.gnss_fixes, c.t_first, c.t_last);
+  std::fprintf(stderr, "  counter: %zu wrap-around(s), %zu gap(s), %llu missing sample(s)", c.wraps, c.gaps,
+               static_cast<unsigned long long>(c.missing_samples));
+  if (c.gaps)
+    std::fprintf(stderr, ", largest %llu before record %zu (%u -> %u)", static_cast<unsigned long long>(c.largest_gap),
+                 c.largest_gap_record, c.largest_gap_from, c.largest_gap_to);
+  std::fprintf(stderr, "\n");
+  for (const auto& w : in.dataset.warnings) std::fprintf(stderr, "  warning: %s\n", w.c_str());
+}
+
+}  // namespace
+
+io::InputOptions input_options(bool quiet) {
+  io::InputOptions o;
+  o.messages.unknown_type =
+      "not a known device log: expected an IMUnav .BIN (160-byte records ending in A5 A5 A5 A5), "
+      "an IMUnav logger CSV (header adisAccelX,...), UBX (starting with B5 62) or NMEA ('$' sentences); "
+      "force a type with --type";
+  if (!quiet) {
+    o.events.decoded = print_decoded;
+    o.events.converted = print_conversion;
+  }
+  return o;
+}
+
+imunav::Dataset read_dataset_or_log(const std::string& path, bool quiet) {
+  return io::open_input(path, input_options(quiet)).dataset;
 }
 
 io::LogType parse_log_type_option(const std::string& s) {
-  if (s == "auto" || s.empty()) return io::LogType::unknown;
-  if (s == "bin") return io::LogType::imunav_bin;
-  if (s == "csv") return io::LogType::imunav_csv;
-  if (s == "ubx") return io::LogType::ubx;
-  if (s == "nmea") return io::LogType::nmea;
+  if (const std::optional<io::LogType> t = io::log_type_from_option(s)) return *t;
   throw std::invalid_argument("--type: expected auto, bin, csv, ubx or nmea, got '" + s + "'");
 }
 
@@ -54,46 +127,6 @@ void print_messages(const io::DecodeReport& report) {
   for (const auto& m : report.messages) std::fprintf(stderr, "  problem: %s\n", m.c_str());
   if (report.messages_left_off() > 0)
     std::fprintf(stderr, "  ... and %zu more problem(s)\n", report.messages_left_off());
-}
-
-io::ImunavLog decode_imunav(const std::string& path, const std::string& bytes, io::LogType type, bool quiet) {
-  io::ImunavLog log = type == io::LogType::imunav_bin ? io::parse_imunav_bin(bytes, path) : io::parse_imunav_csv(bytes, path);
-  if (!quiet) {
-    std::size_t blocks[io::kImunavBlocks] = {};
-    for (const auto& r : log.records)
-      for (std::size_t b = 0; b < io::kImunavBlocks; ++b) blocks[b] += r.present[b] ? 1 : 0;
-    const io::ImunavReport& rep = log.report;
-    std::fprintf(stderr, "%s: %s, %zu records (blocks: adis %zu, mag %zu, mpu %zu, gnss %zu)\n", path.c_str(),
-                 io::log_type_name(type), log.records.size(), blocks[0], blocks[1], blocks[2], blocks[3]);
-    std::fprintf(stderr,
-                 "  skipped: %zu bad record(s), %zu rejected block(s) (adis %zu, mag %zu, mpu %zu, gnss %zu), "
-                 "%zu garbage byte(s), %zu truncated byte(s) at the end\n",
-                 rep.bad_records, rep.rejected_total(), rep.rejected_blocks[0], rep.rejected_blocks[1],
-                 rep.rejected_blocks[2], rep.rejected_blocks[3], rep.garbage_bytes, rep.truncated_bytes);
-    print_messages(rep);
-  }
-  if (log.records.empty()) throw imunav::InputError(path, 0, "", "no usable records", imunav::FieldKind::none);
-  return log;
-}
-
-imunav::Dataset imunav_dataset(const io::ImunavLog& log, const io::ImunavOptions& options, bool quiet) {
-  io::ImunavConversion c;
-  imunav::Dataset ds = io::imunav_to_dataset(log, options, &c);
-  if (!quiet) {
-    std::fprintf(stderr,
-                 "  dataset: %zu IMU samples (%s), %zu magnetometer samples, %zu GNSS 3D fixes, t = %.4f .. %.4f s\n",
-                 c.imu_samples, options.imu == io::ImunavImu::mpu ? "MPU6050" : "ADIS16505", c.mag_samples,
-                 c.gnss_fixes, c.t_first, c.t_last);
-    std::fprintf(stderr, "  counter: %zu wrap-around(s), %zu gap(s), %llu missing sample(s)", c.wraps, c.gaps,
-                 static_cast<unsigned long long>(c.missing_samples));
-    if (c.gaps)
-      std::fprintf(stderr, ", largest %llu before record %zu (%u -> %u)", static_cast<unsigned long long>(c.largest_gap),
-                   c.largest_gap_record, c.largest_gap_from, c.largest_gap_to);
-    std::fprintf(stderr, "\n");
-    for (const auto& w : ds.warnings) std::fprintf(stderr, "  warning: %s\n", w.c_str());
-  }
-  if (ds.imu.size() < 2) throw imunav::InputError(log.path, 0, "", "fewer than two IMU samples decoded", imunav::FieldKind::none);
-  return ds;
 }
 
 }  // namespace imunav::cli

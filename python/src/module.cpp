@@ -31,6 +31,7 @@
 #include "imunav/io/imunav_log.hpp"
 #include "imunav/io/log_type.hpp"
 #include "imunav/io/nmea.hpp"
+#include "imunav/io/open_input.hpp"
 #include "imunav/io/trajectory_writer.hpp"
 #include "imunav/io/ubx.hpp"
 #include "imunav/sim/scenario.hpp"
@@ -68,11 +69,7 @@ imunav::Dataset recording_from_object(const py::object& input, std::string* sour
 }
 
 io::LogType log_type_option(const std::string& s) {
-  if (s == "auto" || s.empty()) return io::LogType::unknown;
-  if (s == "bin") return io::LogType::imunav_bin;
-  if (s == "csv") return io::LogType::imunav_csv;
-  if (s == "ubx") return io::LogType::ubx;
-  if (s == "nmea") return io::LogType::nmea;
+  if (const std::optional<io::LogType> t = io::log_type_from_option(s)) return *t;
   throw std::invalid_argument("type: expected 'auto', 'bin', 'csv', 'ubx' or 'nmea', got '" + s + "'");
 }
 
@@ -83,42 +80,50 @@ py::dict report_dict(const io::DecodeReport& r) {
   return d;
 }
 
+bool is_imunav(io::LogType t) { return t == io::LogType::imunav_bin || t == io::LogType::imunav_csv; }
+
 py::dict decode(const py::object& path_obj, const std::string& type_name, const std::string& imu,
                 const py::object& rpy, bool allow_no_checksum, double uere) {
   const std::string path = path_string(path_obj);
   if (imu != "adis" && imu != "mpu") throw std::invalid_argument("imu: expected 'adis' or 'mpu', got '" + imu + "'");
-  io::LogType type = log_type_option(type_name);
-  std::string bytes;
-  {
-    py::gil_scoped_release nogil;
-    bytes = imunav::read_file(path);
-  }
-  if (bytes.empty()) throw imunav::InputError(path, 0, "", "file is empty", imunav::FieldKind::none);
-  if (type == io::LogType::unknown) type = io::detect_log_type(std::string_view(bytes).substr(0, 1 << 16), path);
-  if (type == io::LogType::unknown)
-    throw imunav::InputError(path, 0, "",
-                         "not a known device log: expected an IMUnav .BIN, an IMUnav logger CSV, UBX or NMEA; "
-                         "force a type with type=",
-                         imunav::FieldKind::none);
-  py::dict out;
-  out["path"] = path;
-  out["type"] = io::log_type_name(type);
-  if (type == io::LogType::imunav_bin || type == io::LogType::imunav_csv) {
-    io::ImunavOptions opt;
-    opt.imu = imu == "mpu" ? io::ImunavImu::mpu : io::ImunavImu::adis;
-    if (!rpy.is_none()) {
+  io::InputOptions options;
+  options.take = io::InputTake::device_log;
+  options.type = log_type_option(type_name);
+  options.make_dataset = false;  // made below without the CLI's check for two IMU samples
+  options.nmea.allow_missing_checksum = allow_no_checksum;
+  options.nmea.uere_m = uere;
+  options.messages.unknown_type =
+      "not a known device log: expected an IMUnav .BIN, an IMUnav logger CSV, UBX or NMEA; force a type with type=";
+  io::ImunavOptions opt;
+  opt.imu = imu == "mpu" ? io::ImunavImu::mpu : io::ImunavImu::adis;
+  const bool has_rpy = !rpy.is_none();
+  // Called without the GIL; the rotation is read (and may fail) before the log is decoded.
+  options.events.type_known = [&](const io::OpenedInput& in, const io::InputOptions&) {
+    if (!is_imunav(in.type)) {
+      if (imu != "adis" || has_rpy)
+        throw std::invalid_argument("imu and sensor_to_body_rpy apply to IMUnav logs only (" + path + " is " +
+                                    io::log_type_name(in.type) + ")");
+      return;
+    }
+    if (has_rpy) {
+      py::gil_scoped_acquire gil;
       const Eigen::Vector3d a = rpy.cast<Eigen::Vector3d>();
       opt.R_body_sensor = imunav::rotation_from_rpy_deg(a.x(), a.y(), a.z());
     }
-    io::ImunavLog log;
-    io::ImunavConversion conv;
-    imunav::Dataset ds;
-    {
-      py::gil_scoped_release nogil;
-      log = type == io::LogType::imunav_bin ? io::parse_imunav_bin(bytes, path) : io::parse_imunav_csv(bytes, path);
-      if (!log.records.empty()) ds = io::imunav_to_dataset(log, opt, &conv);
-    }
-    if (log.records.empty()) throw imunav::InputError(path, 0, "", "no usable records", imunav::FieldKind::none);
+  };
+  io::OpenedInput in;
+  imunav::Dataset ds;
+  {
+    py::gil_scoped_release nogil;
+    in = io::open_input(path, options);
+    if (is_imunav(in.type)) ds = io::imunav_to_dataset(in.imunav, opt, &in.conversion);
+  }
+  py::dict out;
+  out["path"] = path;
+  out["type"] = io::log_type_name(in.type);
+  if (is_imunav(in.type)) {
+    const io::ImunavLog& log = in.imunav;
+    const io::ImunavConversion& conv = in.conversion;
     out["records"] = imunav_records_dict(log);
     py::dict rep = report_dict(log.report);
     rep["records"] = log.report.records;
@@ -142,18 +147,8 @@ py::dict decode(const py::object& path_obj, const std::string& type_name, const 
     out["dataset"] = dataset_dict(ds);
     return out;
   }
-  if (imu != "adis" || !rpy.is_none())
-    throw std::invalid_argument("imu and sensor_to_body_rpy apply to IMUnav logs only (" + path + " is " +
-                                io::log_type_name(type) + ")");
-  if (type == io::LogType::ubx) {
-    io::UbxLog log;
-    io::DecodeReport conv;
-    std::vector<imunav::GnssSample> rows;
-    {
-      py::gil_scoped_release nogil;
-      log = io::parse_ubx(bytes, path);
-      rows = io::ubx_to_gnss(log, conv);
-    }
+  if (in.type == io::LogType::ubx) {
+    const io::UbxLog& log = in.ubx;
     py::dict rep = report_dict(log.report);
     rep["frames"] = log.report.frames;
     rep["nav_pvt"] = log.report.nav_pvt;
@@ -162,23 +157,15 @@ py::dict decode(const py::object& path_obj, const std::string& type_name, const 
     rep["truncated"] = log.report.truncated;
     rep["garbage_bytes"] = log.report.garbage_bytes;
     rep["nmea_sentences"] = log.report.nmea_sentences;
-    rep["epochs_dropped"] = conv.problems;
-    rep["conversion_messages"] = conv.messages;
+    rep["epochs_dropped"] = in.ubx_dropped.problems;
+    rep["conversion_messages"] = in.ubx_dropped.messages;
     out["report"] = rep;
-    out["gnss"] = gnss_dict(rows);
+    out["gnss"] = gnss_dict(in.ubx_gnss);
     out["time_origin"] = "GPS time of week (t = iTOW / 1000)";
     return out;
   }
-  io::NmeaOptions opt;
-  opt.allow_missing_checksum = allow_no_checksum;
-  opt.uere_m = uere;
-  io::NmeaLog log;
-  io::NmeaGnss g;
-  {
-    py::gil_scoped_release nogil;
-    log = io::parse_nmea(bytes, path, opt);
-    g = io::nmea_to_gnss(log, opt);
-  }
+  const io::NmeaLog& log = in.nmea;
+  const io::NmeaGnss& g = in.nmea_gnss;
   py::dict rep = report_dict(log.report);
   rep["lines"] = log.report.lines;
   rep["sentences"] = log.report.sentences;
