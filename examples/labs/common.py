@@ -41,6 +41,10 @@ def imunav_cli():
 
 def run(*args, quiet=True):
     """Runs `imunav ARGS...`; returns its stdout. Stops with imunav's stderr when it fails."""
+    # The lab writes only into its own output folder and may run again: let imunav replace what
+    # an earlier run of the lab wrote there (imunav refuses to replace files unless told to).
+    if args and args[0] in ("fuse", "decode", "simulate"):
+        args = tuple(args) + ("--force",)
     cmd = [imunav_cli()] + [str(a) for a in args]
     if quiet:
         print("$ imunav " + " ".join(str(a) for a in args), flush=True)
