@@ -6,7 +6,7 @@
 # Builds tests/fuzz (fuzz_imunav_bin, fuzz_ubx, fuzz_nmea, fuzz_csv, fuzz_config) with clang into
 # build-fuzz (override with IMUNAV_FUZZ_BUILD), seeds each from tests/data/fuzz-seeds/<target>/,
 # and runs it for the given time. Every crash, leak or timeout input libFuzzer finds is copied to
-# tests/data/fuzz-regressions/<target>/, where tests/test_fuzz_regressions.cpp replays it in the
+# tests/data/fuzz-regressions/<target>/, where tests/io/fuzz_regressions.cpp replays it in the
 # normal test suite: fix the bug, keep the file. Exit status 1 if anything was found.
 set -euo pipefail
 

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds the project with AddressSanitizer + UndefinedBehaviorSanitizer and runs the tests.
 #
-#   scripts/sanitize.sh [ctest arguments...]     e.g. scripts/sanitize.sh -R 'Csv|Dataset|Fusion'
+#   scripts/sanitize.sh [ctest arguments...]     e.g. scripts/sanitize.sh -L 'io|fusion'
 #
 # Configures build-sanitize (override with IMUNAV_SANITIZE_BUILD) as RelWithDebInfo with
 # -fsanitize=address,undefined -fno-omit-frame-pointer (benchmarks and the Python module off;

@@ -23,7 +23,7 @@ packages=(
   python3-pytest                   # its tests (python/tests, run by ctest)
   python3-matplotlib               # examples/python and examples/labs: the figures
   python3-distributed              # examples/dask: fusing many recordings on a dask cluster
-  chromium                         # headless browser: tests/test_report.cpp renders the HTML report
+  chromium                         # headless browser: tests/analysis/report.cpp renders the HTML report
 )
 missing=()
 for p in "${packages[@]}"; do

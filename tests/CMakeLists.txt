@@ -1,11 +1,19 @@
-# One GoogleTest executable per tests/test_*.cpp; every test is registered in CTest.
+# One GoogleTest executable per folder: the library folders (fusion, base, earth, sim, io,
+# analysis, engine, tuning; tests/<folder>/*.cpp -> <folder>_tests) and system/ (whole-pipeline
+# runs: the CLI, real and simulated recordings through the engine). Every test is registered in
+# CTest on its own (ctest -j runs them in parallel) and labelled with its folder (ctest -L io).
+# Helpers shared between folders are in support/; tests/fuzz, tests/data, tests/consumer are
+# the libFuzzer targets, the test data and the installed-package consumer.
 include(GoogleTest)
 # Per-test timeout; the sanitizer build (scripts/sanitize.sh) runs 10-50x slower and raises it.
 set(IMUNAV_TEST_TIMEOUT 900 CACHE STRING "CTest timeout of each GoogleTest test, seconds")
-file(GLOB IMUNAV_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
-foreach(src ${IMUNAV_TEST_SOURCES})
-  get_filename_component(name ${src} NAME_WE)
-  add_executable(${name} ${src})
+foreach(folder fusion base earth sim io analysis engine tuning system)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
+  if(NOT sources)
+    continue()
+  endif()
+  set(name ${folder}_tests)
+  add_executable(${name} ${sources})
   target_link_libraries(${name} PRIVATE imunav_engine imunav_tuning imunav_sim GTest::gtest_main imunav_warnings)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
@@ -13,7 +21,7 @@ foreach(src ${IMUNAV_TEST_SOURCES})
     IMUNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     IMUNAV_CLI="$<TARGET_FILE:imunav>")
   add_dependencies(${name} imunav)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${IMUNAV_TEST_TIMEOUT})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${IMUNAV_TEST_TIMEOUT} LABELS ${folder})
 endforeach()
 
 # cmake --install into a temporary prefix, then a downstream project (tests/consumer) built with

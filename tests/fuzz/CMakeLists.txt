@@ -1,7 +1,7 @@
 # libFuzzer targets fuzz_<name> (clang only), built by scripts/fuzz.sh into build-fuzz with
 #   -DIMUNAV_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++ and ASan + UBSan + fuzzer coverage for the whole
 # project (CMAKE_CXX_FLAGS). The entry functions are in fuzz_entries.hpp; the saved crashers in
-# tests/data/fuzz-regressions/<name>/ are replayed by tests/test_fuzz_regressions.cpp.
+# tests/data/fuzz-regressions/<name>/ are replayed by tests/io/fuzz_regressions.cpp.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "IMUNAV_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
 endif()

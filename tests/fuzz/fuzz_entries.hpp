@@ -1,5 +1,5 @@
 // The fuzz entry points: one function per target, each taking a byte buffer. The libFuzzer
-// targets (fuzz_*.cpp) call them, and tests/test_fuzz_regressions.cpp replays saved inputs
+// targets (fuzz_*.cpp) call them, and tests/io/fuzz_regressions.cpp replays saved inputs
 // through them without libFuzzer. Besides "no crash, no sanitizer report", each checks an
 // invariant and traps when it breaks:
 //   imunav_bin  .BIN -> logger CSV text -> parse again gives the same records without problems;

@@ -26,7 +26,7 @@
 #include "imunav/io/trajectory_writer.hpp"
 #include "imunav/sim/scenario.hpp"
 #include "imunav/sim/simulate.hpp"
-#include "log_test_support.hpp"
+#include "support/logs_and_cli.hpp"
 
 namespace {
 
@@ -38,7 +38,7 @@ using Eigen::Vector3d;
 const std::string kRoot = IMUNAV_SOURCE_DIR;
 const std::string kScenarios = kRoot + "/configs/scenarios/";
 
-// As test_simulate.cpp: a forward filter whose process noise matches the simulated IMU.
+// As simulate.cpp: a forward filter whose process noise matches the simulated IMU.
 imunav::Config matching_config(const sim::Scenario& sc) {
   imunav::Config c = io::default_config();
   c.smoother.enabled = false;

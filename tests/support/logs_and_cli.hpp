@@ -1,4 +1,4 @@
-// Helpers shared by the device-log tests (test_logs_*.cpp): decode-report queries and running
+// Helpers shared by the device-log tests (io/imunav_log.cpp, nmea.cpp, ubx.cpp) and other tests that run the CLI: decode-report queries and running
 // the imunav command line with its output in a log file.
 #pragma once
 

@@ -3,7 +3,7 @@
 
 #include <Eigen/Eigenvalues>
 
-#include "fusion_test_support.hpp"
+#include "fusion/test_support.hpp"
 
 namespace imunav::test {
 namespace {

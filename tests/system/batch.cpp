@@ -13,7 +13,7 @@
 
 #include "imunav/engine/batch.hpp"
 #include "imunav/io/config_loader.hpp"
-#include "log_test_support.hpp"
+#include "support/logs_and_cli.hpp"
 
 namespace fs = std::filesystem;
 using namespace imunav;

@@ -2,7 +2,7 @@
 // and time, and the rtk-walk receiver's own NMEA output against its UBX NAV-PVT.
 #include <gtest/gtest.h>
 
-#include "log_test_support.hpp"
+#include "support/logs_and_cli.hpp"
 
 #include <imunav/io/csv.hpp>
 #include <imunav/io/dataset_writer.hpp>

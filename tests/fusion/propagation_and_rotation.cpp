@@ -3,7 +3,7 @@
 // large random attitudes.
 #include <gtest/gtest.h>
 
-#include "fusion_test_support.hpp"
+#include "fusion/test_support.hpp"
 
 namespace imunav::test {
 namespace {

@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "fusion_test_support.hpp"
+#include "fusion/test_support.hpp"
 
 namespace {
 

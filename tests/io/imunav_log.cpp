@@ -2,7 +2,7 @@
 // the 16-bit counter (wrap-around, gaps), GNSS fixes, bad input, the CLI.
 #include <gtest/gtest.h>
 
-#include "log_test_support.hpp"
+#include "support/logs_and_cli.hpp"
 
 #include <imunav/io/csv.hpp>
 #include <imunav/io/dataset_reader.hpp>

@@ -71,7 +71,7 @@ sim::Scenario drive(bool with_mag) {
                                     sim::scenario_preset_dirs(kRoot + "/configs/scenarios/car-drive-short.json"));
 }
 
-// A filter configuration matching the simulated sensors (as in test_simulate.cpp), forward only.
+// A filter configuration matching the simulated sensors (as in simulate.cpp), forward only.
 imunav::Config matching_config(const sim::Scenario& sc) {
   imunav::Config c = io::default_config();
   c.smoother.enabled = false;

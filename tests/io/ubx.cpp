@@ -2,7 +2,7 @@
 // recovery (garbage, bad checksums, truncation, bad lengths), the fix code, the CLI.
 #include <gtest/gtest.h>
 
-#include "log_test_support.hpp"
+#include "support/logs_and_cli.hpp"
 
 #include <imunav/io/csv.hpp>
 #include <imunav/io/dataset_writer.hpp>

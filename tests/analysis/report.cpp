@@ -21,7 +21,7 @@
 #include "imunav/analysis/report.hpp"
 #include "imunav/analysis/svg_plot.hpp"
 #include "imunav/io/trajectory_writer.hpp"
-#include "log_test_support.hpp"
+#include "support/logs_and_cli.hpp"
 
 namespace {
 
