@@ -1,6 +1,8 @@
-// The structured covariance propagation and the square-root update against their dense
-// references, in double and float and over long runs (the benchmarks in bench/ time both
-// sides; these tests say they compute the same thing).
+// The covariance kernels' safety net: the structured covariance propagation (every kernel the
+// build has: rows at every packet width, columns) against the dense reference, in double and
+// float and over long runs, and the one-step process noise (the benchmarks in bench/ time both
+// sides; these tests say they compute the same thing). The structured update against the dense
+// Joseph form is in the measurement battery (measurement_battery.hpp), for every model.
 #include <cmath>
 #include <random>
 #include <utility>
@@ -169,85 +171,6 @@ TEST(Propagation, RowAndColumnKernelsAgree) {
   }
   EXPECT_LT((P_rows - P_cols).cwiseAbs().maxCoeff(), 1e-12 * P_cols.cwiseAbs().maxCoeff());
   EXPECT_EQ((P_rows - P_rows.transpose()).cwiseAbs().maxCoeff(), 0.0);
-}
-
-// The textbook Joseph form with the dense H, for one update.
-template <int M>
-ErrorCovariance<double> joseph_reference(const ErrorCovariance<double>& P, const Jacobian<double, M>& H,
-                                         const Eigen::Matrix<double, M, M>& R) {
-  const Eigen::Matrix<double, M, M> S = H * P * H.transpose() + R;
-  const Eigen::Matrix<double, kErrorDim, M> K = P * H.transpose() * S.inverse();
-  const ErrorCovariance<double> I_KH = ErrorCovariance<double>::Identity() - K * H;
-  return I_KH * P * I_KH.transpose() + K * R * K.transpose();
-}
-
-TEST(Update, SquareRootFormEqualsJosephProductForm) {
-  std::mt19937_64 rng(21);
-  for (int trial = 0; trial < 20; ++trial) {
-    const NominalVector<double> x0 = random_state(rng);
-    const ErrorCovariance<double> P0 = random_covariance<double>(100 + trial) * 0.1;
-    const Eigen::Vector3d lever(0.3, -0.2, 0.5), w(0.1, -0.2, 0.3);
-    const Prediction<double, 3> preds[3] = {gnss_position<double>(x0, lever), gnss_velocity<double>(x0, lever, w, 100.0),
-                                            magnetometer<double>(x0)};
-    for (const auto& pred : preds) {
-      const Eigen::Matrix3d R = Eigen::Vector3d(0.5, 0.7, 0.9).asDiagonal();
-      const Eigen::Vector3d r(0.01, -0.02, 0.015);
-      // Without the attitude reset (which the reference does not model): observe the effect of
-      // the covariance update alone by undoing nothing but comparing the non-theta blocks and
-      // the full matrix for a zero attitude correction.
-      NominalVector<double> x = x0;
-      ErrorCovariance<double> P = P0;
-      const auto res = kalman_update<double, 3>(x, P, r, pred.J_z_dx, R, INFINITY, pred.nonzero_blocks,
-                                                pred.identity_blocks);
-      ASSERT_TRUE(res.accepted());
-      ErrorCovariance<double> ref = joseph_reference<3>(P0, pred.J_z_dx, R);
-      // Apply the same reset G ref G^T.
-      const Eigen::Matrix<double, kErrorDim, 3> K =
-          P0 * pred.J_z_dx.transpose() * (pred.J_z_dx * P0 * pred.J_z_dx.transpose() + R).inverse();
-      const ErrorVector<double> dx = K * r;
-      ErrorCovariance<double> G = ErrorCovariance<double>::Identity();
-      G.topLeftCorner<3, 3>() -= 0.5 * skew<double>(dx.head<3>());
-      ref = G * ref * G.transpose();
-      EXPECT_LT((P - ref).cwiseAbs().maxCoeff(), 1e-10 * ref.cwiseAbs().maxCoeff());
-      EXPECT_EQ((P - P.transpose()).cwiseAbs().maxCoeff(), 0.0);
-      // The default masks (no structure assumed) give the same result.
-      NominalVector<double> x2 = x0;
-      ErrorCovariance<double> P2 = P0;
-      ASSERT_TRUE((kalman_update<double, 3>(x2, P2, r, pred.J_z_dx, R, INFINITY)).accepted());
-      EXPECT_LT((P2 - P).cwiseAbs().maxCoeff(), 1e-12 * P.cwiseAbs().maxCoeff());
-      EXPECT_LT((x2 - x).cwiseAbs().maxCoeff(), 1e-12);
-      // The optimal-gain form P - K S K^T agrees with the Joseph form for this gain.
-      NominalVector<double> x3 = x0;
-      ErrorCovariance<double> P3 = P0;
-      ASSERT_TRUE((kalman_update<double, 3>(x3, P3, r, pred.J_z_dx, R, INFINITY, pred.nonzero_blocks,
-                                            pred.identity_blocks, CovarianceUpdate::OptimalGain))
-                      .accepted());
-      EXPECT_LT((P3 - ref).cwiseAbs().maxCoeff(), 1e-10 * ref.cwiseAbs().maxCoeff());
-      EXPECT_EQ((P3 - P3.transpose()).cwiseAbs().maxCoeff(), 0.0);
-    }
-  }
-}
-
-// The block masks the models declare match their Jacobians.
-TEST(Update, ModelBlockMasksMatchTheJacobians) {
-  std::mt19937_64 rng(3);
-  for (int trial = 0; trial < 20; ++trial) {
-    const NominalVector<double> x = random_state(rng);
-    const Eigen::Vector3d lever(0.3, -0.2, 0.5), w(0.1, -0.2, 0.3);
-    const Prediction<double, 3> preds[3] = {gnss_position<double>(x, lever), gnss_velocity<double>(x, lever, w, 100.0),
-                                            magnetometer<double>(x)};
-    for (const auto& pred : preds) {
-      for (int b = 0; b < kBlocks; ++b) {
-        const Eigen::Matrix3d Hb = pred.J_z_dx.middleCols<3>(3 * b);
-        if (!(pred.nonzero_blocks & (1u << b))) {
-          EXPECT_EQ(Hb.cwiseAbs().maxCoeff(), 0.0) << "block " << b;
-        }
-        if (pred.identity_blocks & (1u << b)) {
-          EXPECT_EQ(Hb, Eigen::Matrix3d::Identity()) << "block " << b;
-        }
-      }
-    }
-  }
 }
 
 }  // namespace

@@ -1,6 +1,8 @@
-// Every measurement Jacobian and the propagation Jacobian against numerical differences
-// through the manifold (perturb with boxplus, compare with boxminus), at identity and at
-// large random attitudes.
+// The propagation (its Jacobian against numerical differences through the manifold: perturb
+// with boxplus, compare with boxminus; the nominal step against the textbook strapdown; the
+// structured covariance propagation against the dense one) and the rotation helpers of
+// rotation.hpp, at the identity attitude and at large random attitudes. The measurement models'
+// Jacobians are checked by the battery of measurement_battery.hpp (measurements.cpp).
 #include <gtest/gtest.h>
 
 #include "fusion/test_support.hpp"
@@ -8,7 +10,7 @@
 namespace imunav::test {
 namespace {
 
-class JacobianTest : public ::testing::TestWithParam<int> {
+class PropagationStep : public ::testing::TestWithParam<int> {
  protected:
   // Seed 0 is the identity attitude; the others are random attitudes.
   NominalVector<double> state() {
@@ -26,83 +28,8 @@ void expect_close(const Eigen::Matrix<double, M, kErrorDim>& analytic,
                                                                       << numeric;
 }
 
-TEST_P(JacobianTest, GnssPosition) {
-  const NominalVector<double> x = state();
-  const Eigen::Vector3d l_b(0.3, -0.2, 0.5);
-  const auto pred = gnss_position<double>(x, l_b);
-  const auto J = numeric_jacobian<3>(x, [&](const NominalVector<double>& xx) { return gnss_position<double>(xx, l_b).h; });
-  expect_close<3>(pred.J_z_dx, J, 1e-7);
-}
-
-TEST_P(JacobianTest, GnssVelocity) {
-  const NominalVector<double> x = state();
-  const Eigen::Vector3d l_b(0.3, -0.2, 0.5), w_b(0.4, -1.1, 2.0);
-  const double fs = 200;
-  const auto pred = gnss_velocity<double>(x, l_b, w_b, fs);
-  const auto J = numeric_jacobian<3>(x, [&](const NominalVector<double>& xx) { return gnss_velocity<double>(xx, l_b, w_b, fs).h; });
-  expect_close<3>(pred.J_z_dx, J, 1e-7);
-}
-
-TEST_P(JacobianTest, Magnetometer) {
-  const NominalVector<double> x = state();
-  const auto pred = magnetometer<double>(x);
-  const auto J = numeric_jacobian<3>(x, [](const NominalVector<double>& xx) { return magnetometer<double>(xx).h; });
-  expect_close<3>(pred.J_z_dx, J, 1e-7);
-}
-
-TEST_P(JacobianTest, StateCorrectionIncludingQuaternionParts) {
-  const NominalVector<double> x = state();
-  const std::array<int, 6> idx = {0, 2, 3, 5, 13, 21};
-  const auto pred = state_correction<double, 6>(x, idx);
-  ASSERT_TRUE(pred.valid);
-  const auto J = numeric_jacobian<6>(x, [&](const NominalVector<double>& xx) { return state_correction<double, 6>(xx, idx).h; });
-  expect_close<6>(pred.J_z_dx, J, 1e-7);
-  for (int i = 0; i < 6; ++i) EXPECT_DOUBLE_EQ(pred.h(i), x(idx[i]));
-}
-
 // F = d x' (-) / d x (+) of one propagation step, for a large rate and a jittered interval.
-TEST_P(JacobianTest, ZeroVelocityAndZeroAngularRate) {
-  const NominalVector<double> x = state();
-  const auto zupt = zero_velocity<double>(x);
-  expect_close<3>(zupt.J_z_dx, numeric_jacobian<3>(x, [](const NominalVector<double>& xx) { return zero_velocity<double>(xx).h; }), 1e-7);
-  EXPECT_EQ(zupt.h, Eigen::Vector3d(seg<State::Velocity>(x)));
-  const auto zaru = zero_angular_rate<double>(x);
-  expect_close<3>(zaru.J_z_dx,
-                  numeric_jacobian<3>(x, [](const NominalVector<double>& xx) { return zero_angular_rate<double>(xx).h; }), 1e-7);
-  EXPECT_EQ(zaru.h, Eigen::Vector3d(seg<State::DeltaAngleBias>(x)));
-}
-
-TEST_P(JacobianTest, Nonholonomic) {
-  const NominalVector<double> x = state();
-  const Eigen::Matrix3d C_vb = quat_from_euler<double>(0.05, -0.1, 0.3).toRotationMatrix();
-  const auto pred = nonholonomic<double>(x, C_vb);
-  const auto J = numeric_jacobian<2>(x, [&](const NominalVector<double>& xx) { return nonholonomic<double>(xx, C_vb).h; });
-  expect_close<2>(pred.J_z_dx, J, 1e-7);
-  // The prediction is the lateral / vertical part of the vehicle-frame velocity.
-  const Eigen::Vector3d v_v = C_vb * quat_from_vec<double>(seg<State::Orientation>(x)).conjugate() *
-                              Eigen::Vector3d(seg<State::Velocity>(x));
-  EXPECT_NEAR(pred.h(0), v_v.y(), 1e-12);
-  EXPECT_NEAR(pred.h(1), v_v.z(), 1e-12);
-}
-
-TEST_P(JacobianTest, PedestrianVelocity) {
-  const NominalVector<double> x = state();
-  const auto pred = pedestrian_velocity<double>(x);
-  const auto J = numeric_jacobian<3>(x, [](const NominalVector<double>& xx) { return pedestrian_velocity<double>(xx).h; });
-  expect_close<3>(pred.J_z_dx, J, 1e-6);
-  // Speed is preserved; the vertical is v_z.
-  EXPECT_NEAR(pred.h.norm(), seg<State::Velocity>(x).norm(), 1e-12);
-  EXPECT_NEAR(pred.h.z(), x(State::Velocity::idx + 2), 1e-12);
-  // A level device pointing along its velocity sees it all forward.
-  NominalVector<double> y = x;
-  seg<State::Orientation>(y) = vec_from_quat<double>(quat_from_euler<double>(0.0, 0.2, 0.7));
-  seg<State::Velocity>(y) = Eigen::Vector3d(1.3 * std::cos(0.7), 1.3 * std::sin(0.7), 0.0);
-  const auto p = pedestrian_velocity<double>(y);
-  EXPECT_NEAR(p.h.x(), 1.3, 1e-12);
-  EXPECT_NEAR(p.h.y(), 0.0, 1e-12);
-}
-
-TEST_P(JacobianTest, Propagation) {
+TEST_P(PropagationStep, JacobianMatchesManifoldDifference) {
   const NominalVector<double> x0 = state();
   const Eigen::Vector3d f_b(1.5, -0.7, -9.3), w_b(0.8, -0.5, 1.9);
   const double fs = 100, dt = 0.013;  // 1.3 nominal intervals: exercises the dt scaling
@@ -122,7 +49,7 @@ TEST_P(JacobianTest, Propagation) {
 // The nominal step (written out by components for speed) against the model in propagation.hpp's
 // header written with Eigen's products: q' = q (x) Exp(dtheta), v' = v + R_nb u + g(p) dt,
 // p' = p + (v + v') dt / 2, biases and field unchanged.
-TEST_P(JacobianTest, NominalStepEqualsTheTextbookStrapdown) {
+TEST_P(PropagationStep, NominalStepEqualsTheTextbookStrapdown) {
   const NominalVector<double> x0 = state();
   std::mt19937_64 rng(100 + GetParam());
   std::uniform_real_distribution<double> u(-1.0, 1.0);
@@ -147,7 +74,7 @@ TEST_P(JacobianTest, NominalStepEqualsTheTextbookStrapdown) {
   EXPECT_LT((x1 - expected).cwiseAbs().maxCoeff(), 1e-13) << (x1 - expected).transpose();
 }
 
-INSTANTIATE_TEST_SUITE_P(IdentityAndRandomAttitudes, JacobianTest, ::testing::Range(0, 8));
+INSTANTIATE_TEST_SUITE_P(IdentityAndRandomAttitudes, PropagationStep, ::testing::Range(0, 8));
 
 TEST(Propagation, StructuredEqualsDenseReference) {
   std::mt19937_64 rng(7);
