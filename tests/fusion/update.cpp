@@ -1,4 +1,6 @@
-// The generic update, the gate, the 22-element covariance mapping and the chi-square quantiles.
+// The generic update through the filter: the scalar Kalman gain, the gate, the Joseph form with
+// tiny noise, error injection and the attitude reset, bad input. Every measurement model's
+// update against the dense Joseph form is in the measurement battery (measurements.cpp).
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
@@ -87,56 +89,6 @@ TEST(Update, RefusesBadInputWithoutChangingTheState) {
   EXPECT_EQ(f.fuse_gnss_position(Eigen::Vector3d(NAN, 0, 0), Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero()).status,
             UpdateStatus::NumericalFailure);
   EXPECT_EQ(f.state(), x0);
-}
-
-TEST(StateCovariance, TwentyTwoLayoutRoundTrip) {
-  std::mt19937_64 rng(11);
-  ErrorStateFilter<double> f;
-  f.set_state(random_state(rng));
-  Eigen::Matrix<double, kErrorDim, kErrorDim> A = Eigen::Matrix<double, kErrorDim, kErrorDim>::Random();
-  const ErrorCovariance<double> P = A * A.transpose();
-  f.set_error_covariance(P);
-  const NominalCovariance<double> P22 = f.state_covariance();
-  // The quaternion block is rank 3 and orthogonal to q itself (unit-norm constraint).
-  const Eigen::Vector4d q = f.state().head<4>();
-  EXPECT_LT((P22.topLeftCorner<4, 4>() * q).norm(), 1e-10 * P22.norm());
-  EXPECT_NEAR(P22(5, 7), P(4, 6), 1e-12);  // position/velocity blocks map one to one
-  ASSERT_TRUE(f.set_state_covariance(P22));
-  EXPECT_LT((f.error_covariance() - P).cwiseAbs().maxCoeff(), 1e-10 * P.cwiseAbs().maxCoeff());
-}
-
-TEST(StateTable, InsfilterMargOrderNamesAndRanges) {
-  const auto& t = State::kTable;
-  const char* names[] = {"Orientation (quaternion parts)", "Position (NED)", "Velocity (NED)", "Delta Angle Bias (XYZ)",
-                         "Delta Velocity Bias (XYZ)", "Geomagnetic Field Vector (NED)", "Magnetometer Bias (XYZ)"};
-  const int first[] = {0, 4, 7, 10, 13, 16, 19};
-  int next = 0, next_err = 0;
-  for (size_t i = 0; i < t.size(); ++i) {
-    EXPECT_STREQ(t[i].name, names[i]);
-    EXPECT_EQ(t[i].idx, first[i]);
-    EXPECT_EQ(t[i].idx, next);
-    EXPECT_EQ(t[i].err_idx, next_err);
-    next += t[i].dim;
-    next_err += t[i].err_dim;
-  }
-  EXPECT_EQ(next, 22);
-  EXPECT_EQ(next_err, 21);
-}
-
-TEST(ChiSquare, QuantilesAgainstTables) {
-  // Reference values: chi2.ppf(p, k).
-  EXPECT_NEAR(chi_square_quantile<double>(1, 0.95), 3.841459, 1e-5);
-  EXPECT_NEAR(chi_square_quantile<double>(1, 0.9999), 15.13671, 1e-4);
-  EXPECT_NEAR(chi_square_quantile<double>(2, 0.99), 9.21034, 1e-5);
-  EXPECT_NEAR(chi_square_quantile<double>(3, 0.99), 11.34487, 1e-4);
-  EXPECT_NEAR(chi_square_quantile<double>(3, 0.9999), 21.10751, 1e-4);
-  EXPECT_NEAR(chi_square_quantile<double>(21, 0.99), 38.93217, 1e-4);
-  EXPECT_NEAR(chi_square_quantile<double>(150, 0.005), 109.14225, 1e-4);
-  EXPECT_NEAR(chi_square_quantile<double>(6, 0.999), 22.45774, 1e-4);
-  EXPECT_NEAR(chi_square_quantile<double>(2000, 0.995), 2166.664, 0.02);  // large dof: no overflow
-  EXPECT_NEAR(chi_square_quantile<double>(20000, 0.005), 19488.591, 0.05);
-  EXPECT_TRUE(std::isinf(chi_square_quantile<double>(3, 1.0)));
-  EXPECT_NEAR(normal_quantile<double>(0.975), 1.959964, 1e-6);
 }
 
 }  // namespace

@@ -49,7 +49,7 @@ const std::string kSource = IMUNAV_SOURCE_DIR;
 
 }  // namespace
 
-TEST(IoConfig, EmptyObjectGivesDefaults) {
+TEST(ConfigLoader, EmptyObjectGivesDefaults) {
   const Config c = cfg("{}");
   EXPECT_EQ(config_to_json(c), config_to_json(default_config()));
   EXPECT_EQ(c.frame, "NED");
@@ -57,7 +57,7 @@ TEST(IoConfig, EmptyObjectGivesDefaults) {
   EXPECT_FALSE(c.reference.set);
 }
 
-TEST(IoConfig, DefaultJsonFileMatches) {
+TEST(ConfigLoader, DefaultJsonFileMatches) {
   const std::string expected = config_to_json(default_config()).dump(2) + "\n";
   EXPECT_EQ(slurp(kSource + "/configs/default.json"), expected)
       << "configs/default.json is out of date; it must be exactly:\n"
@@ -68,7 +68,7 @@ TEST(IoConfig, DefaultJsonFileMatches) {
   EXPECT_FALSE(c.reference.set);
 }
 
-TEST(IoConfig, ReadmeDocumentsEveryKey) {
+TEST(ConfigLoader, ReadmeDocumentsEveryKey) {
   const std::string readme = slurp(kSource + "/configs/README.md");
   ASSERT_FALSE(readme.empty());
   for (const auto& k : imunav::io::config_keys())
@@ -77,7 +77,7 @@ TEST(IoConfig, ReadmeDocumentsEveryKey) {
   EXPECT_NE(readme.find(table), std::string::npos) << "configs/README.md must contain this table verbatim:\n" << table;
 }
 
-TEST(IoConfig, KeyTableCoversTheJson) {
+TEST(ConfigLoader, KeyTableCoversTheJson) {
   // Every leaf of config_to_json is in the key table, and vice versa.
   const json j = config_to_json(default_config());
   std::size_t leaves = 0;
@@ -101,7 +101,7 @@ TEST(IoConfig, KeyTableCoversTheJson) {
   }
 }
 
-TEST(IoConfig, RoundTripOfEveryKey) {
+TEST(ConfigLoader, RoundTripOfEveryKey) {
   Config c;
   c.imu_sample_rate_hz = 100;
   c.frame = "ENU";
@@ -131,7 +131,7 @@ TEST(IoConfig, RoundTripOfEveryKey) {
   EXPECT_TRUE(back.reference.set);
 }
 
-TEST(IoConfig, Vector3NumberOrArray) {
+TEST(ConfigLoader, Vector3NumberOrArray) {
   Config c = cfg(R"({"process_noise": {"gyroscope_noise": 2e-5, "accelerometer_noise": [1, 2, 3]}})");
   EXPECT_EQ(c.process_noise.gyroscope_noise, Eigen::Vector3d::Constant(2e-5));
   EXPECT_EQ(c.process_noise.accelerometer_noise, Eigen::Vector3d(1, 2, 3));
@@ -145,7 +145,7 @@ TEST(IoConfig, Vector3NumberOrArray) {
             "config.json: key 'process_noise.accelerometer_bias_noise': must be >= 0, got -1e-07");
 }
 
-TEST(IoConfig, UnknownKeys) {
+TEST(ConfigLoader, UnknownKeys) {
   EXPECT_EQ(err(R"({"gnss": {"positon_noise_scale": 2}})"),
             "config.json: unknown key 'gnss.positon_noise_scale' (did you mean 'gnss.position_noise_scale'?)");
   EXPECT_EQ(err(R"({"gnss": {"zzz": 2}})"), "config.json: unknown key 'gnss.zzz'");
@@ -161,7 +161,7 @@ TEST(IoConfig, UnknownKeys) {
   }
 }
 
-TEST(IoConfig, WrongTypes) {
+TEST(ConfigLoader, WrongTypes) {
   EXPECT_EQ(err("[]"), "config.json: expected a JSON object at the top level, got an array of 0");
   EXPECT_EQ(err(R"({"gnss": 3})"), "config.json: key 'gnss': expected an object, got number 3");
   EXPECT_EQ(err(R"({"gnss": {"min_fix": "3"}})"), "config.json: key 'gnss.min_fix': expected an integer, got string \"3\"");
@@ -176,7 +176,7 @@ TEST(IoConfig, WrongTypes) {
   EXPECT_EQ(err(R"({"start_utc": false})"), "config.json: key 'start_utc': expected a string, got boolean false");
 }
 
-TEST(IoConfig, Ranges) {
+TEST(ConfigLoader, Ranges) {
   EXPECT_EQ(err(R"({"gnss": {"gate_probability": 1.5}})"),
             "config.json: key 'gnss.gate_probability': must be in (0, 1], got 1.5");
   EXPECT_EQ(err(R"({"mag": {"gate_probability": 0}})"),
@@ -201,7 +201,7 @@ TEST(IoConfig, Ranges) {
   EXPECT_EQ(err(R"({"init": {"heading_deg": 400}})"), "config.json: key 'init.heading_deg': must be in [-360, 360], got 400");
 }
 
-TEST(IoConfig, ReferenceSetIsImplied) {
+TEST(ConfigLoader, ReferenceSetIsImplied) {
   const Config c = cfg(R"({"reference": {"lat_deg": 40.1, "lon_deg": -105.1, "alt_m": 1580}})");
   EXPECT_TRUE(c.reference.set);
   EXPECT_EQ(c.reference.lat_deg, 40.1);
@@ -215,7 +215,7 @@ TEST(IoConfig, ReferenceSetIsImplied) {
   EXPECT_FALSE(cfg(R"({"reference": {}})").reference.set);
 }
 
-TEST(IoConfig, LoadConfigFiles) {
+TEST(ConfigLoader, LoadConfigFiles) {
   const fs::path d = fs::temp_directory_path() / ("imunav_test_config_" + std::to_string(::getpid()));
   fs::remove_all(d);
   fs::create_directories(d);

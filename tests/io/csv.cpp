@@ -47,7 +47,7 @@ fs::path temp_dir(const std::string& name) {
 
 }  // namespace
 
-TEST(IoCsv, ColumnsByNameInAnyOrder) {
+TEST(Csv, ColumnsByNameInAnyOrder) {
   const auto t = parse("b,a,c\n1,2,3\n4,5,6\n", {"a", "b"}, {"c", "z"});
   ASSERT_EQ(t.rows(), 2u);
   EXPECT_EQ(t.col("a"), (std::vector<double>{2, 5}));
@@ -63,13 +63,13 @@ TEST(IoCsv, ColumnsByNameInAnyOrder) {
   EXPECT_TRUE(t.ignored_columns.empty());
 }
 
-TEST(IoCsv, IgnoredColumnsAreListedAndNotParsed) {
+TEST(Csv, IgnoredColumnsAreListedAndNotParsed) {
   const auto t = parse("t,comment,x\n1,hello,2\n", {"t"}, {"x"});
   EXPECT_EQ(t.ignored_columns, (std::vector<std::string>{"comment"}));
   EXPECT_EQ(t.col("x")[0], 2.0);
 }
 
-TEST(IoCsv, EmptyOptionalCellIsNaN) {
+TEST(Csv, EmptyOptionalCellIsNaN) {
   const auto t = parse("t,x\n1,\n2, \n3,4\n", {"t"}, {"x"});
   ASSERT_EQ(t.rows(), 3u);
   EXPECT_TRUE(std::isnan(t.col("x")[0]));
@@ -77,7 +77,7 @@ TEST(IoCsv, EmptyOptionalCellIsNaN) {
   EXPECT_EQ(t.col("x")[2], 4.0);
 }
 
-TEST(IoCsv, EmptyRequiredCellIsAnErrorUnlessAllowed) {
+TEST(Csv, EmptyRequiredCellIsAnErrorUnlessAllowed) {
   EXPECT_EQ(error_of([] { parse("t,x\n1,2\n,3\n", {"t", "x"}); }),
             "x.csv:3: column 't': empty cell (this column requires a value)");
   CsvOptions o;
@@ -86,7 +86,7 @@ TEST(IoCsv, EmptyRequiredCellIsAnErrorUnlessAllowed) {
   EXPECT_TRUE(std::isnan(t.col("t")[1]));
 }
 
-TEST(IoCsv, LineEndingsAndTrailingBlankLines) {
+TEST(Csv, LineEndingsAndTrailingBlankLines) {
   for (const std::string text : {"t,x\r\n1,2\r\n3,4\r\n", "t,x\n1,2\n3,4", "t,x\n1,2\n3,4\n\n\n", "t,x\r\n1,2\r\n3,4\r\n\r\n  \r\n"}) {
     const auto t = parse(text, {"t", "x"});
     ASSERT_EQ(t.rows(), 2u) << text;
@@ -95,7 +95,7 @@ TEST(IoCsv, LineEndingsAndTrailingBlankLines) {
   }
 }
 
-TEST(IoCsv, InteriorBlankLinesAreSkippedAndCounted) {
+TEST(Csv, InteriorBlankLinesAreSkippedAndCounted) {
   const auto t = parse("t,x\n1,2\n\n3,4\n \r\n\n5,6\n\n", {"t", "x"});
   ASSERT_EQ(t.rows(), 3u);
   EXPECT_EQ(t.blank_lines_skipped, 3u);
@@ -103,18 +103,18 @@ TEST(IoCsv, InteriorBlankLinesAreSkippedAndCounted) {
   EXPECT_EQ(t.line, (std::vector<std::size_t>{2, 4, 7}));
 }
 
-TEST(IoCsv, NumberSyntax) {
+TEST(Csv, NumberSyntax) {
   const auto t = parse("x\n1\n-2.5\n+3\n 4e2 \n.5\n-.25\n1E-3\n\t7\t\n", {"x"});
   EXPECT_EQ(t.col("x"), (std::vector<double>{1, -2.5, 3, 400, 0.5, -0.25, 1e-3, 7}));
 }
 
-TEST(IoCsv, HeaderQuotesSpacesAndBom) {
+TEST(Csv, HeaderQuotesSpacesAndBom) {
   const auto t = parse("\xEF\xBB\xBF\"t\", x \n1,2\n", {"t", "x"});
   EXPECT_EQ(t.col("t")[0], 1.0);
   EXPECT_EQ(t.col("x")[0], 2.0);
 }
 
-TEST(IoCsv, NotANumber) {
+TEST(Csv, NotANumber) {
   EXPECT_EQ(error_of([] { parse("t,gx\n1,2\n2,abc\n", {"t", "gx"}); }), "x.csv:3: column 'gx': not a number: 'abc'");
   EXPECT_EQ(error_of([] { parse("t,gx\n1,1.5x\n", {"t", "gx"}); }), "x.csv:2: column 'gx': not a number: '1.5x'");
   EXPECT_EQ(error_of([] { parse("t,gx\n1,1 2\n", {"t", "gx"}); }), "x.csv:2: column 'gx': not a number: '1 2'");
@@ -128,7 +128,7 @@ TEST(IoCsv, NotANumber) {
   EXPECT_EQ(error_of([] { parse("t,o\n1,z\n", {"t"}, {"o"}); }), "x.csv:2: column 'o': not a number: 'z'");
 }
 
-TEST(IoCsv, NonFiniteIsRejected) {
+TEST(Csv, NonFiniteIsRejected) {
   const std::string hint = " (leave the cell empty for no value)";
   EXPECT_EQ(error_of([] { parse("t,ax\n1,nan\n", {"t", "ax"}); }), "x.csv:2: column 'ax': not a finite number: 'nan'" + hint);
   EXPECT_EQ(error_of([] { parse("t,ax\n1,NaN\n", {"t", "ax"}); }), "x.csv:2: column 'ax': not a finite number: 'NaN'" + hint);
@@ -138,12 +138,12 @@ TEST(IoCsv, NonFiniteIsRejected) {
   EXPECT_EQ(error_of([] { parse("t,ax\n1,1e999\n", {"t", "ax"}); }), "x.csv:2: column 'ax': not a finite number: '1e999'" + hint);
 }
 
-TEST(IoCsv, WrongNumberOfCells) {
+TEST(Csv, WrongNumberOfCells) {
   EXPECT_EQ(error_of([] { parse("t,x,y\n1,2,3\n1,2\n", {"t"}); }), "x.csv:3: expected 3 cells as in the header, found 2");
   EXPECT_EQ(error_of([] { parse("t,x\n1,2,\n", {"t"}); }), "x.csv:2: expected 2 cells as in the header, found 3");
 }
 
-TEST(IoCsv, HeaderErrors) {
+TEST(Csv, HeaderErrors) {
   EXPECT_EQ(error_of([] { parse("", {"t"}); }), "x.csv: file is empty (a header row is required)");
   EXPECT_EQ(error_of([] { parse("\n1\n", {"t"}); }), "x.csv:1: line 1 is blank: a header row is required");
   EXPECT_EQ(error_of([] { parse("t,ax\n1,2\n", {"t", "ax", "gz", "gy"}); }),
@@ -156,13 +156,13 @@ TEST(IoCsv, HeaderErrors) {
   EXPECT_EQ(error_of([] { parse("1,2\n3,4\n", {"t"}); }), "x.csv:1: missing required column 't' (the header has: 1,2)");
 }
 
-TEST(IoCsv, HeaderOnlyGivesNoRows) {
+TEST(Csv, HeaderOnlyGivesNoRows) {
   const auto t = parse("t,x\n", {"t"}, {"x"});
   EXPECT_EQ(t.rows(), 0u);
   EXPECT_TRUE(t.col("t").empty());
 }
 
-TEST(IoCsv, ErrorCarriesFileLineField) {
+TEST(Csv, ErrorCarriesFileLineField) {
   try {
     parse("t,gx\n1,2\n2,abc\n", {"t", "gx"});
     FAIL();
@@ -174,12 +174,12 @@ TEST(IoCsv, ErrorCarriesFileLineField) {
   }
 }
 
-TEST(IoCsv, TableErrorHelper) {
+TEST(Csv, TableErrorHelper) {
   const auto t = parse("t,x\n1,2\n\n3,4\n", {"t", "x"});
   EXPECT_STREQ(t.error(1, "x", "too large").what(), "x.csv:4: column 'x': too large");
 }
 
-TEST(IoCsv, ReadFileAndMissingFile) {
+TEST(Csv, ReadFileAndMissingFile) {
   const fs::path d = temp_dir("read");
   const std::string p = (d / "a.csv").string();
   std::ofstream(p) << "t,v\n0.5,1\n1.5,2\n";
@@ -192,7 +192,7 @@ TEST(IoCsv, ReadFileAndMissingFile) {
   fs::remove_all(d);
 }
 
-TEST(IoCsv, ExampleImuReadTime) {
+TEST(Csv, ExampleImuReadTime) {
   const std::string p = std::string(IMUNAV_SOURCE_DIR) + "/examples/rtk-walk/imu.csv";
   const auto t0 = std::chrono::steady_clock::now();
   const auto t = read_csv(p, {"t", "ax", "ay", "az", "gx", "gy", "gz"});

@@ -35,7 +35,7 @@ std::string error_of(F&& f) {
 }
 
 // A fresh dataset directory per test.
-class IoDatasetDir : public ::testing::Test {
+class DatasetReader : public ::testing::Test {
  protected:
   void SetUp() override {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
@@ -56,7 +56,7 @@ class IoDatasetDir : public ::testing::Test {
 
 }  // namespace
 
-TEST_F(IoDatasetDir, ImuOnly) {
+TEST_F(DatasetReader, ImuOnly) {
   write_imu();
   const Dataset ds = read_dataset(dir);
   EXPECT_EQ(ds.dir, dir);
@@ -72,7 +72,7 @@ TEST_F(IoDatasetDir, ImuOnly) {
   EXPECT_TRUE(ds.warnings.empty());
 }
 
-TEST_F(IoDatasetDir, AllFilesAnyColumnOrder) {
+TEST_F(DatasetReader, AllFilesAnyColumnOrder) {
   write("imu.csv", "gz,gy,gx,az,ay,ax,t\n3,2,1,-9.8,0.2,0.1,10.0\n0,0,0,-9.8,0,0,10.01\n0,0,0,-9.8,0,0,10.02\n");
   write("mag.csv", "t,mz,my,mx\n10.0,40,5,20\n10.01,41,5,20\n");
   write("gnss.csv",
@@ -118,7 +118,7 @@ TEST_F(IoDatasetDir, AllFilesAnyColumnOrder) {
   EXPECT_TRUE(ds.warnings.empty()) << ds.warnings.front();
 }
 
-TEST_F(IoDatasetDir, GnssWithoutOptionalColumns) {
+TEST_F(DatasetReader, GnssWithoutOptionalColumns) {
   write_imu();
   write("gnss.csv", "t,lat,lon,alt\n0.0,1,2,3\n");
   write("truth.csv", "t,lat,lon,alt\n0.0,1,2,3\n");
@@ -131,34 +131,7 @@ TEST_F(IoDatasetDir, GnssWithoutOptionalColumns) {
   EXPECT_TRUE(ds.truth[0].v_ned.array().isNaN().all());
 }
 
-TEST(IoRotationFromRpy, Convention) {
-  using imunav::rotation_from_rpy_deg;
-  const double d = 3.14159265358979323846 / 180;
-  const Eigen::Matrix3d R = rotation_from_rpy_deg(10, 20, 30);
-  const Eigen::Matrix3d expect = (Eigen::AngleAxisd(30 * d, Eigen::Vector3d::UnitZ()) *
-                                  Eigen::AngleAxisd(20 * d, Eigen::Vector3d::UnitY()) *
-                                  Eigen::AngleAxisd(10 * d, Eigen::Vector3d::UnitX()))
-                                     .toRotationMatrix();
-  EXPECT_TRUE(R.isApprox(expect, 1e-14));
-  // roll 180, yaw -90 (as rtk-walk's imu_misalign) and its transpose is the matrix of its dataset.json.
-  Eigen::Matrix3d M;
-  M << 0, -1, 0, -1, 0, 0, 0, 0, -1;
-  EXPECT_TRUE(rotation_from_rpy_deg(180, 0, -90).transpose().isApprox(M, 1e-12));
-  // Pure roll 90: sensor y goes to body z.
-  EXPECT_TRUE((rotation_from_rpy_deg(90, 0, 0) * Eigen::Vector3d::UnitY()).isApprox(Eigen::Vector3d::UnitZ(), 1e-12));
-}
-
-TEST(IoIso8601, Accepts) {
-  using imunav::is_iso8601;
-  for (const char* s : {"2025-08-28", "2025-08-28T17:30", "2025-08-28T17:30:22", "2025-08-28T17:30:22.961Z",
-                        "2025-08-28 17:30:22", "2024-02-29T00:00:00+02:00", "2025-08-28T17:30:22-0700", "2016-12-31T23:59:60Z"})
-    EXPECT_TRUE(is_iso8601(s)) << s;
-  for (const char* s : {"", "2025", "2025-13-01", "2025-02-29", "2025-08-32", "2025/08/28", "2025-08-28T25:00",
-                        "2025-08-28T17:30:22.Z", "2025-08-28T17:30:22ZZ", "yesterday", "2025-08-28T17"})
-    EXPECT_FALSE(is_iso8601(s)) << s;
-}
-
-TEST_F(IoDatasetDir, MissingDirectoryAndImu) {
+TEST_F(DatasetReader, MissingDirectoryAndImu) {
   EXPECT_EQ(error_of([&] { read_dataset(dir + "/nope"); }), dir + "/nope: dataset directory does not exist");
   write("mag.csv", "t,mx,my,mz\n");
   EXPECT_EQ(error_of([&] { read_dataset(path("mag.csv")); }),
@@ -172,7 +145,7 @@ TEST_F(IoDatasetDir, MissingDirectoryAndImu) {
             path("imu.csv") + ":1: missing required column 'gz' (the header has: t,ax,ay,az,gx,gy)");
 }
 
-TEST_F(IoDatasetDir, CellErrorsNameFileLineColumn) {
+TEST_F(DatasetReader, CellErrorsNameFileLineColumn) {
   write("imu.csv", "t,ax,ay,az,gx,gy,gz\n0,0,0,0,0,0,0\n1,0,0,0,abc,0,0\n");
   EXPECT_EQ(error_of([&] { read_dataset(dir); }), path("imu.csv") + ":3: column 'gx': not a number: 'abc'");
   write("imu.csv", "t,ax,ay,az,gx,gy,gz\n0,0,0,0,0,0,0\n1,0,0,,0,0,0\n");
@@ -182,7 +155,7 @@ TEST_F(IoDatasetDir, CellErrorsNameFileLineColumn) {
             path("imu.csv") + ":3: column 'gz': not a finite number: 'inf' (leave the cell empty for no value)");
 }
 
-TEST_F(IoDatasetDir, TimeMustIncrease) {
+TEST_F(DatasetReader, TimeMustIncrease) {
   write("imu.csv", "t,ax,ay,az,gx,gy,gz\n0.5,0,0,0,0,0,0\n0.4,0,0,0,0,0,0\n");
   EXPECT_EQ(error_of([&] { read_dataset(dir); }),
             path("imu.csv") + ":3: column 't': time goes backwards: 0.4 after 0.5 (line 2); t must be strictly increasing");
@@ -203,7 +176,7 @@ TEST_F(IoDatasetDir, TimeMustIncrease) {
             path("truth.csv") + ":3: column 't': time goes backwards: 0 after 1 (line 2); t must be strictly increasing");
 }
 
-TEST_F(IoDatasetDir, LatLonRanges) {
+TEST_F(DatasetReader, LatLonRanges) {
   write_imu();
   write("gnss.csv", "t,lat,lon,alt\n0,90,0,0\n1,90.5,0,0\n");
   EXPECT_EQ(error_of([&] { read_dataset(dir); }), path("gnss.csv") + ":3: column 'lat': latitude 90.5 deg is outside [-90, 90]");
@@ -216,7 +189,7 @@ TEST_F(IoDatasetDir, LatLonRanges) {
   EXPECT_EQ(error_of([&] { read_dataset(dir); }), path("truth.csv") + ":2: column 'lat': latitude -91 deg is outside [-90, 90]");
 }
 
-TEST_F(IoDatasetDir, GnssFixAndAccuracies) {
+TEST_F(DatasetReader, GnssFixAndAccuracies) {
   write_imu();
   const std::string fix_msg =
       ":2: column 'fix': fix must be an integer 0..6 (0 none, 2 2D, 3 3D, 4 DGNSS, 5 RTK float, 6 RTK fixed), got ";
@@ -235,7 +208,7 @@ TEST_F(IoDatasetDir, GnssFixAndAccuracies) {
   }
 }
 
-TEST_F(IoDatasetDir, GroupsAllOrNone) {
+TEST_F(DatasetReader, GroupsAllOrNone) {
   write_imu();
   write("gnss.csv", "t,lat,lon,alt,vn,ve\n0,0,0,0,1,2\n");
   EXPECT_EQ(error_of([&] { read_dataset(dir); }), path("gnss.csv") + ":1: columns vn,ve,vd must be given together: missing 'vd'");
@@ -259,7 +232,7 @@ TEST_F(IoDatasetDir, GroupsAllOrNone) {
                 imunav::io::format_number(std::sqrt(1.01)) + ", need 1 within 1e-3)");
 }
 
-TEST_F(IoDatasetDir, Warnings) {
+TEST_F(DatasetReader, Warnings) {
   write("imu.csv", "t,ax,ay,az,gx,gy,gz,temp\n0,0,0,0,0,0,0,25\n\n1,0,0,0,0,0,0,25\n");
   write("gnss.csv", "t,lat,lon,alt,numSV,pdop\n100,0,0,0,12,1.1\n");
   write("mag.csv", "t,mx,my,mz\n");
@@ -280,7 +253,7 @@ TEST_F(IoDatasetDir, Warnings) {
   EXPECT_EQ(ds.imu.size(), 2u);
 }
 
-TEST_F(IoDatasetDir, DatasetJsonErrors) {
+TEST_F(DatasetReader, DatasetJsonErrors) {
   write_imu();
   const std::string js = path("dataset.json");
   write("dataset.json", "{\n  \"name\": \"x\",\n  \"description\": \n}\n");
@@ -335,10 +308,10 @@ TEST_F(IoDatasetDir, DatasetJsonErrors) {
   EXPECT_NO_THROW(read_dataset(dir));
 }
 
-TEST(IoDataset, ExampleRtkWalk) {
-  const std::string dir = std::string(IMUNAV_SOURCE_DIR) + "/examples/rtk-walk";
+TEST_F(DatasetReader, ExampleRtkWalk) {
+  const std::string example = std::string(IMUNAV_SOURCE_DIR) + "/examples/rtk-walk";
   const auto t0 = std::chrono::steady_clock::now();
-  const Dataset ds = read_dataset(dir);
+  const Dataset ds = read_dataset(example);
   const auto t1 = std::chrono::steady_clock::now();
   std::printf("[ timing ] read_dataset(examples/rtk-walk): %.2f ms\n",
               std::chrono::duration<double, std::milli>(t1 - t0).count());

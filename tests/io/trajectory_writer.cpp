@@ -35,7 +35,7 @@ std::string slurp(const std::string& p) {
   return s.str();
 }
 
-class IoTrajectoryFile : public ::testing::Test {
+class TrajectoryFile : public ::testing::Test {
  protected:
   void SetUp() override {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
@@ -77,7 +77,7 @@ void expect_near3(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double tol
 
 }  // namespace
 
-TEST(IoTrajectoryHeader, ExactContractColumns) {
+TEST_F(TrajectoryFile, HeaderHasExactlyTheContractColumns) {
   EXPECT_EQ(imunav::io::trajectory_header(false), kContractHeader);
   EXPECT_EQ(imunav::io::trajectory_header(true),
             std::string(kContractHeader) + ",bgx,bgy,bgz,bax,bay,baz,mn,me,md,bmx,bmy,bmz");
@@ -85,7 +85,7 @@ TEST(IoTrajectoryHeader, ExactContractColumns) {
   EXPECT_EQ(imunav::io::trajectory_extra_columns().size(), 12u);
 }
 
-TEST_F(IoTrajectoryFile, FormattingOfOneRow) {
+TEST_F(TrajectoryFile, FormattingOfOneRow) {
   TrajectoryRow r;
   r.t = 408640.961;
   r.lat = 40.0966916;
@@ -118,7 +118,7 @@ TEST_F(IoTrajectoryFile, FormattingOfOneRow) {
                              "20.5000,-3.2500,45.1250,1.0000,2.0000,3.0000\n");
 }
 
-TEST_F(IoTrajectoryFile, MatchesPrintfOnRandomValues) {
+TEST_F(TrajectoryFile, MatchesPrintfOnRandomValues) {
   // The fast formatter agrees with "%.*f" except possibly in the last digit at exact ties.
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> u(-2000.0, 2000.0);
@@ -148,7 +148,7 @@ TEST_F(IoTrajectoryFile, MatchesPrintfOnRandomValues) {
   EXPECT_EQ(mismatches, 0);
 }
 
-TEST_F(IoTrajectoryFile, RoundTripWithExtras) {
+TEST_F(TrajectoryFile, RoundTripWithExtras) {
   std::mt19937_64 rng(42);
   std::vector<TrajectoryRow> rows;
   for (int i = 0; i < 500; ++i) rows.push_back(sample_row(408640.0 + 0.01 * i, rng));
@@ -179,7 +179,7 @@ TEST_F(IoTrajectoryFile, RoundTripWithExtras) {
   }
 }
 
-TEST_F(IoTrajectoryFile, RoundTripWithoutExtrasAndNaN) {
+TEST_F(TrajectoryFile, RoundTripWithoutExtrasAndNaN) {
   std::mt19937_64 rng(1);
   TrajectoryRow r = sample_row(1.0, rng);
   r.sigma_rpy_deg[2] = std::numeric_limits<double>::quiet_NaN();
@@ -202,7 +202,7 @@ TEST_F(IoTrajectoryFile, RoundTripWithoutExtrasAndNaN) {
   EXPECT_TRUE(back[0].b_m.array().isNaN().all());
 }
 
-TEST_F(IoTrajectoryFile, TempFileUntilClose) {
+TEST_F(TrajectoryFile, TempFileUntilClose) {
   std::mt19937_64 rng(3);
   {
     TrajectoryWriter w(path, true);
@@ -219,7 +219,7 @@ TEST_F(IoTrajectoryFile, TempFileUntilClose) {
   EXPECT_EQ(read_trajectory(path).size(), 1u);
 }
 
-TEST_F(IoTrajectoryFile, DestructorWithoutCloseRemovesTemp) {
+TEST_F(TrajectoryFile, DestructorWithoutCloseRemovesTemp) {
   std::mt19937_64 rng(3);
   {
     TrajectoryWriter w(path, true);
@@ -229,7 +229,7 @@ TEST_F(IoTrajectoryFile, DestructorWithoutCloseRemovesTemp) {
   EXPECT_FALSE(fs::exists(path));
 }
 
-TEST_F(IoTrajectoryFile, CloseReplacesAnOldFile) {
+TEST_F(TrajectoryFile, CloseReplacesAnOldFile) {
   std::ofstream(path) << "old\n";
   std::mt19937_64 rng(3);
   {
@@ -242,7 +242,7 @@ TEST_F(IoTrajectoryFile, CloseReplacesAnOldFile) {
   EXPECT_EQ(read_trajectory(path).size(), 1u);
 }
 
-TEST_F(IoTrajectoryFile, CannotOpen) {
+TEST_F(TrajectoryFile, CannotOpen) {
   try {
     TrajectoryWriter w((dir / "no" / "such" / "trajectory.csv").string(), false);
     FAIL();
@@ -252,7 +252,7 @@ TEST_F(IoTrajectoryFile, CannotOpen) {
   }
 }
 
-TEST_F(IoTrajectoryFile, ReaderErrors) {
+TEST_F(TrajectoryFile, ReaderErrors) {
   std::ofstream(path) << "t,lat,lon\n1,2,3\n";
   try {
     read_trajectory(path);
@@ -276,7 +276,7 @@ TEST_F(IoTrajectoryFile, ReaderErrors) {
   }
 }
 
-TEST_F(IoTrajectoryFile, WriteSpeed) {
+TEST_F(TrajectoryFile, WriteSpeed) {
   // Prints the time for 200000 rows with extra columns (not asserted).
   std::mt19937_64 rng(5);
   const TrajectoryRow base = sample_row(0.0, rng);

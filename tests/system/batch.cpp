@@ -47,7 +47,7 @@ std::vector<std::vector<std::string>> read_rows(const fs::path& p) {
   return rows;
 }
 
-class BatchTest : public ::testing::Test {
+class Batch : public ::testing::Test {
  protected:
   void SetUp() override {
     root_ = fs::temp_directory_path() / ("imunav_batch_test_" + std::to_string(::getpid()));
@@ -64,7 +64,7 @@ class BatchTest : public ::testing::Test {
   fs::path root_;
 };
 
-TEST_F(BatchTest, FindsDatasetsAndLogsInPathOrder) {
+TEST_F(Batch, FindsDatasetsAndLogsInPathOrder) {
   const auto inputs = engine::find_batch_inputs({(root_ / "in").string()});
   ASSERT_EQ(inputs.size(), 3u);
   EXPECT_EQ(inputs[0].path, (root_ / "in" / "broken").string());
@@ -76,14 +76,14 @@ TEST_F(BatchTest, FindsDatasetsAndLogsInPathOrder) {
   EXPECT_THROW(engine::find_batch_inputs({(root_ / "nope").string()}), std::invalid_argument);
 }
 
-TEST_F(BatchTest, OutputNamesStayUnique) {
+TEST_F(Batch, OutputNamesStayUnique) {
   const std::vector<engine::BatchInput> in = {{"a/x", engine::RecordingKind::dataset},
                                               {"b/x.BIN", engine::RecordingKind::imunav_log},
                                               {"c/x/", engine::RecordingKind::dataset}};
   EXPECT_EQ(engine::batch_output_names(in), (std::vector<std::string>{"x", "x-2", "x-3"}));
 }
 
-TEST_F(BatchTest, CliFusesTheGoodOnesLikeFuseAndReportsTheBrokenOne) {
+TEST_F(Batch, CliFusesTheGoodOnesLikeFuseAndReportsTheBrokenOne) {
   const fs::path out = root_ / "out";
   EXPECT_EQ(test::run_cli("batch \"" + (root_ / "in").string() + "\" --out \"" + out.string() + "\" --jobs 2",
                           root_ / "batch.log"),
@@ -117,7 +117,7 @@ TEST_F(BatchTest, CliFusesTheGoodOnesLikeFuseAndReportsTheBrokenOne) {
   EXPECT_NE(log.find("3 input(s), 2 ok, 1 failed"), std::string::npos) << log;
 }
 
-TEST_F(BatchTest, ResultsDoNotDependOnTheNumberOfThreads) {
+TEST_F(Batch, ResultsDoNotDependOnTheNumberOfThreads) {
   auto inputs = engine::find_batch_inputs({(root_ / "in").string()});
   inputs.push_back(inputs[1]);  // the same log twice: two runs of it at the same time
   imunav::Config cfg = io::default_config();

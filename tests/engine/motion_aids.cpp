@@ -1,0 +1,61 @@
+// The motion-aid detectors of engine/motion_aids.hpp on clean synthetic signals: the still
+// detector (window, decisions, the mean rate the ZARU takes as the bias) and the step detector
+// (periods, Weinberg step lengths, a missed step). The aids on whole drives and walks are in
+// system/motion_aids.cpp.
+#include <cmath>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "imunav/engine/motion_aids.hpp"
+
+namespace {
+
+using namespace imunav;
+using Eigen::Vector3d;
+
+TEST(MotionAids, StillDetectorAndStepDetectorOnCleanSignals) {
+  const double fs = 100, g = 9.81;
+  std::vector<Vector3d> f, w;
+  std::vector<double> t;
+  // 5 s still, 10 s of steps at 2 Hz (|f| = g + 3 sin), 5 s still with a 0.01 rad/s gyro bias.
+  for (int k = 0; k < 2000; ++k) {
+    const double tk = k / fs;
+    t.push_back(tk);
+    const bool walking = tk >= 5 && tk < 15;
+    const double a = walking ? 3.0 * std::sin(2 * M_PI * 2.0 * (tk - 5)) : 0.0;
+    f.push_back(Vector3d(0, 0, -(g + a)));
+    w.push_back(walking ? Vector3d(0.3 * std::sin(2 * M_PI * tk), 0, 0) : Vector3d(0.01, -0.005, 0.002));
+  }
+  imunav::ZuptConfig zc;
+  const engine::StillDetection s = engine::detect_still(f, w, fs, g, zc);
+  EXPECT_EQ(s.window, 50u);
+  EXPECT_FALSE(s.still[10]);  // before the first full window
+  EXPECT_TRUE(s.still[100]);
+  EXPECT_FALSE(s.still[600]);
+  EXPECT_FALSE(s.still[1540]);  // the window still holds steps
+  EXPECT_TRUE(s.still[1600]);
+  EXPECT_NEAR(s.mean_w_b[1900].x(), 0.01, 1e-12);  // what the ZARU takes as the bias
+  EXPECT_NEAR(s.mean_w_b[1900].y(), -0.005, 1e-12);
+
+  imunav::WalkingConfig wc;
+  wc.smoothing_s = 0.01;  // one sample: no smoothing, the peaks keep their height
+  const std::vector<engine::Step> steps = engine::detect_steps(f, t, fs, g, wc);
+  ASSERT_EQ(steps.size(), 20u);
+  for (std::size_t i = 1; i < steps.size(); ++i) {
+    EXPECT_NEAR(steps[i].period_s, 0.5, 0.011) << i;
+    // Weinberg: K (amax - amin)^(1/4) with amax - amin = 6 m/s^2.
+    EXPECT_NEAR(steps[i].length_m, wc.weinberg_k * std::pow(6.0, 0.25), 0.01) << i;
+    EXPECT_GT(steps[i].k, steps[i].k_peak);  // known when |f| falls back below its mean
+  }
+  EXPECT_NEAR(steps[0].period_s, 0.5 * wc.max_step_interval_s, 1e-12);  // the first step after a pause
+  // Every other peak too weak to count (a missed step): the period is still one step's.
+  std::vector<Vector3d> f2 = f;
+  for (int k = 500; k < 1500; ++k)
+    if ((k - 500) / 50 % 2 == 1) f2[k] = Vector3d(0, 0, -g);  // every second period flat
+  const std::vector<engine::Step> half = engine::detect_steps(f2, t, fs, g, wc);
+  ASSERT_EQ(half.size(), 10u);
+  for (std::size_t i = 1; i < half.size(); ++i) EXPECT_NEAR(half[i].period_s, 0.5, 0.011) << i;
+}
+
+}  // namespace
