@@ -17,7 +17,7 @@
 // GeographicLib evaluates B = -grad(a * sum_n (a/r)^(n+1) sum_m (C cos(m lon) + S sin(m lon))
 // P_nm(sin lat')) with Schmidt P_nm without the Condon-Shortley phase, which is the WMM
 // potential, so C = g and S = h are stored unchanged, with no sign flips or rescaling
-// (checked against the WMM2025 test values in tests/test_magnetic.cpp). With NumModels = 1
+// (checked against the WMM2025 test values in tests/earth/magnetic.cpp). With NumModels = 1
 // and a linear model, the second sum is the secular variation per year.
 // The optional ConversionDate key is left out so that the output depends only on the input.
 #include "imunav/earth/wmm_convert.hpp"

@@ -48,12 +48,12 @@
 // by sqrt(m_d / sum r0^2) and Ceres' 0.5 sum r^2 over them is m_d / 2 at the start; the prior is a
 // ceres::NormalPrior block (residuals (u - u0) / sigma_u). Without it a single drive of a few
 // minutes over-fits: the noises that smooth that realisation of the GNSS errors best are driven to
-// their bounds (process noises of 1e-12) and do worse on another drive (tests/test_tune.cpp).
+// their bounds (process noises of 1e-12) and do worse on another drive (tests/tuning/tune.cpp).
 // TuneResult::cost_before / cost_after and the datasets' costs are the unregularised costs.
 //
 // Identifiability: the innovations resolve a noise only where it shows in them. On a simulated
 // drive with a 10 Hz RTK-grade receiver (0.005 m/s velocity) the gyro and accelerometer noise
-// densities come out close to the truth from 10x off (tests/test_tune.cpp, docs/validation.md);
+// densities come out close to the truth from 10x off (tests/tuning/tune.cpp, docs/validation.md);
 // with a consumer receiver the process noises trade off against the GNSS noise scales, and
 // parameters that end at a bound are reported (TunedParameter::at_bound, TuneResult::warnings).
 //
