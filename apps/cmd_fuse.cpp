@@ -67,12 +67,13 @@ int run_fuse(const std::string& dataset, const std::string& config_path, std::st
     imunav::Dataset data = io::open_input(dataset, input).dataset;
     if (cal) io::apply_calibration(data, *cal);
     s = engine::fuse_dataset_to_directory(data, dataset, config, out, progress);
-  } else if (cal) {
-    imunav::Dataset data = io::read_dataset(dataset);
-    io::apply_calibration(data, *cal);
-    s = engine::fuse_dataset_to_directory(data, dataset, config, out, progress);
   } else {
-    s = engine::fuse_to_directory(dataset, config, out, progress);
+    imunav::Dataset data = io::read_dataset(dataset);
+    // What the reader ignored or skipped (a misspelt column, ...) before the run, not after it.
+    if (!quiet)
+      for (const auto& w : data.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+    if (cal) io::apply_calibration(data, *cal);
+    s = engine::fuse_dataset_to_directory(data, dataset, config, out, progress);
   }
   const std::string traj = (fs::path(out) / "trajectory.csv").string();
   std::printf("trajectory: %s (%zu rows)\nsummary:    %s\n", traj.c_str(), s.output_rows,

@@ -26,6 +26,15 @@ struct GnssPositionModel {
   }
 };
 
+// The horizontal rows only (receivers without a vertical rate), with the same lever arm and rate.
+struct GnssHorizontalVelocityModel {
+  static constexpr int M = 2;
+  template <typename T>
+  static Prediction<T, 2> predict(const NominalVector<T>& x) {
+    return gnss_horizontal_velocity<T>(x, Vec3<T>(T(0.3), T(-0.2), T(0.5)), Vec3<T>(T(0.4), T(-1.1), T(2.0)), T(200));
+  }
+};
+
 struct GnssVelocityModel {
   static constexpr int M = 3;
   template <typename T>
@@ -123,6 +132,8 @@ Eigen::Vector3d detected_step(const NominalVector<double>&, std::mt19937_64&) { 
 
 IMUNAV_MEASUREMENT_BATTERY(GnssPosition, GnssPositionModel, reading_of_truth<GnssPositionModel>)
 IMUNAV_MEASUREMENT_BATTERY(GnssVelocity, GnssVelocityModel, reading_of_truth<GnssVelocityModel>)
+IMUNAV_MEASUREMENT_BATTERY(GnssHorizontalVelocity, GnssHorizontalVelocityModel,
+                           reading_of_truth<GnssHorizontalVelocityModel>)
 IMUNAV_MEASUREMENT_BATTERY(Magnetometer, MagnetometerModel, reading_of_truth<MagnetometerModel>)
 IMUNAV_MEASUREMENT_BATTERY(Nonholonomic, NonholonomicModel, nonholonomic_constraint)
 IMUNAV_MEASUREMENT_BATTERY(PedestrianVelocity, PedestrianVelocityModel, detected_step)

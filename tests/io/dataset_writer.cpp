@@ -71,8 +71,9 @@ void expect_same(const Dataset& a, const Dataset& b) {
 Dataset random_dataset(unsigned seed) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(-1, 1);
-  std::uniform_int_distribution<int> e(-300, 300);
-  // Values spread over many magnitudes, with awkward ones mixed in.
+  std::uniform_int_distribution<int> e(-300, 30);
+  // Values spread over many magnitudes (up to 1e3: inside every sensor's range, which the reader
+  // enforces), with awkward ones mixed in.
   auto wild = [&] {
     const double v = u(rng) * std::pow(10.0, e(rng) / 10.0);
     switch (rng() % 16) {
@@ -211,7 +212,9 @@ TEST(DatasetWriter, HorizontalOnlyVelocityRoundTrips) {
   for (std::size_t i = 0; i < ds.gnss.size(); ++i) {
     for (int k = 0; k < 3; ++k) {
       EXPECT_EQ(std::isnan(back.gnss[i].v_ned[k]), std::isnan(ds.gnss[i].v_ned[k])) << i << " " << k;
-      if (!std::isnan(ds.gnss[i].v_ned[k])) EXPECT_EQ(back.gnss[i].v_ned[k], ds.gnss[i].v_ned[k]);
+      if (!std::isnan(ds.gnss[i].v_ned[k])) {
+        EXPECT_EQ(back.gnss[i].v_ned[k], ds.gnss[i].v_ned[k]);
+      }
     }
   }
 }

@@ -491,14 +491,14 @@ TEST(ImunavCli, WrongOrEmptyFilesAreClearErrors) {
   const fs::path d = temp_dir("cli_bad");
   write_bytes(d / "empty.BIN", "");
   write_bytes(d / "text.dat", "hello, world\n");
-  EXPECT_EQ(run_cli("decode \"" + (d / "empty.BIN").string() + "\" --out x.csv", d / "a.txt"), 1);
+  EXPECT_EQ(run_cli("decode \"" + (d / "empty.BIN").string() + "\" --out x.csv", d / "a.txt"), 3);  // bad input
   EXPECT_NE(read_file((d / "a.txt").string()).find("empty.BIN: file is empty"), std::string::npos)
       << read_file((d / "a.txt").string());
-  EXPECT_EQ(run_cli("decode \"" + (d / "text.dat").string() + "\"", d / "b.txt"), 1);
+  EXPECT_EQ(run_cli("decode \"" + (d / "text.dat").string() + "\"", d / "b.txt"), 3);
   EXPECT_NE(read_file((d / "b.txt").string()).find("not a known device log"), std::string::npos);
   EXPECT_EQ(run_cli("decode \"" + kBin + "\" --dataset \"" + (d / "x").string() + "\" --sensor-to-body-rpy 1,2",
                     d / "c.txt"),
-            1);
+            2);  // usage
   EXPECT_NE(read_file((d / "c.txt").string()).find("--sensor-to-body-rpy"), std::string::npos);
 }
 

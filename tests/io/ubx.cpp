@@ -265,8 +265,8 @@ TEST(UbxCli, DecodeToGnssCsv) {
   ASSERT_EQ(ours.rows(), ref.rows());
   for (const char* c : {"t", "lat", "lon", "alt", "h_acc", "vn", "fix"})
     for (std::size_t i = 0; i < ref.rows(); ++i) ASSERT_EQ(ours.col(c)[i], ref.col(c)[i]) << c << " row " << i;
-  // A GNSS log cannot make a dataset.
-  EXPECT_EQ(run_cli("decode \"" + kUbx + "\" --dataset \"" + (d / "ds").string() + "\"", d / "log2.txt"), 1);
+  // A GNSS log cannot make a dataset (options that do not fit the input: exit 2).
+  EXPECT_EQ(run_cli("decode \"" + kUbx + "\" --dataset \"" + (d / "ds").string() + "\"", d / "log2.txt"), 2);
   EXPECT_NE(read_file((d / "log2.txt").string()).find("has no IMU data"), std::string::npos);
 }
 

@@ -100,8 +100,14 @@ TEST(SimulateCli, SameSeedSameBytesOtherSeedOtherNoise) {
     "segments": [{"hold": {"duration_s": 5}}], "imu": {"preset": "mpu6050", "rate_hz": 50},
     "mag": {"preset": "lsm303agr", "rate_hz": 10}, "sensor_to_body": {"rpy_deg": [0, 180, 0]},
     "gnss_lever_arm_m": [0.2, 0, -0.5]})";
-  ASSERT_EQ(run_cli("simulate --scenario " + sc.string() + " --out " + c.string() + " --sensors " + kRoot +
+  // Into the folder of an earlier dataset: refused (exit 4) unless --force, which replaces it.
+  EXPECT_EQ(run_cli("simulate --scenario " + sc.string() + " --out " + c.string() + " --sensors " + kRoot +
                         "/configs/sensors -q",
+                    out),
+            4)
+      << out;
+  ASSERT_EQ(run_cli("simulate --scenario " + sc.string() + " --out " + c.string() + " --sensors " + kRoot +
+                        "/configs/sensors -q --force",
                     out),
             0)
       << out;
@@ -124,12 +130,12 @@ TEST(SimulateCli, BadScenarioNamesFileAndKey) {
   EXPECT_EQ(run_cli("simulate --scenario " + sc.string() + " --out " + (dir / "out").string() + " --sensors " + kRoot +
                         "/configs/sensors",
                     out),
-            1);
+            3);  // bad input
   EXPECT_NE(out.find("imunav: error: " + sc.string() + ": segments[3].turn.rate_deg_s: expected a number, got string \"10\""),
             std::string::npos)
       << out;
   EXPECT_FALSE(fs::exists(dir / "out" / "imu.csv"));
-  EXPECT_EQ(run_cli("simulate --scenario " + (dir / "missing.json").string() + " --out " + (dir / "out").string(), out), 1);
+  EXPECT_EQ(run_cli("simulate --scenario " + (dir / "missing.json").string() + " --out " + (dir / "out").string(), out), 3);
   EXPECT_NE(out.find("missing.json: cannot open file"), std::string::npos) << out;
 }
 

@@ -31,14 +31,14 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Run {
+struct CliRun {
   int code = -1;
   std::string out;
 };
 
-Run run_cli(const std::string& args) {
+CliRun run_cli(const std::string& args) {
   const std::string cmd = std::string(IMUNAV_CLI) + " " + args + " 2>&1";
-  Run r;
+  CliRun r;
   FILE* p = popen(cmd.c_str(), "r");
   std::array<char, 4096> buf;
   while (fgets(buf.data(), buf.size(), p)) r.out += buf.data();
@@ -183,18 +183,23 @@ TEST(StressCorruptedDatasets, EveryRunRefusesOrEndsWithAConsistentVerdict) {
     const fs::path in = root / ("in" + std::to_string(i)), out = root / ("out" + std::to_string(i));
     fs::create_directories(in);
     for (const auto& [name, text] : files) std::ofstream(in / name, std::ios::binary) << text;
-    const Run r = run_cli("fuse " + in.string() + " --out " + out.string() + " -q");
+    const CliRun r = run_cli("fuse " + in.string() + " --out " + out.string() + " -q");
     ++codes[r.code];
     SCOPED_TRACE("run " + std::to_string(i) + " (" + what + "): exit " + std::to_string(r.code) + "\n" + r.out);
 
     ASSERT_TRUE(r.code == 0 || r.code == 3 || r.code == 5) << "unexpected exit code";
     // Nothing outside the run's folder touched: the input is as written, no stray files.
-    for (const auto& [name, text] : files) EXPECT_EQ(imunav::read_file((in / name).string()), text) << name;
+    for (const auto& [name, text] : files) {
+      EXPECT_EQ(imunav::read_file((in / name).string()), text) << name;
+    }
     std::size_t entries = 0;
     for (const auto& e : fs::directory_iterator(root)) (void)e, ++entries;
     EXPECT_EQ(entries, 2u * i + (fs::exists(out) ? 2 : 1));
-    if (fs::exists(out))
-      for (const auto& e : fs::directory_iterator(out)) EXPECT_NE(e.path().extension(), ".tmp") << e.path();
+    if (fs::exists(out)) {
+      for (const auto& e : fs::directory_iterator(out)) {
+        EXPECT_NE(e.path().extension(), ".tmp") << e.path();
+      }
+    }
     if (r.code == 3) {
       EXPECT_NE(r.out.find("imunav: error: " + in.string()), std::string::npos) << "the message names the input";
       EXPECT_FALSE(fs::exists(out / "trajectory.csv"));
@@ -211,7 +216,10 @@ TEST(StressCorruptedDatasets, EveryRunRefusesOrEndsWithAConsistentVerdict) {
         EXPECT_FALSE(has_nonfinite_text(text)) << f;
       }
       EXPECT_NO_THROW(imunav::io::read_trajectory((out / "trajectory.csv").string()));
-      EXPECT_NO_THROW((void)nlohmann::json::parse(imunav::read_file((out / "trajectory.geojson").string())));
+      EXPECT_NO_THROW({
+        const nlohmann::json g = nlohmann::json::parse(imunav::read_file((out / "trajectory.geojson").string()));
+        EXPECT_TRUE(g.is_object());
+      });
       const std::string kml = imunav::read_file((out / "trajectory.kml").string());
       EXPECT_EQ(kml.rfind("</kml>\n"), kml.size() - 7);
       EXPECT_EQ(imunav::read_file((out / "events.csv").string()).rfind("t,sensor,event,nis\n", 0), 0u);
@@ -219,6 +227,7 @@ TEST(StressCorruptedDatasets, EveryRunRefusesOrEndsWithAConsistentVerdict) {
     }
     if (HasFailure()) break;  // one failing run explains itself; the rest would repeat it
   }
+  std::printf("exit codes over %d corrupted datasets: 0 x%d, 3 x%d, 5 x%d\n", kRuns, codes[0], codes[3], codes[5]);
   // The generator reached both sides: refused inputs and runs that ended with a verdict.
   EXPECT_GT(codes[3], kRuns / 10);
   EXPECT_GT(codes[0] + codes[5], kRuns / 10);
