@@ -2,7 +2,7 @@
 // CSV export, read into one in-memory form; the CSV written back; a conversion to a contract Dataset.
 //
 // The .BIN is a sequence of 160-byte little-endian records, no header, one per ADIS16505 sample
-// (400 Hz). Byte offsets within a record (tests/data/imunav, /work/shared/data/imunav-thesis/README.md):
+// (400 Hz). Byte offsets within a record (the record layout documented with the IMUnav thesis recordings; samples in tests/data/imunav):
 //   block adis    0-47  adisAccelX..Z (m/s^2), adisGyroX..Z (rad/s)     6 x float64
 //                48-51  adisTemp (deg C)                                  float32
 //                52-55  adisDataCNT (sample counter, 16-bit range)        uint32
