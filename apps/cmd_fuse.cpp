@@ -3,6 +3,9 @@
 #include <filesystem>
 #include <optional>
 #include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
 #include <unistd.h>
 
 #include "commands.hpp"
@@ -61,6 +64,7 @@ int run_fuse(const std::string& dataset, const std::string& config_path, std::st
       if (tty && shown == 100) std::fprintf(stderr, "\n");
     };
   engine::FuseSummary s;
+  std::vector<imunav::TruthSample> truth;  // of a dataset directory, to score the run against
   if (fs::is_regular_file(dataset)) {  // a device log in place of a dataset directory: decode in memory
     io::InputOptions input = input_options(quiet);
     input.messages.takes = "fuse takes a dataset directory or an IMUnav .BIN / logger CSV";
@@ -74,6 +78,7 @@ int run_fuse(const std::string& dataset, const std::string& config_path, std::st
       for (const auto& w : data.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
     if (cal) io::apply_calibration(data, *cal);
     s = engine::fuse_dataset_to_directory(data, dataset, config, out, progress);
+    truth = std::move(data.truth);
   }
   const std::string traj = (fs::path(out) / "trajectory.csv").string();
   std::printf("trajectory: %s (%zu rows)\nsummary:    %s\n", traj.c_str(), s.output_rows,
@@ -98,8 +103,7 @@ int run_fuse(const std::string& dataset, const std::string& config_path, std::st
   std::fprintf(stderr, "verdict: %s\n", s.verdict.status.c_str());
   for (const auto& r : s.verdict.reasons) std::fprintf(stderr, "  - %s\n", r.c_str());
   if (fs::exists(fs::path(dataset) / "truth.csv")) {
-    const imunav::Dataset data = io::read_dataset(dataset);
-    const analysis::ErrorStats e = analysis::evaluate(io::read_trajectory(traj), data.truth);
+    const analysis::ErrorStats e = analysis::evaluate(io::read_trajectory(traj), truth);
     if (e.epochs == 0)  // never a figure for nothing
       std::printf("error against truth.csv: not available (no reference epoch overlaps the trajectory with a geodetic "
                   "position)\n");

@@ -77,10 +77,7 @@ FuseSummary fuse(const imunav::Dataset& data, const imunav::Config& config, cons
   health.t_end = data.imu.back().t;
   const RowSink judged_sink = [&](const imunav::TrajectoryRow& r) {
     const double sigma_h = std::hypot(r.sigma_p.x(), r.sigma_p.y());
-    if (std::isfinite(sigma_h)) {
-      health.max_sigma_h_m = std::max(health.max_sigma_h_m, sigma_h);
-      health.final_sigma_h_m = sigma_h;
-    }
+    if (std::isfinite(sigma_h)) health.max_sigma_h_m = std::max(health.max_sigma_h_m, sigma_h);
     if (!(std::isfinite(r.t) && r.p_ned.allFinite() && r.v_ned.allFinite() && r.q_nb.allFinite() && std::isfinite(sigma_h)))
       ++health.nonfinite_cells;
     sink(r);

@@ -20,7 +20,7 @@ FuseSummary clean_run() {
   s.mag.input = s.mag.fused = 1000;
   return s;
 }
-RunHealth clean_health() { return RunHealth{0.0, 100.0, 3.0, 1.0, 0}; }
+RunHealth clean_health() { return RunHealth{0.0, 100.0, 3.0, 0}; }
 
 bool mentions(const imunav::engine::Verdict& v, const std::string& text) {
   for (const auto& r : v.reasons)

@@ -17,8 +17,6 @@
 #include <string>
 #include <vector>
 
-#include <sys/wait.h>
-
 #include <nlohmann/json.hpp>
 
 #include "imunav/base/files.hpp"
@@ -26,26 +24,11 @@
 #include "imunav/io/trajectory_writer.hpp"
 #include "imunav/sim/scenario.hpp"
 #include "imunav/sim/simulate.hpp"
+#include "support/logs_and_cli.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
-
-struct CliRun {
-  int code = -1;
-  std::string out;
-};
-
-CliRun run_cli(const std::string& args) {
-  const std::string cmd = std::string(IMUNAV_CLI) + " " + args + " 2>&1";
-  CliRun r;
-  FILE* p = popen(cmd.c_str(), "r");
-  std::array<char, 4096> buf;
-  while (fgets(buf.data(), buf.size(), p)) r.out += buf.data();
-  const int status = pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  return r;
-}
 
 using Lines = std::vector<std::string>;
 
@@ -183,7 +166,13 @@ TEST(StressCorruptedDatasets, EveryRunRefusesOrEndsWithAConsistentVerdict) {
     const fs::path in = root / ("in" + std::to_string(i)), out = root / ("out" + std::to_string(i));
     fs::create_directories(in);
     for (const auto& [name, text] : files) std::ofstream(in / name, std::ios::binary) << text;
-    const CliRun r = run_cli("fuse " + in.string() + " --out " + out.string() + " -q");
+    const fs::path log = fs::temp_directory_path() / ("imunav_stress_" + std::to_string(::getpid()) + ".log");
+    struct {
+      int code;
+      std::string out;
+    } r;
+    r.code = imunav::test::run_cli("fuse " + in.string() + " --out " + out.string() + " -q", log);
+    r.out = imunav::read_file(log.string());
     ++codes[r.code];
     SCOPED_TRACE("run " + std::to_string(i) + " (" + what + "): exit " + std::to_string(r.code) + "\n" + r.out);
 
@@ -232,6 +221,7 @@ TEST(StressCorruptedDatasets, EveryRunRefusesOrEndsWithAConsistentVerdict) {
   EXPECT_GT(codes[3], kRuns / 10);
   EXPECT_GT(codes[0] + codes[5], kRuns / 10);
   fs::remove_all(root);
+  fs::remove(fs::temp_directory_path() / ("imunav_stress_" + std::to_string(::getpid()) + ".log"));
 }
 
 }  // namespace

@@ -23,7 +23,6 @@ namespace imunav::engine {
 struct RunHealth {
   double t_begin = 0, t_end = 0;     // the IMU time span of the run (s)
   double max_sigma_h_m = 0;          // the largest horizontal 1-sigma of the output epochs (m)
-  double final_sigma_h_m = 0;        // the horizontal 1-sigma of the last output epoch (m)
   std::size_t nonfinite_cells = 0;   // output epochs whose state or sigma was not finite
 };
 
