@@ -43,7 +43,7 @@ void write_file_atomic(const std::string& path, std::string_view content) {
   const std::string tmp = path + ".tmp";
   const TempFileGuard guard(tmp);
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(tmp.c_str(), "wb"), &std::fclose);
-  if (!f) throw std::runtime_error(tmp + ": cannot open for writing: " + std::strerror(errno));
+  if (!f) throw OutputError(tmp, std::string("cannot open for writing: ") + std::strerror(errno));
   const bool wrote = std::fwrite(content.data(), 1, content.size(), f.get()) == content.size();
   const bool flushed = std::fflush(f.get()) == 0;
   const int err = errno;
@@ -51,13 +51,13 @@ void write_file_atomic(const std::string& path, std::string_view content) {
   std::error_code ec;
   if (!wrote || !flushed || !closed) {
     fs::remove(tmp, ec);
-    throw std::runtime_error(tmp + ": write failed: " + std::strerror(err));
+    throw OutputError(tmp, std::string("write failed: ") + std::strerror(err));
   }
   fs::rename(tmp, path, ec);
   if (ec) {
     std::error_code ec2;
     fs::remove(tmp, ec2);
-    throw std::runtime_error(tmp + ": cannot rename to " + path + ": " + ec.message());
+    throw OutputError(tmp, "cannot rename to " + path + ": " + ec.message());
   }
 }
 

@@ -262,7 +262,11 @@ CsvTable parse_csv(std::string_view text, const std::string& path, const std::ve
   if (!missing.empty()) {
     std::string have;
     for (const auto& h : t.header) have += (have.empty() ? "" : ",") + h;
-    throw InputError(path, 1, "",
+    // The field is the first missing column (what() names them all, so it is no prefix there).
+    std::string first;
+    for (const auto& r : required)
+      if (first.empty() && std::find(t.header.begin(), t.header.end(), r) == t.header.end()) first = r;
+    throw InputError(path, 1, first,
                      "missing required column" + std::string(missing.find(',') != std::string::npos ? "s " : " ") +
                          missing + " (the header has: " + have + ")",
                      FieldKind::none);

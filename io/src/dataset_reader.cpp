@@ -132,7 +132,7 @@ bool check_group(const CsvTable& t, const std::vector<std::string>& names) {
   std::string all;
   for (const auto& n : names) all += (all.empty() ? "" : ",") + n;
   if (!absent.empty())
-    throw InputError(t.path, 1, "",
+    throw InputError(t.path, 1, absent.front(),
                      "columns " + all + " must be given together: missing " + quoted_list(absent),
                      FieldKind::none);
   for (std::size_t i = 0; i < t.rows(); ++i) {

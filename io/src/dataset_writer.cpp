@@ -1,5 +1,6 @@
 #include <imunav/io/dataset_writer.hpp>
 
+#include <imunav/base/error.hpp>
 #include <nlohmann/json.hpp>
 
 #include <Eigen/LU>
@@ -173,7 +174,7 @@ void write_dataset(const Dataset& ds, const std::string& dir) {
   const std::string json = dataset_json_text(ds.info);
   std::error_code ec;
   fs::create_directories(dir, ec);
-  if (ec) throw std::runtime_error(dir + ": cannot create directory: " + ec.message());
+  if (ec) throw OutputError(dir, "cannot create directory: " + ec.message());
   const fs::path d(dir);
   write_file_atomic((d / "imu.csv").string(), imu);
   const std::pair<const char*, const std::string*> optional[] = {{"mag.csv", &mag}, {"gnss.csv", &gnss}, {"truth.csv", &truth}};

@@ -96,7 +96,7 @@ ImunavLog parse_imunav_csv(std::string_view text, const std::string& name) {
       while (!cell.empty() && is_space(cell.front())) cell.remove_prefix(1);
       while (!cell.empty() && is_space(cell.back())) cell.remove_suffix(1);
       if (k >= cols.size() || cell != cols[k])
-        throw InputError(name, 1, "",
+        throw InputError(name, 1, k < cols.size() ? cols[k] : std::string(),
                          "not an IMUnav logger CSV: header column " + std::to_string(k + 1) + " is '" +
                              shown(cell.data(), cell.data() + cell.size()) + "', expected " +
                              (k < cols.size() ? "'" + cols[k] + "'" : "the end of the line") +
@@ -106,7 +106,7 @@ ImunavLog parse_imunav_csv(std::string_view text, const std::string& name) {
       c = ce + 1;
     }
     if (k + 1 != cols.size())
-      throw InputError(name, 1, "",
+      throw InputError(name, 1, cols[k + 1],
                        "not an IMUnav logger CSV: the header has " + std::to_string(k + 1) + " of the " +
                            std::to_string(cols.size()) + " columns",
                        FieldKind::none);

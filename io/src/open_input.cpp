@@ -49,7 +49,7 @@ OpenedInput open_input(const std::string& path, const InputOptions& options) {
       in.dataset = read_dataset(path);
       return in;
     }
-    if (!fs::is_regular_file(path)) throw std::invalid_argument(path + ": no such dataset directory or log file");
+    if (!fs::is_regular_file(path)) file_error(path, "no such dataset directory or log file");
   }
   const std::string bytes = read_file(path);
   in.type = log_type(path, bytes, options);

@@ -45,12 +45,48 @@ const std::vector<std::string>& run_file_names() {
   return k;
 }
 
-void prepare_output_dir(const std::string& dir, OutputKind kind, bool force) {
+namespace {
+
+// The folders of `dir` that do not exist yet, outermost first ("a/b/c" with "a" existing: a/b, a/b/c).
+std::vector<std::string> missing_folders(const std::string& dir) {
+  std::vector<std::string> missing;
+  std::error_code ec;
+  fs::path start = fs::path(dir).lexically_normal();
+  if (start.has_relative_path() && start.filename().empty()) start = start.parent_path();  // "out/run/"
+  for (fs::path p = start; !p.empty() && !fs::exists(p, ec); p = p.parent_path()) {
+    missing.insert(missing.begin(), p.string());
+    if (p == p.parent_path() || !p.has_relative_path()) break;
+  }
+  return missing;
+}
+
+std::vector<std::string> prepare(const std::string& dir, OutputKind kind, bool force, const std::string& force_hint);
+
+}  // namespace
+
+void prepare_output_dir(const std::string& dir, OutputKind kind, bool force, const std::string& force_hint) {
+  prepare(dir, kind, force, force_hint);
+}
+
+OutputDir::OutputDir(const std::string& dir, OutputKind kind, bool force, const std::string& force_hint)
+    : created_(prepare(dir, kind, force, force_hint)) {}
+
+OutputDir::~OutputDir() {
+  std::error_code ec;
+  for (auto it = created_.rbegin(); it != created_.rend(); ++it)
+    if (!fs::is_directory(*it, ec) || !fs::is_empty(*it, ec) || !fs::remove(*it, ec)) break;
+}
+
+namespace {
+
+// Returns the folders it created (outermost first).
+std::vector<std::string> prepare(const std::string& dir, OutputKind kind, bool force, const std::string& force_hint) {
   std::error_code ec;
   if (!fs::exists(dir, ec)) {
+    std::vector<std::string> created = missing_folders(dir);
     fs::create_directories(dir, ec);
     if (ec) throw OutputError(dir, "cannot create the folder: " + ec.message());
-    return;
+    return created;
   }
   if (!fs::is_directory(dir, ec)) throw OutputError(dir, "exists and is not a folder");
   std::vector<std::string> dataset, run, other;
@@ -60,13 +96,13 @@ void prepare_output_dir(const std::string& dir, OutputKind kind, bool force) {
   }
   if (ec) throw OutputError(dir, "cannot list the folder: " + ec.message());
   for (auto* v : {&dataset, &run, &other}) std::sort(v->begin(), v->end());
-  if (dataset.empty() && run.empty() && other.empty()) return;
+  if (dataset.empty() && run.empty() && other.empty()) return {};
   if (!force) {
     std::string holds;
     if (!dataset.empty()) holds = "a dataset (" + listed(dataset) + ")";
     if (!run.empty()) holds += (holds.empty() ? "" : " and ") + std::string("a run's files (") + listed(run) + ")";
     if (!other.empty()) holds += (holds.empty() ? "" : " and ") + std::string("other files (") + listed(other) + ")";
-    throw OutputError(dir, "already holds " + holds + "; pass --force to write into it (the " +
+    throw OutputError(dir, "already holds " + holds + "; pass " + force_hint + " to write into it (the " +
                                (kind == OutputKind::dataset ? "dataset" : "run") + "'s own files are replaced, others kept)");
   }
   // Forced: the files of the kind being written go, so that what is left of them is this write's.
@@ -74,7 +110,10 @@ void prepare_output_dir(const std::string& dir, OutputKind kind, bool force) {
     fs::remove(fs::path(dir) / name, ec);
     if (ec) throw OutputError((fs::path(dir) / name).string(), "cannot remove: " + ec.message());
   }
+  return {};
 }
+
+}  // namespace
 
 void check_output_file(const std::string& path, bool force) {
   std::error_code ec;

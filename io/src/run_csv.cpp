@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <exception>
 #include <sstream>
+#include <stdexcept>
 
 namespace imunav::io {
 
@@ -42,6 +43,16 @@ bool stream_from_string(std::string_view name, EventStream& s) {
                         EventStream::Filter, EventStream::Zupt, EventStream::Zaru, EventStream::Nhc, EventStream::Step})
     if (name == to_string(c)) {
       s = c;
+      return true;
+    }
+  return false;
+}
+
+bool kind_from_string(std::string_view name, EventKind& k) {
+  for (EventKind c : {EventKind::Gated, EventKind::Reset, EventKind::NumericalFailure, EventKind::CovarianceRepair,
+                      EventKind::ImuGap, EventKind::Saturated})
+    if (name == to_string(c)) {
+      k = c;
       return true;
     }
   return false;
@@ -97,33 +108,54 @@ void write_innovations_csv(const std::vector<Innovation>& innovations, const std
   write_file_atomic(path, innovations_csv_text(innovations));
 }
 
-std::vector<Innovation> read_innovations_csv(const std::string& path) {
-  std::vector<Innovation> out;
+namespace {
+
+// The rows of a run file whose second cell is the sensor (text, so not read_csv of csv.hpp): `row`
+// gets the cells and fills one value from them, or throws std::exception for a malformed row.
+template <std::size_t N, typename T, typename Row>
+std::vector<T> read_sensor_rows(const std::string& path, const char* header, Row row) {
+  std::vector<T> out;
   std::istringstream in(read_file(path));
   std::string line;
   std::getline(in, line);
-  if (line.rfind("t,sensor,nis,dof,gated", 0) != 0)
-    throw InputError(path, 1, "", "expected the header t,sensor,nis,dof,gated", FieldKind::none);
-  // The sensor is text, so not read_csv (csv.hpp).
+  if (line.rfind(header, 0) != 0) throw InputError(path, 1, "", std::string("expected the header ") + header, FieldKind::none);
   for (std::size_t ln = 2; std::getline(in, line); ++ln) {
     if (line.empty()) continue;
-    std::string f[5];
+    std::string f[N];
     std::istringstream ls(line);
     for (auto& c : f) std::getline(ls, c, ',');
-    Innovation v;
+    T v;
     try {
-      v.t = std::stod(f[0]);
-      v.nis = f[2].empty() ? NAN : std::stod(f[2]);
-      v.dof = std::stoi(f[3]);
+      row(f, v);
     } catch (const std::exception&) {
       throw InputError(path, ln, "", "malformed row '" + line + "'", FieldKind::none);
     }
     if (!stream_from_string(f[1], v.stream))
-      throw InputError(path, ln, "", "unknown sensor '" + f[1] + "' in row '" + line + "'", FieldKind::none);
-    v.gated = f[4] == "1";
+      throw InputError(path, ln, "sensor", "unknown sensor '" + f[1] + "' in row '" + line + "'", FieldKind::none);
     out.push_back(v);
   }
   return out;
+}
+
+double optional_number(const std::string& cell) { return cell.empty() ? NAN : std::stod(cell); }
+
+}  // namespace
+
+std::vector<Innovation> read_innovations_csv(const std::string& path) {
+  return read_sensor_rows<5, Innovation>(path, "t,sensor,nis,dof,gated", [](const std::string* f, Innovation& v) {
+    v.t = std::stod(f[0]);
+    v.nis = optional_number(f[2]);
+    v.dof = std::stoi(f[3]);
+    v.gated = f[4] == "1";
+  });
+}
+
+std::vector<FuseEvent> read_events_csv(const std::string& path) {
+  return read_sensor_rows<4, FuseEvent>(path, "t,sensor,event,nis", [](const std::string* f, FuseEvent& e) {
+    e.t = std::stod(f[0]);
+    if (!kind_from_string(f[2], e.kind)) throw std::invalid_argument("unknown event");
+    e.value = optional_number(f[3]);
+  });
 }
 
 }  // namespace imunav::io

@@ -86,7 +86,7 @@ TrajectoryWriter::TrajectoryWriter(const std::string& path, bool extra_columns)
     : path_(path), tmp_path_(path + ".tmp"), tmp_guard_(tmp_path_), extra_(extra_columns), buf_(kBufferSize) {
   file_ = std::fopen(tmp_path_.c_str(), "wb");
   if (!file_)
-    throw std::runtime_error(tmp_path_ + ": cannot open for writing: " + std::strerror(errno));
+    throw OutputError(tmp_path_, std::string("cannot open for writing: ") + std::strerror(errno));
   const std::string h = trajectory_header(extra_) + "\n";
   std::memcpy(buf_.data(), h.data(), h.size());
   used_ = h.size();
@@ -102,13 +102,13 @@ TrajectoryWriter::~TrajectoryWriter() {
 }
 
 void TrajectoryWriter::fail(const char* what) {
-  const std::string msg = tmp_path_ + ": " + what + ": " + std::strerror(errno);
+  const std::string msg = std::string(what) + ": " + std::strerror(errno);
   if (file_) std::fclose(file_);
   file_ = nullptr;
   closed_ = true;
   std::error_code ec;
   std::filesystem::remove(tmp_path_, ec);
-  throw std::runtime_error(msg);
+  throw OutputError(tmp_path_, msg);
 }
 
 void TrajectoryWriter::flush() {
@@ -171,17 +171,17 @@ void TrajectoryWriter::close() {
     fail("write failed");
   }
   if (std::fclose(f) != 0) {
-    const std::string msg = tmp_path_ + ": close failed: " + std::strerror(errno);
+    const std::string msg = std::string("close failed: ") + std::strerror(errno);
     std::error_code ec;
     std::filesystem::remove(tmp_path_, ec);
-    throw std::runtime_error(msg);
+    throw OutputError(tmp_path_, msg);
   }
   std::error_code ec;
   std::filesystem::rename(tmp_path_, path_, ec);
   if (ec) {
     std::error_code ec2;
     std::filesystem::remove(tmp_path_, ec2);
-    throw std::runtime_error(tmp_path_ + ": cannot rename to " + path_ + ": " + ec.message());
+    throw OutputError(tmp_path_, "cannot rename to " + path_ + ": " + ec.message());
   }
 }
 

@@ -11,21 +11,26 @@ float64 numpy arrays named like the CSV columns; GNSS "fix" is int64 with -1 for
 Functions (all long ones release the GIL, so threads run them in parallel):
   fuse(input, config=None, smooth=None, output_rate=None, mag=True, gnss_velocity=True,
        calibration=None) -> (trajectory dict, summary dict)   as `imunav fuse`
-  read_dataset(dir), read_recording(path), write_dataset(dataset, dir)
+  read_dataset(dir), read_recording(path), write_dataset(dataset, dir, force=False)
   decode(path, type="auto", imu="adis", sensor_to_body_rpy=None, ...)  as `imunav decode`
   read_trajectory(path), write_trajectory(trajectory, path), trajectory_columns(extra_columns)
   evaluate(trajectory, truth_dataset_or_dir) -> error statistics dict
-  simulate(scenario, seed=None, out=None) -> dataset dict (+ "simulation" report)
+  simulate(scenario, seed=None, out=None, force=False) -> dataset dict (+ "simulation" report)
   tune(inputs, config=None, params=[], truth_free=False, ...) -> tuned configuration dict
   default_config(), load_config(path_or_dict), find_inputs(roots)
   InsFilterMARG: MATLAB insfilterMARG facade (predict, fusegps, fusemag, correct, ...)
-Errors: InputError (a ValueError) names file, line and field (attributes file, line, field).
+Errors, as the CLI's exit codes: InputError (a ValueError; exit code 3) for bad input names file,
+line and field (attributes file, line (0: none), field ('' : none), message); OutputError (an
+OSError; exit code 4, attribute path) for an output refused (write_dataset and simulate(out=)
+into a folder that already holds files, unless force=True) or not written; ValueError for
+arguments that do not fit (usage, exit code 2).
 """
 
 from ._imunav import __version__  # noqa: F401
 from ._imunav import (  # noqa: F401
     InputError,
     InsFilterMARG,
+    OutputError,
     Residual,
     decode,
     default_config,
@@ -44,7 +49,7 @@ from ._imunav import (  # noqa: F401
 )
 
 __all__ = [
-    "__version__", "InputError", "InsFilterMARG", "Residual", "decode", "default_config", "evaluate", "find_inputs",
+    "__version__", "InputError", "InsFilterMARG", "OutputError", "Residual", "decode", "default_config", "evaluate", "find_inputs",
     "fuse", "load_config", "read_dataset", "read_recording", "read_trajectory", "simulate",
     "trajectory_columns", "tune", "write_dataset", "write_trajectory",
 ]

@@ -2,9 +2,11 @@
 // re-exports these and documents them; the conversions between the C++ structures and numpy
 // arrays / dicts live in convert.hpp.
 //
-// Errors: imunav::InputError becomes imunav.InputError (a ValueError) whose message is what() of the
-// C++ error ("<file>:<line>: column 'x': ...") and whose attributes file, line, field carry the
-// location; std::invalid_argument becomes ValueError, other std::exception RuntimeError.
+// Errors, the CLI's classes (README "exit codes"): imunav::InputError becomes imunav.InputError (a
+// ValueError; exit code 3) whose message is what() of the C++ error ("<file>:<line>: column 'x':
+// ...") and whose attributes file, line, field, message carry the location; imunav::OutputError
+// becomes imunav.OutputError (an OSError; exit code 4) with attribute path; std::invalid_argument
+// becomes ValueError (usage, exit code 2), other std::exception RuntimeError.
 // Long calls (reading, decoding, fusing, simulating, tuning) release the GIL.
 #include <pybind11/eigen.h>
 #include <pybind11/numpy.h>
@@ -33,6 +35,7 @@
 #include "imunav/io/log_type.hpp"
 #include "imunav/io/nmea.hpp"
 #include "imunav/io/open_input.hpp"
+#include "imunav/io/output_dir.hpp"
 #include "imunav/io/trajectory_writer.hpp"
 #include "imunav/io/ubx.hpp"
 #include "imunav/sim/scenario.hpp"
@@ -67,6 +70,13 @@ imunav::Dataset recording_from_object(const py::object& input, std::string* sour
   *source = path_string(input);
   py::gil_scoped_release nogil;
   return engine::read_recording(*source);
+}
+
+// A dataset written as `imunav simulate --out` / `decode --dataset` write it: a folder holding a
+// dataset, a run or other files is refused (OutputError) unless `force`.
+void write_dataset_dir(const imunav::Dataset& d, const std::string& dir, bool force) {
+  io::prepare_output_dir(dir, io::OutputKind::dataset, force, "force=True");
+  io::write_dataset(d, dir);
 }
 
 io::LogType log_type_option(const std::string& s) {
@@ -211,7 +221,7 @@ py::tuple fuse(const py::object& input, const py::object& config_obj, const py::
 }
 
 py::dict simulate(const py::object& scenario, const py::object& seed, const py::object& out,
-                  const std::vector<std::string>& sensor_dirs) {
+                  const std::vector<std::string>& sensor_dirs, bool force) {
   const std::string path = path_string(scenario);
   const std::string out_dir = out.is_none() ? std::string() : path_string(out);
   const bool has_seed = !seed.is_none();
@@ -225,7 +235,7 @@ py::dict simulate(const py::object& scenario, const py::object& seed, const py::
     const sim::Scenario sc = sim::load_scenario(path, sim::PresetDirs{sensor_dirs});
     used_seed = has_seed ? static_cast<std::uint64_t>(seed_value) : sc.seed;
     d = sim::simulate(sc, used_seed, &r);
-    if (!out_dir.empty()) io::write_dataset(d, out_dir);
+    if (!out_dir.empty()) write_dataset_dir(d, out_dir, force);
   }
   py::dict ds = dataset_dict(d);
   py::dict rep;
@@ -456,6 +466,7 @@ PYBIND11_MODULE(_imunav, m) {
   m.attr("__version__") = imunav::version();
 
   static py::exception<imunav::InputError> input_error(m, "InputError", PyExc_ValueError);
+  static py::exception<imunav::OutputError> output_error(m, "OutputError", PyExc_OSError);
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
@@ -466,6 +477,11 @@ PYBIND11_MODULE(_imunav, m) {
       inst.attr("field") = e.field();
       inst.attr("message") = e.message();
       PyErr_SetObject(input_error.ptr(), inst.ptr());
+    } catch (const imunav::OutputError& e) {
+      // One argument: OSError's errno / strerror stay None, str() is the C++ what().
+      py::object inst = py::handle(output_error.ptr())(e.what());
+      inst.attr("path") = e.path();
+      PyErr_SetObject(output_error.ptr(), inst.ptr());
     }
   });
 
@@ -489,13 +505,16 @@ PYBIND11_MODULE(_imunav, m) {
       },
       py::arg("path"),
       "A dataset directory or an IMUnav log decoded as `imunav fuse FILE` does, as read_dataset() returns it.");
-  m.def("write_dataset", [](const py::dict& d, const py::object& dir) {
+  m.def("write_dataset", [](const py::dict& d, const py::object& dir, bool force) {
         const imunav::Dataset ds = dataset_from_dict(d);
         const std::string p = path_string(dir);
         py::gil_scoped_release nogil;
-        io::write_dataset(ds, p);
+        write_dataset_dir(ds, p, force);
       },
-      py::arg("dataset"), py::arg("dir"));
+      py::arg("dataset"), py::arg("dir"), py::arg("force") = false,
+      "Writes a dataset dict into the directory `dir` (created if needed). A folder that already holds a "
+      "dataset, a run or other files is refused with OutputError unless force=True (then its dataset files "
+      "are replaced, other files kept), as `imunav simulate --force`.");
   m.def("decode", &decode, py::arg("path"), py::arg("type") = "auto", py::arg("imu") = "adis",
         py::arg("sensor_to_body_rpy") = py::none(), py::arg("allow_no_checksum") = false, py::arg("uere") = 2.5,
         "Decodes a device log as `imunav decode`: IMUnav .BIN / logger CSV -> {'records': {logger CSV column: array},\n"
@@ -551,9 +570,10 @@ PYBIND11_MODULE(_imunav, m) {
       },
       py::arg("trajectory"), py::arg("truth"));
   m.def("simulate", &simulate, py::arg("scenario"), py::arg("seed") = py::none(), py::arg("out") = py::none(),
-        py::arg("sensors") = std::vector<std::string>{},
+        py::arg("sensors") = std::vector<std::string>{}, py::arg("force") = false,
         "Simulates a scenario file (configs/scenarios) as `imunav simulate`: a dataset dict with truth and a "
-        "'simulation' report; seed None: the scenario's; out: also write the dataset directory.");
+        "'simulation' report; seed None: the scenario's; out: also write the dataset directory (refused with "
+        "OutputError when it already holds files, unless force=True).");
   m.def("tune", &tune, py::arg("inputs"), py::arg("config") = py::none(), py::arg("params") = std::vector<std::string>{},
         py::arg("truth_free") = false, py::arg("max_iterations") = 30, py::arg("threads") = 0,
         py::arg("prior_decades") = 2.0, py::arg("out") = py::none(),

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 #include <unistd.h>
 
 #include "imunav/base/error.hpp"
@@ -74,6 +75,42 @@ TEST_F(OutputDir, ForcedRemovesOnlyTheFilesOfTheKindWritten) {
   prepare_output_dir(dir_.string(), OutputKind::dataset, true);
   for (const char* f : {"imu.csv", "truth.csv"}) EXPECT_FALSE(fs::exists(dir_ / f)) << f;
   for (const char* f : {"summary.json", "notes.txt"}) EXPECT_TRUE(fs::exists(dir_ / f)) << f;
+}
+
+// io::OutputDir: the folders it created go again while empty; written-into ones and those that
+// were there before stay.
+TEST_F(OutputDir, TheFoldersItCreatedGoAgainWhileEmpty) {
+  fs::create_directories(dir_);
+  {
+    const imunav::io::OutputDir out((dir_ / "a" / "b" / "c").string(), OutputKind::run, false);
+    EXPECT_EQ(out.created(), (std::vector<std::string>{(dir_ / "a").string(), (dir_ / "a" / "b").string(),
+                                                       (dir_ / "a" / "b" / "c").string()}));
+    EXPECT_TRUE(fs::is_directory(dir_ / "a" / "b" / "c"));
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "a"));
+  EXPECT_TRUE(fs::is_directory(dir_));  // there before
+  {
+    const imunav::io::OutputDir out((dir_ / "a" / "b/").string(), OutputKind::run, false);
+    EXPECT_EQ(out.created().size(), 2u);
+    std::ofstream(dir_ / "a" / "b" / "trajectory.csv") << "t\n";  // written: kept with its folders
+  }
+  EXPECT_TRUE(fs::exists(dir_ / "a" / "b" / "trajectory.csv"));
+  {
+    const imunav::io::OutputDir out((dir_ / "a" / "x").string(), OutputKind::run, false);
+    EXPECT_EQ(out.created(), std::vector<std::string>{(dir_ / "a" / "x").string()});
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "a" / "x"));
+  EXPECT_TRUE(fs::is_directory(dir_ / "a"));  // holds b
+  // A refusal creates nothing and removes nothing.
+  EXPECT_THROW(imunav::io::OutputDir((dir_ / "a" / "b").string(), OutputKind::run, false), OutputError);
+  EXPECT_TRUE(fs::exists(dir_ / "a" / "b" / "trajectory.csv"));
+  // The hint names how to force it.
+  try {
+    prepare_output_dir((dir_ / "a" / "b").string(), OutputKind::dataset, false, "force=True");
+    ADD_FAILURE() << "not refused";
+  } catch (const OutputError& e) {
+    EXPECT_NE(std::string(e.what()).find("pass force=True to write into it"), std::string::npos) << e.what();
+  }
 }
 
 TEST_F(OutputDir, AFileIsNotAFolder) {

@@ -23,7 +23,7 @@ namespace imunav::io {
 // gnss_lever_arm_m). Throws std::invalid_argument for data the contract cannot hold (a non-finite
 // required value, infinite optional values, gnss vn,ve given only partly or vd without them,
 // truth vn,ve,vd or a quaternion given only partly in a row,
-// sensor_to_body not a rotation) and std::runtime_error if a file cannot be written.
+// sensor_to_body not a rotation) and OutputError if a file cannot be written.
 void write_dataset(const Dataset& ds, const std::string& dir);
 
 // The texts of the single files (header row first, "\n" line ends).

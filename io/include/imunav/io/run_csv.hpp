@@ -24,6 +24,7 @@ const char* to_string(EventStream s);
 const char* to_string(EventKind k);
 // The stream named `name` (to_string()); false if there is none.
 bool stream_from_string(std::string_view name, EventStream& s);
+bool kind_from_string(std::string_view name, EventKind& k);
 
 // One thing the filter did about a fault, at time t (a row of events.csv).
 struct FuseEvent {
@@ -52,5 +53,7 @@ void write_innovations_csv(const std::vector<Innovation>& innovations, const std
 // Reads innovations.csv; blank lines are skipped, an empty nis reads as NaN. InputError for a
 // missing header, a malformed row or an unknown sensor name.
 std::vector<Innovation> read_innovations_csv(const std::string& path);
+// Reads events.csv the same way (InputError also for an unknown event name: a malformed row).
+std::vector<FuseEvent> read_events_csv(const std::string& path);
 
 }  // namespace imunav::io

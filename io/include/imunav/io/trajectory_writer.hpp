@@ -33,7 +33,7 @@ std::string trajectory_header(bool extra_columns);
 
 // Writes `path + ".tmp"` and renames it to `path` in close(), so an interrupted run never leaves a
 // complete-looking trajectory.csv. Destroying the writer without close() removes the temporary file.
-// Errors (cannot create, write or rename) throw std::runtime_error naming the file.
+// Errors (cannot create, write or rename) throw OutputError naming the file.
 class TrajectoryWriter {
  public:
   TrajectoryWriter(const std::string& path, bool extra_columns);
