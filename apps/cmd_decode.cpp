@@ -36,7 +36,7 @@ int write_imunav(const DecodeArgs& a, io::OpenedInput& in, io::InputOptions opti
     io::make_input_dataset(in, options);
     imunav::Dataset& ds = in.dataset;
     if (!a.calibration.empty()) io::apply_calibration(ds, io::load_calibration(a.calibration));
-    io::prepare_output_dir(a.dataset, io::OutputKind::dataset, a.force);
+    const io::OutputDir out_dir(a.dataset, io::OutputKind::dataset, a.force);  // removed again if nothing is written
     io::write_dataset(ds, a.dataset);
     std::printf("dataset: %s (imu.csv %zu rows, mag.csv %zu rows, gnss.csv %zu rows, dataset.json)\n", a.dataset.c_str(),
                 ds.imu.size(), ds.mag.size(), ds.gnss.size());

@@ -48,7 +48,9 @@ int run_fuse(const std::string& dataset, const std::string& config_path, std::st
   if (vehicle) config.vehicle.enabled = true;
   if (walking) config.walking.enabled = true;
   if (out.empty()) out = (fs::path("imunav-out") / fs::path(dataset).lexically_normal().filename()).string();
-  io::prepare_output_dir(out, io::OutputKind::run, force);  // a run's folder holds that run's files only
+  // A run's folder holds that run's files only; one this run created goes again if it stops before
+  // writing into it (bad input).
+  const io::OutputDir out_dir(out, io::OutputKind::run, force);
   const bool tty = isatty(fileno(stderr));
   engine::Progress progress;
   int last = -1;
@@ -70,23 +72,27 @@ int run_fuse(const std::string& dataset, const std::string& config_path, std::st
     input.messages.takes = "fuse takes a dataset directory or an IMUnav .BIN / logger CSV";
     imunav::Dataset data = io::open_input(dataset, input).dataset;
     if (cal) io::apply_calibration(data, *cal);
-    s = engine::fuse_dataset_to_directory(data, dataset, config, out, progress);
+    s = engine::fuse_dataset_to_directory(data, dataset, config, out, progress, command_line());
   } else {
     imunav::Dataset data = io::read_dataset(dataset);
     // What the reader ignored or skipped (a misspelt column, ...) before the run, not after it.
     if (!quiet)
       for (const auto& w : data.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
     if (cal) io::apply_calibration(data, *cal);
-    s = engine::fuse_dataset_to_directory(data, dataset, config, out, progress);
+    s = engine::fuse_dataset_to_directory(data, dataset, config, out, progress, command_line());
     truth = std::move(data.truth);
   }
   const std::string traj = (fs::path(out) / "trajectory.csv").string();
   std::printf("trajectory: %s (%zu rows)\nsummary:    %s\n", traj.c_str(), s.output_rows,
               (fs::path(out) / "summary.json").string().c_str());
   if (!quiet) {
-    std::fprintf(stderr, "reference %.7f %.7f %.2f (%s), heading from %s, %zu IMU samples in %.2f s\n",
-                 s.reference.lat_deg, s.reference.lon_deg, s.reference.alt_m, s.reference_source.c_str(),
-                 s.alignment.heading_source.c_str(), s.imu.used, s.run_time_s);
+    if (engine::has_geodetic_reference(s))
+      std::fprintf(stderr, "reference %.7f %.7f %.2f (%s), ", s.reference.lat_deg, s.reference.lon_deg, s.reference.alt_m,
+                   s.reference_source.c_str());
+    else
+      std::fprintf(stderr, "reference: none (positions relative to the start), ");
+    std::fprintf(stderr, "heading from %s, %zu IMU samples in %.2f s\n", s.alignment.heading_source.c_str(), s.imu.used,
+                 s.run_time_s);
     print_counts("gnss position", s.gnss_position);
     print_counts("gnss velocity", s.gnss_velocity);
     print_counts("magnetometer", s.mag);
@@ -102,7 +108,9 @@ int run_fuse(const std::string& dataset, const std::string& config_path, std::st
   // The verdict, always (also with -q): can the result be trusted?
   std::fprintf(stderr, "verdict: %s\n", s.verdict.status.c_str());
   for (const auto& r : s.verdict.reasons) std::fprintf(stderr, "  - %s\n", r.c_str());
-  if (fs::exists(fs::path(dataset) / "truth.csv")) {
+  if (fs::exists(fs::path(dataset) / "truth.csv") && !engine::has_geodetic_reference(s)) {
+    std::printf("error against truth.csv: not available (%s)\n", analysis::kNoGeodeticReference);
+  } else if (fs::exists(fs::path(dataset) / "truth.csv")) {
     const analysis::ErrorStats e = analysis::evaluate(io::read_trajectory(traj), truth);
     if (e.epochs == 0)  // never a figure for nothing
       std::printf("error against truth.csv: not available (no reference epoch overlaps the trajectory with a geodetic "

@@ -27,7 +27,7 @@ int run_simulate(const SimulateArgs& a) {
   const sim::Scenario sc = sim::load_scenario(a.scenario, sim::PresetDirs{a.sensor_dirs});
   const std::uint64_t seed = a.seed >= 0 ? static_cast<std::uint64_t>(a.seed) : sc.seed;
   sim::SimulationReport r;
-  io::prepare_output_dir(a.out, io::OutputKind::dataset, a.force);
+  const io::OutputDir out_dir(a.out, io::OutputKind::dataset, a.force);  // removed again if nothing is written
   io::write_dataset(sim::simulate(sc, seed, &r), a.out);
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall).count();
   std::printf("dataset: %s (%s, %.1f s, seed %llu)\n", a.out.c_str(), sc.name.c_str(), r.duration_s,

@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 
 #include <functional>
+#include <string>
 #include <vector>
 
 namespace imunav::cli {
@@ -26,6 +27,11 @@ void add_calibrate_command(CLI::App& app, Commands& out);
 void add_allan_command(CLI::App& app, Commands& out);
 void add_batch_command(CLI::App& app, Commands& out);
 void add_report_command(CLI::App& app, Commands& out);
+// The command line as typed (argv joined, arguments with spaces or shell characters quoted), set by
+// main() before a command runs; fuse writes it into summary.json ("command_line").
+const std::string& command_line();
+void set_command_line(int argc, const char* const* argv);
+
 // imunav report RUN_DIR (also run by 'imunav fuse --report'); out empty: RUN_DIR/report.html.
 int run_report(const std::string& run_dir, std::string out, const std::string& dataset, bool quiet);
 

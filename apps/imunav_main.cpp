@@ -10,6 +10,31 @@
 #include "imunav/base/temp_files.hpp"
 #include "imunav/base/version.hpp"
 
+namespace imunav::cli {
+namespace {
+std::string& stored_command_line() {
+  static std::string s;
+  return s;
+}
+}  // namespace
+
+const std::string& command_line() { return stored_command_line(); }
+
+void set_command_line(int argc, const char* const* argv) {
+  std::string s;
+  for (int i = 0; i < argc; ++i) {
+    const std::string a = argv[i];
+    const bool plain = !a.empty() && a.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
+                                                         "0123456789-_./=:,+@%") == std::string::npos;
+    std::string q = "'";
+    for (char c : a) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    s += (i ? " " : "") + (plain ? a : q + "'");
+  }
+  stored_command_line() = s;
+}
+
+}  // namespace imunav::cli
+
 int main(int argc, char** argv) {
   using namespace imunav::cli;
   namespace exit_code = imunav::exit_code;
@@ -36,6 +61,7 @@ int main(int argc, char** argv) {
     return rc == 0 ? exit_code::kOk : exit_code::kUsage;
   }
   imunav::install_temp_file_cleanup();  // an interrupted run leaves no *.tmp behind
+  set_command_line(argc, argv);
   try {
     for (const Command& c : commands)
       if (c.app->parsed()) return c.run();

@@ -26,6 +26,7 @@ ErrorStats evaluate(const std::vector<imunav::TrajectoryRow>& traj, const std::v
     const double u = b.t > a.t ? std::clamp((ref.t - a.t) / (b.t - a.t), 0.0, 1.0) : 0.0;
     const Eigen::Vector3d pa = frame.to_ned({a.lat, a.lon, a.alt});
     const Eigen::Vector3d pb = frame.to_ned({b.lat, b.lon, b.alt});
+    if (!pa.allFinite() || !pb.allFinite()) continue;  // no geodetic position (empty lat/lon/alt): not scored
     const Eigen::Vector3d p = pa + u * (pb - pa);
     const Eigen::Vector3d d = p - frame.to_ned({ref.lat_deg, ref.lon_deg, ref.alt_m});
     const double h = std::hypot(d.x(), d.y());

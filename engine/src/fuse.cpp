@@ -5,9 +5,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
+#include "imunav/base/error.hpp"
 #include "imunav/engine/verdict.hpp"
 #include "imunav/fusion/covariance_repair.hpp"
 #include "initial_alignment.hpp"
@@ -35,7 +37,8 @@ FuseSummary fuse_with_time_offset(const imunav::Dataset& data, const imunav::Con
 FuseSummary count_inputs(const imunav::Dataset& data) {
   FuseSummary sum;
   const std::vector<imunav::ImuSample>& imu = data.imu;
-  if (imu.size() < 2) throw std::runtime_error(data.dir + ": imu.csv needs at least two samples");
+  if (imu.size() < 2)
+    throw InputError(data.dir, 0, "", "the IMU data (imu.csv) needs at least two samples", FieldKind::none);
   sum.imu.input = imu.size();
   sum.mag.input = data.mag.size();
   sum.gnss_position.input = data.gnss.size();
@@ -75,12 +78,18 @@ FuseSummary fuse(const imunav::Dataset& data, const imunav::Config& config, cons
   RunHealth health;
   health.t_begin = data.imu.front().t;
   health.t_end = data.imu.back().t;
+  // Without a geodetic reference (no GNSS fix, none configured) the position is relative to the
+  // start: lat, lon and alt are no value (empty cells in trajectory.csv), not coordinates near 0 N 0 E.
+  const bool geodetic = has_geodetic_reference(sum);
   const RowSink judged_sink = [&](const imunav::TrajectoryRow& r) {
     const double sigma_h = std::hypot(r.sigma_p.x(), r.sigma_p.y());
     if (std::isfinite(sigma_h)) health.max_sigma_h_m = std::max(health.max_sigma_h_m, sigma_h);
     if (!(std::isfinite(r.t) && r.p_ned.allFinite() && r.v_ned.allFinite() && r.q_nb.allFinite() && std::isfinite(sigma_h)))
       ++health.nonfinite_cells;
-    sink(r);
+    if (geodetic) return sink(r);
+    imunav::TrajectoryRow relative = r;
+    relative.lat = relative.lon = relative.alt = std::numeric_limits<double>::quiet_NaN();
+    sink(relative);
   };
   const Alignment aligned = sum.alignment;
   if (config.smoother.enabled) {

@@ -5,6 +5,8 @@
 #include <vector>
 
 #include "imunav/base/files.hpp"
+#include "imunav/base/version.hpp"
+#include "imunav/io/config_loader.hpp"
 #include "imunav/engine/fuse.hpp"
 #include "imunav/io/dataset_reader.hpp"
 #include "imunav/io/geojson_writer.hpp"
@@ -20,7 +22,8 @@ FuseSummary fuse_to_directory(const std::string& dataset_dir, const imunav::Conf
 }
 
 FuseSummary fuse_dataset_to_directory(const imunav::Dataset& data, const std::string& source, const imunav::Config& config,
-                                      const std::string& out_dir, const Progress& progress) {
+                                      const std::string& out_dir, const Progress& progress,
+                                      const std::string& command_line) {
   const std::string& dataset_dir = source;
   const std::filesystem::path out(out_dir);
   std::filesystem::create_directories(out_dir);
@@ -42,6 +45,9 @@ FuseSummary fuse_dataset_to_directory(const imunav::Dataset& data, const std::st
   j["trajectory"] = traj_path;
   j["events"] = events_path;
   j["innovations"] = innovations_path;
+  if (!command_line.empty()) j["command_line"] = command_line;
+  j["imunav_version"] = imunav::version();
+  j["config"] = io::config_to_json(config);
   imunav::write_file_atomic((out / "summary.json").string(), j.dump(2) + "\n");
   io::write_events_csv(s.events, events_path);
   io::write_innovations_csv(s.innovations, innovations_path);

@@ -4,6 +4,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "imunav/base/error.hpp"
 #include "imunav/earth/magnetic.hpp"
 
 namespace imunav::engine {
@@ -34,8 +35,9 @@ const imunav::GnssSample* choose_reference(const imunav::Dataset& data, const im
   } else {
     sum.reference_source = "none";
     sum.warnings.push_back(
-        "no GNSS fix and no configured reference: positions are relative to the start, lat/lon/alt "
-        "are about 0 N 0 E 0 m and the geomagnetic field is taken there");
+        "no GNSS fix and no configured reference: positions are relative to the start (n, e, d), lat/lon/alt "
+        "are left empty, the map files hold no fused track, and gravity and the geomagnetic field are taken at "
+        "0 N 0 E 0 m (give reference.lat_deg/lon_deg/alt_m for them)");
   }
   return first_fix;
 }
@@ -121,7 +123,9 @@ Setup make_setup(const imunav::Dataset& data, const imunav::Config& config, Fuse
   su.imu = &data.imu;
   su.R_bs = data.info.R_body_sensor;
   su.nominal_dt = config.imu_sample_rate_hz > 0 ? 1.0 / config.imu_sample_rate_hz : median_interval(data.imu);
-  if (!(su.nominal_dt > 0)) throw std::runtime_error(data.dir + ": cannot determine the IMU sample interval");
+  if (!(su.nominal_dt > 0))
+    throw InputError(data.dir, 0, "t", "cannot determine the IMU sample interval from the time stamps",
+                     FieldKind::none);
   su.fs = 1.0 / su.nominal_dt;
   sum.imu_sample_rate_hz = su.fs;
 

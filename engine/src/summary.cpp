@@ -16,8 +16,12 @@ nlohmann::json counts_json(const StreamCounts& c) {
 
 nlohmann::json summary_to_json(const FuseSummary& s) {
   nlohmann::json j;
-  j["reference"] = {{"lat_deg", s.reference.lat_deg}, {"lon_deg", s.reference.lon_deg},
-                    {"alt_m", s.reference.alt_m},     {"source", s.reference_source}};
+  // Without a geodetic reference only its source ("none"): no coordinates to mistake for one.
+  if (has_geodetic_reference(s))
+    j["reference"] = {{"lat_deg", s.reference.lat_deg}, {"lon_deg", s.reference.lon_deg},
+                      {"alt_m", s.reference.alt_m},     {"source", s.reference_source}};
+  else
+    j["reference"] = {{"source", s.reference_source}};
   j["start_utc"] = s.start_utc;
   j["decimal_year"] = s.decimal_year;
   j["magnetic_model"] = s.magnetic_model;

@@ -1,5 +1,7 @@
 #include "imunav/engine/verdict.hpp"
 
+#include "imunav/analysis/evaluate.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -90,6 +92,7 @@ Verdict judge_run(const FuseSummary& s, const RunHealth& h) {
     j.failed.push_back(fmt("the horizontal 1-sigma reached %.0f km: the position is unknown", h.max_sigma_h_m / 1000));
   else if (h.max_sigma_h_m > kSigmaDegraded_m)
     j.degraded.push_back(fmt("the horizontal 1-sigma reached %.0f m", h.max_sigma_h_m));
+  if (!has_geodetic_reference(s)) j.degraded.push_back(analysis::kNoGeodeticReference);
   if (s.gnss_position.fused == 0) {
     j.degraded.push_back("no GNSS position was fused: the position is dead reckoning only");
   } else {

@@ -38,11 +38,14 @@ def main(argv=None):
     traj, summary = imunav.fuse(a.input, smooth=not a.no_smooth)
     data = imunav.read_recording(a.input)
     ref = summary["reference"]
-    lat0, lon0 = math.radians(ref["lat_deg"]), math.radians(ref["lon_deg"])
     gnss = data["gnss"]
-    # GNSS fixes about the same reference point (small-area approximation, enough for a plot).
-    g_n = (np.radians(gnss["lat"]) - lat0) * WGS84_A
-    g_e = (np.radians(gnss["lon"]) - lon0) * WGS84_A * math.cos(lat0)
+    if "lat_deg" in ref:
+        # GNSS fixes about the same reference point (small-area approximation, enough for a plot).
+        lat0, lon0 = math.radians(ref["lat_deg"]), math.radians(ref["lon_deg"])
+        g_n = (np.radians(gnss["lat"]) - lat0) * WGS84_A
+        g_e = (np.radians(gnss["lon"]) - lon0) * WGS84_A * math.cos(lat0)
+    else:  # no GNSS fix and no configured reference: positions relative to the start, no fixes to draw
+        g_n = g_e = np.array([])
 
     t = traj["t"] - traj["t"][0]
     fig, ax = plt.subplots(2, 2, figsize=(11, 8))

@@ -75,6 +75,19 @@ TEST(Verdict, NoGnssOrPartialCoverageIsDegraded) {
   EXPECT_TRUE(mentions(v, "GNSS covered 52 % of the recording"));
 }
 
+// No GNSS fix and no configured reference: positions relative to the start, never "ok"; a
+// configured reference is a geodetic one.
+TEST(Verdict, NoGeodeticReferenceIsDegraded) {
+  FuseSummary s = clean_run();
+  s.reference_source = "none";
+  const auto v = judge_run(s, clean_health());
+  EXPECT_EQ(v.status, "degraded");
+  EXPECT_TRUE(mentions(v, "no GNSS fix: no geodetic reference; position is relative to the start"));
+  s.reference_source = "config";
+  EXPECT_EQ(judge_run(s, clean_health()).status, "ok");
+  EXPECT_TRUE(imunav::engine::has_geodetic_reference(s));
+}
+
 TEST(Verdict, ResetsDegradeAndManyResetsFail) {
   FuseSummary s = clean_run();
   s.gnss_position.resets = 1;

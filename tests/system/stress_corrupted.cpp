@@ -45,13 +45,7 @@ std::string join_lines(const Lines& lines, bool final_newline = true) {
   return s;
 }
 
-std::vector<std::string> cells(const std::string& line) {
-  std::vector<std::string> c;
-  std::stringstream s(line);
-  for (std::string x; std::getline(s, x, ',');) c.push_back(x);
-  if (!line.empty() && line.back() == ',') c.push_back("");
-  return c;
-}
+using imunav::test::split_csv_line;
 
 std::string join_cells(const std::vector<std::string>& c) {
   std::string s;
@@ -92,7 +86,7 @@ std::string corrupt(std::map<std::string, std::string>& files, std::mt19937_64& 
   Lines lines = split_lines(files[file]);
   if (lines.size() < 3) return "none";
   const std::size_t row = 1 + pick(lines.size() - 1);
-  std::vector<std::string> c = cells(lines[row]);
+  std::vector<std::string> c = split_csv_line(lines[row]);
   const std::size_t col = pick(c.size());
   const int kind = static_cast<int>(pick(13));
   std::string what;
@@ -102,7 +96,7 @@ std::string corrupt(std::map<std::string, std::string>& files, std::mt19937_64& 
     case 2: {  // a jump of a whole column from this row on
       const double d = std::array<double, 4>{1e3, -50.0, 0.01, 30.0}[pick(4)];
       for (std::size_t r = row; r < lines.size(); ++r) {
-        auto rc = cells(lines[r]);
+        auto rc = split_csv_line(lines[r]);
         if (col < rc.size() && col > 0 && !rc[col].empty()) rc[col] = std::to_string(std::stod(rc[col]) + d);
         lines[r] = join_cells(rc);
       }
@@ -124,7 +118,7 @@ std::string corrupt(std::map<std::string, std::string>& files, std::mt19937_64& 
       return file + ": truncated";
     }
     case 7: {  // two header names swapped
-      auto h = cells(lines[0]);
+      auto h = split_csv_line(lines[0]);
       if (h.size() > 2) std::swap(h[1 + pick(h.size() - 1)], h[1 + pick(h.size() - 1)]);
       lines[0] = join_cells(h);
       files[file] = join_lines(lines);

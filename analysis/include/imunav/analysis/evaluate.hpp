@@ -31,10 +31,17 @@ struct EpochError {
 };
 
 // `in_window`, when given, selects the reference epochs to score (e.g. those inside GNSS gaps).
+// Epochs where the trajectory has no geodetic position (empty lat / lon / alt: a run without a
+// geodetic reference) are not scored; with none left, epochs is 0.
 ErrorStats evaluate(const std::vector<imunav::TrajectoryRow>& trajectory, const std::vector<imunav::TruthSample>& truth,
                     std::vector<EpochError>* per_epoch = nullptr,
                     const std::function<bool(double)>& in_window = nullptr);
 
 nlohmann::json error_stats_to_json(const ErrorStats& e);
+
+// Why a run without a geodetic reference (no GNSS fix, none configured; summary.json "reference":
+// {"source": "none"}) cannot be scored: its verdict's reason, and the text where its accuracy is
+// "not available".
+inline constexpr const char* kNoGeodeticReference = "no GNSS fix: no geodetic reference; position is relative to the start";
 
 }  // namespace imunav::analysis

@@ -101,6 +101,12 @@ struct FuseSummary {
   Verdict verdict;  // judged at the end of fuse()
 };
 
+// False when the run had no GNSS fix and no configured reference: its positions are relative to
+// the start (p_ned), its rows have no lat / lon / alt (NaN: empty cells in trajectory.csv),
+// summary.json's "reference" only {"source": "none"}, and nothing can be scored against truth.
+inline bool has_geodetic_reference(const FuseSummary& s) { return s.reference_source != "none"; }
+// Such a run's verdict is at least degraded, with the reason analysis::kNoGeodeticReference.
+
 nlohmann::json summary_to_json(const FuseSummary& s);
 
 // events.csv and innovations.csv (io/run_csv.hpp), each written to PATH.tmp and renamed.
@@ -133,8 +139,11 @@ FuseSummary fuse_to_directory(const std::string& dataset_dir, const imunav::Conf
                               const Progress& progress = nullptr);
 
 // As fuse_to_directory() for a dataset already in memory (e.g. decoded from a device log);
-// `source` names it in summary.json ("dataset").
+// `source` names it in summary.json ("dataset"). Besides summary_to_json(), summary.json holds
+// what reproduces the run: "imunav_version", "config" (the full configuration used) and, when
+// not empty, "command_line" (the command that ran it, as typed).
 FuseSummary fuse_dataset_to_directory(const imunav::Dataset& data, const std::string& source, const imunav::Config& config,
-                                      const std::string& out_dir, const Progress& progress = nullptr);
+                                      const std::string& out_dir, const Progress& progress = nullptr,
+                                      const std::string& command_line = "");
 
 }  // namespace imunav::engine
