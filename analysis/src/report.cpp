@@ -1,6 +1,7 @@
 #include <imunav/analysis/report.hpp>
 
 #include "report_page.hpp"
+#include "report_trust.hpp"
 
 #include <imunav/analysis/evaluate.hpp>
 #include <imunav/io/run_csv.hpp>
@@ -297,47 +298,6 @@ void innovation_plots(Page& page, const fs::path& innov_path, double t0, const s
 
 }  // namespace
 
-// The page's first screen answers "can I trust this run?": the verdict with its reasons, the
-// accuracy against the reference when there is one, the warnings as a list.
-void trust_section(Page& page, const nlohmann::json& summary, const std::vector<TrajectoryRow>& rows,
-                   const Dataset* data) {
-  page.section("Can I trust this run?");
-  std::string h;
-  const nlohmann::json* verdict = summary.is_object() && summary.contains("verdict") ? &summary["verdict"] : nullptr;
-  if (verdict && verdict->contains("status") && (*verdict)["status"].is_string()) {
-    const std::string status = (*verdict)["status"].get<std::string>();
-    h += "<p class=\"verdict verdict-" + io::xml_escape(status) + "\">verdict: <b>" + io::xml_escape(status) + "</b>";
-    h += status == "ok" ? " (nothing the filter counted speaks against the result)</p>\n" : "</p>\n";
-    if (verdict->contains("reasons") && (*verdict)["reasons"].is_array() && !(*verdict)["reasons"].empty()) {
-      h += "<ul>\n";
-      for (const auto& r : (*verdict)["reasons"]) h += "<li>" + io::xml_escape(r.is_string() ? r.get<std::string>() : r.dump()) + "</li>\n";
-      h += "</ul>\n";
-    }
-  } else {
-    h += "<p class=\"verdict\">verdict: not available (summary.json has none)</p>\n";
-  }
-  if (data && !data->truth.empty()) {
-    const ErrorStats st = evaluate(rows, data->truth);
-    if (st.epochs == 0)
-      h += "<p>accuracy against the reference: not available (truth.csv does not overlap the trajectory)</p>\n";
-    else
-      h += "<p>accuracy against the reference (" + std::to_string(st.epochs) + " epochs): horizontal RMS " +
-           fmt(st.horizontal_rms_m) + " m, 95 % " + fmt(st.horizontal_p95_m) + " m, max " + fmt(st.horizontal_max_m) +
-           " m; vertical RMS " + fmt(st.vertical_rms_m) + " m</p>\n";
-  } else {
-    h += "<p>accuracy against the reference: not available (no truth.csv)</p>\n";
-  }
-  const nlohmann::json* warnings = summary.is_object() && summary.contains("warnings") ? &summary["warnings"] : nullptr;
-  if (warnings && warnings->is_array() && !warnings->empty()) {
-    h += "<p>warnings:</p>\n<ul>\n";
-    for (const auto& w : *warnings) h += "<li>" + io::xml_escape(w.is_string() ? w.get<std::string>() : w.dump()) + "</li>\n";
-    h += "</ul>\n";
-  } else {
-    h += "<p>warnings: none</p>\n";
-  }
-  page.html(h);
-}
-
 Report build_report(const std::string& run_dir, const ReportOptions& options) {
   Report rep;
   Page page;
@@ -379,7 +339,12 @@ Report build_report(const std::string& run_dir, const ReportOptions& options) {
   std::vector<GnssSample> track_fixes = data.gnss;
   std::vector<TruthSample> track_ref = data.truth;
   const fs::path geojson_path = dir / "trajectory.geojson";
-  if (!have_data && fs::exists(geojson_path)) {
+  const bool geodetic = detail::geodetic_reference(summary);
+  if (!geodetic) {  // positions relative to the start: nothing geodetic can be drawn with them
+    track_fixes.clear();
+    track_ref.clear();
+    page.note("no geodetic reference: the track plot shows the fused positions relative to the start only", rep.notes);
+  } else if (!have_data && fs::exists(geojson_path)) {
     read_geojson_track(geojson_path, track_fixes, track_ref);
     page.note("the GNSS fixes and the reference of the track plot are those of trajectory.geojson", rep.notes);
   }
@@ -390,11 +355,12 @@ Report build_report(const std::string& run_dir, const ReportOptions& options) {
   for (const auto& r : rows) t.push_back(r.t - t0);
   const std::string x_label = "t - t0 (s), t0 = " + fmt(t0, 3) + " s";
 
-  trust_section(page, summary, rows, have_data ? &data : nullptr);
+  detail::trust_section(page, summary, rows, have_data ? &data : nullptr,
+                        detail::read_run_times(run_dir, have_data ? &data : nullptr), t0, x_label);
 
   page.section("Summary");
   if (summary.is_null()) page.note("no summary.json in " + run_dir, rep.notes);
-  else page.html(detail::summary_tables(summary));
+  else page.html(detail::summary_tables(summary));  // without the configuration: at the end
 
   page.section("Track (local east-north plane about the reference)");
   track_plot(page, rows, track_ref, track_fixes, run_frame(rows, summary));
@@ -412,7 +378,8 @@ Report build_report(const std::string& run_dir, const ReportOptions& options) {
               [](const TrajectoryRow& r, int k) { return r.sigma_rpy_deg[k]; });
 
   page.section("Error against the reference (truth.csv)");
-  if (!have_data) page.html("<p class=\"note\">no reference (see above)</p>\n");
+  if (!geodetic) page.note(std::string("no errors: ") + kNoGeodeticReference, rep.notes);
+  else if (!have_data) page.html("<p class=\"note\">no reference (see above)</p>\n");
   else if (data.truth.empty()) page.note("the input dataset has no truth.csv: no errors", rep.notes);
   else error_plots(page, rep.notes, rows, data.truth, t0, x_label);
 
@@ -426,6 +393,8 @@ Report build_report(const std::string& run_dir, const ReportOptions& options) {
   const fs::path innov_path = dir / "innovations.csv";
   if (!fs::exists(innov_path)) page.note("no innovations.csv in " + run_dir, rep.notes);
   else innovation_plots(page, innov_path, t0, x_label);
+
+  detail::reproduce_section(page, summary);
 
   const std::string title = "imunav report: " + (data.info.name.empty()
                                                      ? fs::path(run_dir).lexically_normal().filename().string()

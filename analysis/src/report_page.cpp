@@ -11,6 +11,9 @@ namespace {
 
 using io::xml_escape;
 
+// summary.json's keys that reproduce_section() shows, not the summary table.
+constexpr const char* kReproduceKeys[] = {"command_line", "imunav_version", "config"};
+
 std::string json_scalar(const nlohmann::json& v) {
   if (v.is_string()) return v.get<std::string>();
   if (v.is_number_float()) {
@@ -55,38 +58,54 @@ void Page::plot(const Plot& p) {
   ++plots_;
 }
 
-std::string summary_tables(const nlohmann::json& j) {
+namespace {
+
+// A column name that may wrap after its underscores ("below_min_fix"), so that a table of
+// counts stays narrow.
+std::string wrapping(const std::string& name) {
+  std::string s;
+  for (char c : xml_escape(name)) s += c == '_' ? std::string("_<wbr>") : std::string(1, c);
+  return s;
+}
+
+// One table per kind of stream (the IMU's counts differ from the updates'): streams with the same
+// scalar keys share a table, its columns the preferred ones first, then the others in file order.
+std::string counts_tables(const nlohmann::json& c) {
+  static const std::vector<std::string> kFirst = {"input", "used", "fused", "gated", "failed", "mean_nis"};
+  std::vector<std::pair<std::vector<std::string>, std::vector<std::string>>> tables;  // columns, streams
+  for (auto it = c.begin(); it != c.end(); ++it) {
+    if (!it.value().is_object()) continue;
+    std::vector<std::string> cols;
+    for (const auto& k : kFirst)
+      if (it.value().contains(k)) cols.push_back(k);
+    for (auto k = it.value().begin(); k != it.value().end(); ++k)
+      if (!k.value().is_structured() && std::find(cols.begin(), cols.end(), k.key()) == cols.end()) cols.push_back(k.key());
+    auto t = std::find_if(tables.begin(), tables.end(), [&](const auto& e) { return e.first == cols; });
+    if (t == tables.end()) tables.push_back({cols, {it.key()}});
+    else t->second.push_back(it.key());
+  }
   std::string h;
-  if (j.contains("counts") && j["counts"].is_object()) {
-    const nlohmann::json& c = j["counts"];
-    std::vector<std::string> cols = {"input", "used", "fused", "gated", "failed", "mean_nis"};
-    for (auto it = c.begin(); it != c.end(); ++it)
-      if (it.value().is_object())
-        for (auto k = it.value().begin(); k != it.value().end(); ++k)
-          if (!k.value().is_structured() && std::find(cols.begin(), cols.end(), k.key()) == cols.end())
-            cols.push_back(k.key());
-    // The preferred columns that some stream has, then the others in file order.
-    cols.erase(std::remove_if(cols.begin(), cols.end(),
-                              [&](const std::string& k) {
-                                for (auto it = c.begin(); it != c.end(); ++it)
-                                  if (it.value().is_object() && it.value().contains(k)) return false;
-                                return true;
-                              }),
-               cols.end());
+  for (const auto& [cols, streams] : tables) {
     h += "<table class=\"counts\"><tr><th>stream</th>";
-    for (const auto& k : cols) h += "<th>" + xml_escape(k) + "</th>";
+    for (const auto& k : cols) h += "<th>" + wrapping(k) + "</th>";
     h += "</tr>\n";
-    for (auto it = c.begin(); it != c.end(); ++it) {
-      if (!it.value().is_object()) continue;
-      h += "<tr><td>" + xml_escape(it.key()) + "</td>";
-      for (const auto& k : cols)
-        h += "<td>" + (it.value().contains(k) && !it.value()[k].is_structured() ? xml_escape(json_scalar(it.value()[k])) : "") +
-             "</td>";
+    for (const auto& name : streams) {
+      h += "<tr><td>" + xml_escape(name) + "</td>";
+      for (const auto& k : cols) h += "<td>" + xml_escape(json_scalar(c[name][k])) + "</td>";
       h += "</tr>\n";
     }
     h += "</table>\n";
   }
+  return h;
+}
+
+}  // namespace
+
+std::string summary_tables(const nlohmann::json& j) {
+  std::string h;
+  if (j.contains("counts") && j["counts"].is_object()) h += counts_tables(j["counts"]);
   nlohmann::json rest = j;
+  for (const char* k : kReproduceKeys) rest.erase(k);
   rest.erase("counts");
   std::vector<std::pair<std::string, std::string>> kv;
   flatten(rest, "", kv);
@@ -96,6 +115,25 @@ std::string summary_tables(const nlohmann::json& j) {
   return h;
 }
 
+void reproduce_section(Page& page, const nlohmann::json& summary) {
+  page.section("How this run was made");
+  auto text = [&](const char* key) -> std::string {
+    return summary.is_object() && summary.contains(key) && summary[key].is_string() ? summary[key].get<std::string>() : "";
+  };
+  const std::string cmd = text("command_line"), version = text("imunav_version");
+  std::string h = "<p>command line: " +
+                  (cmd.empty() ? std::string("not recorded (the run was not made by 'imunav fuse')")
+                               : "<code class=\"cmd\">" + xml_escape(cmd) + "</code>") +
+                  "</p>\n<p>imunav version: " + (version.empty() ? std::string("not recorded") : xml_escape(version)) +
+                  "</p>\n";
+  if (summary.is_object() && summary.contains("config") && summary["config"].is_object())
+    h += "<details class=\"config\"><summary>configuration used (JSON, as for --config)</summary>\n<pre>" +
+         xml_escape(summary["config"].dump(2)) + "</pre>\n</details>\n";
+  else
+    h += "<p>configuration: not recorded in summary.json</p>\n";
+  page.html(h);
+}
+
 std::string html_document(const std::string& title, const std::string& header, const std::string& body) {
   return "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>" + xml_escape(title) +
          "</title>\n<style>\n"
@@ -103,8 +141,10 @@ std::string html_document(const std::string& title, const std::string& header, c
          "h2{border-bottom:1px solid #ccc;margin-top:1.6em}\n"
          "table{border-collapse:collapse;margin:0.5em 0;font-size:13px;display:block;overflow-x:auto}\n"
          "td,th{border:1px solid #ddd;padding:2px 6px;text-align:left}\n"
-         "table.counts td{text-align:right}table.counts td:first-child{text-align:left}\n"
-         "figure{margin:0.6em 0}\n" +
+         "table.counts td{text-align:right}table.counts td:first-child{text-align:left}table.counts th{vertical-align:bottom}\n"
+         "figure{margin:0.6em 0}\n"
+         "code.cmd{display:block;white-space:pre-wrap;word-break:break-all;background:#f4f4f4;padding:4px 8px}\n"
+         "details.config pre{background:#f4f4f4;padding:4px 8px;font-size:12px;white-space:pre-wrap}\n" +
          std::string(kPlotCss) +
          ".note{color:#8a5a00;background:#fff6e0;padding:4px 8px}\n"
          ".verdict{font-size:1.15em;padding:6px 10px;border-left:6px solid #888}\n"

@@ -33,8 +33,12 @@ class Page {
 };
 
 // summary.json as tables: the per-stream counts as one table, everything else flattened to
-// key / value rows.
+// key / value rows, except what reproduce_section() shows.
 std::string summary_tables(const nlohmann::json& summary);
+
+// The page's last section, what reproduces the run: summary.json's command line, imunav version
+// and the configuration used (as JSON, collapsed in a <details>), or that the run did not record them.
+void reproduce_section(Page& page, const nlohmann::json& summary);
 
 // The self-contained document: the title as <title> and <h1>, then the paragraph `header`
 // (HTML), then `body` (HTML).

@@ -167,6 +167,13 @@ std::string render(const Plot& p, bool standalone) {
        ") rotate(-90)\" text-anchor=\"middle\" class=\"label\">" + io::xml_escape(p.y_label) + "</text>\n";
   s += "<svg x=\"" + num(ml) + "\" y=\"" + num(mt) + "\" width=\"" + num(pw) + "\" height=\"" + num(ph) +
        "\" viewBox=\"" + num(ml) + " " + num(mt) + " " + num(pw) + " " + num(ph) + "\" overflow=\"hidden\">\n";
+  for (const auto& sp : p.spans)
+    for (std::size_t i = 0; i < sp.x0.size() && i < sp.x1.size(); ++i) {
+      const double a = std::max(ml, X(sp.x0[i])), b = std::min(ml + pw, X(sp.x1[i]));
+      if (std::isfinite(a) && std::isfinite(b) && b > a)
+        s += "<rect x=\"" + num(a) + "\" y=\"" + num(mt) + "\" width=\"" + num(b - a) + "\" height=\"" + num(ph) +
+             "\" fill=\"" + sp.color + "\" fill-opacity=\"0.25\"/>\n";
+    }
   for (const auto& b : p.bands) {
     std::vector<double> xl, lo, xh, hi;
     decimate_min_max(b.x, b.lo, kBuckets, xl, lo);
@@ -232,6 +239,18 @@ std::string render(const Plot& p, bool standalone) {
     if (se.style == PlotSeries::Style::Dashed) s += " stroke-dasharray=\"5 3\"";
     s += "/>\n";
   }
+  for (const auto& m : p.marks) {
+    std::string d;
+    double last = -1;
+    const double len = m.height_px > 0 ? std::min(m.height_px, ph) : ph;
+    for (double x : m.x) {
+      const double px = std::round(X(x));
+      if (!std::isfinite(px) || px < ml || px > ml + pw || px == last) continue;
+      last = px;
+      d += "M" + num(px, 0) + "," + num(mt) + "v" + num(len);
+    }
+    if (!d.empty()) s += "<path d=\"" + d + "\" fill=\"none\" stroke=\"" + m.color + "\" stroke-width=\"1.5\"/>\n";
+  }
   s += "</svg>\n";
   // Legend, top right.
   double lx = ml + pw - 8;
@@ -248,6 +267,8 @@ std::string render(const Plot& p, bool standalone) {
   };
   for (auto it = p.series.rbegin(); it != p.series.rend(); ++it) entry(it->label, it->color, false);
   for (auto it = p.bands.rbegin(); it != p.bands.rend(); ++it) entry(it->label, it->color, true);
+  for (auto it = p.marks.rbegin(); it != p.marks.rend(); ++it) entry(it->label, it->color, false);
+  for (auto it = p.spans.rbegin(); it != p.spans.rend(); ++it) entry(it->label, it->color, true);
   s += "<g class=\"legend\">" + legend + "</g>\n</svg>\n";
   return s;
 }

@@ -18,6 +18,12 @@
 #include <nlohmann/json.hpp>
 
 #include "imunav/analysis/evaluate.hpp"
+#include "imunav/analysis/gnss_gaps.hpp"
+#include "imunav/base/version.hpp"
+#include "imunav/engine/gnss_outages.hpp"
+#include "imunav/io/dataset_reader.hpp"
+#include "imunav/io/dataset_writer.hpp"
+#include "imunav/io/run_csv.hpp"
 #include "imunav/earth/earth.hpp"
 #include "imunav/io/csv.hpp"
 #include "imunav/analysis/report.hpp"
@@ -123,7 +129,7 @@ TEST(Report, MissingDatasetIsANoteNotAnError) {
   EXPECT_EQ(r.html.find("reference epochs"), std::string::npos);
   const analysis::Report full = analysis::build_report(walk_run().string());
   EXPECT_LT(r.plots, full.plots);  // no error plots
-  EXPECT_EQ(r.plots, 1u + 9u + 4u + 2u);  // track, 9 states, 4 bias / field plots, 2 NIS
+  EXPECT_EQ(r.plots, 1u + 1u + 9u + 4u + 2u);  // horizontal, track, 9 states, 4 bias / field plots, 2 NIS
   // The track plot has the fixes and the reference from trajectory.geojson.
   ASSERT_GE(r.notes.size(), 2u);
   EXPECT_NE(r.notes[1].find("trajectory.geojson"), std::string::npos) << r.notes[1];
@@ -300,7 +306,7 @@ TEST(Report, HourLongRunStaysSmall) {
       os << i * 0.1 << ",gnss_position," << (i % 500 == 0 ? 40.0 : 1.0 + (i % 7)) << ",3," << (i % 500 == 0) << "\n";
   }
   const analysis::Report r = analysis::build_report(run.string());
-  EXPECT_EQ(r.plots, 1u + 9u + 4u + 1u);  // track, states, biases and field, one sensor's NIS
+  EXPECT_EQ(r.plots, 1u + 1u + 9u + 4u + 1u);  // horizontal, track, states, biases and field, one sensor's NIS
   EXPECT_LT(r.html.size(), 2u * 1024 * 1024);
   std::printf("hour at 100 Hz: %zu kB\n", r.html.size() / 1024);
   fs::remove_all(run);
@@ -328,14 +334,47 @@ TEST(Report, RendersInHeadlessChromium) {
   EXPECT_EQ(count(log, "Uncaught"), 0u) << log;
   // One <svg class="plot"> per plot, each with path data.
   EXPECT_EQ(count(d, "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"plot\""), r.plots);
-  // Track, 3 x 3 states, 3 position errors (the walk's truth.csv has no attitude), 4 bias / field
-  // plots, NIS of GNSS position and velocity (no magnetometer in the walk).
-  EXPECT_EQ(r.plots, 1u + 9u + 3u + 4u + 2u);
+  // Horizontal error, track, 3 x 3 states, 3 position errors (the walk's truth.csv has no
+  // attitude), 4 bias / field plots, NIS of GNSS position and velocity (no magnetometer in the walk).
+  EXPECT_EQ(r.plots, 1u + 1u + 9u + 3u + 4u + 2u);
   EXPECT_EQ(count(d, ">no data<"), 0u);
   const std::regex path_d("<path d=\"M[-0-9.]+,[-0-9.]+[LhMl]");
   const std::size_t paths = std::distance(std::sregex_iterator(d.begin(), d.end(), path_d), std::sregex_iterator());
   EXPECT_GE(paths, r.plots);
   EXPECT_NE(d.find("</html>"), std::string::npos);
+
+  // Nothing is wider than a 1000 px window: a copy of the page with a measuring script (the page
+  // itself has none) writes each table's scroll and client width and right edge, and the
+  // document's scroll width, into the DOM.
+  const fs::path measured = work_dir() / "measured.html";
+  std::string copy = imunav::read_file(html.string());
+  copy.insert(copy.rfind("</body>"),
+              "<script>document.body.setAttribute('data-widths', Array.from(document.querySelectorAll('table'))"
+              ".map(t => t.className + ':' + t.scrollWidth + ':' + t.clientWidth + ':' + "
+              "Math.ceil(t.getBoundingClientRect().right)).join(' ') + ' page:' + "
+              "document.documentElement.scrollWidth);</script>");
+  std::ofstream(measured) << copy;
+  const fs::path mdom = work_dir() / "measured-dom.html";
+  ASSERT_EQ(run(base + "--window-size=1000,4000 --dump-dom \"file://" + measured.string() + "\" > \"" + mdom.string() +
+                "\" 2> /dev/null"),
+            0);
+  const std::string md = imunav::read_file(mdom.string());
+  std::smatch widths;
+  ASSERT_TRUE(std::regex_search(md, widths, std::regex("data-widths=\"([^\"]*)\""))) << md.substr(0, 400);
+  const std::string w_all = widths[1];
+  std::printf("table widths (class:scroll:client:right): %s\n", w_all.c_str());
+  EXPECT_NE(w_all.find("counts:"), std::string::npos) << w_all;
+  const std::regex table_w("([a-z]*):([0-9]+):([0-9]+):([0-9]+)");
+  std::size_t tables = 0;
+  for (auto it = std::sregex_iterator(w_all.begin(), w_all.end(), table_w); it != std::sregex_iterator(); ++it, ++tables) {
+    const int scroll = std::stoi((*it)[2]), client = std::stoi((*it)[3]), right = std::stoi((*it)[4]);
+    EXPECT_LE(scroll, client) << "table " << (*it)[1] << " overflows (scrolls horizontally): " << w_all;
+    EXPECT_LE(right, 1000) << "table " << (*it)[1] << " reaches past 1000 px: " << w_all;
+  }
+  EXPECT_GE(tables, 2u);
+  std::smatch page_w;
+  ASSERT_TRUE(std::regex_search(w_all, page_w, std::regex("page:([0-9]+)")));
+  EXPECT_LE(std::stoi(page_w[1]), 1000) << w_all;
 
   // Screenshot: a PNG of the requested size, much larger (more detail) than a blank page's.
   const fs::path shot = work_dir() / "report.png", blank_png = work_dir() / "blank.png", blank = work_dir() / "blank.html";
@@ -354,6 +393,101 @@ TEST(Report, RendersInHeadlessChromium) {
   EXPECT_GT(png.size(), 10 * png0.size()) << png.size() << " bytes against " << png0.size() << " for a blank page";
   std::printf("report: %zu plots, %zu kB; screenshot %zu kB (blank page %zu kB)\n", r.plots, r.html.size() / 1024,
               png.size() / 1024, png0.size() / 1024);
+}
+
+// The gaps of a run's GNSS position times: longer than a few seconds and than three median
+// intervals, including one to the end of the run; none without times.
+TEST(GnssGaps, LongerThanAFewSecondsAndThanTheReceiversInterval) {
+  std::vector<double> t;
+  for (int i = 0; i <= 100; ++i)
+    if (i < 20 || i > 30) t.push_back(i);  // 1 Hz with 10 s missing: the gap is 19 .. 31
+  std::vector<analysis::TimeWindow> g = analysis::find_gnss_gaps(t, 100.5);
+  ASSERT_EQ(g.size(), 1u);
+  EXPECT_EQ(g[0].t0, 19.0);
+  EXPECT_EQ(g[0].t1, 31.0);
+  g = analysis::find_gnss_gaps(t, 110.0);  // the run goes on 10 s after the last fix
+  ASSERT_EQ(g.size(), 2u);
+  EXPECT_EQ(g[1].t0, 100.0);
+  EXPECT_EQ(g[1].t1, 110.0);
+  EXPECT_TRUE(analysis::find_gnss_gaps({0, 2.5, 5.0, 7.5}, 8).empty());   // 2.5 s fixes: under 3 s
+  EXPECT_TRUE(analysis::find_gnss_gaps({0, 5, 10, 15, 24}, 24).empty());  // 9 s < 3 x the 5 s interval
+  EXPECT_TRUE(analysis::find_gnss_gaps({}, 100).empty());
+}
+
+// The walk with 1 Hz GNSS and 10 s gaps (as tests/system/rtk_walk.cpp thins it), fused forward
+// with --report: the page lists each gap with its errors, and they are those of evaluate()
+// inside the gap.
+TEST(Report, AccuracyPerGnssGapAndTheHorizontalErrorPlot) {
+  imunav::Dataset walk = io::read_dataset(std::string(IMUNAV_SOURCE_DIR) + "/examples/rtk-walk");
+  const engine::ThinnedGnss th = engine::thin_gnss(walk.gnss, 1.0, 10.0, 30.0, 30.0);
+  walk.gnss = th.gnss;
+  const fs::path ds = work_dir() / "walk-gaps", out = work_dir() / "walk-gaps-run";
+  fs::remove_all(ds);
+  io::write_dataset(walk, ds.string());
+  const int rc = test::run_cli("fuse \"" + ds.string() + "\" --out \"" + out.string() +
+                                   "\" --no-smooth --output-rate 10 --report -q",
+                               work_dir() / "gaps.log");
+  ASSERT_EQ(rc, 0) << imunav::read_file((work_dir() / "gaps.log").string());
+  const std::string page = imunav::read_file((out / "report.html").string());
+  const std::vector<TrajectoryRow> rows = io::read_trajectory((out / "trajectory.csv").string());
+  std::vector<double> fixes;
+  for (const io::Innovation& v : io::read_innovations_csv((out / "innovations.csv").string()))
+    if (v.stream == io::EventStream::GnssPosition && !v.gated) fixes.push_back(v.t);
+  const std::vector<analysis::TimeWindow> gaps = analysis::find_gnss_gaps(fixes, rows.back().t);
+  ASSERT_GE(gaps.size(), th.gaps.size() - 1);  // the thinned ones (the last may reach past the fixes)
+  for (const auto& w : gaps) EXPECT_GT(w.length(), 9.0) << w.t0;
+  EXPECT_NE(page.find("accuracy per GNSS gap (" + std::to_string(gaps.size()) + " without a fused GNSS position)"),
+            std::string::npos);
+  const std::size_t table = page.find("<table class=\"gaps\">");
+  ASSERT_NE(table, std::string::npos);
+  const std::string gap_table = page.substr(table, page.find("</table>", table) - table);
+  EXPECT_EQ(count(gap_table, "<tr>"), gaps.size() + 1);  // the header and one row per gap
+  const std::vector<analysis::GapAccuracy> acc = analysis::gap_accuracy(rows, walk.truth, gaps);
+  ASSERT_EQ(acc.size(), gaps.size());
+  std::size_t walked = 0;
+  for (const analysis::GapAccuracy& a : acc) {
+    std::printf("gap at %.1f s, %.1f s long: max %.2f m, end %.2f m, %.1f m travelled, drift %.1f %%\n",
+                a.gap.t0 - rows.front().t, a.gap.length(), a.max_horizontal_m, a.end_horizontal_m, a.distance_m,
+                a.drift_percent);
+    const analysis::ErrorStats in = analysis::evaluate(rows, walk.truth, nullptr, [&](double t) { return a.gap.contains(t); });
+    // The same epochs but the last one before the closing fix (10 Hz rows, 4 Hz reference).
+    EXPECT_LE(a.epochs, in.epochs);
+    EXPECT_GE(a.epochs + 1, in.epochs);
+    EXPECT_GT(a.epochs, 30u);
+    EXPECT_LE(a.max_horizontal_m, in.horizontal_max_m);
+    EXPECT_GT(a.end_horizontal_m, 0.0);
+    EXPECT_LE(a.end_horizontal_m, a.max_horizontal_m);
+    EXPECT_GE(a.distance_m, 0.0);
+    EXPECT_LT(a.distance_m, 30.0);  // walking: at most about 1.5 m/s for 10 s
+    walked += a.distance_m > 3.0 ? 1 : 0;
+    // Forward filter: the error grows through the gap, the end is (nearly) its largest.
+    EXPECT_GT(a.end_horizontal_m, 0.8 * a.max_horizontal_m);
+    if (a.distance_m >= 1.0) EXPECT_NEAR(a.drift_percent, 100 * a.end_horizontal_m / a.distance_m, 1e-9);
+    else EXPECT_TRUE(std::isnan(a.drift_percent)) << "no drift in % of less than a metre";
+    // The row shows them as printed.
+    char printed[32];
+    std::snprintf(printed, sizeof printed, "<td>%.2f</td>", a.max_horizontal_m);
+    EXPECT_NE(gap_table.find(printed), std::string::npos)
+        << a.max_horizontal_m << "\n" << gap_table;
+  }
+  EXPECT_GE(walked + 1, acc.size());  // the walker may stand still in one (the end)
+  // The horizontal error plot with the gaps shaded (one rect per gap) comes before the track.
+  const std::size_t hplot = page.find("horizontal error against the reference (m)");
+  ASSERT_NE(hplot, std::string::npos);
+  EXPECT_LT(hplot, page.find(">track</text>"));
+  const std::string svg = page.substr(hplot, page.find("</svg>\n</figure>", hplot) - hplot);
+  EXPECT_EQ(count(svg, "fill=\"#ffbf60\" fill-opacity=\"0.25\""), gaps.size());
+  EXPECT_NE(svg.find(">GNSS gap</text>"), std::string::npos);
+  // The page ends with how the run was made: the command line, the version, the configuration.
+  const std::size_t made = page.find("<h2>How this run was made</h2>");
+  ASSERT_NE(made, std::string::npos);
+  EXPECT_GT(made, page.find("Normalised innovations"));
+  EXPECT_NE(page.find("fuse " + ds.string() + " --out " + out.string() + " --no-smooth", made), std::string::npos);
+  EXPECT_NE(page.find(std::string("imunav version: ") + imunav::version(), made), std::string::npos);
+  EXPECT_NE(page.find("<details class=\"config\"><summary>configuration used", made), std::string::npos);
+  EXPECT_NE(page.find("&quot;rate_hz&quot;: 10.0", made), std::string::npos);
+  // ... and not in the summary table.
+  EXPECT_EQ(page.find("config.output.rate_hz"), std::string::npos);
 }
 
 }  // namespace

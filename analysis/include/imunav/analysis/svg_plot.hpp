@@ -24,12 +24,30 @@ struct PlotBand {
   std::vector<double> x, lo, hi;
 };
 
+// Shaded x intervals [x0[i], x1[i]] across the plot's height (e.g. GNSS gaps), drawn first.
+struct PlotSpans {
+  std::string label;
+  std::string color;
+  std::vector<double> x0, x1;
+};
+
+// Vertical marks at x (e.g. gated updates, filter resets): a tick of `height_px` down from the
+// top of the plot area, or a line across it when 0. Marks closer than a pixel are drawn once.
+struct PlotMarks {
+  std::string label;
+  std::string color;
+  std::vector<double> x;
+  double height_px = 0;
+};
+
 struct Plot {
   std::string title, x_label, y_label;
   std::string note;                 // a second, smaller title line (e.g. what the markers mean)
   std::vector<PlotBand> bands;      // drawn first
   std::vector<PlotSeries> series;
   std::vector<double> h_lines;      // horizontal reference lines (e.g. a chi-square gate)
+  std::vector<PlotSpans> spans;     // drawn before the bands; do not widen the x range
+  std::vector<PlotMarks> marks;     // drawn after the series; do not widen the x range
   bool equal_aspect = false;        // same metres per pixel on both axes (tracks)
   bool log_x = false, log_y = false;  // log10 axes, ticks at the decades (values <= 0 left out)
   // The axis ranges in data units; NaN: from the data (y padded). What lies outside is clipped.

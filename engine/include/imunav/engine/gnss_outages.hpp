@@ -1,18 +1,17 @@
 // GNSS thinning and simulated outages on a recorded dataset, and the straight-line
 // interpolation baseline across them: how well does the fusion bridge a gap compared with
-// joining the fixes on either side?
+// joining the fixes on either side? (Finding the gaps of a run and scoring the fusion inside
+// them is analysis/gnss_gaps.hpp's, whose TimeWindow the gaps here are.)
 #pragma once
 
 #include <vector>
 
+#include "imunav/analysis/gnss_gaps.hpp"
 #include "imunav/base/dataset.hpp"
 
 namespace imunav::engine {
 
-struct TimeWindow {
-  double t0, t1;
-  bool contains(double t) const { return t > t0 && t < t1; }
-};
+using analysis::TimeWindow;
 
 struct ThinnedGnss {
   std::vector<imunav::GnssSample> gnss;
