@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "imunav/base/error.hpp"
 #include "pass.hpp"
 
 namespace imunav::engine {
@@ -51,7 +52,9 @@ void mag_heading(const imunav::Dataset& data, const imunav::InitConfig& ic, cons
     m_sum += su.R_bs * m.m_s;
     ++n;
   }
-  if (n == 0) throw std::runtime_error("no magnetometer sample after the first IMU sample for the initial heading");
+  if (n == 0)
+    throw InputError(data.dir, 0, "", "no magnetometer sample after the first IMU sample for the initial heading",
+                     FieldKind::none);
   const Eigen::Vector3d m_b = m_sum / n;
   const double ratio = m_b.norm() / sum.field_ned_ut.norm();
   if (ratio < 0.75 || ratio > 1.33)
@@ -92,9 +95,12 @@ InitialHeading initial_heading(const imunav::Dataset& data, const imunav::Config
   heading.source = ic.heading_source;
   if (heading.source == "auto") heading.source = su.gnss_on ? "course" : su.mag_on ? "mag" : "fixed";
   if (heading.source == "mag" && !su.mag_on)
-    throw std::runtime_error("init.heading_source is 'mag' but there is no magnetometer data (or mag.enabled is false)");
+    throw InputError(data.dir, 0, "init.heading_source",
+                     "init.heading_source is 'mag' but there is no magnetometer data (or mag.enabled is false)",
+                     FieldKind::none);
   if (heading.source == "course" && !su.gnss_on)
-    throw std::runtime_error("init.heading_source is 'course' but there is no usable GNSS data");
+    throw InputError(data.dir, 0, "init.heading_source", "init.heading_source is 'course' but there is no usable GNSS data",
+                     FieldKind::none);
   if (ic.heading_source == "auto" && heading.source == "fixed")
     sum.warnings.push_back("no magnetometer and no GNSS: the initial heading is init.heading_deg and cannot be corrected");
   heading.known = heading.source != "course";

@@ -217,6 +217,8 @@ py::tuple fuse(const py::object& input, const py::object& config_obj, const py::
   }
   nlohmann::json j = engine::summary_to_json(s);
   j["dataset"] = source;
+  j["imunav_version"] = imunav::version();  // what reproduces the run, as in a run's summary.json
+  j["config"] = io::config_to_json(config);
   return py::make_tuple(trajectory_dict(rows, config.output.extra_columns), from_json(j));
 }
 

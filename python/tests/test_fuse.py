@@ -13,7 +13,8 @@ RTK_WALK = SOURCE / "examples" / "rtk-walk"
 LOGGER_BIN = SOURCE / "examples" / "logger" / "IMUDATA-ctverecChuze.BIN"
 
 # Keys of summary.json that are not fusion results (paths, wall time).
-NOT_COMPARED = {"run_time_s", "trajectory", "events", "innovations", "dataset"}
+# The CLI's summary.json also has the command line it ran (Python's fuse() has none).
+NOT_COMPARED = {"run_time_s", "trajectory", "events", "innovations", "dataset", "command_line"}
 
 
 def cli_fuse(tmp_path, input_path, *flags):

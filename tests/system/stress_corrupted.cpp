@@ -153,6 +153,7 @@ TEST(StressCorruptedDatasets, EveryRunRefusesOrEndsWithAConsistentVerdict) {
   std::mt19937_64 rng(20261221);
   std::map<int, int> codes;
   const int kRuns = 200;
+  std::size_t expected_entries = 0;  // in<i> for every run, out<i> for those that wrote a run
   for (int i = 0; i < kRuns; ++i) {
     auto files = clean_files();
     std::string what = corrupt(files, rng);
@@ -177,7 +178,8 @@ TEST(StressCorruptedDatasets, EveryRunRefusesOrEndsWithAConsistentVerdict) {
     }
     std::size_t entries = 0;
     for (const auto& e : fs::directory_iterator(root)) (void)e, ++entries;
-    EXPECT_EQ(entries, 2u * i + (fs::exists(out) ? 2 : 1));
+    expected_entries += fs::exists(out) ? 2 : 1;
+    EXPECT_EQ(entries, expected_entries);
     if (fs::exists(out)) {
       for (const auto& e : fs::directory_iterator(out)) {
         EXPECT_NE(e.path().extension(), ".tmp") << e.path();
@@ -185,7 +187,7 @@ TEST(StressCorruptedDatasets, EveryRunRefusesOrEndsWithAConsistentVerdict) {
     }
     if (r.code == 3) {
       EXPECT_NE(r.out.find("imunav: error: " + in.string()), std::string::npos) << "the message names the input";
-      EXPECT_FALSE(fs::exists(out / "trajectory.csv"));
+      EXPECT_FALSE(fs::exists(out)) << "a refused input leaves no output folder behind";
     } else {
       // A verdict consistent with the exit code, and every output parses without a non-finite number.
       const nlohmann::json s = nlohmann::json::parse(imunav::read_file((out / "summary.json").string()));

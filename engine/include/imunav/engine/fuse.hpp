@@ -124,9 +124,9 @@ using RowSink = std::function<void(const imunav::TrajectoryRow&)>;
 // forward pass and 0.5..1 the backward (smoothing) pass.
 using Progress = std::function<void(double)>;
 
-// Fuses `data` with `config`; every output epoch goes to `sink`. Throws std::runtime_error
-// for data that cannot be fused (fewer than two IMU samples, a geomagnetic date outside the
-// model, ...).
+// Fuses `data` with `config`; every output epoch goes to `sink`. Throws InputError naming the
+// recording (data.dir) for data that cannot be fused (fewer than two IMU samples, no IMU sample
+// interval, an init.heading_source the data cannot serve).
 FuseSummary fuse(const imunav::Dataset& data, const imunav::Config& config, const RowSink& sink,
                  const Progress& progress = nullptr);
 
