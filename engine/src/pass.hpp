@@ -102,6 +102,9 @@ class Pass {
   double next_zupt_t_ = -INFINITY, next_nhc_t_ = -INFINITY;
   std::size_t next_step_ = 0;
   bool was_still_ = false;
+  bool rest_anchor_set_ = false;  // rest_f_b_ holds the mean f_b at the start of this still period
+  Eigen::Vector3d rest_f_b_ = Eigen::Vector3d::Zero();
+  double rest_anchor_t_ = 0;  // when rest_f_b_ was taken
 };
 
 // Counts the update's outcome; accepted ones add to the innovation statistics (the NIS sum and

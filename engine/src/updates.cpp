@@ -143,6 +143,26 @@ void Pass::apply_aids(std::size_t k) {
     const Eigen::Vector3d f_pred = -(filter_.orientation().conjugate() * su_.params.gravity.at(filter_.position()));
     still = (su_.still_det.mean_f_b[k] - filter_.accel_bias() - f_pred).norm() < config_.zupt.accel_gravity_tol_m_s2;
   }
+  // Vehicle mode: the gravity check alone can be fooled: ZUPTs while a vehicle creeps off tilt the attitude
+  // (and the accel bias) until the prediction follows the acceleration. A device at rest does
+  // not change its f_b, so once a still period has lasted a detector window its mean specific
+  // force is the anchor, and a change beyond still_accel_change_m_s2 ends it; before that (a device
+  // settling into rest) the anchor follows. The anchor is taken anew once the detector let go.
+  // (A hand-held device sways at rest: not used in the other modes.)
+  if (!still) {
+    rest_anchor_set_ = rest_anchor_set_ && su_.still_det.still[k];
+  } else if (!rest_anchor_set_) {
+    rest_f_b_ = su_.still_det.mean_f_b[k];
+    rest_anchor_t_ = t;
+    rest_anchor_set_ = true;
+  } else if (su_.nhc_on && (su_.still_det.mean_f_b[k] - rest_f_b_).norm() >= config_.vehicle.still_accel_change_m_s2) {
+    if (t - rest_anchor_t_ < config_.zupt.window_s) {
+      rest_f_b_ = su_.still_det.mean_f_b[k];
+      rest_anchor_t_ = t;
+    } else {
+      still = false;
+    }
+  }
   if (still && !was_still_) ++sum_->still_periods;
   was_still_ = still;
   if (still && t + 1e-9 >= next_zupt_t_) {
@@ -165,8 +185,12 @@ void Pass::apply_aids(std::size_t k) {
     if (freeze) thaw_yaw(filter_, u_yaw, var_yaw);
   }
   if (moving && heading_known_ && t + 1e-9 >= next_nhc_t_) {
-    next_nhc_t_ = t + 1.0 / config_.vehicle.update_rate_hz;
-    const Eigen::Vector2d s(config_.vehicle.lateral_noise_m_s, config_.vehicle.vertical_noise_m_s);
+    const imunav::VehicleConfig& vc = config_.vehicle;
+    next_nhc_t_ = t + 1.0 / vc.update_rate_hz;
+    // The constraint holds at the rear axle; an IMU a distance l ahead of it moves sideways at
+    // w_z l in a turn (v_y = w_z l), l unknown with 1-sigma axle_offset_m: part of the noise.
+    const double w_z = (su_.C_vb * (su_.w_b(k) - filter_.gyro_bias())).z();
+    const Eigen::Vector2d s(std::hypot(vc.lateral_noise_m_s, w_z * vc.axle_offset_m), vc.vertical_noise_m_s);
     ++sum_->nhc.input;
     note(sum_->nhc, EventStream::Nhc,
          filter_.fuse_nonholonomic(su_.C_vb, Eigen::Matrix2d(s.cwiseAbs2().asDiagonal()), su_.gate_nhc));

@@ -213,6 +213,14 @@ const std::vector<Entry>& table() {
        false, "m/s", "1-sigma of the vehicle-frame vertical velocity (0)"},
       {"vehicle.min_speed_m_s", Kind::number, IMUNAV_REF(double, vehicle.min_speed_m_s), kNonNegative, {}, false,
        "m/s", "the constraint is applied while the estimated speed is above this"},
+      {"vehicle.still_accel_change_m_s2", Kind::number, IMUNAV_REF(double, vehicle.still_accel_change_m_s2), kPositive,
+       {}, false, "m/s^2", "still (vehicle mode): also the mean specific-force vector (body axes) within this of its "
+       "value once the still period has lasted zupt.window_s; the updates of a still period cannot hide a slow start "
+       "this way, as they can tilt the attitude the gravity check uses"},
+      {"vehicle.axle_offset_m", Kind::number, IMUNAV_REF(double, vehicle.axle_offset_m), kNonNegative, {}, false, "m",
+       "1-sigma of the unknown distance from the IMU to the rear axle: in a turn at yaw rate w the IMU moves "
+       "sideways at w times that distance, so the lateral 1-sigma is the root sum square of lateral_noise_m_s and "
+       "the yaw rate times axle_offset_m"},
       {"vehicle.update_rate_hz", Kind::number, IMUNAV_REF(double, vehicle.update_rate_hz), kPositive, {}, false,
        "Hz", "non-holonomic updates per second while moving"},
       {"vehicle.gate_probability", Kind::number, IMUNAV_REF(double, vehicle.gate_probability), kProbability, {},

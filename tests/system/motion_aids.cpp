@@ -200,6 +200,48 @@ TEST(MotionAids, VehicleModeReducesOutageError) {
   }
 }
 
+// An outage 7 s after a gentle start (0.5 m/s^2, which a still detector cannot tell from rest
+// by |f| and |w| alone): vehicle mode must not make the forward filter worse than plain, as it
+// did when ZUPTs during the creep-off held the speed near zero, tilted the attitude to explain
+// the acceleration and kept the "still" verdict alive.
+TEST(MotionAids, VehicleModeCannotHurtAnEarlyOutage) {
+  const nlohmann::json j = nlohmann::json::parse(R"({
+    "name": "early-outage", "description": "gentle start, a GNSS outage 7 s after it", "seed": 1,
+    "start": {"lat_deg": 48.1372, "lon_deg": 11.5756, "alt_m": 560.0, "utc": "2025-06-01T09:30:00Z", "course_deg": 75},
+    "segments": [
+      {"hold": {"duration_s": 20}},
+      {"accelerate": {"to_speed_mps": 4.0, "duration_s": 8}},
+      {"accelerate": {"to_speed_mps": 12.0, "duration_s": 8}},
+      {"turn": {"radius_m": 60, "angle_deg": 90, "roll_deg": -1.0}},
+      {"cruise": {"duration_s": 20}},
+      {"turn": {"radius_m": -80, "angle_deg": 60, "roll_deg": 1.0}},
+      {"cruise": {"duration_s": 30}},
+      {"stop": {"duration_s": 6}},
+      {"hold": {"duration_s": 10}}
+    ],
+    "imu": {"preset": "adis16505-2", "rate_hz": 200},
+    "gnss": {"preset": "neo-m8u", "outages": [{"start_s": 27, "end_s": 57}]},
+    "gnss_lever_arm_m": [0.5, 0.0, -1.2],
+    "truth_rate_hz": 20
+  })");
+  const sim::Scenario sc =
+      sim::scenario_from_json(j, "early-outage", sim::scenario_preset_dirs(kScenarios + "car-drive-outages.json"));
+  for (std::uint64_t seed : {1, 2, 3}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const imunav::Dataset ds = sim::simulate(sc, seed);
+    double pct[2];
+    for (int vehicle = 0; vehicle < 2; ++vehicle) {
+      imunav::Config cfg = io::default_config();  // as `imunav fuse D --no-smooth [--vehicle]`
+      cfg.smoother.enabled = false;
+      cfg.vehicle.enabled = vehicle == 1;
+      const FusedRun r = fuse_run(ds, cfg);
+      pct[vehicle] = worst_outage_percent(r, ds, sc, true, vehicle ? "early, forward + vehicle" : "early, forward");
+      if (vehicle) EXPECT_GT(r.summary.nhc.fused, 500u);
+    }
+    EXPECT_LE(pct[1], pct[0]);
+  }
+}
+
 // ---- Walking mode on walk-indoors --------------------------------------------------------------
 
 TEST(MotionAids, WalkingModeBoundsIndoorGap) {

@@ -96,6 +96,8 @@ struct VehicleConfig {
   double lateral_noise_m_s = 0.1;       // 1-sigma of the lateral velocity
   double vertical_noise_m_s = 0.1;      // 1-sigma of the vertical velocity
   double min_speed_m_s = 1.0;           // applied above this speed (filter estimate)
+  double still_accel_change_m_s2 = 0.2;  // still also needs the mean f within this of its value at the start of the still period
+  double axle_offset_m = 1.5;           // 1-sigma of the IMU's distance to the rear axle: lateral noise grows by |w_z| times it
   double update_rate_hz = 10.0;
   double gate_probability = 0.9999;
 };
