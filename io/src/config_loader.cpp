@@ -250,7 +250,8 @@ const std::vector<Entry>& table() {
       {"walking.lateral_noise_m_s", Kind::number, IMUNAV_REF(double, walking.lateral_noise_m_s), kPositive, {},
        false, "m/s", "1-sigma of the per-step lateral speed (0, across the device's forward axis)"},
       {"walking.vertical_noise_m_s", Kind::number, IMUNAV_REF(double, walking.vertical_noise_m_s), kPositive, {},
-       false, "m/s", "1-sigma of the per-step vertical speed (0)"},
+       false, "m/s", "1-sigma of the per-step vertical speed (0); loose because at the step instant the device bobs "
+       "(several tenths of a m/s at a fixed phase of the gait), which a tight value turns into a height drift"},
       {"walking.gate_probability", Kind::number, IMUNAV_REF(double, walking.gate_probability), kProbability, {},
        false, "", "chi-square gate on the step innovation (1 disables)"},
 

@@ -262,6 +262,16 @@ TEST(MotionAids, WalkingModeBoundsIndoorGap) {
   EXPECT_GT(walk.summary.steps.fused, 0.9 * static_cast<double>(walk.summary.steps.input));
   EXPECT_LT(walk.max_h(t0, t1), 0.1 * d);
   EXPECT_LT(walk.max_h(t0, t1), 0.2 * plain.max_h(t0, t1));
+  // The aid must not spoil the height: the vertical velocity at the step instant is the gait's
+  // bob, not zero (with walking.vertical_noise_m_s = 0.1 the forward vertical RMS was 13.7 m
+  // against 10.2 m plain).
+  auto vertical_rms = [](const FusedRun& r) {
+    double s = 0;
+    for (const auto& e : r.err) s += e.vertical_m * e.vertical_m;
+    return std::sqrt(s / static_cast<double>(r.err.size()));
+  };
+  std::printf("[ aids walk ] walk-indoors vertical RMS plain %.2f m, walking %.2f m\n", vertical_rms(plain), vertical_rms(walk));
+  EXPECT_LT(vertical_rms(walk), vertical_rms(plain));
 }
 
 // ---- Real rectangle walks ----------------------------------------------------------------------

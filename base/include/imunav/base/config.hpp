@@ -114,7 +114,7 @@ struct WalkingConfig {
   double step_length_m = 0.7;           // L when step_length_model = fixed
   double speed_noise_m_s = 0.15;        // 1-sigma of the forward speed L / period
   double lateral_noise_m_s = 0.15;      // 1-sigma of the lateral speed (0)
-  double vertical_noise_m_s = 0.1;      // 1-sigma of the vertical speed (0)
+  double vertical_noise_m_s = 1.0;      // 1-sigma of the vertical speed (0): at the step instant it is the gait's bob, not 0
   double gate_probability = 0.9999;
 };
 
