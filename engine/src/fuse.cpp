@@ -11,6 +11,7 @@
 #include "imunav/engine/verdict.hpp"
 #include "imunav/fusion/covariance_repair.hpp"
 #include "initial_alignment.hpp"
+#include "mag_check.hpp"
 #include "pass.hpp"
 #include "setup.hpp"
 #include "smoothing.hpp"
@@ -70,6 +71,7 @@ FuseSummary fuse(const imunav::Dataset& data, const imunav::Config& config, cons
   InitialHeading heading = initial_heading(data, config, su, sum);
   initial_position(data, config, su);
   align(data, config, su, sum, heading);
+  judge_mag(data, config, su, sum, heading);
 
   // The output as it leaves: what the verdict is judged from besides the counts.
   RunHealth health;

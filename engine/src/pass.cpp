@@ -57,8 +57,10 @@ void Pass::initialise(const InitialHeading& h) {
       Eigen::Matrix3d::Identity() * std::pow(ic_.sigma_accel_bias_m_s2 / su_.fs, 2);
   cov<State::GeomagneticField, State::GeomagneticField>(P0) =
       Eigen::Matrix3d::Identity() * std::pow(ic_.sigma_mag_field_ut, 2);
+  seg<State::MagnetometerBias>(x0) = su_.mag_bias0;
   cov<State::MagnetometerBias, State::MagnetometerBias>(P0) =
-      Eigen::Matrix3d::Identity() * std::pow(ic_.sigma_mag_bias_ut, 2);
+      su_.sigma_mag_bias0.isZero() ? Eigen::Matrix3d(Eigen::Matrix3d::Identity() * std::pow(ic_.sigma_mag_bias_ut, 2))
+                                   : Eigen::Matrix3d(su_.sigma_mag_bias0.cwiseAbs2().asDiagonal());
   // Built in NED above; into the filter's navigation frame.
   const NavFrame& nav = su_.nav;
   seg<State::Orientation>(x0) = fusion::vec_from_quat<double>(nav.in(q0));

@@ -20,6 +20,17 @@
 
 namespace imunav::engine {
 
+// What a pass that only looks at the magnetometer records at each of its samples (the judge's
+// reference pass, mag_check.hpp): the field in body axes and the state without the magnetometer.
+struct MagProbe {
+  double t = 0;
+  Eigen::Vector3d m_b = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond q_nb = Eigen::Quaterniond::Identity();  // NED
+  double sigma_yaw = NAN;  // rad
+  double speed = 0;        // m/s
+  bool heading_known = false;
+};
+
 class Pass {
  public:
   Pass(const imunav::Dataset& data, const imunav::Config& config, const Setup& setup, FuseSummary& sum)
@@ -48,6 +59,8 @@ class Pass {
     }
   }
   const Filter& filter() const { return filter_; }
+  // With a probe the magnetometer samples are recorded instead of fused.
+  void probe_mag_into(std::vector<MagProbe>* probe) { mag_probe_ = probe; }
 
  private:
   void predict(std::size_t k, double dt);
@@ -88,6 +101,7 @@ class Pass {
   double t0_ = 0, t_cur_ = 0, next_out_ = 0;
   const RowSink* sink_ = nullptr;
   std::vector<SmootherNode>* rec_ = nullptr;
+  std::vector<MagProbe>* mag_probe_ = nullptr;
   InitialHeading start_heading_;
   bool heading_known_ = false;
   bool aligned_now_ = false;  // set by align_heading() in this step

@@ -46,6 +46,11 @@ struct Setup {
   StillWindow still;
   double roll = 0, pitch = 0;
   bool mag_on = false, gnss_on = false;
+  // The magnetometer judge's decision (mag_check.hpp): fuse at all, the noise multiplier, and
+  // the bias state's prior (body axes; sigma 0: init.sigma_mag_bias_ut).
+  bool mag_fuse = true;
+  double mag_noise_scale = 1.0;
+  Eigen::Vector3d mag_bias0 = Eigen::Vector3d::Zero(), sigma_mag_bias0 = Eigen::Vector3d::Zero();
   Eigen::Vector3d sigma_p0 = Eigen::Vector3d::Constant(1e-3);
   Eigen::Vector3d p0 = Eigen::Vector3d::Zero();
   double gate_gnss = 0, gate_gnss_h = 0, gate_mag = 0;  // gate_gnss_h: 2 dof (horizontal velocity)

@@ -1,6 +1,8 @@
 // summary.json's content: what was fused, gated or skipped, and the setup it was fused with.
 #include "imunav/engine/fuse.hpp"
 
+#include <cmath>
+
 namespace imunav::engine {
 namespace {
 
@@ -36,6 +38,25 @@ nlohmann::json summary_to_json(const FuseSummary& s) {
                     {"heading_known", a.heading_known},
                     {"heading_t", a.heading_t},
                     {"heading_sigma_deg", a.heading_sigma_deg}};
+  const MagJudgement& m = s.mag_judge;
+  const auto num = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); };
+  j["mag_judge"] = {{"status", m.status},
+                    {"noise_scale", m.noise_scale},
+                    {"location_known", m.location_known},
+                    {"magnitude_ut", num(m.magnitude_ut)},
+                    {"wmm_magnitude_ut", num(m.wmm_magnitude_ut)},
+                    {"magnitude_spread_pct", num(m.magnitude_spread_pct)},
+                    {"inclination_deg", num(m.inclination_deg)},
+                    {"wmm_inclination_deg", num(m.wmm_inclination_deg)},
+                    {"heading_residual_deg", num(m.heading_residual_deg)},
+                    {"bias_fitted", m.bias_fitted},
+                    {"bias_ut", {m.bias_ut.x(), m.bias_ut.y(), m.bias_ut.z()}},
+                    {"bias_sigma_ut", {m.bias_sigma_ut.x(), m.bias_sigma_ut.y(), m.bias_sigma_ut.z()}},
+                    {"windows",
+                     {{"magnitude", m.magnitude_windows},
+                      {"inclination", m.inclination_windows},
+                      {"heading", m.heading_windows}}},
+                    {"reasons", m.reasons}};
   j["counts"] = {{"imu",
                   {{"input", s.imu.input},
                    {"used", s.imu.used},

@@ -118,7 +118,14 @@ void Pass::apply_gnss(const imunav::GnssSample& g) {
 }
 
 void Pass::apply_mag(const imunav::MagSample& m) {
-  if (!config_.mag.enabled) {
+  if (mag_probe_) {
+    const Eigen::Vector3d u = filter_.orientation().conjugate() * su_.nav.in(Eigen::Vector3d(Eigen::Vector3d::UnitZ()));
+    const double var_yaw = u.dot(cov<State::Orientation, State::Orientation>(filter_.error_covariance()) * u);
+    mag_probe_->push_back({t_cur_, data_.info.R_body_sensor * m.m_s, q_nb_ned(), std::sqrt(var_yaw), v_ned().norm(),
+                           heading_known_});
+    return;
+  }
+  if (!config_.mag.enabled || !su_.mag_fuse) {  // off by configuration or by the judge
     ++sum_->mag.disabled;
     return;
   }
@@ -126,8 +133,8 @@ void Pass::apply_mag(const imunav::MagSample& m) {
     ++sum_->mag.before_alignment;
     return;
   }
-  const double r = config_.mag.noise_ut * config_.mag.noise_ut;
-  note(sum_->mag, EventStream::Mag, filter_.fuse_mag(data_.info.R_body_sensor * m.m_s, Eigen::Matrix3d::Identity() * r, su_.gate_mag));
+  const double s = config_.mag.noise_ut * su_.mag_noise_scale;
+  note(sum_->mag, EventStream::Mag, filter_.fuse_mag(data_.info.R_body_sensor * m.m_s, Eigen::Matrix3d::Identity() * (s * s), su_.gate_mag));
 }
 
 // Motion aids at IMU sample k (after the propagation to it). Before the heading is known (GNSS

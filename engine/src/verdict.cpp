@@ -96,6 +96,10 @@ Verdict judge_run(const FuseSummary& s, const RunHealth& h) {
     const double cover = gnss_coverage(s, h.t_begin, h.t_end);
     if (cover < kCoverageDegraded) j.degraded.push_back(fmt("GNSS covered %.0f %% of the recording", 100 * cover));
   }
+  if (s.mag_judge.status == "disabled")
+    j.degraded.push_back("magnetometer judged unusable and not fused (" + s.mag_judge.reasons.front() + ")");
+  else if (s.mag_judge.status == "deweighted")
+    j.degraded.push_back("magnetometer de-weighted (" + s.mag_judge.reasons.front() + ")");
   if (s.imu.saturated > 0) j.degraded.push_back(std::to_string(s.imu.saturated) + " IMU samples at the sensor's range");
   Verdict v;
   v.status = !j.failed.empty() ? "failed" : !j.degraded.empty() ? "degraded" : "ok";

@@ -130,6 +130,28 @@ const std::vector<Entry>& table() {
        "magnetometer measurement 1-sigma per axis"},
       {"mag.gate_probability", Kind::number, IMUNAV_REF(double, mag.gate_probability), kProbability, {}, false, "",
        "chi-square gate on the magnetometer innovation (1 disables)"},
+      {"mag.judge", Kind::boolean, IMUNAV_REF(bool, mag.judge), kAny, {}, false, "",
+       "judge the magnetometer before trusting it (summary mag_judge): field magnitude and inclination against the "
+       "World Magnetic Model, heading against a GNSS-aided pass without it; used, de-weighted or disabled by the "
+       "tolerances and limits below; false: used as given"},
+      {"mag.judge_window_s", Kind::number, IMUNAV_REF(double, mag.judge_window_s), kPositive, {}, false, "s",
+       "the judge's window: each check takes the median per window, then the median over the windows"},
+      {"mag.magnitude_tolerance_pct", Kind::number, IMUNAV_REF(double, mag.magnitude_tolerance_pct), kPositive, {},
+       false, "%", "field magnitude (bias removed) off the model, or varying over the windows, by more than this: "
+       "de-weighted"},
+      {"mag.magnitude_limit_pct", Kind::number, IMUNAV_REF(double, mag.magnitude_limit_pct), kPositive, {}, false,
+       "%", "field magnitude off or varying by more than this: disabled"},
+      {"mag.inclination_tolerance_deg", Kind::number, IMUNAV_REF(double, mag.inclination_tolerance_deg), kPositive,
+       {}, false, "deg", "field inclination off the model by more than this: de-weighted"},
+      {"mag.inclination_limit_deg", Kind::number, IMUNAV_REF(double, mag.inclination_limit_deg), kPositive, {}, false,
+       "deg", "field inclination off the model by more than this: disabled"},
+      {"mag.heading_tolerance_deg", Kind::number, IMUNAV_REF(double, mag.heading_tolerance_deg), kPositive, {},
+       false, "deg", "magnetic heading off the GNSS-aided heading by more than this (upper quartile over the windows "
+       "where the pass without the magnetometer knows its yaw to 2 deg): de-weighted"},
+      {"mag.heading_limit_deg", Kind::number, IMUNAV_REF(double, mag.heading_limit_deg), kPositive, {}, false, "deg",
+       "magnetic heading off the GNSS-aided heading by more than this: disabled"},
+      {"mag.heading_min_speed_m_s", Kind::number, IMUNAV_REF(double, mag.heading_min_speed_m_s), kNonNegative, {},
+       false, "m/s", "the heading is compared only while the estimated speed is above this"},
 
       {"init.still_window_s", Kind::number, IMUNAV_REF(double, init.still_window_s), kNonNegative, {}, false, "s",
        "length of the leveling window at the start"},
@@ -157,9 +179,11 @@ const std::vector<Entry>& table() {
       {"init.sigma_accel_bias_m_s2", Kind::number, IMUNAV_REF(double, init.sigma_accel_bias_m_s2), kPositive, {},
        false, "m/s^2", "initial 1-sigma of each accelerometer bias"},
       {"init.sigma_mag_field_ut", Kind::number, IMUNAV_REF(double, init.sigma_mag_field_ut), kPositive, {}, false,
-       "uT", "initial 1-sigma of each geomagnetic field component"},
+       "uT", "initial 1-sigma of each geomagnetic field component about the World Magnetic Model's (known to a few "
+       "hundred nT)"},
       {"init.sigma_mag_bias_ut", Kind::number, IMUNAV_REF(double, init.sigma_mag_bias_ut), kPositive, {}, false,
-       "uT", "initial 1-sigma of each magnetometer bias"},
+       "uT", "initial 1-sigma of each magnetometer bias where the judge could not fit the bias (no GNSS-aided attitude, "
+       "mag.judge false); else the fit and its 1-sigma (summary mag_judge)"},
 
       {"reference.set", Kind::boolean, IMUNAV_REF(bool, reference.set), kAny, {}, false, "",
        "use lat_deg, lon_deg, alt_m as the NED reference point; implied true when all three are given; false: "

@@ -90,4 +90,19 @@ TEST(Verdict, ResetsDegradeAndManyResetsFail) {
   EXPECT_NE(w.reasons[1].find("covariance repairs"), std::string::npos);
 }
 
+TEST(Verdict, AMagnetometerJudgedUnusableOrDeweightedDegradesTheRun) {
+  FuseSummary s = clean_run();
+  s.mag_judge.status = "disabled";
+  s.mag_judge.reasons = {"field inclination 30.0 deg against 64.4 deg of the World Magnetic Model (34.4 deg off)"};
+  auto v = judge_run(s, clean_health());
+  EXPECT_EQ(v.status, "degraded");
+  EXPECT_TRUE(mentions(v, "magnetometer judged unusable and not fused (field inclination 30.0 deg"));
+  s.mag_judge.status = "deweighted";
+  v = judge_run(s, clean_health());
+  EXPECT_EQ(v.status, "degraded");
+  EXPECT_TRUE(mentions(v, "magnetometer de-weighted (field inclination"));
+  s.mag_judge.status = "used";
+  EXPECT_EQ(judge_run(s, clean_health()).status, "ok");
+}
+
 }  // namespace

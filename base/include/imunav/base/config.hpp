@@ -13,7 +13,7 @@ struct ProcessNoiseConfig {
   Eigen::Vector3d accelerometer_noise = Eigen::Vector3d::Constant(1.0);       // (m/s^2)^2
   Eigen::Vector3d gyroscope_bias_noise = Eigen::Vector3d::Constant(1e-10);     // (rad/s)^2
   Eigen::Vector3d accelerometer_bias_noise = Eigen::Vector3d::Constant(1e-7);  // (m/s^2)^2
-  Eigen::Vector3d geomagnetic_vector_noise = Eigen::Vector3d::Constant(1e-6);  // uT^2
+  Eigen::Vector3d geomagnetic_vector_noise = Eigen::Vector3d::Constant(1e-9);  // uT^2
   Eigen::Vector3d magnetometer_bias_noise = Eigen::Vector3d::Constant(1e-6);   // uT^2
 };
 
@@ -36,10 +36,24 @@ struct GnssConfig {
   double time_offset_s = 0.0;           // receiver latency: a fix stamped t describes t - time_offset_s
 };
 
+// The magnetometer and its judge (engine/mag_judge.hpp): before the run trusts the magnetometer,
+// its field magnitude and inclination are compared with the World Magnetic Model and, once
+// moving with a GNSS heading, its heading with the filter's; within the tolerance it is used,
+// between the tolerance and the limit de-weighted (its noise raised to cover the error found),
+// beyond the limit switched off.
 struct MagConfig {
   bool enabled = true;
   double noise_ut = 2.0;                // 1-sigma per axis
   double gate_probability = 0.999;
+  bool judge = true;                    // false: used as given, unjudged
+  double judge_window_s = 2.0;          // robust statistics: median per window, then over windows
+  double magnitude_tolerance_pct = 10.0;
+  double magnitude_limit_pct = 25.0;
+  double inclination_tolerance_deg = 5.0;
+  double inclination_limit_deg = 15.0;
+  double heading_tolerance_deg = 2.0;
+  double heading_limit_deg = 5.0;
+  double heading_min_speed_m_s = 2.0;   // the heading is compared only while moving faster
 };
 
 struct InitConfig {
@@ -54,7 +68,7 @@ struct InitConfig {
   double sigma_velocity_m_s = 0.5;
   double sigma_gyro_bias_deg_s = 0.5;
   double sigma_accel_bias_m_s2 = 0.2;
-  double sigma_mag_field_ut = 5.0;
+  double sigma_mag_field_ut = 0.5;     // the World Magnetic Model is known to a few hundred nT
   double sigma_mag_bias_ut = 20.0;
 };
 

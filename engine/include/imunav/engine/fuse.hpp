@@ -16,6 +16,7 @@
 #include "imunav/io/run_csv.hpp"
 #include "imunav/io/trajectory_writer.hpp"
 #include "imunav/earth/earth.hpp"
+#include "imunav/engine/mag_judge.hpp"
 
 namespace imunav::engine {
 
@@ -85,6 +86,7 @@ struct FuseSummary {
   Eigen::Vector3d field_ned_ut = Eigen::Vector3d::Zero();
   double declination_deg = 0;
   Alignment alignment;
+  MagJudgement mag_judge;  // is the magnetometer fit to steer the heading (engine/mag_judge.hpp)
   ImuCounts imu;
   StreamCounts mag, gnss_position, gnss_velocity;
   // Motion aids (config zupt / vehicle / walking): input = updates tried (steps: steps detected;

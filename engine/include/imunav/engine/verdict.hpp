@@ -6,7 +6,8 @@
 // when its horizontal uncertainty grew past any use (kilometres). It is degraded when any aid was
 // rejected more than its statistics allow, when the filter was restarted or repaired, when GNSS
 // covered only part of the recording (or none of it: dead reckoning only), or when the
-// horizontal uncertainty reached a size that makes the position a rough guess.
+// horizontal uncertainty reached a size that makes the position a rough guess, or when the
+// magnetometer judge (mag_judge.hpp) de-weighted or disabled the magnetometer.
 #pragma once
 
 #include <cstddef>
