@@ -1,0 +1,145 @@
+// The magnetometer judge in whole runs: the simulated 10-minute car drive with four GNSS outages
+// (configs/scenarios/car-drive-mag.json, ADIS16505-2 at 200 Hz, NEO-M8U at 1 Hz, LSM303AGR at
+// 50 Hz) with the default configuration, smoothed, and yaw errors against truth. A calibrated
+// magnetometer and one with a large hard iron are used (the hard iron fitted); a soft iron and a
+// field rotated off the World Magnetic Model (a phone in a car) are switched off, with the
+// warning, the verdict reason and the summary's mag_judge, and the heading stays that of --no-mag.
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "imunav/analysis/evaluate.hpp"
+#include "imunav/engine/fuse.hpp"
+#include "imunav/io/config_loader.hpp"
+#include "imunav/sim/scenario.hpp"
+#include "imunav/sim/simulate.hpp"
+
+namespace {
+
+using namespace imunav;
+using Eigen::Vector3d;
+
+const std::string kScenario = std::string(IMUNAV_SOURCE_DIR) + "/configs/scenarios/car-drive-mag.json";
+
+struct DriveRun {
+  engine::FuseSummary summary;
+  analysis::ErrorStats stats;
+  double yaw_rms_deg = 0, yaw_max_deg = 0;
+};
+
+DriveRun fuse(const imunav::Dataset& ds, bool mag) {
+  imunav::Config c = io::default_config();
+  c.mag.enabled = mag;
+  std::vector<imunav::TrajectoryRow> rows;
+  DriveRun r;
+  r.summary = engine::fuse(ds, c, [&](const imunav::TrajectoryRow& row) { rows.push_back(row); });
+  std::vector<analysis::EpochError> per_epoch;
+  r.stats = analysis::evaluate(rows, ds.truth, &per_epoch);
+  double s2 = 0;
+  for (const analysis::EpochError& e : per_epoch) {
+    s2 += e.yaw_deg * e.yaw_deg;
+    r.yaw_max_deg = std::max(r.yaw_max_deg, std::abs(e.yaw_deg));
+  }
+  r.yaw_rms_deg = std::sqrt(s2 / static_cast<double>(per_epoch.size()));
+  return r;
+}
+
+void print(const char* name, const DriveRun& r) {
+  const engine::MagJudgement& j = r.summary.mag_judge;
+  std::printf("[ mag judge ] %-22s %-10s |m| %.1f uT (WMM %.1f), spread %.1f %%, inclination %.1f deg (WMM %.1f), "
+              "heading residual %.2f deg; yaw RMS %.2f deg, max %.2f deg; horizontal RMS %.3f m\n",
+              name, j.status.c_str(), j.magnitude_ut, j.wmm_magnitude_ut, j.magnitude_spread_pct, j.inclination_deg,
+              j.wmm_inclination_deg, j.heading_residual_deg, r.yaw_rms_deg, r.yaw_max_deg, r.stats.horizontal_rms_m);
+}
+
+bool any_mentions(const std::vector<std::string>& v, const std::string& text) {
+  for (const std::string& s : v)
+    if (s.find(text) != std::string::npos) return true;
+  return false;
+}
+
+const DriveRun& no_mag_run() {
+  static const DriveRun r = [] {
+    const DriveRun x = fuse(sim::simulate(sim::load_scenario(kScenario), 1), false);
+    print("--no-mag", x);
+    return x;
+  }();
+  return r;
+}
+
+// A bad magnetometer is switched off: warning, verdict reason, summary, the --no-mag heading.
+void expect_disabled(const DriveRun& r) {
+  const engine::MagJudgement& j = r.summary.mag_judge;
+  EXPECT_EQ(j.status, "disabled");
+  EXPECT_FALSE(j.reasons.empty());
+  EXPECT_EQ(r.summary.mag.fused, 0u);
+  EXPECT_EQ(r.summary.mag.disabled, r.summary.mag.input);
+  EXPECT_TRUE(any_mentions(r.summary.warnings, "magnetometer judged unusable and not fused: " + j.reasons.front()));
+  EXPECT_TRUE(any_mentions(r.summary.verdict.reasons, "magnetometer judged unusable"));
+  EXPECT_NE(r.summary.verdict.status, "ok");
+  const nlohmann::json js = engine::summary_to_json(r.summary)["mag_judge"];
+  EXPECT_EQ(js["status"], "disabled");
+  for (const char* key : {"magnitude_ut", "wmm_magnitude_ut", "inclination_deg", "wmm_inclination_deg",
+                          "heading_residual_deg", "magnitude_spread_pct"})
+    EXPECT_TRUE(js[key].is_number()) << key;
+  EXPECT_EQ(js["reasons"].size(), j.reasons.size());
+  const DriveRun& ref = no_mag_run();
+  EXPECT_NEAR(r.yaw_rms_deg, ref.yaw_rms_deg, 0.02);
+  EXPECT_NEAR(r.stats.horizontal_rms_m, ref.stats.horizontal_rms_m, 0.01);
+}
+
+TEST(MagJudgeDrive, ACalibratedMagnetometerIsUsedAndHoldsTheHeading) {
+  const DriveRun r = fuse(sim::simulate(sim::load_scenario(kScenario), 1), true);
+  print("calibrated", r);
+  const engine::MagJudgement& j = r.summary.mag_judge;
+  EXPECT_EQ(j.status, "used");
+  EXPECT_TRUE(j.reasons.empty());
+  EXPECT_NEAR(j.magnitude_ut, j.wmm_magnitude_ut, 0.5);
+  EXPECT_NEAR(j.inclination_deg, j.wmm_inclination_deg, 0.5);
+  EXPECT_LT(j.heading_residual_deg, 1.0);
+  EXPECT_TRUE(j.bias_fitted);
+  EXPECT_LT((j.bias_ut - Vector3d(0.4, -0.3, 0.3)).norm(), 0.3);  // the scenario's residual hard iron
+  EXPECT_GT(r.summary.mag.fused, 29000u);
+  EXPECT_FALSE(any_mentions(r.summary.verdict.reasons, "magnetometer"));
+  EXPECT_FALSE(any_mentions(r.summary.warnings, "magnetometer"));
+  // The heading against truth: small, and better than without the magnetometer.
+  EXPECT_LT(r.yaw_rms_deg, 0.2);
+  EXPECT_LT(r.yaw_max_deg, 0.5);
+  EXPECT_LT(r.yaw_rms_deg, no_mag_run().yaw_rms_deg);
+  EXPECT_LT(r.stats.horizontal_rms_m, no_mag_run().stats.horizontal_rms_m);
+}
+
+TEST(MagJudgeDrive, ALargeHardIronIsFittedAndTheMagnetometerUsed) {
+  sim::Scenario sc = sim::load_scenario(kScenario);
+  sc.mag->hard_iron_ut = Vector3d(10, -25, -45);  // 53 uT: the raw field is far from the model's
+  const DriveRun r = fuse(sim::simulate(sc, 1), true);
+  print("hard iron 53 uT", r);
+  const engine::MagJudgement& j = r.summary.mag_judge;
+  EXPECT_EQ(j.status, "used");
+  EXPECT_LT((j.bias_ut - sc.mag->hard_iron_ut).norm(), 0.3);
+  EXPECT_LT(r.yaw_rms_deg, 0.2);
+  EXPECT_LT(r.yaw_rms_deg, no_mag_run().yaw_rms_deg);
+}
+
+TEST(MagJudgeDrive, ASoftIronIsSwitchedOff) {
+  sim::Scenario sc = sim::load_scenario(kScenario);
+  sc.mag->soft_iron << 1.3, 0.25, 0, 0.25, 0.75, 0, 0, 0, 1.0;
+  const DriveRun r = fuse(sim::simulate(sc, 1), true);
+  print("soft iron", r);
+  expect_disabled(r);
+  EXPECT_GT(r.summary.mag_judge.heading_residual_deg, 5.0);
+}
+
+TEST(MagJudgeDrive, AFieldRotatedOffTheModelIsSwitchedOff) {
+  sim::Scenario sc = sim::load_scenario(kScenario);
+  // The phone in a car: (23, -25, -25) uT measured against (23, 5, 42) uT of the model.
+  sc.mag->disturbances = {{0, 1e9, Vector3d(0, -30, -67), false}};
+  const DriveRun r = fuse(sim::simulate(sc, 1), true);
+  print("field rotated off WMM", r);
+  expect_disabled(r);
+}
+
+}  // namespace
