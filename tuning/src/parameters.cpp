@@ -28,6 +28,13 @@ double* scalar_param(imunav::Config& c, const std::string& key) {
   if (key == "gnss.default_s_acc_m_s") return &c.gnss.default_s_acc_m_s;
   if (key == "mag.noise_ut") return &c.mag.noise_ut;
   if (key == "gnss.time_offset_s") return &c.gnss.time_offset_s;
+  if (key == "zupt.velocity_noise_m_s") return &c.zupt.velocity_noise_m_s;
+  if (key == "zupt.rate_noise_rad_s") return &c.zupt.rate_noise_rad_s;
+  if (key == "vehicle.lateral_noise_m_s") return &c.vehicle.lateral_noise_m_s;
+  if (key == "vehicle.vertical_noise_m_s") return &c.vehicle.vertical_noise_m_s;
+  if (key == "walking.speed_noise_m_s") return &c.walking.speed_noise_m_s;
+  if (key == "walking.lateral_noise_m_s") return &c.walking.lateral_noise_m_s;
+  if (key == "walking.vertical_noise_m_s") return &c.walking.vertical_noise_m_s;
   return nullptr;
 }
 
@@ -78,17 +85,31 @@ const std::vector<TunableInfo>& tunable_parameters() {
       {"gnss.default_s_acc_m_s", "m/s", 1e-4, 10.0},
       {"mag.noise_ut", "uT", 1e-3, 100.0},
       {"gnss.time_offset_s", "s", -1.0, 1.0, 0.1},
+      // The motion aids' pseudo-measurement noises (configs/README.md): from nearly exact to
+      // meaningless (a lateral 1-sigma of 10 m/s constrains nothing in a car).
+      {"zupt.velocity_noise_m_s", "m/s", 1e-4, 1.0},
+      {"zupt.rate_noise_rad_s", "rad/s", 1e-5, 0.1},
+      {"vehicle.lateral_noise_m_s", "m/s", 1e-3, 10.0},
+      {"vehicle.vertical_noise_m_s", "m/s", 1e-3, 10.0},
+      {"walking.speed_noise_m_s", "m/s", 1e-3, 10.0},
+      {"walking.lateral_noise_m_s", "m/s", 1e-3, 10.0},
+      {"walking.vertical_noise_m_s", "m/s", 1e-3, 10.0},
   };
   return t;
 }
 
 std::string tunable_key(const std::string& name) {
   std::string names;
+  std::vector<std::string> leaf_matches;
   for (const auto& t : tunable_parameters()) {
-    const std::string leaf = t.key.substr(t.key.find('.') + 1);
-    if (name == t.key || name == leaf) return t.key;
+    if (name == t.key) return t.key;
+    if (name == t.key.substr(t.key.find('.') + 1)) leaf_matches.push_back(t.key);
     names += (names.empty() ? "" : ", ") + t.key;
   }
+  if (leaf_matches.size() == 1) return leaf_matches[0];
+  if (leaf_matches.size() > 1)  // e.g. lateral_noise_m_s: vehicle. or walking.
+    throw std::invalid_argument("tunable parameter '" + name + "' is ambiguous: give " + leaf_matches[0] + " or " +
+                                leaf_matches[1]);
   throw std::invalid_argument("unknown tunable parameter '" + name + "' (tunable: " + names + ")");
 }
 
@@ -138,6 +159,21 @@ std::vector<std::string> default_tune_parameters(const std::vector<imunav::Datas
     if (vel) k.push_back(all_report(data, &imunav::GnssSample::s_acc_m_s) ? "gnss.velocity_noise_scale" : "gnss.default_s_acc_m_s");
   }
   if (mag) k.push_back("mag.noise_ut");
+  // The motion aids the base configuration switches on (vehicle and walking bring the ZUPT).
+  const bool walking = base.walking.enabled, vehicle = base.vehicle.enabled;
+  if (base.zupt.enabled || walking || vehicle) {
+    k.push_back("zupt.velocity_noise_m_s");
+    if (base.zupt.zaru) k.push_back("zupt.rate_noise_rad_s");
+  }
+  if (vehicle) {
+    k.push_back("vehicle.lateral_noise_m_s");
+    k.push_back("vehicle.vertical_noise_m_s");
+  }
+  if (walking) {
+    k.push_back("walking.speed_noise_m_s");
+    k.push_back("walking.lateral_noise_m_s");
+    k.push_back("walking.vertical_noise_m_s");
+  }
   return k;
 }
 
