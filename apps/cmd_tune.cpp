@@ -17,9 +17,10 @@ namespace imunav::cli {
 namespace {
 
 struct TuneArgs {
-  std::vector<std::string> datasets;
-  std::string config_path, out, params, calibration;
-  bool truth_free = false, quiet = false;
+  std::vector<std::string> datasets, validate;
+  std::string config_path, out, params, calibration, objective = "forward";
+  bool truth_free = false, quiet = false, wide_bounds = false;
+  double consistency_weight = 1.0;
   int max_iterations = 30, threads = 0;
   double log_step = 1e-2, prior_decades = 2.0;
   double position_weight = 1, velocity_weight = 1, attitude_weight = 0.1;
@@ -50,17 +51,47 @@ std::string errors_text(const analysis::ErrorStats& e) {
   return s;
 }
 
-int run_tune(const TuneArgs& a) {
-  const imunav::Config base = a.config_path.empty() ? io::default_config() : io::load_config(a.config_path);
+// The mean NIS per stream and (with truth) the error-to-sigma ratio of one assess() result.
+std::string consistency_text(const tuning::Consistency& c) {
+  std::string s;
+  char b[160];
+  if (std::isfinite(c.error_to_sigma)) {
+    std::snprintf(b, sizeof b, "error/sigma %.2f", c.error_to_sigma);
+    s = b;
+  }
+  for (const auto& x : c.streams) {
+    std::snprintf(b, sizeof b, "%s%s NIS %.2f/%g", s.empty() ? "" : ", ", x.stream.c_str(), x.mean_nis, x.dof);
+    s += b;
+  }
+  return s;
+}
+
+void print_datasets(const char* title, const std::vector<tuning::DatasetCost>& v, const char* objective) {
+  for (const auto& d : v) {
+    std::printf("  %s%s (%s):\n", title, d.name.c_str(), objective);
+    if (d.has_truth)
+      std::printf("    before %s\n    after  %s\n", errors_text(d.before.errors).c_str(), errors_text(d.after.errors).c_str());
+    std::printf("    before %s\n    after  %s\n", consistency_text(d.before).c_str(), consistency_text(d.after).c_str());
+  }
+}
+
+std::vector<imunav::Dataset> read_all(const std::vector<std::string>& paths, const std::string& calibration, bool quiet) {
   std::vector<imunav::Dataset> data;
-  for (const auto& d : a.datasets) {
-    data.push_back(read_dataset_or_log(d, a.quiet));
+  for (const auto& d : paths) {
+    data.push_back(read_dataset_or_log(d, quiet));
     if (data.back().info.name.empty()) data.back().info.name = d;
   }
-  if (!a.calibration.empty()) {
-    const io::Calibration cal = io::load_calibration(a.calibration);
+  if (!calibration.empty()) {
+    const io::Calibration cal = io::load_calibration(calibration);
     for (auto& d : data) io::apply_calibration(d, cal);
   }
+  return data;
+}
+
+int run_tune(const TuneArgs& a) {
+  const imunav::Config base = a.config_path.empty() ? io::default_config() : io::load_config(a.config_path);
+  const std::vector<imunav::Dataset> data = read_all(a.datasets, a.calibration, a.quiet);
+  const std::vector<imunav::Dataset> held_out = read_all(a.validate, a.calibration, a.quiet);
   if (!a.truth_free)
     for (std::size_t i = 0; i < data.size(); ++i)
       if (data[i].truth.empty())
@@ -70,6 +101,9 @@ int run_tune(const TuneArgs& a) {
   opt.params = split(a.params);
   for (auto& p : opt.params) p = tuning::tunable_key(p);  // fail early, listing the names
   opt.truth_free = a.truth_free;
+  opt.objective = tuning::objective_from_string(a.objective);
+  opt.plausible_bounds = !a.wide_bounds;
+  opt.consistency_weight = a.consistency_weight;
   opt.max_iterations = a.max_iterations;
   opt.threads = a.threads;
   opt.log_step = a.log_step;
@@ -79,7 +113,8 @@ int run_tune(const TuneArgs& a) {
   opt.attitude_weight = a.attitude_weight;
   const std::vector<std::string> keys = opt.params.empty() ? tuning::default_tune_parameters(data, base) : opt.params;
   if (!a.quiet) {
-    std::fprintf(stderr, "tuning %zu parameter(s) on %zu dataset(s), cost: %s\n", keys.size(), data.size(),
+    std::fprintf(stderr, "tuning %zu parameter(s) on %zu dataset(s), objective %s, cost: %s\n", keys.size(), data.size(),
+                 a.objective.c_str(),
                  a.truth_free ? "negative log-likelihood of the innovations (L-BFGS)"
                               : "per-epoch errors against truth.csv (Levenberg-Marquardt)");
     std::string names;
@@ -92,7 +127,8 @@ int run_tune(const TuneArgs& a) {
       std::fprintf(stderr, "\n");
     };
   }
-  const tuning::TuneResult r = tuning::tune(data, base, opt);
+  tuning::TuneResult r = tuning::tune(data, base, opt);
+  if (!held_out.empty()) tuning::validate(r, held_out, base, a.threads);
 
   const nlohmann::json j = tuning::tuned_config_json(r);
   const std::filesystem::path outp(a.out);
@@ -110,10 +146,9 @@ int run_tune(const TuneArgs& a) {
               "  gyro_bias_random_walk %s rad/s^2/sqrt(Hz), accel_bias_random_walk %s m/s^3/sqrt(Hz)\n",
               r.imu_sample_rate_hz, id["gyro_noise_density"].dump().c_str(), id["accel_noise_density"].dump().c_str(),
               id["gyro_bias_random_walk"].dump().c_str(), id["accel_bias_random_walk"].dump().c_str());
-  for (const auto& d : r.datasets)
-    if (d.has_truth)
-      std::printf("  %s against truth: before %s\n  %*s                 after  %s\n", d.name.c_str(),
-                  errors_text(d.errors_before).c_str(), static_cast<int>(d.name.size()), "", errors_text(d.errors_after).c_str());
+  print_datasets("", r.datasets, tuning::to_string(r.objective));
+  print_datasets("validation ", r.validation, tuning::to_string(r.objective));
+  for (const auto& k : r.bounds_hit) std::printf("  bound hit: %s\n", k.c_str());
   for (const auto& w : r.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   return 0;
 }
@@ -129,6 +164,19 @@ void add_tune_command(CLI::App& app, Commands& out) {
   cmd->add_option("--out", a->out, "tuned configuration (JSON; usable with 'imunav fuse --config')")->required();
   cmd->add_flag("--truth-free", a->truth_free,
                 "no reference: minimise the negative log-likelihood of the filter's innovations");
+  cmd->add_option("--objective", a->objective,
+                  "forward (default: the forward filter's output) or smoothed (the RTS smoother's; several times slower): "
+                  "the output the truth cost and the reported errors are of")
+      ->check(CLI::IsMember({"forward", "smoothed"}));
+  cmd->add_option("--validate", a->validate,
+                  "held-out datasets: fused with the start and the tuned configuration, errors / sigmas / NIS reported")
+      ->expected(1, -1);
+  cmd->add_flag("--wide-bounds", a->wide_bounds,
+                "truth-free: let the GNSS accuracy scales leave their plausible range [0.5, 5]");
+  cmd->add_option("--consistency-weight", a->consistency_weight,
+                  "weight of the penalties on a mean NIS outside [0.625, 1.6] x dof and, with truth, on an RMS error / RMS sigma "
+                  "outside [0.87, 1.15] (default 1; 0: none)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--params", a->params,
                   "comma-separated parameters to tune (e.g. gyroscope_noise,accelerometer_noise,mag.noise_ut); "
                   "default: the process noises and the measurement noises the data has");

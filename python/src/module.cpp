@@ -256,7 +256,8 @@ py::list path_list(const py::object& o) {
 }
 
 py::dict tune(const py::object& inputs_obj, const py::object& config_obj, const std::vector<std::string>& params,
-              bool truth_free, int max_iterations, int threads, double prior_decades, const py::object& out) {
+              bool truth_free, int max_iterations, int threads, double prior_decades, const py::object& out,
+              const std::string& objective) {
   const imunav::Config base = config_from_object(config_obj);
   std::vector<imunav::Dataset> data;
   std::vector<std::string> names;
@@ -276,6 +277,7 @@ py::dict tune(const py::object& inputs_obj, const py::object& config_obj, const 
   tuning::TuneOptions opt;
   for (const auto& p : params) opt.params.push_back(tuning::tunable_key(p));
   opt.truth_free = truth_free;
+  opt.objective = tuning::objective_from_string(objective);
   opt.max_iterations = max_iterations;
   opt.threads = threads;
   opt.prior_decades = prior_decades;
@@ -556,8 +558,8 @@ PYBIND11_MODULE(_imunav, m) {
         "'simulation' report; seed None: the scenario's; out: also write the dataset directory.");
   m.def("tune", &tune, py::arg("inputs"), py::arg("config") = py::none(), py::arg("params") = std::vector<std::string>{},
         py::arg("truth_free") = false, py::arg("max_iterations") = 30, py::arg("threads") = 0,
-        py::arg("prior_decades") = 2.0, py::arg("out") = py::none(),
-        "Tunes the noises over recordings as `imunav tune`; returns the tuned configuration with its "
+        py::arg("prior_decades") = 2.0, py::arg("out") = py::none(), py::arg("objective") = "forward",
+        "Tunes the noises over recordings as `imunav tune` (objective: forward or smoothed); returns the tuned configuration with its "
         "'tuning_report' (and writes it to out when given).");
   m.def("default_config", [] { return from_json(io::config_to_json(io::default_config())); });
   m.def("load_config", [](const py::object& c) { return from_json(io::config_to_json(config_from_object(c))); },

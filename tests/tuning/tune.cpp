@@ -1,8 +1,9 @@
 // Noise tuning (tuning/tune.hpp) on simulated drives with known sensors (sim/simulate.hpp):
 //  - truth-free tuning (negative log-likelihood of the innovations) recovers the gyro and
 //    accelerometer noise densities within a factor of 1.5 from starting values 10x off;
-//  - tuning against the reference on one seed lowers the position error on another seed compared
-//    with the untuned defaults; the prior keeps it from over-fitting one recording;
+//  - tuning against the reference or truth-free on one seed lowers the forward position error on
+//    another seed compared with the untuned defaults, and the sigmas stay honest there; the prior
+//    keeps it from over-fitting one recording;
 //  - the tuned file loads back with io::load_config (its tuning_report is ignored).
 #include <gtest/gtest.h>
 
@@ -20,105 +21,13 @@
 #include "imunav/sim/sensors.hpp"
 #include "imunav/sim/simulate.hpp"
 #include "imunav/tuning/tune.hpp"
+#include "tuning/drives.hpp"
 
 namespace {
 
 using namespace imunav;
+using namespace imunav::test_tune;
 using nlohmann::json;
-
-// A 100 s drive with turns, speed changes and a climb: the excitation that makes the IMU noises
-// visible in the innovations.
-json drive_segments() {
-  return json::array({
-      {{"hold", {{"duration_s", 5}}}},
-      {{"accelerate", {{"to_speed_mps", 10}, {"duration_s", 5}}}},
-      {{"turn", {{"radius_m", 40}, {"angle_deg", 90}, {"roll_deg", -3}}}},
-      {{"cruise", {{"duration_s", 4}}}},
-      {{"turn", {{"rate_deg_s", -12}, {"angle_deg", 120}, {"roll_deg", 3}}}},
-      {{"accelerate", {{"to_speed_mps", 15}, {"duration_s", 5}}}},
-      {{"climb", {{"angle_deg", 4}, {"duration_s", 8}}}},
-      {{"turn", {{"radius_m", 60}, {"angle_deg", 180}, {"roll_deg", -4}}}},
-      {{"accelerate", {{"to_speed_mps", 8}, {"duration_s", 5}}}},
-      {{"turn", {{"rate_deg_s", 15}, {"angle_deg", 150}, {"roll_deg", 3}}}},
-      {{"cruise", {{"duration_s", 4}}}},
-      {{"stop", {{"duration_s", 5}}}},
-      {{"hold", {{"duration_s", 4}}}},
-  });
-}
-
-json start() {
-  return {{"lat_deg", 48.1372}, {"lon_deg", 11.5756}, {"alt_m", 560.0}, {"utc", "2025-06-01T09:30:00Z"}, {"course_deg", 30}};
-}
-
-// Consumer-grade IMU errors: white noise, bias random walk, turn-on bias; nothing the filter does
-// not model (no scale factor, misalignment or quantisation).
-json imu_model() {
-  return {{"rate_hz", 100},
-          {"gyro_noise_density", 8.7e-4},   // 0.05 deg/s/sqrt(Hz)
-          {"gyro_bias_random_walk", 1e-5},
-          {"gyro_turn_on_bias", 0.002},
-          {"accel_noise_density", 4e-3},    // 400 ug/sqrt(Hz)
-          {"accel_bias_random_walk", 1e-4},
-          {"accel_turn_on_bias", 0.05}};
-}
-
-// Precise receiver (RTK grade) at 10 Hz and a quiet magnetometer: the innovations resolve the
-// IMU noise (truth-free identification).
-json precise_scenario() {
-  return {{"name", "tune-precise"},
-          {"start", start()},
-          {"segments", drive_segments()},
-          {"imu", imu_model()},
-          {"gnss", {{"rate_hz", 10}, {"horizontal_sigma_m", 0.01}, {"vertical_sigma_m", 0.02},
-                    {"velocity_sigma_m_s", 0.005}, {"velocity", true}, {"fix", 3}}},
-          {"truth_rate_hz", 10}};
-}
-
-// A consumer receiver at 1 Hz (2 m) with one outage: what tuning against a reference improves.
-json consumer_scenario() {
-  return {{"name", "tune-consumer"},
-          {"start", start()},
-          {"segments", drive_segments()},
-          {"imu", imu_model()},
-          {"gnss", {{"rate_hz", 1}, {"horizontal_sigma_m", 2.0}, {"vertical_sigma_m", 3.0},
-                    {"velocity_sigma_m_s", 0.1}, {"velocity", true}, {"fix", 3},
-                    {"outages", json::array({{{"start_s", 45}, {"end_s", 60}}})}}},
-          {"mag", {{"rate_hz", 50}, {"noise_ut", 0.5}, {"hard_iron_ut", {2.0, -1.0, 3.0}}}},
-          {"truth_rate_hz", 10}};
-}
-
-imunav::Dataset simulate(const json& scenario, std::uint64_t seed) {
-  const sim::Scenario sc = sim::scenario_from_json(scenario, "test_tune", sim::PresetDirs{});
-  imunav::Dataset d = sim::simulate(sc, seed);
-  d.info.name = sc.name + "-seed" + std::to_string(seed);
-  return d;
-}
-
-// The filter configuration that matches the simulated sensors (sim::matching_process_noise).
-imunav::Config matching_config(const json& scenario, double mag_noise) {
-  const sim::Scenario sc = sim::scenario_from_json(scenario, "test_tune", sim::PresetDirs{});
-  const fusion::ProcessNoise<double> q = sim::matching_process_noise(sc.imu);
-  imunav::Config c = io::default_config();
-  c.imu_sample_rate_hz = sc.imu.rate_hz;
-  c.process_noise.gyroscope_noise = q.gyroscope_noise;
-  c.process_noise.accelerometer_noise = q.accelerometer_noise;
-  c.process_noise.gyroscope_bias_noise = q.gyroscope_bias_noise;
-  c.process_noise.accelerometer_bias_noise = q.accelerometer_bias_noise;
-  c.process_noise.geomagnetic_vector_noise.setConstant(1e-10);
-  c.process_noise.magnetometer_bias_noise.setConstant(1e-10);
-  c.mag.noise_ut = mag_noise;
-  return c;
-}
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-void print_iteration(const tuning::TuneIteration& it) {
-  std::printf("    iter %2d cost %.8g", it.iteration, it.cost);
-  for (double v : it.values) std::printf(" %.4g", v);
-  std::printf("\n");
-}
 
 TEST(Tune, TruthFreeRecoversImuNoiseDensities) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -182,12 +91,19 @@ TEST(Tune, TunedOnOneSeedLowersThePositionErrorOnAnother) {
   EXPECT_LT(r.cost_after, r.cost_before);
   EXPECT_LT(after.horizontal_rms_m, before.horizontal_rms_m);
   for (const auto& p : r.params) EXPECT_FALSE(p.at_bound) << p.key;  // the prior keeps them determined
+  // The tuned sigmas describe seed 2's forward errors (the consistency penalties, tune.hpp).
+  const tuning::Consistency honest = tuning::assess(test, r.config, tuning::Objective::forward);
+  print_consistency("truth-tuned, seed 2", honest);
+  expect_honest(honest, "truth-tuned, seed 2");
 
   // The same without the reference: the innovations alone also improve on the defaults.
   tuning::TuneOptions tf = opt;
   tf.truth_free = true;
   const tuning::TuneResult f = tuning::tune({train}, defaults, tf);
   const analysis::ErrorStats after_tf = tuning::truth_errors(test, f.config);
+  const tuning::Consistency honest_tf = tuning::assess(test, f.config, tuning::Objective::forward);
+  print_consistency("truth-free-tuned, seed 2", honest_tf);
+  expect_honest(honest_tf, "truth-free-tuned, seed 2");
   std::printf("truth-free tuning on seed 1 (%d iterations, NLL %.6g -> %.6g): seed 2 horizontal RMS %.3f -> %.3f m, %.1f s\n",
               f.iterations, f.cost_before, f.cost_after, before.horizontal_rms_m, after_tf.horizontal_rms_m, seconds_since(t0));
   for (const auto& p : f.params) std::printf("  %s %.4g -> %.4g\n", p.key.c_str(), p.start, p.value);

@@ -1,5 +1,9 @@
 #include "likelihood.hpp"
 
+#include <algorithm>
+#include <cmath>
+#include <map>
+
 #include "imunav/tuning/tune.hpp"
 
 namespace imunav::tuning {
@@ -7,8 +11,69 @@ namespace imunav::tuning {
 namespace detail {
 
 double nll_of(const engine::FuseSummary& s, std::size_t* updates) {
-  if (updates) *updates = s.gnss_position.fused + s.gnss_velocity.fused + s.mag.fused;
-  return s.gnss_position.nll_sum + s.gnss_velocity.nll_sum + s.mag.nll_sum;
+  const engine::StreamCounts* all[] = {&s.gnss_position, &s.gnss_velocity, &s.mag, &s.zupt, &s.zaru, &s.nhc, &s.steps};
+  double nll = 0;
+  std::size_t n = 0;
+  for (const engine::StreamCounts* c : all) {
+    nll += c->nll_sum;
+    n += c->fused;
+  }
+  if (updates) *updates = n;
+  return nll;
+}
+
+std::vector<StreamConsistency> stream_consistency(const std::vector<engine::Innovation>& innovations) {
+  std::map<int, StreamConsistency> by;
+  for (const engine::Innovation& i : innovations) {
+    if (i.gated || !std::isfinite(i.nis)) continue;
+    StreamConsistency& s = by[static_cast<int>(i.stream)];
+    s.stream = engine::to_string(i.stream);
+    ++s.updates;
+    s.dof += i.dof;
+    s.mean_nis += i.nis;
+  }
+  std::vector<StreamConsistency> out;
+  for (auto& [k, s] : by) {
+    s.dof /= static_cast<double>(s.updates);
+    s.mean_nis /= static_cast<double>(s.updates);
+    out.push_back(s);
+  }
+  return out;
+}
+
+double band_excess(double log_ratio, double band) {
+  if (!std::isfinite(log_ratio)) return 0;
+  return log_ratio > band ? log_ratio - band : log_ratio < -band ? log_ratio + band : 0.0;
+}
+
+void nis_excess(const std::vector<StreamConsistency>& streams, double* excess) {
+  for (std::size_t k = 0; k < kStreams; ++k) {
+    excess[k] = 0;
+    for (const StreamConsistency& s : streams)
+      if (s.stream == engine::to_string(kMeasurementStreams[k]) && s.mean_nis > 0 && s.dof > 0)
+        excess[k] = band_excess(std::log(s.nis_ratio()), kNisBand);
+  }
+}
+
+double nis_penalty(const std::vector<StreamConsistency>& streams) {
+  double p = 0;
+  for (const StreamConsistency& s : streams) {
+    if (!(s.mean_nis > 0 && s.dof > 0)) continue;
+    const double e = band_excess(std::log(s.nis_ratio()), kNisBand);
+    p += static_cast<double>(s.updates) * e * e;
+  }
+  return p;
+}
+
+NllTerms nll_terms(const imunav::Dataset& data, const imunav::Config& config) {
+  imunav::Config c = tuning_config(config);
+  c.output.rate_hz = 1e-3;  // the rows are not needed
+  c.smoother.enabled = false;  // the innovations are those of the forward filter
+  const engine::FuseSummary s = engine::fuse(data, c, [](const imunav::TrajectoryRow&) {});
+  NllTerms t;
+  t.nll = nll_of(s, &t.updates);
+  t.nis_penalty = nis_penalty(stream_consistency(s.innovations));
+  return t;
 }
 
 }  // namespace detail
@@ -18,15 +83,16 @@ imunav::Config tuning_config(const imunav::Config& c) {
   t.gnss.gate_probability = 1.0;
   t.mag.gate_probability = 1.0;
   t.gnss.reset_after_gated = 0;
+  t.zupt.gate_probability = 1.0;
+  t.vehicle.gate_probability = 1.0;
+  t.walking.gate_probability = 1.0;
   return t;
 }
 
 double negative_log_likelihood(const imunav::Dataset& data, const imunav::Config& config, std::size_t* updates) {
-  imunav::Config c = tuning_config(config);
-  c.output.rate_hz = 1e-3;  // the rows are not needed
-  c.smoother.enabled = false;  // the innovations are those of the forward filter
-  const engine::FuseSummary s = engine::fuse(data, c, [](const imunav::TrajectoryRow&) {});
-  return detail::nll_of(s, updates);
+  const detail::NllTerms t = detail::nll_terms(data, config);
+  if (updates) *updates = t.updates;
+  return t.nll;
 }
 
 }  // namespace imunav::tuning

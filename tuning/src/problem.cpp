@@ -6,22 +6,29 @@
 namespace imunav::tuning::detail {
 
 bool Tuner::nll(const double* u, double* total, double* grad, std::vector<double>* per_dataset,
-               std::vector<std::size_t>* updates) {
+               std::vector<std::size_t>* updates, std::vector<double>* penalties) {
   const std::size_t D = data.size(), P = grad ? 2 * n() + 1 : 1;
-  std::vector<double> v(D * P, NAN);
+  std::vector<double> v(D * P, NAN), pen(D * P, 0.0);  // v: NLL + the weighted NIS penalty
   std::vector<std::size_t> up(D * P, 0);
   parallel_for(D * P, threads, [&](std::size_t idx) {
     const std::size_t d = idx / P, p = idx % P;
     std::vector<double> x(u, u + n());
     if (p > 0) x[(p - 1) / 2] += ((p - 1) % 2 == 0 ? 1.0 : -1.0) * opt.log_step;
     ++runs;
-    v[idx] = negative_log_likelihood(data[d], config_at(x.data(), d), &up[idx]);
+    const NllTerms t = nll_terms(data[d], config_at(x.data(), d));
+    pen[idx] = opt.consistency_weight * t.nis_penalty;
+    v[idx] = t.nll + pen[idx];
+    up[idx] = t.updates;
   });
   *total = 0;
   for (std::size_t d = 0; d < D; ++d) *total += v[d * P];
   if (per_dataset) {
     per_dataset->resize(D);
-    for (std::size_t d = 0; d < D; ++d) (*per_dataset)[d] = v[d * P];
+    for (std::size_t d = 0; d < D; ++d) (*per_dataset)[d] = v[d * P] - pen[d * P];
+  }
+  if (penalties) {
+    penalties->resize(D);
+    for (std::size_t d = 0; d < D; ++d) (*penalties)[d] = pen[d * P];
   }
   if (updates) {
     updates->resize(D);

@@ -36,6 +36,11 @@ struct Tuner {
   std::vector<double> u0;      // the start: centre of the prior
   std::vector<double> sigma_u; // prior standard deviation in u (infinite: no prior)
   std::vector<double> data_scale;  // truth mode, per dataset: sqrt(m_d / sum r0^2) (see tune.hpp)
+  // Soft bounds in u (the plausible ranges, tune.cpp; +-inf: none): the prior is flat inside and
+  // has quadratic walls soft_k (u - bound)^2 outside. Hard bounds through the tanh map would
+  // stall a parameter that one long line-search step saturated: du/dz vanishes at a bound.
+  std::vector<double> soft_lo, soft_hi;
+  double soft_k = 0;
 
   imunav::Config config_at(const double* u, std::size_t d) const {
     imunav::Config c = bases[d];
@@ -46,21 +51,24 @@ struct Tuner {
   bool has_prior() const { return !sigma_u.empty() && std::isfinite(sigma_u[0]); }
   // The prior's term: truth mode 0.5 sum z^2 (Ceres' convention), truth-free sum z^2 (-2 ln p,
   // like the NLL), z = (u - u0) / sigma_u; with the gradient in u when grad is given.
+  // Plus the walls of the soft bounds.
   double prior(const double* u, double* grad = nullptr) const {
     const double k = opt.truth_free ? 1.0 : 0.5;
     double c = 0;
     for (std::size_t i = 0; i < n(); ++i) {
       const double z = has_prior() ? (u[i] - u0[i]) / sigma_u[i] : 0.0;
-      c += k * z * z;
-      if (grad) grad[i] = has_prior() ? 2 * k * z / sigma_u[i] : 0.0;
+      const double e = i < soft_lo.size() ? std::max(0.0, soft_lo[i] - u[i]) - std::max(0.0, u[i] - soft_hi[i]) : 0.0;
+      c += k * z * z + soft_k * e * e;
+      if (grad) grad[i] = (has_prior() ? 2 * k * z / sigma_u[i] : 0.0) - 2 * soft_k * e;
     }
     return c;
   }
 
-  // Truth-free: the NLL of every dataset at u and (with grad) the central-difference gradient of
-  // their sum; all (2n + 1) x datasets runs in parallel.
+  // Truth-free: the NLL plus the weighted NIS penalty of every dataset at u (total) and (with
+  // grad) the central-difference gradient of their sum; all (2n + 1) x datasets runs in
+  // parallel. per_dataset: the NLL alone, penalties: the weighted penalties.
   bool nll(const double* u, double* total, double* grad, std::vector<double>* per_dataset = nullptr,
-           std::vector<std::size_t>* updates = nullptr);
+           std::vector<std::size_t>* updates = nullptr, std::vector<double>* penalties = nullptr);
 
   // Truth: residuals of dataset d at u and (with J, row-major residuals x n) their Jacobian.
   bool truth(std::size_t d, const double* u, double* r, double* J, int inner_threads);
@@ -80,11 +88,15 @@ class TruthCost : public ceres::CostFunction {
     } catch (const std::exception&) {
       return false;
     }
-    const double s = t_.data_scale[d_];
-    const std::size_t m = t_.layouts[d_].residuals();
-    for (std::size_t k = 0; k < m; ++k) residuals[k] *= s;
-    if (J)
-      for (std::size_t k = 0; k < m * t_.n(); ++k) J[k] *= s;
+    // The errors scaled by data_scale, the consistency residuals by sqrt(their weight).
+    const TruthLayout& L = t_.layouts[d_];
+    const double s = t_.data_scale[d_], sc = std::sqrt(L.consistency);
+    for (std::size_t k = 0; k < L.residuals(); ++k) {
+      const double f = k < L.errors() ? s : sc;
+      residuals[k] *= f;
+      if (J)
+        for (std::size_t i = 0; i < t_.n(); ++i) J[k * t_.n() + i] *= f;
+    }
     return true;
   }
 

@@ -36,7 +36,8 @@ bool truth_residuals(const imunav::Dataset& d, const imunav::Config& cfg, const 
   rows.reserve(d.imu.size() + 1);
   imunav::Config run = cfg;
   run.output.rate_hz = 0;  // every IMU sample: interpolated at the truth epochs
-  engine::fuse(d, run, [&](const imunav::TrajectoryRow& row) { rows.push_back(row); });
+  const engine::FuseSummary sum = engine::fuse(d, run, [&](const imunav::TrajectoryRow& row) { rows.push_back(row); });
+  double e2 = 0, s2 = 0;  // horizontal squared errors and variances over the epochs
   if (!std::is_sorted(rows.begin(), rows.end(), [](const auto& a, const auto& b) { return a.t < b.t; }))
     std::stable_sort(rows.begin(), rows.end(), [](const auto& a, const auto& b) { return a.t < b.t; });
   const int k = L.per_epoch;
@@ -53,6 +54,9 @@ bool truth_residuals(const imunav::Dataset& d, const imunav::Config& cfg, const 
     const Eigen::Vector3d pb = L.frame->to_ned({b.lat, b.lon, b.alt});
     const Eigen::Vector3d e = pa + u * (pb - pa) - L.p[j];
     for (int c = 0; c < 3; ++c) o[c] = w.p * e[c];
+    const double va = a.sigma_p.head<2>().squaredNorm(), vb = b.sigma_p.head<2>().squaredNorm();
+    e2 += e.head<2>().squaredNorm();
+    s2 += va + u * (vb - va);
     int at = 3;
     if (L.velocity) {
       const Eigen::Vector3d ev =
@@ -70,6 +74,9 @@ bool truth_residuals(const imunav::Dataset& d, const imunav::Config& cfg, const 
       for (int c = 0; c < 3; ++c) o[at + c] = w.a * ea[c];
     }
   }
+  double* c = r + L.errors();
+  nis_excess(stream_consistency(sum.innovations), c);
+  c[kStreams] = s2 > 0 ? band_excess(0.5 * std::log(e2 / s2), kSigmaBand) : 0.0;
   for (std::size_t j = 0; j < L.residuals(); ++j)
     if (!std::isfinite(r[j])) return false;
   return true;

@@ -11,18 +11,24 @@
 #include "imunav/base/config.hpp"
 #include "imunav/base/dataset.hpp"
 #include "imunav/earth/earth.hpp"
+#include "likelihood.hpp"
 
 namespace imunav::tuning::detail {
 
 
-// The truth epochs inside the IMU time span and what they carry: a fixed residual layout.
+// The truth epochs inside the IMU time span and what they carry: a fixed residual layout. After
+// the per-epoch errors come the consistency residuals (kStreams + 1): the band excess of each
+// stream's mean NIS and of the RMS horizontal error / RMS sigma (likelihood.hpp), unweighted;
+// the tuner weighs them with consistency (0: not part of the cost).
 struct TruthLayout {
   std::vector<std::size_t> epochs;  // indices into data.truth
   std::vector<Eigen::Vector3d> p;   // truth positions, NED about the first truth sample
   bool velocity = false, attitude = false;
   int per_epoch = 3;
   std::unique_ptr<earth::LocalFrame> frame;
-  std::size_t residuals() const { return epochs.size() * static_cast<std::size_t>(per_epoch); }
+  double consistency = 0;  // weight of the consistency residuals: Ceres' 0.5 consistency sum h^2
+  std::size_t errors() const { return epochs.size() * static_cast<std::size_t>(per_epoch); }
+  std::size_t residuals() const { return errors() + kStreams + 1; }
 };
 
 // Truth epochs inside the IMU time span, positions in NED about the first truth sample (empty
@@ -33,8 +39,8 @@ struct Weights {
   double p = 1, v = 1, a = 1;
 };
 
-// Runs the filter and writes the weighted per-epoch residuals (layout L) to r. False if the run
-// produced non-finite values.
+// Runs the filter and writes the weighted per-epoch residuals and the consistency residuals
+// (layout L) to r. False if the run produced non-finite values.
 bool truth_residuals(const imunav::Dataset& d, const imunav::Config& cfg, const TruthLayout& L, const Weights& w, double* r);
 
 }  // namespace imunav::tuning::detail

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <stdexcept>
 #include <thread>
@@ -14,6 +15,7 @@
 #include <ceres/normal_prior.h>
 
 #include "imunav/engine/fuse.hpp"
+#include "likelihood.hpp"
 #include "parallel.hpp"
 #include "parameters.hpp"
 #include "problem.hpp"
@@ -46,15 +48,32 @@ std::vector<double> freeze_headings(const std::vector<imunav::Dataset>& data, co
   return yaw;
 }
 
-}  // namespace
-
-analysis::ErrorStats truth_errors(const imunav::Dataset& data, const imunav::Config& config) {
-  std::vector<imunav::TrajectoryRow> rows;
-  imunav::Config c = config;
-  c.output.rate_hz = 0;
-  engine::fuse(data, c, [&](const imunav::TrajectoryRow& r) { rows.push_back(r); });
-  return analysis::evaluate(rows, data.truth);
+// The configuration the cost runs with: gates off, and the output of the objective (truth-free
+// the NLL switches the smoother off itself).
+imunav::Config inner_config(const imunav::Config& c, const TuneOptions& opt) {
+  imunav::Config t = tuning_config(c);
+  t.smoother.enabled = opt.objective == Objective::smoothed && !opt.truth_free;
+  return t;
 }
+
+// Physically plausible bounds (TuneOptions::plausible_bounds), truth-free only: the innovations
+// cannot tell a slowly wandering receiver error (multipath, atmosphere: correlated over tens of
+// seconds) from the vehicle's motion, so the likelihood of a phone-grade drive prefers fixes that
+// are far more precise than the receiver says (a scale of 0.03 has been seen: sigmas 13-27x too
+// small, the filter then follows the wander and reports centimetres). A receiver's own accuracy
+// estimate is what describes that total error; it is trusted to within a factor of 2 optimistic
+// to 5 pessimistic by default. A start value outside the range widens it to include the start
+// (the user's configuration says otherwise). With truth the errors themselves decide: the table's
+// range.
+void plausible_range(const std::string& key, const TuneOptions& opt, TunedParameter& p) {
+  if (!opt.truth_free || !opt.plausible_bounds) return;
+  if (key != "gnss.position_noise_scale" && key != "gnss.velocity_noise_scale") return;
+  p.lower = std::min(opt.plausible_scale_lower, p.start);
+  p.upper = std::max(opt.plausible_scale_upper, p.start);
+  p.plausible_bound = true;
+}
+
+}  // namespace
 
 TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& base_in, const TuneOptions& opt) {
   const auto wall = std::chrono::steady_clock::now();
@@ -63,10 +82,14 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
   if (!(opt.prior_decades >= 0)) throw std::invalid_argument("tune: prior_decades must be >= 0");
   if (!(opt.error_correlation_s > 0)) throw std::invalid_argument("tune: error_correlation_s must be > 0");
   if (opt.max_iterations < 1) throw std::invalid_argument("tune: max_iterations must be >= 1");
+  if (!(opt.consistency_weight >= 0)) throw std::invalid_argument("tune: consistency_weight must be >= 0");
+  if (opt.plausible_bounds && !(opt.plausible_scale_lower > 0 && opt.plausible_scale_upper > opt.plausible_scale_lower))
+    throw std::invalid_argument("tune: the plausible scale range must be 0 < lower < upper");
   TuneResult res;
   res.cost_kind = opt.truth_free ? "nll" : "truth";
+  res.objective = opt.objective;
 
-  Tuner t{data, {}, {}, {}, {}, opt, {opt.position_weight, opt.velocity_weight, opt.attitude_weight}, {}, {}, 1, {}, {}, {}};
+  Tuner t{data, {}, {}, {}, {}, opt, {opt.position_weight, opt.velocity_weight, opt.attitude_weight}, {}, {}, 1, {}, {}, {}, {}, {}, 0.0};
   for (const std::string& p : opt.params.empty() ? default_tune_parameters(data, base_in) : opt.params) {
     const std::string key = tunable_key(p);
     if (std::find(t.keys.begin(), t.keys.end(), key) != t.keys.end())
@@ -87,11 +110,15 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
     tp.upper = inf.upper;
     tp.start = get_parameter(base_in, inf.key);
     if (!(tp.start > 0) && inf.linear_unit == 0) tp.start = std::sqrt(inf.lower * inf.upper);
-    const double s = std::clamp(tp.start, inf.lower, inf.upper);
+    plausible_range(inf.key, opt, tp);
+    const double s = std::clamp(tp.start, tp.lower, tp.upper);
     if (s != tp.start) res.warnings.push_back(inf.key + ": the start value is outside the bounds; clamped");
     u[i] = u_of_value(inf.key, s);
+    // The optimiser's hard bounds are the table's; a plausible range is a soft one (Tuner::soft_lo).
     t.lo.push_back(u_of_value(inf.key, inf.lower));
     t.hi.push_back(u_of_value(inf.key, inf.upper));
+    t.soft_lo.push_back(tp.plausible_bound ? u_of_value(inf.key, tp.lower) : -INFINITY);
+    t.soft_hi.push_back(tp.plausible_bound ? u_of_value(inf.key, tp.upper) : INFINITY);
     res.params.push_back(tp);
   }
   t.u0 = u;
@@ -115,17 +142,21 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
       if (t.layouts.back().epochs.empty())
         throw std::invalid_argument("tune: " + res.datasets[d].name +
                                     " has no truth.csv epochs inside its IMU time span (use truth-free tuning)");
-      res.datasets[d].updates = t.layouts.back().residuals();
+      res.datasets[d].updates = t.layouts.back().errors();
     }
   }
   t.data_scale.assign(data.size(), 1.0);
 
-  // The cost of every dataset at uu with the current frozen headings.
+  // The cost of every dataset at uu with the current frozen headings (unregularised; truth-free
+  // the weighted NIS penalties of the datasets go to pen).
+  std::vector<double> pen;
   auto costs = [&](const std::vector<double>& uu, std::vector<double>& per, std::vector<std::size_t>* updates) {
+    pen.assign(data.size(), 0.0);
     if (opt.truth_free) {
       double total = 0;
-      if (!t.nll(uu.data(), &total, nullptr, &per, updates))
+      if (!t.nll(uu.data(), &total, nullptr, &per, updates, &pen))
         throw std::runtime_error("tune: the negative log-likelihood is not finite");
+      for (double p : pen) total -= p;
       return total;
     }
     per.resize(data.size());
@@ -134,9 +165,11 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
       std::vector<double> r(t.layouts[d].residuals());
       if (!t.truth(d, uu.data(), r.data(), nullptr, 1))
         throw std::runtime_error("tune: the filter output is not finite for " + res.datasets[d].name);
-      double s2 = 0;
-      for (double x : r) s2 += x * x;
+      const TruthLayout& L = t.layouts[d];
+      double s2 = 0, c2 = 0;
+      for (std::size_t k = 0; k < r.size(); ++k) (k < L.errors() ? s2 : c2) += r[k] * r[k];
       per[d] = 0.5 * s2;
+      pen[d] = 0.5 * L.consistency * c2;
       total += per[d];
     }
     return total;
@@ -203,7 +236,7 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
 
   // Round 1 with the headings the start values give; a second round when the tuned values move a
   // dataset's initial heading by more than half its sigma (at least 0.5 deg).
-  std::vector<double> yaw = freeze_headings(data, tuning_config(base_in), t.threads, t.bases);
+  std::vector<double> yaw = freeze_headings(data, inner_config(base_in, opt), t.threads, t.bases);
   std::vector<double> per0, per1;
   std::vector<std::size_t> up0, up1;
   res.cost_before = costs(u, per0, opt.truth_free ? &up0 : nullptr);
@@ -214,11 +247,23 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
       const double span = data[d].truth[L.epochs.back()].t - data[d].truth[L.epochs.front()].t;
       const double m = std::max(1.0, span / opt.error_correlation_s);
       if (per0[d] > 0) t.data_scale[d] = std::sqrt(m / (2 * per0[d]));
+      // The consistency residuals weigh like the m_d errors (tune.hpp, "Consistency").
+      t.layouts[d].consistency = opt.consistency_weight * m;
     }
-  // The optimised objective: the (scaled) costs plus the prior.
+  if (!opt.truth_free && opt.consistency_weight > 0) costs(u, per0, nullptr);  // pen at the start
+  if (opt.truth_free) {
+    // The walls of a plausible range: 100 per fused update and unit of u^2 outside it. One unit
+    // of ln(scale) changes an update's ln det S by at most 2 dof, so the NLL's pull can hold a
+    // value only about dof / 100 (a few percent) outside; the result is then clamped into it.
+    double n = 0;
+    for (std::size_t x : up0) n += static_cast<double>(x);
+    t.soft_k = 100.0 * std::max(1.0, n);
+  }
+  // The optimised objective: the (scaled) costs plus the prior and the NIS penalties of the
+  // last costs() call.
   auto objective = [&](const std::vector<double>& uu, const std::vector<double>& per) {
     double o = t.prior(uu.data());
-    for (std::size_t d = 0; d < per.size(); ++d) o += t.data_scale[d] * t.data_scale[d] * per[d];
+    for (std::size_t d = 0; d < per.size(); ++d) o += t.data_scale[d] * t.data_scale[d] * per[d] + pen[d];
     return o;
   };
   const double objective0 = objective(u, per0);
@@ -244,7 +289,7 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
     res.rounds = round + 1;
     if (round == 1) break;
     std::vector<imunav::Config> bases;
-    const std::vector<double> yaw1 = freeze_headings(data, tuning_config(config_of(u)), t.threads, bases);
+    const std::vector<double> yaw1 = freeze_headings(data, inner_config(config_of(u), opt), t.threads, bases);
     bool moved = false;
     for (std::size_t d = 0; d < data.size(); ++d) {
       const double tol = std::max(0.5, 0.5 * t.bases[d].init.sigma_yaw_deg);
@@ -264,6 +309,8 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
     up1 = up0;
     res.warnings.push_back("tuning did not lower the cost; the start values are kept");
   }
+  // A plausible range is kept exactly: the soft walls leave a value a few percent outside.
+  for (std::size_t i = 0; i < t.n(); ++i) u[i] = std::clamp(u[i], t.soft_lo[i], t.soft_hi[i]);
   res.prior_cost = t.prior(u.data());
   res.prior_decades = opt.prior_decades;
   for (std::size_t d = 0; d < data.size(); ++d) {
@@ -282,18 +329,24 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
   for (std::size_t i = 0; i < t.n(); ++i) {
     TunedParameter& p = res.params[i];
     p.value = value_of_u(t.keys[i], u[i]);
-    p.at_bound = std::abs(u[i] - t.lo[i]) < 0.01 * (t.hi[i] - t.lo[i]) || std::abs(u[i] - t.hi[i]) < 0.01 * (t.hi[i] - t.lo[i]);
-    if (p.at_bound) res.warnings.push_back(p.key + " ended at a bound of its range: it is not determined by these data");
+    const double lo = u_of_value(t.keys[i], p.lower), hi = u_of_value(t.keys[i], p.upper);
+    p.at_bound = std::abs(u[i] - lo) < 0.01 * (hi - lo) || std::abs(u[i] - hi) < 0.01 * (hi - lo);
+    if (!p.at_bound) continue;
+    res.bounds_hit.push_back(p.key);
+    char b[320];
+    if (p.plausible_bound)
+      std::snprintf(b, sizeof b, "%s ended at %.4g, the %s bound of its plausible range [%.3g, %.3g]: the innovations alone "
+                    "would move it further (time-correlated receiver errors look precise to them); the receiver's "
+                    "reported accuracy is trusted instead (TuneOptions::plausible_bounds, --wide-bounds)",
+                    p.key.c_str(), p.value, u[i] - lo < hi - u[i] ? "lower" : "upper", p.lower, p.upper);
+    else
+      std::snprintf(b, sizeof b, "%s ended at a bound of its range (%.4g): it is not determined by these data", p.key.c_str(), p.value);
+    res.warnings.push_back(b);
   }
-  // Errors against truth before and after, with the output configuration (gates, alignment as given).
-  std::vector<std::size_t> with_truth;
-  for (std::size_t d = 0; d < data.size(); ++d)
-    if (!data[d].truth.empty()) with_truth.push_back(d);
-  parallel_for(2 * with_truth.size(), t.threads, [&](std::size_t i) {
-    const std::size_t d = with_truth[i / 2];
-    if (i % 2 == 0) res.datasets[d].errors_before = truth_errors(data[d], base_in);
-    else res.datasets[d].errors_after = truth_errors(data[d], res.config);
-  });
+  // The start and the tuned configuration as the objective's output: errors, sigmas, NIS.
+  assess_datasets(data, base_in, res.config, opt.objective, t.threads, res.datasets);
+  for (const DatasetCost& d : res.datasets)
+    for (const std::string& w : consistency_warnings(d.after, d.name)) res.warnings.push_back(w);
   {
     imunav::Config c = base_in;
     c.output.rate_hz = 1e-3;

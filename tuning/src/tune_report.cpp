@@ -1,6 +1,9 @@
 // The tuned configuration file of imunav tune: the configuration with its tuning_report
-// (identified sensor figures, costs, parameters, datasets, warnings).
+// (identified sensor figures, costs, parameters, the datasets' and the validation datasets'
+// errors, error-to-sigma ratios and mean NIS before / after, warnings).
 #include "imunav/tuning/tune.hpp"
+
+#include <cmath>
 
 #include "imunav/io/config_loader.hpp"
 
@@ -12,6 +15,35 @@ using nlohmann::json;
 json value_json(const Eigen::Vector3d& v) {
   if (v[0] == v[1] && v[1] == v[2]) return v[0];
   return json::array({v[0], v[1], v[2]});
+}
+
+json consistency_json(const Consistency& c, bool has_truth) {
+  json j;
+  if (has_truth) {
+    j["errors"] = analysis::error_stats_to_json(c.errors);
+    j["error_to_sigma"] = std::isfinite(c.error_to_sigma) ? json(c.error_to_sigma) : json(nullptr);
+  }
+  json s = json::array();
+  for (const StreamConsistency& x : c.streams)
+    s.push_back({{"stream", x.stream}, {"updates", x.updates}, {"dof", x.dof}, {"mean_nis", x.mean_nis}, {"nis_ratio", x.nis_ratio()}});
+  j["innovations"] = s;
+  return j;
+}
+
+json datasets_json(const std::vector<DatasetCost>& v, const std::string& cost_kind, bool costs) {
+  json ds = json::array();
+  for (const auto& d : v) {
+    json x = {{"name", d.name}};
+    if (costs) {
+      x["cost_before"] = d.cost_before;
+      x["cost_after"] = d.cost_after;
+      x[cost_kind == "nll" ? "updates" : "residuals"] = d.updates;
+    }
+    x["before"] = consistency_json(d.before, d.has_truth);
+    x["after"] = consistency_json(d.after, d.has_truth);
+    ds.push_back(x);
+  }
+  return ds;
 }
 
 }  // namespace
@@ -46,6 +78,7 @@ nlohmann::json tuned_config_json(const TuneResult& r) {
                  {"after", r.cost_after},
                  {"prior_decades", r.prior_decades},
                  {"prior_cost", r.prior_cost}};
+  rep["objective"] = to_string(r.objective);
   rep["iterations"] = r.iterations;
   rep["rounds"] = r.rounds;
   rep["filter_runs"] = r.filter_runs;
@@ -54,19 +87,12 @@ nlohmann::json tuned_config_json(const TuneResult& r) {
   json ps = json::array();
   for (const auto& p : r.params)
     ps.push_back({{"key", p.key}, {"unit", p.unit}, {"start", p.start}, {"value", p.value}, {"lower", p.lower},
-                  {"upper", p.upper}, {"at_bound", p.at_bound}});
+                  {"upper", p.upper}, {"at_bound", p.at_bound}, {"plausible_bound", p.plausible_bound}});
   rep["parameters"] = ps;
-  json ds = json::array();
-  for (const auto& d : r.datasets) {
-    json x = {{"name", d.name}, {"cost_before", d.cost_before}, {"cost_after", d.cost_after},
-              {r.cost_kind == "nll" ? "updates" : "residuals", d.updates}};
-    if (d.has_truth) {
-      x["errors_before"] = analysis::error_stats_to_json(d.errors_before);
-      x["errors_after"] = analysis::error_stats_to_json(d.errors_after);
-    }
-    ds.push_back(x);
-  }
-  rep["datasets"] = ds;
+  rep["bounds_hit"] = r.bounds_hit;
+  // before / after: the start and the tuned configuration, output of the objective (assess()).
+  rep["datasets"] = datasets_json(r.datasets, r.cost_kind, true);
+  if (!r.validation.empty()) rep["validation"] = datasets_json(r.validation, r.cost_kind, false);
   rep["warnings"] = r.warnings;
   j["tuning_report"] = rep;
   return j;

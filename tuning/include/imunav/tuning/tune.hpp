@@ -4,8 +4,12 @@
 // the geometric mean of the three axes, whose ratios are kept) and the measurement noises
 // (gnss.position_noise_scale, gnss.velocity_noise_scale: scales of the reported accuracies;
 // gnss.default_h_acc_m, default_v_acc_m, default_s_acc_m_s when a stream reports none;
-// mag.noise_ut). All are optimised as u = ln(value) between bounds (tunable_parameters()), except
-// gnss.time_offset_s (the receiver latency, which may be zero or negative): u = value / 0.1 s.
+// mag.noise_ut; the motion aids' zupt.velocity_noise_m_s, zupt.rate_noise_rad_s,
+// vehicle.lateral_noise_m_s, vehicle.vertical_noise_m_s, walking.speed_noise_m_s,
+// walking.lateral_noise_m_s, walking.vertical_noise_m_s). All are optimised as u = ln(value)
+// between bounds (tunable_parameters()), except gnss.time_offset_s (the receiver latency, which
+// may be zero or negative): u = value / 0.1 s. The default set (default_tune_parameters) has the
+// aids' noises when the base switches the aids on; gnss.time_offset_s only on request.
 //
 // Every cost evaluation runs engine::fuse() over each dataset with the gates disabled
 // (gate_probability = 1), no divergence resets (reset_after_gated = 0) and the initial heading
@@ -25,10 +29,13 @@
 // attitude_weight when truth has attitude. One Ceres residual block per dataset (Ceres evaluates
 // the blocks in parallel), Levenberg-Marquardt trust region with the bounds as
 // SetParameterLowerBound / SetParameterUpperBound. The cost is Ceres' 0.5 * sum r^2. The
-// trajectory is what `imunav fuse` would output with the base configuration (smoothed or not).
+// trajectory is the output of TuneOptions::objective: the forward filter by default (one pass per
+// evaluation), the smoothed one on request (the smoother's replays cost several passes; on the
+// first 131 s of rtk-drive-a 88 s of CPU against 6 s). The output configuration keeps the base's
+// smoother setting.
 //
 // Without a reference (truth_free): the negative log-likelihood of the innovations of all fused
-// updates (GNSS position, GNSS velocity, magnetometer), sum of ln det S + r^T S^-1 r, from the
+// updates (GNSS position, GNSS velocity, magnetometer, motion aids), sum of ln det S + r^T S^-1 r, from the
 // fuse summary (StreamCounts::nll_sum) of the forward filter (the smoother is switched off). It
 // is a scalar that can be negative, so it is not a sum of squares (adding a constant and taking
 // the square root would leave Gauss-Newton a rank-1 Hessian and a step that aims at the constant):
@@ -51,6 +58,23 @@
 // their bounds (process noises of 1e-12) and do worse on another drive (tests/tuning/tune.cpp).
 // TuneResult::cost_before / cost_after and the datasets' costs are the unregularised costs.
 //
+// Consistency (TuneOptions::consistency_weight, plausible_bounds; assess()): a filter is only
+// useful if its sigmas describe its errors. Minimising the errors or the NLL alone does not
+// ensure that: against truth, inflating the GNSS noise smooths the forward trajectory of a drive
+// whose IMU errors the filter does not model (rtk-drive-a: position_noise_scale 2.3, RMS error /
+// RMS sigma 0.40); truth-free, the innovations cannot tell a slowly wandering receiver error from
+// the motion, so a phone-grade drive pulled position_noise_scale to 0.029 (sigmas 13-27x too
+// small). So (1) each stream's mean NIS outside [0.625, 1.6] x dof and, with truth, the RMS
+// horizontal error / RMS sigma outside [0.87, 1.15] are penalised quadratically in the log of the
+// ratio (0 inside: the data decide there; truth-free weighted per update like the NLL, with truth
+// like the m_d errors); (2) truth-free, the GNSS accuracy scales have a plausible range [0.5, 5]
+// (a flat prior with steep walls, then clamped): the receiver's own accuracy estimate is what
+// describes its total error, trusted to within 2x optimistic to 5x pessimistic. A parameter that
+// ends at a bound is listed in TuneResult::bounds_hit with a warning. After tuning, assess() of
+// every dataset (and of validate()'s) reports errors, RMS error / RMS sigma and each stream's
+// mean NIS for the start and the tuned configuration; warnings name those outside [0.7, 1.5] and
+// [0.5, 2] x dof.
+//
 // Identifiability: the innovations resolve a noise only where it shows in them. On a simulated
 // drive with a 10 Hz RTK-grade receiver (0.005 m/s velocity) the gyro and accelerometer noise
 // densities come out close to the truth from 10x off (tests/tuning/tune.cpp, docs/validation.md);
@@ -61,6 +85,7 @@
 // engine), never exits; progress goes to TuneOptions::on_iteration.
 #pragma once
 
+#include <cmath>
 #include <functional>
 #include <string>
 #include <vector>
@@ -102,9 +127,20 @@ struct TuneIteration {
   std::vector<double> values;  // the parameter values (same order as TuneResult::params)
 };
 
+// Which output the truth cost and the reported errors are of: the forward filter (what a
+// real-time run gives; each evaluation is one pass) or the Rauch-Tung-Striebel smoothed output
+// (what `imunav fuse` writes by default; each evaluation replays the pass, several times the cost).
+// Truth-free, the cost is always the forward filter's innovations; the objective chooses the
+// output whose errors and sigmas are reported.
+enum class Objective { forward, smoothed };
+const char* to_string(Objective o);
+// "forward" | "smoothed"; std::invalid_argument otherwise.
+Objective objective_from_string(const std::string& name);
+
 struct TuneOptions {
   std::vector<std::string> params;  // names (tunable_key); empty: default_tune_parameters()
   bool truth_free = false;
+  Objective objective = Objective::forward;
   int max_iterations = 30;
   int threads = 0;                  // 0: std::thread::hardware_concurrency()
   double log_step = 1e-2;           // central-difference step in u (ln(value), or value / linear_unit)
@@ -118,6 +154,15 @@ struct TuneOptions {
   // Truth mode: the per-epoch errors of a filter are correlated over about this time; a dataset
   // weighs like (IMU time span / error_correlation_s) independent errors against the prior.
   double error_correlation_s = 10.0;
+  // Honesty (see "Consistency" in the header comment). plausible_bounds: truth-free, the scales
+  // of receiver-reported accuracies (gnss.position_noise_scale, gnss.velocity_noise_scale) stay in
+  // [plausible_scale_lower, plausible_scale_upper] instead of the table's [0.01, 100].
+  // consistency_weight: the weight of the penalties on a stream's mean NIS outside
+  // [0.625, 1.6] x dof and, with truth, on the RMS horizontal error / RMS sigma outside
+  // [0.87, 1.15]; 0: none.
+  bool plausible_bounds = true;
+  double plausible_scale_lower = 0.5, plausible_scale_upper = 5.0;
+  double consistency_weight = 1.0;
   std::function<void(const TuneIteration&)> on_iteration;
 };
 
@@ -125,14 +170,39 @@ struct TunedParameter {
   std::string key, unit;
   double start = 0, value = 0, lower = 0, upper = 0;
   bool at_bound = false;  // within 1 % (in ln) of a bound
+  bool plausible_bound = false;  // lower / upper are the plausible range (TuneOptions::plausible_bounds)
 };
+
+// The innovations of one measurement stream of a run: consistent when the mean NIS per update is
+// its degrees of freedom (nis_ratio about 1; the tuner warns outside [0.5, 2]).
+struct StreamConsistency {
+  std::string stream;       // io::to_string(EventStream): gnss_position, gnss_velocity, mag, zupt, zaru, nhc, step
+  std::size_t updates = 0;  // fused updates
+  double dof = 0;           // mean degrees of freedom per update
+  double mean_nis = 0;      // mean NIS of the fused updates
+  double nis_ratio() const { return dof > 0 ? mean_nis / dof : NAN; }
+};
+
+// One run of a configuration as the chosen output (Objective), the gates as configured: errors
+// against truth (epochs = 0 without truth), how honest its sigmas are, and its innovations.
+struct Consistency {
+  analysis::ErrorStats errors;
+  // RMS horizontal error / RMS horizontal 1-sigma (sqrt(sigma_n^2 + sigma_e^2)) over the truth
+  // epochs: 1 when the reported sigmas describe the errors, > 1 over-confident. NaN without truth.
+  double error_to_sigma = NAN;
+  std::vector<StreamConsistency> streams;  // those with fused updates
+};
+Consistency assess(const imunav::Dataset& data, const imunav::Config& config, Objective objective);
+// One sentence per figure of c outside its band (error_to_sigma [0.7, 1.5], nis_ratio [0.5, 2]),
+// each starting with `what`.
+std::vector<std::string> consistency_warnings(const Consistency& c, const std::string& what);
 
 struct DatasetCost {
   std::string name;
-  double cost_before = 0, cost_after = 0;  // truth: 0.5 sum r^2; truth-free: NLL
+  double cost_before = 0, cost_after = 0;  // truth: 0.5 sum r^2; truth-free: NLL (validation: 0)
   std::size_t updates = 0;                 // fused updates (truth-free) or residuals (truth)
   bool has_truth = false;
-  analysis::ErrorStats errors_before, errors_after;  // against truth.csv, with the output config's gates
+  Consistency before, after;  // the start and the tuned configuration (assess())
 };
 
 struct TuneResult {
@@ -142,7 +212,11 @@ struct TuneResult {
   double cost_before = 0, cost_after = 0;  // unregularised
   double prior_decades = 0;  // TuneOptions::prior_decades used
   double prior_cost = 0;     // the prior's term at the result, in the units of the optimised objective
+  Objective objective = Objective::forward;
   std::vector<DatasetCost> datasets;
+  // validate(): the held-out datasets with the start and the tuned configuration.
+  std::vector<DatasetCost> validation;
+  std::vector<std::string> bounds_hit;  // keys of the parameters that ended at a bound
   int iterations = 0;
   int rounds = 0;           // 2 when the tuned noises moved an initial heading and it was tuned again
   std::size_t filter_runs = 0;
@@ -154,12 +228,18 @@ struct TuneResult {
 
 TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& base, const TuneOptions& opt);
 
-// The configuration used inside the tuner: gates off, no divergence resets.
+// Fuses every dataset with the start and with the tuned configuration (assess(), r.objective) and
+// fills r.validation; adds a warning to r.warnings for every dataset whose horizontal RMS error
+// grew, whose error-to-sigma ratio left [0.7, 1.5] or whose mean NIS left [0.5, 2] x dof.
+void validate(TuneResult& r, const std::vector<imunav::Dataset>& data, const imunav::Config& start, int threads = 0);
+
+// The configuration used inside the tuner: gates off (GNSS, magnetometer, motion aids), no
+// divergence resets.
 imunav::Config tuning_config(const imunav::Config& c);
 // The truth-free cost of one configuration on one dataset (gates off, as the tuner): the sum of
 // ln det S + r^T S^-1 r over all fused updates; `updates` receives their number.
 double negative_log_likelihood(const imunav::Dataset& data, const imunav::Config& config, std::size_t* updates = nullptr);
-// Errors of a fused run against data.truth (the configuration as given, gates included).
+// Errors of a fused run against data.truth (the configuration as given, gates and smoother included).
 analysis::ErrorStats truth_errors(const imunav::Dataset& data, const imunav::Config& config);
 
 // The equivalent sensor figures in datasheet units with the simulator's names (configs/sensors):

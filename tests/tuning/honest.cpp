@@ -1,0 +1,185 @@
+// Tuning that pays off on recordings it did not see and keeps the filter's sigmas honest
+// (tuning/tune.hpp: the forward objective, the consistency penalties, the plausible bounds,
+// validate()):
+//  - (simulated consumer drives tuned on seed 1 and validated on seed 2, with truth and
+//    truth-free: Tune.TunedOnOneSeedLowersThePositionErrorOnAnother in tune.cpp);
+//  - a phone-grade receiver (errors correlated over 30 s): truth-free, the GNSS position scale
+//    stays at or above its plausible lower bound (reported), and without the bound it drops;
+//  - the bundled real drive (examples/rtk-drive-a): tuned on its first part, validated on the rest;
+//  - the motion aids' noises are tunable; imunav tune --validate / --objective end to end.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "imunav/io/config_loader.hpp"
+#include "imunav/io/dataset_reader.hpp"
+#include "imunav/io/dataset_writer.hpp"
+#include "imunav/tuning/tune.hpp"
+#include "support/logs_and_cli.hpp"
+#include "tuning/drives.hpp"
+
+namespace {
+
+using namespace imunav;
+using namespace imunav::test_tune;
+
+// The likelihood of a receiver whose errors wander slowly prefers fixes far more precise than
+// the receiver says; the plausible bounds keep the reported accuracy and say so.
+TEST(TuneHonest, PlausibleBoundsHoldTheGnssScaleOfAPhoneGradeReceiver) {
+  const imunav::Dataset d = simulate(phone_scenario(), 4);
+  imunav::Config start = io::default_config();
+  start.init.heading_source = "course";
+  tuning::TuneOptions opt;
+  opt.truth_free = true;
+  opt.max_iterations = 15;
+  const tuning::TuneResult bounded = tuning::tune({d}, start, opt);
+  opt.plausible_bounds = false;
+  const tuning::TuneResult wide = tuning::tune({d}, start, opt);
+  const double s_bounded = bounded.config.gnss.position_noise_scale, s_wide = wide.config.gnss.position_noise_scale;
+  const tuning::Consistency cb = tuning::assess(d, bounded.config, tuning::Objective::forward);
+  const tuning::Consistency cw = tuning::assess(d, wide.config, tuning::Objective::forward);
+  std::printf("phone-grade receiver, truth-free: position_noise_scale %.3g bounded, %.3g without the bounds\n", s_bounded, s_wide);
+  print_consistency("bounded", cb);
+  print_consistency("wide", cw);
+  EXPECT_GE(s_bounded, 0.5 * 0.999);
+  EXPECT_LT(s_wide, s_bounded);
+  // Bounded, the sigmas describe the error better than without the bounds.
+  EXPECT_LT(std::abs(std::log(cb.error_to_sigma)), std::abs(std::log(cw.error_to_sigma)));
+  const bool reported = std::find(bounded.bounds_hit.begin(), bounded.bounds_hit.end(), "gnss.position_noise_scale") !=
+                        bounded.bounds_hit.end();
+  EXPECT_EQ(reported, std::abs(std::log(s_bounded / 0.5)) < 0.1) << "a bound that was hit is reported";
+  for (const auto& p : bounded.params)
+    if (p.key == "gnss.position_noise_scale") {
+      EXPECT_TRUE(p.plausible_bound);
+      EXPECT_EQ(p.lower, 0.5);
+      EXPECT_EQ(p.upper, 5.0);
+    }
+}
+
+// The bundled real drive: a consumer IMU at about 100 Hz and 1 Hz fixes with 1.5 m white noise.
+imunav::Dataset part(const imunav::Dataset& d, double t0, double t1) {
+  imunav::Dataset p = d;
+  auto keep = [&](auto& v) {
+    v.erase(std::remove_if(v.begin(), v.end(), [&](const auto& s) { return s.t < t0 || s.t >= t1; }), v.end());
+  };
+  keep(p.imu);
+  keep(p.gnss);
+  keep(p.mag);
+  keep(p.truth);
+  return p;
+}
+
+// Tuned on the first part, validated on the rest: the cut is the first truth epoch at or after
+// the midpoint where the car stands (truth speed below 0.5 m/s), so that the validation part
+// starts at rest as a recording does (cut at the midpoint itself, it starts at 10 m/s and the
+// in-motion start's transient, 9.7 m RMS over its first 10 s whatever the noises, dominates the
+// score).
+TEST(TuneHonest, RealDriveTunedOnTheFirstPartValidatesOnTheRest) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const imunav::Dataset d = io::read_dataset(std::string(IMUNAV_SOURCE_DIR) + "/examples/rtk-drive-a");
+  const double mid = 0.5 * (d.imu.front().t + d.imu.back().t);
+  double cut = mid;
+  for (const auto& s : d.truth)
+    if (s.t >= mid && s.v_ned.head<2>().norm() < 0.5) {
+      cut = s.t;
+      break;
+    }
+  const imunav::Dataset first = part(d, -INFINITY, cut), rest = part(d, cut, INFINITY);
+  std::printf("rtk-drive-a: tuned on %.1f s, validated on %.1f s\n", first.imu.back().t - first.imu.front().t,
+              rest.imu.back().t - rest.imu.front().t);
+  const imunav::Config start = io::default_config();
+  for (const bool truth_free : {false, true}) {
+    tuning::TuneOptions opt;
+    opt.truth_free = truth_free;
+    opt.max_iterations = 15;
+    tuning::TuneResult r = tuning::tune({first}, start, opt);
+    tuning::validate(r, {rest}, start);
+    const tuning::DatasetCost& v = r.validation[0];
+    std::printf("%s (%d iterations, %zu runs, %.1f s):\n", truth_free ? "truth-free" : "truth", r.iterations, r.filter_runs,
+                seconds_since(t0));
+    for (const auto& p : r.params) std::printf("  %s %.4g -> %.4g\n", p.key.c_str(), p.start, p.value);
+    print_consistency("first part after", r.datasets[0].after);
+    print_consistency("rest before", v.before);
+    print_consistency("rest after", v.after);
+    const std::string mode = truth_free ? "truth-free" : "truth";
+    // Measured (forward): truth-free 1.675 -> 1.660 m; with truth 1.675 -> 1.678 m (the truth
+    // cost also weighs the vertical and velocity errors, which went down: 1.93 -> 1.89 m,
+    // 0.719 -> 0.703 m/s). Not worse: by at most 1 % of the horizontal RMS.
+    EXPECT_LE(v.after.errors.horizontal_rms_m, 1.01 * v.before.errors.horizontal_rms_m) << mode;
+    expect_honest(v.after, "rest, " + mode);
+  }
+}
+
+TEST(TuneHonest, MotionAidNoisesAreTunable) {
+  EXPECT_EQ(tuning::tunable_key("vehicle.lateral_noise_m_s"), "vehicle.lateral_noise_m_s");
+  EXPECT_EQ(tuning::tunable_key("velocity_noise_m_s"), "zupt.velocity_noise_m_s");
+  EXPECT_EQ(tuning::tunable_key("speed_noise_m_s"), "walking.speed_noise_m_s");
+  EXPECT_THROW(tuning::tunable_key("lateral_noise_m_s"), std::invalid_argument);  // vehicle. or walking.
+  imunav::Config c = io::default_config();
+  tuning::set_parameter(c, "walking.vertical_noise_m_s", 0.3);
+  EXPECT_EQ(c.walking.vertical_noise_m_s, 0.3);
+  EXPECT_EQ(tuning::get_parameter(c, "zupt.rate_noise_rad_s"), c.zupt.rate_noise_rad_s);
+
+  // A car with the vehicle aids: they join the default set, and truth-free tuning moves them.
+  const imunav::Dataset d = simulate(consumer_scenario(), 6);
+  c.init.heading_source = "mag";
+  c.vehicle.enabled = true;
+  const std::vector<std::string> k = tuning::default_tune_parameters({d}, c);
+  for (const char* key : {"zupt.velocity_noise_m_s", "zupt.rate_noise_rad_s", "vehicle.lateral_noise_m_s",
+                          "vehicle.vertical_noise_m_s"})
+    EXPECT_NE(std::find(k.begin(), k.end(), key), k.end()) << key;
+  tuning::TuneOptions opt;
+  opt.truth_free = true;
+  opt.max_iterations = 8;
+  opt.params = {"vehicle.lateral_noise_m_s", "vehicle.vertical_noise_m_s", "zupt.velocity_noise_m_s"};
+  const tuning::TuneResult r = tuning::tune({d}, c, opt);
+  std::printf("vehicle aids, truth-free: NLL %.6g -> %.6g\n", r.cost_before, r.cost_after);
+  for (const auto& p : r.params) std::printf("  %s %.4g -> %.4g\n", p.key.c_str(), p.start, p.value);
+  EXPECT_LT(r.cost_after, r.cost_before);
+  bool nhc = false;
+  for (const auto& s : r.datasets[0].after.streams) nhc = nhc || s.stream == "nhc";
+  EXPECT_TRUE(nhc) << "the NHC's innovations are reported";
+}
+
+// imunav tune --objective, --validate: the report holds the objective, the validation datasets'
+// errors, sigmas and mean NIS, and the terminal shows them.
+TEST(TuneHonest, CommandLineValidation) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "imunav_test_tune_validate";
+  fs::remove_all(dir);
+  io::write_dataset(simulate(consumer_scenario(), 1), (dir / "a").string());
+  io::write_dataset(simulate(consumer_scenario(), 2), (dir / "b").string());
+  {
+    std::ofstream os(dir / "base.json");
+    os << R"({"init": {"heading_source": "mag"}})";
+  }
+  const std::string common = (dir / "a").string() + " --config " + (dir / "base.json").string() + " --out " +
+                             (dir / "tuned.json").string() + " --params gyroscope_noise,accelerometer_noise --max-iterations 3";
+  ASSERT_EQ(test::run_cli("tune " + common + " --validate " + (dir / "b").string(), dir / "tune.txt"), 0);
+  const std::string text = [&] {
+    std::ifstream is(dir / "tune.txt");
+    return std::string(std::istreambuf_iterator<char>(is), {});
+  }();
+  std::printf("%s", text.c_str());
+  EXPECT_NE(text.find("validation"), std::string::npos);
+  EXPECT_NE(text.find("error/sigma"), std::string::npos);
+  EXPECT_NE(text.find("gnss_position NIS"), std::string::npos);
+  std::ifstream is(dir / "tuned.json");
+  const json j = json::parse(is);
+  const json& rep = j["tuning_report"];
+  EXPECT_EQ(rep["objective"], "forward");
+  ASSERT_EQ(rep["validation"].size(), 1u);
+  EXPECT_TRUE(rep["validation"][0]["after"]["errors"].contains("horizontal_rms_m"));
+  EXPECT_TRUE(rep["validation"][0]["after"].contains("error_to_sigma"));
+  EXPECT_FALSE(rep["validation"][0]["after"]["innovations"].empty());
+  EXPECT_TRUE(rep["datasets"][0]["after"].contains("innovations"));
+  EXPECT_TRUE(j["smoother"]["enabled"].get<bool>()) << "the base's smoother setting is kept";
+  EXPECT_NE(test::run_cli("tune " + common + " --objective backward", dir / "bad.txt"), 0);
+  fs::remove_all(dir);
+}
+
+}  // namespace
