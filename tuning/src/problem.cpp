@@ -56,13 +56,27 @@ bool Tuner::truth(std::size_t d, const double* u, double* r, double* J, int inne
   const std::size_t m = L.residuals(), P = J ? 2 * n() + 1 : 1;
   std::vector<std::vector<double>> res(P, std::vector<double>(m));
   std::vector<char> ok(P, 0);
-  parallel_for(P, inner_threads, [&](std::size_t p) {
-    std::vector<double> x(u, u + n());
+  // Ceres asks for the Jacobian at the point whose residuals it has just evaluated (an accepted
+  // step): the centre run is then the cached one.
+  const std::vector<double> x0(u, u + n());
+  const bool cached = !last_u.empty() && last_u[d] == x0;
+  if (cached) {
+    res[0] = last_r[d];
+    ok[0] = 1;
+  }
+  const std::size_t first = cached ? 1 : 0;
+  parallel_for(P - first, inner_threads, [&](std::size_t q) {
+    const std::size_t p = q + first;
+    std::vector<double> x = x0;
     if (p > 0) x[(p - 1) / 2] += ((p - 1) % 2 == 0 ? 1.0 : -1.0) * opt.log_step;
     ++runs;
     ok[p] = truth_residuals(data[d], config_at(x.data(), d), L, w, res[p].data());
   });
   if (!ok[0]) return false;
+  if (!last_u.empty()) {
+    last_u[d] = x0;
+    last_r[d] = res[0];
+  }
   std::copy(res[0].begin(), res[0].end(), r);
   if (J) {
     for (std::size_t i = 0; i < n(); ++i) {

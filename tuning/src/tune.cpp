@@ -89,7 +89,7 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
   res.cost_kind = opt.truth_free ? "nll" : "truth";
   res.objective = opt.objective;
 
-  Tuner t{data, {}, {}, {}, {}, opt, {opt.position_weight, opt.velocity_weight, opt.attitude_weight}, {}, {}, 1, {}, {}, {}, {}, {}, 0.0};
+  Tuner t{data, {}, {}, {}, {}, opt, {opt.position_weight, opt.velocity_weight, opt.attitude_weight}, {}, {}, 1, {}, {}, {}, {}, {}, 0.0, {}, {}};
   for (const std::string& p : opt.params.empty() ? default_tune_parameters(data, base_in) : opt.params) {
     const std::string key = tunable_key(p);
     if (std::find(t.keys.begin(), t.keys.end(), key) != t.keys.end())
@@ -146,6 +146,8 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
     }
   }
   t.data_scale.assign(data.size(), 1.0);
+  t.last_u.assign(data.size(), {});
+  t.last_r.assign(data.size(), {});
 
   // The cost of every dataset at uu with the current frozen headings (unregularised; truth-free
   // the weighted NIS penalties of the datasets go to pen).
@@ -272,6 +274,8 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
   for (int round = 0; round < 2; ++round) {
     const std::vector<double> u_round = u;
     optimise(u, res.iterations, res.termination);
+    // A plausible range is kept exactly: its soft walls leave a value a few percent outside.
+    for (std::size_t i = 0; i < t.n(); ++i) u[i] = std::clamp(u[i], t.soft_lo[i], t.soft_hi[i]);
     double before_round = objective0;
     if (round > 0) {  // the headings changed: the start of this round has another cost
       std::vector<double> per_round;
@@ -300,6 +304,7 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
     if (!moved) break;
     res.warnings.push_back("the tuned noises change the initial heading alignment: tuned again with the new headings");
     t.bases = bases;
+    t.forget();
     yaw = yaw1;
   }
   if (objective1 > objective0 && res.rounds == 1) {
@@ -309,8 +314,6 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
     up1 = up0;
     res.warnings.push_back("tuning did not lower the cost; the start values are kept");
   }
-  // A plausible range is kept exactly: the soft walls leave a value a few percent outside.
-  for (std::size_t i = 0; i < t.n(); ++i) u[i] = std::clamp(u[i], t.soft_lo[i], t.soft_hi[i]);
   res.prior_cost = t.prior(u.data());
   res.prior_decades = opt.prior_decades;
   for (std::size_t d = 0; d < data.size(); ++d) {
