@@ -136,7 +136,7 @@ def test_find_inputs_lists_datasets_and_logs_like_batch():
     names = [p.split("/examples/", 1)[1] for p in found]
     assert names == ["logger/IMUDATA-chuzePoByte.BIN", "logger/IMUDATA-ctverecChuze.BIN",
                      "logger/IMUDATA-ctverecChuze2.BIN", "logger/IMUDATA-ctverecChuze3.BIN",
-                     "logger/IMUDATA-tiltedStationary.BIN", "rtk-walk", "sim-drive"]
+                     "logger/IMUDATA-tiltedStationary.BIN", "rtk-drive-a", "rtk-walk", "sim-drive"]
     assert imunav.find_inputs(str(LOGGER_CSV)) == [str(LOGGER_CSV)]
     with pytest.raises(ValueError, match="no such file or directory"):
         imunav.find_inputs(SOURCE / "no-such-folder")

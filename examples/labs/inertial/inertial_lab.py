@@ -425,8 +425,10 @@ def part_fusion(out, plt, res):
     ncfg = os.path.join(out, "no-smooth.json")
     c.write_json(ncfg, {"smoother": {"enabled": False}})
     tuned = os.path.join(out, "tuned.json")
+    # --consistency-weight 0: plain least squares on the errors. The walk's truth is the receiver's
+    # own RTK solution, so its errors against truth say nothing about how honest the sigmas are.
     text = c.run("tune", d, "--config", ncfg, "--out", tuned, "--threads", "1", "--max-iterations", "10",
-                 "--params", "accelerometer_noise,gyroscope_noise", "-q")
+                 "--params", "accelerometer_noise,gyroscope_noise", "--consistency-weight", "0", "-q")
     with open(os.path.join(out, "tune.txt"), "w") as f:
         f.write(text)
     tj = c.read_json(tuned)
