@@ -57,8 +57,15 @@ bool Tuner::truth(std::size_t d, const double* u, double* r, double* J, int inne
   std::vector<std::vector<double>> res(P, std::vector<double>(m));
   std::vector<char> ok(P, 0);
   // Ceres asks for the Jacobian at the point whose residuals it has just evaluated (an accepted
-  // step): the centre run is then the cached one.
+  // step): the centre run is then the cached one. It also asks twice in a row for the Jacobian at
+  // the same point (once after the step, once at the start of the next iteration: counted on
+  // rtk-drive-a, every iteration evaluated J, r, J): the second one is the cached Jacobian.
   const std::vector<double> x0(u, u + n());
+  if (J && !last_ju.empty() && last_ju[d] == x0 && last_u[d] == x0) {
+    std::copy(last_r[d].begin(), last_r[d].end(), r);
+    std::copy(last_j[d].begin(), last_j[d].end(), J);
+    return true;
+  }
   const bool cached = !last_u.empty() && last_u[d] == x0;
   if (cached) {
     res[0] = last_r[d];
@@ -86,6 +93,10 @@ bool Tuner::truth(std::size_t d, const double* u, double* r, double* J, int inne
       const std::vector<double>& a = okp ? res[1 + 2 * i] : res[0];
       const std::vector<double>& b = okm ? res[2 + 2 * i] : res[0];
       for (std::size_t k = 0; k < m; ++k) J[k * n() + i] = (a[k] - b[k]) / h;
+    }
+    if (!last_ju.empty()) {
+      last_ju[d] = x0;
+      last_j[d].assign(J, J + m * n());
     }
   }
   return true;

@@ -41,11 +41,13 @@ struct Tuner {
   // stall a parameter that one long line-search step saturated: du/dz vanishes at a bound.
   std::vector<double> soft_lo, soft_hi;
   double soft_k = 0;
-  // Truth mode, per dataset: the last point evaluated and its residuals (Tuner::truth); empty: no
-  // cache. forget() when the bases change.
-  std::vector<std::vector<double>> last_u, last_r;
+  // Truth mode, per dataset: the last point evaluated and its residuals, the last point whose
+  // Jacobian was evaluated and that Jacobian (Tuner::truth); empty: no cache. forget() when the
+  // bases change.
+  std::vector<std::vector<double>> last_u, last_r, last_ju, last_j;
   void forget() {
     for (auto& x : last_u) x.clear();
+    for (auto& x : last_ju) x.clear();
   }
 
   imunav::Config config_at(const double* u, std::size_t d) const {

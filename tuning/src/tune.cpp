@@ -89,7 +89,7 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
   res.cost_kind = opt.truth_free ? "nll" : "truth";
   res.objective = opt.objective;
 
-  Tuner t{data, {}, {}, {}, {}, opt, {opt.position_weight, opt.velocity_weight, opt.attitude_weight}, {}, {}, 1, {}, {}, {}, {}, {}, 0.0, {}, {}};
+  Tuner t{data, {}, {}, {}, {}, opt, {opt.position_weight, opt.velocity_weight, opt.attitude_weight}, {}, {}, 1, {}, {}, {}, {}, {}, 0.0, {}, {}, {}, {}};
   for (const std::string& p : opt.params.empty() ? default_tune_parameters(data, base_in) : opt.params) {
     const std::string key = tunable_key(p);
     if (std::find(t.keys.begin(), t.keys.end(), key) != t.keys.end())
@@ -148,6 +148,8 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
   t.data_scale.assign(data.size(), 1.0);
   t.last_u.assign(data.size(), {});
   t.last_r.assign(data.size(), {});
+  t.last_ju.assign(data.size(), {});
+  t.last_j.assign(data.size(), {});
 
   // The cost of every dataset at uu with the current frozen headings (unregularised; truth-free
   // the weighted NIS penalties of the datasets go to pen).
