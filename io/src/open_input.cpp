@@ -31,7 +31,7 @@ LogType log_type(const std::string& path, const std::string& bytes, const InputO
                         : detect_log_type(std::string_view(bytes).substr(0, 1 << 16), path);
   if (t == LogType::unknown) {
     if (!m.unknown_type.empty()) file_error(path, m.unknown_type);
-    throw std::invalid_argument(path + ": not a known device log; " + m.takes);
+    file_error(path, "not a known device log; " + m.takes);
   }
   if (options.take == InputTake::recording && !is_imunav(t))
     throw std::invalid_argument(path + ": a " + std::string(log_type_name(t)) + " file has no IMU data; " + m.takes);

@@ -115,10 +115,10 @@ std::vector<std::string> prepare(const std::string& dir, OutputKind kind, bool f
 
 }  // namespace
 
-void check_output_file(const std::string& path, bool force) {
+void check_output_file(const std::string& path, bool force, const std::string& force_hint) {
   std::error_code ec;
   if (fs::is_directory(path, ec)) throw OutputError(path, "is a folder, not a file");
-  if (!force && fs::exists(path, ec)) throw OutputError(path, "already exists; pass --force to replace it");
+  if (!force && fs::exists(path, ec)) throw OutputError(path, "already exists; pass " + force_hint + " to replace it");
 }
 
 }  // namespace imunav::io

@@ -16,7 +16,7 @@ Functions (all long ones release the GIL, so threads run them in parallel):
   read_trajectory(path), write_trajectory(trajectory, path), trajectory_columns(extra_columns)
   evaluate(trajectory, truth_dataset_or_dir) -> error statistics dict
   simulate(scenario, seed=None, out=None, force=False) -> dataset dict (+ "simulation" report)
-  tune(inputs, config=None, params=[], truth_free=False, ..., objective="forward") -> tuned configuration dict
+  tune(inputs, config=None, params=[], truth_free=False, ..., objective="forward", out=None, force=False) -> tuned configuration dict
   default_config(), load_config(path_or_dict), find_inputs(roots)
   InsFilterMARG: MATLAB insfilterMARG facade (predict, fusegps, fusemag, correct, ...)
 Errors, as the CLI's exit codes: InputError (a ValueError; exit code 3) for bad input names file,

@@ -269,7 +269,9 @@ py::list path_list(const py::object& o) {
 
 py::dict tune(const py::object& inputs_obj, const py::object& config_obj, const std::vector<std::string>& params,
               bool truth_free, int max_iterations, int threads, double prior_decades, const py::object& out,
-              const std::string& objective) {
+              const std::string& objective, bool force) {
+  // Refused before the (long) tuning, not after it.
+  if (!out.is_none()) io::check_output_file(path_string(out), force, "force=True");
   const imunav::Config base = config_from_object(config_obj);
   std::vector<imunav::Dataset> data;
   std::vector<std::string> names;
@@ -581,8 +583,9 @@ PYBIND11_MODULE(_imunav, m) {
   m.def("tune", &tune, py::arg("inputs"), py::arg("config") = py::none(), py::arg("params") = std::vector<std::string>{},
         py::arg("truth_free") = false, py::arg("max_iterations") = 30, py::arg("threads") = 0,
         py::arg("prior_decades") = 2.0, py::arg("out") = py::none(), py::arg("objective") = "forward",
+        py::arg("force") = false,
         "Tunes the noises over recordings as `imunav tune` (objective: forward or smoothed); returns the tuned configuration with its "
-        "'tuning_report' (and writes it to out when given).");
+        "'tuning_report' (and writes it to out when given; an existing file is refused with OutputError unless force=True).");
   m.def("default_config", [] { return from_json(io::config_to_json(io::default_config())); });
   m.def("load_config", [](const py::object& c) { return from_json(io::config_to_json(config_from_object(c))); },
         py::arg("config"));

@@ -106,3 +106,20 @@ def test_an_unwritable_output_is_an_output_error(tmp_path):
     blocker.write_text("x")
     with pytest.raises(imunav.OutputError, match="exists and is not a folder"):
         imunav.write_dataset(imunav.read_dataset(small_dataset(tmp_path, "ds2")), blocker)
+
+
+def test_tune_out_refuses_an_existing_file_before_tuning(tmp_path):
+    out = tmp_path / "tuned.json"
+    out.write_text("mine")
+    with pytest.raises(imunav.OutputError, match="already exists; pass force=True") as e:
+        imunav.tune([small_dataset(tmp_path)], out=out)
+    assert e.value.path == str(out)
+    assert out.read_text() == "mine"
+
+
+def test_a_file_of_no_known_type_is_an_input_error(tmp_path):
+    junk = tmp_path / "junk.dat"
+    junk.write_text("hello, world\n")
+    with pytest.raises(imunav.InputError, match="not a known device log") as e:
+        imunav.fuse(junk)
+    assert e.value.file == str(junk)

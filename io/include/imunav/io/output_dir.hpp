@@ -39,6 +39,6 @@ class OutputDir {
 };
 
 // A single output file (decode --out): an existing file is refused (OutputError) unless `force`.
-void check_output_file(const std::string& path, bool force);
+void check_output_file(const std::string& path, bool force, const std::string& force_hint = "--force");
 
 }  // namespace imunav::io
