@@ -23,6 +23,7 @@
 #include "imunav/engine/fuse.hpp"
 #include "imunav/engine/motion_aids.hpp"
 #include "imunav/io/config_loader.hpp"
+#include "imunav/io/dataset_reader.hpp"
 #include "imunav/io/trajectory_writer.hpp"
 #include "imunav/sim/scenario.hpp"
 #include "imunav/sim/simulate.hpp"
@@ -239,6 +240,44 @@ TEST(MotionAids, VehicleModeCannotHurtAnEarlyOutage) {
       if (vehicle) EXPECT_GT(r.summary.nhc.fused, 500u);
     }
     EXPECT_LE(pct[1], pct[0]);
+  }
+}
+
+// The same on the bundled real drive (examples/rtk-drive-a: consumer IMU, 1 Hz GNSS with 1.5 m
+// noise, RTK truth): GNSS gaps cut into it (seconds after the first IMU sample), one 7 s after
+// the car starts, three after a minute of driving. Measured (docs/validation.md): forward worst
+// gap 19.2 % plain, 6.2 % --vehicle (13.1 % before the still check); three gaps 73.0 % plain,
+// 17.8 % --vehicle; smoothed --vehicle 0.9 % and 0.8 %.
+TEST(MotionAids, VehicleModeOnTheRealDriveWithGapsIsNeverWorseThanPlain) {
+  const imunav::Dataset full = io::read_dataset(kRoot + "/examples/rtk-drive-a");
+  const double t0 = full.imu.front().t;
+  const std::vector<std::vector<std::pair<double, double>>> cases = {{{42, 72}}, {{95, 125}, {150, 180}, {205, 235}}};
+  for (const auto& gaps : cases) {
+    imunav::Dataset ds = full;
+    ds.gnss.erase(std::remove_if(ds.gnss.begin(), ds.gnss.end(),
+                                 [&](const imunav::GnssSample& g) {
+                                   return std::any_of(gaps.begin(), gaps.end(), [&](const auto& w) {
+                                     return g.t - t0 >= w.first && g.t - t0 < w.second;
+                                   });
+                                 }),
+                  ds.gnss.end());
+    double worst[2][2] = {};  // [smoothed][vehicle], % of the distance driven in the gap
+    for (int smooth = 0; smooth < 2; ++smooth)
+      for (int vehicle = 0; vehicle < 2; ++vehicle) {
+        imunav::Config cfg = io::default_config();
+        cfg.smoother.enabled = smooth == 1;
+        cfg.vehicle.enabled = vehicle == 1;
+        const FusedRun r = fuse_run(ds, cfg);
+        for (const auto& [a, b] : gaps)
+          worst[smooth][vehicle] =
+              std::max(worst[smooth][vehicle], 100 * r.max_h(t0 + a, t0 + b) / distance(ds, t0 + a, t0 + b));
+        std::printf("[ aids nhc  ] rtk-drive-a, %zu gap(s), %-20s: worst gap %.1f %% of the distance\n", gaps.size(),
+                    (std::string(smooth ? "smoothed" : "forward") + (vehicle ? " + vehicle" : "")).c_str(),
+                    worst[smooth][vehicle]);
+      }
+    EXPECT_LT(worst[0][1], worst[0][0]);
+    EXPECT_LT(worst[0][1], 20.0);
+    EXPECT_LT(worst[1][1], 2.0);
   }
 }
 
