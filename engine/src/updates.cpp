@@ -150,24 +150,27 @@ void Pass::apply_aids(std::size_t k) {
     const Eigen::Vector3d f_pred = -(filter_.orientation().conjugate() * su_.params.gravity.at(filter_.position()));
     still = (su_.still_det.mean_f_b[k] - filter_.accel_bias() - f_pred).norm() < config_.zupt.accel_gravity_tol_m_s2;
   }
-  // Vehicle mode: the gravity check alone can be fooled: ZUPTs while a vehicle creeps off tilt the attitude
-  // (and the accel bias) until the prediction follows the acceleration. A device at rest does
-  // not change its f_b, so once a still period has lasted a detector window its mean specific
-  // force is the anchor, and a change beyond still_accel_change_m_s2 ends it; before that (a device
-  // settling into rest) the anchor follows. The anchor is taken anew once the detector let go.
-  // (A hand-held device sways at rest: not used in the other modes.)
-  if (!still) {
-    rest_anchor_set_ = rest_anchor_set_ && su_.still_det.still[k];
-  } else if (!rest_anchor_set_) {
-    rest_f_b_ = su_.still_det.mean_f_b[k];
-    rest_anchor_t_ = t;
-    rest_anchor_set_ = true;
-  } else if (su_.nhc_on && (su_.still_det.mean_f_b[k] - rest_f_b_).norm() >= config_.vehicle.still_accel_change_m_s2) {
-    if (t - rest_anchor_t_ < config_.zupt.window_s) {
-      rest_f_b_ = su_.still_det.mean_f_b[k];
+  // Vehicle mode: the gravity check alone can be fooled: ZUPTs while a vehicle creeps off tilt
+  // the attitude (and the accel bias) until the prediction follows the acceleration. A device at
+  // rest does not change its f_b, so once a still period has lasted a detector window its mean
+  // specific force is the anchor, and a change beyond still_accel_change_m_s2 ends it; before
+  // that (a device settling into rest) the anchor follows. The anchor is taken anew once the
+  // detector let go. (A hand-held device sways at rest: the other modes do without.)
+  if (su_.nhc_on) {
+    const Eigen::Vector3d& f_b = su_.still_det.mean_f_b[k];
+    if (!still) {
+      rest_anchor_set_ = rest_anchor_set_ && su_.still_det.still[k];
+    } else if (!rest_anchor_set_) {
+      rest_f_b_ = f_b;
       rest_anchor_t_ = t;
-    } else {
-      still = false;
+      rest_anchor_set_ = true;
+    } else if ((f_b - rest_f_b_).norm() >= config_.vehicle.still_accel_change_m_s2) {
+      if (t - rest_anchor_t_ < config_.zupt.window_s) {
+        rest_f_b_ = f_b;
+        rest_anchor_t_ = t;
+      } else {
+        still = false;
+      }
     }
   }
   if (still && !was_still_) ++sum_->still_periods;

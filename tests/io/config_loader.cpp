@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include "support/input_error.hpp"
+
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -21,16 +23,7 @@ using nlohmann::json;
 
 namespace {
 
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no InputError thrown";
-  return "";
-}
+using imunav::test::error_of;
 
 std::string err(const std::string& text) {
   return error_of([&] { config_from_json(json::parse(text), "config.json"); });

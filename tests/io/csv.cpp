@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include "support/input_error.hpp"
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -21,17 +23,7 @@ using imunav::io::read_csv;
 
 namespace {
 
-// The message of the InputError thrown by f (fails the test if none is thrown).
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no InputError thrown";
-  return "";
-}
+using imunav::test::error_of;
 
 CsvTable parse(const std::string& text, const std::vector<std::string>& req,
                const std::vector<std::string>& opt = {}, const CsvOptions& o = {}) {

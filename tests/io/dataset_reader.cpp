@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include "support/input_error.hpp"
+
 #include <Eigen/Geometry>
 
 #include <chrono>
@@ -23,16 +25,7 @@ using imunav::io::read_dataset;
 
 namespace {
 
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no InputError thrown";
-  return "";
-}
+using imunav::test::error_of;
 
 // A fresh dataset directory per test.
 class DatasetReader : public ::testing::Test {

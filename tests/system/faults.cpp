@@ -16,6 +16,7 @@
 #include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
 
+#include "support/matching_config.hpp"
 #include "imunav/analysis/evaluate.hpp"
 #include "imunav/engine/fuse.hpp"
 #include "imunav/io/config_loader.hpp"
@@ -26,6 +27,8 @@
 #include "imunav/sim/simulate.hpp"
 
 namespace {
+
+using imunav::test::matching_config;
 
 namespace fs = std::filesystem;
 using namespace imunav;
@@ -69,22 +72,6 @@ sim::Scenario drive(bool with_mag) {
   if (with_mag) j["mag"] = nlohmann::json::parse(R"({"preset": "lsm303agr", "rate_hz": 10})");
   return sim::scenario_from_json(j, kRoot + "/configs/scenarios/faults-drive.json",
                                     sim::scenario_preset_dirs(kRoot + "/configs/scenarios/car-drive-short.json"));
-}
-
-// A filter configuration matching the simulated sensors (as in simulate.cpp), forward only.
-imunav::Config matching_config(const sim::Scenario& sc) {
-  imunav::Config c = io::default_config();
-  c.smoother.enabled = false;
-  c.init.course_min_speed_m_s = 0.1;
-  c.imu_sample_rate_hz = sc.imu.rate_hz;
-  const fusion::ProcessNoise<double> q = sim::matching_process_noise(sc.imu);
-  c.process_noise.gyroscope_noise = q.gyroscope_noise;
-  c.process_noise.accelerometer_noise = q.accelerometer_noise;
-  c.process_noise.gyroscope_bias_noise = q.gyroscope_bias_noise;
-  c.process_noise.accelerometer_bias_noise = q.accelerometer_bias_noise;
-  c.init.sigma_gyro_bias_deg_s = std::max(0.05, 3 * sc.imu.gyro.turn_on_bias.maxCoeff() * 180 / M_PI);
-  c.init.sigma_accel_bias_m_s2 = std::max(0.02, 3 * sc.imu.accel.turn_on_bias.maxCoeff());
-  return c;
 }
 
 struct FaultRun {

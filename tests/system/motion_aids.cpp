@@ -19,6 +19,7 @@
 
 #include <gtest/gtest.h>
 
+#include "support/matching_config.hpp"
 #include "imunav/analysis/evaluate.hpp"
 #include "imunav/engine/fuse.hpp"
 #include "imunav/engine/motion_aids.hpp"
@@ -31,6 +32,8 @@
 
 namespace {
 
+using imunav::test::matching_config;
+
 namespace fs = std::filesystem;
 using namespace imunav;
 using Eigen::Vector2d;
@@ -38,22 +41,6 @@ using Eigen::Vector3d;
 
 const std::string kRoot = IMUNAV_SOURCE_DIR;
 const std::string kScenarios = kRoot + "/configs/scenarios/";
-
-// As simulate.cpp: a forward filter whose process noise matches the simulated IMU.
-imunav::Config matching_config(const sim::Scenario& sc) {
-  imunav::Config c = io::default_config();
-  c.smoother.enabled = false;
-  c.init.course_min_speed_m_s = 0.1;
-  c.imu_sample_rate_hz = sc.imu.rate_hz;
-  const fusion::ProcessNoise<double> q = sim::matching_process_noise(sc.imu);
-  c.process_noise.gyroscope_noise = q.gyroscope_noise;
-  c.process_noise.accelerometer_noise = q.accelerometer_noise;
-  c.process_noise.gyroscope_bias_noise = q.gyroscope_bias_noise;
-  c.process_noise.accelerometer_bias_noise = q.accelerometer_bias_noise;
-  c.init.sigma_gyro_bias_deg_s = std::max(0.05, 3 * sc.imu.gyro.turn_on_bias.maxCoeff() * 180 / M_PI);
-  c.init.sigma_accel_bias_m_s2 = std::max(0.02, 3 * sc.imu.accel.turn_on_bias.maxCoeff());
-  return c;
-}
 
 struct FusedRun {
   engine::FuseSummary summary;

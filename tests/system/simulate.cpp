@@ -17,6 +17,7 @@
 
 #include <gtest/gtest.h>
 
+#include "support/matching_config.hpp"
 #include "imunav/analysis/evaluate.hpp"
 #include "imunav/engine/fuse.hpp"
 #include "imunav/io/config_loader.hpp"
@@ -25,6 +26,8 @@
 #include "imunav/sim/simulate.hpp"
 
 namespace {
+
+using imunav::test::matching_config;
 
 namespace fs = std::filesystem;
 using namespace imunav;
@@ -167,25 +170,6 @@ TEST(SimulateExample, BundledCopyMatchesItsScenario) {
 // the IMU model (GyroscopeNoise = N_g^2 fs, GyroscopeBiasNoise = K_g^2 / fs plus the bias
 // instability's share, ...), the IMU rate, the sensors' own turn-on bias sigmas. The forward
 // filter only (no smoother): its error must grow in an outage and its sigmas must cover it.
-// init.course_min_speed_m_s 0.1 instead of 0.5: with 0.5 the fixes of the first second of a
-// smooth start (0.2 m/s) are fused while the yaw is unknown (sigma pi), which rotates the
-// free-yaw frame under the in-motion alignment: it then ends 50+ deg off even with a perfect
-// IMU (an engine issue, reported; not a simulator one).
-imunav::Config matching_config(const sim::Scenario& sc) {
-  imunav::Config c = io::default_config();
-  c.smoother.enabled = false;
-  c.init.course_min_speed_m_s = 0.1;
-  c.imu_sample_rate_hz = sc.imu.rate_hz;
-  const fusion::ProcessNoise<double> q = sim::matching_process_noise(sc.imu);
-  c.process_noise.gyroscope_noise = q.gyroscope_noise;
-  c.process_noise.accelerometer_noise = q.accelerometer_noise;
-  c.process_noise.gyroscope_bias_noise = q.gyroscope_bias_noise;
-  c.process_noise.accelerometer_bias_noise = q.accelerometer_bias_noise;
-  c.init.sigma_gyro_bias_deg_s = std::max(0.05, 3 * sc.imu.gyro.turn_on_bias.maxCoeff() * 180 / M_PI);
-  c.init.sigma_accel_bias_m_s2 = std::max(0.02, 3 * sc.imu.accel.turn_on_bias.maxCoeff());
-  return c;
-}
-
 struct FusionErrors {
   std::vector<double> t, e_h, sigma_h;  // per truth epoch: horizontal error and its 1-sigma (RSS of n, e)
   double inside_3sigma = 0;             // fraction with |dn| <= 3 sigma_n and |de| <= 3 sigma_e
