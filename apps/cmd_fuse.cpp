@@ -36,7 +36,7 @@ void print_counts(const char* name, const engine::StreamCounts& c) {
 
 int run_fuse(const std::string& dataset, const std::string& config_path, std::string out, double output_rate,
              bool no_mag, bool no_gnss_velocity, bool quiet, int smooth, const std::string& calibration, bool zupt,
-             bool vehicle, bool walking, bool report, bool force) {
+             bool vehicle, bool walking, const std::string& platform, bool report, bool force) {
   imunav::Config config = config_path.empty() ? io::default_config() : io::load_config(config_path);
   std::optional<io::Calibration> cal;  // imunav calibrate: applied to the samples before fusing
   if (!calibration.empty()) cal = io::load_calibration(calibration);
@@ -47,6 +47,11 @@ int run_fuse(const std::string& dataset, const std::string& config_path, std::st
   if (zupt) config.zupt.enabled = true;
   if (vehicle) config.vehicle.enabled = true;
   if (walking) config.walking.enabled = true;
+  if (!platform.empty()) {  // overrides the configuration's choice
+    config.vehicle.enabled = platform == "vehicle";
+    config.walking.enabled = platform == "walking";
+    config.platform.detect = platform == "auto";
+  }
   if (out.empty()) out = (fs::path("imunav-out") / fs::path(dataset).lexically_normal().filename()).string();
   // A run's folder holds that run's files only; one this run created goes again if it stops before
   // writing into it (bad input).
@@ -93,6 +98,11 @@ int run_fuse(const std::string& dataset, const std::string& config_path, std::st
       std::fprintf(stderr, "reference: none (positions relative to the start), ");
     std::fprintf(stderr, "heading from %s, %zu IMU samples in %.2f s\n", s.alignment.heading_source.c_str(), s.imu.used,
                  s.run_time_s);
+    std::fprintf(stderr, "platform: %s (%s): %s\n", s.platform.mode.c_str(), s.platform.source.c_str(),
+                 s.platform.reason.c_str());
+    if (s.platform.mount_estimated)
+      std::fprintf(stderr, "  mounting estimated: roll %.1f, pitch %.1f, yaw %.1f deg (vehicle.mount_rpy_deg)\n",
+                   s.platform.mount_rpy_deg.x(), s.platform.mount_rpy_deg.y(), s.platform.mount_rpy_deg.z());
     print_counts("gnss position", s.gnss_position);
     print_counts("gnss velocity", s.gnss_velocity);
     print_counts("magnetometer", s.mag);
@@ -124,7 +134,7 @@ int run_fuse(const std::string& dataset, const std::string& config_path, std::st
 }
 
 struct FuseArgs {
-  std::string dataset, config_path, out, calibration;
+  std::string dataset, config_path, out, calibration, platform;
   double output_rate = -1;
   bool no_mag = false, no_gnss_velocity = false, quiet = false;
   bool smooth = false, no_smooth = false;
@@ -158,6 +168,12 @@ void add_fuse_command(CLI::App& app, Commands& out) {
   fuse->add_flag("--walking", args->walking,
                  "handheld walking: step detection and a per-step speed update, ZUPT when still (config walking)")
       ->excludes("--vehicle");
+  fuse->add_option("--platform", args->platform,
+                   "motion aid: auto (the default: detect a land vehicle or a walker and switch its aid on; config "
+                   "platform), vehicle (as --vehicle), walking (as --walking), none")
+      ->check(CLI::IsMember({"auto", "vehicle", "walking", "none"}))
+      ->excludes("--vehicle")
+      ->excludes("--walking");
   fuse->add_option("--calibration", args->calibration, "sensor calibration JSON from 'imunav calibrate' (applied to the samples)");
   fuse->add_flag("--report", args->report, "also write OUT_DIR/report.html (as 'imunav report OUT_DIR')");
   fuse->add_flag("--force", args->force,
@@ -166,7 +182,7 @@ void add_fuse_command(CLI::App& app, Commands& out) {
                    return run_fuse(args->dataset, args->config_path, args->out, args->output_rate, args->no_mag,
                                    args->no_gnss_velocity, args->quiet,
                                    args->no_smooth ? 0 : args->smooth ? 1 : -1, args->calibration, args->zupt,
-                                   args->vehicle, args->walking, args->report, args->force);
+                                   args->vehicle, args->walking, args->platform, args->report, args->force);
                  }});
 }
 

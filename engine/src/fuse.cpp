@@ -15,6 +15,8 @@
 #include "initial_alignment.hpp"
 #include "mag_check.hpp"
 #include "pass.hpp"
+#include "platform_check.hpp"
+#include "reference_pass.hpp"
 #include "setup.hpp"
 #include "smoothing.hpp"
 
@@ -74,7 +76,12 @@ FuseSummary fuse(const imunav::Dataset& data, const imunav::Config& config, cons
   InitialHeading heading = initial_heading(data, config, su, sum);
   initial_position(data, config, su);
   align(data, config, su, sum, heading);
-  judge_mag(data, config, su, sum, heading);
+  // The magnetometer judge and the platform detection look at one GNSS-aided reference pass.
+  {
+    const ReferencePass ref = run_reference_pass(data, config, su, sum, heading);
+    judge_mag(data, config, su, sum, heading, ref);
+    decide_platform(config, su, sum, ref);
+  }
 
   // The output as it leaves: what the verdict is judged from besides the counts.
   RunHealth health;

@@ -6,7 +6,6 @@
 #include <vector>
 
 #include "imunav/engine/mag_judge.hpp"
-#include "pass.hpp"
 
 namespace imunav::engine {
 namespace {
@@ -54,20 +53,13 @@ std::string joined(const std::vector<std::string>& v) {
 }  // namespace
 
 void judge_mag(const imunav::Dataset& data, const imunav::Config& config, Setup& su, FuseSummary& sum,
-               const InitialHeading& heading) {
+               const InitialHeading& heading, const ReferencePass& ref) {
   if (!su.mag_on || !config.mag.judge) return;  // sum.mag_judge stays not_judged
   std::vector<MagJudgeSample> s;
   const double t0 = data.imu.front().t, t1 = data.imu.back().t;
-  if (su.gnss_on && heading.known) {
-    // The reference: a GNSS-aided pass that records the magnetometer instead of fusing it.
-    std::vector<MagProbe> probes;
-    probes.reserve(data.mag.size());
-    FuseSummary scratch = sum;
-    Pass pass(data, config, su, scratch);
-    pass.probe_mag_into(&probes);
-    pass.run(heading, nullptr, nullptr, false);
+  if (ref.ran) {
     const double max_sigma = kMaxReferenceSigmaYaw_deg * kDeg;
-    for (const MagProbe& p : probes) {
+    for (const MagProbe& p : ref.mag) {
       MagJudgeSample x;
       x.t = p.t;
       x.m_b = p.m_b;

@@ -97,6 +97,18 @@ void Pass::emit(double t) {
   ++sum_->output_rows;
 }
 
+// The 1-sigma of the attitude error about the navigation frame's vertical (body axis u = R_nb^T z_n).
+double Pass::sigma_yaw() const {
+  const Eigen::Vector3d u = filter_.orientation().conjugate() * su_.nav.in(Eigen::Vector3d(Eigen::Vector3d::UnitZ()));
+  return std::sqrt(u.dot(cov<State::Orientation, State::Orientation>(filter_.error_covariance()) * u));
+}
+
+void Pass::probe_track(double t) {
+  if (t + 1e-9 < next_track_t_) return;
+  next_track_t_ = t + kTrackProbeInterval_s;
+  track_probe_->push_back({t, q_nb_ned(), v_ned(), sigma_yaw(), heading_known_});
+}
+
 void Pass::begin(const InitialHeading& h, const RowSink* sink) {
   start_heading_ = h;
   sink_ = sink;
@@ -153,6 +165,7 @@ bool Pass::step(std::size_t k) {
     t_cur_ = tk;
   }
   apply_aids(k);
+  if (track_probe_) probe_track(tk);
   check_saturation(k);
   ++sum_->imu.used;
   emit(tk);

@@ -14,6 +14,7 @@
 #include "imunav/base/dataset.hpp"
 #include "imunav/engine/alignment.hpp"
 #include "imunav/engine/fuse.hpp"
+#include "imunav/engine/platform.hpp"
 #include "initial_alignment.hpp"
 #include "setup.hpp"
 #include "smoothing.hpp"
@@ -61,6 +62,9 @@ class Pass {
   const Filter& filter() const { return filter_; }
   // With a probe the magnetometer samples are recorded instead of fused.
   void probe_mag_into(std::vector<MagProbe>* probe) { mag_probe_ = probe; }
+  // With a track probe the state is recorded every kTrackProbeInterval_s (platform detection).
+  void probe_track_into(std::vector<TrackSample>* probe) { track_probe_ = probe; }
+  static constexpr double kTrackProbeInterval_s = 0.1;
 
  private:
   void predict(std::size_t k, double dt);
@@ -71,7 +75,9 @@ class Pass {
   void initialise(const InitialHeading& h);
   void apply_gnss(const imunav::GnssSample& g);
   void apply_mag(const imunav::MagSample& m);
-  void apply_aids(std::size_t k);  // ZUPT / ZARU, non-holonomic constraint, steps at IMU sample k
+  void apply_aids(std::size_t k);
+  void probe_track(double t);
+  double sigma_yaw() const;  // rad  // ZUPT / ZARU, non-holonomic constraint, steps at IMU sample k
   // Counts an update's outcome, records a gated / failed one as an event, and repairs the
   // covariance if the update left it non-finite or not positive.
   template <int M>
@@ -102,6 +108,8 @@ class Pass {
   const RowSink* sink_ = nullptr;
   std::vector<SmootherNode>* rec_ = nullptr;
   std::vector<MagProbe>* mag_probe_ = nullptr;
+  std::vector<TrackSample>* track_probe_ = nullptr;
+  double next_track_t_ = -INFINITY;
   InitialHeading start_heading_;
   bool heading_known_ = false;
   bool aligned_now_ = false;  // set by align_heading() in this step
@@ -114,6 +122,7 @@ class Pass {
   Eigen::Vector3d prev_v_ins_ = Eigen::Vector3d::Zero();
   std::size_t consecutive_gated_ = 0;
   double next_zupt_t_ = -INFINITY, next_nhc_t_ = -INFINITY;
+  double last_gnss_fused_t_ = -INFINITY;  // time of the last accepted GNSS position update
   std::size_t next_step_ = 0;
   bool was_still_ = false;
   bool rest_anchor_set_ = false;  // rest_f_b_ holds the mean f_b at the start of this still period

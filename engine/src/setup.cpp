@@ -86,11 +86,12 @@ void filter_params(const imunav::Config& config, const earth::TangentGravity& tg
   su.gate_mag = fusion::chi_square_quantile<double>(3, config.mag.gate_probability);
 }
 
-// Motion aids: vehicle and walking modes bring the ZUPT with them.
-void motion_aids(const imunav::Config& config, double g0, Setup& su) {
+}  // namespace
+
+void enable_motion_aids(const imunav::Config& config, double g0, bool vehicle, bool walking, Setup& su) {
   const std::vector<imunav::ImuSample>& imu = *su.imu;
-  su.nhc_on = config.vehicle.enabled;
-  su.walk_on = config.walking.enabled;
+  su.nhc_on = vehicle;
+  su.walk_on = walking;
   su.zupt_on = config.zupt.enabled || su.nhc_on || su.walk_on;
   if (su.zupt_on || su.walk_on) {
     std::vector<Eigen::Vector3d> f_b(imu.size()), w_b(imu.size());
@@ -115,8 +116,6 @@ void motion_aids(const imunav::Config& config, double g0, Setup& su) {
   su.gate_step = fusion::chi_square_quantile<double>(3, config.walking.gate_probability);
 }
 
-}  // namespace
-
 Setup make_setup(const imunav::Dataset& data, const imunav::Config& config, FuseSummary& sum) {
   Setup su;
   // Sensor axes -> FRD body.
@@ -133,7 +132,7 @@ Setup make_setup(const imunav::Dataset& data, const imunav::Config& config, Fuse
   su.frame = earth::LocalFrame(sum.reference);
   const earth::TangentGravity tg = earth_models(data, config, sum);
   filter_params(config, tg, su);
-  motion_aids(config, tg.g0, su);
+  enable_motion_aids(config, tg.g0, config.vehicle.enabled, config.walking.enabled, su);
   su.mag_on = config.mag.enabled && !data.mag.empty();
   su.gnss_on = config.gnss.enabled && first_fix != nullptr;
   return su;

@@ -60,6 +60,7 @@ struct Setup {
   std::vector<Step> steps;
   Eigen::Matrix3d C_vb = Eigen::Matrix3d::Identity();  // IMU body -> vehicle frame
   double gate_zupt = 0, gate_nhc = 0, gate_step = 0;
+  double walk_min_gnss_gap_s = 0;  // steps fused only this long after the last fused GNSS fix (a detected walker)
 };
 
 // The IMU rate, the reference location (configured, else the first usable fix), the earth
@@ -68,5 +69,9 @@ struct Setup {
 // warning where one had to be guessed). The leveling and the initial position are the
 // alignment's (initial_alignment.hpp).
 Setup make_setup(const imunav::Dataset& data, const imunav::Config& config, FuseSummary& sum);
+
+// Motion aids: vehicle and walking modes bring the ZUPT with them (and zupt.enabled alone): the
+// still detection and steps they need, the vehicle mounting from vehicle.mount_rpy_deg, the gates.
+void enable_motion_aids(const imunav::Config& config, double g0, bool vehicle, bool walking, Setup& su);
 
 }  // namespace imunav::engine

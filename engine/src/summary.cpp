@@ -61,6 +61,27 @@ nlohmann::json summary_to_json(const FuseSummary& s) {
                       {"inclination", m.inclination_windows},
                       {"heading", m.heading_windows}}},
                     {"reasons", m.reasons}};
+  const PlatformDecision& p = s.platform;
+  const auto vec = [&](const Eigen::Vector3d& v) { return nlohmann::json::array({num(v.x()), num(v.y()), num(v.z())}); };
+  j["platform"] = {{"mode", p.mode},
+                   {"detected", p.detected},
+                   {"source", p.source},
+                   {"reason", p.reason},
+                   {"reference_pass", p.reference_pass},
+                   {"vehicle",
+                    {{"moving_s", p.vehicle_moving_s},
+                     {"lateral_ratio", num(p.lateral_ratio)},
+                     {"roll_p90_deg", num(p.roll_p90_deg)},
+                     {"slow_s", p.slow_s},
+                     {"slow_still_fraction", num(p.slow_still_fraction)},
+                     {"forward_axis_b", vec(p.forward_b)}}},
+                   {"walking",
+                    {{"moving_s", p.walk_moving_s},
+                     {"cadence_fraction", num(p.cadence_fraction)},
+                     {"cadence_hz", num(p.cadence_hz)},
+                     {"speed_m_s", num(p.walk_speed_m_s)},
+                     {"axis_offset_deg", num(p.walk_axis_offset_deg)}}},
+                   {"mount", {{"estimated", p.mount_estimated}, {"rpy_deg", vec(p.mount_rpy_deg)}}}};
   j["counts"] = {{"imu",
                   {{"input", s.imu.input},
                    {"used", s.imu.used},

@@ -89,6 +89,7 @@ void Pass::apply_gnss(const imunav::GnssSample& g) {
   const Eigen::Vector3d z = su_.nav.in(su_.frame.to_ned({g.lat_deg, g.lon_deg, g.alt_m}));
   const auto upd = filter_.fuse_gnss_position(z, su_.nav.in(gnss_position_noise(g)), lever_b, gate);
   note(sum_->gnss_position, EventStream::GnssPosition, upd);
+  if (upd.accepted()) last_gnss_fused_t_ = t_cur_;
   const fusion::UpdateStatus st = upd.status;
   consecutive_gated_ = st == fusion::UpdateStatus::Gated ? consecutive_gated_ + 1 : 0;
   if (config_.gnss.reset_after_gated > 0 && consecutive_gated_ >= static_cast<std::size_t>(config_.gnss.reset_after_gated)) {
@@ -119,10 +120,7 @@ void Pass::apply_gnss(const imunav::GnssSample& g) {
 
 void Pass::apply_mag(const imunav::MagSample& m) {
   if (mag_probe_) {
-    const Eigen::Vector3d u = filter_.orientation().conjugate() * su_.nav.in(Eigen::Vector3d(Eigen::Vector3d::UnitZ()));
-    const double var_yaw = u.dot(cov<State::Orientation, State::Orientation>(filter_.error_covariance()) * u);
-    mag_probe_->push_back({t_cur_, data_.info.R_body_sensor * m.m_s, q_nb_ned(), std::sqrt(var_yaw), v_ned().norm(),
-                           heading_known_});
+    mag_probe_->push_back({t_cur_, data_.info.R_body_sensor * m.m_s, q_nb_ned(), sigma_yaw(), v_ned().norm(), heading_known_});
     return;
   }
   if (!config_.mag.enabled || !su_.mag_fuse) {  // off by configuration or by the judge
@@ -173,6 +171,16 @@ void Pass::apply_aids(std::size_t k) {
       }
     }
   }
+  // Vehicle mode: a rolling car's rate is not its gyro bias; the window-mean rate against the
+  // bias state, r = z - b_dtheta with S = P_bb + R (the ZARU innovation), gated as the ZUPT is,
+  // tells a creep from a stop.
+  if (still && su_.nhc_on) {
+    const double sr = config_.zupt.rate_noise_rad_s / su_.fs;
+    const Eigen::Vector3d r = su_.still_det.mean_w_b[k] / su_.fs - seg<State::DeltaAngleBias>(filter_.state());
+    const Eigen::Matrix3d S = cov<State::DeltaAngleBias, State::DeltaAngleBias>(filter_.error_covariance()) +
+                              Eigen::Matrix3d::Identity() * (sr * sr);
+    if (r.dot(S.ldlt().solve(r)) > su_.gate_zupt) still = false;
+  }
   if (still && !was_still_) ++sum_->still_periods;
   was_still_ = still;
   if (still && t + 1e-9 >= next_zupt_t_) {
@@ -210,7 +218,11 @@ void Pass::apply_aids(std::size_t k) {
     ++sum_->steps.input;
     // A forward axis within ~17 deg of the vertical has no usable heading: counted, not fused.
     const Eigen::Vector3d c = filter_.orientation() * Eigen::Vector3d::UnitX();
-    if (!heading_known_ || c.head<2>().norm() < 0.3) {
+    // A detected walker (platform_check.hpp) gets the step update only in a GNSS outage longer
+    // than the IMU bridges by itself: before that a step of an uncalibrated length tells the
+    // velocity worse than the fixes (or the IMU) do.
+    const bool known_better = t - last_gnss_fused_t_ < su_.walk_min_gnss_gap_s;
+    if (!heading_known_ || c.head<2>().norm() < 0.3 || known_better) {
       ++sum_->steps.disabled;
       continue;
     }

@@ -237,6 +237,10 @@ const std::vector<Entry>& table() {
        false, "m/s", "1-sigma of the vehicle-frame vertical velocity (0)"},
       {"vehicle.min_speed_m_s", Kind::number, IMUNAV_REF(double, vehicle.min_speed_m_s), kNonNegative, {}, false,
        "m/s", "the constraint is applied while the estimated speed is above this"},
+      {"vehicle.estimate_mount", Kind::boolean, IMUNAV_REF(bool, vehicle.estimate_mount), kAny, {}, false, "",
+       "replace mount_rpy_deg by the pitch and yaw of the forward axis that the GNSS-aided reference pass finds (the "
+       "mean direction of the body-frame velocity while driving; roll is not observable this way and stays); "
+       "summary platform.mount"},
       {"vehicle.still_accel_change_m_s2", Kind::number, IMUNAV_REF(double, vehicle.still_accel_change_m_s2), kPositive,
        {}, false, "m/s^2", "still (vehicle mode): also the mean specific-force vector (body axes) within this of its "
        "value once the still period has lasted zupt.window_s; the updates of a still period cannot hide a slow start "
@@ -249,7 +253,8 @@ const std::vector<Entry>& table() {
        "Hz", "non-holonomic updates per second while moving"},
       {"vehicle.gate_probability", Kind::number, IMUNAV_REF(double, vehicle.gate_probability), kProbability, {},
        false, "", "chi-square gate on the non-holonomic innovation (1 disables); the ZUPT of vehicle mode is gated at least as "
-       "strictly (a smooth constant acceleration looks still to the detector)"},
+       "strictly (a smooth constant acceleration looks still to the detector), and a still window whose mean rate fails "
+       "the same gate against the gyro bias state is not still (a car creeping at a steady pace)"},
 
       {"walking.enabled", Kind::boolean, IMUNAV_REF(bool, walking.enabled), kAny, {}, false, "",
        "handheld walking mode (imunav fuse --walking): step detection and a per-step velocity update, ZUPT "
@@ -279,6 +284,35 @@ const std::vector<Entry>& table() {
       {"walking.gate_probability", Kind::number, IMUNAV_REF(double, walking.gate_probability), kProbability, {},
        false, "", "chi-square gate on the step innovation (1 disables)"},
 
+      {"platform.detect", Kind::boolean, IMUNAV_REF(bool, platform.detect), kAny, {}, false, "",
+       "unless vehicle.enabled or walking.enabled is set, tell a land vehicle, a walker or neither from the "
+       "recording and switch the matching aid on (imunav fuse --platform; summary platform)"},
+      {"platform.min_moving_s", Kind::number, IMUNAV_REF(double, platform.min_moving_s), kPositive, {}, false, "s",
+       "moving time (vehicle: above vehicle_min_speed_m_s with the heading known; walking: not still) a decision needs"},
+      {"platform.vehicle_min_speed_m_s", Kind::number, IMUNAV_REF(double, platform.vehicle_min_speed_m_s), kPositive,
+       {}, false, "m/s", "the vehicle test looks at the reference pass where it is faster than this"},
+      {"platform.vehicle_max_lateral_ratio", Kind::number, IMUNAV_REF(double, platform.vehicle_max_lateral_ratio),
+       kPositive, {}, false, "", "a vehicle: the median share of the speed across the mean forward axis (the sine of the angle between them) below this"},
+      {"platform.vehicle_max_roll_deg", Kind::number, IMUNAV_REF(double, platform.vehicle_max_roll_deg), kPositive,
+       {}, false, "deg", "a vehicle: the 90th percentile of the roll about the forward axis, from its median, below this"},
+      {"platform.vehicle_min_still_fraction", Kind::number, IMUNAV_REF(double, platform.vehicle_min_still_fraction),
+       kProbability, {}, false, "", "a vehicle: of the time it is slower than 0.3 m/s (when 10 s or more) at least this "
+       "share still to the still detector (zupt.*); a multicopter hovers instead"},
+      {"platform.walking_min_fraction", Kind::number, IMUNAV_REF(double, platform.walking_min_fraction), kProbability,
+       {}, false, "", "a walker: at least this share of the moving windows has a step cadence"},
+      {"platform.walking_max_speed_m_s", Kind::number, IMUNAV_REF(double, platform.walking_max_speed_m_s), kPositive,
+       {}, false, "m/s", "a walker: the median speed of the reference pass while stepping is below this"},
+      {"platform.walking_max_axis_offset_deg", Kind::number, IMUNAV_REF(double, platform.walking_max_axis_offset_deg),
+       kPositive, {}, false, "deg", "the walking aid takes the device's x axis as the walking direction: switched on "
+       "only if the median angle between them is below this"},
+
+      {"platform.walking_aid", Kind::boolean, IMUNAV_REF(bool, platform.walking_aid), kAny, {}, false, "",
+       "switch the walking aid on for a detected walker (its ZUPT, and its step update in GNSS outages)"},
+      {"platform.walking_gnss_gap_s", Kind::number, IMUNAV_REF(double, platform.walking_gnss_gap_s), kNonNegative, {},
+       false, "s", "a detected walker's step update runs only this long after the last fused GNSS position (0: "
+       "always): its step length model is not calibrated to the walker, and over a shorter outage the IMU alone "
+       "(a MEMS IMU drifts metres in 10-20 s) does better than it; walking.enabled keeps the steps always on"},
+
       {"output.rate_hz", Kind::number, IMUNAV_REF(double, output.rate_hz), kNonNegative, {}, false, "Hz",
        "rate of trajectory.csv rows; 0: one row per IMU sample"},
       {"output.extra_columns", Kind::boolean, IMUNAV_REF(bool, output.extra_columns), kAny, {}, false, "",
@@ -290,7 +324,7 @@ const std::vector<Entry>& table() {
 #undef IMUNAV_REF
 
 const char* const kSections[] = {"process_noise", "imu", "gnss", "mag", "init", "reference", "output", "smoother",
-                                 "zupt", "vehicle", "walking"};
+                                 "zupt", "vehicle", "walking", "platform"};
 
 bool is_section(const std::string& k) {
   return std::find(std::begin(kSections), std::end(kSections), k) != std::end(kSections);

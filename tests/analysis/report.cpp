@@ -129,7 +129,9 @@ TEST(Report, MissingDatasetIsANoteNotAnError) {
   EXPECT_EQ(r.html.find("reference epochs"), std::string::npos);
   const analysis::Report full = analysis::build_report(walk_run().string());
   EXPECT_LT(r.plots, full.plots);  // no error plots
-  EXPECT_EQ(r.plots, 1u + 1u + 9u + 4u + 2u);  // horizontal, track, 9 states, 4 bias / field plots, 2 NIS
+  // Horizontal, track, 9 states, 4 bias / field plots, 4 NIS (GNSS position and velocity, the ZUPT
+  // and ZARU of the detected walker's aid).
+  EXPECT_EQ(r.plots, 1u + 1u + 9u + 4u + 4u);
   // The track plot has the fixes and the reference from trajectory.geojson.
   ASSERT_GE(r.notes.size(), 2u);
   EXPECT_NE(r.notes[1].find("trajectory.geojson"), std::string::npos) << r.notes[1];
@@ -335,8 +337,9 @@ TEST(Report, RendersInHeadlessChromium) {
   // One <svg class="plot"> per plot, each with path data.
   EXPECT_EQ(count(d, "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"plot\""), r.plots);
   // Horizontal error, track, 3 x 3 states, 3 position errors (the walk's truth.csv has no
-  // attitude), 4 bias / field plots, NIS of GNSS position and velocity (no magnetometer in the walk).
-  EXPECT_EQ(r.plots, 1u + 1u + 9u + 3u + 4u + 2u);
+  // attitude), 4 bias / field plots, NIS of GNSS position and velocity and of the ZUPT and ZARU of
+  // the detected walker's aid (no magnetometer in the walk).
+  EXPECT_EQ(r.plots, 1u + 1u + 9u + 3u + 4u + 4u);
   EXPECT_EQ(count(d, ">no data<"), 0u);
   const std::regex path_d("<path d=\"M[-0-9.]+,[-0-9.]+[LhMl]");
   const std::size_t paths = std::distance(std::sregex_iterator(d.begin(), d.end(), path_d), std::sregex_iterator());

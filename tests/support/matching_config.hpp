@@ -17,6 +17,14 @@
 
 namespace imunav::test {
 
+// The default configuration without the platform detection: the filter without an aid unless a
+// test asks for one (tests/system/platform.cpp covers the detection).
+inline imunav::Config plain_config() {
+  imunav::Config c = io::default_config();
+  c.platform.detect = false;
+  return c;
+}
+
 inline imunav::Config matching_config(const sim::Scenario& sc) {
   imunav::Config c = io::default_config();
   c.smoother.enabled = false;
@@ -29,6 +37,9 @@ inline imunav::Config matching_config(const sim::Scenario& sc) {
   c.process_noise.accelerometer_bias_noise = q.accelerometer_bias_noise;
   c.init.sigma_gyro_bias_deg_s = std::max(0.05, 3 * sc.imu.gyro.turn_on_bias.maxCoeff() * 180 / M_PI);
   c.init.sigma_accel_bias_m_s2 = std::max(0.02, 3 * sc.imu.accel.turn_on_bias.maxCoeff());
+  // The filter without an aid unless a test asks for one: these tests measure the filter (and
+  // compare the aids against it); tests/system/platform.cpp covers the detection.
+  c.platform.detect = false;
   return c;
 }
 

@@ -321,6 +321,7 @@ TEST(FaultsImu, SaturatedSamplesAreCounted) {
   cfg.process_noise = m.process_noise;
   cfg.init = m.init;
   cfg.imu_sample_rate_hz = m.imu_sample_rate_hz;
+  cfg.platform = m.platform;
   cfg.smoother.enabled = false;
   const FaultRun r = fuse_and_score(ds, cfg);
   print("gyro clipped", r);

@@ -16,6 +16,7 @@
 #include "imunav/io/config_loader.hpp"
 #include "imunav/sim/scenario.hpp"
 #include "imunav/sim/simulate.hpp"
+#include "support/matching_config.hpp"
 
 namespace {
 
@@ -31,7 +32,7 @@ struct DriveRun {
 };
 
 DriveRun fuse(const imunav::Dataset& ds, bool mag) {
-  imunav::Config c = io::default_config();
+  imunav::Config c = imunav::test::plain_config();
   c.mag.enabled = mag;
   std::vector<imunav::TrajectoryRow> rows;
   DriveRun r;

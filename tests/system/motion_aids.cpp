@@ -162,7 +162,7 @@ TEST(MotionAids, VehicleModeReducesOutageError) {
     double pct[2][2], worst_m[2][2];  // [smoothed][vehicle]
     for (int smooth = 0; smooth < 2; ++smooth)
       for (int vehicle = 0; vehicle < 2; ++vehicle) {
-        imunav::Config cfg = io::default_config();  // as `imunav fuse D [--no-smooth] [--vehicle]`
+        imunav::Config cfg = imunav::test::plain_config();  // as `imunav fuse D [--no-smooth] [--vehicle]`
         cfg.smoother.enabled = smooth == 1;
         cfg.vehicle.enabled = vehicle == 1;
         const FusedRun r = fuse_run(ds, cfg);
@@ -219,7 +219,7 @@ TEST(MotionAids, VehicleModeCannotHurtAnEarlyOutage) {
     const imunav::Dataset ds = sim::simulate(sc, seed);
     double pct[2];
     for (int vehicle = 0; vehicle < 2; ++vehicle) {
-      imunav::Config cfg = io::default_config();  // as `imunav fuse D --no-smooth [--vehicle]`
+      imunav::Config cfg = imunav::test::plain_config();  // as `imunav fuse D --no-smooth [--vehicle]`
       cfg.smoother.enabled = false;
       cfg.vehicle.enabled = vehicle == 1;
       const FusedRun r = fuse_run(ds, cfg);
@@ -251,7 +251,7 @@ TEST(MotionAids, VehicleModeOnTheRealDriveWithGapsIsNeverWorseThanPlain) {
     double worst[2][2] = {};  // [smoothed][vehicle], % of the distance driven in the gap
     for (int smooth = 0; smooth < 2; ++smooth)
       for (int vehicle = 0; vehicle < 2; ++vehicle) {
-        imunav::Config cfg = io::default_config();
+        imunav::Config cfg = imunav::test::plain_config();
         cfg.smoother.enabled = smooth == 1;
         cfg.vehicle.enabled = vehicle == 1;
         const FusedRun r = fuse_run(ds, cfg);

@@ -257,11 +257,18 @@ TEST(Innovations, OneRowPerFusedOrGatedUpdateMatchingTheCounts) {
   EXPECT_EQ(fused["gnss_velocity"], s.gnss_velocity.fused);
   EXPECT_EQ(gated["gnss_velocity"], s.gnss_velocity.gated);
   EXPECT_EQ(fused["mag"], s.mag.fused);
+  for (const auto& [name, c] : {std::pair<const char*, const engine::StreamCounts*>{"zupt", &s.zupt},
+                                {"zaru", &s.zaru}, {"nhc", &s.nhc}, {"step", &s.steps}}) {
+    EXPECT_EQ(fused[name], c->fused) << name;
+    EXPECT_EQ(gated[name], c->gated) << name;
+  }
   EXPECT_GT(s.gnss_position.fused, 100u);
   // The NIS written (6 significant digits) add up to the summary's sum.
   EXPECT_NEAR(nis_sum["gnss_position"], s.gnss_position.nis_sum, 1e-5 * s.gnss_position.nis_sum);
-  EXPECT_EQ(s.innovations.size(), s.gnss_position.fused + s.gnss_position.gated + s.gnss_velocity.fused +
-                                      s.gnss_velocity.gated + s.mag.fused + s.mag.gated);
+  std::size_t rows = 0;
+  for (const engine::StreamCounts* c : {&s.gnss_position, &s.gnss_velocity, &s.mag, &s.zupt, &s.zaru, &s.nhc, &s.steps})
+    rows += c->fused + c->gated;
+  EXPECT_EQ(s.innovations.size(), rows);
 }
 
 TEST(Innovations, SmootherRecordsEachUpdateOnce) {
@@ -272,8 +279,10 @@ TEST(Innovations, SmootherRecordsEachUpdateOnce) {
   const engine::FuseSummary s = engine::fuse(r.data, c, [](const imunav::TrajectoryRow&) {});
   // The forward pass is the same filter: the same updates, counted once despite the replays.
   EXPECT_EQ(s.innovations.size(), r.summary.innovations.size());
-  EXPECT_EQ(s.innovations.size(), s.gnss_position.fused + s.gnss_position.gated + s.gnss_velocity.fused +
-                                      s.gnss_velocity.gated + s.mag.fused + s.mag.gated);
+  std::size_t rows = 0;
+  for (const engine::StreamCounts* c : {&s.gnss_position, &s.gnss_velocity, &s.mag, &s.zupt, &s.zaru, &s.nhc, &s.steps})
+    rows += c->fused + c->gated;
+  EXPECT_EQ(s.innovations.size(), rows);
 }
 
 }  // namespace

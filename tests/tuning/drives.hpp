@@ -18,6 +18,7 @@
 #include "imunav/sim/sensors.hpp"
 #include "imunav/sim/simulate.hpp"
 #include "imunav/tuning/tune.hpp"
+#include "support/matching_config.hpp"
 
 namespace imunav::test_tune {
 
@@ -107,7 +108,7 @@ inline imunav::Dataset simulate(const json& scenario, std::uint64_t seed) {
 inline imunav::Config matching_config(const json& scenario, double mag_noise) {
   const sim::Scenario sc = sim::scenario_from_json(scenario, "test_tune", sim::PresetDirs{});
   const fusion::ProcessNoise<double> q = sim::matching_process_noise(sc.imu);
-  imunav::Config c = io::default_config();
+  imunav::Config c = imunav::test::plain_config();
   c.imu_sample_rate_hz = sc.imu.rate_hz;
   c.process_noise.gyroscope_noise = q.gyroscope_noise;
   c.process_noise.accelerometer_noise = q.accelerometer_noise;

@@ -21,6 +21,7 @@
 #include "imunav/tuning/tune.hpp"
 #include "support/logs_and_cli.hpp"
 #include "tuning/drives.hpp"
+#include "support/matching_config.hpp"
 
 namespace {
 
@@ -31,7 +32,7 @@ using namespace imunav::test_tune;
 // the receiver says; the plausible bounds keep the reported accuracy and say so.
 TEST(TuneHonest, PlausibleBoundsHoldTheGnssScaleOfAPhoneGradeReceiver) {
   const imunav::Dataset d = simulate(phone_scenario(), 4);
-  imunav::Config start = io::default_config();
+  imunav::Config start = imunav::test::plain_config();
   start.init.heading_source = "course";
   tuning::TuneOptions opt;
   opt.truth_free = true;
@@ -91,7 +92,7 @@ TEST(TuneHonest, RealDriveTunedOnTheFirstPartValidatesOnTheRest) {
   const imunav::Dataset first = part(d, -INFINITY, cut), rest = part(d, cut, INFINITY);
   std::printf("rtk-drive-a: tuned on %.1f s, validated on %.1f s\n", first.imu.back().t - first.imu.front().t,
               rest.imu.back().t - rest.imu.front().t);
-  const imunav::Config start = io::default_config();
+  const imunav::Config start = imunav::test::plain_config();
   for (const bool truth_free : {false, true}) {
     tuning::TuneOptions opt;
     opt.truth_free = truth_free;
@@ -119,7 +120,7 @@ TEST(TuneHonest, MotionAidNoisesAreTunable) {
   EXPECT_EQ(tuning::tunable_key("velocity_noise_m_s"), "zupt.velocity_noise_m_s");
   EXPECT_EQ(tuning::tunable_key("speed_noise_m_s"), "walking.speed_noise_m_s");
   EXPECT_THROW(tuning::tunable_key("lateral_noise_m_s"), std::invalid_argument);  // vehicle. or walking.
-  imunav::Config c = io::default_config();
+  imunav::Config c = imunav::test::plain_config();
   tuning::set_parameter(c, "walking.vertical_noise_m_s", 0.3);
   EXPECT_EQ(c.walking.vertical_noise_m_s, 0.3);
   EXPECT_EQ(tuning::get_parameter(c, "zupt.rate_noise_rad_s"), c.zupt.rate_noise_rad_s);

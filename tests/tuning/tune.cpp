@@ -22,6 +22,7 @@
 #include "imunav/sim/simulate.hpp"
 #include "imunav/tuning/tune.hpp"
 #include "tuning/drives.hpp"
+#include "support/matching_config.hpp"
 
 namespace {
 
@@ -66,7 +67,7 @@ TEST(Tune, TunedOnOneSeedLowersThePositionErrorOnAnother) {
   const imunav::Dataset train = simulate(sc, 1), test = simulate(sc, 2);
   // The untuned defaults, with the heading from the magnetometer (the GNSS in-motion alignment is
   // not what is tested here) and the forward filter only (the smoother costs 30x the run time).
-  imunav::Config defaults = io::default_config();
+  imunav::Config defaults = imunav::test::plain_config();
   defaults.init.heading_source = "mag";
   defaults.smoother.enabled = false;
 
@@ -125,7 +126,7 @@ TEST(Tune, TunedOnOneSeedLowersThePositionErrorOnAnother) {
 TEST(Tune, ThePriorStopsTheOverFitToOneRecording) {
   const auto t0 = std::chrono::steady_clock::now();
   const json sc = consumer_scenario();
-  imunav::Config defaults = io::default_config();
+  imunav::Config defaults = imunav::test::plain_config();
   defaults.init.heading_source = "mag";
   defaults.smoother.enabled = false;
   tuning::TuneOptions opt;
@@ -173,7 +174,7 @@ TEST(Tune, ParameterNamesAndValues) {
   EXPECT_EQ(tuning::tunable_key("noise_ut"), "mag.noise_ut");
   EXPECT_EQ(tuning::tunable_key("time_offset_s"), "gnss.time_offset_s");
   EXPECT_THROW(tuning::tunable_key("gyro_noise"), std::invalid_argument);
-  imunav::Config c = io::default_config();
+  imunav::Config c = imunav::test::plain_config();
   c.process_noise.accelerometer_noise = Eigen::Vector3d(1, 2, 4);
   EXPECT_NEAR(tuning::get_parameter(c, "process_noise.accelerometer_noise"), 2.0, 1e-12);  // geometric mean
   tuning::set_parameter(c, "process_noise.accelerometer_noise", 4.0);                     // ratios kept
@@ -183,7 +184,7 @@ TEST(Tune, ParameterNamesAndValues) {
   EXPECT_EQ(c.gnss.velocity_noise_scale, 2.5);
   // The default set follows the data: no magnetometer, GNSS with reported accuracies.
   const imunav::Dataset d = simulate(precise_scenario(), 3);
-  const std::vector<std::string> k = tuning::default_tune_parameters({d}, io::default_config());
+  const std::vector<std::string> k = tuning::default_tune_parameters({d}, imunav::test::plain_config());
   EXPECT_EQ(k, (std::vector<std::string>{"process_noise.gyroscope_noise", "process_noise.accelerometer_noise",
                                           "process_noise.gyroscope_bias_noise", "process_noise.accelerometer_bias_noise",
                                           "gnss.position_noise_scale", "gnss.velocity_noise_scale"}));

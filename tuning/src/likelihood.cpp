@@ -86,6 +86,10 @@ imunav::Config tuning_config(const imunav::Config& c) {
   t.zupt.gate_probability = 1.0;
   t.vehicle.gate_probability = 1.0;
   t.walking.gate_probability = 1.0;
+  // The noises are tuned for the filter itself: an aid the detection would switch on adds
+  // updates whose tiny innovations (a car's lateral speed is zero) swamp the likelihood of the
+  // sensors' noises. A configured aid stays.
+  t.platform.detect = false;
   return t;
 }
 

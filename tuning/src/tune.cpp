@@ -29,7 +29,7 @@ namespace {
 
 // The initial heading each dataset gets with configuration c, frozen into it (heading_source
 // fixed): the GNSS in-motion alignment is a discrete decision (which fix completes it) that
-// depends on the noises, and would make the cost jump. Returns the headings (NaN: never known).
+// depends on the noises, and would make the cost jump; so is the estimated vehicle mounting. Returns the headings (NaN: never known).
 std::vector<double> freeze_headings(const std::vector<imunav::Dataset>& data, const imunav::Config& c, int threads,
                                     std::vector<imunav::Config>& out) {
   out.assign(data.size(), c);
@@ -40,6 +40,12 @@ std::vector<double> freeze_headings(const std::vector<imunav::Dataset>& data, co
     x.smoother.enabled = false;
     const engine::FuseSummary s = engine::fuse(data[d], x, [](const imunav::TrajectoryRow&) {});
     if (!s.alignment.heading_known) return;
+    // A configured vehicle's mounting (estimated from the reference pass) is as discrete.
+    const engine::PlatformDecision& p = s.platform;
+    if (p.mount_estimated) {
+      out[d].vehicle.mount_rpy_deg = p.mount_rpy_deg;
+      out[d].vehicle.estimate_mount = false;
+    }
     yaw[d] = std::remainder(s.alignment.yaw_deg, 360.0);
     out[d].init.heading_source = "fixed";
     out[d].init.heading_deg = yaw[d];

@@ -110,6 +110,7 @@ struct VehicleConfig {
   double lateral_noise_m_s = 0.1;       // 1-sigma of the lateral velocity
   double vertical_noise_m_s = 0.1;      // 1-sigma of the vertical velocity
   double min_speed_m_s = 1.0;           // applied above this speed (filter estimate)
+  bool estimate_mount = true;           // mount_rpy_deg from the GNSS-aided reference pass when it can be (engine/platform.hpp)
   double still_accel_change_m_s2 = 0.2;  // still also needs the mean f within this of its value at the start of the still period
   double axle_offset_m = 1.5;           // 1-sigma of the IMU's distance to the rear axle: lateral noise grows by |w_z| times it
   double update_rate_hz = 10.0;
@@ -132,6 +133,24 @@ struct WalkingConfig {
   double gate_probability = 0.9999;
 };
 
+// Platform detection (engine/platform.hpp): unless vehicle or walking mode is configured, the
+// GNSS-aided reference pass and the step detector tell a land vehicle (velocity along one body
+// axis, little roll) from a walker (a step cadence) from anything else, and the matching aid is
+// switched on by itself.
+struct PlatformConfig {
+  bool detect = true;                   // false: no aid unless vehicle.enabled / walking.enabled
+  double min_moving_s = 20.0;           // moving time (with a known heading) a decision needs
+  double vehicle_min_speed_m_s = 3.0;   // the vehicle test looks at samples faster than this
+  double vehicle_max_lateral_ratio = 0.1;  // median |v across the forward axis| / |v| of a vehicle
+  double vehicle_max_roll_deg = 8.0;    // 90th percentile of |roll about the forward axis| of a vehicle
+  double vehicle_min_still_fraction = 0.5;  // of the time below 0.3 m/s (10 s or more): a vehicle stands still, a multicopter hovers
+  double walking_min_fraction = 0.5;    // share of the moving windows with a step cadence
+  double walking_max_speed_m_s = 3.0;   // faster is not walking
+  double walking_max_axis_offset_deg = 30.0;  // the device's x axis within this of the walking direction (median)
+  bool walking_aid = true;              // a detected walker gets the walking aid ...
+  double walking_gnss_gap_s = 15.0;     // ... its step update only this long after the last fused GNSS fix
+};
+
 struct Config {
   double imu_sample_rate_hz = 0.0;      // 0: estimated from the IMU time stamps (median)
   std::string frame = "NED";            // NED | ENU for the n,e,d / vn,ve,vd columns of the facade
@@ -147,6 +166,7 @@ struct Config {
   ZuptConfig zupt;
   VehicleConfig vehicle;
   WalkingConfig walking;
+  PlatformConfig platform;
 };
 
 }  // namespace imunav

@@ -17,6 +17,7 @@
 #include "imunav/io/trajectory_writer.hpp"
 #include "imunav/earth/earth.hpp"
 #include "imunav/engine/mag_judge.hpp"
+#include "imunav/engine/platform.hpp"
 
 namespace imunav::engine {
 
@@ -87,6 +88,7 @@ struct FuseSummary {
   double declination_deg = 0;
   Alignment alignment;
   MagJudgement mag_judge;  // is the magnetometer fit to steer the heading (engine/mag_judge.hpp)
+  PlatformDecision platform;  // which motion aid, detected or configured (engine/platform.hpp)
   ImuCounts imu;
   StreamCounts mag, gnss_position, gnss_velocity;
   // Motion aids (config zupt / vehicle / walking): input = updates tried (steps: steps detected;

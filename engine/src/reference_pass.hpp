@@ -1,0 +1,32 @@
+// The GNSS-aided reference pass (engine internal): one forward pass that records the
+// magnetometer instead of fusing it and samples the state, so that the magnetometer judge
+// (mag_check.hpp) and the platform detection (platform_check.hpp) see an attitude and a velocity
+// that owe nothing to the magnetometer. Run once, before the pass that makes the output.
+#pragma once
+
+#include <vector>
+
+#include "imunav/base/config.hpp"
+#include "imunav/base/dataset.hpp"
+#include "imunav/engine/fuse.hpp"
+#include "imunav/engine/platform.hpp"
+#include "initial_alignment.hpp"
+#include "pass.hpp"
+#include "setup.hpp"
+
+namespace imunav::engine {
+
+struct ReferencePass {
+  bool ran = false;  // false: no GNSS or no initial heading (nothing to refer to), or not needed
+  std::vector<MagProbe> mag;
+  std::vector<TrackSample> track;  // every Pass::kTrackProbeInterval_s
+};
+
+// Whether the judge or the detection needs the pass with this configuration.
+bool reference_pass_needed(const imunav::Config& config, const Setup& su);
+
+// The pass, if needed and possible (GNSS on, heading known); its counts go nowhere.
+ReferencePass run_reference_pass(const imunav::Dataset& data, const imunav::Config& config, const Setup& su,
+                                 const FuseSummary& sum, const InitialHeading& heading);
+
+}  // namespace imunav::engine

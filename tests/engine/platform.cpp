@@ -1,0 +1,149 @@
+// Platform detection (engine/platform.hpp) on tracks made to measure: a car with a mounting
+// offset, a platform that moves sideways, one that banks, one that hovers, a walker.
+#include "imunav/engine/platform.hpp"
+
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "imunav/fusion/rotation.hpp"
+
+namespace imunav::engine {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+struct Track {
+  std::vector<TrackSample> track;
+  std::vector<double> t_imu;
+  std::vector<std::uint8_t> still;
+  std::vector<Step> steps;
+};
+
+// 120 s at 10 Hz (IMU at 100 Hz, never still): the body velocity v_b(k) of each sample, the
+// heading turning slowly, roll from roll_deg(k).
+template <class Vb, class Roll>
+Track make_track(Vb v_b_of, Roll roll_deg, std::uint8_t still = 0) {
+  Track t;
+  for (int i = 0; i < 12000; ++i) {
+    t.t_imu.push_back(0.01 * i);
+    t.still.push_back(still);
+  }
+  for (int k = 0; k < 1200; ++k) {
+    TrackSample s;
+    s.t = 0.1 * k;
+    s.q_nb = fusion::quat_from_euler(roll_deg(k) * kDeg, 0.0, 0.3 * std::sin(0.01 * k));
+    s.v_n = s.q_nb * v_b_of(k);
+    s.sigma_yaw = 1 * kDeg;
+    s.heading_known = true;
+    t.track.push_back(s);
+  }
+  return t;
+}
+
+PlatformDecision detect(const Track& t, const imunav::PlatformConfig& c = imunav::PlatformConfig()) {
+  return detect_platform(t.track, t.steps, t.t_imu, t.still, c);
+}
+
+TEST(Platform, MountFromForwardAxisMapsTheAxisToTheVehicleForward) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int i = 0; i < 50; ++i) {
+    const Eigen::Vector3d a = Eigen::Vector3d(1 + u(rng), u(rng), 0.5 * u(rng)).normalized();
+    const Eigen::Vector3d rpy = mount_from_forward_axis(a);
+    EXPECT_EQ(rpy.x(), 0.0);
+    const Eigen::Matrix3d C_vb = fusion::quat_from_euler(rpy.x() * kDeg, rpy.y() * kDeg, rpy.z() * kDeg).toRotationMatrix();
+    EXPECT_LT((C_vb * a - Eigen::Vector3d::UnitX()).norm(), 1e-12) << a.transpose();
+  }
+}
+
+TEST(Platform, ACarIsAVehicleAndItsMountingIsFound) {
+  // The IMU turned 8 deg in yaw and -3 deg in pitch against the car; the car drives at 10 m/s
+  // with a little side slip noise, reversing for a while, rolling a degree in the turns.
+  const Eigen::Matrix3d C_vb = fusion::quat_from_euler(0.0, -3 * kDeg, 8 * kDeg).toRotationMatrix();
+  std::mt19937 rng(1);
+  std::normal_distribution<double> n(0, 0.1);
+  const Track t = make_track(
+      [&](int k) { return Eigen::Vector3d(C_vb.transpose() * Eigen::Vector3d(k > 1000 ? -4.0 : 10.0, n(rng), n(rng))); },
+      [](int k) { return std::sin(0.05 * k); });
+  const PlatformDecision d = detect(t);
+  EXPECT_EQ(d.mode, "vehicle") << d.reason;
+  EXPECT_LT(d.lateral_ratio, 0.03);
+  EXPECT_LT(d.roll_p90_deg, 2.0);
+  const Eigen::Vector3d rpy = mount_from_forward_axis(d.forward_b);
+  EXPECT_NEAR(rpy.y(), -3.0, 0.2);
+  EXPECT_NEAR(rpy.z(), 8.0, 0.2);
+}
+
+TEST(Platform, APlatformThatMovesSidewaysIsNoVehicle) {
+  const Track t = make_track([](int k) { return Eigen::Vector3d(6 * std::cos(0.02 * k), 6 * std::sin(0.02 * k), 0); },
+                             [](int) { return 0.0; });
+  const PlatformDecision d = detect(t);
+  EXPECT_EQ(d.mode, "none");
+  EXPECT_GT(d.lateral_ratio, 0.3);
+  EXPECT_NE(d.reason.find("sideways"), std::string::npos) << d.reason;
+}
+
+TEST(Platform, APlatformThatBanksIsNoLandVehicle) {
+  const Track t = make_track([](int) { return Eigen::Vector3d(20, 0, 0); }, [](int k) { return 30 * std::sin(0.03 * k); });
+  const PlatformDecision d = detect(t);
+  EXPECT_EQ(d.mode, "none");
+  EXPECT_GT(d.roll_p90_deg, 15.0);
+  EXPECT_NE(d.reason.find("banks"), std::string::npos) << d.reason;
+}
+
+TEST(Platform, APlatformThatHoversIsNoVehicle) {
+  // Flies straight along its x axis, but a third of the time it hangs in the air (slow, and
+  // never still to the detector); the same with the slow time still is a car at lights.
+  const auto v = [](int k) { return Eigen::Vector3d((k / 200) % 3 == 0 ? 0.05 : 8.0, 0, 0); };
+  const auto level = [](int) { return 0.0; };
+  const PlatformDecision hover = detect(make_track(v, level, 0));
+  EXPECT_EQ(hover.mode, "none");
+  EXPECT_NE(hover.reason.find("hovers"), std::string::npos) << hover.reason;
+  EXPECT_EQ(detect(make_track(v, level, 1)).mode, "vehicle");
+}
+
+TEST(Platform, AWalkerIsDetectedAndGetsTheAidUnlessSwitchedOff) {
+  Track t = make_track([](int) { return Eigen::Vector3d(1.3, 0, 0); }, [](int) { return 0.0; });
+  for (std::size_t k = 30; k < t.t_imu.size(); k += 55) {  // 1.8 Hz
+    Step s;
+    s.k = s.k_peak = k;
+    s.period_s = 0.55;
+    s.length_m = 0.7;
+    t.steps.push_back(s);
+  }
+  imunav::PlatformConfig c;
+  PlatformDecision d = detect(t, c);
+  EXPECT_EQ(d.detected, "walking") << d.reason;
+  EXPECT_EQ(d.mode, "walking");
+  EXPECT_NEAR(d.cadence_hz, 1.0 / 0.55, 0.01);
+  EXPECT_NEAR(d.walk_speed_m_s, 1.3, 1e-9);
+  EXPECT_LT(d.walk_axis_offset_deg, 1.0);
+  c.walking_aid = false;
+  EXPECT_EQ(detect(t, c).mode, "none");
+  EXPECT_EQ(detect(t, c).detected, "walking");
+  c.walking_aid = true;
+  // The same cadence at 8 m/s is not walking (a car's bumps).
+  Track fast = t;
+  for (TrackSample& s : fast.track) s.v_n *= 8.0 / 1.3;
+  EXPECT_NE(detect(fast, c).detected, "walking");
+  // Carried with its x axis across the walking direction: the step update would push sideways.
+  Track across = t;
+  for (TrackSample& s : across.track) s.v_n = s.q_nb * Eigen::Vector3d(0, 1.3, 0);
+  d = detect(across, c);
+  EXPECT_EQ(d.mode, "none");
+  EXPECT_NEAR(d.walk_axis_offset_deg, 90.0, 1.0);
+}
+
+TEST(Platform, TooLittleMotionDecidesNothing) {
+  Track t = make_track([](int k) { return Eigen::Vector3d(k < 100 ? 10.0 : 0.0, 0, 0); }, [](int) { return 0.0; }, 1);
+  const PlatformDecision d = detect(t);
+  EXPECT_EQ(d.mode, "none");
+  EXPECT_LT(d.vehicle_moving_s, 20.0);
+  EXPECT_NE(d.reason.find("too little motion"), std::string::npos) << d.reason;
+  EXPECT_EQ(detect_platform({}, {}, t.t_imu, t.still, imunav::PlatformConfig()).reference_pass, false);
+}
+
+}  // namespace
+}  // namespace imunav::engine
