@@ -83,9 +83,22 @@ void Pass::predict(std::size_t k, double dt) {
   }
 }
 
-void Pass::emit(double t) {
+bool Pass::wanted_by_times(std::size_t k) {
+  const std::vector<double>& times = config_.output.at_times_s;
+  const std::vector<imunav::ImuSample>& imu = data_.imu;
+  const double t_prev = k > 0 ? imu[k - 1].t : -INFINITY;
+  const double t_next = k + 1 < imu.size() ? imu[k + 1].t : INFINITY;
+  while (next_time_ < times.size() && !(times[next_time_] > t_prev)) ++next_time_;
+  // A time in (t_prev, t_k]: k is the first epoch at or after it; in (t_k, t_next]: the last before.
+  return next_time_ < times.size() && times[next_time_] <= t_next;
+}
+
+void Pass::emit(std::size_t k) {
+  const double t = data_.imu[k].t;
   const double out_dt = config_.output.rate_hz > 0 ? 1.0 / config_.output.rate_hz : 0.0;
-  if (out_dt > 0) {
+  if (!config_.output.at_times_s.empty()) {
+    if (!wanted_by_times(k)) return;
+  } else if (out_dt > 0) {
     if (t + 1e-9 < next_out_) return;
     next_out_ = t0_ + (std::floor((t - t0_) / out_dt + 1e-9) + 1) * out_dt;
   }
@@ -102,6 +115,7 @@ void Pass::begin(const InitialHeading& h, const RowSink* sink) {
   sink_ = sink;
   initialise(h);
   t0_ = t_cur_ = next_out_ = data_.imu.front().t;
+  next_time_ = 0;
   // Measurements before the first IMU sample are counted, not used.
   for (; im_ < data_.mag.size() && data_.mag[im_].t < t0_; ++im_) ++sum_->mag.outside_imu;
   for (; ig_ < data_.gnss.size() && data_.gnss[ig_].t < t0_; ++ig_) {
@@ -109,7 +123,7 @@ void Pass::begin(const InitialHeading& h, const RowSink* sink) {
     if (has_horizontal_velocity(data_.gnss[ig_])) ++sum_->gnss_velocity.outside_imu;
   }
   check_saturation(0);
-  emit(t0_);
+  emit(0);
   sum_->imu.used = 1;
 }
 
@@ -155,7 +169,7 @@ bool Pass::step(std::size_t k) {
   apply_aids(k);
   check_saturation(k);
   ++sum_->imu.used;
-  emit(tk);
+  emit(k);
   return aligned;
 }
 

@@ -67,7 +67,8 @@ class Pass {
   void mark_reset() {
     if (rec_ && !rec_->empty()) rec_->back().reset = true;
   }
-  void emit(double t);
+  void emit(std::size_t k);  // the row of IMU epoch k, if output wants one there
+  bool wanted_by_times(std::size_t k);  // output.at_times_s: epoch k brackets one of the times
   void initialise(const InitialHeading& h);
   void apply_gnss(const imunav::GnssSample& g);
   void apply_mag(const imunav::MagSample& m);
@@ -99,6 +100,7 @@ class Pass {
   // Loop state.
   std::size_t im_ = 0, ig_ = 0;
   double t0_ = 0, t_cur_ = 0, next_out_ = 0;
+  std::size_t next_time_ = 0;  // output.at_times_s: the first time after the previous epoch
   const RowSink* sink_ = nullptr;
   std::vector<SmootherNode>* rec_ = nullptr;
   std::vector<MagProbe>* mag_probe_ = nullptr;

@@ -28,19 +28,16 @@ TruthLayout truth_layout(const imunav::Dataset& d) {
     L.attitude = L.attitude || s.q_nb.allFinite();
   }
   L.per_epoch = 3 + (L.velocity ? 3 : 0) + (L.attitude ? 3 : 0);
-  if (L.epochs.size() >= 2) {
-    const double truth_hz = static_cast<double>(L.epochs.size() - 1) / (d.truth[L.epochs.back()].t - d.truth[L.epochs.front()].t);
-    const double imu_hz = static_cast<double>(d.imu.size() - 1) / (t1 - t0);
-    if (std::isfinite(truth_hz) && 10 * truth_hz < 0.5 * imu_hz) L.row_rate_hz = 10 * truth_hz;
-  }
+  for (std::size_t i : L.epochs) L.times.push_back(d.truth[i].t);
+  std::sort(L.times.begin(), L.times.end());
   return L;
 }
 
 bool truth_residuals(const imunav::Dataset& d, const imunav::Config& cfg, const TruthLayout& L, const Weights& w, double* r) {
   std::vector<imunav::TrajectoryRow> rows;
-  rows.reserve(d.imu.size() + 1);
+  rows.reserve(2 * L.times.size() + 2);
   imunav::Config run = cfg;
-  run.output.rate_hz = L.row_rate_hz;  // interpolated at the truth epochs
+  run.output.at_times_s = L.times;  // the rows bracketing the truth epochs, interpolated below
   const engine::FuseSummary sum = engine::fuse(d, run, [&](const imunav::TrajectoryRow& row) { rows.push_back(row); });
   double e2 = 0, s2 = 0;  // horizontal squared errors and variances over the epochs
   if (!std::is_sorted(rows.begin(), rows.end(), [](const auto& a, const auto& b) { return a.t < b.t; }))

@@ -27,10 +27,10 @@ struct TruthLayout {
   int per_epoch = 3;
   std::unique_ptr<earth::LocalFrame> frame;
   double consistency = 0;  // weight of the consistency residuals: Ceres' 0.5 consistency sum h^2
-  // Output rows per second of the runs: 10x the truth rate when that is under half the IMU rate
-  // (linear interpolation over 1/10 of a truth interval: under a millimetre at car
-  // accelerations), else 0 (every IMU sample). A row costs as much as a third of a filter step.
-  double row_rate_hz = 0;
+  // The times of the epochs, ascending: the runs emit rows only at the IMU epochs bracketing
+  // them (output.at_times_s), which interpolate to what rows at every IMU epoch would. A row
+  // (its geodetic conversion) costs as much as a third of a filter step.
+  std::vector<double> times;
   std::size_t errors() const { return epochs.size() * static_cast<std::size_t>(per_epoch); }
   std::size_t residuals() const { return errors() + kStreams + 1; }
 };

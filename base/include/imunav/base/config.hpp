@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <string>
+#include <vector>
 
 namespace imunav {
 
@@ -85,6 +86,12 @@ struct SmootherConfig {
 struct OutputConfig {
   double rate_hz = 0.0;                 // 0: one row per IMU sample
   bool extra_columns = true;            // biases and field after the contract columns
+  // Not a configuration key (set by a caller, never read or written): ascending times (s) the
+  // caller interpolates the output at. When not empty, rows only at the IMU epochs that bracket
+  // each time (the last epoch before it and the first at or after it; the first or the last
+  // epoch for a time outside the IMU span), so that interpolating between the two gives exactly
+  // what the rows of every epoch would; rate_hz is then ignored. The truth runs of the tuner.
+  std::vector<double> at_times_s;
 };
 
 // Motion aids (engine/src/motion_aids.hpp). Zero-velocity / zero-angular-rate updates while a
