@@ -19,7 +19,7 @@ namespace {
 struct TuneArgs {
   std::vector<std::string> datasets, validate;
   std::string config_path, out, params, calibration, objective = "forward";
-  bool truth_free = false, quiet = false, wide_bounds = false;
+  bool truth_free = false, quiet = false, wide_bounds = false, central = false;
   double consistency_weight = 1.0;
   int max_iterations = 30, threads = 0;
   double log_step = 1e-2, prior_decades = 2.0;
@@ -107,6 +107,7 @@ int run_tune(const TuneArgs& a) {
   opt.max_iterations = a.max_iterations;
   opt.threads = a.threads;
   opt.log_step = a.log_step;
+  opt.central_differences = a.central;
   opt.prior_decades = a.prior_decades;
   opt.position_weight = a.position_weight;
   opt.velocity_weight = a.velocity_weight;
@@ -183,6 +184,8 @@ void add_tune_command(CLI::App& app, Commands& out) {
   cmd->add_option("--max-iterations", a->max_iterations, "solver iterations (default 30)")->check(CLI::PositiveNumber);
   cmd->add_option("--threads", a->threads, "parallel filter runs (default: all cores)")->check(CLI::NonNegativeNumber);
   cmd->add_option("--log-step", a->log_step, "finite-difference step in ln(value) (default 0.01)")->check(CLI::PositiveNumber);
+  cmd->add_flag("--central-differences", a->central,
+                "with truth: the Jacobian from central differences (twice the runs) instead of forward ones");
   cmd->add_option("--prior-decades", a->prior_decades,
                   "standard deviation of the log-normal prior about the start values, in decades "
                   "(default 2; 0: no prior, plain least squares / maximum likelihood)")

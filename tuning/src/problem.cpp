@@ -53,7 +53,10 @@ bool Tuner::nll(const double* u, double* total, double* grad, std::vector<double
 
 bool Tuner::truth(std::size_t d, const double* u, double* r, double* J, int inner_threads) {
   const TruthLayout& L = layouts[d];
-  const std::size_t m = L.residuals(), P = J ? 2 * n() + 1 : 1;
+  // Perturbed runs: +h and -h per parameter (central), or +h alone (forward differences: half the
+  // runs; the Jacobian's O(h) error is a small relative change of a Gauss-Newton step).
+  const bool central = opt.central_differences;
+  const std::size_t m = L.residuals(), P = J ? (central ? 2 : 1) * n() + 1 : 1;
   std::vector<std::vector<double>> res(P, std::vector<double>(m));
   std::vector<char> ok(P, 0);
   // Ceres asks for the Jacobian at the point whose residuals it has just evaluated (an accepted
@@ -75,7 +78,8 @@ bool Tuner::truth(std::size_t d, const double* u, double* r, double* J, int inne
   parallel_for(P - first, inner_threads, [&](std::size_t q) {
     const std::size_t p = q + first;
     std::vector<double> x = x0;
-    if (p > 0) x[(p - 1) / 2] += ((p - 1) % 2 == 0 ? 1.0 : -1.0) * opt.log_step;
+    if (p > 0 && central) x[(p - 1) / 2] += ((p - 1) % 2 == 0 ? 1.0 : -1.0) * opt.log_step;
+    if (p > 0 && !central) x[p - 1] += opt.log_step;
     ++runs;
     ok[p] = truth_residuals(data[d], config_at(x.data(), d), L, w, res[p].data());
   });
@@ -85,19 +89,30 @@ bool Tuner::truth(std::size_t d, const double* u, double* r, double* J, int inne
     last_r[d] = res[0];
   }
   std::copy(res[0].begin(), res[0].end(), r);
-  if (J) {
-    for (std::size_t i = 0; i < n(); ++i) {
+  if (!J) return true;
+  for (std::size_t i = 0; i < n(); ++i) {
+    if (central) {
       const bool okp = ok[1 + 2 * i], okm = ok[2 + 2 * i];
       if (!okp && !okm) return false;
       const double h = okp && okm ? 2 * opt.log_step : opt.log_step;
       const std::vector<double>& a = okp ? res[1 + 2 * i] : res[0];
       const std::vector<double>& b = okm ? res[2 + 2 * i] : res[0];
       for (std::size_t k = 0; k < m; ++k) J[k * n() + i] = (a[k] - b[k]) / h;
+      continue;
     }
-    if (!last_ju.empty()) {
-      last_ju[d] = x0;
-      last_j[d].assign(J, J + m * n());
+    double h = opt.log_step;
+    if (!ok[1 + i]) {  // the +h run failed: the backward difference
+      std::vector<double> x = x0;
+      x[i] -= opt.log_step;
+      ++runs;
+      if (!truth_residuals(data[d], config_at(x.data(), d), L, w, res[1 + i].data())) return false;
+      h = -opt.log_step;
     }
+    for (std::size_t k = 0; k < m; ++k) J[k * n() + i] = (res[1 + i][k] - res[0][k]) / h;
+  }
+  if (!last_ju.empty()) {
+    last_ju[d] = x0;
+    last_j[d].assign(J, J + m * n());
   }
   return true;
 }

@@ -1,5 +1,5 @@
 // Private: the tuning problem (datasets, parameters, prior, the evaluations of the cost at a point
-// u with the perturbed runs of its central differences) and its Ceres adaptors: one residual block
+// u with the perturbed runs of its finite differences) and its Ceres adaptors: one residual block
 // per dataset (truth mode), the first-order function of the negative log-likelihood (truth-free)
 // and the progress callback.
 #pragma once
@@ -79,6 +79,8 @@ struct Tuner {
            std::vector<std::size_t>* updates = nullptr, std::vector<double>* penalties = nullptr);
 
   // Truth: residuals of dataset d at u and (with J, row-major residuals x n) their Jacobian.
+  // Truth: residuals of dataset d at u and (with J, row-major residuals x n) their Jacobian by
+  // forward (or, TuneOptions::central_differences, central) differences.
   bool truth(std::size_t d, const double* u, double* r, double* J, int inner_threads);
 };
 

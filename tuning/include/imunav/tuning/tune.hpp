@@ -18,9 +18,10 @@
 // of fused updates does not depend on the parameters and the cost is smooth. If the tuned values
 // move a heading by more than half its sigma, the headings are frozen again and a second round
 // runs. The output configuration keeps the base's gates and heading source. Derivatives are
-// central differences in u with an absolute step (TuneOptions::log_step: the same relative
-// change of every parameter whatever its magnitude); the perturbed runs of all datasets are run
-// in parallel threads.
+// finite differences in u with an absolute step (TuneOptions::log_step: the same relative
+// change of every parameter whatever its magnitude), forward ones for the Jacobian of the truth
+// residuals (TuneOptions::central_differences), central ones for the truth-free gradient; the
+// perturbed runs of all datasets are run in parallel threads.
 //
 // With a reference (every dataset has truth.csv): least squares over per-epoch residuals, like
 // MATLAB's tune() but as a vector instead of one RMS scalar: at each truth epoch inside the IMU
@@ -143,7 +144,10 @@ struct TuneOptions {
   Objective objective = Objective::forward;
   int max_iterations = 30;
   int threads = 0;                  // 0: std::thread::hardware_concurrency()
-  double log_step = 1e-2;           // central-difference step in u (ln(value), or value / linear_unit)
+  double log_step = 1e-2;           // finite-difference step in u (ln(value), or value / linear_unit)
+  // Truth mode: the Jacobian from central differences (2 n perturbed runs) instead of forward
+  // ones (n runs). Truth-free the gradient is always central (L-BFGS' line search needs it exact).
+  bool central_differences = false;
   double position_weight = 1.0;     // residual per m
   double velocity_weight = 1.0;     // per m/s
   double attitude_weight = 0.1;     // per deg: 10 deg weigh like 1 m
