@@ -1,6 +1,6 @@
 // output.at_times_s, the rows of the tuner's truth runs: only the IMU epochs that bracket the
 // given times are emitted, and interpolating between them gives exactly what the rows of every
-// IMU epoch give.
+// IMU epoch give, for the forward filter's rows and the smoother's.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -49,11 +49,15 @@ std::vector<TrajectoryRow> run(const Dataset& d, const Config& c, engine::FuseSu
   return rows;
 }
 
-TEST(RowsAtTimes, InterpolateExactlyLikeARowAtEveryImuEpoch) {
+// The forward filter's rows (the tuner's forward objective) and the smoother's (the smoothed one).
+class RowsAtTimes : public ::testing::TestWithParam<bool> {};
+
+TEST_P(RowsAtTimes, InterpolateExactlyLikeARowAtEveryImuEpoch) {
   const json sc = consumer_scenario();
   const Dataset data = simulate(sc, 3);
   Config full = matching_config(sc, 0.5);
   full.output.rate_hz = 0;  // every IMU epoch
+  full.smoother.enabled = GetParam();
   // The truth epochs plus the edge cases: before, at and after the IMU span, exactly at an IMU
   // epoch, the same time twice, two times between the same two epochs.
   const double t0 = data.imu.front().t, t1 = data.imu.back().t, tk = data.imu[5000].t;
@@ -81,5 +85,7 @@ TEST(RowsAtTimes, InterpolateExactlyLikeARowAtEveryImuEpoch) {
     EXPECT_LT(a.q_nb.angularDistance(b.q_nb), 1e-12) << "t = " << t;
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(ForwardAndSmoothed, RowsAtTimes, ::testing::Bool());
 
 }  // namespace
