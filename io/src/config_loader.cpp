@@ -123,7 +123,20 @@ const std::vector<Entry>& table() {
        "counted); 0 never resets"},
       {"gnss.time_offset_s", Kind::number, IMUNAV_REF(double, gnss.time_offset_s), kTimeOffset, {}, false, "s",
        "receiver latency: a gnss.csv row stamped t is the antenna state at t - time_offset_s (positive when fixes "
-       "are stamped late); each update is applied at that time between IMU samples; tunable"},
+       "are stamped late); each update is applied at that time between IMU samples; tunable; 0: unknown, estimated "
+       "when gnss.estimate_time_offset is on"},
+      {"gnss.estimate_time_offset", Kind::boolean, IMUNAV_REF(bool, gnss.estimate_time_offset), kAny, {}, false, "",
+       "when gnss.time_offset_s is 0, estimate the receiver latency (maximum likelihood of the GNSS innovations over "
+       "forward passes of the first gnss.time_offset_window_s) and apply it when a likelihood-ratio test finds it "
+       "(summary gnss_time_offset_estimate)"},
+      {"gnss.time_offset_max_s", Kind::number, IMUNAV_REF(double, gnss.time_offset_max_s), kPositive, {}, false, "s",
+       "largest latency the estimation searches (it searches [-max/4, max]; a negative or boundary best is not "
+       "applied)"},
+      {"gnss.time_offset_window_s", Kind::number, IMUNAV_REF(double, gnss.time_offset_window_s), kPositive, {}, false,
+       "s", "the estimation's passes run over this long from the first GNSS fix (its run-time cost)"},
+      {"gnss.time_offset_p_value", Kind::number, IMUNAV_REF(double, gnss.time_offset_p_value), kProbability, {}, false,
+       "", "significance of the likelihood-ratio test (chi-square, 1 dof) an estimated latency must pass to be "
+       "applied: the chance of applying one to a receiver without latency"},
 
       {"mag.enabled", Kind::boolean, IMUNAV_REF(bool, mag.enabled), kAny, {}, false, "", "fuse mag.csv"},
       {"mag.noise_ut", Kind::number, IMUNAV_REF(double, mag.noise_ut), kPositive, {}, false, "uT",

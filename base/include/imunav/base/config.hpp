@@ -34,6 +34,13 @@ struct GnssConfig {
   double gate_probability = 0.9999;     // chi-square gate on the innovation (1 disables)
   int reset_after_gated = 3;            // consecutive gated fixes after which the position is reset to GNSS (0: never)
   double time_offset_s = 0.0;           // receiver latency: a fix stamped t describes t - time_offset_s
+  // Receiver latency estimated by the engine (engine/src/gnss_latency.hpp) when time_offset_s is 0:
+  // maximum likelihood over forward passes of the first window of the recording, applied only
+  // when a likelihood-ratio test at this p-value finds it.
+  bool estimate_time_offset = true;
+  double time_offset_max_s = 0.4;       // the latencies searched: [-max/4, max]
+  double time_offset_window_s = 300.0;  // the passes run over this long from the first fix
+  double time_offset_p_value = 0.001;   // chance of applying an offset to a receiver without latency
 };
 
 // The magnetometer and its judge (engine/mag_judge.hpp): before the run trusts the magnetometer,
