@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -12,9 +13,11 @@
 #include "imunav/base/error.hpp"
 #include "imunav/engine/verdict.hpp"
 #include "imunav/fusion/covariance_repair.hpp"
+#include "gnss_latency.hpp"
 #include "initial_alignment.hpp"
 #include "mag_check.hpp"
 #include "pass.hpp"
+#include "run_start.hpp"
 #include "setup.hpp"
 #include "smoothing.hpp"
 
@@ -29,12 +32,52 @@ FuseSummary fuse_with_time_offset(const imunav::Dataset& data, const imunav::Con
   for (auto& g : shifted.gnss) g.t -= config.gnss.time_offset_s;
   imunav::Config c = config;
   c.gnss.time_offset_s = 0;
+  c.gnss.estimate_time_offset = false;
   FuseSummary s = fuse(shifted, c, sink, progress);
   s.gnss_time_offset_s = config.gnss.time_offset_s;
+  s.gnss_time_offset_estimate.status = "known";
+  s.gnss_time_offset_estimate.reason = "gnss.time_offset_s given";
   return s;
 }
 
-// The input counts and the dataset's own warnings.
+// Receiver latency unknown: estimated on the first window of the recording (gnss_latency.hpp),
+// then the whole recording fused with the offset found, or with none.
+FuseSummary fuse_estimating_time_offset(const imunav::Dataset& data, const imunav::Config& config, const RowSink& sink,
+                                        const Progress& progress) {
+  const GnssLatencyEstimate e = estimate_gnss_latency(data, config);
+  imunav::Config c = config;
+  c.gnss.estimate_time_offset = false;
+  const bool applied = e.status == "applied";
+  if (applied) c.gnss.time_offset_s = e.value_s;
+  FuseSummary s = fuse(data, c, sink, progress);
+  s.gnss_time_offset_estimate = e;  // in place of what fuse_with_time_offset() said ("known")
+  char line[200];
+  if (applied) {
+    std::snprintf(line, sizeof line,
+                  "GNSS receiver latency estimated and applied: fixes taken as %.3f s (+- %.3f) older than their "
+                  "stamps (likelihood gain %.1f > %.1f; gnss.estimate_time_offset)",
+                  e.value_s, e.sigma_s, e.nll_gain, e.threshold);
+    s.warnings.push_back(line);
+  } else if (std::isfinite(e.nll_gain) && e.nll_gain > e.threshold) {
+    std::snprintf(line, sizeof line, "GNSS receiver latency not applied: best offset %.3f s, %s", e.value_s,
+                  e.reason.c_str());
+    s.warnings.push_back(line);
+  }
+  s.run_time_s += e.run_time_s;
+  return s;
+}
+
+void warn_about_imu(FuseSummary& sum) {
+  if (sum.imu.max_gap_s > 0.1)
+    sum.warnings.push_back("IMU gap of " + std::to_string(sum.imu.max_gap_s) + " s after t = " +
+                           std::to_string(sum.imu.max_gap_at_t) + " (bridged by propagation)");
+  if (sum.imu.saturated > 0)
+    sum.warnings.push_back(std::to_string(sum.imu.saturated) +
+                           " IMU samples at the sensor range (imu.saturation_*): the motion there is underestimated");
+}
+
+}  // namespace
+
 FuseSummary count_inputs(const imunav::Dataset& data) {
   FuseSummary sum;
   const std::vector<imunav::ImuSample>& imu = data.imu;
@@ -49,32 +92,27 @@ FuseSummary count_inputs(const imunav::Dataset& data) {
   return sum;
 }
 
-void warn_about_imu(FuseSummary& sum) {
-  if (sum.imu.max_gap_s > 0.1)
-    sum.warnings.push_back("IMU gap of " + std::to_string(sum.imu.max_gap_s) + " s after t = " +
-                           std::to_string(sum.imu.max_gap_at_t) + " (bridged by propagation)");
-  if (sum.imu.saturated > 0)
-    sum.warnings.push_back(std::to_string(sum.imu.saturated) +
-                           " IMU samples at the sensor range (imu.saturation_*): the motion there is underestimated");
+Setup start_run(const imunav::Dataset& data, const imunav::Config& config, FuseSummary& sum, InitialHeading& heading) {
+  Setup su = make_setup(data, config, sum);
+  // Initial alignment: leveling, then heading (possibly from a first pass to the in-motion
+  // alignment), and the initial position.
+  level(config.init, su, sum);
+  heading = initial_heading(data, config, su, sum);
+  initial_position(data, config, su);
+  align(data, config, su, sum, heading);
+  judge_mag(data, config, su, sum, heading);
+  return su;
 }
-
-}  // namespace
 
 bool repair_covariance(Eigen::Matrix<double, 21, 21>& P, double floor) { return fusion::repair_covariance(P, floor); }
 
 FuseSummary fuse(const imunav::Dataset& data, const imunav::Config& config, const RowSink& sink, const Progress& progress) {
   if (config.gnss.time_offset_s != 0) return fuse_with_time_offset(data, config, sink, progress);
+  if (config.gnss.estimate_time_offset) return fuse_estimating_time_offset(data, config, sink, progress);
   const auto wall_start = std::chrono::steady_clock::now();
   FuseSummary sum = count_inputs(data);
-  Setup su = make_setup(data, config, sum);
-
-  // Initial alignment: leveling, then heading (possibly from a first pass to the in-motion
-  // alignment), and the initial position.
-  level(config.init, su, sum);
-  InitialHeading heading = initial_heading(data, config, su, sum);
-  initial_position(data, config, su);
-  align(data, config, su, sum, heading);
-  judge_mag(data, config, su, sum, heading);
+  InitialHeading heading;
+  const Setup su = start_run(data, config, sum, heading);
 
   // The output as it leaves: what the verdict is judged from besides the counts.
   RunHealth health;

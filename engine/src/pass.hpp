@@ -31,6 +31,17 @@ struct MagProbe {
   bool heading_known = false;
 };
 
+// What a pass that scores its GNSS updates records for each (the latency estimation,
+// gnss_latency.hpp): which fix and stream, and the update's likelihood terms.
+struct GnssScore {
+  std::size_t fix = 0;      // index in the dataset's gnss
+  bool velocity = false;    // the velocity update of that fix (else its position)
+  int dof = 3;
+  double log_det_S = 0;
+  double nis = 0;
+  bool gated = false;
+};
+
 class Pass {
  public:
   Pass(const imunav::Dataset& data, const imunav::Config& config, const Setup& setup, FuseSummary& sum)
@@ -61,6 +72,8 @@ class Pass {
   const Filter& filter() const { return filter_; }
   // With a probe the magnetometer samples are recorded instead of fused.
   void probe_mag_into(std::vector<MagProbe>* probe) { mag_probe_ = probe; }
+  // With a score record every GNSS position / velocity update (fused or gated) is recorded in it.
+  void score_gnss_into(std::vector<GnssScore>* scores) { gnss_scores_ = scores; }
 
  private:
   void predict(std::size_t k, double dt);
@@ -102,6 +115,7 @@ class Pass {
   const RowSink* sink_ = nullptr;
   std::vector<SmootherNode>* rec_ = nullptr;
   std::vector<MagProbe>* mag_probe_ = nullptr;
+  std::vector<GnssScore>* gnss_scores_ = nullptr;
   InitialHeading start_heading_;
   bool heading_known_ = false;
   bool aligned_now_ = false;  // set by align_heading() in this step
@@ -139,6 +153,10 @@ void count(StreamCounts& c, const fusion::UpdateResult<double, M>& u) {
 template <int M>
 void Pass::note(StreamCounts& c, EventStream stream, const fusion::UpdateResult<double, M>& u) {
   count(c, u);
+  if (gnss_scores_ && u.status != fusion::UpdateStatus::NumericalFailure &&
+      (stream == EventStream::GnssPosition || stream == EventStream::GnssVelocity))
+    gnss_scores_->push_back({ig_ - 1, stream == EventStream::GnssVelocity, M, std::log(u.S.determinant()), u.nis,
+                             u.status == fusion::UpdateStatus::Gated});
   if (u.status != fusion::UpdateStatus::NumericalFailure)
     sum_->innovations.push_back({t_cur_, stream, u.nis, static_cast<int>(u.residual.size()), u.status == fusion::UpdateStatus::Gated});
   if (u.status == fusion::UpdateStatus::Gated) event(stream, EventKind::Gated, u.nis);

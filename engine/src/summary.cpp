@@ -28,6 +28,16 @@ nlohmann::json summary_to_json(const FuseSummary& s) {
   j["decimal_year"] = s.decimal_year;
   j["magnetic_model"] = s.magnetic_model;
   j["gnss_time_offset_s"] = s.gnss_time_offset_s;
+  {
+    const GnssLatencyEstimate& e = s.gnss_time_offset_estimate;
+    const auto fin = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); };
+    j["gnss_time_offset_estimate"] = {{"status", e.status},          {"reason", e.reason},
+                                      {"value_s", fin(e.value_s)},    {"sigma_s", fin(e.sigma_s)},
+                                      {"nll_gain", fin(e.nll_gain)},  {"threshold", fin(e.threshold)},
+                                      {"updates", e.updates},         {"gated_at_zero", e.gated_at_zero},
+                                      {"gated_at_value", e.gated_at_value}, {"passes", e.passes},
+                                      {"window_s", e.window_s},       {"run_time_s", e.run_time_s}};
+  }
   j["imu_sample_rate_hz"] = s.imu_sample_rate_hz;
   j["gravity_m_s2"] = s.gravity_m_s2;
   j["geomagnetic_field_ned_ut"] = {s.field_ned_ut.x(), s.field_ned_ut.y(), s.field_ned_ut.z()};

@@ -74,13 +74,33 @@ struct Verdict {
   std::vector<std::string> reasons;  // one sentence each, the worst first; empty when ok
 };
 
+// The receiver latency the engine estimated (gnss.estimate_time_offset; engine/src/gnss_latency.hpp):
+// the offset of the best forward-pass likelihood of the GNSS innovations over the first
+// gnss.time_offset_window_s, applied only when significant.
+struct GnssLatencyEstimate {
+  // off (gnss.estimate_time_offset false) | known (gnss.time_offset_s given) | no_gnss |
+  // applied | not_applied (reason says why)
+  std::string status = "off";
+  std::string reason;
+  double value_s = NAN;      // the best offset found (a fix stamped t describes t - value_s)
+  double sigma_s = NAN;      // its 1-sigma from the curvature of the likelihood
+  double nll_gain = NAN;     // negative log-likelihood (ln det S + NIS, summed) at 0 minus at value_s
+  double threshold = NAN;    // the gain the likelihood-ratio test asks for (chi-square, 1 dof)
+  std::size_t updates = 0;   // GNSS updates compared: the same epochs in every pass, a gated one at the gate
+  std::size_t gated_at_zero = 0, gated_at_value = 0;  // of those, gated at offset 0 and at value_s
+  std::size_t passes = 0;    // forward passes over the window
+  double window_s = 0;       // the recording time the passes covered
+  double run_time_s = 0;     // wall time of the estimation
+};
+
 struct FuseSummary {
   earth::Geodetic reference;
   std::string reference_source;  // config | first_fix | none
   std::string start_utc;
   double decimal_year = 0;
   std::string magnetic_model;     // the World Magnetic Model of the date (WMM2015v2, WMM2020, WMM2025)
-  double gnss_time_offset_s = 0;  // gnss.time_offset_s applied to the fix time stamps
+  double gnss_time_offset_s = 0;  // the offset applied to the fix time stamps (configured or estimated)
+  GnssLatencyEstimate gnss_time_offset_estimate;
   double imu_sample_rate_hz = 0;
   double gravity_m_s2 = 0;
   Eigen::Vector3d field_ned_ut = Eigen::Vector3d::Zero();

@@ -1,0 +1,21 @@
+// The start of a run (engine internal, fuse.cpp): the input counts, then the setup and the
+// initial alignment that every pass over the recording starts from. fuse() and the latency
+// estimation's passes (gnss_latency.hpp) start the same way.
+#pragma once
+
+#include "imunav/base/config.hpp"
+#include "imunav/base/dataset.hpp"
+#include "imunav/engine/fuse.hpp"
+#include "initial_alignment.hpp"
+#include "setup.hpp"
+
+namespace imunav::engine {
+
+// The input counts and the dataset's own warnings; throws InputError for fewer than two IMU samples.
+FuseSummary count_inputs(const imunav::Dataset& data);
+
+// make_setup(), the leveling, the initial heading and position, the alignment and the
+// magnetometer judge, recorded in `sum`; `heading` is where the pass starts.
+Setup start_run(const imunav::Dataset& data, const imunav::Config& config, FuseSummary& sum, InitialHeading& heading);
+
+}  // namespace imunav::engine
