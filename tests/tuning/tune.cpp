@@ -200,6 +200,7 @@ imunav::Config forward_config(const json& scenario) {
   imunav::Config c = matching_config(scenario, 0.05);
   c.smoother.enabled = false;
   c.init.heading_source = "course";
+  c.gnss.estimate_time_offset = false;  // the offsets here are the configured or the tuned one
   return c;
 }
 

@@ -86,6 +86,7 @@ imunav::Config tuning_config(const imunav::Config& c) {
   t.zupt.gate_probability = 1.0;
   t.vehicle.gate_probability = 1.0;
   t.walking.gate_probability = 1.0;
+  t.gnss.estimate_time_offset = false;  // the latency is the tuner's own parameter (gnss.time_offset_s)
   return t;
 }
 

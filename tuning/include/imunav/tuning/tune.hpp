@@ -234,7 +234,7 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
 void validate(TuneResult& r, const std::vector<imunav::Dataset>& data, const imunav::Config& start, int threads = 0);
 
 // The configuration used inside the tuner: gates off (GNSS, magnetometer, motion aids), no
-// divergence resets.
+// divergence resets, no latency estimation (gnss.time_offset_s is a parameter of its own).
 imunav::Config tuning_config(const imunav::Config& c);
 // The truth-free cost of one configuration on one dataset (gates off, as the tuner): the sum of
 // ln det S + r^T S^-1 r over all fused updates; `updates` receives their number.
