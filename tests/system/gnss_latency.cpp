@@ -1,0 +1,133 @@
+// The receiver latency the engine estimates by itself (gnss.estimate_time_offset): on a
+// simulated drive whose receiver stamps its fixes 0.15 s late the estimate is the latency, it is
+// applied and the forward error drops; with an on-time receiver nothing is applied and the run is
+// the one without the estimation; at rest the latency cannot be told and is not applied.
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "support/matching_config.hpp"
+#include "imunav/analysis/evaluate.hpp"
+#include "imunav/engine/fuse.hpp"
+#include "imunav/sim/scenario.hpp"
+#include "imunav/sim/simulate.hpp"
+
+namespace {
+
+using namespace imunav;
+using imunav::test::matching_config;
+
+const std::string kScenarios = std::string(IMUNAV_SOURCE_DIR) + "/configs/scenarios/";
+
+struct FusedRun {
+  engine::FuseSummary summary;
+  std::vector<TrajectoryRow> rows;
+  double h_rms = NAN;  // horizontal RMS against the truth
+};
+
+FusedRun fuse_run(const imunav::Dataset& ds, const imunav::Config& c) {
+  FusedRun r;
+  r.summary = engine::fuse(ds, c, [&](const TrajectoryRow& row) { r.rows.push_back(row); });
+  r.h_rms = analysis::evaluate(r.rows, ds.truth).horizontal_rms_m;
+  return r;
+}
+
+// The bundled short town drive (1 Hz receiver, a 25 s outage) with the receiver's latency set.
+sim::Scenario drive(double latency_s) {
+  sim::Scenario sc = sim::load_scenario(kScenarios + "car-drive-short.json");
+  sc.gnss->latency_s = latency_s;
+  return sc;
+}
+
+void print(const char* what, const FusedRun& on, const FusedRun& off) {
+  const engine::GnssLatencyEstimate& e = on.summary.gnss_time_offset_estimate;
+  std::printf("[ latency ] %s: %s (%s), estimate %.4f +- %.4f s, gain %.1f (threshold %.1f), %zu updates, %zu passes; "
+              "forward horizontal RMS %.3f m, estimation off %.3f m\n",
+              what, e.status.c_str(), e.reason.c_str(), e.value_s, e.sigma_s, e.nll_gain, e.threshold, e.updates,
+              e.passes, on.h_rms, off.h_rms);
+}
+
+TEST(GnssLatency, LateReceiverIsFoundAndApplied) {
+  const sim::Scenario sc = drive(0.15);
+  const imunav::Dataset ds = sim::simulate(sc, 1);
+  const imunav::Config cfg = matching_config(sc);  // forward only, estimation on (the default)
+  ASSERT_TRUE(cfg.gnss.estimate_time_offset);
+  imunav::Config off = cfg;
+  off.gnss.estimate_time_offset = false;
+  const FusedRun est = fuse_run(ds, cfg), plain = fuse_run(ds, off);
+  print("0.15 s late", est, plain);
+  const engine::GnssLatencyEstimate& e = est.summary.gnss_time_offset_estimate;
+  EXPECT_EQ(e.status, "applied") << e.reason;
+  EXPECT_NEAR(e.value_s, 0.15, 0.03);
+  EXPECT_GT(e.sigma_s, 0.0);
+  EXPECT_LT(e.sigma_s, 0.03);
+  EXPECT_GT(e.nll_gain, e.threshold);
+  EXPECT_EQ(est.summary.gnss_time_offset_s, e.value_s);
+  EXPECT_EQ(plain.summary.gnss_time_offset_s, 0.0);
+  EXPECT_EQ(plain.summary.gnss_time_offset_estimate.status, "off");
+  EXPECT_LT(est.h_rms, 0.8 * plain.h_rms) << "the applied latency must make the forward track clearly better";
+  // summary.json says what was decided, and the run says so on its warnings (stderr in the CLI).
+  const nlohmann::json j = engine::summary_to_json(est.summary);
+  EXPECT_EQ(j["gnss_time_offset_estimate"]["status"], "applied");
+  EXPECT_EQ(j["gnss_time_offset_s"].get<double>(), e.value_s);
+  bool said = false;
+  for (const std::string& w : est.summary.warnings) said = said || w.find("latency estimated and applied") != std::string::npos;
+  EXPECT_TRUE(said);
+
+  // A latency the user gives is known: not estimated.
+  imunav::Config known = cfg;
+  known.gnss.time_offset_s = 0.15;
+  const FusedRun k = fuse_run(ds, known);
+  EXPECT_EQ(k.summary.gnss_time_offset_estimate.status, "known");
+  EXPECT_EQ(k.summary.gnss_time_offset_s, 0.15);
+}
+
+TEST(GnssLatency, OnTimeReceiverIsLeftAlone) {
+  const sim::Scenario sc = drive(0.0);
+  const imunav::Dataset ds = sim::simulate(sc, 1);
+  const imunav::Config cfg = matching_config(sc);
+  imunav::Config off = cfg;
+  off.gnss.estimate_time_offset = false;
+  const FusedRun est = fuse_run(ds, cfg), plain = fuse_run(ds, off);
+  print("on time", est, plain);
+  const engine::GnssLatencyEstimate& e = est.summary.gnss_time_offset_estimate;
+  EXPECT_NE(e.status, "applied") << "estimate " << e.value_s << " s, gain " << e.nll_gain;
+  EXPECT_LT(std::abs(e.value_s), 0.03);
+  EXPECT_EQ(est.summary.gnss_time_offset_s, 0.0);
+  ASSERT_EQ(est.rows.size(), plain.rows.size());
+  for (std::size_t i = 0; i < est.rows.size(); ++i)
+    ASSERT_EQ(est.rows[i].p_ned, plain.rows[i].p_ned) << "row " << i << ": not applied must be the run without it";
+}
+
+TEST(GnssLatency, AtRestItCannotBeTold) {
+  // A receiver 0.15 s late on a vehicle that never moves: every latency explains the fixes alike.
+  const sim::Scenario sc = sim::scenario_from_json(nlohmann::json::parse(R"({
+    "name": "parked",
+    "start": {"lat_deg": 48.1372, "lon_deg": 11.5756, "alt_m": 560.0, "utc": "2025-06-01T09:30:00Z", "course_deg": 0},
+    "segments": [{"hold": {"duration_s": 120}}],
+    "imu": {"preset": "adis16505-2", "rate_hz": 100},
+    "gnss": {"preset": "neo-m8u", "latency_s": 0.15},
+    "truth_rate_hz": 1
+  })"), kScenarios + "parked.json", sim::scenario_preset_dirs(kScenarios + "car-drive-short.json"));
+  const imunav::Dataset ds = sim::simulate(sc, 2);
+  const imunav::Config cfg = matching_config(sc);
+  imunav::Config off = cfg;
+  off.gnss.estimate_time_offset = false;
+  const FusedRun est = fuse_run(ds, cfg), plain = fuse_run(ds, off);
+  print("at rest", est, plain);
+  const engine::GnssLatencyEstimate& e = est.summary.gnss_time_offset_estimate;
+  EXPECT_EQ(e.status, "not_applied");
+  EXPECT_FALSE(e.reason.empty());
+  EXPECT_EQ(est.summary.gnss_time_offset_s, 0.0);
+
+  // GNSS off: nothing to estimate from.
+  imunav::Config no_gnss = cfg;
+  no_gnss.gnss.enabled = false;
+  no_gnss.init.heading_source = "fixed";
+  EXPECT_EQ(fuse_run(ds, no_gnss).summary.gnss_time_offset_estimate.status, "no_gnss");
+}
+
+}  // namespace
