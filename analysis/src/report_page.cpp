@@ -3,6 +3,7 @@
 #include <imunav/io/xml_escape.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <utility>
 
@@ -99,11 +100,35 @@ std::string counts_tables(const nlohmann::json& c) {
   return h;
 }
 
+// The receiver latency decision (summary gnss_time_offset_estimate) in one sentence.
+std::string latency_line(const nlohmann::json& j) {
+  if (!j.contains("gnss_time_offset_estimate") || !j["gnss_time_offset_estimate"].is_object()) return "";
+  const nlohmann::json& e = j["gnss_time_offset_estimate"];
+  const auto num = [&](const char* k) { return e.contains(k) && e[k].is_number() ? e[k].get<double>() : NAN; };
+  const auto f = [](double v, int prec) { return std::isfinite(v) ? fmt(v, prec) : std::string("-"); };
+  const auto text = [&](const char* k) { return e.contains(k) && e[k].is_string() ? e[k].get<std::string>() : std::string(); };
+  const std::string status = text("status");
+  std::string h = "<p>GNSS receiver latency: ";
+  if (status == "applied" || status == "not_applied") {
+    h += "estimated " + f(num("value_s"), 3) + " s (1-sigma " + f(num("sigma_s"), 3) + " s, likelihood gain " +
+         f(num("nll_gain"), 1) + " for a threshold of " + f(num("threshold"), 1) + "), " +
+         (status == "applied" ? std::string("<b>applied</b>") : "not applied: " + xml_escape(text("reason")));
+  } else if (status == "known") {
+    h += "configured (gnss.time_offset_s)";
+  } else {
+    h += "not estimated (" + xml_escape(status) + ")";
+  }
+  if (j.contains("gnss_time_offset_s") && j["gnss_time_offset_s"].is_number())
+    h += "; offset applied to the fixes " + fmt(j["gnss_time_offset_s"].get<double>(), 3) + " s";
+  return h + "</p>\n";
+}
+
 }  // namespace
 
 std::string summary_tables(const nlohmann::json& j) {
   std::string h;
   if (j.contains("counts") && j["counts"].is_object()) h += counts_tables(j["counts"]);
+  h += latency_line(j);
   nlohmann::json rest = j;
   for (const char* k : kReproduceKeys) rest.erase(k);
   rest.erase("counts");
