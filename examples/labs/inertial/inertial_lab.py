@@ -412,18 +412,23 @@ def part_fusion(out, plt, res):
     kept = copy_dataset(RTK_WALK, d, gnss_keep=lambda t: (np.abs(t - np.round(t)) < 1e-3) & ~in_gap(t))
     base = c.read_json(c.repo_path("configs", "default.json"))
     pn0 = dict(base["process_noise"])
+    # No latency estimation: the walk's fixes and truth come from one receiver, so a clock offset
+    # between IMU and GNSS (the engine finds about 0.03 s here) cannot be scored against this
+    # truth, and it would mix with the process-noise effect studied here.
+    no_latency = {"estimate_time_offset": False}
     rows = []
     for k in NOISE_SCALES:
         cfg = os.path.join(out, f"noise-x{k:g}.json")
         c.write_json(cfg, {"process_noise": {"accelerometer_noise": pn0["accelerometer_noise"] * k,
-                                             "gyroscope_noise": pn0["gyroscope_noise"] * k}})
+                                             "gyroscope_noise": pn0["gyroscope_noise"] * k},
+                           "gnss": no_latency})
         traj, _ = fuse(d, os.path.join(out, f"fused-x{k:g}"), config=cfg)
         t, eh, _ = horizontal_error(traj, truth)
         g = in_gap(t)
         rows.append({"scale": k, "rms_m": float(np.sqrt(np.mean(eh ** 2))),
                      "rms_gaps_m": float(np.sqrt(np.mean(eh[g] ** 2))), "max_m": float(eh.max())})
     ncfg = os.path.join(out, "no-smooth.json")
-    c.write_json(ncfg, {"smoother": {"enabled": False}})
+    c.write_json(ncfg, {"smoother": {"enabled": False}, "gnss": no_latency})
     tuned = os.path.join(out, "tuned.json")
     # --consistency-weight 0: plain least squares on the errors. The walk's truth is the receiver's
     # own RTK solution, so its errors against truth say nothing about how honest the sigmas are.
@@ -435,7 +440,9 @@ def part_fusion(out, plt, res):
     traj, _ = fuse(d, os.path.join(out, "fused-tuned"), config=tuned)
     t, eh, _ = horizontal_error(traj, truth)
     g = in_gap(t)
-    sm, _ = fuse(d, os.path.join(out, "fused-default-smoothed"), smooth=True)
+    scfg = os.path.join(out, "smoothed.json")
+    c.write_json(scfg, {"gnss": no_latency})
+    sm, _ = fuse(d, os.path.join(out, "fused-default-smoothed"), config=scfg, smooth=True)
     ts_, eh_s, _ = horizontal_error(sm, truth)
     default_row = next(r for r in rows if r["scale"] == 1.0)
     res["fusion"] = {
