@@ -112,6 +112,9 @@ TEST(Report, PageIsSelfContainedAndSmall) {
   EXPECT_NE(page.find("GNSS fixes"), std::string::npos);
   EXPECT_NE(page.find("reference epochs: horizontal RMS"), std::string::npos);
   EXPECT_NE(page.find("gnss_position: NIS of"), std::string::npos);
+  // The receiver latency decision (the walk's estimate is not applied: one more update gated).
+  EXPECT_NE(page.find("<p>GNSS receiver latency: estimated "), std::string::npos);
+  EXPECT_NE(page.find("not applied: more GNSS updates gated"), std::string::npos);
   EXPECT_EQ(page.find("class=\"note\""), std::string::npos) << "nothing should be missing for this run";
 }
 

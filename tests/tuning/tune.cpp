@@ -189,6 +189,12 @@ TEST(Tune, ParameterNamesAndValues) {
                                           "gnss.position_noise_scale", "gnss.velocity_noise_scale"}));
 }
 
+// The tuner's filter runs do not estimate the receiver latency (it is a parameter of its own).
+TEST(Tune, InnerRunsDoNotEstimateTheLatency) {
+  ASSERT_TRUE(io::default_config().gnss.estimate_time_offset);
+  EXPECT_FALSE(tuning::tuning_config(io::default_config()).gnss.estimate_time_offset);
+}
+
 // GNSS time offset (gnss.time_offset_s): a receiver that stamps its fixes 0.2 s late.
 imunav::Dataset stamped_late(const imunav::Dataset& d, double latency_s) {
   imunav::Dataset late = d;
