@@ -106,7 +106,9 @@ std::string latency_line(const nlohmann::json& j) {
   const nlohmann::json& e = j["gnss_time_offset_estimate"];
   const auto num = [&](const char* k) { return e.contains(k) && e[k].is_number() ? e[k].get<double>() : NAN; };
   const auto f = [](double v, int prec) { return std::isfinite(v) ? fmt(v, prec) : std::string("-"); };
-  const auto text = [&](const char* k) { return e.contains(k) && e[k].is_string() ? e[k].get<std::string>() : std::string(); };
+  const auto text = [&](const char* k) {
+    return e.contains(k) && e[k].is_string() ? e[k].get<std::string>() : std::string();
+  };
   const std::string status = text("status");
   std::string h = "<p>GNSS receiver latency: ";
   if (status == "applied" || status == "not_applied") {

@@ -164,7 +164,7 @@ void search(Search& s, double lo, double hi) {
   }
 }
 
-void decide(const Search& s, const imunav::Config& config, double lo, double hi, GnssLatencyEstimate& e) {
+void decide(const Search& s, const imunav::Config& config, double hi, GnssLatencyEstimate& e) {
   const std::vector<double> nll = s.nll(&e.updates);
   e.passes = s.candidates().size();
   if (e.updates < kMinUpdates) {
@@ -196,7 +196,6 @@ void decide(const Search& s, const imunav::Config& config, double lo, double hi,
     e.status = "applied";
     e.reason = "significant";
   }
-  (void)lo;
 }
 
 }  // namespace
@@ -205,11 +204,13 @@ GnssLatencyEstimate estimate_gnss_latency(const imunav::Dataset& data, const imu
   const auto wall_start = std::chrono::steady_clock::now();
   GnssLatencyEstimate e;
   const double hi = config.gnss.time_offset_max_s, lo = -kNegativeFraction * hi;
-  const bool any_fix = std::any_of(data.gnss.begin(), data.gnss.end(),
-                                   [&](const imunav::GnssSample& g) { return gnss_usable(g, config.gnss); });
+  const auto inside = [&](const imunav::GnssSample& g) {
+    return gnss_usable(g, config.gnss) && g.t >= data.imu.front().t && g.t <= data.imu.back().t;
+  };
+  const bool any_fix = !data.imu.empty() && std::any_of(data.gnss.begin(), data.gnss.end(), inside);
   if (!config.gnss.enabled || !any_fix || data.imu.size() < 2) {
     e.status = "no_gnss";
-    e.reason = "no usable GNSS fix to estimate a latency from";
+    e.reason = "no usable GNSS fix inside the IMU time span to estimate a latency from";
     return e;
   }
   try {
@@ -222,7 +223,7 @@ GnssLatencyEstimate estimate_gnss_latency(const imunav::Dataset& data, const imu
     const Setup su = start_run(w, c, start, heading);
     Search s(w, c, su, start, heading);
     search(s, lo, hi);
-    decide(s, config, lo, hi, e);
+    decide(s, config, hi, e);
     e.window_s = w.imu.back().t - w.imu.front().t;
   } catch (const std::exception& ex) {
     e = GnssLatencyEstimate{};

@@ -74,7 +74,8 @@ TEST(GnssLatency, LateReceiverIsFoundAndApplied) {
   EXPECT_EQ(j["gnss_time_offset_estimate"]["status"], "applied");
   EXPECT_EQ(j["gnss_time_offset_s"].get<double>(), e.value_s);
   bool said = false;
-  for (const std::string& w : est.summary.warnings) said = said || w.find("latency estimated and applied") != std::string::npos;
+  for (const std::string& w : est.summary.warnings)
+    said = said || w.find("latency estimated and applied") != std::string::npos;
   EXPECT_TRUE(said);
 
   // A latency the user gives is known: not estimated.
