@@ -112,6 +112,14 @@ TEST(Report, PageIsSelfContainedAndSmall) {
   EXPECT_NE(page.find("GNSS fixes"), std::string::npos);
   EXPECT_NE(page.find("reference epochs: horizontal RMS"), std::string::npos);
   EXPECT_NE(page.find("gnss_position: NIS of"), std::string::npos);
+  // The receiver latency decision, as summary.json has it (on the walk it hangs on one gated update).
+  EXPECT_NE(page.find("<p>GNSS receiver latency: estimated "), std::string::npos);
+  const nlohmann::json est =
+      nlohmann::json::parse(imunav::read_file((walk_run() / "summary.json").string()))["gnss_time_offset_estimate"];
+  if (est["status"] == "applied")
+    EXPECT_NE(page.find("<b>applied</b>"), std::string::npos);
+  else
+    EXPECT_NE(page.find("not applied: " + est["reason"].get<std::string>()), std::string::npos);
   EXPECT_EQ(page.find("class=\"note\""), std::string::npos) << "nothing should be missing for this run";
 }
 

@@ -90,6 +90,7 @@ imunav::Config tuning_config(const imunav::Config& c) {
   // updates whose tiny innovations (a car's lateral speed is zero) swamp the likelihood of the
   // sensors' noises. A configured aid stays.
   t.platform.detect = false;
+  t.gnss.estimate_time_offset = false;  // the latency is the tuner's own parameter (gnss.time_offset_s)
   return t;
 }
 

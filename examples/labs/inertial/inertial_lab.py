@@ -340,10 +340,11 @@ def part_pure_ins(out, plt, res):
     # The logger recordings without a fix have no location: give the reference (Brno), else the
     # filter takes 0 N 0 E and its normal gravity (9.780 m/s^2) is 0.029 m/s^2 off the local value.
     cfg = os.path.join(out, "ins-only.json")
-    c.write_json(cfg, {"gnss": {"enabled": False}, "mag": {"enabled": False},
+    # Pure INS: no motion aid either (the platform detection would give a walker its steps).
+    c.write_json(cfg, {"gnss": {"enabled": False}, "mag": {"enabled": False}, "platform": {"detect": False},
                        "reference": {"set": True, "lat_deg": BRNO_LAT, "lon_deg": BRNO_LON, "alt_m": BRNO_H}})
     cfg0 = os.path.join(out, "ins-only-no-reference.json")
-    c.write_json(cfg0, {"gnss": {"enabled": False}, "mag": {"enabled": False}})
+    c.write_json(cfg0, {"gnss": {"enabled": False}, "mag": {"enabled": False}, "platform": {"detect": False}})
     traj0, _ = fuse(RECTANGLES[0], os.path.join(out, "ins-ctverecChuze-no-reference"), config=cfg0)
     res["rectangle_no_reference"] = {"closure_vertical_m": float(abs(traj0["d"][-1])),
                                      "gravity_difference": c.normal_gravity(BRNO_LAT, BRNO_H) - c.normal_gravity(0.0, 0.0)}
@@ -378,7 +379,9 @@ def part_pure_ins(out, plt, res):
     t_cut = truth["t"][0] + 25.0
     d = os.path.join(out, "datasets", "rtk-walk-gnss-until-25s")
     copy_dataset(RTK_WALK, d, gnss_keep=lambda t: t <= t_cut)
-    traj, _ = fuse(d, os.path.join(out, "ins-rtk-walk"))
+    pcfg = os.path.join(out, "ins-after-25s.json")
+    c.write_json(pcfg, {"platform": {"detect": False}})
+    traj, _ = fuse(d, os.path.join(out, "ins-rtk-walk"), config=pcfg)
     t, eh, ev = horizontal_error(traj, truth)
     after = t > t_cut
     since = t - t_cut
@@ -412,18 +415,25 @@ def part_fusion(out, plt, res):
     kept = copy_dataset(RTK_WALK, d, gnss_keep=lambda t: (np.abs(t - np.round(t)) < 1e-3) & ~in_gap(t))
     base = c.read_json(c.repo_path("configs", "default.json"))
     pn0 = dict(base["process_noise"])
+    # No latency estimation: the walk's fixes and truth come from one receiver, so a clock offset
+    # between IMU and GNSS (the engine finds about 0.03 s here) cannot be scored against this
+    # truth, and it would mix with the process-noise effect studied here. No motion aid either
+    # (the detected walker's ZUPT): this part is about the filter's process noise.
+    no_latency = {"estimate_time_offset": False}
+    no_aid = {"detect": False}
     rows = []
     for k in NOISE_SCALES:
         cfg = os.path.join(out, f"noise-x{k:g}.json")
         c.write_json(cfg, {"process_noise": {"accelerometer_noise": pn0["accelerometer_noise"] * k,
-                                             "gyroscope_noise": pn0["gyroscope_noise"] * k}})
+                                             "gyroscope_noise": pn0["gyroscope_noise"] * k},
+                           "gnss": no_latency, "platform": no_aid})
         traj, _ = fuse(d, os.path.join(out, f"fused-x{k:g}"), config=cfg)
         t, eh, _ = horizontal_error(traj, truth)
         g = in_gap(t)
         rows.append({"scale": k, "rms_m": float(np.sqrt(np.mean(eh ** 2))),
                      "rms_gaps_m": float(np.sqrt(np.mean(eh[g] ** 2))), "max_m": float(eh.max())})
     ncfg = os.path.join(out, "no-smooth.json")
-    c.write_json(ncfg, {"smoother": {"enabled": False}})
+    c.write_json(ncfg, {"smoother": {"enabled": False}, "gnss": no_latency, "platform": no_aid})
     tuned = os.path.join(out, "tuned.json")
     # --consistency-weight 0: plain least squares on the errors. The walk's truth is the receiver's
     # own RTK solution, so its errors against truth say nothing about how honest the sigmas are.
@@ -435,7 +445,9 @@ def part_fusion(out, plt, res):
     traj, _ = fuse(d, os.path.join(out, "fused-tuned"), config=tuned)
     t, eh, _ = horizontal_error(traj, truth)
     g = in_gap(t)
-    sm, _ = fuse(d, os.path.join(out, "fused-default-smoothed"), smooth=True)
+    scfg = os.path.join(out, "smoothed.json")
+    c.write_json(scfg, {"gnss": no_latency, "platform": no_aid})
+    sm, _ = fuse(d, os.path.join(out, "fused-default-smoothed"), config=scfg, smooth=True)
     ts_, eh_s, _ = horizontal_error(sm, truth)
     default_row = next(r for r in rows if r["scale"] == 1.0)
     res["fusion"] = {
