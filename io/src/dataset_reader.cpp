@@ -244,10 +244,16 @@ void read_info(const std::string& path, DatasetInfo& info, std::vector<std::stri
       info.R_body_sensor = read_sensor_to_body(v, path);
     } else if (k == "gnss_lever_arm_m") {
       info.gnss_lever_arm_b = json_vector3(v, path, k);
+    } else if (k == "truth_source") {
+      info.truth_source = json_string(v, path, k);
+    } else if (k == "truth_independent") {
+      if (!v.is_boolean())
+        throw InputError(path, 0, k, "expected true or false, got " + strict_json::describe(v), FieldKind::key);
+      info.truth_independent = v.get<bool>();
     } else {
       warnings.push_back(path + ": unknown key '" + k +
                          "' ignored (the contract defines name, description, start_utc, sensor_to_body, "
-                         "gnss_lever_arm_m, time_origin)");
+                         "gnss_lever_arm_m, time_origin, truth_source, truth_independent)");
     }
   }
 }

@@ -158,6 +158,8 @@ std::string dataset_json_text(const DatasetInfo& info) {
   j["sensor_to_body"] = {{"matrix", m}};
   j["gnss_lever_arm_m"] = {info.gnss_lever_arm_b[0], info.gnss_lever_arm_b[1], info.gnss_lever_arm_b[2]};
   if (!info.time_origin.empty()) j["time_origin"] = info.time_origin;
+  if (!info.truth_source.empty()) j["truth_source"] = info.truth_source;
+  if (!info.truth_independent) j["truth_independent"] = false;
   return j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
 }
 

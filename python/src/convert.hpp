@@ -127,6 +127,8 @@ inline py::dict dataset_dict(const imunav::Dataset& ds) {
   info["description"] = ds.info.description;
   info["start_utc"] = ds.info.start_utc;
   info["time_origin"] = ds.info.time_origin;
+  info["truth_source"] = ds.info.truth_source;
+  info["truth_independent"] = ds.info.truth_independent;
   info["sensor_to_body"] = Eigen::Matrix3d(ds.info.R_body_sensor);
   info["gnss_lever_arm_m"] = Eigen::Vector3d(ds.info.gnss_lever_arm_b);
   py::dict d;
@@ -154,6 +156,8 @@ inline imunav::Dataset dataset_from_dict(const py::dict& d) {
     str("description", ds.info.description);
     str("start_utc", ds.info.start_utc);
     str("time_origin", ds.info.time_origin);
+    str("truth_source", ds.info.truth_source);
+    if (info.contains("truth_independent")) ds.info.truth_independent = info["truth_independent"].cast<bool>();
     if (info.contains("sensor_to_body")) ds.info.R_body_sensor = info["sensor_to_body"].cast<Eigen::Matrix3d>();
     if (info.contains("gnss_lever_arm_m")) ds.info.gnss_lever_arm_b = info["gnss_lever_arm_m"].cast<Eigen::Vector3d>();
   }

@@ -287,7 +287,7 @@ TEST_F(DatasetReader, Warnings) {
   ASSERT_EQ(ds.warnings.size(), 6u);
   EXPECT_EQ(ds.warnings[0], path("dataset.json") +
                                 ": unknown key 'vendor' ignored (the contract defines name, description, start_utc, "
-                                "sensor_to_body, gnss_lever_arm_m, time_origin)");
+                                "sensor_to_body, gnss_lever_arm_m, time_origin, truth_source, truth_independent)");
   EXPECT_EQ(ds.warnings[1], path("imu.csv") + ": column 'temp' is not in the dataset contract and was ignored");
   EXPECT_EQ(ds.warnings[2], path("imu.csv") + ": 1 blank line between data rows skipped (first at line 3)");
   EXPECT_EQ(ds.warnings[3], path("mag.csv") + ": no data rows");

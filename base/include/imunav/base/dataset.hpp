@@ -46,6 +46,11 @@ struct DatasetInfo {
   std::string time_origin;
   Eigen::Matrix3d R_body_sensor = Eigen::Matrix3d::Identity();  // v_body = R_body_sensor * v_sensor
   Eigen::Vector3d gnss_lever_arm_b = Eigen::Vector3d::Zero();   // metres, FRD body
+  // Where truth.csv comes from (dataset.json "truth_source"), empty when not said; and whether it
+  // is independent of the dataset's own sensors ("truth_independent", true when absent): false
+  // for an autopilot's own estimate, which agrees with a fusion of the same sensors by construction.
+  std::string truth_source;
+  bool truth_independent = true;
 };
 
 struct Dataset {
