@@ -66,13 +66,17 @@ int run_fuse(const std::string& dataset, const std::string& config_path, std::st
       if (tty && shown == 100) std::fprintf(stderr, "\n");
     };
   engine::FuseSummary s;
-  std::vector<imunav::TruthSample> truth;  // of a dataset directory, to score the run against
+  std::vector<imunav::TruthSample> truth;  // of a dataset directory or a ULog, to score the run against
+  std::string truth_name;                  // how the score names it; empty: nothing to score against
   if (fs::is_regular_file(dataset)) {  // a device log in place of a dataset directory: decode in memory
     io::InputOptions input = input_options(quiet);
-    input.messages.takes = "fuse takes a dataset directory or an IMUnav .BIN / logger CSV";
+    input.messages.takes = "fuse takes a dataset directory, an IMUnav .BIN / logger CSV or a PX4 ULog";
     imunav::Dataset data = io::open_input(dataset, input).dataset;
     if (cal) io::apply_calibration(data, *cal);
     s = engine::fuse_dataset_to_directory(data, dataset, config, out, progress, command_line());
+    if (!data.truth.empty()) truth_name = "the log's reference";
+    if (!data.truth.empty() && !data.info.truth_independent) truth_name += " (not independent: " + data.info.truth_source + ")";
+    truth = std::move(data.truth);
   } else {
     imunav::Dataset data = io::read_dataset(dataset);
     // What the reader ignored or skipped (a misspelt column, ...) before the run, not after it.
@@ -80,6 +84,9 @@ int run_fuse(const std::string& dataset, const std::string& config_path, std::st
       for (const auto& w : data.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
     if (cal) io::apply_calibration(data, *cal);
     s = engine::fuse_dataset_to_directory(data, dataset, config, out, progress, command_line());
+    if (fs::exists(fs::path(dataset) / "truth.csv")) truth_name = "truth.csv";
+    if (!truth_name.empty() && !data.info.truth_independent)
+      truth_name += " (not independent" + (data.info.truth_source.empty() ? "" : ": " + data.info.truth_source) + ")";
     truth = std::move(data.truth);
   }
   const std::string traj = (fs::path(out) / "trajectory.csv").string();
@@ -108,16 +115,16 @@ int run_fuse(const std::string& dataset, const std::string& config_path, std::st
   // The verdict, always (also with -q): can the result be trusted?
   std::fprintf(stderr, "verdict: %s\n", s.verdict.status.c_str());
   for (const auto& r : s.verdict.reasons) std::fprintf(stderr, "  - %s\n", r.c_str());
-  if (fs::exists(fs::path(dataset) / "truth.csv") && !engine::has_geodetic_reference(s)) {
-    std::printf("error against truth.csv: not available (%s)\n", analysis::kNoGeodeticReference);
-  } else if (fs::exists(fs::path(dataset) / "truth.csv")) {
+  if (!truth_name.empty() && !engine::has_geodetic_reference(s)) {
+    std::printf("error against %s: not available (%s)\n", truth_name.c_str(), analysis::kNoGeodeticReference);
+  } else if (!truth_name.empty()) {
     const analysis::ErrorStats e = analysis::evaluate(io::read_trajectory(traj), truth);
     if (e.epochs == 0)  // never a figure for nothing
-      std::printf("error against truth.csv: not available (no reference epoch overlaps the trajectory with a geodetic "
-                  "position)\n");
+      std::printf("error against %s: not available (no reference epoch overlaps the trajectory with a geodetic "
+                  "position)\n", truth_name.c_str());
     else
-      std::printf("error against truth.csv (%zu epochs): horizontal RMS %.3f m, 95%% %.3f m, max %.3f m, vertical RMS %.3f m\n",
-                  e.epochs, e.horizontal_rms_m, e.horizontal_p95_m, e.horizontal_max_m, e.vertical_rms_m);
+      std::printf("error against %s (%zu epochs): horizontal RMS %.3f m, 95%% %.3f m, max %.3f m, vertical RMS %.3f m\n",
+                  truth_name.c_str(), e.epochs, e.horizontal_rms_m, e.horizontal_p95_m, e.horizontal_max_m, e.vertical_rms_m);
   }
   if (report) run_report(out, "", fs::is_directory(dataset) ? dataset : "", quiet);
   return s.verdict.status == "failed" ? imunav::exit_code::kRunFailed : imunav::exit_code::kOk;
@@ -139,8 +146,8 @@ void add_fuse_command(CLI::App& app, Commands& out) {
   auto args = std::make_shared<FuseArgs>();
   auto* fuse = app.add_subcommand("fuse", "fuse a dataset directory into trajectory.csv and summary.json");
   fuse->add_option("DATASET_DIR", args->dataset,
-                   "dataset directory (docs/dataset-format.md), or an IMUnav .BIN / logger CSV (decoded as by "
-                   "'imunav decode --dataset')")
+                   "dataset directory (docs/dataset-format.md), or an IMUnav .BIN / logger CSV or a PX4 ULog .ulg "
+                   "(decoded as by 'imunav decode --dataset')")
       ->required();
   fuse->add_option("--config", args->config_path, "JSON configuration (configs/default.json lists every key)");
   fuse->add_option("--out", args->out, "output directory (default imunav-out/<dataset name>)");

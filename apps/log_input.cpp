@@ -59,13 +59,48 @@ void print_nmea(const io::OpenedInput& in, const io::NmeaOptions& opt) {
   for (const auto& w : g.warnings) std::fprintf(stderr, "  warning: %s\n", w.c_str());
 }
 
+void print_ulog(const io::OpenedInput& in) {
+  const io::UlogLog& log = in.ulog;
+  const io::UlogReport& r = log.report;
+  std::string types;
+  for (const auto& [t, n] : r.by_type) types += (types.empty() ? "" : ", ") + std::string(1, t) + " " + std::to_string(n);
+  std::fprintf(stderr, "%s: PX4 ULog version %u, %zu messages (%s), %zu formats, %zu subscriptions, %zu data messages\n",
+               in.path.c_str(), static_cast<unsigned>(log.version), r.messages, types.c_str(), log.formats.size(),
+               log.subscriptions.size(), r.data_messages);
+  std::fprintf(stderr,
+               "  skipped: %zu message(s) (%zu of unknown type), %zu resync(s) over %zu garbage byte(s), "
+               "%zu truncated byte(s)%s\n",
+               r.skipped_messages, r.unknown_types, r.resyncs, r.garbage_bytes, r.truncated_bytes,
+               r.truncated_at ? (" at byte " + std::to_string(r.truncated_at)).c_str() : "");
+  std::fprintf(stderr, "  dropouts: %zu (%llu ms lost); appended data runs: %zu; logged strings: %zu\n", r.dropouts,
+               static_cast<unsigned long long>(r.dropout_ms), r.appended_runs, log.logged.size());
+  print_messages(r);
+}
+
+void print_ulog_conversion(const io::OpenedInput& in) {
+  const io::UlogConversion& c = in.ulog_conversion;
+  std::fprintf(stderr, "  dataset: %zu IMU samples (%s), %zu magnetometer samples%s, %zu GNSS fixes%s, %zu reference samples%s, "
+               "t = %.4f .. %.4f s\n",
+               c.imu_samples, c.imu_topic.c_str(), c.mag_samples,
+               c.mag_topic.empty() ? "" : (" (" + c.mag_topic + " " + std::to_string(c.mag_instance) + ")").c_str(),
+               c.gnss_fixes, c.gnss_topic.empty() ? "" : (" (" + c.gnss_topic + ")").c_str(), c.truth_samples,
+               c.truth_topic.empty() ? "" : (" (" + c.truth_topic + ", not independent)").c_str(), c.t_first, c.t_last);
+  for (const auto& m : c.mag_candidates) std::fprintf(stderr, "  magnetometer: %s\n", m.c_str());
+  std::string unused;
+  for (const auto& u : c.unused_topics) unused += (unused.empty() ? "" : ", ") + u;
+  std::fprintf(stderr, "  topics not used: %s\n", unused.empty() ? "none" : unused.c_str());
+  for (const auto& w : in.dataset.warnings) std::fprintf(stderr, "  warning: %s\n", w.c_str());
+}
+
 void print_decoded(const io::OpenedInput& in, const io::InputOptions& options) {
-  if (in.type == io::LogType::ubx) print_ubx(in);
+  if (in.type == io::LogType::ulog) print_ulog(in);
+  else if (in.type == io::LogType::ubx) print_ubx(in);
   else if (in.type == io::LogType::nmea) print_nmea(in, options.nmea);
   else print_imunav(in);
 }
 
 void print_conversion(const io::OpenedInput& in, const io::InputOptions& options) {
+  if (in.type == io::LogType::ulog) return print_ulog_conversion(in);
   const io::ImunavConversion& c = in.conversion;
   std::fprintf(stderr,
                "  dataset: %zu IMU samples (%s), %zu magnetometer samples, %zu GNSS 3D fixes, t = %.4f .. %.4f s\n",
@@ -86,7 +121,8 @@ io::InputOptions input_options(bool quiet) {
   io::InputOptions o;
   o.messages.unknown_type =
       "not a known device log: expected an IMUnav .BIN (160-byte records ending in A5 A5 A5 A5), "
-      "an IMUnav logger CSV (header adisAccelX,...), UBX (starting with B5 62) or NMEA ('$' sentences); "
+      "an IMUnav logger CSV (header adisAccelX,...), a PX4 ULog (starting with 'ULog' 01 12 35), "
+      "UBX (starting with B5 62) or NMEA ('$' sentences); "
       "force a type with --type";
   if (!quiet) {
     o.events.decoded = print_decoded;
@@ -101,7 +137,7 @@ imunav::Dataset read_dataset_or_log(const std::string& path, bool quiet) {
 
 io::LogType parse_log_type_option(const std::string& s) {
   if (const std::optional<io::LogType> t = io::log_type_from_option(s)) return *t;
-  throw std::invalid_argument("--type: expected auto, bin, csv, ubx or nmea, got '" + s + "'");
+  throw std::invalid_argument("--type: expected auto, bin, csv, ulog, ubx or nmea, got '" + s + "'");
 }
 
 Eigen::Matrix3d parse_rpy_option(const std::string& s, const char* option) {

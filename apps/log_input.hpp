@@ -15,14 +15,14 @@ namespace imunav::cli {
 
 // io::open_input() as the CLI calls it: content of no known type is an InputError saying what is
 // expected and naming --type; unless quiet, the decode report of a log and the conversion of an
-// IMUnav log go to stderr (events.decoded, events.converted).
+// IMUnav log or a ULog go to stderr (events.decoded, events.converted).
 io::InputOptions input_options(bool quiet);
 
-// A dataset directory or an IMUnav .BIN / logger CSV decoded exactly as `imunav fuse FILE` does
+// A dataset directory, an IMUnav .BIN / logger CSV or a PX4 ULog decoded exactly as `imunav fuse FILE` does
 // (imunav tune, calibrate, allan); anything else is an error naming the path.
 imunav::Dataset read_dataset_or_log(const std::string& path, bool quiet);
 
-// "bin" | "csv" | "ubx" | "nmea" | "auto" (unknown); std::invalid_argument otherwise.
+// "bin" | "csv" | "ulog" | "ubx" | "nmea" | "auto" (unknown); std::invalid_argument otherwise.
 io::LogType parse_log_type_option(const std::string& s);
 
 // "r,p,y" in degrees -> rotation (imunav::rotation_from_rpy_deg); std::invalid_argument naming the option.

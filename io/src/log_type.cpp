@@ -3,6 +3,7 @@
 #include <imunav/io/imunav_log.hpp>
 #include <imunav/io/nmea.hpp>
 #include <imunav/io/ubx.hpp>
+#include <imunav/io/ulog.hpp>
 
 #include <cctype>
 #include <filesystem>
@@ -15,6 +16,7 @@ const char* log_type_name(LogType t) {
     case LogType::imunav_csv: return "IMUnav logger CSV";
     case LogType::ubx: return "UBX";
     case LogType::nmea: return "NMEA 0183";
+    case LogType::ulog: return "PX4 ULog";
     default: return "unknown";
   }
 }
@@ -44,6 +46,7 @@ bool has_ubx_frame(std::string_view head) {
 }  // namespace
 
 LogType detect_log_type(std::string_view head, const std::string& path) {
+  if (looks_like_ulog(head)) return LogType::ulog;
   if (looks_like_imunav_csv(head)) return LogType::imunav_csv;
   if (looks_like_ubx(head)) return LogType::ubx;
   if (looks_like_imunav_bin(head)) return LogType::imunav_bin;
@@ -52,6 +55,7 @@ LogType detect_log_type(std::string_view head, const std::string& path) {
   std::string ext = std::filesystem::path(path).extension().string();
   for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   if (head.empty()) return LogType::unknown;
+  if (ext == ".ulg") return LogType::ulog;
   if (ext == ".bin") return LogType::imunav_bin;
   if (ext == ".ubx" && head.find("\xB5\x62") != std::string_view::npos) return LogType::ubx;
   if ((ext == ".nmea" || ext == ".nma" || ext == ".gps" || ext == ".txt" || ext == ".log") &&
@@ -66,6 +70,7 @@ std::optional<LogType> log_type_from_option(const std::string& name) {
   if (name == "csv") return LogType::imunav_csv;
   if (name == "ubx") return LogType::ubx;
   if (name == "nmea") return LogType::nmea;
+  if (name == "ulog") return LogType::ulog;
   return std::nullopt;
 }
 

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <stdexcept>
 #include <string_view>
+#include <utility>
 
 namespace imunav::io {
 namespace {
@@ -19,7 +20,7 @@ void notify(const InputEvent& event, const OpenedInput& in, const InputOptions& 
   if (event) event(in, options);
 }
 
-bool is_imunav(LogType t) { return t == LogType::imunav_bin || t == LogType::imunav_csv; }
+bool is_recording(LogType t) { return t == LogType::imunav_bin || t == LogType::imunav_csv || t == LogType::ulog; }
 
 // The log type of `bytes` (forced, or told by the content), or the error of a file of no known
 // type / no IMU data where a recording was asked for.
@@ -33,7 +34,7 @@ LogType log_type(const std::string& path, const std::string& bytes, const InputO
     if (!m.unknown_type.empty()) file_error(path, m.unknown_type);
     file_error(path, "not a known device log; " + m.takes);
   }
-  if (options.take == InputTake::recording && !is_imunav(t))
+  if (options.take == InputTake::recording && !is_recording(t))
     throw std::invalid_argument(path + ": a " + std::string(log_type_name(t)) + " file has no IMU data; " + m.takes);
   return t;
 }
@@ -51,7 +52,7 @@ OpenedInput open_input(const std::string& path, const InputOptions& options) {
     }
     if (!fs::is_regular_file(path)) file_error(path, "no such dataset directory or log file");
   }
-  const std::string bytes = read_file(path);
+  std::string bytes = read_file(path);
   in.type = log_type(path, bytes, options);
   notify(options.events.type_known, in, options);
   switch (in.type) {
@@ -60,6 +61,11 @@ OpenedInput open_input(const std::string& path, const InputOptions& options) {
       in.imunav = in.type == LogType::imunav_bin ? parse_imunav_bin(bytes, path) : parse_imunav_csv(bytes, path);
       notify(options.events.decoded, in, options);
       if (in.imunav.records.empty()) file_error(path, "no usable records");
+      if (options.take == InputTake::recording || options.make_dataset) make_input_dataset(in, options);
+      break;
+    case LogType::ulog:
+      in.ulog = parse_ulog(std::move(bytes), path);
+      notify(options.events.decoded, in, options);
       if (options.take == InputTake::recording || options.make_dataset) make_input_dataset(in, options);
       break;
     case LogType::ubx:
@@ -77,7 +83,8 @@ OpenedInput open_input(const std::string& path, const InputOptions& options) {
 }
 
 void make_input_dataset(OpenedInput& in, const InputOptions& options) {
-  in.dataset = imunav_to_dataset(in.imunav, options.imunav, &in.conversion);
+  in.dataset = in.type == LogType::ulog ? ulog_to_dataset(in.ulog, options.ulog, &in.ulog_conversion)
+                                        : imunav_to_dataset(in.imunav, options.imunav, &in.conversion);
   notify(options.events.converted, in, options);
   if (in.dataset.imu.size() < 2) file_error(in.path, "fewer than two IMU samples decoded");
   if (in.dataset.dir.empty()) in.dataset.dir = in.path;

@@ -81,7 +81,7 @@ void write_dataset_dir(const imunav::Dataset& d, const std::string& dir, bool fo
 
 io::LogType log_type_option(const std::string& s) {
   if (const std::optional<io::LogType> t = io::log_type_from_option(s)) return *t;
-  throw std::invalid_argument("type: expected 'auto', 'bin', 'csv', 'ubx' or 'nmea', got '" + s + "'");
+  throw std::invalid_argument("type: expected 'auto', 'bin', 'csv', 'ulog', 'ubx' or 'nmea', got '" + s + "'");
 }
 
 py::dict report_dict(const io::DecodeReport& r) {
@@ -104,7 +104,8 @@ py::dict decode(const py::object& path_obj, const std::string& type_name, const 
   options.nmea.allow_missing_checksum = allow_no_checksum;
   options.nmea.uere_m = uere;
   options.messages.unknown_type =
-      "not a known device log: expected an IMUnav .BIN, an IMUnav logger CSV, UBX or NMEA; force a type with type=";
+      "not a known device log: expected an IMUnav .BIN, an IMUnav logger CSV, a PX4 ULog, UBX or NMEA; force a type "
+      "with type=";
   io::ImunavOptions opt;
   opt.imu = imu == "mpu" ? io::ImunavImu::mpu : io::ImunavImu::adis;
   const bool has_rpy = !rpy.is_none();
@@ -128,6 +129,7 @@ py::dict decode(const py::object& path_obj, const std::string& type_name, const 
     py::gil_scoped_release nogil;
     in = io::open_input(path, options);
     if (is_imunav(in.type)) ds = io::imunav_to_dataset(in.imunav, opt, &in.conversion);
+    if (in.type == io::LogType::ulog) ds = io::ulog_to_dataset(in.ulog, {}, &in.ulog_conversion);
   }
   py::dict out;
   out["path"] = path;
@@ -156,6 +158,34 @@ py::dict decode(const py::object& path_obj, const std::string& type_name, const 
     c["first_fix_utc"] = conv.first_fix_utc;
     out["conversion"] = c;
     out["dataset"] = dataset_dict(ds);
+    return out;
+  }
+  if (in.type == io::LogType::ulog) {
+    const io::UlogReport& r = in.ulog.report;
+    py::dict rep = report_dict(r);
+    rep["message_count"] = r.messages;
+    rep["data_messages"] = r.data_messages;
+    rep["skipped_messages"] = r.skipped_messages;
+    rep["unknown_types"] = r.unknown_types;
+    rep["resyncs"] = r.resyncs;
+    rep["garbage_bytes"] = r.garbage_bytes;
+    rep["truncated_bytes"] = r.truncated_bytes;
+    rep["truncated_at"] = r.truncated_at;
+    rep["dropouts"] = r.dropouts;
+    rep["dropout_ms"] = r.dropout_ms;
+    out["report"] = rep;
+    const io::UlogConversion& conv = in.ulog_conversion;
+    py::dict c;
+    c["imu_topic"] = conv.imu_topic;
+    c["mag_topic"] = conv.mag_topic;
+    c["mag_instance"] = conv.mag_instance;
+    c["mag_candidates"] = conv.mag_candidates;
+    c["gnss_topic"] = conv.gnss_topic;
+    c["truth_topic"] = conv.truth_topic;
+    c["unused_topics"] = conv.unused_topics;
+    out["conversion"] = c;
+    out["dataset"] = dataset_dict(ds);
+    out["warnings"] = ds.warnings;
     return out;
   }
   if (in.type == io::LogType::ubx) {
@@ -524,8 +554,8 @@ PYBIND11_MODULE(_imunav, m) {
   m.def("decode", &decode, py::arg("path"), py::arg("type") = "auto", py::arg("imu") = "adis",
         py::arg("sensor_to_body_rpy") = py::none(), py::arg("allow_no_checksum") = false, py::arg("uere") = 2.5,
         "Decodes a device log as `imunav decode`: IMUnav .BIN / logger CSV -> {'records': {logger CSV column: array},\n"
-        "'report', 'conversion', 'dataset'}; UBX / NMEA -> {'gnss': {gnss.csv column: array}, 'report', ...}.\n"
-        "type: 'auto', 'bin', 'csv', 'ubx', 'nmea'; imu: 'adis' or 'mpu'; sensor_to_body_rpy: [r, p, y] deg.");
+        "'report', 'conversion', 'dataset'}; PX4 ULog -> {'report', 'conversion', 'dataset', 'warnings'}; UBX / NMEA ->\n"
+        "{'gnss': {gnss.csv column: array}, 'report', ...}. type: 'auto', 'bin', 'csv', 'ulog', 'ubx', 'nmea'; imu: 'adis' or 'mpu'; sensor_to_body_rpy: [r, p, y] deg.");
   m.def("read_trajectory", [](const py::object& path) {
         const std::string p = path_string(path);
         std::vector<imunav::TrajectoryRow> rows;

@@ -1,6 +1,6 @@
 // Any input of the tools, opened one way: a dataset directory, or a device log (IMUnav .BIN /
-// logger CSV, UBX, NMEA 0183) whose type is told by its content (log_type.hpp), decoded, and an
-// IMUnav log made a dataset. The CLI (fuse, decode, tune, calibrate, allan), engine::read_recording
+// logger CSV, PX4 ULog, UBX, NMEA 0183) whose type is told by its content (log_type.hpp), decoded,
+// and an IMUnav log or a ULog made a dataset. The CLI (fuse, decode, tune, calibrate, allan), engine::read_recording
 // (imunav batch; Python's fuse, read_recording, tune) and Python's decode() open their inputs here;
 // they differ in what they take (InputOptions::take), in the texts of two errors (InputMessages)
 // and in what they show of the decoding (InputEvents: the CLI prints its report there).
@@ -12,6 +12,8 @@
 #include <imunav/io/log_type.hpp>
 #include <imunav/io/nmea.hpp>
 #include <imunav/io/ubx.hpp>
+#include <imunav/io/ulog.hpp>
+#include <imunav/io/ulog_dataset.hpp>
 
 #include <functional>
 #include <string>
@@ -27,6 +29,9 @@ struct OpenedInput {
   // IMUnav .BIN / logger CSV: the records with the decoder's report, and what the conversion did.
   ImunavLog imunav;
   ImunavConversion conversion;
+  // PX4 ULog: the messages with the reader's report, and what the conversion took and dropped.
+  UlogLog ulog;
+  UlogConversion ulog_conversion;
   // UBX: the frames and the gnss rows of ubx_to_gnss(), with the epochs it dropped.
   UbxLog ubx;
   std::vector<GnssSample> ubx_gnss;
@@ -43,7 +48,7 @@ using InputEvent = std::function<void(const OpenedInput&, const InputOptions&)>;
 struct InputEvents {
   InputEvent type_known;  // the type is told (a log file only), nothing is decoded yet
   InputEvent decoded;     // a log is decoded; an IMUnav log not yet checked for usable records
-  InputEvent converted;   // an IMUnav log is made a dataset, not yet checked for two IMU samples
+  InputEvent converted;   // an IMUnav log or a ULog is made a dataset, not yet checked for two IMU samples
 };
 
 // The texts of the errors that differ between the front ends; the defaults are the library's.
@@ -52,11 +57,12 @@ struct InputMessages {
   // else InputError(path, message).
   std::string unknown_type;
   // The end of the errors for a recording that is not one ("<path>: a UBX file has no IMU data; <takes>").
-  std::string takes = "give a dataset directory or an IMUnav .BIN / logger CSV";
+  std::string takes = "give a dataset directory, an IMUnav .BIN / logger CSV or a PX4 ULog";
 };
 
 // What open_input() takes: a recording (a dataset directory, or an IMUnav log made a dataset; a
-// GNSS-only log and a path that is neither a directory nor a file are errors) or any device log
+// GNSS-only log and a path that is neither a directory nor a file are errors; an IMUnav log or a
+// PX4 ULog is made a dataset) or any device log
 // file, decoded (imunav decode).
 enum class InputTake { recording, device_log };
 
@@ -65,6 +71,7 @@ struct InputOptions {
   LogType type = LogType::unknown;  // a forced type; unknown: told by the content
   bool make_dataset = true;         // device_log: also make an IMUnav log a dataset
   ImunavOptions imunav;             // how an IMUnav log becomes a dataset
+  UlogOptions ulog;                 // how a ULog becomes a dataset
   NmeaOptions nmea;
   InputMessages messages;
   InputEvents events;
@@ -73,12 +80,14 @@ struct InputOptions {
 // Opens `path`. A dataset directory: io::read_dataset(). A file: read whole; InputError if it is
 // empty; the type forced or told by detect_log_type() on its first 64 KiB, an error if unknown (and,
 // for a recording, if it is a GNSS-only log); decoded; an IMUnav log with no usable records is an
-// InputError; made a dataset by make_input_dataset(). Every error names the path.
+// InputError; made a dataset by make_input_dataset() (a ULog with no IMU topic is an InputError
+// there). Every error names the path.
 OpenedInput open_input(const std::string& path, const InputOptions& options = {});
 
-// The last step of open_input() for an IMUnav log (for a caller that writes the decoded records
-// first): in.dataset = imunav_to_dataset(in.imunav, options.imunav, &in.conversion), then
-// events.converted, then InputError unless there are two IMU samples; dataset.dir = in.path when empty.
+// The last step of open_input() for an IMUnav log or a ULog (for a caller that writes the decoded
+// records first): in.dataset = imunav_to_dataset(in.imunav, options.imunav, &in.conversion) (or
+// ulog_to_dataset(in.ulog, options.ulog, &in.ulog_conversion)), then events.converted, then
+// InputError unless there are two IMU samples; dataset.dir = in.path when empty.
 void make_input_dataset(OpenedInput& in, const InputOptions& options);
 
 }  // namespace imunav::io
