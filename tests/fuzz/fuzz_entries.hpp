@@ -5,6 +5,8 @@
 //   imunav_bin  .BIN -> logger CSV text -> parse again gives the same records without problems;
 //               the dataset texts of the converted dataset can be written.
 //   ubx / nmea  every decoded row is a valid contract gnss row (the written gnss.csv reads back).
+//   ulog        parse_ulog and ulog_to_dataset throw nothing but InputError; the dataset's streams
+//               are strictly increasing in time and its texts can be written.
 //   csv         parse_csv and the logger-CSV reader throw nothing but InputError.
 //   config      JSON text -> config_from_json throws nothing but InputError.
 #pragma once
@@ -16,6 +18,8 @@
 #include <imunav/io/imunav_log.hpp>
 #include <imunav/io/nmea.hpp>
 #include <imunav/io/ubx.hpp>
+#include <imunav/io/ulog.hpp>
+#include <imunav/io/ulog_dataset.hpp>
 
 #include <imunav/base/strict_json.hpp>
 
@@ -83,6 +87,32 @@ inline int ubx(const std::uint8_t* data, std::size_t size) {
   io::DecodeReport rep;
   check_gnss_rows(io::ubx_to_gnss(log, rep));
   if (!log.nmea.empty()) check_gnss_rows(io::nmea_to_gnss(io::parse_nmea(log.nmea, "fuzz.nmea")).rows);
+  return 0;
+}
+
+inline int ulog(const std::uint8_t* data, std::size_t size) {
+  io::UlogLog log;
+  try {
+    log = io::parse_ulog(std::string(view(data, size)), "fuzz.ulg");
+  } catch (const imunav::InputError&) {
+    return 0;  // not a ULog, unknown incompatible flags, nothing after the header
+  }
+  check(log.report.data_messages <= size / 5);
+  imunav::Dataset ds;
+  try {
+    ds = io::ulog_to_dataset(log);
+  } catch (const imunav::InputError&) {
+    return 0;  // no IMU topic
+  }
+  check(ds.imu.size() >= 2);
+  for (std::size_t i = 1; i < ds.imu.size(); ++i) check(ds.imu[i].t > ds.imu[i - 1].t);
+  for (std::size_t i = 1; i < ds.mag.size(); ++i) check(ds.mag[i].t > ds.mag[i - 1].t);
+  for (std::size_t i = 1; i < ds.truth.size(); ++i) check(ds.truth[i].t > ds.truth[i - 1].t);
+  (void)io::imu_csv_text(ds.imu);
+  (void)io::mag_csv_text(ds.mag);
+  check_gnss_rows(ds.gnss);
+  (void)io::truth_csv_text(ds.truth);
+  (void)io::dataset_json_text(ds.info);
   return 0;
 }
 

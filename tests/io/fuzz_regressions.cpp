@@ -31,7 +31,8 @@ const std::vector<Target>& targets() {
                                         {"ubx", imunav::fuzz::ubx},
                                         {"nmea", imunav::fuzz::nmea},
                                         {"csv", imunav::fuzz::csv},
-                                        {"config", imunav::fuzz::config}};
+                                        {"config", imunav::fuzz::config},
+                                        {"ulog", imunav::fuzz::ulog}};
   return t;
 }
 
