@@ -92,6 +92,19 @@ def test_decode_nmea_equals_cli_decode(tmp_path):
     assert_stream_equals_csv(py["gnss"], tmp_path / "gnss.csv")
 
 
+def test_decode_ulog_equals_cli_decode(tmp_path):
+    ulog = SOURCE / "tests" / "data" / "fuzz-seeds" / "ulog" / "sensor_gps.ulg"
+    run_cli("decode", ulog, "--dataset", tmp_path / "ds", "-q")
+    py = imunav.decode(ulog)
+    assert py["type"] == "PX4 ULog"
+    assert py["report"]["problems"] == 0 and py["report"]["dropouts"] == 1
+    assert py["conversion"]["mag_topic"] == "sensor_mag" and py["conversion"]["mag_instance"] == 1
+    info = py["dataset"]["info"]
+    assert info["truth_independent"] is False and info["truth_source"].startswith("vehicle_global_position")
+    for stream in ("imu", "mag", "gnss", "truth"):
+        assert_stream_equals_csv(py["dataset"][stream], tmp_path / "ds" / (stream + ".csv"))
+
+
 def test_trajectory_reader_matches_the_csv(tmp_path):
     run_cli("fuse", RTK_WALK, "--out", tmp_path, "-q", "--output-rate", "2")
     traj = imunav.read_trajectory(tmp_path / "trajectory.csv")
