@@ -34,10 +34,10 @@ std::string lower(std::string s) {
   return s;
 }
 
-// A *.bin file, or a *.csv starting with the IMUnav logger header.
+// A *.bin file (IMUnav logger), a *.ulg (PX4 ULog), or a *.csv starting with the IMUnav logger header.
 bool is_log_file(const fs::path& p) {
   const std::string ext = lower(p.extension().string());
-  if (ext == ".bin") return true;
+  if (ext == ".bin" || ext == ".ulg") return true;
   if (ext != ".csv") return false;
   std::ifstream is(p, std::ios::binary);
   std::string head(4096, '\0');

@@ -65,14 +65,17 @@ class Batch : public ::testing::Test {
 };
 
 TEST_F(Batch, FindsDatasetsAndLogsInPathOrder) {
+  std::ofstream(root_ / "in" / "flight.ulg") << "ULog";  // found by its name (a PX4 ULog)
   const auto inputs = engine::find_batch_inputs({(root_ / "in").string()});
-  ASSERT_EQ(inputs.size(), 3u);
+  ASSERT_EQ(inputs.size(), 4u);
   EXPECT_EQ(inputs[0].path, (root_ / "in" / "broken").string());
   EXPECT_EQ(inputs[0].kind, engine::RecordingKind::dataset);
-  EXPECT_EQ(inputs[1].path, (root_ / "in" / "walk.BIN").string());
+  EXPECT_EQ(inputs[1].path, (root_ / "in" / "flight.ulg").string());
   EXPECT_EQ(inputs[1].kind, engine::RecordingKind::imunav_log);
-  EXPECT_EQ(inputs[2].path, (root_ / "in" / "walks" / "rtk-walk").string());
-  EXPECT_EQ(engine::batch_output_names(inputs), (std::vector<std::string>{"broken", "walk", "rtk-walk"}));
+  EXPECT_EQ(inputs[2].path, (root_ / "in" / "walk.BIN").string());
+  EXPECT_EQ(inputs[2].kind, engine::RecordingKind::imunav_log);
+  EXPECT_EQ(inputs[3].path, (root_ / "in" / "walks" / "rtk-walk").string());
+  EXPECT_EQ(engine::batch_output_names(inputs), (std::vector<std::string>{"broken", "flight", "walk", "rtk-walk"}));
   EXPECT_THROW(engine::find_batch_inputs({(root_ / "nope").string()}), std::invalid_argument);
 }
 
