@@ -125,11 +125,27 @@ std::string latency_line(const nlohmann::json& j) {
   return h + "</p>\n";
 }
 
+// The platform decision (summary platform) in one sentence: the aid applied, whether it was
+// detected or configured, and why.
+std::string platform_line(const nlohmann::json& j) {
+  if (!j.contains("platform") || !j["platform"].is_object()) return "";
+  const nlohmann::json& p = j["platform"];
+  const auto text = [&](const char* k) { return p.contains(k) && p[k].is_string() ? p[k].get<std::string>() : std::string(); };
+  std::string h = "<p>Platform: motion aid <b>" + xml_escape(text("mode")) + "</b> (" + xml_escape(text("source")) + ")";
+  if (p.contains("mount") && p["mount"].is_object() && p["mount"].value("estimated", false) &&
+      p["mount"]["rpy_deg"].is_array() && p["mount"]["rpy_deg"].size() == 3 && p["mount"]["rpy_deg"][1].is_number() &&
+      p["mount"]["rpy_deg"][2].is_number())
+    h += ", mounting estimated: pitch " + fmt(p["mount"]["rpy_deg"][1].get<double>(), 1) + " deg, yaw " +
+         fmt(p["mount"]["rpy_deg"][2].get<double>(), 1) + " deg";
+  return h + ": " + xml_escape(text("reason")) + "</p>\n";
+}
+
 }  // namespace
 
 std::string summary_tables(const nlohmann::json& j) {
   std::string h;
   if (j.contains("counts") && j["counts"].is_object()) h += counts_tables(j["counts"]);
+  h += platform_line(j);
   h += latency_line(j);
   nlohmann::json rest = j;
   for (const char* k : kReproduceKeys) rest.erase(k);

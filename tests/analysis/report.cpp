@@ -112,6 +112,8 @@ TEST(Report, PageIsSelfContainedAndSmall) {
   EXPECT_NE(page.find("GNSS fixes"), std::string::npos);
   EXPECT_NE(page.find("reference epochs: horizontal RMS"), std::string::npos);
   EXPECT_NE(page.find("gnss_position: NIS of"), std::string::npos);
+  // The platform decision: the walk is a walker (its aid, the steps waiting for an outage).
+  EXPECT_NE(page.find("<p>Platform: motion aid <b>walking</b> (detected): walking: a "), std::string::npos);
   // The receiver latency decision, as summary.json has it (on the walk it hangs on one gated update).
   EXPECT_NE(page.find("<p>GNSS receiver latency: estimated "), std::string::npos);
   const nlohmann::json est =
