@@ -24,27 +24,26 @@ void decide_platform(const imunav::Config& config, Setup& su, FuseSummary& sum, 
     d.reason = "platform.detect is false: no aid";
     return;
   }
-  const std::vector<imunav::ImuSample>& imu = *su.imu;
-  std::vector<Eigen::Vector3d> f_b(imu.size()), w_b(imu.size());
-  std::vector<double> t(imu.size());
-  for (std::size_t i = 0; i < imu.size(); ++i) {
-    f_b[i] = su.f_b(i);
-    w_b[i] = su.w_b(i);
-    t[i] = imu[i].t;
-  }
   const double g0 = sum.gravity_m_s2;
-  const StillDetection still = detect_still(f_b, w_b, su.fs, g0, config.zupt);
-  const std::vector<Step> steps = detect_steps(f_b, t, su.fs, g0, config.walking);
-  f_b = {};
-  w_b = {};
-  d = detect_platform(ref.ran ? ref.track : std::vector<TrackSample>{}, steps, t, still.still, config.platform);
+  // The detections a configured walking aid has already made, else made here (and handed on to
+  // the aid the decision switches on, not made again).
+  MotionDetections m;
+  if (su.walk_on) {
+    m.still = su.still_det;
+    m.steps = su.steps;
+  } else {
+    m = detect_motion(config, g0, su);
+  }
+  std::vector<double> t(su.imu->size());
+  for (std::size_t i = 0; i < t.size(); ++i) t[i] = (*su.imu)[i].t;
+  d = detect_platform(ref.ran ? ref.track : std::vector<TrackSample>{}, m.steps, t, m.still.still, config.platform);
   const std::string detected = d.detected;
   if (configured) {
     d.mode = vehicle_set ? "vehicle" : "walking";
     d.source = "configured";
     d.reason = std::string("configured (") + (vehicle_set ? "vehicle" : "walking") + ".enabled); the detection says: " + d.reason;
   } else if (d.mode != "none") {
-    enable_motion_aids(config, g0, d.mode == "vehicle", d.mode == "walking", su);
+    enable_motion_aids(config, g0, d.mode == "vehicle", d.mode == "walking", su, &m);
     if (d.mode == "walking") su.walk_min_gnss_gap_s = config.platform.walking_gnss_gap_s;
   }
   // The mounting: the forward axis the reference pass found, where the data looked like a vehicle.
@@ -53,8 +52,8 @@ void decide_platform(const imunav::Config& config, Setup& su, FuseSummary& sum, 
     d.mount_rpy_deg = mount_from_forward_axis(d.forward_b);
     d.mount_rpy_deg.x() = config.vehicle.mount_rpy_deg.x();
     d.mount_estimated = true;
-    const Eigen::Vector3d& m = d.mount_rpy_deg;
-    su.C_vb = fusion::quat_from_euler(m.x() * kDeg, m.y() * kDeg, m.z() * kDeg).toRotationMatrix();
+    const Eigen::Vector3d& rpy = d.mount_rpy_deg;
+    su.C_vb = fusion::quat_from_euler(rpy.x() * kDeg, rpy.y() * kDeg, rpy.z() * kDeg).toRotationMatrix();
   } else if (d.mode == "vehicle" && vehicle_set && config.vehicle.estimate_mount) {
     sum.warnings.push_back("vehicle mode: the mounting could not be estimated (" + (ref.ran ? std::string("the recording does not look like a land vehicle's") : std::string("no GNSS-aided reference pass")) + "): vehicle.mount_rpy_deg (" + mount_text(d.mount_rpy_deg) + ") is used");
   }

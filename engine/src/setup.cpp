@@ -88,23 +88,29 @@ void filter_params(const imunav::Config& config, const earth::TangentGravity& tg
 
 }  // namespace
 
-void enable_motion_aids(const imunav::Config& config, double g0, bool vehicle, bool walking, Setup& su) {
+MotionDetections detect_motion(const imunav::Config& config, double g0, const Setup& su) {
   const std::vector<imunav::ImuSample>& imu = *su.imu;
+  std::vector<Eigen::Vector3d> f_b(imu.size()), w_b(imu.size());
+  std::vector<double> t(imu.size());
+  for (std::size_t i = 0; i < imu.size(); ++i) {
+    f_b[i] = su.f_b(i);
+    w_b[i] = su.w_b(i);
+    t[i] = imu[i].t;
+  }
+  return {detect_still(f_b, w_b, su.fs, g0, config.zupt), detect_steps(f_b, t, su.fs, g0, config.walking)};
+}
+
+void enable_motion_aids(const imunav::Config& config, double g0, bool vehicle, bool walking, Setup& su,
+                        MotionDetections* detected) {
   su.nhc_on = vehicle;
   su.walk_on = walking;
   su.zupt_on = config.zupt.enabled || su.nhc_on || su.walk_on;
   if (su.zupt_on || su.walk_on) {
-    std::vector<Eigen::Vector3d> f_b(imu.size()), w_b(imu.size());
-    for (std::size_t i = 0; i < imu.size(); ++i) {
-      f_b[i] = su.f_b(i);
-      w_b[i] = su.w_b(i);
-    }
-    if (su.zupt_on) su.still_det = detect_still(f_b, w_b, su.fs, g0, config.zupt);
-    if (su.walk_on) {
-      std::vector<double> t(imu.size());
-      for (std::size_t i = 0; i < imu.size(); ++i) t[i] = imu[i].t;
-      su.steps = detect_steps(f_b, t, su.fs, g0, config.walking);
-    }
+    MotionDetections own;
+    if (!detected) own = detect_motion(config, g0, su);
+    MotionDetections& m = detected ? *detected : own;
+    if (su.zupt_on) su.still_det = std::move(m.still);
+    if (su.walk_on) su.steps = std::move(m.steps);
   }
   const Eigen::Vector3d& mount = config.vehicle.mount_rpy_deg;
   su.C_vb = fusion::quat_from_euler(mount.x() * kDeg, mount.y() * kDeg, mount.z() * kDeg).toRotationMatrix();

@@ -70,8 +70,17 @@ struct Setup {
 // alignment's (initial_alignment.hpp).
 Setup make_setup(const imunav::Dataset& data, const imunav::Config& config, FuseSummary& sum);
 
+// The still detector (zupt.*) and the step detector (walking.*) over the whole recording.
+struct MotionDetections {
+  StillDetection still;
+  std::vector<Step> steps;
+};
+MotionDetections detect_motion(const imunav::Config& config, double g0, const Setup& su);
+
 // Motion aids: vehicle and walking modes bring the ZUPT with them (and zupt.enabled alone): the
-// still detection and steps they need, the vehicle mounting from vehicle.mount_rpy_deg, the gates.
-void enable_motion_aids(const imunav::Config& config, double g0, bool vehicle, bool walking, Setup& su);
+// still detection and steps they need (taken from `detected` when given, which is then moved
+// from; else detected here), the vehicle mounting from vehicle.mount_rpy_deg, the gates.
+void enable_motion_aids(const imunav::Config& config, double g0, bool vehicle, bool walking, Setup& su,
+                        MotionDetections* detected = nullptr);
 
 }  // namespace imunav::engine
