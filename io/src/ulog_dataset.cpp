@@ -115,10 +115,13 @@ double median_of(std::vector<double> v) {
 }
 
 // Every instance of the magnetometer topic; the one that looks most like the Earth's field.
+// vehicle_magnetometer first: PX4's sensors module publishes it calibrated (offsets, scales) and
+// rotated into the FRD body frame, as sensor_combined is, and EKF2 fuses it. sensor_mag is the
+// driver's output, in the sensor board's frame and uncalibrated: taken only without the former.
 void read_mag(const UlogLog& log, Dataset& ds, UlogConversion& c) {
-  std::string topic = "sensor_mag";
+  std::string topic = "vehicle_magnetometer";
   std::vector<const UlogSubscription*> subs = log.topic(topic);
-  if (subs.empty()) subs = log.topic(topic = "vehicle_magnetometer");
+  if (subs.empty()) subs = log.topic(topic = "sensor_mag");
   if (subs.empty()) return;
   struct Candidate {
     std::vector<MagSample> samples;
@@ -171,6 +174,11 @@ void read_mag(const UlogLog& log, Dataset& ds, UlogConversion& c) {
   c.mag_instance = cands[best].multi_id;
   c.mag_dropped = cands[best].dropped;
   ds.mag = std::move(cands[best].samples);
+  if (topic == "sensor_mag")
+    ds.warnings.push_back(std::string(log.path) + ": no vehicle_magnetometer: the magnetometer is sensor_mag " +
+                          std::to_string(c.mag_instance) +
+                          ", uncalibrated and in the sensor board's frame (the filter's magnetometer bias states "
+                          "and the magnetometer check must take up the difference)");
   if (cands[best].misfit > 0) {
     char b[200];
     std::snprintf(b, sizeof b, "%s %d: median field %.1f uT is outside the Earth's 22-67 uT (no instance is inside): "

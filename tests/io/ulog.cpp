@@ -296,6 +296,34 @@ TEST(Ulog, MagInstanceThatFitsTheEarthsFieldIsTaken) {
   EXPECT_EQ(c.unused_topics, std::vector<std::string>{"sensor_mag 0 (10 messages)"});
 }
 
+// vehicle_magnetometer (calibrated, body frame) is taken over sensor_mag (raw, board frame),
+// and the raw one alone is taken with a warning that says what it is.
+TEST(Ulog, CalibratedVehicleMagnetometerIsPreferred) {
+  UlogWriter w = small_log(0);
+  const std::uint16_t kVehicleMagId = 9;
+  w.add_logged(kVehicleMagId, 0, "vehicle_magnetometer");
+  for (int k = 0; k < 20; ++k) {
+    const std::uint64_t us = 1000000 + 10000 * static_cast<std::uint64_t>(k);
+    w.data(kImuId, sensor_combined(us, Vector3d(0.1, 0.2, -9.8), Vector3d(0.01, -0.02, 0.03)));
+    w.data(kMag1Id, sensor_mag(us, Vector3d(0.3, 0.02, 0.4)));
+    w.data(kVehicleMagId, vehicle_magnetometer(us, Vector3d(0.2, -0.01, 0.43)));
+  }
+  UlogConversion c;
+  const Dataset ds = ulog_to_dataset(parse_ulog(w.bytes, "both.ulg"), {}, &c);
+  EXPECT_EQ(c.mag_topic, "vehicle_magnetometer");
+  ASSERT_EQ(ds.mag.size(), 20u);
+  EXPECT_NEAR(ds.mag[0].m_s.y(), -1.0, 1e-5);
+  for (const std::string& warning : ds.warnings) EXPECT_EQ(warning.find("sensor_mag"), std::string::npos) << warning;
+
+  UlogConversion raw;
+  const Dataset only_raw = ulog_to_dataset(parse_ulog(small_log().bytes, "raw.ulg"), {}, &raw);
+  EXPECT_EQ(raw.mag_topic, "sensor_mag");
+  bool warned = false;
+  for (const std::string& warning : only_raw.warnings)
+    warned |= warning.find("raw.ulg: no vehicle_magnetometer: the magnetometer is sensor_mag 1, uncalibrated") == 0;
+  EXPECT_TRUE(warned);
+}
+
 TEST(Ulog, RawSensorsWhenSensorCombinedIsMissing) {
   UlogWriter w;
   const char* fmt = ":uint64_t timestamp;uint64_t timestamp_sample;uint32_t device_id;float x;float y;float z;float temperature;";

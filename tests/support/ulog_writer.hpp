@@ -98,6 +98,8 @@ inline void px4_formats(UlogWriter& w, bool new_gps = true) {
            "uint8_t accelerometer_clipping;uint8_t gyro_clipping;uint8_t accel_calibration_count;uint8_t gyro_calibration_count;");
   w.format("sensor_mag:uint64_t timestamp;uint64_t timestamp_sample;uint32_t device_id;float x;float y;float z;"
            "float temperature;uint32_t error_count;bool is_external;uint8_t[7] _padding0;");
+  w.format("vehicle_magnetometer:uint64_t timestamp;uint64_t timestamp_sample;uint32_t device_id;"
+           "float[3] magnetometer_ga;uint8_t calibration_count;uint8_t[7] _padding0;");
   if (new_gps)
     w.format("sensor_gps:uint64_t timestamp;uint64_t timestamp_sample;uint32_t device_id;double latitude_deg;"
              "double longitude_deg;double altitude_msl_m;double altitude_ellipsoid_m;float s_variance_m_s;"
@@ -125,6 +127,11 @@ inline std::string sensor_combined(std::uint64_t t_us, const Eigen::Vector3d& f_
 inline std::string sensor_mag(std::uint64_t t_us, const Eigen::Vector3d& m_gauss) {
   return Packer().put(t_us).put(t_us).put(std::uint32_t{0x123}).vec3f(m_gauss).put(25.0f).put(std::uint32_t{0})
       .put(std::uint8_t{0}).b;
+}
+
+// Without its trailing 7 padding bytes, as PX4 logs it.
+inline std::string vehicle_magnetometer(std::uint64_t t_us, const Eigen::Vector3d& m_gauss) {
+  return Packer().put(t_us).put(t_us).put(std::uint32_t{0x123}).vec3f(m_gauss).put(std::uint8_t{1}).b;
 }
 
 inline std::string sensor_gps(std::uint64_t t_us, const GnssSample& g, std::uint64_t utc_us, double geoid_m = 47.0) {
