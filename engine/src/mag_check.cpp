@@ -56,6 +56,7 @@ void judge_mag(const imunav::Dataset& data, const imunav::Config& config, Setup&
                const InitialHeading& heading, const ReferencePass& ref) {
   if (!su.mag_on || !config.mag.judge) return;  // sum.mag_judge stays not_judged
   std::vector<MagJudgeSample> s;
+  s.reserve(ref.ran ? ref.mag.size() : data.mag.size());
   const double t0 = data.imu.front().t, t1 = data.imu.back().t;
   if (ref.ran) {
     const double max_sigma = kMaxReferenceSigmaYaw_deg * kDeg;

@@ -5,9 +5,12 @@
 
 namespace imunav::engine {
 
-StillDetection detect_still(const std::vector<Eigen::Vector3d>& f_b, const std::vector<Eigen::Vector3d>& w_b,
-                            double fs, double g, const imunav::ZuptConfig& c) {
-  const std::size_t n = f_b.size();
+namespace {
+
+// f(k), w(k): sample k's specific force and rate in some axes; R rotates the means to the body.
+template <class F, class W>
+StillDetection still_of(std::size_t n, F f_b, W w_b, const Eigen::Matrix3d& R, double fs, double g,
+                        const imunav::ZuptConfig& c) {
   StillDetection out;
   out.window = static_cast<std::size_t>(std::max(2.0, std::round(c.window_s * fs)));
   out.still.assign(n, 0);
@@ -18,34 +21,34 @@ StillDetection detect_still(const std::vector<Eigen::Vector3d>& f_b, const std::
   Eigen::Vector3d sw = Eigen::Vector3d::Zero(), sf = Eigen::Vector3d::Zero();
   const double N = static_cast<double>(out.window);
   for (std::size_t k = 0; k < n; ++k) {
-    const double a = f_b[k].norm();
+    const double a = f_b(k).norm();
     sa += a;
     sa2 += a * a;
-    sg += w_b[k].norm();
-    sw += w_b[k];
-    sf += f_b[k];
+    sg += w_b(k).norm();
+    sw += w_b(k);
+    sf += f_b(k);
     if (k >= out.window) {
       const std::size_t j = k - out.window;
-      const double aj = f_b[j].norm();
+      const double aj = f_b(j).norm();
       sa -= aj;
       sa2 -= aj * aj;
-      sg -= w_b[j].norm();
-      sw -= w_b[j];
-      sf -= f_b[j];
+      sg -= w_b(j).norm();
+      sw -= w_b(j);
+      sf -= f_b(j);
     }
     if (k + 1 < out.window) continue;
     const double mean_a = sa / N;
     const double sd_a = std::sqrt(std::max(0.0, sa2 / N - mean_a * mean_a));
-    out.mean_w_b[k] = sw / N;
-    out.mean_f_b[k] = sf / N;
+    out.mean_w_b[k] = R * (sw / N);
+    out.mean_f_b[k] = R * (sf / N);
     out.still[k] = sd_a < c.accel_std_m_s2 && std::abs(mean_a - g) < c.accel_gravity_tol_m_s2 && sg / N < c.gyro_rad_s;
   }
   return out;
 }
 
-std::vector<Step> detect_steps(const std::vector<Eigen::Vector3d>& f_b, const std::vector<double>& t, double fs,
-                               double /*g*/, const imunav::WalkingConfig& c) {
-  const std::size_t n = f_b.size();
+// a(k): |f| of sample k; t(k): its time.
+template <class A, class T>
+std::vector<Step> steps_of(std::size_t n, A norm_f, T t, double fs, const imunav::WalkingConfig& c) {
   std::vector<Step> steps;
   if (n < 3) return steps;
   // Trailing moving averages of |f|: s over smoothing_s, the baseline b over 1 s.
@@ -54,8 +57,8 @@ std::vector<Step> detect_steps(const std::vector<Eigen::Vector3d>& f_b, const st
     std::vector<double> out(n);
     double acc = 0;
     for (std::size_t k = 0; k < n; ++k) {
-      acc += f_b[k].norm();
-      if (k >= m) acc -= f_b[k - m].norm();
+      acc += norm_f(k);
+      if (k >= m) acc -= norm_f(k - m);
       out[k] = acc / static_cast<double>(std::min(k + 1, m));
     }
     return out;
@@ -77,7 +80,7 @@ std::vector<Step> detect_steps(const std::vector<Eigen::Vector3d>& f_b, const st
     if (s[k] > s[k_max]) k_max = k;
     if (h >= 0) continue;
     high = false;  // back below the baseline: one step, its peak at k_max
-    const double interval = have_prev ? t[k_max] - t[prev] : INFINITY;
+    const double interval = have_prev ? t(k_max) - t(prev) : INFINITY;
     if (interval < c.min_step_interval_s) continue;
     Step st;
     st.k_peak = k_max;
@@ -100,6 +103,34 @@ std::vector<Step> detect_steps(const std::vector<Eigen::Vector3d>& f_b, const st
     have_prev = true;
   }
   return steps;
+}
+
+}  // namespace
+
+StillDetection detect_still(const std::vector<Eigen::Vector3d>& f_b, const std::vector<Eigen::Vector3d>& w_b,
+                            double fs, double g, const imunav::ZuptConfig& c) {
+  return still_of(
+      f_b.size(), [&](std::size_t k) -> const Eigen::Vector3d& { return f_b[k]; },
+      [&](std::size_t k) -> const Eigen::Vector3d& { return w_b[k]; }, Eigen::Matrix3d::Identity(), fs, g, c);
+}
+
+StillDetection detect_still(const std::vector<imunav::ImuSample>& imu, const Eigen::Matrix3d& R_bs, double fs, double g,
+                            const imunav::ZuptConfig& c) {
+  return still_of(
+      imu.size(), [&](std::size_t k) -> const Eigen::Vector3d& { return imu[k].f_s; },
+      [&](std::size_t k) -> const Eigen::Vector3d& { return imu[k].w_s; }, R_bs, fs, g, c);
+}
+
+std::vector<Step> detect_steps(const std::vector<Eigen::Vector3d>& f_b, const std::vector<double>& t, double fs,
+                               double /*g*/, const imunav::WalkingConfig& c) {
+  return steps_of(
+      f_b.size(), [&](std::size_t k) { return f_b[k].norm(); }, [&](std::size_t k) { return t[k]; }, fs, c);
+}
+
+std::vector<Step> detect_steps(const std::vector<imunav::ImuSample>& imu, double fs, double /*g*/,
+                               const imunav::WalkingConfig& c) {
+  return steps_of(
+      imu.size(), [&](std::size_t k) { return imu[k].f_s.norm(); }, [&](std::size_t k) { return imu[k].t; }, fs, c);
 }
 
 }  // namespace imunav::engine

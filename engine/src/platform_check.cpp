@@ -37,6 +37,7 @@ void decide_platform(const imunav::Config& config, Setup& su, FuseSummary& sum, 
   std::vector<double> t(su.imu->size());
   for (std::size_t i = 0; i < t.size(); ++i) t[i] = (*su.imu)[i].t;
   d = detect_platform(ref.ran ? ref.track : std::vector<TrackSample>{}, m.steps, t, m.still.still, config.platform);
+  d.reference_end_t = ref.ran ? ref.t_end : NAN;
   const std::string detected = d.detected;
   if (configured) {
     d.mode = vehicle_set ? "vehicle" : "walking";

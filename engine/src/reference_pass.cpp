@@ -1,5 +1,7 @@
 #include "reference_pass.hpp"
 
+#include <cmath>
+
 namespace imunav::engine {
 
 bool reference_pass_needed(const imunav::Config& config, const Setup& su) {
@@ -21,7 +23,24 @@ ReferencePass run_reference_pass(const imunav::Dataset& data, const imunav::Conf
   Pass pass(data, config, su, scratch);
   pass.probe_mag_into(&ref.mag);
   pass.probe_track_into(&ref.track);
-  pass.run(heading, nullptr, nullptr, false);
+  pass.begin(heading, nullptr);
+  // Enough evidence: the judge's and the detection's figures are medians and quantiles over the
+  // moving part, which kReferenceMoving_s of motion with a good heading settles; the rest of a long
+  // recording would only cost time (an hour's pass is most of a forward run).
+  const std::size_t enough = static_cast<std::size_t>(std::ceil(kReferenceMoving_s / Pass::kTrackProbeInterval_s));
+  std::size_t moving = 0, probed = 0;
+  const std::size_t n = data.imu.size();
+  std::size_t k = 1;
+  for (; k < n && moving < enough; ++k) {
+    pass.step(k);
+    for (; probed < ref.track.size(); ++probed) {
+      const TrackSample& s = ref.track[probed];
+      if (s.heading_known && s.sigma_yaw < kReferenceMaxSigmaYaw_rad && s.v_n.head<2>().norm() > kReferenceMinSpeed_m_s)
+        ++moving;
+    }
+  }
+  ref.t_end = data.imu[k - 1].t;
+  ref.stopped_early = k < n;
   ref.ran = true;
   return ref;
 }

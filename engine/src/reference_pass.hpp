@@ -1,9 +1,11 @@
 // The GNSS-aided reference pass (engine internal): one forward pass that records the
 // magnetometer instead of fusing it and samples the state, so that the magnetometer judge
 // (mag_check.hpp) and the platform detection (platform_check.hpp) see an attitude and a velocity
-// that owe nothing to the magnetometer. Run once, before the pass that makes the output.
+// that owe nothing to the magnetometer. Run once, before the pass that makes the output, over
+// the recording's start up to ten minutes of motion.
 #pragma once
 
+#include <cmath>
 #include <vector>
 
 #include "imunav/base/config.hpp"
@@ -16,10 +18,18 @@
 
 namespace imunav::engine {
 
+// The pass stops after this much motion (speed above kReferenceMinSpeed_m_s, heading known to
+// kReferenceMaxSigmaYaw_rad), or at the end of the recording.
+constexpr double kReferenceMoving_s = 600;
+constexpr double kReferenceMinSpeed_m_s = 0.5;
+constexpr double kReferenceMaxSigmaYaw_rad = 15.0 * M_PI / 180.0;
+
 struct ReferencePass {
   bool ran = false;  // false: no GNSS or no initial heading (nothing to refer to), or not needed
   std::vector<MagProbe> mag;
   std::vector<TrackSample> track;  // every Pass::kTrackProbeInterval_s
+  double t_end = NAN;              // the last IMU epoch the pass reached
+  bool stopped_early = false;      // it stopped there with kReferenceMoving_s of motion seen
 };
 
 // Whether the judge or the detection needs the pass with this configuration.

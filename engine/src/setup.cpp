@@ -90,14 +90,7 @@ void filter_params(const imunav::Config& config, const earth::TangentGravity& tg
 
 MotionDetections detect_motion(const imunav::Config& config, double g0, const Setup& su) {
   const std::vector<imunav::ImuSample>& imu = *su.imu;
-  std::vector<Eigen::Vector3d> f_b(imu.size()), w_b(imu.size());
-  std::vector<double> t(imu.size());
-  for (std::size_t i = 0; i < imu.size(); ++i) {
-    f_b[i] = su.f_b(i);
-    w_b[i] = su.w_b(i);
-    t[i] = imu[i].t;
-  }
-  return {detect_still(f_b, w_b, su.fs, g0, config.zupt), detect_steps(f_b, t, su.fs, g0, config.walking)};
+  return {detect_still(imu, su.R_bs, su.fs, g0, config.zupt), detect_steps(imu, su.fs, g0, config.walking)};
 }
 
 void enable_motion_aids(const imunav::Config& config, double g0, bool vehicle, bool walking, Setup& su,

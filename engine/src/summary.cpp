@@ -78,6 +78,7 @@ nlohmann::json summary_to_json(const FuseSummary& s) {
                    {"source", p.source},
                    {"reason", p.reason},
                    {"reference_pass", p.reference_pass},
+                   {"reference_end_t", num(p.reference_end_t)},
                    {"vehicle",
                     {{"moving_s", p.vehicle_moving_s},
                      {"lateral_ratio", num(p.lateral_ratio)},

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "imunav/engine/motion_aids.hpp"
+#include "imunav/fusion/rotation.hpp"
 
 namespace {
 
@@ -56,6 +57,46 @@ TEST(MotionAids, StillDetectorAndStepDetectorOnCleanSignals) {
   const std::vector<engine::Step> half = engine::detect_steps(f2, t, fs, g, wc);
   ASSERT_EQ(half.size(), 10u);
   for (std::size_t i = 1; i < half.size(); ++i) EXPECT_NEAR(half[i].period_s, 0.5, 0.011) << i;
+}
+
+// The overloads on sensor-axis samples (what the engine runs, without copying the recording into
+// body axes) decide the same as the body-axis ones and give the means in body axes.
+TEST(MotionAids, SensorAxisSamplesDecideAsTheBodyAxisOnes) {
+  const double fs = 200, g = 9.81;
+  const Eigen::Matrix3d R_bs = fusion::quat_from_euler(0.3, -0.2, 1.1).toRotationMatrix();
+  std::vector<ImuSample> imu;
+  std::vector<Vector3d> f_b, w_b;
+  std::vector<double> t;
+  for (int k = 0; k < 3000; ++k) {
+    const double tk = k / fs;
+    const bool walking = tk >= 4 && tk < 11;
+    const Vector3d f(0.2 * std::sin(tk), 0.1, -(g + (walking ? 2.5 * std::sin(2 * M_PI * 1.8 * (tk - 4)) : 0.0)));
+    const Vector3d w = walking ? Vector3d(0.2 * std::sin(3 * tk), 0.1, 0) : Vector3d(0.004, -0.002, 0.001);
+    f_b.push_back(f);
+    w_b.push_back(w);
+    t.push_back(tk);
+    imu.push_back({tk, R_bs.transpose() * f, R_bs.transpose() * w});
+  }
+  imunav::ZuptConfig zc;
+  const engine::StillDetection body = engine::detect_still(f_b, w_b, fs, g, zc);
+  const engine::StillDetection sensor = engine::detect_still(imu, R_bs, fs, g, zc);
+  ASSERT_EQ(body.still, sensor.still);
+  std::size_t still = 0;
+  for (std::size_t k = 0; k < imu.size(); ++k) {
+    still += body.still[k];
+    EXPECT_LT((body.mean_w_b[k] - sensor.mean_w_b[k]).norm(), 1e-12) << k;
+    EXPECT_LT((body.mean_f_b[k] - sensor.mean_f_b[k]).norm(), 1e-9) << k;
+  }
+  EXPECT_GT(still, 1000u);  // both stills are found
+  EXPECT_LT(still, 2000u);  // the walk is not
+  imunav::WalkingConfig wc;
+  const std::vector<engine::Step> a = engine::detect_steps(f_b, t, fs, g, wc), b = engine::detect_steps(imu, fs, g, wc);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_GT(a.size(), 10u);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].k, b[i].k);
+    EXPECT_NEAR(a[i].length_m, b[i].length_m, 1e-9);
+  }
 }
 
 }  // namespace

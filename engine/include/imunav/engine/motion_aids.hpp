@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 
 #include "imunav/base/config.hpp"
+#include "imunav/base/dataset.hpp"
 
 namespace imunav::engine {
 
@@ -26,6 +27,10 @@ struct StillDetection {
 };
 StillDetection detect_still(const std::vector<Eigen::Vector3d>& f_b, const std::vector<Eigen::Vector3d>& w_b,
                             double fs, double g, const imunav::ZuptConfig& c);
+// The same on samples in sensor axes, R_bs rotating them to the body: the norms do not depend on
+// the axes and the means are rotated, so nothing is copied.
+StillDetection detect_still(const std::vector<imunav::ImuSample>& imu, const Eigen::Matrix3d& R_bs, double fs, double g,
+                            const imunav::ZuptConfig& c);
 
 // One detected step. h = s - b with s the trailing moving average of |f| over smoothing_s and
 // b over 1 s (gravity and accelerometer scale drop out): a step starts when h rises above
@@ -43,5 +48,8 @@ struct Step {
 };
 std::vector<Step> detect_steps(const std::vector<Eigen::Vector3d>& f_b, const std::vector<double>& t, double fs,
                                double g, const imunav::WalkingConfig& c);
+// The same on samples in any axes (it looks at |f| only) with their own time stamps.
+std::vector<Step> detect_steps(const std::vector<imunav::ImuSample>& imu, double fs, double g,
+                               const imunav::WalkingConfig& c);
 
 }  // namespace imunav::engine

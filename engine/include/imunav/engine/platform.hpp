@@ -56,6 +56,7 @@ struct PlatformDecision {
   std::string source = "detected";  // detected | configured (vehicle.enabled / walking.enabled) | off (platform.detect false)
   std::string reason;             // one sentence
   bool reference_pass = false;    // the vehicle test had the GNSS-aided pass
+  double reference_end_t = NAN;   // where that pass stopped (ten minutes of motion, or the end)
   // Vehicle test.
   double vehicle_moving_s = 0;    // time above vehicle_min_speed_m_s with the heading known
   double lateral_ratio = NAN;     // median
