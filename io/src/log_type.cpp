@@ -17,6 +17,7 @@ const char* log_type_name(LogType t) {
     case LogType::ubx: return "UBX";
     case LogType::nmea: return "NMEA 0183";
     case LogType::ulog: return "PX4 ULog";
+    case LogType::phone: return "Sensor Logger CSV export";
     default: return "unknown";
   }
 }

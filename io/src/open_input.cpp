@@ -20,7 +20,9 @@ void notify(const InputEvent& event, const OpenedInput& in, const InputOptions& 
   if (event) event(in, options);
 }
 
-bool is_recording(LogType t) { return t == LogType::imunav_bin || t == LogType::imunav_csv || t == LogType::ulog; }
+bool is_recording(LogType t) {
+  return t == LogType::imunav_bin || t == LogType::imunav_csv || t == LogType::ulog || t == LogType::phone;
+}
 
 // The log type of `bytes` (forced, or told by the content), or the error of a file of no known
 // type / no IMU data where a recording was asked for.
@@ -45,6 +47,16 @@ OpenedInput open_input(const std::string& path, const InputOptions& options) {
   namespace fs = std::filesystem;
   OpenedInput in;
   in.path = path;
+  if (is_phone_export(path)) {  // a folder: told by its files, decoded like a log
+    if (options.type != LogType::unknown && options.type != LogType::phone)
+      throw std::invalid_argument(path + ": a Sensor Logger export folder; a type is forced for files only");
+    in.type = LogType::phone;
+    notify(options.events.type_known, in, options);
+    in.phone = read_phone_export(path);
+    notify(options.events.decoded, in, options);
+    if (options.take == InputTake::recording || options.make_dataset) make_input_dataset(in, options);
+    return in;
+  }
   if (options.take == InputTake::recording) {
     if (fs::is_directory(path)) {
       in.dataset = read_dataset(path);
@@ -83,8 +95,9 @@ OpenedInput open_input(const std::string& path, const InputOptions& options) {
 }
 
 void make_input_dataset(OpenedInput& in, const InputOptions& options) {
-  in.dataset = in.type == LogType::ulog ? ulog_to_dataset(in.ulog, options.ulog, &in.ulog_conversion)
-                                        : imunav_to_dataset(in.imunav, options.imunav, &in.conversion);
+  in.dataset = in.type == LogType::ulog    ? ulog_to_dataset(in.ulog, options.ulog, &in.ulog_conversion)
+               : in.type == LogType::phone ? phone_to_dataset(in.phone, options.phone, &in.phone_conversion)
+                                           : imunav_to_dataset(in.imunav, options.imunav, &in.conversion);
   notify(options.events.converted, in, options);
   if (in.dataset.imu.size() < 2) file_error(in.path, "fewer than two IMU samples decoded");
   if (in.dataset.dir.empty()) in.dataset.dir = in.path;

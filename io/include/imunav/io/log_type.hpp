@@ -8,9 +8,12 @@
 
 namespace imunav::io {
 
-enum class LogType { unknown, imunav_bin, imunav_csv, ubx, nmea, ulog };
+// phone: a folder, not a file (a Sensor Logger CSV export, phone_dataset.hpp): never told by
+// detect_log_type(), open_input() tells it by the folder's files.
+enum class LogType { unknown, imunav_bin, imunav_csv, ubx, nmea, ulog, phone };
 
-// "IMUnav .BIN", "IMUnav logger CSV", "UBX", "NMEA 0183", "PX4 ULog", "unknown".
+// "IMUnav .BIN", "IMUnav logger CSV", "UBX", "NMEA 0183", "PX4 ULog", "Sensor Logger CSV export",
+// "unknown".
 const char* log_type_name(LogType t);
 
 // `head`: the first bytes of the file (a few kB are enough); `path`: for the extension.
