@@ -7,6 +7,10 @@
 //   ubx / nmea  every decoded row is a valid contract gnss row (the written gnss.csv reads back).
 //   ulog        parse_ulog and ulog_to_dataset throw nothing but InputError; the dataset's streams
 //               are strictly increasing in time and its texts can be written.
+//   phone       the input split at 0x1E bytes into the files of a Sensor Logger export (Gyroscope,
+//               TotalAcceleration, Magnetometer, Location, Metadata, Accelerometer, Gravity; an empty
+//               part: no such file): parse_phone_export and phone_to_dataset throw nothing but
+//               InputError; the streams are strictly increasing, the values finite, the texts written.
 //   csv         parse_csv and the logger-CSV reader throw nothing but InputError.
 //   config      JSON text -> config_from_json throws nothing but InputError.
 #pragma once
@@ -17,6 +21,7 @@
 #include <imunav/base/error.hpp>
 #include <imunav/io/imunav_log.hpp>
 #include <imunav/io/nmea.hpp>
+#include <imunav/io/phone_dataset.hpp>
 #include <imunav/io/ubx.hpp>
 #include <imunav/io/ulog.hpp>
 #include <imunav/io/ulog_dataset.hpp>
@@ -26,6 +31,9 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
+#include <algorithm>
+#include <map>
+#include <string>
 #include <string_view>
 
 namespace imunav::fuzz {
@@ -112,6 +120,35 @@ inline int ulog(const std::uint8_t* data, std::size_t size) {
   (void)io::mag_csv_text(ds.mag);
   check_gnss_rows(ds.gnss);
   (void)io::truth_csv_text(ds.truth);
+  (void)io::dataset_json_text(ds.info);
+  return 0;
+}
+
+inline int phone(const std::uint8_t* data, std::size_t size) {
+  static const char* const names[] = {"Gyroscope.csv", "TotalAcceleration.csv", "Magnetometer.csv", "Location.csv",
+                                      "Metadata.csv",  "Accelerometer.csv",     "Gravity.csv"};
+  std::map<std::string, std::string> files;
+  const std::string_view text = view(data, size);
+  std::size_t pos = 0;
+  for (const char* name : names) {
+    if (pos > text.size()) break;
+    const std::size_t end = std::min(text.find('\x1e', pos), text.size());
+    if (end > pos) files[name] = std::string(text.substr(pos, end - pos));
+    pos = end + 1;
+  }
+  imunav::Dataset ds;
+  try {
+    ds = io::phone_to_dataset(io::parse_phone_export(files, "fuzz"));
+  } catch (const imunav::InputError&) {
+    return 0;  // not an export, a bad cell, no overlap of the gyroscope and the accelerometer
+  }
+  check(ds.imu.size() >= 2);
+  for (std::size_t i = 0; i < ds.imu.size(); ++i)
+    check((i == 0 || ds.imu[i].t > ds.imu[i - 1].t) && ds.imu[i].f_s.allFinite() && ds.imu[i].w_s.allFinite());
+  for (std::size_t i = 1; i < ds.mag.size(); ++i) check(ds.mag[i].t > ds.mag[i - 1].t);
+  (void)io::imu_csv_text(ds.imu);
+  (void)io::mag_csv_text(ds.mag);
+  check_gnss_rows(ds.gnss);
   (void)io::dataset_json_text(ds.info);
   return 0;
 }
