@@ -1,4 +1,5 @@
-// imunav decode: device logs (IMUnav .BIN / logger CSV, PX4 ULog, UBX, NMEA) to CSV files or a dataset.
+// imunav decode: device logs (IMUnav .BIN / logger CSV, PX4 ULog, UBX, NMEA) and Sensor Logger export
+// folders to CSV files or a dataset.
 #include <cstdio>
 #include <memory>
 #include <stdexcept>
@@ -44,12 +45,15 @@ int write_imunav(const DecodeArgs& a, io::OpenedInput& in, io::InputOptions opti
   return 0;
 }
 
-// A ULog to a dataset (--dataset); it has no CSV layout of its own for --out.
+// A ULog or a phone export to a dataset (--dataset); neither has a CSV layout of its own for --out.
 int write_ulog(const DecodeArgs& a, io::OpenedInput& in, io::InputOptions options) {
   if (!a.out.empty())
-    throw std::invalid_argument("--out: a PX4 ULog has no logger CSV layout; write a dataset with --dataset DIR");
+    throw std::invalid_argument(std::string("--out: a ") + io::log_type_name(in.type) +
+                                " has no logger CSV layout; write a dataset with --dataset DIR");
   if (a.dataset.empty()) return 0;
-  if (!a.rpy.empty()) options.ulog.R_body_sensor = parse_rpy_option(a.rpy, "--sensor-to-body-rpy");
+  if (!a.rpy.empty())
+    (in.type == io::LogType::phone ? options.phone.R_body_sensor : options.ulog.R_body_sensor) =
+        parse_rpy_option(a.rpy, "--sensor-to-body-rpy");
   io::make_input_dataset(in, options);
   imunav::Dataset& ds = in.dataset;
   if (!a.calibration.empty()) io::apply_calibration(ds, io::load_calibration(a.calibration));
@@ -84,21 +88,22 @@ int run_decode(const DecodeArgs& a) {
   options.nmea.allow_missing_checksum = a.allow_no_checksum;
   options.nmea.uere_m = a.uere;
   options.events.type_known = [&a](const io::OpenedInput& in, const io::InputOptions&) {
-    const bool imunav = is_imunav(in.type), ulog = in.type == io::LogType::ulog;
+    const bool imunav = is_imunav(in.type), ulog = in.type == io::LogType::ulog || in.type == io::LogType::phone;
     if (!imunav && a.imu != "adis")
       throw std::invalid_argument("--imu applies to IMUnav logs only (" + a.file + " is " + io::log_type_name(in.type) + ")");
     if (!imunav && !ulog && !a.rpy.empty())
-      throw std::invalid_argument("--sensor-to-body-rpy applies to IMUnav logs and ULogs only (" + a.file + " is " +
+      throw std::invalid_argument("--sensor-to-body-rpy applies to IMUnav logs, ULogs and phone exports only (" + a.file + " is " +
                                   io::log_type_name(in.type) + ")");
     if (ulog && !a.out.empty())
-      throw std::invalid_argument("--out: a PX4 ULog has no logger CSV layout; write a dataset with --dataset DIR");
+      throw std::invalid_argument(std::string("--out: a ") + io::log_type_name(in.type) +
+                                  " has no logger CSV layout; write a dataset with --dataset DIR");
     if (a.out.empty() && a.dataset.empty() && !a.quiet)
       std::fprintf(stderr, "(nothing written: give %s)\n",
                    ulog ? "--dataset DIR" : imunav ? "--out FILE and/or --dataset DIR" : "--out FILE");
   };
   io::OpenedInput in = io::open_input(a.file, options);
   if (is_imunav(in.type)) return write_imunav(a, in, options);
-  if (in.type == io::LogType::ulog) return write_ulog(a, in, options);
+  if (in.type == io::LogType::ulog || in.type == io::LogType::phone) return write_ulog(a, in, options);
   return write_gnss(a, in.type == io::LogType::ubx ? in.ubx_gnss : in.nmea_gnss.rows);
 }
 
@@ -108,22 +113,23 @@ void add_decode_command(CLI::App& app, Commands& out) {
   auto args = std::make_shared<DecodeArgs>();
   auto* cmd = app.add_subcommand(
       "decode",
-      "decode a device log: IMUnav .BIN / logger CSV -> logger CSV (--out) or dataset (--dataset); PX4 ULog -> dataset "
-      "(--dataset); UBX / NMEA -> gnss.csv (--out)");
+      "decode a device log: IMUnav .BIN / logger CSV -> logger CSV (--out) or dataset (--dataset); PX4 ULog or a "
+      "Sensor Logger export folder -> dataset (--dataset); UBX / NMEA -> gnss.csv (--out)");
   cmd->add_option("FILE", args->file,
-                  "IMUnav .BIN or logger .csv, PX4 ULog (.ulg), UBX (.ubx) or NMEA 0183 text; the type is told by content")
+                  "IMUnav .BIN or logger .csv, PX4 ULog (.ulg), UBX (.ubx) or NMEA 0183 text (the type is told by "
+                  "content), or a Sensor Logger CSV export folder (told by its files)")
       ->required();
   cmd->add_option("--out", args->out, "IMUnav: the logger CSV layout; UBX / NMEA: a contract gnss.csv");
   cmd->add_option("--dataset", args->dataset,
-                  "IMUnav / ULog: write a contract dataset directory (imu.csv, mag.csv, gnss.csv, dataset.json; a ULog's "
+                  "IMUnav / ULog / phone export: write a contract dataset directory (imu.csv, mag.csv, gnss.csv, dataset.json; a ULog's "
                   "vehicle_global_position as truth.csv)");
   cmd->add_option("--type", args->type, "auto (default), bin, csv, ulog, ubx or nmea")
       ->check(CLI::IsMember({"auto", "bin", "csv", "ulog", "ubx", "nmea"}));
   cmd->add_option("--imu", args->imu, "IMUnav dataset: IMU samples from the adis (ADIS16505, default) or mpu (MPU6050) block")
       ->check(CLI::IsMember({"adis", "mpu"}));
   cmd->add_option("--sensor-to-body-rpy", args->rpy,
-                  "IMUnav / ULog dataset: sensor_to_body as roll,pitch,yaw in degrees (IMUnav default 180,0,90: x_body = "
-                  "y_sensor, y_body = x_sensor, z_body = -z_sensor; ULog default 0,0,0: PX4 logs FRD)");
+                  "IMUnav / ULog / phone dataset: sensor_to_body as roll,pitch,yaw in degrees (IMUnav and phone default "
+                  "180,0,90: x_body = y_sensor, y_body = x_sensor, z_body = -z_sensor; ULog default 0,0,0: PX4 logs FRD)");
   cmd->add_option("--calibration", args->calibration,
                   "IMUnav / ULog dataset: apply a sensor calibration from 'imunav calibrate' to the samples written");
   cmd->add_flag("--force", args->force, "replace an existing --out file or the dataset files of an existing --dataset folder");

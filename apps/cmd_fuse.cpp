@@ -73,9 +73,10 @@ int run_fuse(const std::string& dataset, const std::string& config_path, std::st
   engine::FuseSummary s;
   std::vector<imunav::TruthSample> truth;  // of a dataset directory or a ULog, to score the run against
   std::string truth_name;                  // how the score names it; empty: nothing to score against
-  if (fs::is_regular_file(dataset)) {  // a device log in place of a dataset directory: decode in memory
+  const bool phone = io::is_phone_export(dataset);
+  if (fs::is_regular_file(dataset) || phone) {  // a device log or a phone export in place of a dataset directory: decode in memory
     io::InputOptions input = input_options(quiet);
-    input.messages.takes = "fuse takes a dataset directory, an IMUnav .BIN / logger CSV or a PX4 ULog";
+    input.messages.takes = "fuse takes a dataset directory, a Sensor Logger export folder, an IMUnav .BIN / logger CSV or a PX4 ULog";
     imunav::Dataset data = io::open_input(dataset, input).dataset;
     if (cal) io::apply_calibration(data, *cal);
     s = engine::fuse_dataset_to_directory(data, dataset, config, out, progress, command_line());
@@ -136,7 +137,7 @@ int run_fuse(const std::string& dataset, const std::string& config_path, std::st
       std::printf("error against %s (%zu epochs): horizontal RMS %.3f m, 95%% %.3f m, max %.3f m, vertical RMS %.3f m\n",
                   truth_name.c_str(), e.epochs, e.horizontal_rms_m, e.horizontal_p95_m, e.horizontal_max_m, e.vertical_rms_m);
   }
-  if (report) run_report(out, "", fs::is_directory(dataset) ? dataset : "", quiet);
+  if (report) run_report(out, "", fs::is_directory(dataset) && !phone ? dataset : "", quiet);
   return s.verdict.status == "failed" ? imunav::exit_code::kRunFailed : imunav::exit_code::kOk;
 }
 
@@ -156,8 +157,8 @@ void add_fuse_command(CLI::App& app, Commands& out) {
   auto args = std::make_shared<FuseArgs>();
   auto* fuse = app.add_subcommand("fuse", "fuse a dataset directory into trajectory.csv and summary.json");
   fuse->add_option("DATASET_DIR", args->dataset,
-                   "dataset directory (docs/dataset-format.md), or an IMUnav .BIN / logger CSV or a PX4 ULog .ulg "
-                   "(decoded as by 'imunav decode --dataset')")
+                   "dataset directory (docs/dataset-format.md), a Sensor Logger export folder (docs/phone.md), or an "
+                   "IMUnav .BIN / logger CSV or a PX4 ULog .ulg (decoded as by 'imunav decode --dataset')")
       ->required();
   fuse->add_option("--config", args->config_path, "JSON configuration (configs/default.json lists every key)");
   fuse->add_option("--out", args->out, "output directory (default imunav-out/<dataset name>)");

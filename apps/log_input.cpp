@@ -92,8 +92,60 @@ void print_ulog_conversion(const io::OpenedInput& in) {
   for (const auto& w : in.dataset.warnings) std::fprintf(stderr, "  warning: %s\n", w.c_str());
 }
 
+void print_phone(const io::OpenedInput& in) {
+  const io::PhoneExport& ex = in.phone;
+  const auto meta = [&](const char* key) {
+    const auto it = ex.metadata.find(key);
+    return it == ex.metadata.end() ? std::string() : it->second;
+  };
+  std::string files;
+  for (const io::PhoneStream* s : {&ex.gyro, &ex.total_accel, &ex.user_accel, &ex.gravity, &ex.mag})
+    if (s->present()) files += (files.empty() ? "" : ", ") + s->file + " " + std::to_string(s->time_ns.size()) + " rows";
+  if (!ex.location.file.empty()) files += ", " + ex.location.file + " " + std::to_string(ex.location.time_ns.size()) + " rows";
+  const std::string platform = meta("platform");
+  std::fprintf(stderr, "%s: Sensor Logger CSV export (%s%s%s): %s\n", in.path.c_str(),
+               platform.empty() ? "no Metadata.csv" : platform.c_str(), meta("device name").empty() ? "" : (", " + meta("device name")).c_str(),
+               meta("appVersion").empty() ? "" : (", app " + meta("appVersion")).c_str(), files.c_str());
+  std::string unused;
+  for (const auto& f : ex.unused_files) unused += (unused.empty() ? "" : ", ") + f;
+  std::fprintf(stderr, "  files not used: %s\n", unused.empty() ? "none" : unused.c_str());
+}
+
+void print_phone_conversion(const io::OpenedInput& in) {
+  const io::PhoneConversion& c = in.phone_conversion;
+  std::fprintf(stderr,
+               "  dataset: %zu IMU samples (the gyroscope's times, %.1f Hz; %s at %.1f Hz interpolated to them), "
+               "%zu magnetometer samples (%.1f Hz), %zu GNSS fixes (%zu with velocity), t = %.4f .. %.4f s from %s\n",
+               c.imu_samples, c.gyro.rate_hz, c.accel_source.c_str(), c.accel.rate_hz, c.mag_samples, c.mag.rate_hz,
+               c.gnss_fixes, c.gnss_velocities, c.t_first, c.t_last, c.start_utc.c_str());
+  if (c.gnss_fixes)
+    std::fprintf(stderr, "  GNSS: median horizontalAccuracy %.2f m (68 %% radius) -> h_acc %.2f m (1-sigma per axis)\n",
+                 c.median_h_acc_radius_m, c.median_h_acc_radius_m * 0.66241);
+  const auto rows = [](const char* what, const io::PhoneConversion::Stream& s) {
+    if (s.rows) std::fprintf(stderr, "  %s: %zu rows, %zu used, skipped %zu with an empty cell, %zu not later than the previous\n",
+                             what, s.rows, s.used, s.empty, s.not_later);
+  };
+  rows("gyroscope", c.gyro);
+  rows("accelerometer", c.accel);
+  rows("gravity", c.gravity);
+  rows("magnetometer", c.mag);
+  rows("location", c.location);
+  std::fprintf(stderr, "  IMU: skipped %zu gyroscope rows outside the accelerometer's time span, %zu inside its gaps",
+               c.imu_outside_accel, c.imu_in_accel_gap);
+  if (c.gravity.rows)
+    std::fprintf(stderr, "; %zu accelerometer rows outside the gravity's time span, %zu inside its gaps", c.accel_outside_gravity,
+                 c.accel_in_gravity_gap);
+  std::fprintf(stderr, "\n");
+  if (c.location.rows)
+    std::fprintf(stderr, "  GNSS: skipped %zu rows without a valid position; %zu without horizontalAccuracy; %zu without velocity\n",
+                 c.gnss_invalid, c.gnss_no_h_acc, c.gnss_no_velocity);
+  print_messages(c.report);
+  for (const auto& w : in.dataset.warnings) std::fprintf(stderr, "  warning: %s\n", w.c_str());
+}
+
 void print_decoded(const io::OpenedInput& in, const io::InputOptions& options) {
-  if (in.type == io::LogType::ulog) print_ulog(in);
+  if (in.type == io::LogType::phone) print_phone(in);
+  else if (in.type == io::LogType::ulog) print_ulog(in);
   else if (in.type == io::LogType::ubx) print_ubx(in);
   else if (in.type == io::LogType::nmea) print_nmea(in, options.nmea);
   else print_imunav(in);
@@ -101,6 +153,7 @@ void print_decoded(const io::OpenedInput& in, const io::InputOptions& options) {
 
 void print_conversion(const io::OpenedInput& in, const io::InputOptions& options) {
   if (in.type == io::LogType::ulog) return print_ulog_conversion(in);
+  if (in.type == io::LogType::phone) return print_phone_conversion(in);
   const io::ImunavConversion& c = in.conversion;
   std::fprintf(stderr,
                "  dataset: %zu IMU samples (%s), %zu magnetometer samples, %zu GNSS 3D fixes, t = %.4f .. %.4f s\n",

@@ -18,7 +18,8 @@ namespace imunav::cli {
 // IMUnav log or a ULog go to stderr (events.decoded, events.converted).
 io::InputOptions input_options(bool quiet);
 
-// A dataset directory, an IMUnav .BIN / logger CSV or a PX4 ULog decoded exactly as `imunav fuse FILE` does
+// A dataset directory, a Sensor Logger export folder, an IMUnav .BIN / logger CSV or a PX4 ULog
+// decoded exactly as `imunav fuse FILE` does
 // (imunav tune, calibrate, allan); anything else is an error naming the path.
 imunav::Dataset read_dataset_or_log(const std::string& path, bool quiet);
 

@@ -58,6 +58,8 @@ void collect(const fs::path& dir, const fs::path& exclude, std::vector<BatchInpu
       if (!exclude.empty() && fs::equivalent(p, exclude, ec)) continue;
       if (is_dataset_dir(p))
         out.push_back({p.string(), RecordingKind::dataset});
+      else if (io::is_phone_export(p.string()))  // a Sensor Logger export: decoded as a log is
+        out.push_back({p.string(), RecordingKind::imunav_log});
       else
         collect(p, exclude, out);
     } else if (fs::is_regular_file(p, ec) && is_log_file(p)) {
@@ -112,6 +114,8 @@ std::vector<BatchInput> find_batch_inputs(const std::vector<std::string>& roots,
     if (fs::is_directory(p)) {
       if (is_dataset_dir(p))
         out.push_back({root, RecordingKind::dataset});
+      else if (io::is_phone_export(root))
+        out.push_back({root, RecordingKind::imunav_log});
       else
         collect(p, ex, out);
     } else if (fs::is_regular_file(p)) {
@@ -128,9 +132,9 @@ std::vector<std::string> batch_output_names(const std::vector<BatchInput>& input
   std::set<std::string> taken;
   for (const BatchInput& in : inputs) {
     const fs::path p = fs::path(in.path).lexically_normal();
-    std::string base = in.kind == RecordingKind::dataset
-                           ? (p.filename().empty() ? p.parent_path().filename() : p.filename()).string()
-                           : p.stem().string();
+    const bool folder = in.kind == RecordingKind::dataset || fs::is_directory(p);  // a dataset or a phone export
+    std::string base = folder ? (p.filename().empty() ? p.parent_path().filename() : p.filename()).string()
+                              : p.stem().string();
     if (base.empty() || base == "." || base == "..") base = "input";
     std::string name = base;
     for (int k = 2; taken.count(name); ++k) name = base + "-" + std::to_string(k);

@@ -22,7 +22,8 @@ namespace imunav::engine {
 enum class RecordingKind { dataset, imunav_log };
 const char* to_string(RecordingKind k);  // "dataset" | "log"
 
-// A directory: io::read_dataset(). A regular file: an IMUnav .BIN or logger CSV, decoded exactly as
+// A Sensor Logger export folder: decoded as `imunav fuse DIR` does (io::open_input). Another
+// directory: io::read_dataset(). A regular file: an IMUnav .BIN or logger CSV, decoded exactly as
 // `imunav fuse FILE` does (default ImunavOptions: ADIS16505, the logger's sensor-to-body rotation).
 // Throws imunav::InputError / std::invalid_argument naming the path (no such path, empty file, not a
 // known log, a GNSS-only log, no usable records, fewer than two IMU samples).
@@ -33,14 +34,15 @@ struct BatchInput {
   RecordingKind kind = RecordingKind::dataset;
 };
 
-// Every dataset directory (a directory holding imu.csv; not descended into) and every IMUnav log
-// (a *.bin file of any case, or a *.csv whose first line is the logger header) under `roots`,
+// Every dataset directory (a directory holding imu.csv; not descended into), every Sensor Logger
+// export folder (io::is_phone_export; kind imunav_log, "log"; not descended into) and every IMUnav
+// log (a *.bin file of any case, or a *.csv whose first line is the logger header) under `roots`,
 // sorted by path within each root, roots in the order given. A root may itself be a dataset
 // directory or a log. A root that does not exist throws std::invalid_argument. Directories named
 // `exclude` (e.g. the output folder) are skipped.
 std::vector<BatchInput> find_batch_inputs(const std::vector<std::string>& roots, const std::string& exclude = "");
 
-// One result folder name per input: the directory name, or the log's file name without its
+// One result folder name per input: the directory name (a dataset or a phone export), or the log's file name without its
 // extension; a name already taken gets "-2", "-3", ... (in input order, so it is deterministic).
 std::vector<std::string> batch_output_names(const std::vector<BatchInput>& inputs);
 
