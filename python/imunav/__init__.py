@@ -1,7 +1,7 @@
 """imunav: GNSS/INS fusion with a 22-state error-state Kalman filter (C++ engine, pybind11).
 
-Recordings are given as paths (a dataset directory, docs/dataset-format.md, or an IMUnav
-.BIN / logger CSV) or as the dataset dicts read_dataset() returns. Streams are dicts of
+Recordings are given as paths (a dataset directory, docs/dataset-format.md, a Sensor Logger
+export folder, docs/phone.md, or an IMUnav .BIN / logger CSV / PX4 ULog) or as the dataset dicts read_dataset() returns. Streams are dicts of
 float64 numpy arrays named like the CSV columns; GNSS "fix" is int64 with -1 for no value.
 
     traj, summary = imunav.fuse("examples/rtk-walk")          # smoothed, default config

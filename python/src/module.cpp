@@ -104,8 +104,8 @@ py::dict decode(const py::object& path_obj, const std::string& type_name, const 
   options.nmea.allow_missing_checksum = allow_no_checksum;
   options.nmea.uere_m = uere;
   options.messages.unknown_type =
-      "not a known device log: expected an IMUnav .BIN, an IMUnav logger CSV, a PX4 ULog, UBX or NMEA; force a type "
-      "with type=";
+      "not a known device log: expected an IMUnav .BIN, an IMUnav logger CSV, a PX4 ULog, UBX, NMEA or a Sensor Logger "
+      "export folder; force a type with type=";
   io::ImunavOptions opt;
   opt.imu = imu == "mpu" ? io::ImunavImu::mpu : io::ImunavImu::adis;
   const bool has_rpy = !rpy.is_none();
@@ -130,6 +130,7 @@ py::dict decode(const py::object& path_obj, const std::string& type_name, const 
     in = io::open_input(path, options);
     if (is_imunav(in.type)) ds = io::imunav_to_dataset(in.imunav, opt, &in.conversion);
     if (in.type == io::LogType::ulog) ds = io::ulog_to_dataset(in.ulog, {}, &in.ulog_conversion);
+    if (in.type == io::LogType::phone) ds = io::phone_to_dataset(in.phone, {}, &in.phone_conversion);
   }
   py::dict out;
   out["path"] = path;
@@ -183,6 +184,29 @@ py::dict decode(const py::object& path_obj, const std::string& type_name, const 
     c["gnss_topic"] = conv.gnss_topic;
     c["truth_topic"] = conv.truth_topic;
     c["unused_topics"] = conv.unused_topics;
+    out["conversion"] = c;
+    out["dataset"] = dataset_dict(ds);
+    out["warnings"] = ds.warnings;
+    return out;
+  }
+  if (in.type == io::LogType::phone) {
+    const io::PhoneConversion& conv = in.phone_conversion;
+    out["report"] = report_dict(conv.report);
+    py::dict c;
+    c["platform"] = conv.platform;
+    c["device"] = conv.device;
+    c["accel_source"] = conv.accel_source;
+    c["accel_negated"] = conv.accel_negated;
+    c["imu_samples"] = conv.imu_samples;
+    c["mag_samples"] = conv.mag_samples;
+    c["gnss_fixes"] = conv.gnss_fixes;
+    c["gnss_velocities"] = conv.gnss_velocities;
+    c["imu_outside_accel"] = conv.imu_outside_accel;
+    c["imu_in_accel_gap"] = conv.imu_in_accel_gap;
+    c["gnss_invalid"] = conv.gnss_invalid;
+    c["median_h_acc_radius_m"] = conv.median_h_acc_radius_m;
+    c["start_utc"] = conv.start_utc;
+    c["unused_files"] = in.phone.unused_files;
     out["conversion"] = c;
     out["dataset"] = dataset_dict(ds);
     out["warnings"] = ds.warnings;
@@ -554,7 +578,8 @@ PYBIND11_MODULE(_imunav, m) {
   m.def("decode", &decode, py::arg("path"), py::arg("type") = "auto", py::arg("imu") = "adis",
         py::arg("sensor_to_body_rpy") = py::none(), py::arg("allow_no_checksum") = false, py::arg("uere") = 2.5,
         "Decodes a device log as `imunav decode`: IMUnav .BIN / logger CSV -> {'records': {logger CSV column: array},\n"
-        "'report', 'conversion', 'dataset'}; PX4 ULog -> {'report', 'conversion', 'dataset', 'warnings'}; UBX / NMEA ->\n"
+        "'report', 'conversion', 'dataset'}; PX4 ULog or a Sensor Logger export folder -> {'report', 'conversion', 'dataset',\n"
+        "'warnings'}; UBX / NMEA ->\n"
         "{'gnss': {gnss.csv column: array}, 'report', ...}. type: 'auto', 'bin', 'csv', 'ulog', 'ubx', 'nmea'; imu: 'adis' or 'mpu'; sensor_to_body_rpy: [r, p, y] deg.");
   m.def("read_trajectory", [](const py::object& path) {
         const std::string p = path_string(path);

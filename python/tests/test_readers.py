@@ -105,6 +105,41 @@ def test_decode_ulog_equals_cli_decode(tmp_path):
         assert_stream_equals_csv(py["dataset"][stream], tmp_path / "ds" / (stream + ".csv"))
 
 
+def write_phone_export(d):
+    """A Sensor Logger export (phone_dataset.hpp): 2 s lying face up, the accelerometer half a sample after the gyroscope."""
+    d.mkdir()
+    t0 = 1749536000000000000
+
+    def sensor(name, dt, offset, xyz):
+        rows = ["time,seconds_elapsed,z,y,x"]
+        for k in range(int(2 / dt)):
+            t = offset + k * dt
+            rows.append(f"{t0 + round(t * 1e9)},{t:.3f},{xyz[2]},{xyz[1]},{xyz[0]}")
+        (d / name).write_text("\n".join(rows) + "\n")
+
+    sensor("Gyroscope.csv", 0.01, 0.005, (0.001, -0.002, 0.003))
+    sensor("TotalAcceleration.csv", 0.01, 0.0, (0.05, 0.1, 9.8))
+    (d / "Location.csv").write_text(
+        "time,seconds_elapsed,bearingAccuracy,speedAccuracy,verticalAccuracy,horizontalAccuracy,speed,bearing,"
+        f"altitude,longitude,latitude\n{t0 + 1000000000},1,0,0,3,4.5,0,0,80,13.4,52.5\n")
+    (d / "Metadata.csv").write_text("platform,device name,appVersion\nandroid,Pixel,1.40\n")
+
+
+def test_decode_phone_export_equals_cli_decode(tmp_path):
+    phone = tmp_path / "phone"
+    write_phone_export(phone)
+    run_cli("decode", phone, "--dataset", tmp_path / "ds", "-q")
+    py = imunav.decode(phone)
+    assert py["type"] == "Sensor Logger CSV export"
+    assert py["conversion"]["platform"] == "android" and py["conversion"]["imu_samples"] == 199
+    assert py["report"]["problems"] == 1  # the gyroscope's last row, after the accelerometer's
+    np.testing.assert_allclose(py["dataset"]["gnss"]["h_acc"], [4.5 / 1.5096], rtol=1e-4)
+    for stream in ("imu", "gnss"):
+        assert_stream_equals_csv(py["dataset"][stream], tmp_path / "ds" / (stream + ".csv"))
+    d = imunav.read_recording(phone)
+    np.testing.assert_array_equal(d["imu"]["t"], py["dataset"]["imu"]["t"])
+
+
 def test_trajectory_reader_matches_the_csv(tmp_path):
     run_cli("fuse", RTK_WALK, "--out", tmp_path, "-q", "--output-rate", "2")
     traj = imunav.read_trajectory(tmp_path / "trajectory.csv")
