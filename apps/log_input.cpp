@@ -120,7 +120,7 @@ void print_phone_conversion(const io::OpenedInput& in) {
                c.gnss_fixes, c.gnss_velocities, c.t_first, c.t_last, c.start_utc.c_str());
   if (c.gnss_fixes)
     std::fprintf(stderr, "  GNSS: median horizontalAccuracy %.2f m (68 %% radius) -> h_acc %.2f m (1-sigma per axis)\n",
-                 c.median_h_acc_radius_m, c.median_h_acc_radius_m * 0.66241);
+                 c.median_h_acc_radius_m, io::sigma_of_radius68(c.median_h_acc_radius_m));
   const auto rows = [](const char* what, const io::PhoneConversion::Stream& s) {
     if (s.rows) std::fprintf(stderr, "  %s: %zu rows, %zu used, skipped %zu with an empty cell, %zu not later than the previous\n",
                              what, s.rows, s.used, s.empty, s.not_later);

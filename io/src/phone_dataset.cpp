@@ -249,7 +249,6 @@ std::string plural(std::size_t n, const char* what) { return std::to_string(n) +
 void read_location(const PhoneExport& ex, double t0_ns, const PhoneOptions& o, Dataset& ds, PhoneConversion& c) {
   const PhoneLocation& L = ex.location;
   PhoneConversion::Stream& s = c.location;
-  constexpr double kSigmaPerRadius68 = 0.66241;  // 1 / sqrt(-2 ln(1 - 0.68)): a circular Gaussian's 68 % radius
   std::vector<double> radii;
   double last_ns = 0;
   std::size_t last_line = 0;
@@ -280,7 +279,7 @@ void read_location(const PhoneExport& ex, double t0_ns, const PhoneOptions& o, D
       continue;
     }
     if (L.h_acc[i] > 0) {
-      g.h_acc_m = L.h_acc[i] * kSigmaPerRadius68;
+      g.h_acc_m = sigma_of_radius68(L.h_acc[i]);
       radii.push_back(L.h_acc[i]);
     } else {
       ++c.gnss_no_h_acc;
@@ -332,6 +331,8 @@ void check_magnitude(const std::vector<Eigen::Vector3d>& v, double lo, double hi
 }
 
 }  // namespace
+
+double sigma_of_radius68(double radius) { return radius / std::sqrt(-2 * std::log(1 - 0.68)); }
 
 Eigen::Matrix3d phone_axes_to_frd() {
   Eigen::Matrix3d R;

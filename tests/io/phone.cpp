@@ -89,7 +89,8 @@ TEST(Phone, HorizontalAccuracyIsThe68PercentRadius) {
   const Dataset ds = convert(files);
   ASSERT_EQ(ds.gnss.size(), 4u);
   const GnssSample& g = ds.gnss[0];
-  EXPECT_NEAR(g.h_acc_m, 10.0, 1e-3);  // R / sqrt(-2 ln 0.32)
+  EXPECT_NEAR(sigma_of_radius68(1.0), 0.6624305, 1e-7);  // 1 / sqrt(-2 ln 0.32)
+  EXPECT_NEAR(g.h_acc_m, 10.0, 1e-3);
   EXPECT_NEAR(1 - std::exp(-15.096 * 15.096 / (2 * g.h_acc_m * g.h_acc_m)), 0.68, 1e-4);
   EXPECT_DOUBLE_EQ(g.v_acc_m, 3.0);  // one-dimensional 68 %: 1-sigma
   EXPECT_NEAR(g.v_ned.x(), 0, 1e-9);

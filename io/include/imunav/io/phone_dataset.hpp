@@ -38,6 +38,10 @@ namespace imunav::io {
 // back): x_b = y_s, y_b = x_s, z_b = -z_s, i.e. roll, pitch, yaw = 180, 0, 90 deg.
 Eigen::Matrix3d phone_axes_to_frd();
 
+// The per-axis sigma of a circular 2-D Gaussian whose 68 % radius is `radius` (Android's
+// Location accuracy): P(r < R) = 1 - exp(-R^2 / (2 sigma^2)) = 0.68 gives sigma = R / 1.5096.
+double sigma_of_radius68(double radius);
+
 // One sensor file's rows as read: time in ns (a double, so to 256 ns near 2024) and x, y, z;
 // NaN where a cell was empty.
 struct PhoneStream {
