@@ -41,6 +41,8 @@ find_package(GeographicLib REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(FastFloat REQUIRED)
+# Debian's libsqlite3: the .db3 files of ROS 2 bags (io/src/ros2_bag.cpp).
+find_package(SQLite3 REQUIRED)
 
 # Libraries in dependency order (docs/architecture.md): each uses only those above it.
 add_subdirectory(fusion)
