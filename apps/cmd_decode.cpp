@@ -1,6 +1,8 @@
-// imunav decode: device logs (IMUnav .BIN / logger CSV, PX4 ULog, UBX, NMEA) to CSV files or a dataset.
+// imunav decode: device logs (IMUnav .BIN / logger CSV, PX4 ULog, ROS 2 bag, UBX, NMEA) to CSV files or a dataset.
 #include <cstdio>
 #include <memory>
+#include <string>
+#include <vector>
 #include <stdexcept>
 
 #include "commands.hpp"
@@ -18,6 +20,7 @@ namespace {
 
 struct DecodeArgs {
   std::string file, out, dataset, type = "auto", imu = "adis", rpy, calibration;
+  std::vector<std::string> ros_topics;  // --ros-topic imu=/name ...
   bool allow_no_checksum = false, quiet = false, force = false;
   double uere = 2.5;
 };
@@ -61,6 +64,20 @@ int write_ulog(const DecodeArgs& a, io::OpenedInput& in, io::InputOptions option
   return 0;
 }
 
+// A ROS 2 bag to a dataset (--dataset); like a ULog it has no CSV layout of its own for --out.
+int write_ros2(const DecodeArgs& a, io::OpenedInput& in, io::InputOptions options) {
+  if (a.dataset.empty()) return 0;
+  if (!a.rpy.empty()) options.ros2.R_body_sensor = parse_rpy_option(a.rpy, "--sensor-to-body-rpy");
+  io::make_input_dataset(in, options);
+  imunav::Dataset& ds = in.dataset;
+  if (!a.calibration.empty()) io::apply_calibration(ds, io::load_calibration(a.calibration));
+  const io::OutputDir out_dir(a.dataset, io::OutputKind::dataset, a.force);  // removed again if nothing is written
+  io::write_dataset(ds, a.dataset);
+  std::printf("dataset: %s (imu.csv %zu rows, mag.csv %zu rows, gnss.csv %zu rows, dataset.json)\n", a.dataset.c_str(),
+              ds.imu.size(), ds.mag.size(), ds.gnss.size());
+  return 0;
+}
+
 int write_gnss(const DecodeArgs& a, const std::vector<imunav::GnssSample>& rows) {
   if (!a.dataset.empty())
     throw std::invalid_argument(a.file + ": a GNSS log has no IMU data, so it cannot make a dataset (--dataset); "
@@ -83,15 +100,20 @@ int run_decode(const DecodeArgs& a) {
   options.make_dataset = false;  // after the logger CSV (write_imunav)
   options.nmea.allow_missing_checksum = a.allow_no_checksum;
   options.nmea.uere_m = a.uere;
+  options.ros2.topics = parse_ros_topic_options(a.ros_topics);
   options.events.type_known = [&a](const io::OpenedInput& in, const io::InputOptions&) {
-    const bool imunav = is_imunav(in.type), ulog = in.type == io::LogType::ulog;
+    const bool imunav = is_imunav(in.type), ros2 = in.type == io::LogType::ros2_bag;
+    const bool ulog = in.type == io::LogType::ulog || ros2;  // a dataset only, no --out
     if (!imunav && a.imu != "adis")
       throw std::invalid_argument("--imu applies to IMUnav logs only (" + a.file + " is " + io::log_type_name(in.type) + ")");
     if (!imunav && !ulog && !a.rpy.empty())
-      throw std::invalid_argument("--sensor-to-body-rpy applies to IMUnav logs and ULogs only (" + a.file + " is " +
+      throw std::invalid_argument("--sensor-to-body-rpy applies to IMUnav logs, ULogs and ROS 2 bags only (" + a.file + " is " +
                                   io::log_type_name(in.type) + ")");
     if (ulog && !a.out.empty())
-      throw std::invalid_argument("--out: a PX4 ULog has no logger CSV layout; write a dataset with --dataset DIR");
+      throw std::invalid_argument(std::string("--out: a ") + io::log_type_name(in.type) +
+                                  " has no logger CSV layout; write a dataset with --dataset DIR");
+    if (!ros2 && !a.ros_topics.empty())
+      throw std::invalid_argument("--ros-topic applies to ROS 2 bags only (" + a.file + " is " + io::log_type_name(in.type) + ")");
     if (a.out.empty() && a.dataset.empty() && !a.quiet)
       std::fprintf(stderr, "(nothing written: give %s)\n",
                    ulog ? "--dataset DIR" : imunav ? "--out FILE and/or --dataset DIR" : "--out FILE");
@@ -99,6 +121,7 @@ int run_decode(const DecodeArgs& a) {
   io::OpenedInput in = io::open_input(a.file, options);
   if (is_imunav(in.type)) return write_imunav(a, in, options);
   if (in.type == io::LogType::ulog) return write_ulog(a, in, options);
+  if (in.type == io::LogType::ros2_bag) return write_ros2(a, in, options);
   return write_gnss(a, in.type == io::LogType::ubx ? in.ubx_gnss : in.nmea_gnss.rows);
 }
 
@@ -108,24 +131,29 @@ void add_decode_command(CLI::App& app, Commands& out) {
   auto args = std::make_shared<DecodeArgs>();
   auto* cmd = app.add_subcommand(
       "decode",
-      "decode a device log: IMUnav .BIN / logger CSV -> logger CSV (--out) or dataset (--dataset); PX4 ULog -> dataset "
-      "(--dataset); UBX / NMEA -> gnss.csv (--out)");
+      "decode a device log: IMUnav .BIN / logger CSV -> logger CSV (--out) or dataset (--dataset); PX4 ULog or ROS 2 "
+      "bag -> dataset (--dataset); UBX / NMEA -> gnss.csv (--out)");
   cmd->add_option("FILE", args->file,
-                  "IMUnav .BIN or logger .csv, PX4 ULog (.ulg), UBX (.ubx) or NMEA 0183 text; the type is told by content")
+                  "IMUnav .BIN or logger .csv, PX4 ULog (.ulg), ROS 2 bag (directory or .db3), UBX (.ubx) or NMEA 0183 text; the "
+                  "type is told by content")
       ->required();
   cmd->add_option("--out", args->out, "IMUnav: the logger CSV layout; UBX / NMEA: a contract gnss.csv");
   cmd->add_option("--dataset", args->dataset,
-                  "IMUnav / ULog: write a contract dataset directory (imu.csv, mag.csv, gnss.csv, dataset.json; a ULog's "
+                  "IMUnav / ULog / ROS 2 bag: write a contract dataset directory (imu.csv, mag.csv, gnss.csv, dataset.json; a ULog's "
                   "vehicle_global_position as truth.csv)");
-  cmd->add_option("--type", args->type, "auto (default), bin, csv, ulog, ubx or nmea")
-      ->check(CLI::IsMember({"auto", "bin", "csv", "ulog", "ubx", "nmea"}));
+  cmd->add_option("--type", args->type, "auto (default), bin, csv, ulog, ros2, ubx or nmea")
+      ->check(CLI::IsMember({"auto", "bin", "csv", "ulog", "ros2", "ubx", "nmea"}));
+  cmd->add_option("--ros-topic", args->ros_topics,
+                  "ROS 2 bag: the topic of a stream, imu=NAME, mag=NAME or gnss=NAME (repeatable; default: chosen by "
+                  "message type, docs/ros2.md)");
   cmd->add_option("--imu", args->imu, "IMUnav dataset: IMU samples from the adis (ADIS16505, default) or mpu (MPU6050) block")
       ->check(CLI::IsMember({"adis", "mpu"}));
   cmd->add_option("--sensor-to-body-rpy", args->rpy,
-                  "IMUnav / ULog dataset: sensor_to_body as roll,pitch,yaw in degrees (IMUnav default 180,0,90: x_body = "
-                  "y_sensor, y_body = x_sensor, z_body = -z_sensor; ULog default 0,0,0: PX4 logs FRD)");
+                  "IMUnav / ULog / ROS 2 dataset: sensor_to_body as roll,pitch,yaw in degrees (IMUnav default 180,0,90: x_body = "
+                  "y_sensor, y_body = x_sensor, z_body = -z_sensor; ULog default 0,0,0: PX4 logs FRD; ROS 2 default "
+                  "0,0,0 after the FLU -> FRD flip)");
   cmd->add_option("--calibration", args->calibration,
-                  "IMUnav / ULog dataset: apply a sensor calibration from 'imunav calibrate' to the samples written");
+                  "IMUnav / ULog / ROS 2 dataset: apply a sensor calibration from 'imunav calibrate' to the samples written");
   cmd->add_flag("--force", args->force, "replace an existing --out file or the dataset files of an existing --dataset folder");
   cmd->add_flag("--allow-no-checksum", args->allow_no_checksum, "NMEA: accept sentences without *hh");
   cmd->add_option("--uere", args->uere, "NMEA: h_acc = HDOP * UERE (m, default 2.5)")->check(CLI::PositiveNumber);

@@ -36,7 +36,8 @@ void print_counts(const char* name, const engine::StreamCounts& c) {
 
 int run_fuse(const std::string& dataset, const std::string& config_path, std::string out, double output_rate,
              bool no_mag, bool no_gnss_velocity, bool quiet, int smooth, const std::string& calibration, bool zupt,
-             bool vehicle, bool walking, const std::string& platform, bool report, bool force) {
+             bool vehicle, bool walking, const std::string& platform, bool report, bool force,
+             const std::vector<std::string>& ros_topics) {
   imunav::Config config = config_path.empty() ? io::default_config() : io::load_config(config_path);
   std::optional<io::Calibration> cal;  // imunav calibrate: applied to the samples before fusing
   if (!calibration.empty()) cal = io::load_calibration(calibration);
@@ -73,9 +74,17 @@ int run_fuse(const std::string& dataset, const std::string& config_path, std::st
   engine::FuseSummary s;
   std::vector<imunav::TruthSample> truth;  // of a dataset directory or a ULog, to score the run against
   std::string truth_name;                  // how the score names it; empty: nothing to score against
-  if (fs::is_regular_file(dataset)) {  // a device log in place of a dataset directory: decode in memory
+  const bool bag_dir = io::is_ros2_bag_dir(dataset);
+  if (!ros_topics.empty() && !bag_dir && !fs::is_regular_file(dataset))
+    throw std::invalid_argument("--ros-topic applies to ROS 2 bags only (" + dataset + " is a dataset directory)");
+  if (fs::is_regular_file(dataset) || bag_dir) {  // a device log in place of a dataset directory: decode in memory
     io::InputOptions input = input_options(quiet);
-    input.messages.takes = "fuse takes a dataset directory, an IMUnav .BIN / logger CSV or a PX4 ULog";
+    input.messages.takes = "fuse takes a dataset directory, an IMUnav .BIN / logger CSV, a PX4 ULog or a ROS 2 bag";
+    input.ros2.topics = parse_ros_topic_options(ros_topics);
+    input.events.type_known = [&](const io::OpenedInput& in, const io::InputOptions&) {
+      if (!ros_topics.empty() && in.type != io::LogType::ros2_bag)
+        throw std::invalid_argument("--ros-topic applies to ROS 2 bags only (" + dataset + " is " + io::log_type_name(in.type) + ")");
+    };
     imunav::Dataset data = io::open_input(dataset, input).dataset;
     if (cal) io::apply_calibration(data, *cal);
     s = engine::fuse_dataset_to_directory(data, dataset, config, out, progress, command_line());
@@ -136,7 +145,7 @@ int run_fuse(const std::string& dataset, const std::string& config_path, std::st
       std::printf("error against %s (%zu epochs): horizontal RMS %.3f m, 95%% %.3f m, max %.3f m, vertical RMS %.3f m\n",
                   truth_name.c_str(), e.epochs, e.horizontal_rms_m, e.horizontal_p95_m, e.horizontal_max_m, e.vertical_rms_m);
   }
-  if (report) run_report(out, "", fs::is_directory(dataset) ? dataset : "", quiet);
+  if (report) run_report(out, "", fs::is_directory(dataset) && !bag_dir ? dataset : "", quiet);
   return s.verdict.status == "failed" ? imunav::exit_code::kRunFailed : imunav::exit_code::kOk;
 }
 
@@ -148,6 +157,7 @@ struct FuseArgs {
   bool zupt = false, vehicle = false, walking = false;
   bool report = false;
   bool force = false;
+  std::vector<std::string> ros_topics;
 };
 
 }  // namespace
@@ -156,8 +166,8 @@ void add_fuse_command(CLI::App& app, Commands& out) {
   auto args = std::make_shared<FuseArgs>();
   auto* fuse = app.add_subcommand("fuse", "fuse a dataset directory into trajectory.csv and summary.json");
   fuse->add_option("DATASET_DIR", args->dataset,
-                   "dataset directory (docs/dataset-format.md), or an IMUnav .BIN / logger CSV or a PX4 ULog .ulg "
-                   "(decoded as by 'imunav decode --dataset')")
+                   "dataset directory (docs/dataset-format.md), or an IMUnav .BIN / logger CSV, a PX4 ULog .ulg or a ROS 2 "
+                   "bag (directory or .db3), decoded as by 'imunav decode --dataset'")
       ->required();
   fuse->add_option("--config", args->config_path, "JSON configuration (configs/default.json lists every key)");
   fuse->add_option("--out", args->out, "output directory (default imunav-out/<dataset name>)");
@@ -182,6 +192,9 @@ void add_fuse_command(CLI::App& app, Commands& out) {
       ->excludes("--vehicle")
       ->excludes("--walking");
   fuse->add_option("--calibration", args->calibration, "sensor calibration JSON from 'imunav calibrate' (applied to the samples)");
+  fuse->add_option("--ros-topic", args->ros_topics,
+                   "ROS 2 bag: the topic of a stream, imu=NAME, mag=NAME or gnss=NAME (repeatable; default: chosen by "
+                   "message type, docs/ros2.md)");
   fuse->add_flag("--report", args->report, "also write OUT_DIR/report.html (as 'imunav report OUT_DIR')");
   fuse->add_flag("--force", args->force,
                  "write into an OUT_DIR that already holds a run, a dataset or other files (an earlier run's files are removed)");
@@ -189,7 +202,8 @@ void add_fuse_command(CLI::App& app, Commands& out) {
                    return run_fuse(args->dataset, args->config_path, args->out, args->output_rate, args->no_mag,
                                    args->no_gnss_velocity, args->quiet,
                                    args->no_smooth ? 0 : args->smooth ? 1 : -1, args->calibration, args->zupt,
-                                   args->vehicle, args->walking, args->platform, args->report, args->force);
+                                   args->vehicle, args->walking, args->platform, args->report, args->force,
+                                   args->ros_topics);
                  }});
 }
 

@@ -92,8 +92,31 @@ void print_ulog_conversion(const io::OpenedInput& in) {
   for (const auto& w : in.dataset.warnings) std::fprintf(stderr, "  warning: %s\n", w.c_str());
 }
 
+void print_ros2(const io::OpenedInput& in) {
+  const io::RosBag& bag = in.ros2;
+  const io::RosBagReport& r = bag.report;
+  std::fprintf(stderr, "%s: ROS 2 bag (sqlite3%s), %zu file(s), %zu topics, %zu messages, %zu sensor messages decoded\n",
+               in.path.c_str(), bag.ros_distro.empty() ? "" : (", " + bag.ros_distro).c_str(), r.files, bag.topics.size(),
+               r.messages, r.decoded);
+  std::fprintf(stderr, "  skipped: %zu undecodable message(s), %zu topic(s) not in cdr; %zu message(s) of other types not read\n",
+               r.bad_messages, r.skipped_topics, r.other_messages);
+  print_messages(r);
+}
+
+void print_ros2_conversion(const io::OpenedInput& in) {
+  const io::RosConversion& c = in.ros2_conversion;
+  std::fprintf(stderr, "  dataset: %zu IMU samples (%s, frame '%s'%s), %zu magnetometer samples%s, %zu GNSS fixes%s, t = %.4f .. %.4f s\n",
+               c.imu_samples, c.imu_topic.c_str(), c.imu_frame.c_str(), c.imu_ned ? ", taken as FRD" : ", FLU -> FRD",
+               c.mag_samples, c.mag_topic.empty() ? "" : (" (" + c.mag_topic + ")").c_str(), c.gnss_fixes,
+               c.gnss_topic.empty() ? "" : (" (" + c.gnss_topic + ")").c_str(), c.t_first, c.t_last);
+  for (const auto& m : c.candidates) std::fprintf(stderr, "  topic: %s\n", m.c_str());
+  for (const auto& u : c.unused_topics) std::fprintf(stderr, "  not used: %s\n", u.c_str());
+  for (const auto& w : in.dataset.warnings) std::fprintf(stderr, "  warning: %s\n", w.c_str());
+}
+
 void print_decoded(const io::OpenedInput& in, const io::InputOptions& options) {
-  if (in.type == io::LogType::ulog) print_ulog(in);
+  if (in.type == io::LogType::ros2_bag) print_ros2(in);
+  else if (in.type == io::LogType::ulog) print_ulog(in);
   else if (in.type == io::LogType::ubx) print_ubx(in);
   else if (in.type == io::LogType::nmea) print_nmea(in, options.nmea);
   else print_imunav(in);
@@ -101,6 +124,7 @@ void print_decoded(const io::OpenedInput& in, const io::InputOptions& options) {
 
 void print_conversion(const io::OpenedInput& in, const io::InputOptions& options) {
   if (in.type == io::LogType::ulog) return print_ulog_conversion(in);
+  if (in.type == io::LogType::ros2_bag) return print_ros2_conversion(in);
   const io::ImunavConversion& c = in.conversion;
   std::fprintf(stderr,
                "  dataset: %zu IMU samples (%s), %zu magnetometer samples, %zu GNSS 3D fixes, t = %.4f .. %.4f s\n",
@@ -122,6 +146,7 @@ io::InputOptions input_options(bool quiet) {
   o.messages.unknown_type =
       "not a known device log: expected an IMUnav .BIN (160-byte records ending in A5 A5 A5 A5), "
       "an IMUnav logger CSV (header adisAccelX,...), a PX4 ULog (starting with 'ULog' 01 12 35), "
+      "a ROS 2 bag (a directory with metadata.yaml, or a .db3 file starting with 'SQLite format 3'), "
       "UBX (starting with B5 62) or NMEA ('$' sentences); "
       "force a type with --type";
   if (!quiet) {
@@ -137,7 +162,19 @@ imunav::Dataset read_dataset_or_log(const std::string& path, bool quiet) {
 
 io::LogType parse_log_type_option(const std::string& s) {
   if (const std::optional<io::LogType> t = io::log_type_from_option(s)) return *t;
-  throw std::invalid_argument("--type: expected auto, bin, csv, ulog, ubx or nmea, got '" + s + "'");
+  throw std::invalid_argument("--type: expected auto, bin, csv, ulog, ros2, ubx or nmea, got '" + s + "'");
+}
+
+std::map<std::string, std::string> parse_ros_topic_options(const std::vector<std::string>& items) {
+  std::map<std::string, std::string> out;
+  for (const std::string& item : items) {
+    const std::size_t eq = item.find('=');
+    const std::string key = item.substr(0, eq);
+    if (eq == std::string::npos || eq + 1 >= item.size() || (key != "imu" && key != "mag" && key != "gnss"))
+      throw std::invalid_argument("--ros-topic: expected imu=NAME, mag=NAME or gnss=NAME, got '" + item + "'");
+    out[key] = item.substr(eq + 1);
+  }
+  return out;
 }
 
 Eigen::Matrix3d parse_rpy_option(const std::string& s, const char* option) {

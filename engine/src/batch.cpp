@@ -34,10 +34,11 @@ std::string lower(std::string s) {
   return s;
 }
 
-// A *.bin file (IMUnav logger), a *.ulg (PX4 ULog), or a *.csv starting with the IMUnav logger header.
+// A *.bin file (IMUnav logger), a *.ulg (PX4 ULog), a *.db3 outside a bag directory (a ROS 2 bag
+// of one file), or a *.csv starting with the IMUnav logger header.
 bool is_log_file(const fs::path& p) {
   const std::string ext = lower(p.extension().string());
-  if (ext == ".bin" || ext == ".ulg") return true;
+  if (ext == ".bin" || ext == ".ulg" || ext == ".db3") return true;
   if (ext != ".csv") return false;
   std::ifstream is(p, std::ios::binary);
   std::string head(4096, '\0');
@@ -58,6 +59,8 @@ void collect(const fs::path& dir, const fs::path& exclude, std::vector<BatchInpu
       if (!exclude.empty() && fs::equivalent(p, exclude, ec)) continue;
       if (is_dataset_dir(p))
         out.push_back({p.string(), RecordingKind::dataset});
+      else if (io::is_ros2_bag_dir(p.string()))  // a ROS 2 bag directory is one recording (its .db3 files in order)
+        out.push_back({p.string(), RecordingKind::imunav_log});
       else
         collect(p, exclude, out);
     } else if (fs::is_regular_file(p, ec) && is_log_file(p)) {
@@ -112,6 +115,8 @@ std::vector<BatchInput> find_batch_inputs(const std::vector<std::string>& roots,
     if (fs::is_directory(p)) {
       if (is_dataset_dir(p))
         out.push_back({root, RecordingKind::dataset});
+      else if (io::is_ros2_bag_dir(root))
+        out.push_back({root, RecordingKind::imunav_log});
       else
         collect(p, ex, out);
     } else if (fs::is_regular_file(p)) {

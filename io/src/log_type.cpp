@@ -2,6 +2,7 @@
 
 #include <imunav/io/imunav_log.hpp>
 #include <imunav/io/nmea.hpp>
+#include <imunav/io/ros2_bag.hpp>
 #include <imunav/io/ubx.hpp>
 #include <imunav/io/ulog.hpp>
 
@@ -17,6 +18,7 @@ const char* log_type_name(LogType t) {
     case LogType::ubx: return "UBX";
     case LogType::nmea: return "NMEA 0183";
     case LogType::ulog: return "PX4 ULog";
+    case LogType::ros2_bag: return "ROS 2 bag";
     default: return "unknown";
   }
 }
@@ -47,6 +49,7 @@ bool has_ubx_frame(std::string_view head) {
 
 LogType detect_log_type(std::string_view head, const std::string& path) {
   if (looks_like_ulog(head)) return LogType::ulog;
+  if (looks_like_sqlite(head)) return LogType::ros2_bag;
   if (looks_like_imunav_csv(head)) return LogType::imunav_csv;
   if (looks_like_ubx(head)) return LogType::ubx;
   if (looks_like_imunav_bin(head)) return LogType::imunav_bin;
@@ -71,6 +74,7 @@ std::optional<LogType> log_type_from_option(const std::string& name) {
   if (name == "ubx") return LogType::ubx;
   if (name == "nmea") return LogType::nmea;
   if (name == "ulog") return LogType::ulog;
+  if (name == "ros2") return LogType::ros2_bag;
   return std::nullopt;
 }
 

@@ -5,6 +5,7 @@
 #include <imunav/io/dataset_reader.hpp>
 
 #include <filesystem>
+#include <fstream>
 #include <stdexcept>
 #include <string_view>
 #include <utility>
@@ -20,7 +21,18 @@ void notify(const InputEvent& event, const OpenedInput& in, const InputOptions& 
   if (event) event(in, options);
 }
 
-bool is_recording(LogType t) { return t == LogType::imunav_bin || t == LogType::imunav_csv || t == LogType::ulog; }
+bool is_recording(LogType t) {
+  return t == LogType::imunav_bin || t == LogType::imunav_csv || t == LogType::ulog || t == LogType::ros2_bag;
+}
+
+// The first bytes of a file (a ROS 2 bag's .db3 is not read whole: SQLite reads what it needs).
+std::string file_head(const std::string& path, std::size_t n) {
+  std::ifstream is(path, std::ios::binary);
+  std::string head(n, '\0');
+  is.read(head.data(), static_cast<std::streamsize>(n));
+  head.resize(static_cast<std::size_t>(is.gcount()));
+  return head;
+}
 
 // The log type of `bytes` (forced, or told by the content), or the error of a file of no known
 // type / no IMU data where a recording was asked for.
@@ -45,6 +57,17 @@ OpenedInput open_input(const std::string& path, const InputOptions& options) {
   namespace fs = std::filesystem;
   OpenedInput in;
   in.path = path;
+  // A ROS 2 bag: a bag directory, or a .db3 file (SQLite's magic, or --type ros2).
+  const bool bag_dir = is_ros2_bag_dir(path);
+  if (bag_dir || (fs::is_regular_file(path) && (options.type == LogType::ros2_bag ||
+                                                (options.type == LogType::unknown && looks_like_sqlite(file_head(path, 16)))))) {
+    in.type = LogType::ros2_bag;
+    notify(options.events.type_known, in, options);
+    in.ros2 = read_ros2_bag(path);
+    notify(options.events.decoded, in, options);
+    if (options.take == InputTake::recording || options.make_dataset) make_input_dataset(in, options);
+    return in;
+  }
   if (options.take == InputTake::recording) {
     if (fs::is_directory(path)) {
       in.dataset = read_dataset(path);
@@ -83,8 +106,12 @@ OpenedInput open_input(const std::string& path, const InputOptions& options) {
 }
 
 void make_input_dataset(OpenedInput& in, const InputOptions& options) {
-  in.dataset = in.type == LogType::ulog ? ulog_to_dataset(in.ulog, options.ulog, &in.ulog_conversion)
-                                        : imunav_to_dataset(in.imunav, options.imunav, &in.conversion);
+  if (in.type == LogType::ros2_bag)
+    in.dataset = ros2_to_dataset(in.ros2, options.ros2, &in.ros2_conversion);
+  else if (in.type == LogType::ulog)
+    in.dataset = ulog_to_dataset(in.ulog, options.ulog, &in.ulog_conversion);
+  else
+    in.dataset = imunav_to_dataset(in.imunav, options.imunav, &in.conversion);
   notify(options.events.converted, in, options);
   if (in.dataset.imu.size() < 2) file_error(in.path, "fewer than two IMU samples decoded");
   if (in.dataset.dir.empty()) in.dataset.dir = in.path;

@@ -1,6 +1,6 @@
 // Any input of the tools, opened one way: a dataset directory, or a device log (IMUnav .BIN /
-// logger CSV, PX4 ULog, UBX, NMEA 0183) whose type is told by its content (log_type.hpp), decoded,
-// and an IMUnav log or a ULog made a dataset. The CLI (fuse, decode, tune, calibrate, allan), engine::read_recording
+// logger CSV, PX4 ULog, ROS 2 bag, UBX, NMEA 0183) whose type is told by its content (log_type.hpp), decoded,
+// and an IMUnav log, a ULog or a ROS 2 bag made a dataset. The CLI (fuse, decode, tune, calibrate, allan), engine::read_recording
 // (imunav batch; Python's fuse, read_recording, tune) and Python's decode() open their inputs here;
 // they differ in what they take (InputOptions::take), in the texts of two errors (InputMessages)
 // and in what they show of the decoding (InputEvents: the CLI prints its report there).
@@ -11,6 +11,8 @@
 #include <imunav/io/imunav_log.hpp>
 #include <imunav/io/log_type.hpp>
 #include <imunav/io/nmea.hpp>
+#include <imunav/io/ros2_bag.hpp>
+#include <imunav/io/ros2_dataset.hpp>
 #include <imunav/io/ubx.hpp>
 #include <imunav/io/ulog.hpp>
 #include <imunav/io/ulog_dataset.hpp>
@@ -32,6 +34,9 @@ struct OpenedInput {
   // PX4 ULog: the messages with the reader's report, and what the conversion took and dropped.
   UlogLog ulog;
   UlogConversion ulog_conversion;
+  // ROS 2 bag: the decoded sensor messages with the reader's report, and the topics taken.
+  RosBag ros2;
+  RosConversion ros2_conversion;
   // UBX: the frames and the gnss rows of ubx_to_gnss(), with the epochs it dropped.
   UbxLog ubx;
   std::vector<GnssSample> ubx_gnss;
@@ -57,7 +62,7 @@ struct InputMessages {
   // else InputError(path, message).
   std::string unknown_type;
   // The end of the errors for a recording that is not one ("<path>: a UBX file has no IMU data; <takes>").
-  std::string takes = "give a dataset directory, an IMUnav .BIN / logger CSV or a PX4 ULog";
+  std::string takes = "give a dataset directory, an IMUnav .BIN / logger CSV, a PX4 ULog or a ROS 2 bag";
 };
 
 // What open_input() takes: a recording (a dataset directory, or an IMUnav log made a dataset; a
@@ -72,12 +77,15 @@ struct InputOptions {
   bool make_dataset = true;         // device_log: also make an IMUnav log a dataset
   ImunavOptions imunav;             // how an IMUnav log becomes a dataset
   UlogOptions ulog;                 // how a ULog becomes a dataset
+  RosOptions ros2;                  // how a ROS 2 bag becomes a dataset
   NmeaOptions nmea;
   InputMessages messages;
   InputEvents events;
 };
 
-// Opens `path`. A dataset directory: io::read_dataset(). A file: read whole; InputError if it is
+// Opens `path`. A ROS 2 bag (a directory is_ros2_bag_dir() accepts, or a file starting with
+// SQLite's magic or forced with LogType::ros2_bag): read_ros2_bag(), made a dataset like a ULog.
+// A dataset directory: io::read_dataset(). A file: read whole; InputError if it is
 // empty; the type forced or told by detect_log_type() on its first 64 KiB, an error if unknown (and,
 // for a recording, if it is a GNSS-only log); decoded; an IMUnav log with no usable records is an
 // InputError; made a dataset by make_input_dataset() (a ULog with no IMU topic is an InputError
@@ -86,7 +94,8 @@ OpenedInput open_input(const std::string& path, const InputOptions& options = {}
 
 // The last step of open_input() for an IMUnav log or a ULog (for a caller that writes the decoded
 // records first): in.dataset = imunav_to_dataset(in.imunav, options.imunav, &in.conversion) (or
-// ulog_to_dataset(in.ulog, options.ulog, &in.ulog_conversion)), then events.converted, then
+// ulog_to_dataset(in.ulog, options.ulog, &in.ulog_conversion), or ros2_to_dataset(in.ros2, options.ros2,
+// &in.ros2_conversion)), then events.converted, then
 // InputError unless there are two IMU samples; dataset.dir = in.path when empty.
 void make_input_dataset(OpenedInput& in, const InputOptions& options);
 
