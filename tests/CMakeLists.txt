@@ -14,7 +14,8 @@ foreach(folder fusion base earth sim io analysis engine tuning system)
   endif()
   set(name ${folder}_tests)
   add_executable(${name} ${sources})
-  target_link_libraries(${name} PRIVATE imunav_engine imunav_tuning imunav_sim GTest::gtest_main imunav_warnings)
+  # SQLite3: tests/support/ros2_bag_writer.hpp writes ROS 2 bags with the sqlite3 C API.
+  target_link_libraries(${name} PRIVATE imunav_engine imunav_tuning imunav_sim GTest::gtest_main SQLite::SQLite3 imunav_warnings)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     IMUNAV_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
