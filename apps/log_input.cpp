@@ -97,7 +97,7 @@ void print_ros2(const io::OpenedInput& in) {
   const io::RosBagReport& r = bag.report;
   std::fprintf(stderr, "%s: ROS 2 bag (sqlite3%s), %zu file(s), %zu topics, %zu messages, %zu sensor messages decoded\n",
                in.path.c_str(), bag.ros_distro.empty() ? "" : (", " + bag.ros_distro).c_str(), r.files, bag.topics.size(),
-               r.messages, r.decoded);
+               r.total_messages, r.decoded);
   std::fprintf(stderr, "  skipped: %zu undecodable message(s), %zu topic(s) not in cdr; %zu message(s) of other types not read\n",
                r.bad_messages, r.skipped_topics, r.other_messages);
   print_messages(r);

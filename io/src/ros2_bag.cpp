@@ -290,7 +290,7 @@ void read_db3(RosBag& bag, const std::string& file) {
     while (step(db.get(), s.get(), file)) {
       const std::int64_t id = sqlite3_column_int64(s.get(), 0);
       const auto n = static_cast<std::size_t>(sqlite3_column_int64(s.get(), 1));
-      bag.report.messages += n;
+      bag.report.total_messages += n;
       const auto it = ids.find(id);
       if (it == ids.end()) {
         bag.report.add(file + ": " + std::to_string(n) + " message(s) of topic_id " + std::to_string(id) +

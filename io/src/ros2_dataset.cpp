@@ -37,7 +37,10 @@ bool ends_with(const std::string& s, const std::string& tail) {
 }
 
 // REP-103 FLU -> FRD, unless the frame says it is NED / FRD already (REP-145's "_ned" suffix).
-Eigen::Vector3d to_frd(const Eigen::Vector3d& v, bool ned) { return ned ? v : Eigen::Vector3d(v.x(), -v.y(), -v.z()); }
+// (+ 0.0: a zero stays 0, not -0, in the CSV files.)
+Eigen::Vector3d to_frd(const Eigen::Vector3d& v, bool ned) {
+  return ned ? v : Eigen::Vector3d(v.x(), -v.y() + 0.0, -v.z() + 0.0);
+}
 
 double sample_time(const RosStamp& s, RosConversion& c) {
   if (s.header.zero()) {

@@ -93,7 +93,7 @@ TEST(Ros2Bag, EachMessageTypeReadBackAndMappedToFrd) {
   EXPECT_EQ(bag.report.problems, 0u) << all_messages(bag.report);
   EXPECT_EQ(bag.ros_distro, "jazzy");
   EXPECT_EQ(bag.report.files, 1u);
-  EXPECT_EQ(bag.report.messages, 200u + 100u + 2u + 2u + 2u);
+  EXPECT_EQ(bag.report.total_messages, 200u + 100u + 2u + 2u + 2u);
   EXPECT_EQ(bag.report.other_messages, 4u);  // the Odometry and the Image messages: not read
   const RosTopic* imu = bag.topic("/imu/data");
   ASSERT_NE(imu, nullptr);

@@ -114,7 +114,7 @@ struct RosTopic {
 
 struct RosBagReport : DecodeReport {
   std::size_t files = 0;
-  std::size_t messages = 0;          // all messages of all topics
+  std::size_t total_messages = 0;    // all messages of all topics
   std::size_t decoded = 0;           // messages of the known types decoded
   std::size_t bad_messages = 0;      // of a known type, not decodable: skipped
   std::size_t skipped_topics = 0;    // of a known type with a serialization format other than cdr
