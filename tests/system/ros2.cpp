@@ -1,0 +1,124 @@
+// A simulated drive written as a ROS 2 bag (tests/support/ros2_bag_writer.hpp: /imu/data and
+// /imu/mag in REP-103 FLU axes, /gnss/fix NavSatFix with a diagonal covariance; two .db3 files
+// and metadata.yaml) and fused from the bag directory: the error against the simulated truth is
+// that of fusing the simulated dataset itself without GNSS velocity (NavSatFix has none), and the
+// CLI fuses and decodes the bag.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "support/logs_and_cli.hpp"
+#include "support/matching_config.hpp"
+#include "support/ros2_bag_writer.hpp"
+#include "imunav/analysis/evaluate.hpp"
+#include "imunav/base/files.hpp"
+#include "imunav/engine/fuse.hpp"
+#include "imunav/io/dataset_reader.hpp"
+#include "imunav/io/open_input.hpp"
+#include "imunav/sim/scenario.hpp"
+#include "imunav/sim/simulate.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace imunav;
+
+const std::string kShort = std::string(IMUNAV_SOURCE_DIR) + "/configs/scenarios/car-drive-short.json";
+constexpr std::int32_t kBase = 1748770200;  // the drive starts at 2025-06-01T09:30:00Z (ROS time)
+
+sim::Scenario scenario() {
+  nlohmann::json j = nlohmann::json::parse(read_file(kShort));
+  j["name"] = "car-drive-ros2";
+  j["mag"] = {{"preset", "lsm303agr"}, {"rate_hz", 50}};
+  return sim::scenario_from_json(j, kShort, sim::scenario_preset_dirs(kShort));
+}
+
+analysis::ErrorStats fuse_and_score(const Dataset& ds, const Config& c, const std::vector<TruthSample>& truth) {
+  std::vector<TrajectoryRow> rows;
+  engine::fuse(ds, c, [&](const TrajectoryRow& r) { rows.push_back(r); });
+  return analysis::evaluate(rows, truth);
+}
+
+TEST(Ros2System, SimulatedDriveFusedFromABagMatchesTheSimulatedTruth) {
+  const sim::Scenario sc = scenario();
+  const Dataset sim = sim::simulate(sc, 1);
+  const fs::path bag = fs::temp_directory_path() / "imunav_test_ros2_drive";
+  test::bag_from_dataset(sim, bag, kBase, 2);
+  std::uintmax_t bytes = 0;
+  for (const auto& e : fs::directory_iterator(bag)) bytes += e.file_size();
+  std::printf("[ ros2     ] %s: %.1f kB in 2 .db3 files for %zu IMU samples\n", bag.filename().c_str(),
+              static_cast<double>(bytes) / 1024, sim.imu.size());
+
+  const io::OpenedInput in = io::open_input(bag.string());
+  ASSERT_EQ(in.type, io::LogType::ros2_bag);
+  EXPECT_EQ(in.ros2.report.problems, 0u) << test::all_messages(in.ros2.report);
+  EXPECT_EQ(in.ros2.report.files, 2u);
+  const Dataset& ds = in.dataset;
+  ASSERT_EQ(ds.imu.size(), sim.imu.size());
+  EXPECT_EQ(ds.mag.size(), sim.mag.size());
+  EXPECT_EQ(ds.gnss.size(), sim.gnss.size());
+  EXPECT_TRUE(ds.warnings.empty()) << ds.warnings.front();
+  EXPECT_EQ(ds.info.start_utc, "2025-06-01T09:30:00Z");
+  // The samples are the simulated ones in the body frame (FLU written, FRD read back).
+  const Eigen::Matrix3d& R = sim.info.R_body_sensor;
+  EXPECT_LT((ds.imu[100].f_s - R * sim.imu[100].f_s).norm(), 1e-12);
+  EXPECT_LT((ds.imu[100].w_s - R * sim.imu[100].w_s).norm(), 1e-12);
+  EXPECT_NEAR(ds.imu[100].t - kBase, sim.imu[100].t, 1e-6);
+
+  // The reference: the bag's t is ROS time; NavSatFix has no velocity, so the direct fuse drops it too.
+  std::vector<TruthSample> truth = sim.truth;
+  for (TruthSample& r : truth) r.t += kBase;
+  Dataset direct_ds = sim;
+  for (GnssSample& g : direct_ds.gnss) {
+    g.v_ned.setConstant(NAN);
+    g.s_acc_m_s = NAN;
+  }
+  const Config c = test::matching_config(sc);
+  const analysis::ErrorStats from_bag = fuse_and_score(ds, c, truth);
+  const analysis::ErrorStats direct = fuse_and_score(direct_ds, c, sim.truth);
+  std::printf("[ ros2     ] from the bag: horizontal RMS %.3f m, max %.3f m, vertical RMS %.3f m (%zu epochs); "
+              "the simulated dataset without GNSS velocity fused directly: %.3f, %.3f, %.3f m\n",
+              from_bag.horizontal_rms_m, from_bag.horizontal_max_m, from_bag.vertical_rms_m, from_bag.epochs,
+              direct.horizontal_rms_m, direct.horizontal_max_m, direct.vertical_rms_m);
+  EXPECT_GT(from_bag.epochs, 1000u);
+  EXPECT_LT(from_bag.horizontal_rms_m, 4.0);  // without GNSS velocity: 1.8 m here (the ULog drive with it: 0.8 m)
+  EXPECT_LT(from_bag.vertical_rms_m, 4.0);
+  EXPECT_NEAR(from_bag.horizontal_rms_m, direct.horizontal_rms_m, 0.02 + 0.02 * direct.horizontal_rms_m);
+  EXPECT_NEAR(from_bag.vertical_rms_m, direct.vertical_rms_m, 0.02 + 0.02 * direct.vertical_rms_m);
+
+  // The CLI: fuse the bag directory, and decode it into a dataset.
+  const fs::path out = fs::temp_directory_path() / "imunav_test_ros2_run";
+  const fs::path dir = fs::temp_directory_path() / "imunav_test_ros2_dataset";
+  const fs::path log = fs::temp_directory_path() / "imunav_test_ros2_system.log";
+  fs::remove_all(out);
+  fs::remove_all(dir);
+  ASSERT_EQ(test::run_cli("fuse " + bag.string() + " --no-smooth --out " + out.string(), log), 0) << read_file(log.string());
+  std::string text = read_file(log.string());
+  EXPECT_NE(text.find("ROS 2 bag (sqlite3, jazzy), 2 file(s), 3 topics"), std::string::npos) << text;
+  EXPECT_NE(text.find("topic: imu /imu/data"), std::string::npos) << text;
+  EXPECT_TRUE(fs::exists(out / "trajectory.csv"));
+  ASSERT_EQ(test::run_cli("decode " + bag.string() + " --dataset " + dir.string() + " --ros-topic gnss=/gnss/fix", log), 0)
+      << read_file(log.string());
+  const Dataset back = io::read_dataset(dir.string());
+  EXPECT_TRUE(back.warnings.empty());
+  EXPECT_EQ(back.imu.size(), sim.imu.size());
+  EXPECT_EQ(back.gnss.size(), sim.gnss.size());
+  EXPECT_EQ(back.info.start_utc, ds.info.start_utc);
+  // Options that do not fit.
+  EXPECT_NE(test::run_cli("decode " + bag.string() + " --out x.csv", log), 0);
+  EXPECT_NE(read_file(log.string()).find("a ROS 2 bag has no logger CSV layout"), std::string::npos) << read_file(log.string());
+  EXPECT_NE(test::run_cli("decode " + bag.string() + " --dataset " + dir.string() + " --force --ros-topic camera=/x", log), 0);
+  EXPECT_NE(read_file(log.string()).find("--ros-topic: expected imu=NAME"), std::string::npos) << read_file(log.string());
+  EXPECT_EQ(test::run_cli("fuse " + bag.string() + " --no-smooth --force --out " + out.string() + " --ros-topic imu=/gnss/fix", log), 3);
+  EXPECT_NE(read_file(log.string()).find("is a sensor_msgs/msg/NavSatFix, not a sensor_msgs/msg/Imu"), std::string::npos)
+      << read_file(log.string());
+  fs::remove_all(bag);
+}
+
+}  // namespace
