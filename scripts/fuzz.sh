@@ -3,7 +3,7 @@
 #
 #   scripts/fuzz.sh [seconds-per-target]      (default 30)
 #
-# Builds tests/fuzz (fuzz_imunav_bin, fuzz_ubx, fuzz_nmea, fuzz_csv, fuzz_config, fuzz_ulog) with clang into
+# Builds tests/fuzz (fuzz_imunav_bin, fuzz_ubx, fuzz_nmea, fuzz_csv, fuzz_config, fuzz_ulog, fuzz_ros2) with clang into
 # build-fuzz (override with IMUNAV_FUZZ_BUILD), seeds each from tests/data/fuzz-seeds/<target>/,
 # and runs it for the given time. Every crash, leak or timeout input libFuzzer finds is copied to
 # tests/data/fuzz-regressions/<target>/, where tests/io/fuzz_regressions.cpp replays it in the
@@ -13,7 +13,7 @@ set -euo pipefail
 secs="${1:-30}"
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${IMUNAV_FUZZ_BUILD:-$root/build-fuzz}"
-targets=(imunav_bin ubx nmea csv config ulog)
+targets=(imunav_bin ubx nmea csv config ulog ros2)
 
 if ! grep -q "IMUNAV_FUZZ" "$root/CMakeLists.txt"; then
   echo "fuzz.sh: the top-level CMakeLists.txt does not know IMUNAV_FUZZ; add:" >&2

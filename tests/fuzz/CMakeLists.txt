@@ -5,7 +5,7 @@
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "IMUNAV_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
 endif()
-foreach(name imunav_bin ubx nmea csv config ulog)
+foreach(name imunav_bin ubx nmea csv config ulog ros2)
   add_executable(fuzz_${name} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_${name}.cpp)
   target_link_libraries(fuzz_${name} PRIVATE imunav_io)
   target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)

@@ -7,6 +7,11 @@
 //   ubx / nmea  every decoded row is a valid contract gnss row (the written gnss.csv reads back).
 //   ulog        parse_ulog and ulog_to_dataset throw nothing but InputError; the dataset's streams
 //               are strictly increasing in time and its texts can be written.
+//   ros2        CDR messages framed as [topic byte][uint16 LE length][bytes] into a bag of an Imu,
+//               a MagneticField and a NavSatFix topic: decoding throws nothing but CdrError (each
+//               counted as a bad message, naming its topic and index), ros2_to_dataset nothing
+//               but InputError; the dataset's streams are strictly increasing and its texts can
+//               be written.
 //   csv         parse_csv and the logger-CSV reader throw nothing but InputError.
 //   config      JSON text -> config_from_json throws nothing but InputError.
 #pragma once
@@ -17,12 +22,15 @@
 #include <imunav/base/error.hpp>
 #include <imunav/io/imunav_log.hpp>
 #include <imunav/io/nmea.hpp>
+#include <imunav/io/ros2_bag.hpp>
+#include <imunav/io/ros2_dataset.hpp>
 #include <imunav/io/ubx.hpp>
 #include <imunav/io/ulog.hpp>
 #include <imunav/io/ulog_dataset.hpp>
 
 #include <imunav/base/strict_json.hpp>
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
@@ -112,6 +120,60 @@ inline int ulog(const std::uint8_t* data, std::size_t size) {
   (void)io::mag_csv_text(ds.mag);
   check_gnss_rows(ds.gnss);
   (void)io::truth_csv_text(ds.truth);
+  (void)io::dataset_json_text(ds.info);
+  return 0;
+}
+
+inline int ros2(const std::uint8_t* data, std::size_t size) {
+  const std::string_view in = view(data, size);
+  // Each decoder on the whole input: a CdrError or a message, nothing else.
+  try {
+    (void)io::decode_ros_imu(in);
+  } catch (const io::CdrError&) {
+  }
+  try {
+    (void)io::decode_ros_magnetic_field(in);
+  } catch (const io::CdrError&) {
+  }
+  try {
+    (void)io::decode_ros_nav_sat_fix(in);
+  } catch (const io::CdrError&) {
+  }
+  io::RosBag bag;
+  bag.path = "fuzz.db3";
+  const char* types[] = {"sensor_msgs/msg/Imu", "sensor_msgs/msg/MagneticField", "sensor_msgs/msg/NavSatFix"};
+  const char* names[] = {"/imu", "/mag", "/fix"};
+  for (int k = 0; k < 3; ++k) {
+    io::RosTopic t;
+    t.name = names[k];
+    t.type = types[k];
+    t.serialization_format = "cdr";
+    t.kind = io::ros_type_of(t.type);
+    bag.topics.push_back(t);
+  }
+  std::size_t at = 0, n = 0;
+  while (at + 3 <= size) {
+    const std::size_t topic = data[at] % 3;
+    const std::size_t len = std::min<std::size_t>(data[at + 1] | (data[at + 2] << 8), size - at - 3);
+    io::add_ros2_message(bag, topic, 1000000000LL * static_cast<long long>(n), in.substr(at + 3, len), "fuzz.db3");
+    ++bag.topics[topic].messages;
+    at += 3 + len;
+    ++n;
+  }
+  check(bag.report.decoded + bag.report.bad_messages == n);
+  check(bag.report.bad_messages == 0 || !bag.report.messages.empty());
+  imunav::Dataset ds;
+  try {
+    ds = io::ros2_to_dataset(bag);
+  } catch (const imunav::InputError&) {
+    return 0;  // fewer than two usable IMU samples
+  }
+  check(ds.imu.size() >= 2);
+  for (std::size_t i = 1; i < ds.imu.size(); ++i) check(ds.imu[i].t > ds.imu[i - 1].t);
+  for (std::size_t i = 1; i < ds.mag.size(); ++i) check(ds.mag[i].t > ds.mag[i - 1].t);
+  (void)io::imu_csv_text(ds.imu);
+  (void)io::mag_csv_text(ds.mag);
+  check_gnss_rows(ds.gnss);
   (void)io::dataset_json_text(ds.info);
   return 0;
 }

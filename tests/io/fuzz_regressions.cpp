@@ -32,7 +32,8 @@ const std::vector<Target>& targets() {
                                         {"nmea", imunav::fuzz::nmea},
                                         {"csv", imunav::fuzz::csv},
                                         {"config", imunav::fuzz::config},
-                                        {"ulog", imunav::fuzz::ulog}};
+                                        {"ulog", imunav::fuzz::ulog},
+                                        {"ros2", imunav::fuzz::ros2}};
   return t;
 }
 
