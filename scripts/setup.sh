@@ -14,6 +14,7 @@ packages=(
   nlohmann-json3-dev               # JSON configuration, dataset.json, summary.json
   libcli11-dev                     # CLI11: the imunav command line
   libfast-float-dev                # fast_float: CSV number parsing
+  libsqlite3-dev                   # SQLite 3: the .db3 files of ROS 2 bags (io/src/ros2_bag.cpp)
   libgtest-dev googletest          # GoogleTest: the test suite
   libbenchmark-dev                 # Google Benchmark: bench/
   clang libclang-rt-14-dev         # clang with libFuzzer + ASan/UBSan runtimes: scripts/fuzz.sh
