@@ -421,10 +421,11 @@ bool is_ros2_bag_dir(const std::string& path) {
   if (fs::is_regular_file(d / "metadata.yaml", ec) &&
       read_file((d / "metadata.yaml").string()).find("rosbag2_bagfile_information") != std::string::npos)
     return true;
-  if (fs::exists(d / "imu.csv", ec)) return false;
-  for (const auto& e : fs::directory_iterator(d, ec))
-    if (e.is_regular_file() && e.path().extension() == ".db3") return true;
-  return false;
+  // Without metadata.yaml: rosbag2's own naming of a bag's first file, <directory name>_0.db3
+  // (a folder that merely holds .db3 files is not taken as one bag).
+  const std::string dir_name = d.lexically_normal().has_filename() ? d.lexically_normal().filename().string()
+                                                                   : d.lexically_normal().parent_path().filename().string();
+  return !fs::exists(d / "imu.csv", ec) && fs::is_regular_file(d / (dir_name + "_0.db3"), ec);
 }
 
 RosBag read_ros2_bag(const std::string& path) {

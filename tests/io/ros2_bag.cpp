@@ -78,11 +78,15 @@ TEST(Ros2Bag, DetectedBySqliteMagicAndAsADirectory) {
   EXPECT_EQ(detect_log_type(head, "whatever"), LogType::ros2_bag);
   EXPECT_EQ(log_type_from_option("ros2"), LogType::ros2_bag);
   EXPECT_STREQ(log_type_name(LogType::ros2_bag), "ROS 2 bag");
-  EXPECT_TRUE(is_ros2_bag_dir(d.string()));  // .db3 files, no imu.csv
+  EXPECT_FALSE(is_ros2_bag_dir(d.string()));  // a folder that holds a .db3 file
   write_bag_metadata(d, {"b_0.db3"});
   EXPECT_TRUE(is_ros2_bag_dir(d.string()));
+  fs::remove(d / "metadata.yaml");
+  fs::rename(d / "b_0.db3", d / "imunav_test_ros2_detect_0.db3");  // rosbag2's name for the first file
+  EXPECT_TRUE(is_ros2_bag_dir(d.string()));
+  EXPECT_TRUE(is_ros2_bag_dir(d.string() + "/"));
   EXPECT_FALSE(is_ros2_bag_dir(temp_dir("empty").string()));
-  EXPECT_FALSE(is_ros2_bag_dir((d / "b_0.db3").string()));
+  EXPECT_FALSE(is_ros2_bag_dir((d / "imunav_test_ros2_detect_0.db3").string()));
 }
 
 TEST(Ros2Bag, EachMessageTypeReadBackAndMappedToFrd) {

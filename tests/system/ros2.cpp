@@ -2,7 +2,7 @@
 // /imu/mag in REP-103 FLU axes, /gnss/fix NavSatFix with a diagonal covariance; two .db3 files
 // and metadata.yaml) and fused from the bag directory: the error against the simulated truth is
 // that of fusing the simulated dataset itself without GNSS velocity (NavSatFix has none), and the
-// CLI fuses and decodes the bag.
+// CLI fuses and decodes the bag; imunav batch finds bag directories and .db3 files.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -18,6 +18,7 @@
 #include "support/ros2_bag_writer.hpp"
 #include "imunav/analysis/evaluate.hpp"
 #include "imunav/base/files.hpp"
+#include "imunav/engine/batch.hpp"
 #include "imunav/engine/fuse.hpp"
 #include "imunav/io/dataset_reader.hpp"
 #include "imunav/io/open_input.hpp"
@@ -118,6 +119,19 @@ TEST(Ros2System, SimulatedDriveFusedFromABagMatchesTheSimulatedTruth) {
   EXPECT_EQ(test::run_cli("fuse " + bag.string() + " --no-smooth --force --out " + out.string() + " --ros-topic imu=/gnss/fix", log), 3);
   EXPECT_NE(read_file(log.string()).find("is a sensor_msgs/msg/NavSatFix, not a sensor_msgs/msg/Imu"), std::string::npos)
       << read_file(log.string());
+
+  // imunav batch: a bag directory is one recording (not searched for .db3 files), a lone .db3 another.
+  const fs::path root = fs::temp_directory_path() / "imunav_test_ros2_batch";
+  fs::remove_all(root);
+  fs::create_directories(root);
+  fs::copy(bag, root / "drive", fs::copy_options::recursive);
+  fs::copy_file(bag / "imunav_test_ros2_drive_0.db3", root / "single.db3");
+  const std::vector<engine::BatchInput> inputs = engine::find_batch_inputs({root.string()}, "");
+  ASSERT_EQ(inputs.size(), 2u);
+  EXPECT_EQ(fs::path(inputs[0].path).filename(), "drive");
+  EXPECT_EQ(fs::path(inputs[1].path).filename(), "single.db3");
+  EXPECT_NEAR(static_cast<double>(io::open_input(inputs[1].path).dataset.imu.size()), sim.imu.size() / 2.0, 2.0);
+  fs::remove_all(root);
   fs::remove_all(bag);
 }
 

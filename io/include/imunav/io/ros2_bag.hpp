@@ -135,8 +135,8 @@ constexpr char kSqliteMagic[] = "SQLite format 3";  // and a NUL: 16 bytes
 
 // Content sniffing: the 16 bytes at the start of an SQLite 3 database.
 bool looks_like_sqlite(std::string_view head);
-// A directory holding a bag: metadata.yaml naming rosbag2_bagfile_information, or .db3 files
-// and no imu.csv.
+// A directory holding a bag: metadata.yaml naming rosbag2_bagfile_information, or (its
+// metadata.yaml lost) no imu.csv and rosbag2's name for the first file, <directory name>_0.db3.
 bool is_ros2_bag_dir(const std::string& path);
 
 // A bag directory or a .db3 file.
