@@ -81,7 +81,7 @@ void write_dataset_dir(const imunav::Dataset& d, const std::string& dir, bool fo
 
 io::LogType log_type_option(const std::string& s) {
   if (const std::optional<io::LogType> t = io::log_type_from_option(s)) return *t;
-  throw std::invalid_argument("type: expected 'auto', 'bin', 'csv', 'ulog', 'ubx' or 'nmea', got '" + s + "'");
+  throw std::invalid_argument("type: expected 'auto', 'bin', 'csv', 'ulog', 'ros2', 'ubx' or 'nmea', got '" + s + "'");
 }
 
 py::dict report_dict(const io::DecodeReport& r) {
@@ -104,7 +104,7 @@ py::dict decode(const py::object& path_obj, const std::string& type_name, const 
   options.nmea.allow_missing_checksum = allow_no_checksum;
   options.nmea.uere_m = uere;
   options.messages.unknown_type =
-      "not a known device log: expected an IMUnav .BIN, an IMUnav logger CSV, a PX4 ULog, UBX or NMEA; force a type "
+      "not a known device log: expected an IMUnav .BIN, an IMUnav logger CSV, a PX4 ULog, a ROS 2 bag, UBX or NMEA; force a type "
       "with type=";
   io::ImunavOptions opt;
   opt.imu = imu == "mpu" ? io::ImunavImu::mpu : io::ImunavImu::adis;
@@ -130,6 +130,7 @@ py::dict decode(const py::object& path_obj, const std::string& type_name, const 
     in = io::open_input(path, options);
     if (is_imunav(in.type)) ds = io::imunav_to_dataset(in.imunav, opt, &in.conversion);
     if (in.type == io::LogType::ulog) ds = io::ulog_to_dataset(in.ulog, {}, &in.ulog_conversion);
+    if (in.type == io::LogType::ros2_bag) ds = io::ros2_to_dataset(in.ros2, {}, &in.ros2_conversion);
   }
   py::dict out;
   out["path"] = path;
@@ -182,6 +183,28 @@ py::dict decode(const py::object& path_obj, const std::string& type_name, const 
     c["mag_candidates"] = conv.mag_candidates;
     c["gnss_topic"] = conv.gnss_topic;
     c["truth_topic"] = conv.truth_topic;
+    c["unused_topics"] = conv.unused_topics;
+    out["conversion"] = c;
+    out["dataset"] = dataset_dict(ds);
+    out["warnings"] = ds.warnings;
+    return out;
+  }
+  if (in.type == io::LogType::ros2_bag) {
+    const io::RosBagReport& r = in.ros2.report;
+    py::dict rep = report_dict(r);
+    rep["files"] = in.ros2.files;
+    rep["message_count"] = r.total_messages;
+    rep["decoded"] = r.decoded;
+    rep["bad_messages"] = r.bad_messages;
+    rep["skipped_topics"] = r.skipped_topics;
+    rep["other_messages"] = r.other_messages;
+    out["report"] = rep;
+    const io::RosConversion& conv = in.ros2_conversion;
+    py::dict c;
+    c["imu_topic"] = conv.imu_topic;
+    c["mag_topic"] = conv.mag_topic;
+    c["gnss_topic"] = conv.gnss_topic;
+    c["candidates"] = conv.candidates;
     c["unused_topics"] = conv.unused_topics;
     out["conversion"] = c;
     out["dataset"] = dataset_dict(ds);
@@ -555,7 +578,7 @@ PYBIND11_MODULE(_imunav, m) {
         py::arg("sensor_to_body_rpy") = py::none(), py::arg("allow_no_checksum") = false, py::arg("uere") = 2.5,
         "Decodes a device log as `imunav decode`: IMUnav .BIN / logger CSV -> {'records': {logger CSV column: array},\n"
         "'report', 'conversion', 'dataset'}; PX4 ULog -> {'report', 'conversion', 'dataset', 'warnings'}; UBX / NMEA ->\n"
-        "{'gnss': {gnss.csv column: array}, 'report', ...}. type: 'auto', 'bin', 'csv', 'ulog', 'ubx', 'nmea'; imu: 'adis' or 'mpu'; sensor_to_body_rpy: [r, p, y] deg.");
+        "{'gnss': {gnss.csv column: array}, 'report', ...}. type: 'auto', 'bin', 'csv', 'ulog', 'ros2', 'ubx', 'nmea'; imu: 'adis' or 'mpu'; sensor_to_body_rpy: [r, p, y] deg.");
   m.def("read_trajectory", [](const py::object& path) {
         const std::string p = path_string(path);
         std::vector<imunav::TrajectoryRow> rows;

@@ -1,6 +1,8 @@
 """Readers and decoders: the arrays equal the CSV files (parsed by Python) and the CLI's decode;
 bad input raises imunav.InputError naming the file and line."""
 import shutil
+import sqlite3
+import struct
 
 import numpy as np
 import pytest
@@ -103,6 +105,37 @@ def test_decode_ulog_equals_cli_decode(tmp_path):
     assert info["truth_independent"] is False and info["truth_source"].startswith("vehicle_global_position")
     for stream in ("imu", "mag", "gnss", "truth"):
         assert_stream_equals_csv(py["dataset"][stream], tmp_path / "ds" / (stream + ".csv"))
+
+
+def write_ros2_bag(path):
+    """A rosbag2 sqlite3 file (docs/ros2.md) with 20 Imu messages (FLU, little-endian CDR)."""
+    db = sqlite3.connect(path)
+    db.executescript(
+        "CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT, type TEXT, serialization_format TEXT);"
+        "CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER, timestamp INTEGER, data BLOB);"
+        "INSERT INTO topics VALUES(1, '/imu', 'sensor_msgs/msg/Imu', 'cdr');")
+    for k in range(20):
+        frame = b"imu_link\0"
+        head = struct.pack("<4BiII", 0, 1, 0, 0, 1700000000, k * 10000000, len(frame)) + frame
+        head += b"\0" * (-(len(head) - 4) % 8)
+        cov = struct.pack("<9d", *([0.0] * 9))
+        data = head + struct.pack("<4d", 0, 0, 0, 1) + cov + struct.pack("<3d", 0.1, 0.2, 0.3) + cov
+        data += struct.pack("<3d", 0.0, 0.5, 9.81) + cov
+        db.execute("INSERT INTO messages(topic_id, timestamp, data) VALUES(1, ?, ?)", (1700000000 * 10**9 + k * 10**7, data))
+    db.commit()
+    db.close()
+
+
+def test_decode_ros2_bag_equals_cli_decode(tmp_path):
+    bag = tmp_path / "drive.db3"
+    write_ros2_bag(bag)
+    run_cli("decode", bag, "--dataset", tmp_path / "ds", "-q")
+    py = imunav.decode(bag)
+    assert py["type"] == "ROS 2 bag"
+    assert py["report"]["problems"] == 0 and py["report"]["decoded"] == 20
+    assert py["conversion"]["imu_topic"] == "/imu"
+    np.testing.assert_array_equal(py["dataset"]["imu"]["az"][:1], [-9.81])  # FLU -> FRD
+    assert_stream_equals_csv(py["dataset"]["imu"], tmp_path / "ds" / "imu.csv")
 
 
 def test_trajectory_reader_matches_the_csv(tmp_path):
