@@ -34,10 +34,11 @@ std::string lower(std::string s) {
   return s;
 }
 
-// A *.bin file (IMUnav logger), a *.ulg (PX4 ULog), or a *.csv starting with the IMUnav logger header.
+// A *.bin file (IMUnav logger), a *.ulg (PX4 ULog), a *.db3 outside a bag directory (a ROS 2 bag
+// of one file), or a *.csv starting with the IMUnav logger header.
 bool is_log_file(const fs::path& p) {
   const std::string ext = lower(p.extension().string());
-  if (ext == ".bin" || ext == ".ulg") return true;
+  if (ext == ".bin" || ext == ".ulg" || ext == ".db3") return true;
   if (ext != ".csv") return false;
   std::ifstream is(p, std::ios::binary);
   std::string head(4096, '\0');
@@ -58,7 +59,9 @@ void collect(const fs::path& dir, const fs::path& exclude, std::vector<BatchInpu
       if (!exclude.empty() && fs::equivalent(p, exclude, ec)) continue;
       if (is_dataset_dir(p))
         out.push_back({p.string(), RecordingKind::dataset});
-      else if (io::is_phone_export(p.string()))  // a Sensor Logger export: decoded as a log is
+      // A Sensor Logger export, or a ROS 2 bag directory (its .db3 files in order): one recording,
+      // decoded as a log is.
+      else if (io::is_phone_export(p.string()) || io::is_ros2_bag_dir(p.string()))
         out.push_back({p.string(), RecordingKind::imunav_log});
       else
         collect(p, exclude, out);
@@ -114,7 +117,7 @@ std::vector<BatchInput> find_batch_inputs(const std::vector<std::string>& roots,
     if (fs::is_directory(p)) {
       if (is_dataset_dir(p))
         out.push_back({root, RecordingKind::dataset});
-      else if (io::is_phone_export(root))
+      else if (io::is_phone_export(root) || io::is_ros2_bag_dir(root))
         out.push_back({root, RecordingKind::imunav_log});
       else
         collect(p, ex, out);

@@ -33,7 +33,8 @@ const std::vector<Target>& targets() {
                                         {"csv", imunav::fuzz::csv},
                                         {"config", imunav::fuzz::config},
                                         {"ulog", imunav::fuzz::ulog},
-                                        {"phone", imunav::fuzz::phone}};
+                                        {"phone", imunav::fuzz::phone},
+                                        {"ros2", imunav::fuzz::ros2}};
   return t;
 }
 

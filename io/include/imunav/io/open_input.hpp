@@ -1,7 +1,8 @@
 // Any input of the tools, opened one way: a dataset directory, a phone's Sensor Logger CSV export
-// folder (phone_dataset.hpp), or a device log (IMUnav .BIN / logger CSV, PX4 ULog, UBX, NMEA 0183)
-// whose type is told by its content (log_type.hpp), decoded, and an IMUnav log, a ULog or a phone
-// export made a dataset. The CLI (fuse, decode, tune, calibrate, allan), engine::read_recording
+// folder (phone_dataset.hpp), a ROS 2 bag (a directory or a .db3 file, ros2_bag.hpp), or a device
+// log (IMUnav .BIN / logger CSV, PX4 ULog, UBX, NMEA 0183) whose type is told by its content
+// (log_type.hpp), decoded, and an IMUnav log, a ULog, a ROS 2 bag or a phone export made a
+// dataset. The CLI (fuse, decode, tune, calibrate, allan), engine::read_recording
 // (imunav batch; Python's fuse, read_recording, tune) and Python's decode() open their inputs here;
 // they differ in what they take (InputOptions::take), in the texts of two errors (InputMessages)
 // and in what they show of the decoding (InputEvents: the CLI prints its report there).
@@ -13,6 +14,8 @@
 #include <imunav/io/log_type.hpp>
 #include <imunav/io/nmea.hpp>
 #include <imunav/io/phone_dataset.hpp>
+#include <imunav/io/ros2_bag.hpp>
+#include <imunav/io/ros2_dataset.hpp>
 #include <imunav/io/ubx.hpp>
 #include <imunav/io/ulog.hpp>
 #include <imunav/io/ulog_dataset.hpp>
@@ -37,6 +40,9 @@ struct OpenedInput {
   // Sensor Logger export: the files as read, and what the conversion took and skipped.
   PhoneExport phone;
   PhoneConversion phone_conversion;
+  // ROS 2 bag: the decoded sensor messages with the reader's report, and the topics taken.
+  RosBag ros2;
+  RosConversion ros2_conversion;
   // UBX: the frames and the gnss rows of ubx_to_gnss(), with the epochs it dropped.
   UbxLog ubx;
   std::vector<GnssSample> ubx_gnss;
@@ -62,7 +68,8 @@ struct InputMessages {
   // else InputError(path, message).
   std::string unknown_type;
   // The end of the errors for a recording that is not one ("<path>: a UBX file has no IMU data; <takes>").
-  std::string takes = "give a dataset directory, a Sensor Logger export folder, an IMUnav .BIN / logger CSV or a PX4 ULog";
+  std::string takes =
+      "give a dataset directory, a Sensor Logger export folder, an IMUnav .BIN / logger CSV, a PX4 ULog or a ROS 2 bag";
 };
 
 // What open_input() takes: a recording (a dataset directory, or an IMUnav log made a dataset; a
@@ -78,24 +85,28 @@ struct InputOptions {
   ImunavOptions imunav;             // how an IMUnav log becomes a dataset
   UlogOptions ulog;                 // how a ULog becomes a dataset
   PhoneOptions phone;               // how a phone export becomes a dataset
+  RosOptions ros2;                  // how a ROS 2 bag becomes a dataset
   NmeaOptions nmea;
   InputMessages messages;
   InputEvents events;
 };
 
 // Opens `path`. A Sensor Logger export folder (is_phone_export(); a forced type is an error):
-// read_phone_export(), then made a dataset as a log is. Another directory: io::read_dataset()
-// (a recording only). A file: read whole; InputError if it is
+// read_phone_export(), then made a dataset as a log is. A ROS 2 bag (a directory
+// is_ros2_bag_dir() accepts, or a file starting with SQLite's magic or forced with
+// LogType::ros2_bag): read_ros2_bag(), made a dataset like a ULog. Another directory:
+// io::read_dataset() (a recording only). A file: read whole; InputError if it is
 // empty; the type forced or told by detect_log_type() on its first 64 KiB, an error if unknown (and,
 // for a recording, if it is a GNSS-only log); decoded; an IMUnav log with no usable records is an
 // InputError; made a dataset by make_input_dataset() (a ULog with no IMU topic is an InputError
 // there). Every error names the path.
 OpenedInput open_input(const std::string& path, const InputOptions& options = {});
 
-// The last step of open_input() for an IMUnav log, a ULog or a phone export (for a caller that
-// writes the decoded records first): in.dataset = imunav_to_dataset(in.imunav, options.imunav,
-// &in.conversion) (or ulog_to_dataset(in.ulog, options.ulog, &in.ulog_conversion), or
-// phone_to_dataset(in.phone, options.phone, &in.phone_conversion)), then events.converted, then
+// The last step of open_input() for an IMUnav log, a ULog, a ROS 2 bag or a phone export (for a
+// caller that writes the decoded records first): in.dataset = imunav_to_dataset(in.imunav,
+// options.imunav, &in.conversion) (or ulog_to_dataset(in.ulog, options.ulog, &in.ulog_conversion),
+// ros2_to_dataset(in.ros2, options.ros2, &in.ros2_conversion), or phone_to_dataset(in.phone,
+// options.phone, &in.phone_conversion)), then events.converted, then
 // InputError unless there are two IMU samples; dataset.dir = in.path when empty.
 void make_input_dataset(OpenedInput& in, const InputOptions& options);
 
