@@ -27,16 +27,18 @@ ReferencePass run_reference_pass(const imunav::Dataset& data, const imunav::Conf
   // Enough evidence: the judge's and the detection's figures are medians and quantiles over the
   // moving part, which kReferenceMoving_s of motion with a good heading settles; the rest of a long
   // recording would only cost time (an hour's pass is most of a forward run).
-  const std::size_t enough = static_cast<std::size_t>(std::ceil(kReferenceMoving_s / Pass::kTrackProbeInterval_s));
-  std::size_t moving = 0, probed = 0;
+  double moving_s = 0, t_probe = NAN;
+  std::size_t probed = 0;
   const std::size_t n = data.imu.size();
   std::size_t k = 1;
-  for (; k < n && moving < enough; ++k) {
+  for (; k < n && moving_s < kReferenceMoving_s; ++k) {
     pass.step(k);
     for (; probed < ref.track.size(); ++probed) {
       const TrackSample& s = ref.track[probed];
-      if (s.heading_known && s.sigma_yaw < kReferenceMaxSigmaYaw_rad && s.v_n.head<2>().norm() > kReferenceMinSpeed_m_s)
-        ++moving;
+      if (s.heading_known && s.sigma_yaw < kReferenceMaxSigmaYaw_rad && s.v_n.head<2>().norm() > kReferenceMinSpeed_m_s &&
+          std::isfinite(t_probe))
+        moving_s += s.t - t_probe;
+      t_probe = s.t;
     }
   }
   ref.t_end = data.imu[k - 1].t;

@@ -1,7 +1,10 @@
 // Platform detection on whole recordings, with the defaults of `imunav fuse`: the bundled real
 // drive is a vehicle and its aid lowers the error; walkers get their steps in long outages only;
-// a simulated drive with the IMU mounted askew gets its mounting back.
+// a simulated drive with the IMU mounted askew gets its mounting back; the reference pass stops
+// after ten minutes of motion.
 #include <cmath>
+
+#include <nlohmann/json.hpp>
 
 #include <gtest/gtest.h>
 
@@ -10,6 +13,7 @@
 #include "imunav/fusion/rotation.hpp"
 #include "imunav/io/dataset_reader.hpp"
 #include "imunav/sim/scenario.hpp"
+#include "imunav/base/files.hpp"
 #include "imunav/sim/simulate.hpp"
 #include "support/matching_config.hpp"
 
@@ -102,6 +106,44 @@ TEST(PlatformRecordings, ASimulatedDriveWithTheImuMountedAskewGetsItsMountingBac
               "(%.3f m with the mounting taken as 0)\n", r.summary.platform.mount_rpy_deg.z(),
               r.summary.platform.mount_rpy_deg.y(), r.stats.horizontal_rms_m, fixed.stats.horizontal_rms_m);
   EXPECT_LT(r.stats.horizontal_rms_m, fixed.stats.horizontal_rms_m);
+}
+
+// The judge's and the detection's reference pass looks at the start of a long recording only:
+// ten minutes of motion, then it stops; a shorter drive is looked at to its end. The decisions
+// are those of the whole drive (a vehicle, its mounting near 0).
+TEST(PlatformRecordings, TheReferencePassStopsAfterTenMinutesOfMotion) {
+  const std::string path = kRoot + "/configs/scenarios/car-drive-short.json";
+  nlohmann::json j = nlohmann::json::parse(read_file(path));
+  // Twelve minutes of town driving: 50 s straight, then a 90 deg turn, left and right in turn.
+  nlohmann::json segments = nlohmann::json::parse(
+      R"([{"hold": {"duration_s": 10}}, {"accelerate": {"to_speed_mps": 15, "duration_s": 8}}])");
+  for (int i = 0; i < 12; ++i) {
+    segments.push_back({{"cruise", {{"duration_s", 50}}}});
+    segments.push_back({{"turn", {{"radius_m", i % 2 ? -80 : 80}, {"angle_deg", 90}, {"roll_deg", i % 2 ? 1 : -1}}}});
+  }
+  segments.push_back(nlohmann::json::parse(R"({"stop": {"duration_s": 8}})"));
+  segments.push_back(nlohmann::json::parse(R"({"hold": {"duration_s": 10}})"));
+  j["segments"] = segments;
+  j["gnss"].erase("outages");
+  j["imu"]["rate_hz"] = 50;
+  j["truth_rate_hz"] = 1;
+  const imunav::Dataset ds = sim::simulate(sim::scenario_from_json(j, path, sim::scenario_preset_dirs(path)), 1);
+  imunav::Config c = io::default_config();
+  c.smoother.enabled = false;
+  c.output.rate_hz = 1;
+  const PlatformRun r = fuse(ds, c);
+  const engine::PlatformDecision& p = r.summary.platform;
+  ASSERT_EQ(p.mode, "vehicle") << p.reason;
+  // Motion from about t = 12 s (above 0.5 m/s, the heading aligned): stopped ten minutes later.
+  EXPECT_GT(p.reference_end_t, 610.0);
+  EXPECT_LT(p.reference_end_t, 640.0);
+  EXPECT_LT(p.reference_end_t, ds.imu.back().t - 100);
+  EXPECT_LT(std::abs(p.mount_rpy_deg.z()), 0.5);
+  EXPECT_LT(r.stats.horizontal_rms_m, 2.0);
+
+  const imunav::Dataset short_drive = io::read_dataset(kRoot + "/examples/sim-drive");
+  const PlatformRun s = fuse(short_drive, c);
+  EXPECT_EQ(s.summary.platform.reference_end_t, short_drive.imu.back().t);
 }
 
 }  // namespace
