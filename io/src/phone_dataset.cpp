@@ -16,6 +16,8 @@
 #include <ctime>
 #include <filesystem>
 
+#include "stream_stats.hpp"
+
 namespace imunav::io {
 namespace {
 
@@ -140,12 +142,6 @@ double median_interval(const std::vector<double>& t) {
   for (std::size_t i = 1; i < t.size(); ++i) dt[i - 1] = t[i] - t[i - 1];
   std::nth_element(dt.begin(), dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2), dt.end());
   return dt[dt.size() / 2];
-}
-
-double median_of(std::vector<double> v) {
-  if (v.empty()) return NAN;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
-  return v[v.size() / 2];
 }
 
 // A stream's usable rows: values given, times strictly increasing; t in seconds from t0_ns.
@@ -303,20 +299,6 @@ void read_location(const PhoneExport& ex, double t0_ns, const PhoneOptions& o, D
   }
   s.used = ds.gnss.size();
   c.median_h_acc_radius_m = median_of(radii);
-}
-
-void count_imu_gaps(const std::vector<ImuSample>& imu, PhoneConversion& c) {
-  std::vector<double> t(imu.size());
-  for (std::size_t i = 0; i < imu.size(); ++i) t[i] = imu[i].t;
-  const double median = median_interval(t);
-  for (std::size_t i = 1; i < imu.size(); ++i)
-    if (imu[i].t - imu[i - 1].t > 3 * median) {
-      ++c.imu_gaps;
-      if (imu[i].t - imu[i - 1].t > c.largest_imu_gap_s) {
-        c.largest_imu_gap_s = imu[i].t - imu[i - 1].t;
-        c.largest_imu_gap_t = imu[i - 1].t;
-      }
-    }
 }
 
 void check_magnitude(const std::vector<Eigen::Vector3d>& v, double lo, double hi, const std::string& what, Dataset& ds) {

@@ -12,11 +12,12 @@
 #include <ctime>
 #include <filesystem>
 
+#include "stream_stats.hpp"
+
 namespace imunav::io {
 namespace {
 
 constexpr double kTeslaToMicrotesla = 1e6;
-constexpr double kEarthFieldMin_uT = 22.0, kEarthFieldMax_uT = 67.0;
 constexpr double kUnixYear2000 = 946684800.0, kUnixYear2100 = 4102444800.0;
 
 const char* type_name(RosType k) {
@@ -63,12 +64,6 @@ std::size_t sort_stream(std::vector<S>& v, RosConversion& c) {
   const std::size_t dropped = v.size() - out.size();
   v = std::move(out);
   return dropped;
-}
-
-double median_of(std::vector<double> v) {
-  if (v.empty()) return NAN;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
-  return v[v.size() / 2];
 }
 
 std::vector<const RosTopic*> of_kind(const RosBag& bag, RosType kind) {
@@ -130,21 +125,6 @@ void read_imu(const RosTopic& tp, Dataset& ds, RosConversion& c) {
   c.imu_dropped += sort_stream(ds.imu, c);
 }
 
-void count_imu_gaps(const std::vector<ImuSample>& imu, RosConversion& c) {
-  if (imu.size() < 3) return;
-  std::vector<double> dt(imu.size() - 1);
-  for (std::size_t i = 1; i < imu.size(); ++i) dt[i - 1] = imu[i].t - imu[i - 1].t;
-  const double median = median_of(dt);
-  for (std::size_t i = 0; i < dt.size(); ++i)
-    if (dt[i] > 3 * median) {
-      ++c.imu_gaps;
-      if (dt[i] > c.largest_imu_gap_s) {
-        c.largest_imu_gap_s = dt[i];
-        c.largest_imu_gap_t = imu[i].t;
-      }
-    }
-}
-
 struct MagCandidate {
   std::vector<MagSample> samples;
   std::size_t dropped = 0, no_data = 0;
@@ -171,10 +151,10 @@ MagCandidate read_mag_topic(const RosTopic& tp, RosConversion& c) {
   std::vector<double> norms;
   for (const MagSample& s : cd.samples) norms.push_back(s.m_s.norm());
   if (!norms.empty()) {
-    cd.median = median_of(norms);
-    for (double& n : norms) n = std::abs(n - cd.median);
-    cd.spread = median_of(norms) / std::max(cd.median, 1e-9);
-    cd.misfit = std::max({0.0, kEarthFieldMin_uT - cd.median, cd.median - kEarthFieldMax_uT});
+    const FieldFit f = field_fit(norms);
+    cd.median = f.median;
+    cd.spread = f.spread;
+    cd.misfit = f.misfit;
   }
   (void)c;
   return cd;

@@ -12,11 +12,12 @@
 #include <filesystem>
 #include <set>
 
+#include "stream_stats.hpp"
+
 namespace imunav::io {
 namespace {
 
 constexpr double kGaussToMicrotesla = 100.0;
-constexpr double kEarthFieldMin_uT = 22.0, kEarthFieldMax_uT = 67.0;
 constexpr double kAttitudeMatch_s = 0.020;
 constexpr std::uint32_t kRelativeTimestampInvalid = 0x7FFFFFFF;
 
@@ -91,29 +92,6 @@ void read_imu_raw(const Topic& g, const Topic& a, Dataset& ds, UlogConversion& c
   }
 }
 
-void count_imu_gaps(const std::vector<ImuSample>& imu, UlogConversion& c) {
-  if (imu.size() < 3) return;
-  std::vector<double> dt(imu.size() - 1);
-  for (std::size_t i = 1; i < imu.size(); ++i) dt[i - 1] = imu[i].t - imu[i - 1].t;
-  std::vector<double> sorted = dt;
-  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
-  const double median = sorted[sorted.size() / 2];
-  for (std::size_t i = 0; i < dt.size(); ++i)
-    if (dt[i] > 3 * median) {
-      ++c.imu_gaps;
-      if (dt[i] > c.largest_imu_gap_s) {
-        c.largest_imu_gap_s = dt[i];
-        c.largest_imu_gap_t = imu[i].t;
-      }
-    }
-}
-
-double median_of(std::vector<double> v) {
-  if (v.empty()) return NAN;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
-  return v[v.size() / 2];
-}
-
 // Every instance of the magnetometer topic; the one that looks most like the Earth's field.
 // vehicle_magnetometer first: PX4's sensors module publishes it calibrated (offsets, scales) and
 // rotated into the FRD body frame, as sensor_combined is, and EKF2 fuses it. sensor_mag is the
@@ -147,10 +125,10 @@ void read_mag(const UlogLog& log, Dataset& ds, UlogConversion& c) {
       norms.push_back(v.norm());
     }
     if (!norms.empty()) {
-      cd.median = median_of(norms);
-      for (double& n : norms) n = std::abs(n - cd.median);
-      cd.spread = median_of(norms) / std::max(cd.median, 1e-9);
-      cd.misfit = std::max({0.0, kEarthFieldMin_uT - cd.median, cd.median - kEarthFieldMax_uT});
+      const FieldFit f = field_fit(norms);
+      cd.median = f.median;
+      cd.spread = f.spread;
+      cd.misfit = f.misfit;
     }
     cands.push_back(std::move(cd));
   }

@@ -67,6 +67,21 @@ inline void check_gnss_rows(const std::vector<imunav::GnssSample>& rows) {
   }
 }
 
+// A decoded recording: two IMU samples or more, every stream strictly increasing in time, and
+// every text of it can be written.
+inline int check_dataset(const imunav::Dataset& ds) {
+  check(ds.imu.size() >= 2);
+  for (std::size_t i = 1; i < ds.imu.size(); ++i) check(ds.imu[i].t > ds.imu[i - 1].t);
+  for (std::size_t i = 1; i < ds.mag.size(); ++i) check(ds.mag[i].t > ds.mag[i - 1].t);
+  for (std::size_t i = 1; i < ds.truth.size(); ++i) check(ds.truth[i].t > ds.truth[i - 1].t);
+  (void)io::imu_csv_text(ds.imu);
+  (void)io::mag_csv_text(ds.mag);
+  check_gnss_rows(ds.gnss);
+  (void)io::truth_csv_text(ds.truth);
+  (void)io::dataset_json_text(ds.info);
+  return 0;
+}
+
 inline int imunav_bin(const std::uint8_t* data, std::size_t size) {
   io::ImunavLog log;
   try {
@@ -120,16 +135,7 @@ inline int ulog(const std::uint8_t* data, std::size_t size) {
   } catch (const imunav::InputError&) {
     return 0;  // no IMU topic
   }
-  check(ds.imu.size() >= 2);
-  for (std::size_t i = 1; i < ds.imu.size(); ++i) check(ds.imu[i].t > ds.imu[i - 1].t);
-  for (std::size_t i = 1; i < ds.mag.size(); ++i) check(ds.mag[i].t > ds.mag[i - 1].t);
-  for (std::size_t i = 1; i < ds.truth.size(); ++i) check(ds.truth[i].t > ds.truth[i - 1].t);
-  (void)io::imu_csv_text(ds.imu);
-  (void)io::mag_csv_text(ds.mag);
-  check_gnss_rows(ds.gnss);
-  (void)io::truth_csv_text(ds.truth);
-  (void)io::dataset_json_text(ds.info);
-  return 0;
+  return check_dataset(ds);
 }
 
 inline int phone(const std::uint8_t* data, std::size_t size) {
@@ -150,15 +156,8 @@ inline int phone(const std::uint8_t* data, std::size_t size) {
   } catch (const imunav::InputError&) {
     return 0;  // not an export, a bad cell, no overlap of the gyroscope and the accelerometer
   }
-  check(ds.imu.size() >= 2);
-  for (std::size_t i = 0; i < ds.imu.size(); ++i)
-    check((i == 0 || ds.imu[i].t > ds.imu[i - 1].t) && ds.imu[i].f_s.allFinite() && ds.imu[i].w_s.allFinite());
-  for (std::size_t i = 1; i < ds.mag.size(); ++i) check(ds.mag[i].t > ds.mag[i - 1].t);
-  (void)io::imu_csv_text(ds.imu);
-  (void)io::mag_csv_text(ds.mag);
-  check_gnss_rows(ds.gnss);
-  (void)io::dataset_json_text(ds.info);
-  return 0;
+  for (const imunav::ImuSample& x : ds.imu) check(x.f_s.allFinite() && x.w_s.allFinite());
+  return check_dataset(ds);
 }
 
 inline int ros2(const std::uint8_t* data, std::size_t size) {
@@ -205,14 +204,7 @@ inline int ros2(const std::uint8_t* data, std::size_t size) {
   } catch (const imunav::InputError&) {
     return 0;  // fewer than two usable IMU samples
   }
-  check(ds.imu.size() >= 2);
-  for (std::size_t i = 1; i < ds.imu.size(); ++i) check(ds.imu[i].t > ds.imu[i - 1].t);
-  for (std::size_t i = 1; i < ds.mag.size(); ++i) check(ds.mag[i].t > ds.mag[i - 1].t);
-  (void)io::imu_csv_text(ds.imu);
-  (void)io::mag_csv_text(ds.mag);
-  check_gnss_rows(ds.gnss);
-  (void)io::dataset_json_text(ds.info);
-  return 0;
+  return check_dataset(ds);
 }
 
 inline int nmea(const std::uint8_t* data, std::size_t size) {
