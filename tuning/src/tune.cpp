@@ -29,7 +29,8 @@ namespace {
 
 // The initial heading each dataset gets with configuration c, frozen into it (heading_source
 // fixed): the GNSS in-motion alignment is a discrete decision (which fix completes it) that
-// depends on the noises, and would make the cost jump; so is the estimated vehicle mounting. Returns the headings (NaN: never known).
+// depends on the noises, and would make the cost jump; so are the estimated vehicle mounting and
+// the magnetometer judge's verdict. Returns the headings (NaN: never known).
 std::vector<double> freeze_headings(const std::vector<imunav::Dataset>& data, const imunav::Config& c, int threads,
                                     std::vector<imunav::Config>& out) {
   out.assign(data.size(), c);
@@ -39,6 +40,12 @@ std::vector<double> freeze_headings(const std::vector<imunav::Dataset>& data, co
     x.output.rate_hz = 1e-3;
     x.smoother.enabled = false;
     const engine::FuseSummary s = engine::fuse(data[d], x, [](const imunav::TrajectoryRow&) {});
+    // The magnetometer judge's verdict is as discrete (and its reference pass doubles every run):
+    // one it switches off stays off, one it uses as it is stays used. A de-weighted one, or one
+    // whose bias it fitted for the start, is judged again in each run (the scale multiplies the
+    // tuned mag.noise_ut; the bias has no configuration key to carry it).
+    if (s.mag_judge.status == "disabled") out[d].mag.enabled = false;
+    if (s.mag_judge.status == "used" && !s.mag_judge.bias_fitted) out[d].mag.judge = false;
     if (!s.alignment.heading_known) return;
     // A configured vehicle's mounting (estimated from the reference pass) is as discrete.
     const engine::PlatformDecision& p = s.platform;
