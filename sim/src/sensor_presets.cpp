@@ -153,6 +153,7 @@ void read_gnss(ObjectReader& r, GnssModel& m) {
   m.first_fix_s = r.number("first_fix_s", m.first_fix_s, strict_json::non_negative());
   if (auto v = r.opt_integer("fix", strict_json::closed(0, 6))) m.fix = static_cast<int>(*v);
   m.velocity = r.boolean("velocity", m.velocity);
+  m.vertical_velocity = r.boolean("vertical_velocity", m.vertical_velocity);
   m.outlier_probability = r.number("outlier_probability", m.outlier_probability, strict_json::closed(0, 1));
   m.outlier_min_m = r.number("outlier_min_m", m.outlier_min_m, strict_json::non_negative());
   m.outlier_max_m = r.number("outlier_max_m", m.outlier_max_m, strict_json::non_negative());

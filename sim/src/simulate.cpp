@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <stdexcept>
 
 #include "imunav/fusion/rotation.hpp"
@@ -155,6 +156,7 @@ imunav::Dataset simulate(const Scenario& sc, std::uint64_t seed, SimulationRepor
       if (m.velocity) {
         // Receivers report velocity in the local NED at the fix.
         out.v_ned = earth::R_ned_ecef(fix) * (R_ecef_start * v_a) + e.velocity_ned;
+        if (!m.vertical_velocity) out.v_ned.z() = std::numeric_limits<double>::quiet_NaN();  // vd empty
         out.s_acc_m_s = e.s_acc_m_s;
       }
       out.fix = m.fix;

@@ -36,6 +36,8 @@
 //   correlation_s for the position), times sigma_scale inside "degraded" windows; with
 //   outlier_probability a fix gets an extra offset of magnitude U(outlier_min_m, outlier_max_m)
 //   in a uniformly random 3D direction. No fixes inside outage windows or before first_fix_s.
+//   With vertical_velocity false only vn, ve are written (vd empty), as NMEA RMC / VTG and
+//   phones give them.
 //   Reported h_acc, v_acc, s_acc: the reported_* values (default: the true sigmas) times
 //   reported_accuracy_factor (< 1: an optimistic receiver) and the degradation scale.
 #pragma once
@@ -200,6 +202,7 @@ struct GnssModel {
   double first_fix_s = 0;
   int fix = 3;
   bool velocity = true;
+  bool vertical_velocity = true;  // false: vn,ve only, vd empty (NMEA RMC / VTG, phones)
   double outlier_probability = 0;
   double outlier_min_m = 10, outlier_max_m = 50;
   std::vector<TimeSpan> outages;
