@@ -103,6 +103,7 @@ class Pass {
   void align_heading(double yaw_n, double sigma_yaw, const imunav::GnssSample& g);
   void reset_to_fix(const imunav::GnssSample& g);
   Eigen::Matrix3d gnss_position_noise(const imunav::GnssSample& g) const;
+  Eigen::Vector3d gnss_velocity_tangent(const imunav::GnssSample& g) const;  // local NED at the fix -> tangent plane
   // The filter's attitude, velocity in NED whatever its navigation frame.
   Eigen::Quaterniond q_nb_ned() const { return su_.nav.out(filter_.orientation()); }
   Eigen::Vector3d v_ned() const { return su_.nav.out(filter_.velocity()); }

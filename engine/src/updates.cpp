@@ -40,13 +40,23 @@ Eigen::Matrix3d Pass::gnss_position_noise(const imunav::GnssSample& g) const {
   return Eigen::Vector3d(h * h, h * h, v * v).asDiagonal();
 }
 
+// A receiver reports velocity in the local NED at the fix; the filter's frame is the tangent
+// plane at the reference, whose axes turn against the local ones by the distance over the earth
+// radius (about 1.6 mrad per 10 km: 0.05 m/s at 30 m/s, a drift the position then follows).
+// Horizontal velocity only (vd empty): rotated with vd = 0 (a tilt times vd is negligible).
+Eigen::Vector3d Pass::gnss_velocity_tangent(const imunav::GnssSample& g) const {
+  const Eigen::Vector3d v(g.v_ned.x(), g.v_ned.y(), std::isfinite(g.v_ned.z()) ? g.v_ned.z() : 0.0);
+  const earth::Geodetic at{g.lat_deg, g.lon_deg, g.alt_m};
+  return earth::R_ned_ecef(su_.frame.reference()) * (earth::R_ned_ecef(at).transpose() * v);
+}
+
 // Divergence reset: position (antenna minus lever arm) and, where the fix has it, velocity
 // restart from the fix; their correlations with the other states are dropped.
 void Pass::reset_to_fix(const imunav::GnssSample& g) {
   const Eigen::Vector3d& lever_b = data_.info.gnss_lever_arm_b;
   fusion::NominalVector<double> x = filter_.state();
   seg<State::Position>(x) = su_.nav.in(Eigen::Vector3d(su_.frame.to_ned({g.lat_deg, g.lon_deg, g.alt_m}) - q_nb_ned() * lever_b));
-  if (has_velocity(g)) seg<State::Velocity>(x) = su_.nav.in(g.v_ned);
+  if (has_velocity(g)) seg<State::Velocity>(x) = su_.nav.in(gnss_velocity_tangent(g));
   filter_.set_state(x);
   fusion::ErrorCovariance<double> P = filter_.error_covariance();
   const Eigen::Matrix3d P_vv = cov<State::Velocity, State::Velocity>(P);
@@ -105,9 +115,11 @@ void Pass::apply_gnss(const imunav::GnssSample& g) {
       const double s = gnss_velocity_sigma(g);
       if (has_velocity(g)) {
         note(sum_->gnss_velocity, EventStream::GnssVelocity,
-             filter_.fuse_gnss_velocity(su_.nav.in(g.v_ned), Eigen::Matrix3d::Identity() * (s * s), lever_b, gate));
+             filter_.fuse_gnss_velocity(su_.nav.in(gnss_velocity_tangent(g)), Eigen::Matrix3d::Identity() * (s * s),
+                                        lever_b, gate));
       } else {  // north and east only: the horizontal rows of the velocity model
-        const Eigen::Vector3d v_nav = su_.nav.in(Eigen::Vector3d(g.v_ned.x(), g.v_ned.y(), 0.0));
+        const Eigen::Vector3d v_t = gnss_velocity_tangent(g);
+        const Eigen::Vector3d v_nav = su_.nav.in(Eigen::Vector3d(v_t.x(), v_t.y(), 0.0));
         note(sum_->gnss_velocity, EventStream::GnssVelocity,
              filter_.fuse_gnss_horizontal_velocity(v_nav.head<2>(), Eigen::Matrix2d::Identity() * (s * s), lever_b,
                                                    heading_known_ ? su_.gate_gnss_h : INFINITY));
