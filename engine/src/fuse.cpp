@@ -13,6 +13,7 @@
 #include "imunav/base/error.hpp"
 #include "imunav/engine/verdict.hpp"
 #include "imunav/fusion/covariance_repair.hpp"
+#include "gnss_correlation.hpp"
 #include "gnss_latency.hpp"
 #include "initial_alignment.hpp"
 #include "mag_check.hpp"
@@ -69,6 +70,30 @@ FuseSummary fuse_estimating_time_offset(const imunav::Dataset& data, const imuna
   return s;
 }
 
+// GNSS position errors possibly correlated over many fixes: estimated on the first ten minutes
+// (gnss_correlation.hpp), then the whole recording fused with the position noise it asks for.
+FuseSummary fuse_estimating_correlation(const imunav::Dataset& data, const imunav::Config& config, const RowSink& sink,
+                                        const Progress& progress) {
+  const GnssCorrelationEstimate e = estimate_gnss_correlation(data, config);
+  imunav::Config c = config;
+  c.gnss.estimate_correlation = false;
+  const bool applied = e.status == "applied";
+  if (applied) c.gnss.position_noise_scale *= e.noise_scale;
+  FuseSummary s = fuse(data, c, sink, progress);
+  s.gnss_correlation_estimate = e;
+  if (applied) {
+    char line[300];
+    std::snprintf(line, sizeof line,
+                  "GNSS position errors correlated over about %.1f s (fix-to-fix change ratio %.3f at %.2f s, %.3f at "
+                  "%.2f s; 1 for independent errors): position noise x %.2f so that the fixes of one correlation time "
+                  "count as about one (gnss.estimate_correlation)",
+                  e.correlation_s, e.ratio[0], e.lag_s[0], e.ratio[1], e.lag_s[1], e.noise_scale);
+    s.warnings.push_back(line);
+  }
+  s.run_time_s += e.run_time_s;
+  return s;
+}
+
 void warn_about_imu(FuseSummary& sum) {
   if (sum.imu.max_gap_s > 0.1)
     sum.warnings.push_back("IMU gap of " + std::to_string(sum.imu.max_gap_s) + " s after t = " +
@@ -114,6 +139,7 @@ bool repair_covariance(Eigen::Matrix<double, 21, 21>& P, double floor) { return 
 FuseSummary fuse(const imunav::Dataset& data, const imunav::Config& config, const RowSink& sink, const Progress& progress) {
   if (config.gnss.time_offset_s != 0) return fuse_with_time_offset(data, config, sink, progress);
   if (config.gnss.estimate_time_offset) return fuse_estimating_time_offset(data, config, sink, progress);
+  if (config.gnss.estimate_correlation) return fuse_estimating_correlation(data, config, sink, progress);
   const auto wall_start = std::chrono::steady_clock::now();
   FuseSummary sum = count_inputs(data);
   InitialHeading heading;

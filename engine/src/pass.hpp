@@ -43,6 +43,16 @@ struct GnssScore {
   bool gated = false;
 };
 
+// What a pass that probes its GNSS position updates records for each (the correlation
+// estimation, gnss_correlation.hpp): the fix in NED, the filter's velocity before the update and
+// the 1-sigma per axis the update is given.
+struct GnssProbe {
+  double t = 0;
+  Eigen::Vector3d z_ned = Eigen::Vector3d::Zero();      // m, the fix (antenna) in the NED frame
+  Eigen::Vector3d v_ned = Eigen::Vector3d::Zero();      // m/s, the filter's prior velocity
+  Eigen::Vector3d sigma_ned = Eigen::Vector3d::Zero();  // m, the position noise's 1-sigma per axis
+};
+
 class Pass {
  public:
   Pass(const imunav::Dataset& data, const imunav::Config& config, const Setup& setup, FuseSummary& sum)
@@ -78,6 +88,8 @@ class Pass {
   static constexpr double kTrackProbeInterval_s = 0.1;
   // With a score record every GNSS position / velocity update (fused or gated) is recorded in it.
   void score_gnss_into(std::vector<GnssScore>* scores) { gnss_scores_ = scores; }
+  // With a GNSS probe every position update made with the heading known is recorded in it.
+  void probe_gnss_into(std::vector<GnssProbe>* probe) { gnss_probe_ = probe; }
 
  private:
   void predict(std::size_t k, double dt);
@@ -127,6 +139,7 @@ class Pass {
   std::vector<TrackSample>* track_probe_ = nullptr;
   double next_track_t_ = -INFINITY;
   std::vector<GnssScore>* gnss_scores_ = nullptr;
+  std::vector<GnssProbe>* gnss_probe_ = nullptr;
   InitialHeading start_heading_;
   bool heading_known_ = false;
   bool aligned_now_ = false;  // set by align_heading() in this step

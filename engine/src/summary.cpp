@@ -38,6 +38,21 @@ nlohmann::json summary_to_json(const FuseSummary& s) {
                                       {"gated_at_value", e.gated_at_value}, {"passes", e.passes},
                                       {"window_s", e.window_s},       {"run_time_s", e.run_time_s}};
   }
+  {
+    const GnssCorrelationEstimate& e = s.gnss_correlation_estimate;
+    const auto fin = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); };
+    j["gnss_correlation_estimate"] = {{"status", e.status},
+                                      {"reason", e.reason},
+                                      {"fix_interval_s", fin(e.fix_interval_s)},
+                                      {"pairs", e.pairs},
+                                      {"lag_s", {fin(e.lag_s[0]), fin(e.lag_s[1])}},
+                                      {"ratio", {fin(e.ratio[0]), fin(e.ratio[1])}},
+                                      {"ratio_sigma", {fin(e.ratio_sigma[0]), fin(e.ratio_sigma[1])}},
+                                      {"correlation_s", fin(e.correlation_s)},
+                                      {"noise_scale", e.noise_scale},
+                                      {"window_s", e.window_s},
+                                      {"run_time_s", e.run_time_s}};
+  }
   j["imu_sample_rate_hz"] = s.imu_sample_rate_hz;
   j["gravity_m_s2"] = s.gravity_m_s2;
   j["geomagnetic_field_ned_ut"] = {s.field_ned_ut.x(), s.field_ned_ut.y(), s.field_ned_ut.z()};

@@ -96,7 +96,10 @@ void Pass::apply_gnss(const imunav::GnssSample& g) {
   Eigen::Vector3d u_yaw = Eigen::Vector3d::Zero();
   double var_yaw = 0;
   if (freeze) freeze_yaw(filter_, su_.nav, u_yaw, var_yaw);
-  const Eigen::Vector3d z = su_.nav.in(su_.frame.to_ned({g.lat_deg, g.lon_deg, g.alt_m}));
+  const Eigen::Vector3d z_ned = su_.frame.to_ned({g.lat_deg, g.lon_deg, g.alt_m});
+  const Eigen::Vector3d z = su_.nav.in(z_ned);
+  if (gnss_probe_ && heading_known_)
+    gnss_probe_->push_back({t_cur_, z_ned, v_ned(), gnss_position_noise(g).diagonal().cwiseSqrt()});
   const auto upd = filter_.fuse_gnss_position(z, su_.nav.in(gnss_position_noise(g)), lever_b, gate);
   note(sum_->gnss_position, EventStream::GnssPosition, upd);
   if (upd.accepted()) last_gnss_fused_t_ = t_cur_;

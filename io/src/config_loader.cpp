@@ -137,6 +137,11 @@ const std::vector<Entry>& table() {
       {"gnss.time_offset_p_value", Kind::number, IMUNAV_REF(double, gnss.time_offset_p_value), kProbability, {}, false,
        "", "significance of the likelihood-ratio test (chi-square, 1 dof) an estimated latency must pass to be "
        "applied: the chance of applying one to a receiver without latency"},
+      {"gnss.estimate_correlation", Kind::boolean, IMUNAV_REF(bool, gnss.estimate_correlation), kAny, {}, false, "",
+       "estimate whether the GNSS position errors are correlated over many fixes (the fix-to-fix changes against the "
+       "filter's velocity, over the first ten minutes, compared with the reported accuracies) and, when they "
+       "significantly are, raise the position noise so that one correlation time of fixes counts as about one "
+       "independent fix (summary gnss_correlation_estimate)"},
 
       {"mag.enabled", Kind::boolean, IMUNAV_REF(bool, mag.enabled), kAny, {}, false, "", "fuse mag.csv"},
       {"mag.noise_ut", Kind::number, IMUNAV_REF(double, mag.noise_ut), kPositive, {}, false, "uT",

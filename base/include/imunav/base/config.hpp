@@ -42,6 +42,11 @@ struct GnssConfig {
   double time_offset_max_s = 0.4;       // the latencies searched: [-max/4, max]
   double time_offset_window_s = 300.0;  // the passes run over this long from the first fix
   double time_offset_p_value = 0.001;   // chance of applying an offset to a receiver without latency
+  // Correlated position errors (engine/src/gnss_correlation.hpp): a forward pass over the first
+  // ten minutes compares the fix-to-fix changes with the reported accuracies; when they are much
+  // smaller and grow with the lag (errors correlated over many fixes), the position noise is
+  // raised so that the fixes of one correlation time carry the information of about one.
+  bool estimate_correlation = true;
 };
 
 // The magnetometer and its judge (engine/mag_judge.hpp): before the run trusts the magnetometer,

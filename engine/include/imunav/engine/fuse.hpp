@@ -94,6 +94,24 @@ struct GnssLatencyEstimate {
   double run_time_s = 0;     // wall time of the estimation
 };
 
+// Whether the GNSS position errors are correlated over many fixes (gnss.estimate_correlation;
+// engine/src/gnss_correlation.hpp): the variogram of the fixes against the filter's velocity,
+// normalised by the reported accuracies (1: white and honest), at one fix interval and at ten.
+struct GnssCorrelationEstimate {
+  // off (gnss.estimate_correlation false) | no_gnss | applied | not_applied (reason says why)
+  std::string status = "off";
+  std::string reason;
+  double fix_interval_s = NAN;  // median interval of the position updates
+  std::size_t pairs = 0;        // pairs of consecutive fixes (no gap) compared
+  double lag_s[2] = {NAN, NAN};        // one fix interval and kLongLag fix intervals
+  double ratio[2] = {NAN, NAN};        // mean squared change / its value for white errors of the reported sigmas
+  double ratio_sigma[2] = {NAN, NAN};  // the ratios' standard errors
+  double correlation_s = NAN;   // the first-order Gauss-Markov correlation time that explains ratio[1]
+  double noise_scale = 1;       // the factor applied to the position noise's 1-sigma (1: none)
+  double window_s = 0;          // the recording time the pass covered
+  double run_time_s = 0;
+};
+
 struct FuseSummary {
   earth::Geodetic reference;
   std::string reference_source;  // config | first_fix | none
@@ -102,6 +120,7 @@ struct FuseSummary {
   std::string magnetic_model;     // the World Magnetic Model of the date (WMM2015v2, WMM2020, WMM2025)
   double gnss_time_offset_s = 0;  // the offset applied to the fix time stamps (configured or estimated)
   GnssLatencyEstimate gnss_time_offset_estimate;
+  GnssCorrelationEstimate gnss_correlation_estimate;
   double imu_sample_rate_hz = 0;
   double gravity_m_s2 = 0;
   Eigen::Vector3d field_ned_ut = Eigen::Vector3d::Zero();
