@@ -44,9 +44,11 @@ Eigen::Matrix3d Pass::gnss_position_noise(const imunav::GnssSample& g) const {
 // plane at the reference, whose axes turn against the local ones by the distance over the earth
 // radius (about 1.6 mrad per 10 km: 0.05 m/s at 30 m/s, a drift the position then follows).
 // Horizontal velocity only (vd empty): rotated with vd = 0 (a tilt times vd is negligible).
+// The local NED is taken at the filter's position, not at the fix's: a gated fix (an outlier)
+// must not change anything.
 Eigen::Vector3d Pass::gnss_velocity_tangent(const imunav::GnssSample& g) const {
   const Eigen::Vector3d v(g.v_ned.x(), g.v_ned.y(), std::isfinite(g.v_ned.z()) ? g.v_ned.z() : 0.0);
-  const earth::Geodetic at{g.lat_deg, g.lon_deg, g.alt_m};
+  const earth::Geodetic at = su_.frame.to_geodetic(su_.nav.out(filter_.position()));
   return earth::R_ned_ecef(su_.frame.reference()) * (earth::R_ned_ecef(at).transpose() * v);
 }
 

@@ -33,8 +33,9 @@ def compare(tmp_path, input_path, traj, summary, *flags):
     assert_matches_csv_print(traj, read_csv_columns(out / "trajectory.csv"))
     # 3. The summary: every count, the reference, the alignment.
     cli_summary = json.loads((out / "summary.json").read_text())
-    for s in (summary, cli_summary):  # the latency estimation's own wall time, as run_time_s
+    for s in (summary, cli_summary):  # the latency and correlation estimations' own wall times, as run_time_s
         s.get("gnss_time_offset_estimate", {}).pop("run_time_s", None)
+        s.get("gnss_correlation_estimate", {}).pop("run_time_s", None)
     assert {k: v for k, v in summary.items() if k not in NOT_COMPARED} == \
            {k: v for k, v in cli_summary.items() if k not in NOT_COMPARED}
     assert summary["dataset"] == str(input_path)
