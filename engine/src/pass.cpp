@@ -72,14 +72,19 @@ void Pass::initialise(const InitialHeading& h) {
 }
 
 void Pass::predict(std::size_t k, double dt) {
-  close_record();
+  // The last node had nothing applied since its prediction (not the segment's start node, no
+  // row, no reset, the state and covariance bit for bit the predicted ones): this sub-step
+  // extends its interval. Its x_post / P_post are written by the next close_record().
+  const bool extend = rec_ && merge_ && rec_->size() > 1 && !rec_->back().output && !rec_->back().reset &&
+                      rec_->back().x_pred == filter_.state() && rec_->back().P_pred == filter_.error_covariance();
+  if (!extend) close_record();
   filter_.predict(su_.f_b(k), su_.w_b(k), dt);
   if (rec_) {
-    SmootherNode n;
-    n.F = filter_.last_transition();
-    n.x_pred = n.x_post = filter_.state();
-    n.P_pred = n.P_post = filter_.error_covariance();
-    rec_->push_back(n);
+    if (!extend) rec_->emplace_back();  // G = identity
+    SmootherNode& n = rec_->back();
+    fusion::compose_transition(n.G, filter_.last_transition());
+    n.x_pred = filter_.state();
+    n.P_pred = filter_.error_covariance();
   }
 }
 

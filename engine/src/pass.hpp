@@ -62,8 +62,13 @@ class Pass {
   void finish();
   AlignmentResult alignment_result() const;
 
-  // With a recorder every propagation sub-step is kept for the smoother (smoothing.hpp).
-  void record_into(std::vector<SmootherNode>* rec) { rec_ = rec; }
+  // With a recorder the propagation sub-steps are kept for the smoother (smoothing.hpp): with
+  // `merge`, a sub-step after one that had no update, no row and no reset extends that node's
+  // interval (fusion/rts.hpp) instead of adding a node; without, one node per sub-step.
+  void record_into(std::vector<SmootherNode>* rec, bool merge = true) {
+    rec_ = rec;
+    merge_ = merge;
+  }
   void close_record() {
     if (rec_ && !rec_->empty()) {
       rec_->back().x_post = filter_.state();
@@ -122,6 +127,7 @@ class Pass {
   std::size_t next_time_ = 0;  // output.at_times_s: the first time after the previous epoch
   const RowSink* sink_ = nullptr;
   std::vector<SmootherNode>* rec_ = nullptr;
+  bool merge_ = true;
   std::vector<MagProbe>* mag_probe_ = nullptr;
   std::vector<TrackSample>* track_probe_ = nullptr;
   double next_track_t_ = -INFINITY;

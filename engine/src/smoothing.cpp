@@ -49,7 +49,7 @@ void smooth(const imunav::Dataset& data, const imunav::Config& config, const Set
     start.output = i == 0;  // the first epoch; later checkpoints end the segment before them
     start.t = data.imu.front().t;
     nodes.push_back(start);
-    rp.record_into(&nodes);
+    rp.record_into(&nodes, config.smoother.merge_intervals);
     for (std::size_t k = first_sample[i]; k < first_sample[i + 1]; ++k) rp.step(k);
     rp.close_record();
     // nodes.back() is the state at the next checkpoint, whose smoothed value (xs, Ps) is known.

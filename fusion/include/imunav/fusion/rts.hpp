@@ -1,13 +1,19 @@
 // Rauch-Tung-Striebel smoothing over the forward error-state filter: one backward step.
 //
-// The forward pass keeps, for every propagation sub-step j -> j+1, the transition F_j, the
-// prediction (x_j+1|j, P_j+1|j) and the state after the updates at j+1 (x_j+1|j+1, P_j+1|j+1).
-// Backwards (Rauch, Tung, Striebel 1965; error-state form as in Sola 2017 sec. 7.3):
-//   C_j  = P_j|j F_j^T P_j+1|j^-1
-//   dx   = x^s_j+1 (-) x_j+1|j
-//   x^s_j = x_j|j (+) C_j dx
-//   P^s_j = P_j|j + C_j (P^s_j+1 - P_j+1|j) C_j^T
-// Across a restart (divergence reset) nothing is carried backwards: x^s_j = x_j|j.
+// The forward pass keeps, for every interval a -> b between two kept nodes, the transition
+// Phi_ab = F_b ... F_a+1 of the propagation sub-steps in it, the prediction (x_b|a, P_b|a) and
+// the state after the updates at b (x_b|b, P_b|b). Backwards (Rauch, Tung, Striebel 1965;
+// error-state form as in Sola 2017 sec. 7.3):
+//   C_a  = P_a|a Phi_ab^T P_b|a^-1
+//   dx   = x^s_b (-) x_b|a
+//   x^s_a = x_a|a (+) C_a dx
+//   P^s_a = P_a|a + C_a (P^s_b - P_b|a) C_a^T
+// Across a restart (divergence reset) nothing is carried backwards: x^s_a = x_a|a.
+// With one sub-step per interval this is the per-sample recursion. Sub-steps with no update
+// in between (x_j|j = x_j|j-1, P_j|j = P_j|j-1) can be left out: for the linearised model the
+// product of the per-sample gains C_a ... C_b-1 = P_a|a F_a+1^T P_a+1^-1 P_a+1 F_a+2^T ... P_b|a^-1
+// is C_a above, so the interval form gives the same smoothed states at the kept nodes (to
+// rounding; test RtsInterval in tests/fusion/rts.cpp).
 // How the nodes are kept is the caller's business (the engine replays checkpointed segments).
 #pragma once
 
@@ -18,10 +24,37 @@
 
 namespace imunav::fusion {
 
-// What the forward pass keeps of one propagation sub-step.
+// The rows of the error-state transition that are not the identity (theta, p, v: rows 0..8)
+// over the states they depend on (theta .. b_dvel: columns 0..14); a product of sub-step
+// transitions keeps this structure (its other rows stay the identity, columns 15..20 of
+// rows 0..8 stay zero).
+template <typename T>
+using NavTransition = Eigen::Matrix<T, 9, 15>;
+
+template <typename T>
+NavTransition<T> nav_transition_identity() {
+  NavTransition<T> G = NavTransition<T>::Zero();
+  G.template leftCols<9>().setIdentity();
+  return G;
+}
+
+// G <- F G: one more sub-step appended to the interval.
+template <typename T>
+inline void compose_transition(NavTransition<T>& G, const Transition<T>& F) {
+  static_assert(State::Orientation::err_idx == 0 && State::Position::err_idx == 3 && State::Velocity::err_idx == 6 &&
+                    State::DeltaAngleBias::err_idx == 9 && State::DeltaVelocityBias::err_idx == 12,
+                "layout");
+  const ErrorCovariance<T> M = transition_matrix(F);
+  // Rows 9..14 of G are [0 I]: the bias columns of M add to columns 9..14.
+  NavTransition<T> out = M.template block<9, 9>(0, 0).lazyProduct(G.template topRows<9>());
+  out.template rightCols<6>() += M.template block<9, 6>(0, 9);
+  G = out;
+}
+
+// What the forward pass keeps of one node.
 template <typename T>
 struct RtsNode {
-  Transition<T> F{};  // from the previous node to this one
+  NavTransition<T> G = nav_transition_identity<T>();  // from the previous node to this one
   NominalVector<T> x_pred, x_post;
   ErrorCovariance<T> P_pred, P_post;
   bool reset = false;  // the state was restarted at this node
@@ -35,8 +68,9 @@ inline void rts_step(const RtsNode<T>& j, const RtsNode<T>& j1, NominalVector<T>
     Ps = j.P_post;
     return;
   }
-  const ErrorCovariance<T> Phi = transition_matrix(j1.F);
-  const ErrorCovariance<T> FP = Phi * j.P_post;  // = (P_j|j F^T)^T
+  ErrorCovariance<T> FP;  // = Phi P_j|j = (P_j|j Phi^T)^T
+  FP.template topRows<9>() = j1.G.lazyProduct(j.P_post.template topRows<15>());
+  FP.template bottomRows<12>() = j.P_post.template bottomRows<12>();
   const Eigen::LDLT<ErrorCovariance<T>> ldlt(j1.P_pred);
   const ErrorCovariance<T> C = ldlt.solve(FP).transpose();
   const ErrorVector<T> dx = state_difference(xs, j1.x_pred);
