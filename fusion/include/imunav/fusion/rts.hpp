@@ -44,10 +44,24 @@ inline void compose_transition(NavTransition<T>& G, const Transition<T>& F) {
   static_assert(State::Orientation::err_idx == 0 && State::Position::err_idx == 3 && State::Velocity::err_idx == 6 &&
                     State::DeltaAngleBias::err_idx == 9 && State::DeltaVelocityBias::err_idx == 12,
                 "layout");
-  const ErrorCovariance<T> M = transition_matrix(F);
+  // Rows 0..8 of the sub-step's transition (the entries of transition_matrix(F)), columns 0..14.
+  NavTransition<T> M = NavTransition<T>::Zero();
+  const T h = T(0.5) * F.dt;
+  M.template block<3, 3>(0, 0) = F.A;
+  M.template block<3, 3>(0, 9) = F.Th_bth;
+  M.template block<3, 3>(3, 0) = h * F.V_th;
+  M.template block<3, 3>(3, 3) = Mat3<T>::Identity() + h * Mat3<T>(F.V_p.asDiagonal());
+  M.template block<3, 3>(3, 6) = F.dt * Mat3<T>::Identity();
+  M.template block<3, 3>(3, 9) = h * F.V_bth;
+  M.template block<3, 3>(3, 12) = h * F.V_bv;
+  M.template block<3, 3>(6, 0) = F.V_th;
+  M.template block<3, 3>(6, 3) = F.V_p.asDiagonal();
+  M.template block<3, 3>(6, 6).setIdentity();
+  M.template block<3, 3>(6, 9) = F.V_bth;
+  M.template block<3, 3>(6, 12) = F.V_bv;
   // Rows 9..14 of G are [0 I]: the bias columns of M add to columns 9..14.
-  NavTransition<T> out = M.template block<9, 9>(0, 0).lazyProduct(G.template topRows<9>());
-  out.template rightCols<6>() += M.template block<9, 6>(0, 9);
+  NavTransition<T> out = M.template leftCols<9>().lazyProduct(G.template topRows<9>());
+  out.template rightCols<6>() += M.template rightCols<6>();
   G = out;
 }
 
