@@ -13,7 +13,7 @@
 // in between (x_j|j = x_j|j-1, P_j|j = P_j|j-1) can be left out: for the linearised model the
 // product of the per-sample gains C_a ... C_b-1 = P_a|a F_a+1^T P_a+1^-1 P_a+1 F_a+2^T ... P_b|a^-1
 // is C_a above, so the interval form gives the same smoothed states at the kept nodes (to
-// rounding; test RtsInterval in tests/fusion/rts.cpp).
+// rounding; test SmootherIntervals.EqualThePerSampleRecursion in tests/system/simulate.cpp).
 // How the nodes are kept is the caller's business (the engine replays checkpointed segments).
 #pragma once
 
