@@ -119,6 +119,35 @@ FuseSummary count_inputs(const imunav::Dataset& data) {
   return sum;
 }
 
+bool has_usable_gnss_inside_imu(const imunav::Dataset& data, const imunav::Config& config) {
+  if (!config.gnss.enabled || data.imu.size() < 2) return false;
+  return std::any_of(data.gnss.begin(), data.gnss.end(), [&](const imunav::GnssSample& g) {
+    return gnss_usable(g, config.gnss) && g.t >= data.imu.front().t && g.t <= data.imu.back().t;
+  });
+}
+
+imunav::Dataset gnss_window(const imunav::Dataset& data, const imunav::Config& config, double window_s,
+                            double imu_margin_s) {
+  double t_first = NAN;
+  for (const auto& g : data.gnss)
+    if (gnss_usable(g, config.gnss) && g.t >= data.imu.front().t) {
+      t_first = g.t;
+      break;
+    }
+  imunav::Dataset w;
+  w.dir = data.dir;
+  w.info = data.info;
+  const double t_end = t_first + window_s;
+  const double t_imu_end = t_end + imu_margin_s;
+  for (const auto& s : data.imu)
+    if (s.t <= t_imu_end) w.imu.push_back(s);
+  for (const auto& m : data.mag)
+    if (m.t <= t_imu_end) w.mag.push_back(m);
+  for (const auto& g : data.gnss)
+    if (g.t <= t_end) w.gnss.push_back(g);
+  return w;
+}
+
 Setup start_run(const imunav::Dataset& data, const imunav::Config& config, FuseSummary& sum, InitialHeading& heading) {
   Setup su = make_setup(data, config, sum);
   // Initial alignment: leveling, then heading (possibly from a first pass to the in-motion

@@ -19,26 +19,6 @@ constexpr double kWhiteRatio = 0.5;     // g(dt) above this: the fixes change as
 constexpr double kRiseSigmas = 4;       // g must rise by this many standard errors from dt to the long lag
 constexpr double kClip = 25;            // a pair's squared change is clipped at this times its white value (outliers)
 
-imunav::Dataset window_of(const imunav::Dataset& data, const imunav::Config& config) {
-  double t_first = NAN;
-  for (const auto& g : data.gnss)
-    if (gnss_usable(g, config.gnss) && g.t >= data.imu.front().t) {
-      t_first = g.t;
-      break;
-    }
-  imunav::Dataset w;
-  w.dir = data.dir;
-  w.info = data.info;
-  const double t_end = t_first + kCorrelationWindow_s;
-  for (const auto& s : data.imu)
-    if (s.t <= t_end + 1.0) w.imu.push_back(s);
-  for (const auto& m : data.mag)
-    if (m.t <= t_end + 1.0) w.mag.push_back(m);
-  for (const auto& g : data.gnss)
-    if (g.t <= t_end) w.gnss.push_back(g);
-  return w;
-}
-
 struct Lag {
   double g = NAN, se = NAN;
   std::size_t pairs = 0;
@@ -147,17 +127,13 @@ void decide(const std::vector<GnssProbe>& p, GnssCorrelationEstimate& e) {
 GnssCorrelationEstimate estimate_gnss_correlation(const imunav::Dataset& data, const imunav::Config& config) {
   const auto wall_start = std::chrono::steady_clock::now();
   GnssCorrelationEstimate e;
-  const auto inside = [&](const imunav::GnssSample& g) {
-    return gnss_usable(g, config.gnss) && g.t >= data.imu.front().t && g.t <= data.imu.back().t;
-  };
-  const bool any_fix = !data.imu.empty() && std::any_of(data.gnss.begin(), data.gnss.end(), inside);
-  if (!config.gnss.enabled || !any_fix || data.imu.size() < 2) {
+  if (!has_usable_gnss_inside_imu(data, config)) {
     e.status = "no_gnss";
     e.reason = "no usable GNSS fix inside the IMU time span";
     return e;
   }
   try {
-    const imunav::Dataset w = window_of(data, config);
+    const imunav::Dataset w = gnss_window(data, config, kCorrelationWindow_s, 1.0);
     imunav::Config c = config;
     c.gnss.estimate_time_offset = false;
     c.gnss.estimate_correlation = false;

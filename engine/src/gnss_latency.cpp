@@ -21,29 +21,6 @@ constexpr int kRefinements = 2;         // parabolic steps after the coarse grid
 constexpr double kResolution_s = 0.002;  // a refinement moving less than this stops
 constexpr std::size_t kMinUpdates = 20;  // fewer compared updates: not estimated
 
-// The first `window_s` of GNSS (from the first usable fix) with the IMU and magnetometer a
-// little beyond it, so that every shifted fix still falls between IMU samples.
-imunav::Dataset window_of(const imunav::Dataset& data, const imunav::Config& config, double margin_s) {
-  double t_first = NAN;
-  for (const auto& g : data.gnss)
-    if (gnss_usable(g, config.gnss) && g.t >= data.imu.front().t) {
-      t_first = g.t;
-      break;
-    }
-  imunav::Dataset w;
-  w.dir = data.dir;
-  w.info = data.info;
-  const double t_end = t_first + config.gnss.time_offset_window_s;
-  const double t_imu_end = t_end + margin_s;
-  for (const auto& s : data.imu)
-    if (s.t <= t_imu_end) w.imu.push_back(s);
-  for (const auto& m : data.mag)
-    if (m.t <= t_imu_end) w.mag.push_back(m);
-  for (const auto& g : data.gnss)
-    if (g.t <= t_end) w.gnss.push_back(g);
-  return w;
-}
-
 // One candidate offset: the score of every fix's position (2i) and velocity (2i + 1) update,
 // NaN where that update was not made in this pass.
 struct Candidate {
@@ -204,17 +181,13 @@ GnssLatencyEstimate estimate_gnss_latency(const imunav::Dataset& data, const imu
   const auto wall_start = std::chrono::steady_clock::now();
   GnssLatencyEstimate e;
   const double hi = config.gnss.time_offset_max_s, lo = -kNegativeFraction * hi;
-  const auto inside = [&](const imunav::GnssSample& g) {
-    return gnss_usable(g, config.gnss) && g.t >= data.imu.front().t && g.t <= data.imu.back().t;
-  };
-  const bool any_fix = !data.imu.empty() && std::any_of(data.gnss.begin(), data.gnss.end(), inside);
-  if (!config.gnss.enabled || !any_fix || data.imu.size() < 2) {
+  if (!has_usable_gnss_inside_imu(data, config)) {
     e.status = "no_gnss";
     e.reason = "no usable GNSS fix inside the IMU time span to estimate a latency from";
     return e;
   }
   try {
-    imunav::Dataset w = window_of(data, config, hi + 1.0);
+    imunav::Dataset w = gnss_window(data, config, config.gnss.time_offset_window_s, hi + 1.0);
     imunav::Config c = config;
     c.gnss.estimate_time_offset = false;
     c.smoother.enabled = false;

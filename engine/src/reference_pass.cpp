@@ -42,7 +42,6 @@ ReferencePass run_reference_pass(const imunav::Dataset& data, const imunav::Conf
     }
   }
   ref.t_end = data.imu[k - 1].t;
-  ref.stopped_early = k < n;
   ref.ran = true;
   return ref;
 }

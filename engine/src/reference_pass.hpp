@@ -28,8 +28,8 @@ struct ReferencePass {
   bool ran = false;  // false: no GNSS or no initial heading (nothing to refer to), or not needed
   std::vector<MagProbe> mag;
   std::vector<TrackSample> track;  // every Pass::kTrackProbeInterval_s
-  double t_end = NAN;              // the last IMU epoch the pass reached
-  bool stopped_early = false;      // it stopped there with kReferenceMoving_s of motion seen
+  double t_end = NAN;              // the last IMU epoch the pass reached (before the end: it had seen
+                                   // kReferenceMoving_s of motion)
 };
 
 // Whether the judge or the detection needs the pass with this configuration.

@@ -13,6 +13,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "support/fuse_scored.hpp"
 #include "support/logs_and_cli.hpp"
 #include "support/phone_export.hpp"
 #include "imunav/analysis/evaluate.hpp"
@@ -71,10 +72,9 @@ TEST(PhoneSystem, SimulatedWalkFromASensorLoggerFolderStaysWithinTheFixAccuracy)
 
   // The truth on the export's clock: t = 0 is the same second.
   const Config c = io::default_config();
-  std::vector<TrajectoryRow> rows;
-  const engine::FuseSummary s = engine::fuse(in.dataset, c, [&](const TrajectoryRow& r) { rows.push_back(r); });
+  engine::FuseSummary s;
+  const analysis::ErrorStats e = test::fuse_and_score(in.dataset, c, sim.truth, &s);
   EXPECT_EQ(s.verdict.status, "ok") << (s.verdict.reasons.empty() ? "" : s.verdict.reasons.front());
-  const analysis::ErrorStats e = analysis::evaluate(rows, sim.truth);
   double radius = 0;  // the median horizontalAccuracy the phone would report (68 %)
   std::vector<double> r;
   for (const GnssSample& g : sim.gnss) r.push_back(g.h_acc_m * test::kRadiusPerSigma68);
@@ -86,9 +86,7 @@ TEST(PhoneSystem, SimulatedWalkFromASensorLoggerFolderStaysWithinTheFixAccuracy)
               e.horizontal_max_m, e.vertical_rms_m, e.epochs, s.verdict.status.c_str());
   for (const auto& why : s.verdict.reasons) std::printf("[ phone    ] verdict: %s\n", why.c_str());
   // The simulated dataset itself (FRD, one 200 Hz stream) fused the same way.
-  std::vector<TrajectoryRow> direct_rows;
-  engine::fuse(sim, c, [&](const TrajectoryRow& r) { direct_rows.push_back(r); });
-  const analysis::ErrorStats d = analysis::evaluate(direct_rows, sim.truth);
+  const analysis::ErrorStats d = test::fuse_and_score(sim, c, sim.truth);
   std::printf("[ phone    ] the simulated dataset fused directly: horizontal RMS %.3f m, 95 %% %.3f m, vertical RMS %.3f m\n",
               d.horizontal_rms_m, d.horizontal_p95_m, d.vertical_rms_m);
   EXPECT_GT(e.epochs, 10000u);

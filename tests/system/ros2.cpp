@@ -13,6 +13,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "support/fuse_scored.hpp"
 #include "support/logs_and_cli.hpp"
 #include "support/matching_config.hpp"
 #include "support/ros2_bag_writer.hpp"
@@ -40,11 +41,7 @@ sim::Scenario scenario() {
   return sim::scenario_from_json(j, kShort, sim::scenario_preset_dirs(kShort));
 }
 
-analysis::ErrorStats fuse_and_score(const Dataset& ds, const Config& c, const std::vector<TruthSample>& truth) {
-  std::vector<TrajectoryRow> rows;
-  engine::fuse(ds, c, [&](const TrajectoryRow& r) { rows.push_back(r); });
-  return analysis::evaluate(rows, truth);
-}
+using test::fuse_and_score;
 
 TEST(Ros2System, SimulatedDriveFusedFromABagMatchesTheSimulatedTruth) {
   const sim::Scenario sc = scenario();
