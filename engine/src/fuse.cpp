@@ -32,14 +32,20 @@ namespace {
 FuseSummary fuse_with_time_offset(const imunav::Dataset& data, const imunav::Config& config, const RowSink& sink,
                                   const Progress& progress) {
   imunav::Dataset shifted = data;
-  for (auto& g : shifted.gnss) g.t -= config.gnss.time_offset_s;
+  const std::size_t dropped = apply_gnss_delays(shifted.gnss, config.gnss.time_offset_s, config.gnss.velocity_lag_s);
   imunav::Config c = config;
   c.gnss.time_offset_s = 0;
+  c.gnss.velocity_lag_s = 0;
   c.gnss.estimate_time_offset = false;
   FuseSummary s = fuse(shifted, c, sink, progress);
   s.gnss_time_offset_s = config.gnss.time_offset_s;
   s.gnss_time_offset_estimate.status = "known";
-  s.gnss_time_offset_estimate.reason = "gnss.time_offset_s given";
+  s.gnss_time_offset_estimate.reason = "gnss.time_offset_s / gnss.velocity_lag_s given";
+  s.gnss_time_offset_estimate.velocity_lag_s = config.gnss.velocity_lag_s;
+  s.gnss_time_offset_estimate.velocity_dropped = dropped;
+  if (dropped > 0)
+    s.warnings.push_back(std::to_string(dropped) + " GNSS fixes lost their velocity to gnss.velocity_lag_s " +
+                         "(no velocity within 3 fix intervals on the lag's side to interpolate from)");
   return s;
 }
 
@@ -52,8 +58,11 @@ FuseSummary fuse_estimating_time_offset(const imunav::Dataset& data, const imuna
   c.gnss.estimate_time_offset = false;
   const bool applied = e.status == "applied";
   if (applied) c.gnss.time_offset_s = e.value_s;
+  c.gnss.velocity_lag_s = e.velocity_lag_s;
   FuseSummary s = fuse(data, c, sink, progress);
+  const std::size_t dropped = s.gnss_time_offset_estimate.velocity_dropped;
   s.gnss_time_offset_estimate = e;  // in place of what fuse_with_time_offset() said ("known")
+  s.gnss_time_offset_estimate.velocity_dropped = dropped;
   char line[200];
   if (applied) {
     std::snprintf(line, sizeof line,
@@ -61,7 +70,15 @@ FuseSummary fuse_estimating_time_offset(const imunav::Dataset& data, const imuna
                   "stamps (likelihood gain %.1f > %.1f; gnss.estimate_time_offset)",
                   e.value_s, e.sigma_s, e.nll_gain, e.threshold);
     s.warnings.push_back(line);
-  } else if (std::isfinite(e.nll_gain) && e.nll_gain > e.threshold) {
+  }
+  if (e.velocity_lag_s != 0) {
+    std::snprintf(line, sizeof line,
+                  "GNSS velocity lag estimated and applied: the velocity is %.3f s (+- %.3f) older than its stamp "
+                  "against the IMU, %.3f s more than the position (gnss.velocity_lag_s)",
+                  e.velocity_value_s, e.velocity_sigma_s, e.velocity_lag_s);
+    s.warnings.push_back(line);
+  }
+  if (!applied && std::isfinite(e.nll_gain) && e.nll_gain > e.threshold) {
     std::snprintf(line, sizeof line, "GNSS receiver latency not applied: best offset %.3f s, %s", e.value_s,
                   e.reason.c_str());
     s.warnings.push_back(line);
@@ -166,7 +183,8 @@ Setup start_run(const imunav::Dataset& data, const imunav::Config& config, FuseS
 bool repair_covariance(Eigen::Matrix<double, 21, 21>& P, double floor) { return fusion::repair_covariance(P, floor); }
 
 FuseSummary fuse(const imunav::Dataset& data, const imunav::Config& config, const RowSink& sink, const Progress& progress) {
-  if (config.gnss.time_offset_s != 0) return fuse_with_time_offset(data, config, sink, progress);
+  if (config.gnss.time_offset_s != 0 || config.gnss.velocity_lag_s != 0)
+    return fuse_with_time_offset(data, config, sink, progress);
   if (config.gnss.estimate_time_offset) return fuse_estimating_time_offset(data, config, sink, progress);
   if (config.gnss.estimate_correlation) return fuse_estimating_correlation(data, config, sink, progress);
   const auto wall_start = std::chrono::steady_clock::now();

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "gnss_velocity_lag.hpp"
 #include "imunav/fusion/chi_square.hpp"
 #include "pass.hpp"
 #include "run_start.hpp"
@@ -29,28 +30,35 @@ struct Candidate {
   std::vector<char> gated;
 };
 
+// The candidates of one search: with velocity_lag_s NaN the velocity moves with the position
+// (both scored); with it given, the velocity is held at that lag behind its stamp whatever the
+// position offset, and only the position updates are scored.
 class Search {
  public:
   Search(imunav::Dataset& window, const imunav::Config& config, const Setup& su, const FuseSummary& start,
-         const InitialHeading& heading)
-      : w_(window), config_(config), su_(su), start_(start), heading_(heading) {
-    for (const auto& g : w_.gnss) t_stamp_.push_back(g.t);
-  }
+         const InitialHeading& heading, double velocity_lag_s = NAN)
+      : w_(window), config_(config), su_(su), start_(start), heading_(heading), fixes_(window.gnss),
+        velocity_lag_s_(velocity_lag_s) {}
 
-  // Runs a forward pass with the fixes moved by tau; returns its index in candidates().
-  std::size_t evaluate(double tau) {
-    for (std::size_t i = 0; i < w_.gnss.size(); ++i) w_.gnss[i].t = t_stamp_[i] - tau;
+  // Runs a forward pass with the fixes moved by tau (and probes, when given); returns its index
+  // in candidates().
+  std::size_t evaluate(double tau, std::vector<InertialVelocity>* inertial = nullptr,
+                       std::vector<GnssVelocityFix>* velocities = nullptr) {
+    w_.gnss = fixes_;
+    apply_gnss_delays(w_.gnss, tau, std::isfinite(velocity_lag_s_) ? velocity_lag_s_ - tau : 0.0);
     std::vector<GnssScore> rec;
     rec.reserve(2 * w_.gnss.size());
     FuseSummary scratch = start_;
     Pass pass(w_, config_, su_, scratch);
     pass.score_gnss_into(&rec);
+    if (inertial) pass.probe_velocity_into(inertial, velocities);
     pass.run(heading_, nullptr, nullptr, false);
     Candidate c;
     c.tau = tau;
     c.score.assign(2 * w_.gnss.size(), NAN);
     c.gated.assign(2 * w_.gnss.size(), 0);
     for (const GnssScore& s : rec) {
+      if (s.velocity && std::isfinite(velocity_lag_s_)) continue;
       const std::size_t key = 2 * s.fix + (s.velocity ? 1 : 0);
       const double gate = s.dof == 3 ? su_.gate_gnss : su_.gate_gnss_h;
       c.score[key] = s.log_det_S + std::min(s.nis, gate);
@@ -64,7 +72,7 @@ class Search {
   std::vector<double> nll(std::size_t* updates = nullptr) const {
     std::vector<double> out(cand_.size(), 0.0);
     std::size_t n = 0;
-    for (std::size_t key = 0; key < 2 * t_stamp_.size(); ++key) {
+    for (std::size_t key = 0; key < 2 * fixes_.size(); ++key) {
       bool common = true;
       for (const Candidate& c : cand_) common = common && std::isfinite(c.score[key]);
       if (!common) continue;
@@ -77,7 +85,7 @@ class Search {
 
   std::size_t gated(std::size_t i) const {
     std::size_t n = 0;
-    for (std::size_t key = 0; key < 2 * t_stamp_.size(); ++key) {
+    for (std::size_t key = 0; key < 2 * fixes_.size(); ++key) {
       bool common = true;
       for (const Candidate& c : cand_) common = common && std::isfinite(c.score[key]);
       if (common && cand_[i].gated[key]) ++n;
@@ -86,6 +94,11 @@ class Search {
   }
 
   const std::vector<Candidate>& candidates() const { return cand_; }
+  bool evaluated(double tau) const {
+    for (const Candidate& c : cand_)
+      if (std::abs(c.tau - tau) < kResolution_s) return true;
+    return false;
+  }
 
  private:
   imunav::Dataset& w_;
@@ -93,7 +106,8 @@ class Search {
   const Setup& su_;
   const FuseSummary& start_;
   const InitialHeading& heading_;
-  std::vector<double> t_stamp_;
+  const std::vector<imunav::GnssSample> fixes_;  // as recorded
+  const double velocity_lag_s_;
   std::vector<Candidate> cand_;
 };
 
@@ -129,7 +143,10 @@ Parabola fit(const std::vector<Candidate>& cand, const std::vector<double>& nll)
 }
 
 void search(Search& s, double lo, double hi) {
-  for (int i = 0; i <= 4; ++i) s.evaluate(i == 0 ? lo : (i - 1) * hi / 3.0);  // lo, 0, max/3, 2max/3, max
+  for (int i = 0; i <= 4; ++i) {  // lo, 0, max/3, 2max/3, max
+    const double tau = i == 0 ? lo : (i - 1) * hi / 3.0;
+    if (!s.evaluated(tau)) s.evaluate(tau);
+  }
   for (int r = 0; r < kRefinements; ++r) {
     const Parabola p = fit(s.candidates(), s.nll());
     if (!p.interior) return;
@@ -177,6 +194,63 @@ void decide(const Search& s, const imunav::Config& config, double hi, GnssLatenc
 
 }  // namespace
 
+std::size_t apply_gnss_delays(std::vector<imunav::GnssSample>& gnss, double offset_s, double velocity_lag_s) {
+  std::size_t dropped = 0;
+  if (velocity_lag_s != 0) {
+    std::vector<std::size_t> with_v;  // the fixes with a horizontal velocity, in time order
+    for (std::size_t i = 0; i < gnss.size(); ++i)
+      if (has_horizontal_velocity(gnss[i])) with_v.push_back(i);
+    std::vector<double> dt;
+    for (std::size_t j = 1; j < with_v.size(); ++j) dt.push_back(gnss[with_v[j]].t - gnss[with_v[j - 1]].t);
+    double max_gap = 0;
+    if (!dt.empty()) {
+      std::nth_element(dt.begin(), dt.begin() + dt.size() / 2, dt.end());
+      max_gap = 3.0 * dt[dt.size() / 2];
+    }
+    const std::vector<imunav::GnssSample> as_recorded = gnss;
+    for (std::size_t j = 0; j < with_v.size(); ++j) {
+      imunav::GnssSample& g = gnss[with_v[j]];
+      const double t = g.t + velocity_lag_s;
+      // The pair (a, b) of velocities around t: j and its neighbour on the lag's side.
+      const std::size_t a = velocity_lag_s > 0 ? j : j - 1, b = a + 1;
+      const bool inside = velocity_lag_s > 0 ? j + 1 < with_v.size() : j > 0;
+      const imunav::GnssSample* va = inside ? &as_recorded[with_v[a]] : nullptr;
+      const imunav::GnssSample* vb = inside ? &as_recorded[with_v[b]] : nullptr;
+      if (!inside || vb->t - va->t > max_gap || t < va->t || t > vb->t) {
+        g.v_ned.setConstant(NAN);
+        g.s_acc_m_s = NAN;
+        ++dropped;
+        continue;
+      }
+      const double u = (t - va->t) / (vb->t - va->t);
+      g.v_ned = (1 - u) * va->v_ned + u * vb->v_ned;  // vd NaN stays NaN
+      g.s_acc_m_s = std::max(va->s_acc_m_s, vb->s_acc_m_s);
+    }
+  }
+  for (imunav::GnssSample& g : gnss) g.t -= offset_s;
+  return dropped;
+}
+
+namespace {
+
+// The velocity's lag, and the extra lag behind the applied position offset that fuse() applies
+// (gnss.velocity_lag_s): 0 unless it is significant and more than 3 sigma from that offset.
+void decide_velocity_lag(const VelocityLagEstimate& v, GnssLatencyEstimate& e) {
+  e.velocity_status = v.status;
+  e.velocity_value_s = v.value_s;
+  e.velocity_sigma_s = v.sigma_s;
+  e.velocity_gain = v.gain;
+  e.velocity_fixes = v.fixes;
+  e.velocity_lag_s = 0;
+  if (v.status != "significant") return;
+  const bool position = e.status == "applied";
+  const double offset = position ? e.value_s : 0.0;
+  const double sigma = std::hypot(v.sigma_s, position && std::isfinite(e.sigma_s) ? e.sigma_s : 0.0);
+  if (std::abs(v.value_s - offset) > 3 * sigma) e.velocity_lag_s = v.value_s - offset;
+}
+
+}  // namespace
+
 GnssLatencyEstimate estimate_gnss_latency(const imunav::Dataset& data, const imunav::Config& config) {
   const auto wall_start = std::chrono::steady_clock::now();
   GnssLatencyEstimate e;
@@ -194,9 +268,28 @@ GnssLatencyEstimate estimate_gnss_latency(const imunav::Dataset& data, const imu
     FuseSummary start = count_inputs(w);
     InitialHeading heading;
     const Setup su = start_run(w, c, start, heading);
-    Search s(w, c, su, start, heading);
-    search(s, lo, hi);
-    decide(s, config, hi, e);
+    const double threshold = fusion::chi_square_quantile<double>(1, 1.0 - config.gnss.time_offset_p_value);
+    // Offset 0, probed: the velocity's lag against the IMU.
+    Search joint(w, c, su, start, heading);
+    std::vector<InertialVelocity> inertial;
+    std::vector<GnssVelocityFix> velocities;
+    if (config.gnss.use_velocity) inertial.reserve(w.imu.size());
+    joint.evaluate(0.0, config.gnss.use_velocity ? &inertial : nullptr, &velocities);
+    const VelocityLagEstimate v = estimate_velocity_lag(inertial, velocities, lo, hi, threshold);
+    inertial = {};
+    std::size_t passes = 1;
+    if (v.status == "significant") {
+      Search pinned(w, c, su, start, heading, v.value_s);
+      search(pinned, lo, hi);
+      decide(pinned, config, hi, e);
+      passes += e.passes;
+    } else {
+      search(joint, lo, hi);
+      decide(joint, config, hi, e);
+      passes = e.passes;
+    }
+    e.passes = passes;
+    decide_velocity_lag(v, e);
     e.window_s = w.imu.back().t - w.imu.front().t;
   } catch (const std::exception& ex) {
     e = GnssLatencyEstimate{};

@@ -78,7 +78,9 @@ void Pass::predict(std::size_t k, double dt) {
   const bool extend = rec_ && merge_ && rec_->size() > 1 && !rec_->back().output && !rec_->back().reset &&
                       rec_->back().x_pred == filter_.state() && rec_->back().P_pred == filter_.error_covariance();
   if (!extend) close_record();
+  const Eigen::Vector3d v_before = inertial_probe_ ? v_ned() : Eigen::Vector3d::Zero();
   filter_.predict(su_.f_b(k), su_.w_b(k), dt);
+  if (inertial_probe_) V_inertial_ += v_ned() - v_before;
   if (rec_) {
     if (!extend) rec_->emplace_back();  // G = identity
     SmootherNode& n = rec_->back();
@@ -185,6 +187,7 @@ bool Pass::step(std::size_t k) {
   }
   apply_aids(k);
   if (track_probe_) probe_track(tk);
+  if (inertial_probe_) inertial_probe_->push_back({tk, V_inertial_});
   check_saturation(k);
   ++sum_->imu.used;
   emit(k);

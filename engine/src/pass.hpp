@@ -53,6 +53,21 @@ struct GnssProbe {
   Eigen::Vector3d sigma_ned = Eigen::Vector3d::Zero();  // m, the position noise's 1-sigma per axis
 };
 
+// What a pass that probes its velocity records (the velocity-lag estimate, gnss_velocity_lag.hpp):
+// at every IMU epoch the velocity the IMU alone integrates (the sum of the prediction steps'
+// velocity changes, updates left out: gravity, Coriolis and the filter's biases included), and
+// at every GNSS velocity update made with the heading known (gated ones too: leaving them out
+// would leave out the fixes a lag makes disagree) the fix's velocity and its 1-sigma. NED, m/s.
+struct InertialVelocity {
+  double t = 0;
+  Eigen::Vector3d V = Eigen::Vector3d::Zero();
+};
+struct GnssVelocityFix {
+  double t = 0;
+  Eigen::Vector2d v_ne = Eigen::Vector2d::Zero();  // the fix's velocity, tangent-plane north and east
+  double sigma = NAN;
+};
+
 class Pass {
  public:
   Pass(const imunav::Dataset& data, const imunav::Config& config, const Setup& setup, FuseSummary& sum)
@@ -95,6 +110,11 @@ class Pass {
   void score_gnss_into(std::vector<GnssScore>* scores) { gnss_scores_ = scores; }
   // With a GNSS probe every position update made with the heading known is recorded in it.
   void probe_gnss_into(std::vector<GnssProbe>* probe) { gnss_probe_ = probe; }
+  // With velocity probes the inertial velocity and the GNSS velocities are recorded.
+  void probe_velocity_into(std::vector<InertialVelocity>* inertial, std::vector<GnssVelocityFix>* fixes) {
+    inertial_probe_ = inertial;
+    velocity_probe_ = fixes;
+  }
 
  private:
   void predict(std::size_t k, double dt);
@@ -146,6 +166,9 @@ class Pass {
   double next_track_t_ = -INFINITY;
   std::vector<GnssScore>* gnss_scores_ = nullptr;
   std::vector<GnssProbe>* gnss_probe_ = nullptr;
+  std::vector<InertialVelocity>* inertial_probe_ = nullptr;
+  std::vector<GnssVelocityFix>* velocity_probe_ = nullptr;
+  Eigen::Vector3d V_inertial_ = Eigen::Vector3d::Zero();
   InitialHeading start_heading_;
   bool heading_known_ = false;
   bool aligned_now_ = false;  // set by align_heading() in this step

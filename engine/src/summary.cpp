@@ -36,7 +36,14 @@ nlohmann::json summary_to_json(const FuseSummary& s) {
                                       {"nll_gain", fin(e.nll_gain)},  {"threshold", fin(e.threshold)},
                                       {"updates", e.updates},         {"gated_at_zero", e.gated_at_zero},
                                       {"gated_at_value", e.gated_at_value}, {"passes", e.passes},
-                                      {"window_s", e.window_s},       {"run_time_s", e.run_time_s}};
+                                      {"window_s", e.window_s},       {"run_time_s", e.run_time_s},
+                                      {"velocity", {{"status", e.velocity_status},
+                                                    {"value_s", fin(e.velocity_value_s)},
+                                                    {"sigma_s", fin(e.velocity_sigma_s)},
+                                                    {"gain", fin(e.velocity_gain)},
+                                                    {"fixes", e.velocity_fixes},
+                                                    {"lag_applied_s", e.velocity_lag_s},
+                                                    {"fixes_without_velocity", e.velocity_dropped}}}};
   }
   {
     const GnssCorrelationEstimate& e = s.gnss_correlation_estimate;

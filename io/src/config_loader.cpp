@@ -125,6 +125,11 @@ const std::vector<Entry>& table() {
        "receiver latency: a gnss.csv row stamped t is the antenna state at t - time_offset_s (positive when fixes "
        "are stamped late); each update is applied at that time between IMU samples; tunable; 0: unknown, estimated "
        "when gnss.estimate_time_offset is on"},
+      {"gnss.velocity_lag_s", Kind::number, IMUNAV_REF(double, gnss.velocity_lag_s), kTimeOffset, {}, false, "s",
+       "how much later than its position a row's velocity is (a receiver that smooths its velocity): the velocity "
+       "stamped t describes t - time_offset_s - velocity_lag_s; applied by interpolating between consecutive fixes' "
+       "velocities (a fix without a neighbour within 3 fix intervals loses its velocity, counted); estimated with "
+       "the latency when gnss.estimate_time_offset is on and both are 0"},
       {"gnss.estimate_time_offset", Kind::boolean, IMUNAV_REF(bool, gnss.estimate_time_offset), kAny, {}, false, "",
        "when gnss.time_offset_s is 0, estimate the receiver latency (maximum likelihood of the GNSS innovations over "
        "forward passes of the first gnss.time_offset_window_s) and apply it when a likelihood-ratio test finds it "

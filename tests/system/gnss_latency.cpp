@@ -86,6 +86,87 @@ TEST(GnssLatency, LateReceiverIsFoundAndApplied) {
   EXPECT_EQ(k.summary.gnss_time_offset_s, 0.15);
 }
 
+// The phone-grade highway drive with white fixes at 10 Hz, horizontal velocity only, and the
+// receiver's latency set: most of it at near constant speed, where a filter fed late position and
+// velocity together follows a late but consistent track.
+sim::Scenario fast_highway(double latency_s) {
+  sim::Scenario sc = sim::load_scenario(kScenarios + "phone-highway-white.json");
+  sc.gnss->rate_hz = 10;
+  sc.gnss->latency_s = latency_s;
+  return sc;
+}
+
+TEST(GnssLatency, FastFixesAtNearConstantSpeed) {
+  const sim::Scenario sc = fast_highway(0.15);
+  const imunav::Dataset ds = sim::simulate(sc, 1);
+  const imunav::Config cfg = matching_config(sc);
+  imunav::Config off = cfg;
+  off.gnss.estimate_time_offset = false;
+  const FusedRun est = fuse_run(ds, cfg), plain = fuse_run(ds, off);
+  print("10 Hz, 0.15 s late", est, plain);
+  const engine::GnssLatencyEstimate& e = est.summary.gnss_time_offset_estimate;
+  std::printf("[ latency ] velocity lag %s: %.4f +- %.4f s, gain %.1f, %zu fixes\n", e.velocity_status.c_str(),
+              e.velocity_value_s, e.velocity_sigma_s, e.velocity_gain, e.velocity_fixes);
+  // The velocity against the IMU sees the latency; the position offset is then searched with
+  // the velocity held there, and both end up at one latency (the velocity's own lag is within
+  // 3 sigma of the position's, so none is added).
+  EXPECT_EQ(e.velocity_status, "significant");
+  EXPECT_NEAR(e.velocity_value_s, 0.15, 3 * e.velocity_sigma_s);
+  EXPECT_EQ(e.status, "applied") << e.reason;
+  EXPECT_NEAR(e.value_s, 0.15, 0.04);
+  EXPECT_EQ(e.velocity_lag_s, 0.0);
+  EXPECT_LT(est.h_rms, 1.0);
+  EXPECT_LT(est.h_rms, 0.3 * plain.h_rms);
+}
+
+TEST(GnssLatency, VelocityLaggingItsPositionIsAppliedToTheVelocityOnly) {
+  // Positions on time, velocities 0.12 s late (a receiver that smooths its velocity): the same
+  // drive simulated twice with the same GNSS errors, positions from one and velocities from the other.
+  const sim::Scenario on_time = fast_highway(0.0), late = fast_highway(0.12);
+  imunav::Dataset ds = sim::simulate(on_time, 1);
+  const imunav::Dataset ds_late = sim::simulate(late, 1);
+  // The late run has no fix in its first slot (it would describe a time before the start).
+  ASSERT_EQ(ds.gnss.size(), ds_late.gnss.size() + 1);
+  ds.gnss.erase(ds.gnss.begin());
+  for (std::size_t i = 0; i < ds.gnss.size(); ++i) {
+    ASSERT_EQ(ds.gnss[i].t, ds_late.gnss[i].t);
+    ds.gnss[i].v_ned = ds_late.gnss[i].v_ned;
+  }
+  // The defaults (forward). Seen with the simulated IMU's own process noise instead (matching_config):
+  // 1364 of 4857 velocity updates gated without the estimation, and the lag not found (-0.1 s, the
+  // end of the search, not significant): a limitation, not what this test is about.
+  imunav::Config cfg = imunav::test::plain_config();
+  cfg.smoother.enabled = false;
+  imunav::Config off = cfg;
+  off.gnss.estimate_time_offset = false;
+  const FusedRun est = fuse_run(ds, cfg), plain = fuse_run(ds, off);
+  print("velocity 0.12 s late", est, plain);
+  const engine::GnssLatencyEstimate& e = est.summary.gnss_time_offset_estimate;
+  std::printf("[ latency ] velocity lag %s: %.4f +- %.4f s from %zu fixes, applied %.4f s, %zu fixes without "
+              "velocity; velocity updates fused %zu, gated %zu (off: %zu, %zu)\n",
+              e.velocity_status.c_str(), e.velocity_value_s, e.velocity_sigma_s, e.velocity_fixes, e.velocity_lag_s,
+              e.velocity_dropped, est.summary.gnss_velocity.fused, est.summary.gnss_velocity.gated,
+              plain.summary.gnss_velocity.fused, plain.summary.gnss_velocity.gated);
+  EXPECT_EQ(e.velocity_status, "significant");
+  EXPECT_NEAR(e.velocity_value_s, 0.12, 3 * e.velocity_sigma_s);
+  EXPECT_NE(e.status, "applied") << "the positions are on time; estimate " << e.value_s;
+  EXPECT_EQ(e.velocity_lag_s, e.velocity_value_s);
+  EXPECT_LE(e.velocity_dropped, 1u) << "only the last fix has no later velocity to interpolate toward";
+  EXPECT_LT(est.h_rms, plain.h_rms);
+  bool said = false;
+  for (const std::string& w : est.summary.warnings) said = said || w.find("velocity lag estimated and applied") != std::string::npos;
+  EXPECT_TRUE(said);
+  const nlohmann::json j = engine::summary_to_json(est.summary);
+  EXPECT_EQ(j["gnss_time_offset_estimate"]["velocity"]["lag_applied_s"].get<double>(), e.velocity_lag_s);
+
+  // Given, it is known: the same re-timing without the estimation.
+  imunav::Config known = off;
+  known.gnss.velocity_lag_s = 0.12;
+  const FusedRun k = fuse_run(ds, known);
+  EXPECT_EQ(k.summary.gnss_time_offset_estimate.status, "known");
+  EXPECT_LT(k.h_rms, plain.h_rms);
+}
+
 TEST(GnssLatency, OnTimeReceiverIsLeftAlone) {
   const sim::Scenario sc = drive(0.0);
   const imunav::Dataset ds = sim::simulate(sc, 1);

@@ -35,6 +35,7 @@ struct GnssConfig {
   double gate_probability = 0.9999;     // chi-square gate on the innovation (1 disables)
   int reset_after_gated = 3;            // consecutive gated fixes after which the position is reset to GNSS (0: never)
   double time_offset_s = 0.0;           // receiver latency: a fix stamped t describes t - time_offset_s
+  double velocity_lag_s = 0.0;          // and its velocity t - time_offset_s - velocity_lag_s (receiver smoothing)
   // Receiver latency estimated by the engine (engine/src/gnss_latency.hpp) when time_offset_s is 0:
   // maximum likelihood over forward passes of the first window of the recording, applied only
   // when a likelihood-ratio test at this p-value finds it.

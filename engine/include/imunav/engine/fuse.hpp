@@ -92,6 +92,16 @@ struct GnssLatencyEstimate {
   std::size_t passes = 0;    // forward passes over the window
   double window_s = 0;       // the recording time the passes covered
   double run_time_s = 0;     // wall time of the estimation
+  // The velocity's own lag against the IMU (engine/src/gnss_velocity_lag.hpp), found first from
+  // the pass at offset 0: no_velocity | not_significant | significant. When significant, the position
+  // offset above is searched with the velocity held at it, and what the velocity lags behind the
+  // applied position offset is applied as gnss.velocity_lag_s (velocity_lag_s; 0 when within
+  // 3 sigma of it).
+  std::string velocity_status = "no_velocity";
+  double velocity_value_s = NAN, velocity_sigma_s = NAN, velocity_gain = NAN;
+  std::size_t velocity_fixes = 0;
+  double velocity_lag_s = 0;
+  std::size_t velocity_dropped = 0;  // fixes that lost their velocity to the re-timing (no neighbour)
 };
 
 // Whether the GNSS position errors are correlated over many fixes (gnss.estimate_correlation;
