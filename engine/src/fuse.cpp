@@ -50,10 +50,23 @@ FuseSummary fuse_with_time_offset(const imunav::Dataset& data, const imunav::Con
 }
 
 // Receiver latency unknown: estimated on the first window of the recording (gnss_latency.hpp),
-// then the whole recording fused with the offset found, or with none.
+// then the whole recording fused with the offset found, or with none. Fixes whose errors are
+// correlated over many fixes weigh too much in the estimation's passes (its position-only search
+// found 0.267 s for 0.15 s on a simulated drive with errors correlated over 20 s; 0.112 s with the
+// noise raised): the correlation estimate (gnss_correlation.hpp) runs first, at offset 0, and its
+// noise factor is used in the passes. The fuse after the latency estimates it again.
 FuseSummary fuse_estimating_time_offset(const imunav::Dataset& data, const imunav::Config& config, const RowSink& sink,
                                         const Progress& progress) {
-  const GnssLatencyEstimate e = estimate_gnss_latency(data, config);
+  imunav::Config for_latency = config;
+  double pre_run_time_s = 0;
+  if (config.gnss.estimate_correlation) {
+    const GnssCorrelationEstimate pre = estimate_gnss_correlation(data, config);
+    if (pre.status == "applied") for_latency.gnss.position_noise_scale *= pre.noise_scale;
+    for_latency.gnss.estimate_correlation = false;
+    pre_run_time_s = pre.run_time_s;
+  }
+  GnssLatencyEstimate e = estimate_gnss_latency(data, for_latency);
+  e.run_time_s += pre_run_time_s;
   imunav::Config c = config;
   c.gnss.estimate_time_offset = false;
   const bool applied = e.status == "applied";

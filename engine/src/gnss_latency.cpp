@@ -147,6 +147,15 @@ void search(Search& s, double lo, double hi) {
     const double tau = i == 0 ? lo : (i - 1) * hi / 3.0;
     if (!s.evaluated(tau)) s.evaluate(tau);
   }
+  // Halfway to the best point's neighbours: a parabola through points max/3 apart takes a
+  // likelihood that is not one over that range for one (it stopped at the grid point max/3, 0.133 s,
+  // on five simulated drives 0.15 s late).
+  {
+    const Parabola p = fit(s.candidates(), s.nll());
+    const double best = s.candidates()[p.best].tau;
+    for (double tau : {best - hi / 6.0, best + hi / 6.0})
+      if (tau > lo && tau < hi && !s.evaluated(tau)) s.evaluate(tau);
+  }
   for (int r = 0; r < kRefinements; ++r) {
     const Parabola p = fit(s.candidates(), s.nll());
     if (!p.interior) return;
@@ -210,13 +219,14 @@ std::size_t apply_gnss_delays(std::vector<imunav::GnssSample>& gnss, double offs
     const std::vector<imunav::GnssSample> as_recorded = gnss;
     for (std::size_t j = 0; j < with_v.size(); ++j) {
       imunav::GnssSample& g = gnss[with_v[j]];
-      const double t = g.t + velocity_lag_s;
-      // The pair (a, b) of velocities around t: j and its neighbour on the lag's side.
-      const std::size_t a = velocity_lag_s > 0 ? j : j - 1, b = a + 1;
-      const bool inside = velocity_lag_s > 0 ? j + 1 < with_v.size() : j > 0;
-      const imunav::GnssSample* va = inside ? &as_recorded[with_v[a]] : nullptr;
-      const imunav::GnssSample* vb = inside ? &as_recorded[with_v[b]] : nullptr;
-      if (!inside || vb->t - va->t > max_gap || t < va->t || t > vb->t) {
+      const double t = as_recorded[with_v[j]].t + velocity_lag_s;
+      // The pair (a, b) of consecutive velocities around t (the lag may span several fixes).
+      const auto after = std::lower_bound(with_v.begin(), with_v.end(), t,
+                                          [&](std::size_t i, double x) { return as_recorded[i].t < x; });
+      const bool inside = after != with_v.end() && after != with_v.begin();
+      const imunav::GnssSample* va = inside ? &as_recorded[*(after - 1)] : nullptr;
+      const imunav::GnssSample* vb = inside ? &as_recorded[*after] : nullptr;
+      if (!inside || vb->t - va->t > max_gap) {
         g.v_ned.setConstant(NAN);
         g.s_acc_m_s = NAN;
         ++dropped;
@@ -269,15 +279,22 @@ GnssLatencyEstimate estimate_gnss_latency(const imunav::Dataset& data, const imu
     InitialHeading heading;
     const Setup su = start_run(w, c, start, heading);
     const double threshold = fusion::chi_square_quantile<double>(1, 1.0 - config.gnss.time_offset_p_value);
-    // Offset 0, probed: the velocity's lag against the IMU.
+    // The velocity's lag against the IMU, from a pass at offset 0 that fuses the positions only:
+    // a pass fed the late velocities bends its attitude and biases toward them, and the inertial
+    // velocity it integrates then lags with them (by 0.02-0.03 s of 0.15 s on a simulated drive).
+    VelocityLagEstimate v;
+    if (config.gnss.use_velocity) {
+      imunav::Config positions_only = c;
+      positions_only.gnss.use_velocity = false;
+      Search probe(w, positions_only, su, start, heading);
+      std::vector<InertialVelocity> inertial;
+      std::vector<GnssVelocityFix> velocities;
+      inertial.reserve(w.imu.size());
+      probe.evaluate(0.0, &inertial, &velocities);
+      v = estimate_velocity_lag(inertial, velocities, lo, hi, threshold);
+    }
     Search joint(w, c, su, start, heading);
-    std::vector<InertialVelocity> inertial;
-    std::vector<GnssVelocityFix> velocities;
-    if (config.gnss.use_velocity) inertial.reserve(w.imu.size());
-    joint.evaluate(0.0, config.gnss.use_velocity ? &inertial : nullptr, &velocities);
-    const VelocityLagEstimate v = estimate_velocity_lag(inertial, velocities, lo, hi, threshold);
-    inertial = {};
-    std::size_t passes = 1;
+    std::size_t passes = config.gnss.use_velocity ? 1 : 0;
     if (v.status == "significant") {
       Search pinned(w, c, su, start, heading, v.value_s);
       search(pinned, lo, hi);
@@ -286,7 +303,7 @@ GnssLatencyEstimate estimate_gnss_latency(const imunav::Dataset& data, const imu
     } else {
       search(joint, lo, hi);
       decide(joint, config, hi, e);
-      passes = e.passes;
+      passes += e.passes;
     }
     e.passes = passes;
     decide_velocity_lag(v, e);

@@ -11,8 +11,9 @@ constexpr std::size_t kMinPerWindow = 3;  // fixes a window needs to carry infor
 constexpr double kGapFactor = 3.0;       // a gap longer than this many fix intervals ends a window
 constexpr double kStep_s = 0.005;        // grid step
 constexpr std::size_t kMinFixes = 30;
-constexpr std::size_t kBlocks = 10;
-constexpr double kCap = 16.0;      // jackknife blocks of consecutive windows
+constexpr std::size_t kLayouts = 3;      // window layouts, each shifted by kWindow_s / kLayouts
+constexpr std::size_t kBlocks = 10;      // jackknife blocks of consecutive recording time
+constexpr double kCap = 16.0;            // a fix's term is at most this times the median term
 
 double median_interval(const std::vector<GnssVelocityFix>& f) {
   std::vector<double> d;
@@ -26,14 +27,22 @@ class Misfit {
   Misfit(const std::vector<InertialVelocity>& iv, const std::vector<GnssVelocityFix>& f, double lo, double hi)
       : iv_(iv), f_(f) {
     const double gap = kGapFactor * median_interval(f);
-    // Windows of consecutive fixes, every stamp minus any searched lag inside the IMU's span.
-    std::size_t begin = 0;
-    for (std::size_t i = 1; i <= f.size(); ++i) {
-      const bool ends = i == f.size() || f[i].t - f[i - 1].t > gap || f[i].t - f[begin].t > kWindow_s;
-      if (!ends) continue;
-      if (i - begin >= kMinPerWindow && f[begin].t - hi >= iv.front().t && f[i - 1].t - lo <= iv.back().t)
-        windows_.push_back({begin, i});
-      begin = i;
+    // Windows of consecutive fixes on a grid of kWindow_s, in kLayouts layouts whose grids are
+    // shifted by a fraction of a window (one layout alone moved the estimate by up to 0.04 s
+    // with its phase on a simulated drive); every stamp minus any searched lag inside the IMU's span.
+    t_first_ = f.front().t;
+    span_ = f.back().t - t_first_;
+    for (std::size_t layout = 0; layout < kLayouts; ++layout) {
+      const double phase = kWindow_s * static_cast<double>(layout) / kLayouts;
+      const auto cell = [&](std::size_t i) { return std::floor((f[i].t - t_first_ + phase) / kWindow_s); };
+      std::size_t begin = 0;
+      for (std::size_t i = 1; i <= f.size(); ++i) {
+        const bool ends = i == f.size() || f[i].t - f[i - 1].t > gap || cell(i) != cell(begin);
+        if (!ends) continue;
+        if (i - begin >= kMinPerWindow && f[begin].t - hi >= iv.front().t && f[i - 1].t - lo <= iv.back().t)
+          windows_.push_back({begin, i});
+        begin = i;
+      }
     }
     // Each fix's term is capped at kCap times the median term at lag 0 (an outlier, or a fix the
     // filter gated, counts as a few sigma, not as its square).
@@ -70,10 +79,15 @@ class Misfit {
   }
 
   std::size_t windows() const { return windows_.size(); }
-  std::size_t fixes() const {
+  // The jackknife block of window w: by its start in the recording.
+  std::size_t block(std::size_t w) const {
+    const double u = span_ > 0 ? (f_[windows_[w].first].t - t_first_) / span_ : 0.0;
+    return std::min(kBlocks - 1, static_cast<std::size_t>(u * kBlocks));
+  }
+  std::size_t fixes() const {  // in one layout's windows on average
     std::size_t n = 0;
     for (const auto& w : windows_) n += w.second - w.first;
-    return n;
+    return n / kLayouts;
   }
 
  private:
@@ -108,6 +122,7 @@ class Misfit {
   const std::vector<GnssVelocityFix>& f_;
   std::vector<std::pair<std::size_t, std::size_t>> windows_;
   double cap_ = INFINITY;
+  double t_first_ = 0, span_ = 0;
 };
 
 // The best lag of a cost sampled on the grid: the vertex of the parabola through the best point
@@ -141,9 +156,9 @@ VelocityLagEstimate estimate_velocity_lag(const std::vector<InertialVelocity>& i
   const Misfit misfit(inertial, fixes, lo_s, hi_s);
   e.fixes = misfit.fixes();
   e.windows = misfit.windows();
-  if (e.fixes < kMinFixes || e.windows < 2 * kBlocks) return e;
+  if (e.fixes < kMinFixes || e.windows < 2 * kBlocks * kLayouts) return e;
   const std::size_t n = static_cast<std::size_t>(std::floor((hi_s - lo_s) / kStep_s + 1e-9)) + 1;
-  // cost[w][i]: window w at grid lag i; block b holds the windows w with w * kBlocks / windows == b.
+  // per[i][w]: window w at grid lag i; block(w) by the window's start time.
   std::vector<std::vector<double>> per(n);
   for (std::size_t i = 0; i < n; ++i) per[i] = misfit.per_window(lo_s + kStep_s * static_cast<double>(i));
   std::vector<double> total(n, 0.0);
@@ -151,20 +166,22 @@ VelocityLagEstimate estimate_velocity_lag(const std::vector<InertialVelocity>& i
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t w = 0; w < e.windows; ++w) {
       total[i] += per[i][w];
-      block[w * kBlocks / e.windows][i] += per[i][w];
+      block[misfit.block(w)][i] += per[i][w];
     }
   const GridMinimum m = grid_minimum(total, lo_s, kStep_s);
   e.at_edge = m.at_edge;
   e.value_s = m.lag;
-  // Two axes per fix, two offsets per window, one lag.
-  const double dof = 2.0 * static_cast<double>(e.fixes) - 2.0 * static_cast<double>(e.windows) - 1.0;
+  // Two axes per fix, two offsets per window, one lag; every fix is counted once per layout, so
+  // the summed cost is kLayouts times one layout's and its information kLayouts times too large.
+  const double L = static_cast<double>(kLayouts);
+  const double dof = 2.0 * L * static_cast<double>(e.fixes) - 2.0 * static_cast<double>(e.windows) - L;
   const double c_min = misfit(m.lag);
   e.reduced_chi2 = c_min / dof;
-  e.gain = (misfit(0.0) - c_min) / e.reduced_chi2;
+  e.gain = (misfit(0.0) - c_min) / (L * e.reduced_chi2);
   // The spread of the estimate without each block in turn (delete-one jackknife): the fixes'
   // residuals against an IMU integration are correlated inside a window and between neighbours,
   // which the curvature alone (sigma_curvature_s) takes for independent information.
-  e.sigma_curvature_s = m.a > 0 ? std::sqrt(e.reduced_chi2 / m.a) : NAN;
+  e.sigma_curvature_s = m.a > 0 ? std::sqrt(L * e.reduced_chi2 / m.a) : NAN;
   std::vector<double> loo;
   for (std::size_t b = 0; b < kBlocks; ++b) {
     std::vector<double> rest(n);

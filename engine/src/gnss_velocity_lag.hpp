@@ -4,7 +4,8 @@
 //   v_fix(t_k) = V(t_k - lag) + c_w + n_k,
 // V the inertial velocity of a forward pass (pass.hpp InertialVelocity), c_w one unknown offset
 // per window of a few seconds (the integration's start and the slow drift of its biases), n_k
-// white with the fix's 1-sigma. The lag minimises the weighted sum of squares over a grid, refined
+// white with the fix's 1-sigma; the windows are 3 s long, in three layouts shifted by 1 s whose
+// sums are added (one layout's estimate moves with its phase). The lag minimises the weighted sum of squares over a grid, refined
 // by the parabola through the best point and its neighbours. Only changes of the acceleration
 // inside a window carry information (a constant acceleration shifts V by a constant, which the
 // offset absorbs), which is why the filter's innovations see so little of a latency at near

@@ -56,8 +56,8 @@ struct GnssProbe {
 // What a pass that probes its velocity records (the velocity-lag estimate, gnss_velocity_lag.hpp):
 // at every IMU epoch the velocity the IMU alone integrates (the sum of the prediction steps'
 // velocity changes, updates left out: gravity, Coriolis and the filter's biases included), and
-// at every GNSS velocity update made with the heading known (gated ones too: leaving them out
-// would leave out the fixes a lag makes disagree) the fix's velocity and its 1-sigma. NED, m/s.
+// at every GNSS fix with a horizontal velocity once the heading is known (fused, gated, or not
+// fused at all with gnss.use_velocity off) the fix's velocity and its 1-sigma. NED, m/s.
 struct InertialVelocity {
   double t = 0;
   Eigen::Vector3d V = Eigen::Vector3d::Zero();

@@ -114,23 +114,19 @@ void Pass::apply_gnss(const imunav::GnssSample& g) {
     consecutive_gated_ = 0;
   }
   if (vel) {
+    const double s = gnss_velocity_sigma(g);
+    const Eigen::Vector3d v_t = gnss_velocity_tangent(g);
+    if (velocity_probe_ && heading_known_) velocity_probe_->push_back({t_cur_, v_t.head<2>(), s});
     if (!config_.gnss.use_velocity) {
       ++sum_->gnss_velocity.disabled;
-    } else {
-      const double s = gnss_velocity_sigma(g);
-      if (has_velocity(g)) {
-        const Eigen::Vector3d v_t = gnss_velocity_tangent(g);
-        const auto u = filter_.fuse_gnss_velocity(su_.nav.in(v_t), Eigen::Matrix3d::Identity() * (s * s), lever_b, gate);
-        note(sum_->gnss_velocity, EventStream::GnssVelocity, u);
-        if (velocity_probe_ && heading_known_ && u.status != fusion::UpdateStatus::NumericalFailure) velocity_probe_->push_back({t_cur_, v_t.head<2>(), s});
-      } else {  // north and east only: the horizontal rows of the velocity model
-        const Eigen::Vector3d v_t = gnss_velocity_tangent(g);
-        const Eigen::Vector3d v_nav = su_.nav.in(Eigen::Vector3d(v_t.x(), v_t.y(), 0.0));
-        const auto u = filter_.fuse_gnss_horizontal_velocity(v_nav.head<2>(), Eigen::Matrix2d::Identity() * (s * s),
-                                                            lever_b, heading_known_ ? su_.gate_gnss_h : INFINITY);
-        note(sum_->gnss_velocity, EventStream::GnssVelocity, u);
-        if (velocity_probe_ && heading_known_ && u.status != fusion::UpdateStatus::NumericalFailure) velocity_probe_->push_back({t_cur_, v_t.head<2>(), s});
-      }
+    } else if (has_velocity(g)) {
+      note(sum_->gnss_velocity, EventStream::GnssVelocity,
+           filter_.fuse_gnss_velocity(su_.nav.in(v_t), Eigen::Matrix3d::Identity() * (s * s), lever_b, gate));
+    } else {  // north and east only: the horizontal rows of the velocity model
+      const Eigen::Vector3d v_nav = su_.nav.in(Eigen::Vector3d(v_t.x(), v_t.y(), 0.0));
+      note(sum_->gnss_velocity, EventStream::GnssVelocity,
+           filter_.fuse_gnss_horizontal_velocity(v_nav.head<2>(), Eigen::Matrix2d::Identity() * (s * s), lever_b,
+                                                 heading_known_ ? su_.gate_gnss_h : INFINITY));
     }
   }
   if (freeze) thaw_yaw(filter_, u_yaw, var_yaw);

@@ -132,11 +132,7 @@ TEST(GnssLatency, VelocityLaggingItsPositionIsAppliedToTheVelocityOnly) {
     ASSERT_EQ(ds.gnss[i].t, ds_late.gnss[i].t);
     ds.gnss[i].v_ned = ds_late.gnss[i].v_ned;
   }
-  // The defaults (forward). Seen with the simulated IMU's own process noise instead (matching_config):
-  // 1364 of 4857 velocity updates gated without the estimation, and the lag not found (-0.1 s, the
-  // end of the search, not significant): a limitation, not what this test is about.
-  imunav::Config cfg = imunav::test::plain_config();
-  cfg.smoother.enabled = false;
+  const imunav::Config cfg = matching_config(on_time);
   imunav::Config off = cfg;
   off.gnss.estimate_time_offset = false;
   const FusedRun est = fuse_run(ds, cfg), plain = fuse_run(ds, off);
@@ -151,7 +147,8 @@ TEST(GnssLatency, VelocityLaggingItsPositionIsAppliedToTheVelocityOnly) {
   EXPECT_NEAR(e.velocity_value_s, 0.12, 3 * e.velocity_sigma_s);
   EXPECT_NE(e.status, "applied") << "the positions are on time; estimate " << e.value_s;
   EXPECT_EQ(e.velocity_lag_s, e.velocity_value_s);
-  EXPECT_LE(e.velocity_dropped, 1u) << "only the last fix has no later velocity to interpolate toward";
+  // Only the last fixes, within the lag of the end, have no later velocity to interpolate toward.
+  EXPECT_LE(e.velocity_dropped, 1 + static_cast<std::size_t>(e.velocity_lag_s / 0.1));
   EXPECT_LT(est.h_rms, plain.h_rms);
   bool said = false;
   for (const std::string& w : est.summary.warnings) said = said || w.find("velocity lag estimated and applied") != std::string::npos;
@@ -164,6 +161,9 @@ TEST(GnssLatency, VelocityLaggingItsPositionIsAppliedToTheVelocityOnly) {
   known.gnss.velocity_lag_s = 0.12;
   const FusedRun k = fuse_run(ds, known);
   EXPECT_EQ(k.summary.gnss_time_offset_estimate.status, "known");
+  // A lag longer than the fix interval interpolates between later fixes, not only the next one.
+  EXPECT_EQ(k.summary.gnss_time_offset_estimate.velocity_dropped, 2u);
+  EXPECT_EQ(k.summary.gnss_velocity.fused + k.summary.gnss_velocity.gated + 2, plain.summary.gnss_velocity.fused + plain.summary.gnss_velocity.gated);
   EXPECT_LT(k.h_rms, plain.h_rms);
 }
 
