@@ -49,30 +49,60 @@ FuseSummary fuse_with_time_offset(const imunav::Dataset& data, const imunav::Con
   return s;
 }
 
+// GNSS position errors possibly correlated over many fixes: estimated on the first ten minutes
+// (gnss_correlation.hpp), then the whole recording fused with the position noise it asks for.
+FuseSummary fuse_with_correlation(const imunav::Dataset& data, const imunav::Config& config,
+                                  const GnssCorrelationEstimate& e, const RowSink& sink, const Progress& progress) {
+  imunav::Config c = config;
+  c.gnss.estimate_correlation = false;
+  const bool applied = e.status == "applied";
+  if (applied) c.gnss.position_noise_scale *= e.noise_scale;
+  FuseSummary s = fuse(data, c, sink, progress);
+  s.gnss_correlation_estimate = e;
+  if (applied) {
+    char line[300];
+    std::snprintf(line, sizeof line,
+                  "GNSS position errors correlated over about %.1f s (fix-to-fix change ratio %.3f at %.2f s, %.3f at "
+                  "%.2f s; 1 for independent errors): position noise x %.2f so that the fixes of one correlation time "
+                  "count as about one (gnss.estimate_correlation)",
+                  e.correlation_s, e.ratio[0], e.lag_s[0], e.ratio[1], e.lag_s[1], e.noise_scale);
+    s.warnings.push_back(line);
+  }
+  s.run_time_s += e.run_time_s;
+  return s;
+}
+FuseSummary fuse_estimating_correlation(const imunav::Dataset& data, const imunav::Config& config, const RowSink& sink,
+                                        const Progress& progress) {
+  return fuse_with_correlation(data, config, estimate_gnss_correlation(data, config), sink, progress);
+}
+
 // Receiver latency unknown: estimated on the first window of the recording (gnss_latency.hpp),
 // then the whole recording fused with the offset found, or with none. Fixes whose errors are
 // correlated over many fixes weigh too much in the estimation's passes (its position-only search
-// found 0.267 s for 0.15 s on a simulated drive with errors correlated over 20 s; 0.112 s with the
+// found 0.267 s for 0.15 s on a simulated drive with errors correlated over 20 s; 0.133 s with the
 // noise raised): the correlation estimate (gnss_correlation.hpp) runs first, at offset 0, and its
-// noise factor is used in the passes. The fuse after the latency estimates it again.
+// noise factor is used in the passes. It stands for the fuse when no delay is applied; otherwise
+// the fuse estimates it again on the moved fixes.
 FuseSummary fuse_estimating_time_offset(const imunav::Dataset& data, const imunav::Config& config, const RowSink& sink,
                                         const Progress& progress) {
   imunav::Config for_latency = config;
-  double pre_run_time_s = 0;
+  GnssCorrelationEstimate pre;
   if (config.gnss.estimate_correlation) {
-    const GnssCorrelationEstimate pre = estimate_gnss_correlation(data, config);
+    pre = estimate_gnss_correlation(data, config);
     if (pre.status == "applied") for_latency.gnss.position_noise_scale *= pre.noise_scale;
     for_latency.gnss.estimate_correlation = false;
-    pre_run_time_s = pre.run_time_s;
   }
-  GnssLatencyEstimate e = estimate_gnss_latency(data, for_latency);
-  e.run_time_s += pre_run_time_s;
+  const GnssLatencyEstimate e = estimate_gnss_latency(data, for_latency);
   imunav::Config c = config;
   c.gnss.estimate_time_offset = false;
   const bool applied = e.status == "applied";
   if (applied) c.gnss.time_offset_s = e.value_s;
   c.gnss.velocity_lag_s = e.velocity_lag_s;
-  FuseSummary s = fuse(data, c, sink, progress);
+  // Fixes left as they are: the correlation estimate made on them stands; moved, it is made again.
+  const bool moved = applied || e.velocity_lag_s != 0;
+  FuseSummary s = config.gnss.estimate_correlation && !moved ? fuse_with_correlation(data, c, pre, sink, progress)
+                                                             : fuse(data, c, sink, progress);
+  if (config.gnss.estimate_correlation && moved) s.run_time_s += pre.run_time_s;
   const std::size_t dropped = s.gnss_time_offset_estimate.velocity_dropped;
   s.gnss_time_offset_estimate = e;  // in place of what fuse_with_time_offset() said ("known")
   s.gnss_time_offset_estimate.velocity_dropped = dropped;
@@ -100,29 +130,7 @@ FuseSummary fuse_estimating_time_offset(const imunav::Dataset& data, const imuna
   return s;
 }
 
-// GNSS position errors possibly correlated over many fixes: estimated on the first ten minutes
-// (gnss_correlation.hpp), then the whole recording fused with the position noise it asks for.
-FuseSummary fuse_estimating_correlation(const imunav::Dataset& data, const imunav::Config& config, const RowSink& sink,
-                                        const Progress& progress) {
-  const GnssCorrelationEstimate e = estimate_gnss_correlation(data, config);
-  imunav::Config c = config;
-  c.gnss.estimate_correlation = false;
-  const bool applied = e.status == "applied";
-  if (applied) c.gnss.position_noise_scale *= e.noise_scale;
-  FuseSummary s = fuse(data, c, sink, progress);
-  s.gnss_correlation_estimate = e;
-  if (applied) {
-    char line[300];
-    std::snprintf(line, sizeof line,
-                  "GNSS position errors correlated over about %.1f s (fix-to-fix change ratio %.3f at %.2f s, %.3f at "
-                  "%.2f s; 1 for independent errors): position noise x %.2f so that the fixes of one correlation time "
-                  "count as about one (gnss.estimate_correlation)",
-                  e.correlation_s, e.ratio[0], e.lag_s[0], e.ratio[1], e.lag_s[1], e.noise_scale);
-    s.warnings.push_back(line);
-  }
-  s.run_time_s += e.run_time_s;
-  return s;
-}
+
 
 void warn_about_imu(FuseSummary& sum) {
   if (sum.imu.max_gap_s > 0.1)

@@ -173,6 +173,7 @@ TEST(Tune, ParameterNamesAndValues) {
   EXPECT_EQ(tuning::tunable_key("mag.noise_ut"), "mag.noise_ut");
   EXPECT_EQ(tuning::tunable_key("noise_ut"), "mag.noise_ut");
   EXPECT_EQ(tuning::tunable_key("time_offset_s"), "gnss.time_offset_s");
+  EXPECT_EQ(tuning::tunable_key("velocity_lag_s"), "gnss.velocity_lag_s");
   EXPECT_THROW(tuning::tunable_key("gyro_noise"), std::invalid_argument);
   imunav::Config c = imunav::test::plain_config();
   c.process_noise.accelerometer_noise = Eigen::Vector3d(1, 2, 4);

@@ -28,6 +28,7 @@ double* scalar_param(imunav::Config& c, const std::string& key) {
   if (key == "gnss.default_s_acc_m_s") return &c.gnss.default_s_acc_m_s;
   if (key == "mag.noise_ut") return &c.mag.noise_ut;
   if (key == "gnss.time_offset_s") return &c.gnss.time_offset_s;
+  if (key == "gnss.velocity_lag_s") return &c.gnss.velocity_lag_s;
   if (key == "zupt.velocity_noise_m_s") return &c.zupt.velocity_noise_m_s;
   if (key == "zupt.rate_noise_rad_s") return &c.zupt.rate_noise_rad_s;
   if (key == "vehicle.lateral_noise_m_s") return &c.vehicle.lateral_noise_m_s;
@@ -85,6 +86,7 @@ const std::vector<TunableInfo>& tunable_parameters() {
       {"gnss.default_s_acc_m_s", "m/s", 1e-4, 10.0},
       {"mag.noise_ut", "uT", 1e-3, 100.0},
       {"gnss.time_offset_s", "s", -1.0, 1.0, 0.1},
+      {"gnss.velocity_lag_s", "s", -1.0, 1.0, 0.1},
       // The motion aids' pseudo-measurement noises (configs/README.md): from nearly exact to
       // meaningless (a lateral 1-sigma of 10 m/s constrains nothing in a car).
       {"zupt.velocity_noise_m_s", "m/s", 1e-4, 1.0},

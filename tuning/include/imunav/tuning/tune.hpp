@@ -7,9 +7,10 @@
 // mag.noise_ut; the motion aids' zupt.velocity_noise_m_s, zupt.rate_noise_rad_s,
 // vehicle.lateral_noise_m_s, vehicle.vertical_noise_m_s, walking.speed_noise_m_s,
 // walking.lateral_noise_m_s, walking.vertical_noise_m_s). All are optimised as u = ln(value)
-// between bounds (tunable_parameters()), except gnss.time_offset_s (the receiver latency, which
-// may be zero or negative): u = value / 0.1 s. The default set (default_tune_parameters) has the
-// aids' noises when the base switches the aids on; gnss.time_offset_s only on request.
+// between bounds (tunable_parameters()), except gnss.time_offset_s and gnss.velocity_lag_s (the
+// receiver latency and its velocity's own lag, which may be zero or negative): u = value / 0.1 s.
+// The default set (default_tune_parameters) has the aids' noises when the base switches the aids
+// on; the two delays only on request.
 //
 // Every cost evaluation runs engine::fuse() over each dataset with the gates disabled
 // (gate_probability = 1), no divergence resets (reset_after_gated = 0) and the initial heading
