@@ -27,6 +27,11 @@
 namespace imunav::engine {
 namespace {
 
+// The correlation is estimated when asked for and not given.
+bool estimates_correlation(const imunav::Config& c) {
+  return c.gnss.estimate_correlation && c.gnss.correlation_noise_scale == 1.0;
+}
+
 // Receiver latency: every fix is the state at its stamp minus the offset. The updates are
 // applied at their own times between IMU samples, so moving the stamps applies it exactly.
 FuseSummary fuse_with_time_offset(const imunav::Dataset& data, const imunav::Config& config, const RowSink& sink,
@@ -56,7 +61,7 @@ FuseSummary fuse_with_correlation(const imunav::Dataset& data, const imunav::Con
   imunav::Config c = config;
   c.gnss.estimate_correlation = false;
   const bool applied = e.status == "applied";
-  if (applied) c.gnss.position_noise_scale *= e.noise_scale;
+  if (applied) c.gnss.correlation_noise_scale = e.noise_scale;
   FuseSummary s = fuse(data, c, sink, progress);
   s.gnss_correlation_estimate = e;
   if (applied) {
@@ -87,9 +92,9 @@ FuseSummary fuse_estimating_time_offset(const imunav::Dataset& data, const imuna
                                         const Progress& progress) {
   imunav::Config for_latency = config;
   GnssCorrelationEstimate pre;
-  if (config.gnss.estimate_correlation) {
+  if (estimates_correlation(config)) {
     pre = estimate_gnss_correlation(data, config);
-    if (pre.status == "applied") for_latency.gnss.position_noise_scale *= pre.noise_scale;
+    if (pre.status == "applied") for_latency.gnss.correlation_noise_scale = pre.noise_scale;
     for_latency.gnss.estimate_correlation = false;
   }
   const GnssLatencyEstimate e = estimate_gnss_latency(data, for_latency);
@@ -100,9 +105,9 @@ FuseSummary fuse_estimating_time_offset(const imunav::Dataset& data, const imuna
   c.gnss.velocity_lag_s = e.velocity_lag_s;
   // Fixes left as they are: the correlation estimate made on them stands; moved, it is made again.
   const bool moved = applied || e.velocity_lag_s != 0;
-  FuseSummary s = config.gnss.estimate_correlation && !moved ? fuse_with_correlation(data, c, pre, sink, progress)
-                                                             : fuse(data, c, sink, progress);
-  if (config.gnss.estimate_correlation && moved) s.run_time_s += pre.run_time_s;
+  FuseSummary s = estimates_correlation(config) && !moved ? fuse_with_correlation(data, c, pre, sink, progress)
+                                                          : fuse(data, c, sink, progress);
+  if (estimates_correlation(config) && moved) s.run_time_s += pre.run_time_s;
   const std::size_t dropped = s.gnss_time_offset_estimate.velocity_dropped;
   s.gnss_time_offset_estimate = e;  // in place of what fuse_with_time_offset() said ("known")
   s.gnss_time_offset_estimate.velocity_dropped = dropped;
@@ -207,9 +212,14 @@ FuseSummary fuse(const imunav::Dataset& data, const imunav::Config& config, cons
   if (config.gnss.time_offset_s != 0 || config.gnss.velocity_lag_s != 0)
     return fuse_with_time_offset(data, config, sink, progress);
   if (config.gnss.estimate_time_offset) return fuse_estimating_time_offset(data, config, sink, progress);
-  if (config.gnss.estimate_correlation) return fuse_estimating_correlation(data, config, sink, progress);
+  if (estimates_correlation(config)) return fuse_estimating_correlation(data, config, sink, progress);
   const auto wall_start = std::chrono::steady_clock::now();
   FuseSummary sum = count_inputs(data);
+  if (config.gnss.correlation_noise_scale != 1.0) {  // given (fuse_with_correlation() puts its estimate here after)
+    sum.gnss_correlation_estimate.status = "known";
+    sum.gnss_correlation_estimate.reason = "gnss.correlation_noise_scale given";
+    sum.gnss_correlation_estimate.noise_scale = config.gnss.correlation_noise_scale;
+  }
   InitialHeading heading;
   const Setup su = start_run(data, config, sum, heading);
 

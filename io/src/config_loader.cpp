@@ -146,7 +146,11 @@ const std::vector<Entry>& table() {
        "estimate whether the GNSS position errors are correlated over many fixes (the fix-to-fix changes against the "
        "filter's velocity, over the first ten minutes, compared with the reported accuracies) and, when they "
        "significantly are, raise the position noise so that one correlation time of fixes counts as about one "
-       "independent fix (summary gnss_correlation_estimate)"},
+       "independent fix (summary gnss_correlation_estimate); only when gnss.correlation_noise_scale is 1"},
+      {"gnss.correlation_noise_scale", Kind::number, IMUNAV_REF(double, gnss.correlation_noise_scale), kPositive, {},
+       false, "", "factor on the GNSS position noise for errors correlated over many fixes (1: independent fixes), "
+       "on top of gnss.position_noise_scale; what gnss.estimate_correlation sets when it applies, and given, "
+       "not estimated"},
 
       {"mag.enabled", Kind::boolean, IMUNAV_REF(bool, mag.enabled), kAny, {}, false, "", "fuse mag.csv"},
       {"mag.noise_ut", Kind::number, IMUNAV_REF(double, mag.noise_ut), kPositive, {}, false, "uT",

@@ -103,6 +103,19 @@ TEST(GnssCorrelation, CorrelatedTenHertzFixesAreFoundAndTheSigmasFollowTheErrors
   bool said = false;
   for (const std::string& w : est.summary.warnings) said = said || w.find("GNSS position errors correlated") != std::string::npos;
   EXPECT_TRUE(said);
+
+  // The factor given (gnss.correlation_noise_scale, with the delays the run applied) is known, not
+  // estimated, and gives the same trajectory.
+  imunav::Config given = on;
+  given.gnss.correlation_noise_scale = e.noise_scale;
+  given.gnss.time_offset_s = est.summary.gnss_time_offset_s;
+  given.gnss.velocity_lag_s = est.summary.gnss_time_offset_estimate.velocity_lag_s;
+  given.gnss.estimate_time_offset = false;
+  const FusedRun k = fuse_run(ds, given);
+  EXPECT_EQ(k.summary.gnss_correlation_estimate.status, "known");
+  EXPECT_EQ(k.summary.gnss_correlation_estimate.noise_scale, e.noise_scale);
+  ASSERT_EQ(k.rows.size(), est.rows.size());
+  for (std::size_t i = 0; i < k.rows.size(); i += 97) ASSERT_EQ(k.rows[i].p_ned, est.rows[i].p_ned) << "row " << i;
 }
 
 TEST(GnssCorrelation, WhiteOneHertzFixesAreLeftAlone) {

@@ -46,6 +46,12 @@ std::vector<double> freeze_headings(const std::vector<imunav::Dataset>& data, co
     // tuned mag.noise_ut; the bias has no configuration key to carry it).
     if (s.mag_judge.status == "disabled") out[d].mag.enabled = false;
     if (s.mag_judge.status == "used" && !s.mag_judge.bias_fitted) out[d].mag.judge = false;
+    // So is the GNSS correlation estimate (its test compares the fix-to-fix changes with the
+    // reported accuracies times the tuned gnss.position_noise_scale, and its forward pass over ten
+    // minutes would double every run): its factor is kept apart from the tuned scale.
+    if (s.gnss_correlation_estimate.status == "applied")
+      out[d].gnss.correlation_noise_scale = s.gnss_correlation_estimate.noise_scale;
+    out[d].gnss.estimate_correlation = false;
     if (!s.alignment.heading_known) return;
     // A configured vehicle's mounting (estimated from the reference pass) is as discrete.
     const engine::PlatformDecision& p = s.platform;

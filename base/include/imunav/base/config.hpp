@@ -47,7 +47,9 @@ struct GnssConfig {
   // ten minutes compares the fix-to-fix changes with the reported accuracies; when they are much
   // smaller and grow with the lag (errors correlated over many fixes), the position noise is
   // raised so that the fixes of one correlation time carry the information of about one.
+  // With estimate_correlation when correlation_noise_scale is 1; the factor it applies goes here.
   bool estimate_correlation = true;
+  double correlation_noise_scale = 1.0;  // multiplies the position noise as position_noise_scale does
 };
 
 // The magnetometer and its judge (engine/mag_judge.hpp): before the run trusts the magnetometer,
