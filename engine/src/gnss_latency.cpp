@@ -147,22 +147,30 @@ void search(Search& s, double lo, double hi) {
     const double tau = i == 0 ? lo : (i - 1) * hi / 3.0;
     if (!s.evaluated(tau)) s.evaluate(tau);
   }
-  // Halfway to the best point's neighbours: a parabola through points max/3 apart takes a
-  // likelihood that is not one over that range for one (it stopped at the grid point max/3, 0.133 s,
-  // on five simulated drives 0.15 s late).
-  {
-    const Parabola p = fit(s.candidates(), s.nll());
-    const double best = s.candidates()[p.best].tau;
-    for (double tau : {best - hi / 6.0, best + hi / 6.0})
-      if (tau > lo && tau < hi && !s.evaluated(tau)) s.evaluate(tau);
-  }
   for (int r = 0; r < kRefinements; ++r) {
     const Parabola p = fit(s.candidates(), s.nll());
     if (!p.interior) return;
-    const double next = std::clamp(p.vertex, lo, hi);
+    double next = std::clamp(p.vertex, lo, hi);
     double nearest = INFINITY;
     for (const Candidate& c : s.candidates()) nearest = std::min(nearest, std::abs(c.tau - next));
-    if (nearest < kResolution_s) return;
+    if (nearest < kResolution_s) {
+      if (r > 0) return;
+      // The first parabola, through points max/3 apart, put its vertex on the best grid point: a
+      // likelihood that is no parabola over that range looks like one centred there (it stopped at
+      // max/3, 0.133 s, on five simulated drives 0.15 s late). One more point, max/12 toward the
+      // lower neighbour, gives the refinements a parabola of the best point's own neighbourhood.
+      const std::vector<double> nll = s.nll();
+      const std::vector<Candidate>& cand = s.candidates();
+      double below = INFINITY, above = INFINITY;  // NLL of the nearest points on either side
+      double d_below = INFINITY, d_above = INFINITY;
+      for (std::size_t i = 0; i < cand.size(); ++i) {
+        const double d = cand[i].tau - cand[p.best].tau;
+        if (d < 0 && -d < d_below) d_below = -d, below = nll[i];
+        if (d > 0 && d < d_above) d_above = d, above = nll[i];
+      }
+      next = cand[p.best].tau + (below < above ? -hi : hi) / 12.0;
+      if (s.evaluated(next)) return;
+    }
     s.evaluate(next);
   }
 }
