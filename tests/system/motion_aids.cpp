@@ -224,7 +224,9 @@ TEST(MotionAids, VehicleModeCannotHurtAnEarlyOutage) {
       cfg.vehicle.enabled = vehicle == 1;
       const FusedRun r = fuse_run(ds, cfg);
       pct[vehicle] = worst_outage_percent(r, ds, sc, true, vehicle ? "early, forward + vehicle" : "early, forward");
-      if (vehicle) EXPECT_GT(r.summary.nhc.fused, 500u);
+      if (vehicle) {
+        EXPECT_GT(r.summary.nhc.fused, 500u);
+      }
     }
     EXPECT_LE(pct[1], pct[0]);
   }

@@ -266,8 +266,8 @@ TEST(Innovations, OneRowPerFusedOrGatedUpdateMatchingTheCounts) {
   // The NIS written (6 significant digits) add up to the summary's sum.
   EXPECT_NEAR(nis_sum["gnss_position"], s.gnss_position.nis_sum, 1e-5 * s.gnss_position.nis_sum);
   std::size_t rows = 0;
-  for (const engine::StreamCounts* c : {&s.gnss_position, &s.gnss_velocity, &s.mag, &s.zupt, &s.zaru, &s.nhc, &s.steps})
-    rows += c->fused + c->gated;
+  for (const engine::StreamCounts* n : {&s.gnss_position, &s.gnss_velocity, &s.mag, &s.zupt, &s.zaru, &s.nhc, &s.steps})
+    rows += n->fused + n->gated;
   EXPECT_EQ(s.innovations.size(), rows);
 }
 
@@ -280,8 +280,8 @@ TEST(Innovations, SmootherRecordsEachUpdateOnce) {
   // The forward pass is the same filter: the same updates, counted once despite the replays.
   EXPECT_EQ(s.innovations.size(), r.summary.innovations.size());
   std::size_t rows = 0;
-  for (const engine::StreamCounts* c : {&s.gnss_position, &s.gnss_velocity, &s.mag, &s.zupt, &s.zaru, &s.nhc, &s.steps})
-    rows += c->fused + c->gated;
+  for (const engine::StreamCounts* n : {&s.gnss_position, &s.gnss_velocity, &s.mag, &s.zupt, &s.zaru, &s.nhc, &s.steps})
+    rows += n->fused + n->gated;
   EXPECT_EQ(s.innovations.size(), rows);
 }
 
