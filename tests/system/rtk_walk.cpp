@@ -113,7 +113,19 @@ TEST(RtkWalk, GateRejectsAFiftyMetreOutlierAndTheTrajectoryDoesNotJump) {
   imunav::Dataset bad = clean, worse = clean;
   bad.gnss[k].lat_deg += 50.0 / 111'000.0;
   worse.gnss[k].lat_deg += 500.0 / 111'000.0;
-  const FuseRun a = fuse(clean), b = fuse(bad), c = fuse(worse);
+  // The delays the clean run estimated, held for all three: this is about the gate, and the
+  // estimates (a few milliseconds apart with the outlier gated in their passes) would move the
+  // forward track in the 10 s gaps by metres on their own.
+  const FuseRun a = fuse(clean);
+  imunav::Config held = forward_config();
+  held.gnss.estimate_time_offset = false;
+  held.gnss.time_offset_s = a.summary.gnss_time_offset_s;
+  held.gnss.velocity_lag_s = a.summary.gnss_time_offset_estimate.velocity_lag_s;
+  const FuseRun b = fuse(bad, held), c = fuse(worse, held);
+  const FuseRun a_held = fuse(clean, held);
+  ASSERT_EQ(a_held.rows.size(), a.rows.size());
+  for (std::size_t i = 0; i < a.rows.size(); i += 101)
+    ASSERT_EQ(a_held.rows[i].p_ned, a.rows[i].p_ned) << "the held delays are the clean run's";
   EXPECT_EQ(b.summary.gnss_position.gated, a.summary.gnss_position.gated + 1);
   EXPECT_EQ(b.summary.gnss_position.resets, 0u);
   ASSERT_EQ(a.rows.size(), b.rows.size());

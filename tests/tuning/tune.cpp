@@ -255,6 +255,43 @@ TEST(GnssTimeOffset, TunerFindsTheLatency) {
   EXPECT_NEAR(f.config.gnss.time_offset_s, 0.2, 0.02);
 }
 
+// A base that estimates the latency: the tuner holds each dataset at the engine's estimate (its
+// noises tuned on fixes at the times the engine will use), and the output still estimates it.
+// The engine's estimate on this precise 10 Hz drive is 0.133 s for 0.2 s (docs/validation.md,
+// "The velocity's lag against the IMU": the inertial velocity of the probe pass lags with the late
+// positions it follows); the tuner holds what the engine finds, whatever that is.
+TEST(GnssTimeOffset, TunerHoldsTheEngineEstimate) {
+  const json sc = precise_scenario();
+  const imunav::Dataset late = stamped_late(simulate(sc, 12), 0.2);
+  imunav::Config base = forward_config(sc);
+  base.gnss.estimate_time_offset = true;
+  tuning::TuneOptions opt;
+  opt.truth_free = true;
+  opt.params = {"gyroscope_noise", "accelerometer_noise"};
+  opt.max_iterations = 5;
+  const tuning::TuneResult r = tuning::tune({late}, base, opt);
+  // What the engine finds with the tuner's first-run configuration (gates off, no resets).
+  imunav::Config first = tuning::tuning_config(base);
+  first.gnss.estimate_time_offset = true;
+  first.smoother.enabled = false;
+  first.output.rate_hz = 1e-3;
+  const engine::FuseSummary s = engine::fuse(late, first, [](const imunav::TrajectoryRow&) {});
+  std::printf("held latency %.4f s, the engine's with the start noises %.4f s (%s; true 0.2), %d round(s)\n",
+              r.datasets[0].time_offset_s, s.gnss_time_offset_s, s.gnss_time_offset_estimate.status.c_str(), r.rounds);
+  ASSERT_EQ(s.gnss_time_offset_estimate.status, "applied");
+  if (r.rounds == 1) {  // a second round holds what the engine finds with the first round's noises
+    EXPECT_EQ(r.datasets[0].time_offset_s, s.gnss_time_offset_s);
+    EXPECT_EQ(r.datasets[0].velocity_lag_s, s.gnss_time_offset_estimate.velocity_lag_s);
+  }
+  EXPECT_GT(r.datasets[0].time_offset_s, 0.05);
+  EXPECT_LT(r.datasets[0].time_offset_s, 0.25);
+  EXPECT_TRUE(r.config.gnss.estimate_time_offset);
+  EXPECT_EQ(r.config.gnss.time_offset_s, 0.0) << "a dataset's latency is not the output's";
+  // Estimation off in the base: nothing held.
+  const tuning::TuneResult off = tuning::tune({late}, forward_config(sc), opt);
+  EXPECT_EQ(off.datasets[0].time_offset_s, 0.0);
+}
+
 // The CLI end to end: imunav tune writes a configuration that imunav fuse and io::load_config take.
 TEST(Tune, CommandLineRoundTrip) {
   namespace fs = std::filesystem;

@@ -32,14 +32,19 @@ namespace {
 // depends on the noises, and would make the cost jump; so are the estimated vehicle mounting and
 // the magnetometer judge's verdict. Returns the headings (NaN: never known).
 std::vector<double> freeze_headings(const std::vector<imunav::Dataset>& data, const imunav::Config& c, int threads,
-                                    std::vector<imunav::Config>& out) {
+                                    bool estimate_delays, std::vector<imunav::Config>& out) {
   out.assign(data.size(), c);
   std::vector<double> yaw(data.size(), NAN);
   parallel_for(data.size(), threads, [&](std::size_t d) {
     imunav::Config x = c;
     x.output.rate_hz = 1e-3;
     x.smoother.enabled = false;
+    x.gnss.estimate_time_offset = estimate_delays;
     const engine::FuseSummary s = engine::fuse(data[d], x, [](const imunav::TrajectoryRow&) {});
+    // The receiver's delays, estimated here when the base estimates them, are held at what this
+    // run found: the noises are tuned on fixes at the times the engine will use.
+    out[d].gnss.time_offset_s = s.gnss_time_offset_s;
+    out[d].gnss.velocity_lag_s = s.gnss_time_offset_estimate.velocity_lag_s;
     // The magnetometer judge's verdict is as discrete (and its reference pass doubles every run):
     // one it switches off stays off, one it uses as it is stays used. A de-weighted one, or one
     // whose bias it fitted for the start, is judged again in each run (the scale multiplies the
@@ -259,7 +264,13 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
 
   // Round 1 with the headings the start values give; a second round when the tuned values move a
   // dataset's initial heading by more than half its sigma (at least 0.5 deg).
-  std::vector<double> yaw = freeze_headings(data, inner_config(base_in, opt), t.threads, t.bases);
+  // The delays are estimated once per dataset as the engine would (unless the base gives them or
+  // gnss.time_offset_s is tuned), then held (tuning_config() switches the estimation off).
+  const bool estimate_delays = base_in.gnss.estimate_time_offset && base_in.gnss.time_offset_s == 0 &&
+                               base_in.gnss.velocity_lag_s == 0 &&
+                               std::find(t.keys.begin(), t.keys.end(), "gnss.time_offset_s") == t.keys.end() &&
+                               std::find(t.keys.begin(), t.keys.end(), "gnss.velocity_lag_s") == t.keys.end();
+  std::vector<double> yaw = freeze_headings(data, inner_config(base_in, opt), t.threads, estimate_delays, t.bases);
   std::vector<double> per0, per1;
   std::vector<std::size_t> up0, up1;
   res.cost_before = costs(u, per0, opt.truth_free ? &up0 : nullptr);
@@ -314,7 +325,8 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
     res.rounds = round + 1;
     if (round == 1) break;
     std::vector<imunav::Config> bases;
-    const std::vector<double> yaw1 = freeze_headings(data, inner_config(config_of(u), opt), t.threads, bases);
+    const std::vector<double> yaw1 =
+        freeze_headings(data, inner_config(config_of(u), opt), t.threads, estimate_delays, bases);
     bool moved = false;
     for (std::size_t d = 0; d < data.size(); ++d) {
       const double tol = std::max(0.5, 0.5 * t.bases[d].init.sigma_yaw_deg);
@@ -340,6 +352,9 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
   for (std::size_t d = 0; d < data.size(); ++d) {
     res.datasets[d].cost_before = per0[d];
     res.datasets[d].cost_after = per1[d];
+    res.datasets[d].time_offset_s = t.bases[d].gnss.time_offset_s;
+    res.datasets[d].velocity_lag_s = t.bases[d].gnss.velocity_lag_s;
+    res.datasets[d].correlation_noise_scale = t.bases[d].gnss.correlation_noise_scale;
     if (opt.truth_free) {
       res.datasets[d].updates = up1[d];
       if (res.rounds == 1 && up0[d] != up1[d])

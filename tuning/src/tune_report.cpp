@@ -38,6 +38,9 @@ json datasets_json(const std::vector<DatasetCost>& v, const std::string& cost_ki
       x["cost_before"] = d.cost_before;
       x["cost_after"] = d.cost_after;
       x[cost_kind == "nll" ? "updates" : "residuals"] = d.updates;
+      x["held"] = {{"gnss_time_offset_s", d.time_offset_s},
+                   {"gnss_velocity_lag_s", d.velocity_lag_s},
+                   {"gnss_correlation_noise_scale", d.correlation_noise_scale}};
     }
     x["before"] = consistency_json(d.before, d.has_truth);
     x["after"] = consistency_json(d.after, d.has_truth);

@@ -18,7 +18,10 @@
 // the GNSS in-motion alignment is a discrete decision that depends on the noises), so that the set
 // of fused updates does not depend on the parameters and the cost is smooth. If the tuned values
 // move a heading by more than half its sigma, the headings are frozen again and a second round
-// runs. The output configuration keeps the base's gates and heading source. Derivatives are
+// runs. The same first run per dataset also holds the receiver's delays (the engine's latency
+// estimate, when the base estimates it and gnss.time_offset_s is not tuned), the GNSS correlation
+// factor and the magnetometer verdict (DatasetCost says what was held). The output configuration
+// keeps the base's gates, heading source and estimations. Derivatives are
 // finite differences in u with an absolute step (TuneOptions::log_step: the same relative
 // change of every parameter whatever its magnitude), forward ones for the Jacobian of the truth
 // residuals (TuneOptions::central_differences), central ones for the truth-free gradient; the
@@ -208,6 +211,9 @@ struct DatasetCost {
   std::size_t updates = 0;                 // fused updates (truth-free) or residuals (truth)
   bool has_truth = false;
   Consistency before, after;  // the start and the tuned configuration (assess())
+  // What the tuner held this dataset at (estimated once with the start values when the base
+  // estimates them): the receiver's delays and the GNSS correlation factor.
+  double time_offset_s = 0, velocity_lag_s = 0, correlation_noise_scale = 1;
 };
 
 struct TuneResult {
