@@ -301,19 +301,12 @@ GnssLatencyEstimate estimate_gnss_latency(const imunav::Dataset& data, const imu
       probe.evaluate(0.0, &inertial, &velocities);
       v = estimate_velocity_lag(inertial, velocities, lo, hi, threshold);
     }
-    Search joint(w, c, su, start, heading);
-    std::size_t passes = config.gnss.use_velocity ? 1 : 0;
-    if (v.status == "significant") {
-      Search pinned(w, c, su, start, heading, v.value_s);
-      search(pinned, lo, hi);
-      decide(pinned, config, hi, e);
-      passes += e.passes;
-    } else {
-      search(joint, lo, hi);
-      decide(joint, config, hi, e);
-      passes += e.passes;
-    }
-    e.passes = passes;
+    // The position offset: with the velocity held at its lag when that is significant, else with
+    // the velocity moving with the position.
+    Search s(w, c, su, start, heading, v.status == "significant" ? v.value_s : NAN);
+    search(s, lo, hi);
+    decide(s, config, hi, e);
+    e.passes += config.gnss.use_velocity ? 1 : 0;  // the probe
     decide_velocity_lag(v, e);
     e.window_s = w.imu.back().t - w.imu.front().t;
   } catch (const std::exception& ex) {
