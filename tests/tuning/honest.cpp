@@ -18,6 +18,8 @@
 #include "imunav/io/config_loader.hpp"
 #include "imunav/io/dataset_reader.hpp"
 #include "imunav/io/dataset_writer.hpp"
+#include "imunav/sim/scenario.hpp"
+#include "imunav/sim/simulate.hpp"
 #include "imunav/tuning/tune.hpp"
 #include "support/logs_and_cli.hpp"
 #include "tuning/drives.hpp"
@@ -181,6 +183,28 @@ TEST(TuneHonest, CommandLineValidation) {
   EXPECT_TRUE(j["smoother"]["enabled"].get<bool>()) << "the base's smoother setting is kept";
   EXPECT_NE(test::run_cli("tune " + common + " --objective backward", dir / "bad.txt"), 0);
   fs::remove_all(dir);
+}
+
+}  // namespace
+
+namespace {
+
+// Run as configured, each configuration aligns its own heading; the tuner freezes the heading
+// while it tunes. On this simulated 10-minute drive (no magnetometer: the in-motion alignment)
+// the tuned noises moved the heading, the second round with the new heading ended at 12x the
+// start's horizontal error, and was handed out. Whatever the rounds do, the result must not be
+// clearly worse than the start on the data it was tuned on.
+TEST(TuneHonest, NeverHandsOutAResultClearlyWorseThanTheStart) {
+  const sim::Scenario sc = sim::load_scenario(std::string(IMUNAV_SOURCE_DIR) + "/configs/scenarios/car-drive-outages.json");
+  const imunav::Dataset d = sim::simulate(sc, 1);
+  imunav::Config start = io::default_config();
+  start.smoother.enabled = false;
+  tuning::TuneOptions opt;
+  const tuning::TuneResult r = tuning::tune({d}, start, opt);
+  const double before = r.datasets[0].before.errors.horizontal_rms_m, after = r.datasets[0].after.errors.horizontal_rms_m;
+  std::printf("car-drive-outages, forward truth tuning: %d round(s), horizontal RMS %.3f -> %.3f m\n", r.rounds, before, after);
+  for (const std::string& w : r.warnings) std::printf("  warning: %s\n", w.c_str());
+  EXPECT_LE(after, 1.1 * before);
 }
 
 }  // namespace

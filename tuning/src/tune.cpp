@@ -27,6 +27,12 @@ using namespace detail;
 
 namespace {
 
+// How much worse than the start (or round 1) a result may be, run as configured, and still be
+// handed out: a factor on the horizontal RMS (truth), or a negative log-likelihood per fused
+// update (truth-free; it can be negative, so not a factor).
+constexpr double kAsUsedMargin = 1.1;
+constexpr double kAsUsedNllPerUpdate = 0.1;
+
 // The initial heading each dataset gets with configuration c, frozen into it (heading_source
 // fixed): the GNSS in-motion alignment is a discrete decision (which fix completes it) that
 // depends on the noises, and would make the cost jump; so are the estimated vehicle mounting and
@@ -303,6 +309,8 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
   const double objective0 = objective(u, per0);
   double objective1 = objective0;
   const std::vector<double> u0 = u;
+  std::vector<double> u_first;               // round 1's result, with ...
+  std::vector<imunav::Config> bases_first;  // ... the headings it was tuned with
   for (int round = 0; round < 2; ++round) {
     const std::vector<double> u_round = u;
     optimise(u, res.iterations, res.termination);
@@ -324,6 +332,8 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
     res.cost_after = after;
     res.rounds = round + 1;
     if (round == 1) break;
+    u_first = u;
+    bases_first = t.bases;
     std::vector<imunav::Config> bases;
     const std::vector<double> yaw1 =
         freeze_headings(data, inner_config(config_of(u), opt), t.threads, estimate_delays, bases);
@@ -346,6 +356,52 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
     per1 = per0;
     up1 = up0;
     res.warnings.push_back("tuning did not lower the cost; the start values are kept");
+  } else if (u != u0) {
+    // As used, each configuration aligns its own heading. A result clearly worse than the start or
+    // than round 1's on the data it was tuned on (by more than kAsUsedMargin: the horizontal RMS
+    // is not the tuner's whole cost, so a slightly worse one may be a better result) is not
+    // handed out; the best of them is. (A second round whose new headings sent the filter off
+    // ended at 12x the start's horizontal error on a simulated drive.)
+    std::vector<std::vector<double>> cand = {u0, u};
+    if (res.rounds == 2 && u_first != u && u_first != u0) cand.push_back(u_first);
+    std::vector<double> v(cand.size() * data.size());
+    std::vector<std::size_t> n(v.size(), 0);
+    parallel_for(v.size(), t.threads, [&](std::size_t i) {
+      imunav::Config c = config_of(cand[i / data.size()]);
+      c.smoother.enabled = opt.objective == Objective::smoothed;
+      const imunav::Dataset& d = data[i % data.size()];
+      v[i] = opt.truth_free ? negative_log_likelihood(d, c, &n[i]) : truth_errors(d, c).horizontal_rms_m;
+    });
+    std::vector<double> sum(cand.size(), 0.0);
+    double updates = 0;
+    for (std::size_t i = 0; i < v.size(); ++i) sum[i / data.size()] += v[i];
+    for (std::size_t i = data.size(); i < 2 * data.size(); ++i) updates += static_cast<double>(n[i]);  // the result's
+    const auto clearly_worse = [&](double x, double than) {
+      return opt.truth_free ? x - than > kAsUsedNllPerUpdate * std::max(1.0, updates) : x > kAsUsedMargin * than;
+    };
+    std::size_t best = 1;  // the result unless it is clearly worse than another
+    for (std::size_t k = 0; k < cand.size(); ++k)
+      if (sum[k] < sum[best] && clearly_worse(sum[1], sum[k])) best = k;
+    if (best != 1) {
+      char w[400];
+      std::snprintf(w, sizeof w,
+                    "run as configured (each aligning its own heading), the tuned values are worse on the tuning data "
+                    "than %s (%s %.4g against %.4g): those are kept",
+                    best == 0 ? "the start values" : "round 1's", opt.truth_free ? "negative log-likelihood" : "horizontal RMS sum, m",
+                    sum[1], sum[best]);
+      res.warnings.push_back(w);
+      if (best == 0) {
+        u = u0;
+        res.cost_after = res.cost_before;
+        per1 = per0;
+        up1 = up0;
+      } else {
+        u = u_first;
+        t.bases = bases_first;
+        t.forget();
+        res.cost_after = costs(u, per1, opt.truth_free ? &up1 : nullptr);
+      }
+    }
   }
   res.prior_cost = t.prior(u.data());
   res.prior_decades = opt.prior_decades;
