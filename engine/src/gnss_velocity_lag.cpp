@@ -152,7 +152,9 @@ VelocityLagEstimate estimate_velocity_lag(const std::vector<InertialVelocity>& i
                                           const std::vector<GnssVelocityFix>& fixes, double lo_s, double hi_s,
                                           double threshold) {
   VelocityLagEstimate e;
-  if (fixes.size() < kMinFixes || inertial.size() < 2) return e;
+  if (fixes.empty() || inertial.size() < 2) return e;
+  e.status = "too_few";
+  if (fixes.size() < kMinFixes) return e;
   const Misfit misfit(inertial, fixes, lo_s, hi_s);
   e.fixes = misfit.fixes();
   e.windows = misfit.windows();

@@ -25,7 +25,8 @@
 namespace imunav::engine {
 
 struct VelocityLagEstimate {
-  // no_velocity (too few accepted velocity fixes) | not_significant | significant
+  // no_velocity (none recorded) | too_few (fixes or windows of at least 3 fixes in 3 s: a
+  // receiver reporting velocity more rarely than every second) | not_significant | significant
   std::string status = "no_velocity";
   double value_s = NAN;
   double sigma_s = NAN;            // delete-one-block jackknife (at least sigma_curvature_s)

@@ -167,6 +167,22 @@ TEST(GnssLatency, VelocityLaggingItsPositionIsAppliedToTheVelocityOnly) {
   EXPECT_LT(k.h_rms, plain.h_rms);
 }
 
+TEST(GnssLatency, SparseVelocitiesLeaveItToTheJointSearch) {
+  // Fixes every 2 s: a 3 s window holds one or two, too few for the velocity's lag; the joint
+  // search (position and velocity moved together) decides alone, and says it looked.
+  sim::Scenario sc = drive(0.15);
+  sc.gnss->rate_hz = 0.5;
+  const imunav::Dataset ds = sim::simulate(sc, 1);
+  const FusedRun est = fuse_run(ds, matching_config(sc));
+  const engine::GnssLatencyEstimate& e = est.summary.gnss_time_offset_estimate;
+  std::printf("[ latency ] 0.5 Hz fixes: velocity lag %s; %s (%s), estimate %.4f s\n", e.velocity_status.c_str(),
+              e.status.c_str(), e.reason.c_str(), e.value_s);
+  EXPECT_EQ(e.velocity_status, "too_few");
+  EXPECT_EQ(e.velocity_lag_s, 0.0);
+  EXPECT_TRUE(e.status == "applied" || e.status == "not_applied") << e.status;
+  EXPECT_GE(e.passes, 6u) << "the probe and the joint search's five grid points";
+}
+
 TEST(GnssLatency, OnTimeReceiverIsLeftAlone) {
   const sim::Scenario sc = drive(0.0);
   const imunav::Dataset ds = sim::simulate(sc, 1);

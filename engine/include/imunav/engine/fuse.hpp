@@ -93,7 +93,7 @@ struct GnssLatencyEstimate {
   double window_s = 0;       // the recording time the passes covered
   double run_time_s = 0;     // wall time of the estimation
   // The velocity's own lag against the IMU (engine/src/gnss_velocity_lag.hpp), found first from
-  // the pass at offset 0: no_velocity | not_significant | significant. When significant, the position
+  // the pass at offset 0: no_velocity | too_few | not_significant | significant. When significant, the position
   // offset above is searched with the velocity held at it, and what the velocity lags behind the
   // applied position offset is applied as gnss.velocity_lag_s (velocity_lag_s; 0 when within
   // 3 sigma of it).
