@@ -10,6 +10,7 @@
 
 #include "pass.hpp"
 #include "run_start.hpp"
+#include "statistics.hpp"
 
 namespace imunav::engine {
 namespace {
@@ -65,10 +66,7 @@ void decide(const std::vector<GnssProbe>& p, GnssCorrelationEstimate& e) {
     e.reason = "too few GNSS position updates in the window (" + std::to_string(p.size()) + ")";
     return;
   }
-  std::vector<double> iv;
-  for (std::size_t k = 1; k < p.size(); ++k) iv.push_back(p[k].t - p[k - 1].t);
-  std::nth_element(iv.begin(), iv.begin() + iv.size() / 2, iv.end());
-  const double dt = iv[iv.size() / 2];
+  const double dt = median_interval(p, [](const GnssProbe& x) { return x.t; });
   e.fix_interval_s = dt;
   if (!(dt > 0)) {
     e.reason = "no fix interval";

@@ -11,6 +11,7 @@
 #include "imunav/fusion/chi_square.hpp"
 #include "pass.hpp"
 #include "run_start.hpp"
+#include "statistics.hpp"
 
 namespace imunav::engine {
 namespace {
@@ -217,13 +218,8 @@ std::size_t apply_gnss_delays(std::vector<imunav::GnssSample>& gnss, double offs
     std::vector<std::size_t> with_v;  // the fixes with a horizontal velocity, in time order
     for (std::size_t i = 0; i < gnss.size(); ++i)
       if (has_horizontal_velocity(gnss[i])) with_v.push_back(i);
-    std::vector<double> dt;
-    for (std::size_t j = 1; j < with_v.size(); ++j) dt.push_back(gnss[with_v[j]].t - gnss[with_v[j - 1]].t);
-    double max_gap = 0;
-    if (!dt.empty()) {
-      std::nth_element(dt.begin(), dt.begin() + dt.size() / 2, dt.end());
-      max_gap = 3.0 * dt[dt.size() / 2];
-    }
+    const double median_dt = median_interval(with_v, [&](std::size_t i) { return gnss[i].t; });
+    const double max_gap = with_v.size() > 1 ? 3.0 * median_dt : 0.0;
     const std::vector<imunav::GnssSample> as_recorded = gnss;
     for (std::size_t j = 0; j < with_v.size(); ++j) {
       imunav::GnssSample& g = gnss[with_v[j]];

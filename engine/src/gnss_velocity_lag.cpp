@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "statistics.hpp"
+
 namespace imunav::engine {
 namespace {
 
@@ -15,18 +17,11 @@ constexpr std::size_t kLayouts = 3;      // window layouts, each shifted by kWin
 constexpr std::size_t kBlocks = 10;      // jackknife blocks of consecutive recording time
 constexpr double kCap = 16.0;            // a fix's term is at most this times the median term
 
-double median_interval(const std::vector<GnssVelocityFix>& f) {
-  std::vector<double> d;
-  for (std::size_t i = 1; i < f.size(); ++i) d.push_back(f[i].t - f[i - 1].t);
-  std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
-  return d[d.size() / 2];
-}
-
 class Misfit {
  public:
   Misfit(const std::vector<InertialVelocity>& iv, const std::vector<GnssVelocityFix>& f, double lo, double hi)
       : iv_(iv), f_(f) {
-    const double gap = kGapFactor * median_interval(f);
+    const double gap = kGapFactor * median_interval(f, [](const GnssVelocityFix& x) { return x.t; });
     // Windows of consecutive fixes on a grid of kWindow_s, in kLayouts layouts whose grids are
     // shifted by a fraction of a window (one layout alone moved the estimate by up to 0.04 s
     // with its phase on a simulated drive); every stamp minus any searched lag inside the IMU's span.
@@ -46,11 +41,8 @@ class Misfit {
     }
     // Each fix's term is capped at kCap times the median term at lag 0 (an outlier, or a fix the
     // filter gated, counts as a few sigma, not as its square).
-    std::vector<double> terms = per_fix(0.0);
-    if (!terms.empty()) {
-      std::nth_element(terms.begin(), terms.begin() + terms.size() / 2, terms.end());
-      cap_ = kCap * terms[terms.size() / 2];
-    }
+    const std::vector<double> terms = per_fix(0.0);
+    if (!terms.empty()) cap_ = kCap * upper_median(terms);
   }
 
   // The weighted sum of squares of the fixes against V(t - lag) and each window's offset, per window.

@@ -4,20 +4,14 @@
 #include <cstdio>
 #include <functional>
 
+#include "statistics.hpp"
+
 namespace imunav::engine {
 namespace {
 
 constexpr double kRad = 180.0 / M_PI;
 constexpr double kMadToSigma = 1.4826;  // 1-sigma of a normal distribution from its median absolute deviation
 constexpr double kWmmSigma_ut = 0.3;    // WMM's field uncertainty per component, a few hundred nT
-
-double median(std::vector<double> v) {
-  if (v.empty()) return NAN;
-  const std::size_t h = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(h), v.end());
-  if (v.size() % 2) return v[h];
-  return 0.5 * (v[h] + *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(h)));
-}
 
 double mad_sigma(const std::vector<double>& v) {
   const double m = median(v);
