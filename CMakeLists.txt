@@ -46,6 +46,7 @@ find_package(SQLite3 REQUIRED)
 
 # Libraries in dependency order (docs/architecture.md): each uses only those above it.
 add_subdirectory(fusion)
+add_subdirectory(online)
 add_subdirectory(base)
 add_subdirectory(earth)
 add_subdirectory(sim)

@@ -27,6 +27,7 @@ void add_calibrate_command(CLI::App& app, Commands& out);
 void add_allan_command(CLI::App& app, Commands& out);
 void add_batch_command(CLI::App& app, Commands& out);
 void add_report_command(CLI::App& app, Commands& out);
+void add_online_command(CLI::App& app, Commands& out);
 // The command line as typed (argv joined, arguments with spaces or shell characters quoted), set by
 // main() before a command runs; fuse writes it into summary.json ("command_line").
 const std::string& command_line();

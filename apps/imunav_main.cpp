@@ -53,6 +53,7 @@ int main(int argc, char** argv) {
   add_allan_command(app, commands);
   add_batch_command(app, commands);
   add_report_command(app, commands);
+  add_online_command(app, commands);
 
   try {
     app.parse(argc, argv);

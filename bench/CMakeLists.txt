@@ -14,6 +14,16 @@ if(IMUNAV_BUILD_TESTS)
   add_test(NAME Bench.McuTargets
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mcu/check_targets.sh ${CMAKE_CURRENT_BINARY_DIR}/mcu)
   set_tests_properties(Bench.McuTargets PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+  # The online engine replayed on the Cortex-M4 (C API, float) against the host's float run: a
+  # walk with u-blox fixes at 4 Hz (100 Hz IMU) and a logger .BIN at the logger's rates (400 Hz
+  # IMU, 100 Hz magnetometer). Each in its own build folder (ctest -j).
+  foreach(replay rtk-walk logger/IMUDATA-chuzePoByte.BIN)
+    string(REGEX REPLACE "[^A-Za-z0-9]" "_" tag ${replay})
+    add_test(NAME Bench.McuReplay.${tag}
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mcu/check_targets.sh ${CMAKE_CURRENT_BINARY_DIR}/mcu-replay-${tag}
+                     ${PROJECT_SOURCE_DIR}/examples/${replay} $<TARGET_FILE:imunav>)
+    set_tests_properties(Bench.McuReplay.${tag} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+  endforeach()
   # bench/ab.sh on this build under two names: one line per binary with its fastest time; a
   # missing binary is refused.
   add_test(NAME Bench.AbScriptCompares

@@ -7,7 +7,7 @@ include(CMakePackageConfigHelpers)
 set(IMUNAV_INSTALL_CMAKEDIR "${CMAKE_INSTALL_LIBDIR}/cmake/imunav")
 set(IMUNAV_INSTALL_DATADIR "${CMAKE_INSTALL_DATADIR}/imunav")
 
-set(_imunav_targets imunav_fusion imunav_base imunav_earth imunav_sim imunav_io imunav_analysis imunav_engine
+set(_imunav_targets imunav_fusion imunav_online imunav_online_c imunav_base imunav_earth imunav_sim imunav_io imunav_analysis imunav_engine
   imunav_models imunav_warnings)
 set(IMUNAV_INSTALL_TUNING OFF)
 if(TARGET imunav_tuning)
@@ -24,7 +24,7 @@ install(TARGETS ${_imunav_targets} EXPORT imunavTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
-foreach(dir fusion base earth sim io analysis engine)
+foreach(dir fusion online base earth sim io analysis engine)
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/${dir}/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 endforeach()
 if(IMUNAV_INSTALL_TUNING)

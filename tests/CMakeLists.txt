@@ -7,7 +7,7 @@
 include(GoogleTest)
 # Per-test timeout; the sanitizer build (scripts/sanitize.sh) runs 10-50x slower and raises it.
 set(IMUNAV_TEST_TIMEOUT 900 CACHE STRING "CTest timeout of each GoogleTest test, seconds")
-foreach(folder fusion base earth sim io analysis engine tuning system)
+foreach(folder fusion online base earth sim io analysis engine tuning system)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
   if(NOT sources)
     continue()
@@ -15,7 +15,7 @@ foreach(folder fusion base earth sim io analysis engine tuning system)
   set(name ${folder}_tests)
   add_executable(${name} ${sources})
   # SQLite3: tests/support/ros2_bag_writer.hpp writes ROS 2 bags with the sqlite3 C API.
-  target_link_libraries(${name} PRIVATE imunav_engine imunav_tuning imunav_sim GTest::gtest_main SQLite::SQLite3 imunav_warnings)
+  target_link_libraries(${name} PRIVATE imunav_engine imunav_tuning imunav_sim imunav_online_c GTest::gtest_main SQLite::SQLite3 imunav_warnings)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     IMUNAV_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"

@@ -6,6 +6,12 @@
 extern "C" {
 #endif
 void mcu_puts(const char* s);
+/* Semihosting host files: open for reading (-1 on failure), read (bytes read), close; the
+ * command line given to qemu with -semihosting-config arg=... (0 on success). */
+int mcu_open_read(const char* path);
+uint32_t mcu_read(int fd, void* buf, uint32_t n);
+void mcu_close(int fd);
+int mcu_command_line(char* buf, uint32_t n);
 void mcu_put_u32(uint32_t v);
 void mcu_exit(int status) __attribute__((noreturn));
 void mcu_fail(const char* what) __attribute__((noreturn));

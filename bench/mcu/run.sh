@@ -3,7 +3,14 @@
 # STM32F446, runs it under QEMU (mps2-an386, -icount shift=0: one instruction per virtual ns)
 # and prints one table; with --json the same figures as JSON.
 #
-#   bench/mcu/run.sh [--json] [--build-dir DIR]
+#   bench/mcu/run.sh [--json] [--build-dir DIR] [--replay DATASET [--imunav PATH]]
+#
+# --replay DATASET also replays a recording (a dataset directory or a device log) through the
+# online engine's C API (online/imunav_online.h) in float: `imunav online DATASET --stream`
+# writes the replay stream with the host's float outputs, replay.cpp pushes it sample by
+# sample under QEMU and compares; adds replay_rows, replay_max_horiz_diff_m,
+# replay_max_yaw_diff_deg, replay_cpu_share (instructions per second of recording / 180e6),
+# replay_max_push_instructions and the online image's flash, static RAM and stack.
 #
 # Needs (Debian): gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib
 # qemu-system-arm. Exits 77 when they are missing, 1 on any failure (build, a double-precision
@@ -23,14 +30,22 @@ here="$(cd "$(dirname "$0")" && pwd)"
 repo="$(cd "$here/../.." && pwd)"
 json=0
 build="$repo/build-bench/bench/mcu"
+replay=""
+imunav="${IMUNAV_CLI:-$repo/build/apps/imunav}"
 while [ $# -gt 0 ]; do
   case "$1" in
     --json) json=1 ;;
     --build-dir) build="$2"; shift ;;
-    *) echo "usage: $0 [--json] [--build-dir DIR]" >&2; exit 2 ;;
+    --replay) replay="$2"; shift ;;
+    --imunav) imunav="$2"; shift ;;
+    *) echo "usage: $0 [--json] [--build-dir DIR] [--replay DATASET [--imunav PATH]]" >&2; exit 2 ;;
   esac
   shift
 done
+if [ -n "$replay" ]; then
+  [ -e "$replay" ] || { echo "mcu: $replay: no such dataset or log" >&2; exit 2; }
+  [ -x "$imunav" ] || { echo "mcu: $imunav: not an executable (build imunav, or give --imunav PATH)" >&2; exit 2; }
+fi
 
 CXX=arm-none-eabi-g++
 CC=arm-none-eabi-gcc
@@ -47,7 +62,7 @@ arch=(-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16)
 common=("${arch[@]}" -O2 -g ${IMUNAV_MCU_DEFINES:-} -ffunction-sections -fdata-sections -Wall -Wextra -Wdouble-promotion -Werror=double-promotion)
 cxxflags=("${common[@]}" -std=c++17 -fno-exceptions -fno-rtti -fno-threadsafe-statics -fno-use-cxa-atexit
           -DEIGEN_NO_MALLOC -DEIGEN_NO_DEBUG -DEIGEN_DONT_VECTORIZE -DEIGEN_MAX_STATIC_ALIGN_BYTES=0 -DNDEBUG
-          -I"$repo/fusion/include" -isystem "$eigen" -I"$here")
+          -I"$repo/fusion/include" -I"$repo/online/include" -isystem "$eigen" -I"$here")
 run() { echo "+ $*" >> "$log"; "$@" >> "$log" 2>&1 || { echo "mcu: build failed:" >&2; tail -40 "$log" >&2; exit 1; }; }
 
 run $CXX "${cxxflags[@]}" -c "$here/mcu_bench.cpp" -o "$build/mcu_bench.o"
@@ -59,26 +74,32 @@ for board in mps2_an386 stm32f446; do
   run $CXX "${ldflags[@]}" -T "$here/$board.ld" -Wl,-Map="$build/$board.map" "${objs[@]}" -lm -o "$build/$board.elf"
 done
 
-# No double-precision arithmetic anywhere in the image: no soft-float double helpers
-# (__aeabi_dadd, __aeabi_f2d, ... and the libgcc __adddf3 family).
-bad="$(arm-none-eabi-nm "$build/stm32f446.elf" | awk '{print $NF}' |
-       grep -E '^__aeabi_(d[a-z0-9]+|[a-z0-9]+2d)$|^__[a-z]+df[0-9]$|^__(extendsfdf2|truncdfsf2)$' || true)"
-if [ -n "$bad" ]; then
-  echo "mcu: double-precision soft-float calls in the image:" $bad >&2
-  exit 1
-fi
-if arm-none-eabi-nm "$build/stm32f446.elf" | awk '{print $NF}' | grep -qx '_sbrk'; then
-  echo "mcu: _sbrk is linked (heap)" >&2
-  exit 1
-fi
-
+# No double-precision arithmetic anywhere in an image: no soft-float double helpers
+# (__aeabi_dadd, __aeabi_f2d, ... and the libgcc __adddf3 family); no heap (_sbrk).
+check_image() {
+  local bad
+  bad="$(arm-none-eabi-nm "$1" | awk '{print $NF}' |
+         grep -E '^__aeabi_(d[a-z0-9]+|[a-z0-9]+2d)$|^__[a-z]+df[0-9]$|^__(extendsfdf2|truncdfsf2)$' || true)"
+  if [ -n "$bad" ]; then
+    echo "mcu: double-precision soft-float calls in $(basename "$1"):" $bad >&2
+    exit 1
+  fi
+  if arm-none-eabi-nm "$1" | awk '{print $NF}' | grep -qx '_sbrk'; then
+    echo "mcu: _sbrk is linked in $(basename "$1") (heap)" >&2
+    exit 1
+  fi
+}
 # F446 sizes: flash = every allocated section loaded from flash (vectors, code, constants,
 # the .data image); static RAM = .data + .bss.
-read -r flash ram < <(arm-none-eabi-size -A "$build/stm32f446.elf" | awk '
-  $1 == ".isr_vector" || $1 == ".text" || $1 == ".ARM.exidx" { f += $2 }
-  $1 == ".data" { f += $2; r += $2 }
-  $1 == ".bss" { r += $2 }
-  END { print f, r }')
+sizes() {
+  arm-none-eabi-size -A "$1" | awk '
+    $1 == ".isr_vector" || $1 == ".text" || $1 == ".ARM.exidx" { f += $2 }
+    $1 == ".data" { f += $2; r += $2 }
+    $1 == ".bss" { r += $2 }
+    END { print f, r }'
+}
+check_image "$build/stm32f446.elf"
+read -r flash ram < <(sizes "$build/stm32f446.elf")
 
 out="$build/run.txt"
 if ! timeout 60 qemu-system-arm -M mps2-an386 -cpu cortex-m4 -icount shift=0,sleep=off -nographic -monitor none -serial none \
@@ -89,7 +110,9 @@ if ! timeout 60 qemu-system-arm -M mps2-an386 -cpu cortex-m4 -icount shift=0,sle
 fi
 grep -qx done "$out" || { echo "mcu: the run did not finish:" >&2; cat "$out" >&2; exit 1; }
 
-awk -v json="$json" -v flash="$flash" -v ram="$ram" -v cpi=2.0 -v mhz=180 '
+more=0
+[ -n "$replay" ] && more=1
+awk -v json="$json" -v more="$more" -v flash="$flash" -v ram="$ram" -v cpi=2.0 -v mhz=180 '
   { v[$1] = $2 }
   END {
     ipc = v["instructions_per_count"]
@@ -121,8 +144,8 @@ awk -v json="$json" -v flash="$flash" -v ram="$ram" -v cpi=2.0 -v mhz=180 '
       printf "  \"filter_object_bytes\": %d,\n", v["filter_object_bytes"]
       printf "  \"calibration_instructions\": %d,\n", calib
       printf "  \"calibration_expected_instructions\": %d,\n", v["calibration_expected_instructions"]
-      printf "  \"state_bits\": %d\n", v["state_bits"]
-      printf "}\n"
+      printf "  \"state_bits\": %d%s\n", v["state_bits"], more ? "," : ""
+      if (!more) printf "}\n"
     } else {
       printf "imunav filter core, float, Cortex-M4F (qemu mps2-an386 -icount shift=0; sizes: STM32F446 link)\n"
       printf "%-44s %12s %14s %10s\n", "", "instructions", "cycles (x" cpi ")", "target"
@@ -140,3 +163,74 @@ awk -v json="$json" -v flash="$flash" -v ram="$ram" -v cpi=2.0 -v mhz=180 '
       printf "%-44s %12d (expected %d)\n", "calibration loop (instructions, +-40)", calib, v["calibration_expected_instructions"]
     }
   }' "$out"
+
+[ -n "$replay" ] || exit 0
+
+# ---- the replay: the online engine through its C API, fed a recording ----------------------
+stream="$build/replay.bin"
+"$imunav" online "$replay" --stream "$stream" --out "$build/replay-host" --force -q > "$build/replay-host.txt" 2>&1 ||
+  { echo "mcu: imunav online $replay failed:" >&2; cat "$build/replay-host.txt" >&2; exit 1; }
+run $CXX "${cxxflags[@]}" -c "$repo/online/src/imunav_online.cpp" -o "$build/imunav_online.o"
+run $CXX "${cxxflags[@]}" -c "$here/replay.cpp" -o "$build/replay.o"
+robjs=("$build/startup.o" "$build/replay.o" "$build/imunav_online.o" "$build/syscalls.o")
+for board in mps2_an386 stm32f446; do
+  run $CXX "${ldflags[@]}" -T "$here/$board.ld" -Wl,-Map="$build/replay_$board.map" "${robjs[@]}" -lm -o "$build/replay_$board.elf"
+done
+check_image "$build/replay_stm32f446.elf"
+read -r rflash rram < <(sizes "$build/replay_stm32f446.elf")
+rout="$build/replay.txt"
+if ! timeout 600 qemu-system-arm -M mps2-an386 -cpu cortex-m4 -icount shift=0,sleep=off -nographic -monitor none -serial none \
+     -semihosting-config enable=on,target=native,arg=replay,arg="$stream" -kernel "$build/replay_mps2_an386.elf" > "$rout" 2>&1; then
+  echo "mcu: the replay failed:" >&2
+  cat "$rout" >&2
+  exit 1
+fi
+grep -qx done "$rout" || { echo "mcu: the replay did not finish:" >&2; cat "$rout" >&2; exit 1; }
+awk -v json="$json" -v flash="$rflash" -v ram="$rram" -v cpi=2.0 -v mhz=180 -v dataset="$replay" '
+  { v[$1] = $2 }
+  END {
+    ipc = v["instructions_per_count"]
+    dur = v["replay_duration_ms"] / 1000
+    instr = v["replay_counts"] * ipc
+    share = instr / dur / (mhz * 1e6)
+    dh = v["replay_max_horiz_diff_um"] / 1e6
+    dy = v["replay_max_yaw_diff_udeg"] / 1e6
+    stack = v["stack_bytes"]
+    if (json) {
+      printf "  \"replay_dataset\": \"%s\",\n", dataset
+      printf "  \"replay_records\": %d,\n", v["replay_records"]
+      printf "  \"replay_imu_samples\": %d,\n", v["replay_imu"]
+      printf "  \"replay_rows\": %d,\n", v["replay_rows"]
+      printf "  \"replay_rows_navigating\": %d,\n", v["replay_navigating"]
+      printf "  \"replay_max_horiz_diff_m\": %.6f,\n", dh
+      printf "  \"replay_max_yaw_diff_deg\": %.6f,\n", dy
+      printf "  \"replay_duration_s\": %.3f,\n", dur
+      printf "  \"replay_instructions\": %.0f,\n", instr
+      printf "  \"replay_instructions_per_second\": %.0f,\n", instr / dur
+      printf "  \"replay_cpu_share\": %.5f,\n", share
+      printf "  \"replay_cpu_share_cycles\": %.5f,\n", share * cpi
+      printf "  \"replay_max_push_instructions\": %d,\n", v["replay_max_push_counts"] * ipc
+      printf "  \"replay_gnss_fused\": %d,\n", v["replay_gnss_fused"]
+      printf "  \"replay_mag_fused\": %d,\n", v["replay_mag_fused"]
+      printf "  \"replay_flash_bytes\": %d,\n", flash
+      printf "  \"replay_static_ram_bytes\": %d,\n", ram
+      printf "  \"replay_stack_bytes\": %d,\n", stack
+      printf "  \"replay_engine_storage_bytes\": %d,\n", v["storage_bytes"]
+      printf "  \"replay_heap_bytes\": %d\n", v["heap_bytes"]
+      printf "}\n"
+    } else {
+      printf "\nonline engine replay (C API, float): %s\n", dataset
+      printf "%-44s %12d (%d compared)\n", "IMU samples pushed", v["replay_imu"], v["replay_rows"]
+      printf "%-44s %12.6f %10s\n", "max horizontal difference from host (m)", dh, "<= 0.05"
+      printf "%-44s %12.6f %10s\n", "max yaw difference from host (deg)", dy, "<= 0.1"
+      printf "%-44s %12.0f\n", "instructions per second of recording", instr / dur
+      printf "%-44s %11.2f %% %10s\n", "CPU share of 180 MHz (1 instr/cycle)", share * 100, "<= 10 %"
+      printf "%-44s %11.2f %%\n", "CPU share at " cpi " cycles/instruction", share * cpi * 100
+      printf "%-44s %12d\n", "longest IMU push (instructions)", v["replay_max_push_counts"] * ipc
+      printf "%-44s %12d %10s\n", "flash (bytes)", flash, "<= 262144"
+      printf "%-44s %12d\n", "static RAM (bytes)", ram
+      printf "%-44s %12d\n", "peak stack (bytes)", stack
+      printf "%-44s %12d %10s\n", "static RAM + stack (bytes)", ram + stack, "<= 65536"
+      printf "%-44s %12d %10s\n", "heap (bytes)", v["heap_bytes"], "0"
+    }
+  }' "$rout"

@@ -7,7 +7,11 @@
 
 #include "mcu.h"
 
+#define SYS_OPEN 0x01
+#define SYS_CLOSE 0x02
 #define SYS_WRITE0 0x04
+#define SYS_READ 0x06
+#define SYS_GET_CMDLINE 0x15
 #define SYS_EXIT 0x18
 #define ADP_Stopped_ApplicationExit 0x20026
 #define ADP_Stopped_RunTimeErrorUnknown 0x20023
@@ -20,6 +24,26 @@ static int semihost(int op, const void* arg) {
 }
 
 void mcu_puts(const char* s) { semihost(SYS_WRITE0, s); }
+
+/* Host files (the replay stream), read only. */
+int mcu_open_read(const char* path) {
+  size_t n = 0;
+  while (path[n]) ++n;
+  const uintptr_t arg[3] = {(uintptr_t)path, 1u /* "rb" */, n};
+  return semihost(SYS_OPEN, arg);
+}
+uint32_t mcu_read(int fd, void* buf, uint32_t n) {
+  const uintptr_t arg[3] = {(uintptr_t)fd, (uintptr_t)buf, n};
+  return n - (uint32_t)semihost(SYS_READ, arg); /* SYS_READ returns the bytes not read */
+}
+void mcu_close(int fd) {
+  const uintptr_t arg[1] = {(uintptr_t)fd};
+  semihost(SYS_CLOSE, arg);
+}
+int mcu_command_line(char* buf, uint32_t n) {
+  uintptr_t arg[2] = {(uintptr_t)buf, n};
+  return semihost(SYS_GET_CMDLINE, arg);
+}
 
 void mcu_put_u32(uint32_t v) {
   char buf[12];

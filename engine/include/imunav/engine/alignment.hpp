@@ -1,42 +1,11 @@
-// In-motion heading alignment from GNSS velocity.
-//
-// Before the heading is known the filter runs as a free-yaw strapdown system: its attitude is
-// right in roll and pitch, its yaw arbitrary. Horizontal velocity increments of that system,
-// a_k = dv_ins(k), and of the GNSS, b_k = dv_gnss(k), over the same intervals are related by
-// the unknown yaw rotation: b_k = Rz(psi) a_k + e_k. The least-squares psi (2-D Procrustes)
-// is psi = atan2(sum a_k x b_k, sum a_k . b_k); it needs no assumption about how the device
-// is mounted, and turns and speed changes (both excite dv) make it better.
+// In-motion heading alignment from GNSS velocity: the online engine's fit
+// (online/include/imunav/online/yaw_alignment.hpp), in double for the host passes.
 #pragma once
 
-#include <Eigen/Core>
+#include "imunav/online/yaw_alignment.hpp"
 
 namespace imunav::engine {
 
-class YawFromVelocityIncrements {
- public:
-  void add(const Eigen::Vector2d& dv_ins, const Eigen::Vector2d& dv_gnss) {
-    cross_ += dv_ins.x() * dv_gnss.y() - dv_ins.y() * dv_gnss.x();
-    dot_ += dv_ins.dot(dv_gnss);
-    excitation_ += dv_gnss.squaredNorm();
-    sq_a_ += dv_ins.squaredNorm();
-    ++pairs_;
-  }
-  int pairs() const { return pairs_; }
-  // sqrt(sum |b_k|^2), m/s: how much the velocity changed over the window.
-  double excitation() const { return std::sqrt(excitation_); }
-  double yaw() const { return std::atan2(cross_, dot_); }
-  // 1-sigma of psi from the fit residual: sum |b - R a|^2 = sum|a|^2 + sum|b|^2 - 2 |(dot, cross)|.
-  double sigma_yaw() const {
-    if (pairs_ < 2) return M_PI;
-    const double res = std::max(0.0, sq_a_ + excitation_ - 2.0 * std::hypot(cross_, dot_));
-    const double sigma_e2 = res / (2.0 * pairs_ - 1.0);  // per component, 2n equations, 1 unknown
-    return std::sqrt(sigma_e2 / std::max(excitation_, 1e-12));
-  }
-  void clear() { *this = YawFromVelocityIncrements(); }
-
- private:
-  double cross_ = 0, dot_ = 0, excitation_ = 0, sq_a_ = 0;
-  int pairs_ = 0;
-};
+using YawFromVelocityIncrements = online::YawFromVelocityIncrements<double>;
 
 }  // namespace imunav::engine

@@ -1,0 +1,158 @@
+// imunav online: a recording through the online engine (online/, what firmware runs), pushed
+// sample by sample as it would arrive, to trajectory.csv + summary.json; optionally the replay
+// stream for the Cortex-M4 (bench/mcu/run.sh --replay).
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "log_input.hpp"
+#include "imunav/analysis/evaluate.hpp"
+#include "imunav/base/exit_codes.hpp"
+#include "imunav/base/files.hpp"
+#include "imunav/engine/online_run.hpp"
+#include "imunav/io/config_loader.hpp"
+#include "imunav/io/dataset_reader.hpp"
+#include "imunav/io/output_dir.hpp"
+#include "imunav/io/trajectory_writer.hpp"
+
+namespace imunav::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct OnlineArgs {
+  std::string dataset, config_path, out, stream;
+  bool single = false, quiet = false, force = false, no_mag = false, vehicle = false, walking = false;
+  double arrival = 0.1, horizon = 0.25;
+};
+
+nlohmann::json counts_json(const online::SensorCounts& c) {
+  return {{"received", c.received}, {"fused", c.fused}, {"gated", c.gated},
+          {"late", c.late},         {"dropped", c.dropped}, {"refused", c.refused}};
+}
+
+int run_online_command(const OnlineArgs& a) {
+  imunav::Config config = a.config_path.empty() ? io::default_config() : io::load_config(a.config_path);
+  if (a.no_mag) config.mag.enabled = false;
+  if (a.vehicle) config.vehicle.enabled = true;
+  if (a.walking) config.walking.enabled = true;
+  std::string out = a.out;
+  if (out.empty()) out = (fs::path("imunav-out") / (fs::path(a.dataset).lexically_normal().filename().string() + "-online")).string();
+  if (!a.stream.empty()) io::check_output_file(a.stream, a.force);
+  const io::OutputDir out_dir(out, io::OutputKind::run, a.force);
+  imunav::Dataset data;
+  if (fs::is_regular_file(a.dataset) || io::is_phone_export(a.dataset) || io::is_ros2_bag_dir(a.dataset)) {
+    io::InputOptions input = input_options(a.quiet);
+    input.messages.takes = "online takes a dataset directory, a Sensor Logger export folder, an IMUnav .BIN / logger "
+                           "CSV, a PX4 ULog or a ROS 2 bag";
+    data = io::open_input(a.dataset, input).dataset;
+  } else {
+    data = io::read_dataset(a.dataset);
+    if (!a.quiet)
+      for (const auto& w : data.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  }
+  engine::OnlineRunOptions opt;
+  opt.single_precision = a.single || !a.stream.empty();
+  opt.gnss_arrival_delay_s = a.arrival;
+  opt.horizon_s = a.horizon;
+  opt.stream_path = a.stream;
+  const std::string traj = (fs::path(out) / "trajectory.csv").string();
+  io::TrajectoryWriter writer(traj, config.output.extra_columns);
+  const double t0 = data.imu.empty() ? 0 : data.imu.front().t, span = data.imu.empty() ? 0 : data.imu.back().t - t0;
+  int last = -1;
+  const engine::OnlineRunSummary s = engine::run_online(data, config, opt, [&](const TrajectoryRow& r) {
+    writer.write(r);
+    if (a.quiet || !(span > 0)) return;
+    const int pct = static_cast<int>((r.t - t0) / span * 10) * 10;
+    if (pct != last) std::fprintf(stderr, "online %3d %%\n", pct);
+    last = pct;
+  });
+  writer.close();
+  const online::Counts& c = s.counts;
+  nlohmann::json j;
+  j["engine"] = "online";
+  j["precision"] = opt.single_precision ? "float" : "double";
+  j["dataset"] = a.dataset;
+  j["command_line"] = command_line();
+  j["horizon_s"] = opt.horizon_s;
+  j["gnss_arrival_delay_s"] = opt.gnss_arrival_delay_s;
+  j["imu_sample_rate_hz"] = s.config.imu_rate_hz;
+  j["output_rows"] = s.rows;
+  j["first_navigating_t"] = std::isfinite(s.first_navigating_t) ? nlohmann::json(s.first_navigating_t) : nlohmann::json();
+  j["field_n_ut"] = {s.config.field_n_uT[0], s.config.field_n_uT[1], s.config.field_n_uT[2]};
+  j["counts"] = {{"imu", counts_json(c.imu)},
+                 {"mag", counts_json(c.mag)},
+                 {"gnss_position", counts_json(c.gnss_position)},
+                 {"gnss_velocity", counts_json(c.gnss_velocity)},
+                 {"gnss_not_pushed", s.gnss_not_pushed},
+                 {"imu_processed", c.imu_processed},
+                 {"alignment_only", c.alignment_only},
+                 {"zupt", c.zupt},
+                 {"zupt_gated", c.zupt_gated},
+                 {"vehicle", c.vehicle},
+                 {"steps", c.steps},
+                 {"steps_fused", c.steps_fused},
+                 {"position_resets", c.position_resets},
+                 {"covariance_repairs", c.covariance_repairs}};
+  j["warnings"] = s.warnings;
+  if (!a.stream.empty()) j["replay_stream"] = a.stream;
+  write_file_atomic((fs::path(out) / "summary.json").string(), j.dump(1) + "\n");
+  std::printf("trajectory: %s (%zu rows)\nsummary:    %s\n", traj.c_str(), s.rows,
+              (fs::path(out) / "summary.json").string().c_str());
+  if (!a.stream.empty()) std::printf("replay stream: %s\n", a.stream.c_str());
+  if (!a.quiet) {
+    std::fprintf(stderr, "gnss position: %u in, %u fused, %u gated, %u late, %u used for the alignment only, %u resets\n",
+                 c.gnss_position.received, c.gnss_position.fused, c.gnss_position.gated, c.gnss_position.late,
+                 c.alignment_only, c.position_resets);
+    std::fprintf(stderr, "gnss velocity: %u in, %u fused, %u gated\n", c.gnss_velocity.received, c.gnss_velocity.fused,
+                 c.gnss_velocity.gated);
+    std::fprintf(stderr, "magnetometer:  %u in, %u fused, %u gated, %u late, %u dropped (queue full)\n", c.mag.received,
+                 c.mag.fused, c.mag.gated, c.mag.late, c.mag.dropped);
+    std::fprintf(stderr, "zupt: %u updates, %u gated; vehicle: %u updates; steps: %u detected, %u fused\n", c.zupt,
+                 c.zupt_gated, c.vehicle, c.steps, c.steps_fused);
+    for (const auto& w : s.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  }
+  if (!std::isfinite(s.first_navigating_t)) {
+    std::fprintf(stderr, "error: the online engine never found its heading: the trajectory has no usable attitude\n");
+    return imunav::exit_code::kRunFailed;
+  }
+  if (!data.truth.empty() && s.rows > 0) {
+    const analysis::ErrorStats e = analysis::evaluate(io::read_trajectory(traj), data.truth);
+    if (e.epochs > 0)
+      std::printf("error against the truth (%zu epochs): horizontal RMS %.3f m, 95%% %.3f m, max %.3f m, vertical RMS %.3f m\n",
+                  e.epochs, e.horizontal_rms_m, e.horizontal_p95_m, e.horizontal_max_m, e.vertical_rms_m);
+  }
+  return imunav::exit_code::kOk;
+}
+
+}  // namespace
+
+void add_online_command(CLI::App& app, Commands& out) {
+  auto a = std::make_shared<OnlineArgs>();
+  auto* cmd = app.add_subcommand("online",
+                                 "run a recording through the online engine (what firmware runs: forward, sample by "
+                                 "sample, measurements inside a delayed horizon) into trajectory.csv and summary.json");
+  cmd->add_option("DATASET", a->dataset, "dataset directory or a device log, as for 'imunav fuse'")->required();
+  cmd->add_option("--config", a->config_path, "JSON configuration (the keys the online engine has are used)");
+  cmd->add_option("--out", a->out, "output directory (default imunav-out/<dataset name>-online)");
+  cmd->add_flag("--float", a->single, "single precision, as on the Cortex-M4 (default double)");
+  cmd->add_option("--stream", a->stream,
+                  "also write the replay stream for bench/mcu/run.sh --replay to this file (implies --float)");
+  cmd->add_option("--gnss-arrival", a->arrival, "fixes are pushed this many seconds after their time stamp (default 0.1)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--horizon", a->horizon, "the engine's delayed fusion horizon, s (default 0.25)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_flag("--no-mag", a->no_mag, "do not fuse the magnetometer");
+  cmd->add_flag("--vehicle", a->vehicle, "land vehicle: lateral and vertical velocity zero while moving");
+  cmd->add_flag("--walking", a->walking,
+                "walking: a per-step speed update in GNSS outages longer than walking.gnss_gap (15 s)")
+      ->excludes("--vehicle");
+  cmd->add_flag("-q,--quiet", a->quiet, "no progress or counts on stderr");
+  cmd->add_flag("--force", a->force, "write into an OUT_DIR that already holds a run (and replace --stream)");
+  out.push_back({cmd, [a] { return run_online_command(*a); }});
+}
+
+}  // namespace imunav::cli

@@ -1,0 +1,53 @@
+// A recording through the online engine (online/engine.hpp), as firmware would run it: every
+// sample pushed in the order it would arrive, the output read after each IMU sample. The host
+// side of the online engine: `imunav online`, the replay stream for the Cortex-M4
+// (bench/mcu/run.sh --replay) and the tests comparing it with the batch engine.
+#pragma once
+
+#include <cstddef>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "imunav/base/config.hpp"
+#include "imunav/base/dataset.hpp"
+#include "imunav/base/trajectory_row.hpp"
+#include "imunav/online/engine.hpp"
+#include "imunav/online/imunav_online.h"
+
+namespace imunav::engine {
+
+struct OnlineRunOptions {
+  // false: online::Engine<double>; true: the float engine through the C API, as on the MCU.
+  bool single_precision = false;
+  // Fixes are pushed this long after their time stamp (receivers deliver a fix late; it is fused
+  // at its own time inside the engine's horizon). Must be below the engine's horizon.
+  double gnss_arrival_delay_s = 0.1;
+  double horizon_s = 0.25;
+  // Writes the replay stream (online/replay_stream.h) here; needs single_precision.
+  std::string stream_path;
+  int expect_every = 10;  // an EXPECT record after every k-th IMU push
+};
+
+struct OnlineRunSummary {
+  imunav_online_config config{};           // what the engine ran with
+  online::Counts counts;
+  std::size_t rows = 0;
+  std::size_t gnss_not_pushed = 0;          // disabled, or below gnss.min_fix
+  double first_navigating_t = 0;            // s; NaN when it never navigated
+  std::vector<std::string> warnings;
+};
+
+// The configuration the online engine gets from an imunav config and a recording: the IMU rate
+// (estimated when 0), process noises, sensor axes, lever arm, alignment sigmas, GNSS and
+// magnetometer noises, the WMM field at the first fix, the vehicle aid. Throws InputError for
+// settings the online engine does not have (init.heading_source "fixed").
+imunav_online_config online_config(const imunav::Dataset& data, const imunav::Config& config,
+                                   const OnlineRunOptions& opt, OnlineRunSummary& sum);
+
+// Runs the recording; `row` gets one trajectory row per IMU sample once the engine is past its
+// leveling (config.output.rate_hz thins them). Library errors throw (InputError, OutputError).
+OnlineRunSummary run_online(const imunav::Dataset& data, const imunav::Config& config, const OnlineRunOptions& opt,
+                            const std::function<void(const imunav::TrajectoryRow&)>& row);
+
+}  // namespace imunav::engine

@@ -1,0 +1,299 @@
+#include "imunav/engine/online_run.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <memory>
+#include <string>
+
+#include "imunav/base/error.hpp"
+#include "imunav/base/files.hpp"
+#include "imunav/earth/earth.hpp"
+#include "imunav/fusion/rotation.hpp"
+#include "imunav/online/c_config.hpp"
+#include "imunav/online/replay_stream.h"
+#include "setup.hpp"
+
+namespace imunav::engine {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+std::int64_t to_us(double t) { return std::llround(t * 1e6); }
+std::int32_t to_1e7(double deg) { return static_cast<std::int32_t>(std::lround(deg * 1e7)); }
+
+void put3(const Eigen::Vector3d& v, float* out) {
+  for (int i = 0; i < 3; ++i) out[i] = static_cast<float>(v(i));
+}
+void put33(const Eigen::Matrix3d& R, float* out) {
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) out[3 * i + j] = static_cast<float>(R(i, j));
+}
+
+// The pushes in arrival order: IMU and magnetometer samples when they are taken, fixes
+// `delay` after their time stamp.
+struct Event {
+  double arrival;
+  int kind;  // 0 IMU, 1 magnetometer, 2 GNSS
+  std::size_t index;
+};
+
+std::vector<Event> arrivals(const imunav::Dataset& data, const std::vector<std::size_t>& fixes, bool mag, double delay) {
+  std::vector<Event> ev;
+  ev.reserve(data.imu.size() + (mag ? data.mag.size() : 0) + fixes.size());
+  for (std::size_t i = 0; i < data.imu.size(); ++i) ev.push_back({data.imu[i].t, 0, i});
+  if (mag)
+    for (std::size_t i = 0; i < data.mag.size(); ++i) ev.push_back({data.mag[i].t, 1, i});
+  for (std::size_t i : fixes) ev.push_back({data.gnss[i].t + delay, 2, i});
+  // Measurements before the IMU sample arriving at the same time (either order is valid).
+  std::stable_sort(ev.begin(), ev.end(), [](const Event& a, const Event& b) {
+    return a.arrival < b.arrival || (a.arrival == b.arrival && a.kind > b.kind);
+  });
+  return ev;
+}
+
+template <typename T>
+online::GnssIn<T> gnss_in(const imunav::GnssSample& g, bool use_velocity) {
+  online::GnssIn<T> f;
+  f.t_us = to_us(g.t);
+  f.lat_1e7 = to_1e7(g.lat_deg);
+  f.lon_1e7 = to_1e7(g.lon_deg);
+  f.height_m = T(g.alt_m);
+  f.h_acc_m = std::isfinite(g.h_acc_m) ? T(g.h_acc_m) : T(0);
+  f.v_acc_m = std::isfinite(g.v_acc_m) ? T(g.v_acc_m) : T(0);
+  if (use_velocity) f.v_n = g.v_ned.cast<T>();
+  f.s_acc_m_s = std::isfinite(g.s_acc_m_s) ? T(g.s_acc_m_s) : T(0);
+  return f;
+}
+
+// One trajectory row from the engine's output (position, velocity, attitude predicted to the
+// newest sample) and its delayed filter (sigmas, biases, field).
+template <typename T, class Nav>
+imunav::TrajectoryRow row_of(const Nav& nav, const online::LocalProjection<double>& proj, const earth::LocalFrame* frame,
+                             double fs) {
+  namespace State = fusion::State;
+  const online::Output<T>& o = nav.output();
+  imunav::TrajectoryRow r;
+  r.t = static_cast<double>(o.t_us) * 1e-6;
+  const Eigen::Vector3d p = o.p_n.template cast<double>();
+  if (o.datum_valid && frame) {
+    double dphi = 0, dlam = 0, h = 0;
+    proj.offsets_from_ned(p, dphi, dlam, h);
+    r.lat = proj.lat0_1e7() * 1e-7 + dphi / kDeg;
+    r.lon = proj.lon0_1e7() * 1e-7 + dlam / kDeg;
+    r.alt = h;
+    r.p_ned = frame->to_ned({r.lat, r.lon, r.alt});
+  } else {
+    r.p_ned = p;
+  }
+  r.v_ned = o.v_n.template cast<double>();
+  const Eigen::Quaterniond q = o.q_nb.template cast<double>();
+  r.q_nb = fusion::vec_from_quat<double>(q);
+  const Eigen::Vector3d rpy = fusion::euler_from_quat<double>(q);
+  r.rpy_deg = rpy / kDeg;
+  r.sigma_p = o.sigma_p_n.template cast<double>();
+  r.sigma_v = o.sigma_v_n.template cast<double>();
+  const fusion::ErrorCovariance<double> P = nav.filter().error_covariance().template cast<double>();
+  const Eigen::Matrix3d W = fusion::euler_error_jacobian<double>(rpy.x(), rpy.y());
+  const Eigen::Matrix3d P_rpy = W * fusion::cov<State::Orientation, State::Orientation>(P) * W.transpose();
+  r.sigma_rpy_deg = P_rpy.diagonal().cwiseMax(0.0).cwiseSqrt() / kDeg;
+  if (o.phase == online::Phase::Heading) r.sigma_rpy_deg.z() = 180.0;  // the heading is not known yet
+  const fusion::NominalVector<double> x = nav.filter().state().template cast<double>();
+  r.b_g = fusion::seg<State::DeltaAngleBias>(x) * fs;
+  r.b_a = fusion::seg<State::DeltaVelocityBias>(x) * fs;
+  r.m_n = fusion::seg<State::GeomagneticField>(x);
+  r.b_m = fusion::seg<State::MagnetometerBias>(x);
+  return r;
+}
+
+template <class V>
+void append(std::string& out, const V& v) {
+  out.append(reinterpret_cast<const char*>(&v), sizeof(V));
+}
+
+template <typename T>
+void run(const imunav::Dataset& data, const imunav::Config& config, const OnlineRunOptions& opt,
+         const std::vector<std::size_t>& fixes, bool mag_on, OnlineRunSummary& sum,
+         const std::function<void(const imunav::TrajectoryRow&)>& row) {
+  online::Engine<T> nav(online::config_from_c<T>(sum.config));
+  const double fs = sum.config.imu_rate_hz;
+  const std::vector<Event> events = arrivals(data, fixes, mag_on, opt.gnss_arrival_delay_s);
+  const bool stream = !opt.stream_path.empty();
+  std::string bytes;
+  imunav_replay_header header{};
+  if (stream) {
+    header.magic = IMUNAV_REPLAY_MAGIC;
+    header.version = IMUNAV_REPLAY_VERSION;
+    header.first_t_us = to_us(data.imu.front().t);
+    header.last_t_us = to_us(data.imu.back().t);
+    header.config = sum.config;
+    bytes.reserve(sizeof(header) + (events.size() + data.imu.size() / std::max(1, opt.expect_every) + 1) *
+                                       sizeof(imunav_replay_record));
+    append(bytes, header);
+  }
+  auto record = [&](std::uint32_t type, std::int64_t t_us) {
+    imunav_replay_record rec;
+    std::memset(&rec, 0, sizeof(rec));
+    rec.type = type;
+    rec.t_us = t_us;
+    return rec;
+  };
+
+  std::unique_ptr<earth::LocalFrame> frame;
+  online::LocalProjection<double> proj;
+  const double out_dt = config.output.rate_hz > 0 ? 1.0 / config.output.rate_hz : 0.0;
+  double next_out = -INFINITY;
+  std::size_t imu_pushes = 0;
+  sum.first_navigating_t = NAN;
+  for (const Event& e : events) {
+    if (e.kind == 0) {
+      const imunav::ImuSample& s = data.imu[e.index];
+      online::ImuIn<T> in;
+      in.t_us = to_us(s.t);
+      in.f_s = s.f_s.cast<T>();
+      in.w_s = s.w_s.cast<T>();
+      nav.push_imu(in);
+      ++imu_pushes;
+      if (stream) {
+        imunav_replay_record rec = record(IMUNAV_REPLAY_IMU, in.t_us);
+        for (int i = 0; i < 3; ++i) {
+          rec.u.imu.f_s[i] = static_cast<float>(in.f_s(i));
+          rec.u.imu.w_s[i] = static_cast<float>(in.w_s(i));
+        }
+        append(bytes, rec);
+        ++header.imu_records;
+        if (opt.expect_every > 0 && imu_pushes % static_cast<std::size_t>(opt.expect_every) == 0) {
+          imunav_replay_record x = record(IMUNAV_REPLAY_EXPECT, in.t_us);
+          const online::Output<T>& o = nav.output();
+          for (int i = 0; i < 3; ++i) x.u.expect.p_n[i] = static_cast<float>(o.p_n(i));
+          x.u.expect.q_nb[0] = static_cast<float>(o.q_nb.w());
+          x.u.expect.q_nb[1] = static_cast<float>(o.q_nb.x());
+          x.u.expect.q_nb[2] = static_cast<float>(o.q_nb.y());
+          x.u.expect.q_nb[3] = static_cast<float>(o.q_nb.z());
+          append(bytes, x);
+        }
+      }
+      const online::Output<T>& o = nav.output();
+      if (o.phase == online::Phase::Leveling) continue;
+      if (o.phase == online::Phase::Navigating && std::isnan(sum.first_navigating_t)) sum.first_navigating_t = s.t;
+      if (o.datum_valid && !frame) {
+        proj.set_datum(nav.projection().lat0_1e7(), nav.projection().lon0_1e7(), double(nav.projection().h0()));
+        frame = std::make_unique<earth::LocalFrame>(
+            earth::Geodetic{proj.lat0_1e7() * 1e-7, proj.lon0_1e7() * 1e-7, proj.h0()});
+      }
+      if (out_dt > 0) {
+        if (s.t < next_out) continue;
+        next_out = std::isfinite(next_out) ? next_out + out_dt * std::floor((s.t - next_out) / out_dt + 1.0) : s.t + out_dt;
+      }
+      row(row_of<T>(nav, proj, frame.get(), fs));
+      ++sum.rows;
+    } else if (e.kind == 1) {
+      const imunav::MagSample& m = data.mag[e.index];
+      online::MagIn<T> in;
+      in.t_us = to_us(m.t);
+      in.m_s = m.m_s.cast<T>();
+      nav.push_mag(in);
+      if (stream) {
+        imunav_replay_record rec = record(IMUNAV_REPLAY_MAG, in.t_us);
+        for (int i = 0; i < 3; ++i) rec.u.mag.m_s[i] = static_cast<float>(in.m_s(i));
+        append(bytes, rec);
+      }
+    } else {
+      const online::GnssIn<T> g = gnss_in<T>(data.gnss[e.index], config.gnss.use_velocity);
+      nav.push_gnss(g);
+      if (stream) {
+        imunav_replay_record rec = record(IMUNAV_REPLAY_GNSS, g.t_us);
+        rec.u.gnss.t_us = g.t_us;
+        rec.u.gnss.lat_1e7 = g.lat_1e7;
+        rec.u.gnss.lon_1e7 = g.lon_1e7;
+        rec.u.gnss.height_m = static_cast<float>(g.height_m);
+        rec.u.gnss.h_acc_m = static_cast<float>(g.h_acc_m);
+        rec.u.gnss.v_acc_m = static_cast<float>(g.v_acc_m);
+        for (int i = 0; i < 3; ++i) rec.u.gnss.v_n[i] = static_cast<float>(g.v_n(i));
+        rec.u.gnss.s_acc_m_s = static_cast<float>(g.s_acc_m_s);
+        append(bytes, rec);
+      }
+    }
+  }
+  sum.counts = nav.counts();
+  if (stream) {
+    header.records = static_cast<std::uint32_t>((bytes.size() - sizeof(header)) / sizeof(imunav_replay_record));
+    std::memcpy(bytes.data(), &header, sizeof(header));
+    write_file_atomic(opt.stream_path, bytes);
+  }
+}
+
+}  // namespace
+
+imunav_online_config online_config(const imunav::Dataset& data, const imunav::Config& config, const OnlineRunOptions& opt,
+                                   OnlineRunSummary& sum) {
+  if (data.imu.size() < 2) throw InputError(data.dir, 0, "imu.csv", "fewer than two IMU samples", FieldKind::none);
+  FuseSummary fs_sum;
+  const Setup su = make_setup(data, config, fs_sum);
+  for (const std::string& w : fs_sum.warnings) sum.warnings.push_back(w);
+
+  imunav_online_config c = online::default_c_config();
+  c.imu_rate_hz = static_cast<float>(su.fs);
+  const imunav::ProcessNoiseConfig& n = config.process_noise;
+  put3(n.gyroscope_noise, c.gyroscope_noise);
+  put3(n.accelerometer_noise, c.accelerometer_noise);
+  put3(n.gyroscope_bias_noise, c.gyroscope_bias_noise);
+  put3(n.accelerometer_bias_noise, c.accelerometer_bias_noise);
+  put3(n.geomagnetic_vector_noise, c.geomagnetic_vector_noise);
+  put3(n.magnetometer_bias_noise, c.magnetometer_bias_noise);
+  put33(data.info.R_body_sensor, c.R_bs);
+  put33(data.info.R_body_sensor, c.R_bs_mag);
+  put3(data.info.gnss_lever_arm_b, c.lever_arm_b);
+  c.horizon_s = static_cast<float>(opt.horizon_s);
+  c.level_window_s = static_cast<float>(config.init.still_window_s);
+  const std::string& hs = config.init.heading_source;
+  if (hs == "auto") c.heading_source = IMUNAV_HEADING_AUTO;
+  else if (hs == "mag") c.heading_source = IMUNAV_HEADING_MAG;
+  else if (hs == "course") c.heading_source = IMUNAV_HEADING_GNSS;
+  else
+    throw InputError("config", 0, "init.heading_source",
+                     "'" + hs + "' is not an alignment the online engine has (auto, mag or course)", FieldKind::key);
+  // The WMM field at the reference (the first usable fix) on the recording's date.
+  if (fs_sum.reference_source != "none") put3(fs_sum.field_ned_ut, c.field_n_uT);
+  c.use_gnss_velocity = config.gnss.use_velocity;
+  c.use_mag = su.mag_on;
+  c.vehicle = config.vehicle.enabled;
+  c.walking = config.walking.enabled;
+  c.default_h_acc_m = static_cast<float>(config.gnss.default_h_acc_m);
+  c.default_v_acc_m = static_cast<float>(config.gnss.default_v_acc_m);
+  c.default_s_acc_m_s = static_cast<float>(config.gnss.default_s_acc_m_s);
+  c.position_noise_scale = static_cast<float>(config.gnss.position_noise_scale * config.gnss.correlation_noise_scale);
+  c.velocity_noise_scale = static_cast<float>(config.gnss.velocity_noise_scale);
+  c.mag_noise_uT = static_cast<float>(config.mag.noise_ut);
+  if (config.vehicle.enabled && config.vehicle.mount_rpy_deg.norm() > 0)
+    sum.warnings.push_back("the online engine runs the vehicle aid with the IMU axes as the vehicle axes "
+                           "(vehicle.mount_rpy_deg is not used)");
+  return c;
+}
+
+OnlineRunSummary run_online(const imunav::Dataset& data, const imunav::Config& config, const OnlineRunOptions& opt,
+                            const std::function<void(const imunav::TrajectoryRow&)>& row) {
+  if (!opt.stream_path.empty() && !opt.single_precision)
+    throw std::invalid_argument("the replay stream holds the float engine's output: it needs single_precision");
+  if (!(opt.gnss_arrival_delay_s >= 0) || !(opt.gnss_arrival_delay_s < opt.horizon_s))
+    throw std::invalid_argument("the GNSS arrival delay must be >= 0 and below the horizon (" +
+                                std::to_string(opt.horizon_s) + " s)");
+  OnlineRunSummary sum;
+  sum.config = online_config(data, config, opt, sum);
+  std::vector<std::size_t> fixes;
+  if (config.gnss.enabled)
+    for (std::size_t i = 0; i < data.gnss.size(); ++i) {
+      if (gnss_usable(data.gnss[i], config.gnss)) fixes.push_back(i);
+      else ++sum.gnss_not_pushed;
+    }
+  else
+    sum.gnss_not_pushed = data.gnss.size();
+  const bool mag_on = sum.config.use_mag != 0;
+  if (opt.single_precision) run<float>(data, config, opt, fixes, mag_on, sum, row);
+  else run<double>(data, config, opt, fixes, mag_on, sum, row);
+  if (config.gnss.time_offset_s != 0 || config.gnss.velocity_lag_s != 0)
+    sum.warnings.push_back("gnss.time_offset_s and gnss.velocity_lag_s are not applied by the online engine");
+  return sum;
+}
+
+}  // namespace imunav::engine

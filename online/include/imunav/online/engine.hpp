@@ -1,0 +1,737 @@
+// The online engine: what firmware calls as samples arrive. IMU, magnetometer and GNSS samples
+// are pushed with their own time stamps (microseconds on one clock); the engine levels, finds
+// the heading, fuses every measurement at its own time inside a delayed horizon, gates, counts
+// and recovers, runs the still (ZUPT) and vehicle aids, and predicts the output forward to the
+// newest IMU sample. No heap, no exceptions, no I/O; capacities are template constants, so the
+// same code runs in float on a Cortex-M4 and in double on a host. A C API is in imunav_online.h.
+//
+// Delayed horizon (as PX4's EKF2): IMU samples wait in a ring until they are `horizon_s` older
+// than the newest one (or the ring is full); then the filter (fusion::ErrorStateFilter) is
+// propagated over the oldest one, splitting the sample's interval at every measurement time in
+// it (a sample at t_k holds its rate and specific force over (t_k-1, t_k]) and updating there.
+// A measurement that arrives older than the filter's time is too late for it: counted, not used.
+// Output: the filter's nominal state re-propagated over the samples still in the ring whenever
+// an update changed it, otherwise carried on by each new sample (exact, no output filter).
+//
+// Phases:
+//   Leveling    roll, pitch (and the gyro bias when still) from the mean of the first
+//               `level_window_s`; the first GNSS fix sets the datum of the navigation frame
+//               (local_projection.hpp: north/east arc lengths and down from the datum).
+//   Heading     magnetometer heading (tilt compensated; the declination of field_n_uT), or the
+//               in-motion GNSS alignment (yaw_alignment.hpp: velocity increments of the free-yaw
+//               system against the fixes'; without GNSS velocity the course of a chord of fixes,
+//               body x forward). Still, fixes are fused (the yaw does not matter at rest);
+//               moving, they only feed the fit until it is good enough.
+//   Navigating  everything fused; `reset_after_gated` position fixes gated in a row reset the
+//               position (and velocity) to the fix.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+#include "imunav/fusion/covariance_repair.hpp"
+#include "imunav/fusion/filter.hpp"
+#include "imunav/online/buffers.hpp"
+#include "imunav/online/local_projection.hpp"
+#include "imunav/online/step_detector.hpp"
+#include "imunav/online/still_detector.hpp"
+#include "imunav/online/yaw_alignment.hpp"
+
+namespace imunav::online {
+
+enum class Phase : std::uint8_t { Leveling = 0, Heading = 1, Navigating = 2 };
+enum class HeadingSource : std::uint8_t { Auto = 0, Magnetometer = 1, Gnss = 2 };
+// What became of a pushed sample.
+enum class PushStatus : std::uint8_t {
+  Queued = 0,   // accepted (fused later, at its time)
+  Late = 1,     // older than the filter's time: not used (counted)
+  Refused = 2,  // not finite, or an IMU time stamp that does not increase
+  Dropped = 3,  // accepted, but the queue was full and its oldest entry was given up
+};
+
+template <typename T>
+struct ImuIn {
+  std::int64_t t_us = 0;
+  fusion::Vec3<T> f_s = fusion::Vec3<T>::Zero();  // specific force, m/s^2, sensor axes
+  fusion::Vec3<T> w_s = fusion::Vec3<T>::Zero();  // rate, rad/s, sensor axes
+};
+template <typename T>
+struct MagIn {
+  std::int64_t t_us = 0;
+  fusion::Vec3<T> m_s = fusion::Vec3<T>::Zero();  // uT, sensor axes
+};
+template <typename T>
+struct GnssIn {
+  std::int64_t t_us = 0;                    // time of the fix (not of its arrival)
+  std::int32_t lat_1e7 = 0, lon_1e7 = 0;    // WGS84, 1e-7 deg
+  T height_m = T(0);                        // above the ellipsoid
+  T h_acc_m = T(0), v_acc_m = T(0);         // 1-sigma; <= 0 or NaN: the configured defaults
+  // NED velocity, m/s; NaN north/east: no velocity; NaN down only: a horizontal velocity.
+  fusion::Vec3<T> v_n = fusion::Vec3<T>::Constant(std::numeric_limits<T>::quiet_NaN());
+  T s_acc_m_s = T(0);                       // 1-sigma; <= 0 or NaN: the configured default
+};
+
+template <typename T>
+struct Config {
+  T imu_rate_hz = T(100);                  // nominal rate fs of the process noises
+  fusion::ProcessNoise<T> noise = default_noise();
+  fusion::Mat3<T> R_bs = fusion::Mat3<T>::Identity();      // IMU sensor axes -> FRD body
+  fusion::Mat3<T> R_bs_mag = fusion::Mat3<T>::Identity();  // magnetometer sensor axes -> body
+  fusion::Vec3<T> lever_arm_b = fusion::Vec3<T>::Zero();   // GNSS antenna in the body, m
+  T horizon_s = T(0.25);                   // delayed fusion horizon (>= the latest arrival)
+
+  // Alignment (host keys init.*).
+  T level_window_s = T(1);
+  HeadingSource heading_source = HeadingSource::Auto;  // Auto: GNSS when a fix came while leveling
+  fusion::Vec3<T> field_n_uT = fusion::Vec3<T>::Zero();  // the field at the site (NED); 0: unknown
+  T sigma_roll_pitch_rad = T(2 * 0.0174532925199432958);
+  T sigma_yaw_mag_rad = T(10 * 0.0174532925199432958);
+  T sigma_velocity_m_s = T(0.5);
+  T sigma_gyro_bias_rad_s = T(0.5 * 0.0174532925199432958);
+  T sigma_accel_bias_m_s2 = T(0.2);
+  T sigma_field_uT = T(0.5), sigma_field_unknown_uT = T(5), sigma_mag_bias_uT = T(20);
+  T course_min_speed_m_s = T(0.2);
+  T alignment_min_dv_m_s = T(1);
+  T alignment_max_sigma_yaw_rad = T(5 * 0.0174532925199432958);
+
+  // GNSS (host keys gnss.*).
+  bool use_gnss_velocity = true;
+  T default_h_acc_m = T(3), default_v_acc_m = T(5), default_s_acc_m_s = T(0.3);
+  T position_noise_scale = T(1), velocity_noise_scale = T(1);
+  // Innovation gates as NIS thresholds (the chi-square quantiles of the host's default
+  // probabilities, so that firmware needs no quantile function): 0.9999 with 3 and 2 degrees
+  // of freedom.
+  T gnss_gate_nis3 = T(21.1075), gnss_gate_nis2 = T(18.4207);
+  int reset_after_gated = 3;
+
+  // Magnetometer.
+  bool use_mag = true;
+  T mag_noise_uT = T(2);
+  T mag_gate_nis = T(16.2662);  // chi-square 0.999, 3 degrees of freedom
+
+  // Still aid (ZUPT), vehicle aid (lateral and vertical velocity zero).
+  bool zupt = true;
+  T zupt_window_s = T(0.5), zupt_rate_hz = T(10), zupt_noise_m_s = T(0.02), zupt_max_speed_m_s = T(3);
+  // Unlike the host's ZUPT (no gate), gated: a vehicle that pulls away smoothly can look still
+  // (no vibration, |f| near g) while the filter already knows it moves.
+  T zupt_gate_nis = T(21.1075);
+  StillThresholds<T> still;
+  bool vehicle = false;
+  fusion::Mat3<T> C_vb = fusion::Mat3<T>::Identity();  // body -> vehicle (forward, right, down)
+  T vehicle_rate_hz = T(10), vehicle_lateral_noise_m_s = T(0.1), vehicle_vertical_noise_m_s = T(0.1);
+  T vehicle_min_speed_m_s = T(1), vehicle_gate_nis = T(18.4207);
+  // Walking aid (host keys walking.*): per detected step the forward speed L / period (lateral
+  // and vertical 0) in the heading frame, only after `walking_gnss_gap_s` without a fused fix
+  // (an uncalibrated step length is worse than the fixes or a short IMU bridge).
+  bool walking = false;
+  StepConfig<T> steps;
+  T walking_speed_noise_m_s = T(0.15), walking_lateral_noise_m_s = T(0.15), walking_vertical_noise_m_s = T(1);
+  T walking_gnss_gap_s = T(15), walking_gate_nis = T(21.1075);
+
+  // The host defaults (configs/default.json process_noise.*).
+  static fusion::ProcessNoise<T> default_noise() {
+    fusion::ProcessNoise<T> n;
+    n.gyroscope_noise.setConstant(T(1e-4));
+    n.accelerometer_noise.setConstant(T(1));
+    n.gyroscope_bias_noise.setConstant(T(1e-10));
+    n.accelerometer_bias_noise.setConstant(T(1e-7));
+    n.geomagnetic_vector_noise.setConstant(T(1e-9));
+    n.magnetometer_bias_noise.setConstant(T(1e-6));
+    return n;
+  }
+};
+
+struct SensorCounts {
+  std::uint32_t received = 0;  // pushed
+  std::uint32_t fused = 0;     // accepted by the filter
+  std::uint32_t gated = 0;     // refused by the innovation gate
+  std::uint32_t late = 0;      // older than the filter's time when pushed
+  std::uint32_t dropped = 0;   // given up for a full queue (or before the filter could use it)
+  std::uint32_t refused = 0;   // not finite / time not increasing
+};
+struct Counts {
+  SensorCounts imu, mag, gnss_position, gnss_velocity;
+  std::uint32_t imu_processed = 0;     // samples the delayed filter has propagated over
+  std::uint32_t alignment_only = 0;    // fixes used only by the in-motion alignment
+  std::uint32_t zupt = 0, vehicle = 0;  // aid updates fused
+  std::uint32_t zupt_gated = 0;
+  std::uint32_t steps = 0, steps_fused = 0;  // detected while navigating; fused (in outages)
+  std::uint32_t position_resets = 0, covariance_repairs = 0;
+};
+
+template <typename T>
+struct Output {
+  std::int64_t t_us = 0;           // time of the newest IMU sample
+  Phase phase = Phase::Leveling;
+  bool datum_valid = false;        // a fix has set the datum: lat/lon/height are meaningful
+  fusion::Vec3<T> p_n = fusion::Vec3<T>::Zero();  // position of the body origin, m, from the datum
+  fusion::Vec3<T> v_n = fusion::Vec3<T>::Zero();
+  fusion::Quat<T> q_nb = fusion::Quat<T>::Identity();
+  std::int32_t lat_1e7 = 0, lon_1e7 = 0;
+  T height_m = T(0);
+  // 1-sigma of the delayed filter: position, velocity (NED) and the attitude error about the
+  // north, east and down axes (rad).
+  fusion::Vec3<T> sigma_p_n = fusion::Vec3<T>::Zero(), sigma_v_n = fusion::Vec3<T>::Zero();
+  fusion::Vec3<T> sigma_att_n = fusion::Vec3<T>::Zero();
+};
+
+// Capacities: the IMU ring holds the horizon (rate x horizon_s samples, 100 at 400 Hz and 0.25 s);
+// each measurement queue what arrives within the horizon (25 magnetometer samples at 100 Hz).
+// What does not fit is counted (SensorCounts::dropped), never silently lost.
+template <typename T, int kImuCapacity = 128, int kMagCapacity = 32, int kGnssCapacity = 8, int kStillCapacity = 256,
+          int kStepCapacity = 512>
+class Engine {
+ public:
+  using Vec3 = fusion::Vec3<T>;
+  using Mat3 = fusion::Mat3<T>;
+  using Quat = fusion::Quat<T>;
+  using Filter = fusion::ErrorStateFilter<T>;
+
+  explicit Engine(const Config<T>& c = Config<T>()) { configure(c); }
+
+  // Applies a configuration and restarts (everything pushed so far is forgotten).
+  void configure(const Config<T>& c) {
+    cfg_ = c;
+    fusion::FilterParams<T> p;
+    p.imu_sample_rate_hz = c.imu_rate_hz;
+    p.noise = c.noise;
+    filter_.set_params(p);
+    // Through int32 (a horizon below 35 min): float -> int64 would pull in libgcc's double helpers.
+    horizon_us_ = static_cast<std::int32_t>(c.horizon_s * T(1e6));
+    const int window = static_cast<int>(c.zupt_window_s * c.imu_rate_hz + T(0.5));
+    still_.configure(window, c.still);
+    steps_.configure(c.imu_rate_hz, c.steps);
+    zupt_every_ = every(c.zupt_rate_hz);
+    vehicle_every_ = every(c.vehicle_rate_hz);
+    restart();
+  }
+  void restart() {
+    filter_.reset();
+    imu_.clear();
+    mag_.clear();
+    gnss_.clear();
+    still_.clear();
+    steps_.clear();
+    last_fused_fix_us_ = 0;
+    projection_ = LocalProjection<T>();
+    counts_ = Counts();
+    phase_ = Phase::Leveling;
+    started_ = false;
+    t_d_ = 0;
+    level_n_ = 0;
+    level_f_.setZero();
+    level_w_.setZero();
+    have_mag_ = have_fix_ = false;
+    field_known_ = false;
+    gated_in_row_ = 0;
+    since_zupt_ = since_vehicle_ = 0;
+    is_still_ = false;
+    aligner_.clear();
+    moved_ = have_prev_fix_ = false;
+    out_ = Output<T>();
+    out_x_ = filter_.state();
+    out_t_ = 0;
+    out_valid_ = dirty_ = false;
+    have_newest_ = false;
+    newest_t_ = 0;
+  }
+
+  // ---- Input -------------------------------------------------------------------------------
+  PushStatus push_imu(const ImuIn<T>& s) {
+    ++counts_.imu.received;
+    if (!s.f_s.allFinite() || !s.w_s.allFinite() || (have_newest_ && s.t_us <= newest_t_)) {
+      ++counts_.imu.refused;
+      return PushStatus::Refused;
+    }
+    Sample b{s.t_us, cfg_.R_bs * s.f_s, cfg_.R_bs * s.w_s};
+    imu_.push(b);  // the ring is never full here: process() below keeps a slot free
+    have_newest_ = true;
+    newest_t_ = s.t_us;
+    process();
+    update_output(b);
+    return PushStatus::Queued;
+  }
+  PushStatus push_mag(const MagIn<T>& s) {
+    ++counts_.mag.received;
+    if (!s.m_s.allFinite()) return refuse(counts_.mag);
+    if (started_ && s.t_us <= t_d_) return late(counts_.mag);
+    return queued(mag_.insert(MagItem{s.t_us, cfg_.R_bs_mag * s.m_s}), counts_.mag);
+  }
+  PushStatus push_gnss(const GnssIn<T>& s) {
+    ++counts_.gnss_position.received;
+    if (!std::isfinite(s.height_m)) return refuse(counts_.gnss_position);
+    if (started_ && s.t_us <= t_d_) return late(counts_.gnss_position);
+    return queued(gnss_.insert(s), counts_.gnss_position);
+  }
+
+  // ---- Output ------------------------------------------------------------------------------
+  const Output<T>& output() const { return out_; }
+  Phase phase() const { return phase_; }
+  const Counts& counts() const { return counts_; }
+  const Filter& filter() const { return filter_; }  // the delayed filter
+  std::int64_t filter_time_us() const { return t_d_; }
+  const LocalProjection<T>& projection() const { return projection_; }
+  const Config<T>& config() const { return cfg_; }
+
+ private:
+  struct Sample {
+    std::int64_t t_us;
+    Vec3 f_b, w_b;
+  };
+  struct MagItem {
+    std::int64_t t_us;
+    Vec3 m_b;
+  };
+
+  int every(T rate_hz) const {
+    return rate_hz > T(0) ? std::max(1, static_cast<int>(cfg_.imu_rate_hz / rate_hz + T(0.5))) : 0;
+  }
+  static PushStatus refuse(SensorCounts& c) {
+    ++c.refused;
+    return PushStatus::Refused;
+  }
+  static PushStatus late(SensorCounts& c) {
+    ++c.late;
+    return PushStatus::Late;
+  }
+  static PushStatus queued(bool kept_all, SensorCounts& c) {
+    if (kept_all) return PushStatus::Queued;
+    ++c.dropped;
+    return PushStatus::Dropped;
+  }
+  static T dt_of(std::int64_t dt_us) { return T(dt_us) * T(1e-6); }
+  T g() const { return filter_.params().gravity.g0_n.z(); }
+
+  // Propagates the delayed filter over every sample older than the horizon (and over the
+  // oldest while the ring is full, so that a push always finds a free slot).
+  void process() {
+    while (!imu_.empty() && (imu_.back().t_us - imu_.front().t_us >= horizon_us_ || imu_.full())) {
+      const Sample s = imu_.front();
+      imu_.pop();
+      step(s);
+    }
+  }
+
+  // One IMU sample at the filter's time: the measurements inside its interval at their times.
+  void step(const Sample& s) {
+    ++counts_.imu_processed;
+    if (!started_) {
+      started_ = true;
+      t_d_ = s.t_us;
+      discard_before(s.t_us);
+      accumulate_level(s);
+      return;
+    }
+    for (;;) {
+      const bool m = !mag_.empty() && mag_.front().t_us <= s.t_us;
+      const bool gn = !gnss_.empty() && gnss_.front().t_us <= s.t_us;
+      if (!m && !gn) break;
+      const bool take_gnss = gn && (!m || gnss_.front().t_us <= mag_.front().t_us);
+      const std::int64_t t = take_gnss ? gnss_.front().t_us : mag_.front().t_us;
+      predict(s, t);
+      if (take_gnss) {
+        const GnssIn<T> fix = gnss_.front();
+        gnss_.pop();
+        on_gnss(fix);
+      } else {
+        const MagItem mg = mag_.front();
+        mag_.pop();
+        on_mag(mg);
+      }
+    }
+    predict(s, s.t_us);
+    if (phase_ == Phase::Leveling) accumulate_level(s);
+    else aids(s);
+  }
+
+  // Measurements at or before the filter's first time cannot be used.
+  void discard_before(std::int64_t t) {
+    while (!mag_.empty() && mag_.front().t_us < t) {
+      mag_.pop();
+      ++counts_.mag.dropped;
+    }
+    while (!gnss_.empty() && gnss_.front().t_us < t) {
+      remember_fix(gnss_.front());
+      gnss_.pop();
+      ++counts_.gnss_position.dropped;
+    }
+  }
+
+  void predict(const Sample& s, std::int64_t t) {
+    if (t > t_d_ && phase_ != Phase::Leveling) filter_.predict(s.f_b, s.w_b, dt_of(t - t_d_));
+    if (t > t_d_) t_d_ = t;
+  }
+
+  // ---- Alignment ---------------------------------------------------------------------------
+  void accumulate_level(const Sample& s) {
+    level_f_ += s.f_b;
+    level_w_ += s.w_b;
+    const bool still = still_.add(s.f_b, s.w_b, g());
+    if (++level_n_ < std::max(1, static_cast<int>(cfg_.level_window_s * cfg_.imu_rate_hz + T(0.5)))) return;
+    const Vec3 f = level_f_ / T(level_n_);
+    roll_ = std::atan2(-f.y(), -f.z());
+    pitch_ = std::atan2(f.x(), std::hypot(f.y(), f.z()));
+    fusion::NominalVector<T> x = filter_.state();
+    fusion::seg<fusion::State::Orientation>(x) = fusion::vec_from_quat<T>(fusion::quat_from_euler<T>(roll_, pitch_, T(0)));
+    fusion::seg<fusion::State::Position>(x).setZero();
+    fusion::seg<fusion::State::Velocity>(x).setZero();
+    // The gyro bias as one increment at the nominal rate (state.hpp), when the window was still.
+    fusion::seg<fusion::State::DeltaAngleBias>(x) = still ? Vec3(level_w_ / T(level_n_) / cfg_.imu_rate_hz) : Vec3::Zero();
+    fusion::seg<fusion::State::DeltaVelocityBias>(x).setZero();
+    fusion::seg<fusion::State::MagnetometerBias>(x).setZero();
+    filter_.set_state(x);
+    fusion::ErrorCovariance<T> P = fusion::ErrorCovariance<T>::Zero();
+    const T fs = cfg_.imu_rate_hz;
+    set_attitude_covariance(P, T(3.14159265358979323846));
+    diag<fusion::State::Position>(P, projection_.valid() ? position_sigma(last_fix_) : Vec3::Constant(T(1e4)));
+    diag<fusion::State::Velocity>(P, Vec3::Constant(cfg_.sigma_velocity_m_s));
+    diag<fusion::State::DeltaAngleBias>(P, Vec3::Constant(cfg_.sigma_gyro_bias_rad_s / fs));
+    diag<fusion::State::DeltaVelocityBias>(P, Vec3::Constant(cfg_.sigma_accel_bias_m_s2 / fs));
+    diag<fusion::State::GeomagneticField>(P, Vec3::Constant(cfg_.sigma_field_unknown_uT));
+    diag<fusion::State::MagnetometerBias>(P, Vec3::Constant(cfg_.sigma_mag_bias_uT));
+    filter_.set_error_covariance(P);
+    if (projection_.valid()) place_at_fix(last_fix_);
+    phase_ = Phase::Heading;
+    // Auto: the in-motion GNSS alignment when a fix came while leveling, else the magnetometer.
+    use_gnss_heading_ = cfg_.heading_source == HeadingSource::Gnss ||
+                        (cfg_.heading_source == HeadingSource::Auto && (have_fix_ || !cfg_.use_mag));
+    if (!use_gnss_heading_ && have_mag_) align_with_mag(last_mag_b_);
+  }
+
+  void set_attitude_covariance(fusion::ErrorCovariance<T>& P, T sigma_yaw) const {
+    const Mat3 R = filter_.orientation().toRotationMatrix();
+    const Vec3 var_n(cfg_.sigma_roll_pitch_rad * cfg_.sigma_roll_pitch_rad,
+                     cfg_.sigma_roll_pitch_rad * cfg_.sigma_roll_pitch_rad, sigma_yaw * sigma_yaw);
+    using O = fusion::State::Orientation;
+    P.template middleRows<3>(O::err_idx).setZero();
+    P.template middleCols<3>(O::err_idx).setZero();
+    fusion::cov<O, O>(P) = R.transpose() * var_n.asDiagonal() * R;
+  }
+  template <class B>
+  static void diag(fusion::ErrorCovariance<T>& P, const Vec3& sigma) {
+    P.template middleRows<B::err_dim>(B::err_idx).setZero();
+    P.template middleCols<B::err_dim>(B::err_idx).setZero();
+    fusion::cov<B, B>(P).diagonal() = sigma.cwiseProduct(sigma);
+  }
+
+  // Rotates the free-yaw attitude by yaw_n about the navigation down axis; the velocity,
+  // accelerometer bias and (unless given) the field were integrated in the wrong frame.
+  void set_heading(T yaw_n, T sigma_yaw) {
+    fusion::NominalVector<T> x = filter_.state();
+    const Quat q = (Quat(Eigen::AngleAxis<T>(yaw_n, Vec3::UnitZ())) * filter_.orientation()).normalized();
+    fusion::seg<fusion::State::Orientation>(x) = fusion::vec_from_quat<T>(q);
+    fusion::seg<fusion::State::Velocity>(x) = Eigen::AngleAxis<T>(yaw_n, Vec3::UnitZ()) * filter_.velocity();
+    fusion::seg<fusion::State::DeltaVelocityBias>(x).setZero();
+    filter_.set_state(x);
+    fusion::ErrorCovariance<T> P = filter_.error_covariance();
+    set_attitude_covariance(P, sigma_yaw);
+    diag<fusion::State::DeltaVelocityBias>(P, Vec3::Constant(cfg_.sigma_accel_bias_m_s2 / cfg_.imu_rate_hz));
+    filter_.set_error_covariance(P);
+    phase_ = Phase::Navigating;
+    dirty_ = true;
+  }
+
+  void align_with_mag(const Vec3& m_b) {
+    // Tilt-compensated field: m_l = R(roll, pitch) m_b, heading = atan2(-m_l,e, m_l,n) + declination.
+    const Vec3 m_l = filter_.orientation() * m_b;
+    const T declination = cfg_.field_n_uT.squaredNorm() > T(0) ? std::atan2(cfg_.field_n_uT.y(), cfg_.field_n_uT.x()) : T(0);
+    const T yaw_now = fusion::euler_from_quat<T>(filter_.orientation()).z();
+    set_heading(std::atan2(-m_l.y(), m_l.x()) + declination - yaw_now, cfg_.sigma_yaw_mag_rad);
+    init_field(m_b);
+  }
+  void init_field(const Vec3& m_b) {
+    fusion::NominalVector<T> x = filter_.state();
+    fusion::ErrorCovariance<T> P = filter_.error_covariance();
+    if (cfg_.field_n_uT.squaredNorm() > T(0)) {
+      fusion::seg<fusion::State::GeomagneticField>(x) = cfg_.field_n_uT;
+      diag<fusion::State::GeomagneticField>(P, Vec3::Constant(cfg_.sigma_field_uT));
+    } else {
+      fusion::seg<fusion::State::GeomagneticField>(x) = filter_.orientation() * m_b;
+      diag<fusion::State::GeomagneticField>(P, Vec3::Constant(cfg_.sigma_field_unknown_uT));
+    }
+    filter_.set_state(x);
+    filter_.set_error_covariance(P);
+    field_known_ = true;
+  }
+
+  // In-motion alignment (the host's Pass::try_align). Returns true when the fix must not be fused.
+  bool feed_alignment(const GnssIn<T>& g) {
+    const bool vel = std::isfinite(g.v_n.x()) && std::isfinite(g.v_n.y());
+    T yaw_fix = std::numeric_limits<T>::quiet_NaN(), sigma_fix = T(0);
+    if (vel) {
+      if (std::hypot(g.v_n.x(), g.v_n.y()) >= cfg_.course_min_speed_m_s) moved_ = true;
+      // Increments over at least ~1 s, whatever the GNSS rate, so that each pair carries signal.
+      if (have_prev_fix_ && moved_ && g.t_us - prev_fix_.t_us < 900000) {
+        follow_fix(g);
+        return true;
+      }
+      if (have_prev_fix_)
+        aligner_.add((filter_.velocity() - prev_v_ins_).template head<2>(), (g.v_n - prev_fix_.v_n).template head<2>());
+      if (aligner_.pairs() >= 5 && aligner_.excitation() >= cfg_.alignment_min_dv_m_s &&
+          aligner_.sigma_yaw() <= cfg_.alignment_max_sigma_yaw_rad) {
+        yaw_fix = aligner_.yaw();
+        sigma_fix = std::max(aligner_.sigma_yaw(), T(0.0174532925199432958));
+      }
+    } else if (have_prev_fix_) {
+      // Course along the chord from an anchor fix, once it stands well above the fixes' noise.
+      if (g.t_us - anchor_.t_us > 30000000) anchor_ = prev_fix_;
+      const Vec3 d = projection_.to_ned(g.lat_1e7, g.lon_1e7, g.height_m) -
+                     projection_.to_ned(anchor_.lat_1e7, anchor_.lon_1e7, anchor_.height_m);
+      const T dt = dt_of(g.t_us - anchor_.t_us);
+      const T noise = std::hypot(position_sigma(g).x(), position_sigma(anchor_).x());
+      const T chord = std::hypot(d.x(), d.y());
+      if (dt > T(0) && chord / dt >= cfg_.course_min_speed_m_s && chord > T(5) * noise) {
+        moved_ = true;
+        yaw_fix = std::atan2(d.y(), d.x()) - fusion::euler_from_quat<T>(filter_.orientation()).z();
+        sigma_fix = T(30 * 0.0174532925199432958);
+      }
+    } else {
+      anchor_ = g;
+    }
+    prev_fix_ = g;
+    have_prev_fix_ = true;
+    if (std::isfinite(yaw_fix)) {
+      set_heading(yaw_fix, sigma_fix);
+      place_at_fix(g);
+      if (have_mag_) init_field(last_mag_b_);
+      return false;
+    }
+    prev_v_ins_ = filter_.velocity();
+    if (moved_) follow_fix(g);
+    return moved_;
+  }
+  // Moving with an unknown heading the fix is not fused, but the position and velocity are put
+  // there, so that the output follows the fixes; the jump is taken out of the velocity the next
+  // increment is measured from, which stays the free-yaw system's own.
+  void follow_fix(const GnssIn<T>& g) {
+    const Vec3 v_before = filter_.velocity();
+    place_at_fix(g);
+    prev_v_ins_ += filter_.velocity() - v_before;
+  }
+
+  // ---- Measurements ------------------------------------------------------------------------
+  void remember_fix(const GnssIn<T>& g) {
+    if (!projection_.valid()) projection_.set_datum(g.lat_1e7, g.lon_1e7, g.height_m);
+    fusion::FilterParams<T> p = filter_.params();
+    p.gravity = projection_.gravity();
+    filter_.set_params(p);
+    last_fix_ = g;
+    have_fix_ = true;
+  }
+  Vec3 position_sigma(const GnssIn<T>& g) const {
+    const T h = g.h_acc_m > T(0) ? g.h_acc_m : cfg_.default_h_acc_m;
+    const T v = g.v_acc_m > T(0) ? g.v_acc_m : cfg_.default_v_acc_m;
+    return Vec3(h, h, v) * cfg_.position_noise_scale;
+  }
+  T velocity_sigma(const GnssIn<T>& g) const {
+    return (g.s_acc_m_s > T(0) ? g.s_acc_m_s : cfg_.default_s_acc_m_s) * cfg_.velocity_noise_scale;
+  }
+  // Position (and velocity) of the body at the fix, covariance of the fix's accuracy.
+  void place_at_fix(const GnssIn<T>& g) {
+    fusion::NominalVector<T> x = filter_.state();
+    fusion::ErrorCovariance<T> P = filter_.error_covariance();
+    fusion::seg<fusion::State::Position>(x) =
+        projection_.to_ned(g.lat_1e7, g.lon_1e7, g.height_m) - filter_.orientation() * cfg_.lever_arm_b;
+    diag<fusion::State::Position>(P, position_sigma(g));
+    if (std::isfinite(g.v_n.x()) && std::isfinite(g.v_n.y())) {
+      Vec3 v = g.v_n;
+      if (!std::isfinite(v.z())) v.z() = filter_.velocity().z();
+      fusion::seg<fusion::State::Velocity>(x) = v;
+      diag<fusion::State::Velocity>(P, Vec3::Constant(velocity_sigma(g)));
+    }
+    filter_.set_state(x);
+    filter_.set_error_covariance(P);
+    dirty_ = true;
+  }
+
+  void on_gnss(const GnssIn<T>& g) {
+    remember_fix(g);
+    if (phase_ == Phase::Leveling) return;  // the position is placed when leveling ends
+    if (phase_ == Phase::Heading && use_gnss_heading_ && feed_alignment(g)) {
+      ++counts_.alignment_only;
+      return;
+    }
+    const Vec3 z = projection_.to_ned(g.lat_1e7, g.lon_1e7, g.height_m);
+    const Vec3 sp = position_sigma(g);
+    const Mat3 R = sp.cwiseProduct(sp).asDiagonal();
+    const auto r = filter_.fuse_gnss_position(z, R, cfg_.lever_arm_b, cfg_.gnss_gate_nis3);
+    count(r.status, counts_.gnss_position);
+    if (r.accepted()) last_fused_fix_us_ = g.t_us;
+    if (r.status == fusion::UpdateStatus::Gated) {
+      if (++gated_in_row_ >= cfg_.reset_after_gated && cfg_.reset_after_gated > 0) {
+        place_at_fix(g);
+        ++counts_.position_resets;
+        gated_in_row_ = 0;
+      }
+      return;
+    }
+    gated_in_row_ = 0;
+    if (!cfg_.use_gnss_velocity || !std::isfinite(g.v_n.x()) || !std::isfinite(g.v_n.y())) return;
+    ++counts_.gnss_velocity.received;
+    const T s = velocity_sigma(g);
+    if (std::isfinite(g.v_n.z())) {
+      count(filter_.fuse_gnss_velocity(g.v_n, Mat3::Identity() * (s * s), cfg_.lever_arm_b, cfg_.gnss_gate_nis3).status,
+            counts_.gnss_velocity);
+    } else {
+      count(filter_
+                .fuse_gnss_horizontal_velocity(g.v_n.template head<2>(), Eigen::Matrix<T, 2, 2>::Identity() * (s * s),
+                                               cfg_.lever_arm_b, cfg_.gnss_gate_nis2)
+                .status,
+            counts_.gnss_velocity);
+    }
+  }
+
+  void on_mag(const MagItem& m) {
+    last_mag_b_ = m.m_b;
+    have_mag_ = true;
+    if (!cfg_.use_mag) return;
+    if (phase_ == Phase::Heading && !use_gnss_heading_) {
+      align_with_mag(m.m_b);
+      return;
+    }
+    if (phase_ != Phase::Navigating) return;
+    if (!field_known_) {
+      init_field(m.m_b);
+      return;
+    }
+    const T s2 = cfg_.mag_noise_uT * cfg_.mag_noise_uT;
+    count(filter_.fuse_mag(m.m_b, Mat3::Identity() * s2, cfg_.mag_gate_nis).status, counts_.mag);
+  }
+
+  // Per-sample aids at the filter's time.
+  void aids(const Sample& s) {
+    is_still_ = still_.add(s.f_b, s.w_b, g());
+    typename StepDetector<T, kStepCapacity>::Step step;
+    if (cfg_.walking && steps_.add(s.t_us, s.f_b.norm(), step) && phase_ == Phase::Navigating) {
+      ++counts_.steps;
+      // A forward axis within ~17 deg of the vertical has no usable heading.
+      const Vec3 c = filter_.orientation() * Vec3::UnitX();
+      if (dt_of(s.t_us - last_fused_fix_us_) >= cfg_.walking_gnss_gap_s && c.template head<2>().norm() >= T(0.3)) {
+        const Vec3 sd(cfg_.walking_speed_noise_m_s, cfg_.walking_lateral_noise_m_s, cfg_.walking_vertical_noise_m_s);
+        if (filter_
+                .fuse_pedestrian_velocity(Vec3(step.speed(), T(0), T(0)), Mat3(sd.cwiseProduct(sd).asDiagonal()),
+                                          cfg_.walking_gate_nis)
+                .accepted())
+          ++counts_.steps_fused;
+        dirty_ = true;
+      }
+    }
+    if (cfg_.zupt && zupt_every_ > 0 && ++since_zupt_ >= zupt_every_) {
+      since_zupt_ = 0;
+      if (is_still_ && filter_.velocity().norm() < cfg_.zupt_max_speed_m_s) {
+        const T n2 = cfg_.zupt_noise_m_s * cfg_.zupt_noise_m_s;
+        const auto st = filter_.fuse_zero_velocity(Mat3::Identity() * n2, cfg_.zupt_gate_nis).status;
+        if (st == fusion::UpdateStatus::Accepted) ++counts_.zupt;
+        else if (st == fusion::UpdateStatus::Gated) ++counts_.zupt_gated;
+        dirty_ = true;
+      }
+    }
+    if (cfg_.vehicle && phase_ == Phase::Navigating && vehicle_every_ > 0 && ++since_vehicle_ >= vehicle_every_) {
+      since_vehicle_ = 0;
+      if (filter_.velocity().norm() >= cfg_.vehicle_min_speed_m_s) {
+        Eigen::Matrix<T, 2, 2> R = Eigen::Matrix<T, 2, 2>::Zero();
+        R(0, 0) = cfg_.vehicle_lateral_noise_m_s * cfg_.vehicle_lateral_noise_m_s;
+        R(1, 1) = cfg_.vehicle_vertical_noise_m_s * cfg_.vehicle_vertical_noise_m_s;
+        if (filter_.fuse_nonholonomic(cfg_.C_vb, R, cfg_.vehicle_gate_nis).accepted()) ++counts_.vehicle;
+        dirty_ = true;
+      }
+    }
+  }
+
+  template <class Status>
+  void count(Status st, SensorCounts& c) {
+    if (st == fusion::UpdateStatus::Accepted) {
+      ++c.fused;
+      dirty_ = true;
+      fusion::ErrorCovariance<T> P = filter_.error_covariance();
+      if (fusion::repair_covariance(P)) {
+        filter_.set_error_covariance(P);
+        ++counts_.covariance_repairs;
+      }
+    } else if (st == fusion::UpdateStatus::Gated) {
+      ++c.gated;
+    } else {
+      ++c.refused;
+    }
+  }
+
+  // ---- Output predictor --------------------------------------------------------------------
+  void update_output(const Sample& newest) {
+    out_.t_us = newest.t_us;
+    out_.phase = phase_;
+    out_.datum_valid = projection_.valid();
+    if (phase_ == Phase::Leveling) return;
+    const T fs = cfg_.imu_rate_hz;
+    const fusion::Gravity<T>& grav = filter_.params().gravity;
+    if (dirty_ || !out_valid_) {
+      // Re-propagate the filter's state over the samples it has not reached yet.
+      out_x_ = filter_.state();
+      std::int64_t t = t_d_;
+      for (int i = 0; i < imu_.size(); ++i) {
+        const Sample& s = imu_[i];
+        if (s.t_us > t) fusion::propagate_nominal(out_x_, s.f_b, s.w_b, dt_of(s.t_us - t), fs, grav, scratch_);
+        t = s.t_us;
+      }
+      dirty_ = false;
+      out_valid_ = true;
+    } else if (!imu_.empty() && newest.t_us > out_t_) {
+      fusion::propagate_nominal(out_x_, newest.f_b, newest.w_b, dt_of(newest.t_us - out_t_), fs, grav, scratch_);
+    } else if (imu_.empty()) {
+      out_x_ = filter_.state();
+    }
+    out_t_ = newest.t_us;
+    out_.p_n = fusion::seg<fusion::State::Position>(out_x_);
+    out_.v_n = fusion::seg<fusion::State::Velocity>(out_x_);
+    out_.q_nb = fusion::quat_from_vec<T>(fusion::seg<fusion::State::Orientation>(out_x_));
+    if (projection_.valid()) projection_.from_ned(out_.p_n, out_.lat_1e7, out_.lon_1e7, out_.height_m);
+    const fusion::ErrorCovariance<T>& P = filter_.error_covariance();
+    out_.sigma_p_n = fusion::cov<fusion::State::Position, fusion::State::Position>(P).diagonal().cwiseSqrt();
+    out_.sigma_v_n = fusion::cov<fusion::State::Velocity, fusion::State::Velocity>(P).diagonal().cwiseSqrt();
+    const Mat3 R = out_.q_nb.toRotationMatrix();
+    out_.sigma_att_n =
+        (R * fusion::cov<fusion::State::Orientation, fusion::State::Orientation>(P) * R.transpose()).diagonal().cwiseSqrt();
+    if (phase_ == Phase::Heading) out_.sigma_att_n.z() = T(3.14159265358979323846);  // not known yet
+  }
+
+  Config<T> cfg_;
+  Filter filter_;
+  Ring<Sample, kImuCapacity> imu_;
+  TimeQueue<MagItem, kMagCapacity> mag_;
+  TimeQueue<GnssIn<T>, kGnssCapacity> gnss_;
+  StillDetector<T, kStillCapacity> still_;
+  StepDetector<T, kStepCapacity> steps_;
+  std::int64_t last_fused_fix_us_ = 0;
+  LocalProjection<T> projection_;
+  Counts counts_;
+  std::int64_t horizon_us_ = 0;
+  int zupt_every_ = 0, vehicle_every_ = 0;
+
+  Phase phase_ = Phase::Leveling;
+  bool started_ = false;
+  std::int64_t t_d_ = 0;  // the delayed filter's time
+  bool have_newest_ = false;
+  std::int64_t newest_t_ = 0;
+
+  int level_n_ = 0;
+  Vec3 level_f_ = Vec3::Zero(), level_w_ = Vec3::Zero();
+  T roll_ = T(0), pitch_ = T(0);
+  bool use_gnss_heading_ = false;
+  bool have_mag_ = false, have_fix_ = false, field_known_ = false;
+  Vec3 last_mag_b_ = Vec3::Zero();
+  GnssIn<T> last_fix_, prev_fix_, anchor_;
+  bool moved_ = false, have_prev_fix_ = false;
+  Vec3 prev_v_ins_ = Vec3::Zero();
+  YawFromVelocityIncrements<T> aligner_;
+  int gated_in_row_ = 0;
+  int since_zupt_ = 0, since_vehicle_ = 0;
+  bool is_still_ = false;
+
+  Output<T> out_;
+  fusion::NominalVector<T> out_x_;
+  std::int64_t out_t_ = 0;
+  bool out_valid_ = false, dirty_ = false;
+  fusion::Transition<T> scratch_{};
+};
+
+}  // namespace imunav::online

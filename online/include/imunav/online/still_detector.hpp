@@ -1,0 +1,97 @@
+// Still detection over a trailing window of IMU samples (the host's detector,
+// engine/src/motion_aids.cpp, sample by sample): still when over the last `window` samples
+//   std(|f_b|) < accel_std,   |mean |f_b| - g| < gravity_tol,   mean |w_b| < gyro_rate,
+// and, over a still period, the window's mean f_b within accel_change of its value when the
+// period began (the host's vehicle.still_accel_change_m_s2): a car pulling away smoothly keeps
+// |f| near g and no vibration, but its specific force turns towards the acceleration.
+// Running sums, recomputed from the window once per wrap so that float rounding cannot build up.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Core>
+
+namespace imunav::online {
+
+template <typename T>
+struct StillThresholds {
+  T accel_std_m_s2 = T(0.15);
+  T gravity_tol_m_s2 = T(0.5);
+  T gyro_rad_s = T(0.05);
+  T accel_change_m_s2 = T(0.2);
+};
+
+template <typename T, int N>
+class StillDetector {
+  static_assert(N >= 2, "window capacity");
+
+ public:
+  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  // window: samples in the window (clamped to 2..N).
+  void configure(int window, const StillThresholds<T>& th) {
+    window_ = std::max(2, std::min(N, window));
+    th_ = th;
+    clear();
+  }
+  void clear() {
+    n_ = pos_ = 0;
+    sa_ = sa2_ = sg_ = T(0);
+    sf_.setZero();
+    quiet_ = false;
+  }
+  int window() const { return window_; }
+
+  // Adds one sample; returns whether the window ending at it is still (false until it is full).
+  bool add(const Vec3& f_b, const Vec3& w_b, T g) {
+    const T a = f_b.norm(), r = w_b.norm();
+    if (n_ == window_) {
+      sa_ -= a_[pos_];
+      sa2_ -= a_[pos_] * a_[pos_];
+      sg_ -= r_[pos_];
+      sf_ -= f_[pos_];
+    } else {
+      ++n_;
+    }
+    a_[pos_] = a;
+    r_[pos_] = r;
+    f_[pos_] = f_b;
+    sa_ += a;
+    sa2_ += a * a;
+    sg_ += r;
+    sf_ += f_b;
+    pos_ = (pos_ + 1) % window_;
+    if (pos_ == 0) resum();
+    if (n_ < window_) return false;
+    const T inv = T(1) / T(window_);
+    const T mean_a = sa_ * inv;
+    const T sd_a = std::sqrt(std::max(T(0), sa2_ * inv - mean_a * mean_a));
+    const Vec3 mean_f = sf_ * inv;
+    const bool quiet = sd_a < th_.accel_std_m_s2 && std::abs(mean_a - g) < th_.gravity_tol_m_s2 && sg_ * inv < th_.gyro_rad_s;
+    if (quiet && !quiet_) f_start_ = mean_f;  // a still period begins
+    quiet_ = quiet;
+    return quiet && (mean_f - f_start_).norm() < th_.accel_change_m_s2;
+  }
+
+ private:
+  void resum() {
+    sa_ = sa2_ = sg_ = T(0);
+    sf_.setZero();
+    for (int i = 0; i < n_; ++i) {
+      sa_ += a_[i];
+      sa2_ += a_[i] * a_[i];
+      sg_ += r_[i];
+      sf_ += f_[i];
+    }
+  }
+
+  T a_[N] = {}, r_[N] = {};
+  Vec3 f_[N];
+  int window_ = N, n_ = 0, pos_ = 0;
+  T sa_ = T(0), sa2_ = T(0), sg_ = T(0);
+  Vec3 sf_ = Vec3::Zero(), f_start_ = Vec3::Zero();
+  bool quiet_ = false;
+  StillThresholds<T> th_;
+};
+
+}  // namespace imunav::online

@@ -1,0 +1,48 @@
+// In-motion heading alignment from GNSS velocity.
+//
+// Before the heading is known the filter runs as a free-yaw strapdown system: its attitude is
+// right in roll and pitch, its yaw arbitrary. Horizontal velocity increments of that system,
+// a_k = dv_ins(k), and of the GNSS, b_k = dv_gnss(k), over the same intervals are related by
+// the unknown yaw rotation: b_k = Rz(psi) a_k + e_k. The least-squares psi (2-D Procrustes)
+// is psi = atan2(sum a_k x b_k, sum a_k . b_k); it needs no assumption about how the device
+// is mounted, and turns and speed changes (both excite dv) make it better.
+// Used by the online engine (engine.hpp) and by the host engine's passes.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Core>
+
+namespace imunav::online {
+
+template <typename T>
+class YawFromVelocityIncrements {
+ public:
+  using Vec2 = Eigen::Matrix<T, 2, 1>;
+  void add(const Vec2& dv_ins, const Vec2& dv_gnss) {
+    cross_ += dv_ins.x() * dv_gnss.y() - dv_ins.y() * dv_gnss.x();
+    dot_ += dv_ins.dot(dv_gnss);
+    excitation_ += dv_gnss.squaredNorm();
+    sq_a_ += dv_ins.squaredNorm();
+    ++pairs_;
+  }
+  int pairs() const { return pairs_; }
+  // sqrt(sum |b_k|^2), m/s: how much the velocity changed over the window.
+  T excitation() const { return std::sqrt(excitation_); }
+  T yaw() const { return std::atan2(cross_, dot_); }
+  // 1-sigma of psi from the fit residual: sum |b - R a|^2 = sum|a|^2 + sum|b|^2 - 2 |(dot, cross)|.
+  T sigma_yaw() const {
+    if (pairs_ < 2) return T(3.14159265358979323846);
+    const T res = std::max(T(0), sq_a_ + excitation_ - T(2) * std::hypot(cross_, dot_));
+    const T sigma_e2 = res / (T(2) * T(pairs_) - T(1));  // per component, 2n equations, 1 unknown
+    return std::sqrt(sigma_e2 / std::max(excitation_, T(1e-12)));
+  }
+  void clear() { *this = YawFromVelocityIncrements(); }
+
+ private:
+  T cross_ = T(0), dot_ = T(0), excitation_ = T(0), sq_a_ = T(0);
+  int pairs_ = 0;
+};
+
+}  // namespace imunav::online

@@ -1,0 +1,262 @@
+// The online engine (online/engine.hpp) run over simulated recordings as firmware would feed it
+// (engine::run_online), and its C API.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "imunav/analysis/evaluate.hpp"
+#include "imunav/engine/online_run.hpp"
+#include "imunav/io/config_loader.hpp"
+#include "imunav/online/c_config.hpp"
+#include "imunav/online/imunav_online.h"
+#include "imunav/sim/scenario.hpp"
+#include "imunav/sim/simulate.hpp"
+
+namespace {
+
+using namespace imunav;
+
+const std::string kScenarios = std::string(IMUNAV_SOURCE_DIR) + "/configs/scenarios/";
+
+const Dataset& drive() {
+  static const Dataset d = sim::simulate(sim::load_scenario(kScenarios + "car-drive-short.json"), 1);
+  return d;
+}
+const Dataset& drive_with_mag() {
+  static const Dataset d = sim::simulate(sim::load_scenario(kScenarios + "car-drive-mag.json"), 1);
+  return d;
+}
+
+struct OnlineRun {
+  std::vector<TrajectoryRow> rows;
+  engine::OnlineRunSummary summary;
+};
+OnlineRun run(const Dataset& d, const engine::OnlineRunOptions& opt = {}, Config c = io::default_config()) {
+  OnlineRun r;
+  r.summary = engine::run_online(d, c, opt, [&](const TrajectoryRow& row) { r.rows.push_back(row); });
+  return r;
+}
+
+// Mean of e_h^2 / (sigma_n^2 + sigma_e^2) over the truth epochs from t_from (1 when the
+// horizontal sigmas are honest), with the row nearest in time.
+double normalised_horizontal_error(const std::vector<TrajectoryRow>& rows, const std::vector<TruthSample>& truth,
+                                   double t_from) {
+  std::vector<analysis::EpochError> epochs;
+  analysis::evaluate(rows, truth, &epochs, [&](double t) { return t >= t_from; });
+  double s = 0;
+  std::size_t n = 0, j = 0;
+  for (const auto& e : epochs) {
+    while (j + 1 < rows.size() && rows[j + 1].t <= e.t) ++j;
+    const double var = rows[j].sigma_p.x() * rows[j].sigma_p.x() + rows[j].sigma_p.y() * rows[j].sigma_p.y();
+    s += e.horizontal_m * e.horizontal_m / var;
+    ++n;
+  }
+  return n ? s / n : NAN;
+}
+
+// The drive through the online engine: it aligns in motion, fuses every fix, and its error
+// against the truth stays at the GNSS level with sigmas that follow it.
+TEST(OnlineEngine, NavigatesASimulatedDriveWithHonestSigmas) {
+  const OnlineRun r = run(drive());
+  const online::Counts& c = r.summary.counts;
+  ASSERT_TRUE(std::isfinite(r.summary.first_navigating_t));
+  EXPECT_LT(r.summary.first_navigating_t - drive().imu.front().t, 25.0);  // the drive sets off at 10 s
+  EXPECT_EQ(c.gnss_position.late + c.gnss_position.refused + c.imu.refused, 0u);
+  EXPECT_GE(c.gnss_position.fused + c.alignment_only + c.gnss_position.dropped + 2, c.gnss_position.received);
+  const double t_nav = r.summary.first_navigating_t + 10.0;
+  const analysis::ErrorStats e =
+      analysis::evaluate(r.rows, drive().truth, nullptr, [&](double t) { return t >= t_nav; });
+  const double nees = normalised_horizontal_error(r.rows, drive().truth, t_nav);
+  std::printf("online engine, car-drive-short: horizontal RMS %.3f m (max %.3f), mean e^2/sigma^2 %.2f\n",
+              e.horizontal_rms_m, e.horizontal_max_m, nees);
+  EXPECT_LT(e.horizontal_rms_m, 3.0);  // 1 Hz fixes of 1.5-2.5 m and a 25 s outage (host forward: 1.1 m)
+  EXPECT_GT(nees, 0.2);
+  EXPECT_LT(nees, 3.0);
+}
+
+// A fix is fused at its own time whenever it arrives inside the horizon: the trajectory is the
+// same, to the bit, whether fixes arrive at once or 0.2 s late.
+TEST(OnlineEngine, ArrivalInsideTheHorizonDoesNotChangeTheTrajectory) {
+  engine::OnlineRunOptions now, late;
+  now.gnss_arrival_delay_s = 0.0;
+  late.gnss_arrival_delay_s = 0.2;
+  const OnlineRun a = run(drive(), now), b = run(drive(), late);
+  ASSERT_EQ(a.rows.size(), b.rows.size());
+  ASSERT_GT(a.rows.size(), 1000u);
+  for (std::size_t i = 0; i < a.rows.size(); i += 97) {
+    EXPECT_EQ(a.rows[i].t, b.rows[i].t);
+    EXPECT_EQ(a.rows[i].p_ned, b.rows[i].p_ned) << "row " << i;
+    EXPECT_EQ(a.rows[i].q_nb, b.rows[i].q_nb) << "row " << i;
+  }
+  EXPECT_EQ(a.summary.counts.gnss_position.fused, b.summary.counts.gnss_position.fused);
+}
+
+// What the Cortex-M4 runs (float) stays within the replay target of the host's double run.
+TEST(OnlineEngine, FloatFollowsDouble) {
+  engine::OnlineRunOptions f;
+  f.single_precision = true;
+  const OnlineRun d = run(drive()), s = run(drive(), f);
+  ASSERT_EQ(d.rows.size(), s.rows.size());
+  double max_h = 0, max_yaw = 0;
+  for (std::size_t i = 0; i < d.rows.size(); ++i) {
+    max_h = std::max(max_h, (d.rows[i].p_ned - s.rows[i].p_ned).head<2>().norm());
+    double dy = std::abs(d.rows[i].rpy_deg.z() - s.rows[i].rpy_deg.z());
+    max_yaw = std::max(max_yaw, std::min(dy, 360 - dy));
+  }
+  std::printf("float vs double: max horizontal %.4f m, max yaw %.4f deg\n", max_h, max_yaw);
+  EXPECT_LT(max_h, 0.05);
+  EXPECT_LT(max_yaw, 0.1);
+}
+
+// With the magnetometer and the field of the WMM at the site the heading is there right after
+// leveling, before the car moves.
+TEST(OnlineEngine, MagnetometerHeadingRightAfterLeveling) {
+  Config c = io::default_config();
+  c.init.heading_source = "mag";
+  const OnlineRun r = run(drive_with_mag(), {}, c);
+  ASSERT_TRUE(std::isfinite(r.summary.first_navigating_t));
+  EXPECT_LT(r.summary.first_navigating_t - drive_with_mag().imu.front().t, 1.5);
+  EXPECT_GT(r.summary.counts.mag.fused, r.summary.counts.mag.received * 9 / 10);
+  // The heading when the car is still parked (truth at 15 s; it sets off at 20 s).
+  const TruthSample* truth = nullptr;
+  for (const auto& t : drive_with_mag().truth)
+    if (t.t >= drive_with_mag().imu.front().t + 15.0) {
+      truth = &t;
+      break;
+    }
+  ASSERT_NE(truth, nullptr);
+  const TrajectoryRow* row = nullptr;
+  for (const auto& x : r.rows)
+    if (x.t >= truth->t) {
+      row = &x;
+      break;
+    }
+  ASSERT_NE(row, nullptr);
+  const Eigen::Quaterniond qt(truth->q_nb(0), truth->q_nb(1), truth->q_nb(2), truth->q_nb(3));
+  const Eigen::Quaterniond qe(row->q_nb(0), row->q_nb(1), row->q_nb(2), row->q_nb(3));
+  const double err_deg = qt.angularDistance(qe) * 180 / M_PI;
+  EXPECT_LT(err_deg, 3.0);
+  EXPECT_LT(err_deg, 3 * row->sigma_rpy_deg.z() + 0.5);
+}
+
+// A walk into a building (151 s without GNSS): with the walking aid the step updates carry the
+// track through the outage; without it the IMU alone drifts away.
+TEST(OnlineEngine, WalkingAidBridgesALongOutageIndoors) {
+  const Dataset d = sim::simulate(sim::load_scenario(kScenarios + "walk-indoors.json"), 1);
+  Config c = io::default_config();
+  const OnlineRun plain = run(d, {}, c);
+  c.walking.enabled = true;
+  const OnlineRun walk = run(d, {}, c);
+  const analysis::ErrorStats e_plain = analysis::evaluate(plain.rows, d.truth);
+  const analysis::ErrorStats e_walk = analysis::evaluate(walk.rows, d.truth);
+  std::printf("walk-indoors: horizontal RMS %.2f m with the walking aid (%u of %u steps fused), %.1f m without\n",
+              e_walk.horizontal_rms_m, walk.summary.counts.steps_fused, walk.summary.counts.steps, e_plain.horizontal_rms_m);
+  EXPECT_GT(walk.summary.counts.steps_fused, 100u);
+  EXPECT_LT(walk.summary.counts.steps_fused, walk.summary.counts.steps);  // not while fixes come
+  EXPECT_LT(e_walk.horizontal_rms_m, 6.0);  // host forward with the detected aid: 2.4 m
+  EXPECT_GT(e_plain.horizontal_rms_m, 5 * e_walk.horizontal_rms_m);
+}
+
+// Samples the engine cannot use are refused or counted as late, never silently taken.
+TEST(OnlineEngine, RefusesBadSamplesAndCountsLateOnes) {
+  online::Config<double> cfg;
+  cfg.imu_rate_hz = 100;
+  cfg.horizon_s = 0.05;
+  online::Engine<double> nav(cfg);
+  online::ImuIn<double> s;
+  s.f_s = Eigen::Vector3d(0, 0, -9.81);
+  for (int k = 0; k < 300; ++k) {
+    s.t_us = 10000 * k;
+    ASSERT_EQ(nav.push_imu(s), online::PushStatus::Queued);
+  }
+  EXPECT_EQ(nav.push_imu(s), online::PushStatus::Refused);  // the same time again
+  s.t_us += 10000;
+  s.w_s.x() = NAN;
+  EXPECT_EQ(nav.push_imu(s), online::PushStatus::Refused);
+  online::GnssIn<double> g;
+  g.t_us = 1000000;  // long before the filter's time (about 2.95 s)
+  EXPECT_EQ(nav.push_gnss(g), online::PushStatus::Late);
+  online::MagIn<double> m;
+  m.t_us = nav.filter_time_us() + 20000;
+  m.m_s = Eigen::Vector3d(20, 0, 40);
+  EXPECT_EQ(nav.push_mag(m), online::PushStatus::Queued);
+  const online::Counts& c = nav.counts();
+  EXPECT_EQ(c.imu.refused, 2u);
+  EXPECT_EQ(c.gnss_position.late, 1u);
+  EXPECT_EQ(c.imu_processed, 295u);  // all but the horizon's 5 samples
+  EXPECT_EQ(nav.phase(), online::Phase::Heading);  // leveled, waiting for the magnetometer sample's time
+}
+
+// The C API is the float engine: the same pushes give the same output, bit for bit.
+TEST(OnlineEngine, CApiIsTheFloatEngine) {
+  const Dataset& d = drive_with_mag();
+  engine::OnlineRunSummary sum;
+  const imunav_online_config cfg = engine::online_config(d, io::default_config(), {}, sum);
+  static imunav_online_storage storage;
+  imunav_online* c = imunav_online_init(&storage, &cfg);
+  ASSERT_NE(c, nullptr);
+  online::Engine<float> e(online::config_from_c<float>(cfg));
+  std::size_t m = 0, g = 0;
+  imunav_online_output out;
+  for (std::size_t i = 0; i < 6000; ++i) {
+    const ImuSample& s = d.imu[i];
+    while (m < d.mag.size() && d.mag[m].t <= s.t) {
+      const Eigen::Vector3f v = d.mag[m].m_s.cast<float>();
+      const auto t = static_cast<std::int64_t>(std::llround(d.mag[m].t * 1e6));
+      imunav_online_push_mag(c, t, v.data());
+      online::MagIn<float> in;
+      in.t_us = t;
+      in.m_s = v;
+      e.push_mag(in);
+      ++m;
+    }
+    while (g < d.gnss.size() && d.gnss[g].t <= s.t) {
+      imunav_online_gnss fix{};
+      fix.t_us = std::llround(d.gnss[g].t * 1e6);
+      fix.lat_1e7 = static_cast<std::int32_t>(std::lround(d.gnss[g].lat_deg * 1e7));
+      fix.lon_1e7 = static_cast<std::int32_t>(std::lround(d.gnss[g].lon_deg * 1e7));
+      fix.height_m = static_cast<float>(d.gnss[g].alt_m);
+      fix.h_acc_m = static_cast<float>(d.gnss[g].h_acc_m);
+      fix.v_acc_m = static_cast<float>(d.gnss[g].v_acc_m);
+      for (int k = 0; k < 3; ++k) fix.v_n[k] = static_cast<float>(d.gnss[g].v_ned(k));
+      fix.s_acc_m_s = static_cast<float>(d.gnss[g].s_acc_m_s);
+      imunav_online_push_gnss(c, &fix);
+      online::GnssIn<float> in;
+      in.t_us = fix.t_us;
+      in.lat_1e7 = fix.lat_1e7;
+      in.lon_1e7 = fix.lon_1e7;
+      in.height_m = fix.height_m;
+      in.h_acc_m = fix.h_acc_m;
+      in.v_acc_m = fix.v_acc_m;
+      in.v_n = Eigen::Vector3f(fix.v_n[0], fix.v_n[1], fix.v_n[2]);
+      in.s_acc_m_s = fix.s_acc_m_s;
+      e.push_gnss(in);
+      ++g;
+    }
+    const Eigen::Vector3f f = s.f_s.cast<float>(), w = s.w_s.cast<float>();
+    const auto t = static_cast<std::int64_t>(std::llround(s.t * 1e6));
+    imunav_online_push_imu(c, t, f.data(), w.data());
+    online::ImuIn<float> in;
+    in.t_us = t;
+    in.f_s = f;
+    in.w_s = w;
+    e.push_imu(in);
+  }
+  imunav_online_get_output(c, &out);
+  const online::Output<float>& o = e.output();
+  EXPECT_EQ(out.phase, static_cast<int>(o.phase));
+  EXPECT_EQ(out.phase, IMUNAV_PHASE_NAVIGATING);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(out.p_n[k], o.p_n(k));
+    EXPECT_EQ(out.v_n[k], o.v_n(k));
+  }
+  EXPECT_EQ(out.q_nb[0], o.q_nb.w());
+  imunav_online_counts k;
+  imunav_online_get_counts(c, &k);
+  EXPECT_EQ(k.mag.fused, e.counts().mag.fused);
+  EXPECT_GT(k.mag.fused, 0u);
+  EXPECT_EQ(k.gnss_position.fused, e.counts().gnss_position.fused);
+}
+
+}  // namespace
