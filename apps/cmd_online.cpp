@@ -77,7 +77,7 @@ int run_online_command(const OnlineArgs& a) {
   j["precision"] = opt.single_precision ? "float" : "double";
   j["dataset"] = a.dataset;
   j["command_line"] = command_line();
-  j["horizon_s"] = opt.horizon_s;
+  j["horizon_s"] = s.config.horizon_s;
   j["gnss_arrival_delay_s"] = opt.gnss_arrival_delay_s;
   j["imu_sample_rate_hz"] = s.config.imu_rate_hz;
   j["output_rows"] = s.rows;

@@ -52,10 +52,11 @@ std::vector<Event> arrivals(const imunav::Dataset& data, const std::vector<std::
   return ev;
 }
 
+// A fix stamped t describes t - time_offset (gnss.time_offset_s, the receiver's latency).
 template <typename T>
-online::GnssIn<T> gnss_in(const imunav::GnssSample& g, bool use_velocity) {
+online::GnssIn<T> gnss_in(const imunav::GnssSample& g, bool use_velocity, double time_offset_s) {
   online::GnssIn<T> f;
-  f.t_us = to_us(g.t);
+  f.t_us = to_us(g.t - time_offset_s);
   f.lat_1e7 = to_1e7(g.lat_deg);
   f.lon_1e7 = to_1e7(g.lon_deg);
   f.height_m = T(g.alt_m);
@@ -199,7 +200,7 @@ void run(const imunav::Dataset& data, const imunav::Config& config, const Online
         append(bytes, rec);
       }
     } else {
-      const online::GnssIn<T> g = gnss_in<T>(data.gnss[e.index], config.gnss.use_velocity);
+      const online::GnssIn<T> g = gnss_in<T>(data.gnss[e.index], config.gnss.use_velocity, config.gnss.time_offset_s);
       nav.push_gnss(g);
       if (stream) {
         imunav_replay_record rec = record(IMUNAV_REPLAY_GNSS, g.t_us);
@@ -280,6 +281,15 @@ OnlineRunSummary run_online(const imunav::Dataset& data, const imunav::Config& c
                                 std::to_string(opt.horizon_s) + " s)");
   OnlineRunSummary sum;
   sum.config = online_config(data, config, opt, sum);
+  // A fix arrives gnss_arrival_delay_s after its stamp and describes the stamp minus the
+  // receiver's latency: the horizon must hold both, or every fix would come too late.
+  const double behind = opt.gnss_arrival_delay_s + std::max(0.0, config.gnss.time_offset_s);
+  if (behind >= opt.horizon_s) {
+    sum.config.horizon_s = static_cast<float>(behind + 0.05);
+    sum.warnings.push_back("fixes arrive " + std::to_string(behind) + " s after their time (arrival delay + " +
+                           "gnss.time_offset_s): the horizon is raised from " + std::to_string(opt.horizon_s) + " to " +
+                           std::to_string(sum.config.horizon_s) + " s");
+  }
   std::vector<std::size_t> fixes;
   if (config.gnss.enabled)
     for (std::size_t i = 0; i < data.gnss.size(); ++i) {
@@ -291,8 +301,8 @@ OnlineRunSummary run_online(const imunav::Dataset& data, const imunav::Config& c
   const bool mag_on = sum.config.use_mag != 0;
   if (opt.single_precision) run<float>(data, config, opt, fixes, mag_on, sum, row);
   else run<double>(data, config, opt, fixes, mag_on, sum, row);
-  if (config.gnss.time_offset_s != 0 || config.gnss.velocity_lag_s != 0)
-    sum.warnings.push_back("gnss.time_offset_s and gnss.velocity_lag_s are not applied by the online engine");
+  if (config.gnss.velocity_lag_s != 0)
+    sum.warnings.push_back("gnss.velocity_lag_s is not applied by the online engine (gnss.time_offset_s is)");
   return sum;
 }
 

@@ -92,6 +92,19 @@ TEST(OnlineEngine, ArrivalInsideTheHorizonDoesNotChangeTheTrajectory) {
   EXPECT_EQ(a.summary.counts.gnss_position.fused, b.summary.counts.gnss_position.fused);
 }
 
+// A receiver latency from the configuration (gnss.time_offset_s) moves each fix to the time it
+// describes; the horizon is raised to hold it, so no fix comes too late.
+TEST(OnlineEngine, ConfiguredLatencyIsHeldByTheHorizon) {
+  Config c = io::default_config();
+  c.gnss.time_offset_s = 0.2;
+  engine::OnlineRunOptions opt;  // fixes arrive 0.1 s after their stamp: 0.3 s after their time
+  const OnlineRun r = run(drive(), opt, c);
+  EXPECT_EQ(r.summary.counts.gnss_position.late, 0u);
+  EXPECT_GT(r.summary.config.horizon_s, 0.3f);
+  ASSERT_FALSE(r.summary.warnings.empty());
+  EXPECT_NE(r.summary.warnings.back().find("horizon is raised"), std::string::npos);
+}
+
 // What the Cortex-M4 runs (float) stays within the replay target of the host's double run.
 TEST(OnlineEngine, FloatFollowsDouble) {
   engine::OnlineRunOptions f;
