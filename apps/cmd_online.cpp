@@ -26,7 +26,7 @@ namespace fs = std::filesystem;
 struct OnlineArgs {
   std::string dataset, config_path, out, stream;
   bool single = false, quiet = false, force = false, no_mag = false, vehicle = false, walking = false;
-  double arrival = 0.1, horizon = 0.25;
+  double arrival = 0.1, horizon = 0.25, output_rate = -1;
 };
 
 nlohmann::json counts_json(const online::SensorCounts& c) {
@@ -39,6 +39,7 @@ int run_online_command(const OnlineArgs& a) {
   if (a.no_mag) config.mag.enabled = false;
   if (a.vehicle) config.vehicle.enabled = true;
   if (a.walking) config.walking.enabled = true;
+  if (a.output_rate >= 0) config.output.rate_hz = a.output_rate;
   std::string out = a.out;
   if (out.empty()) out = (fs::path("imunav-out") / (fs::path(a.dataset).lexically_normal().filename().string() + "-online")).string();
   if (!a.stream.empty()) io::check_output_file(a.stream, a.force);
@@ -90,6 +91,9 @@ int run_online_command(const OnlineArgs& a) {
                  {"gnss_not_pushed", s.gnss_not_pushed},
                  {"imu_processed", c.imu_processed},
                  {"alignment_only", c.alignment_only},
+                 {"gnss_while_leveling", c.while_leveling},
+                 {"gnss_pending_at_end", s.gnss_pending},
+                 {"mag_pending_at_end", s.mag_pending},
                  {"zupt", c.zupt},
                  {"zupt_gated", c.zupt_gated},
                  {"vehicle", c.vehicle},
@@ -104,9 +108,11 @@ int run_online_command(const OnlineArgs& a) {
               (fs::path(out) / "summary.json").string().c_str());
   if (!a.stream.empty()) std::printf("replay stream: %s\n", a.stream.c_str());
   if (!a.quiet) {
-    std::fprintf(stderr, "gnss position: %u in, %u fused, %u gated, %u late, %u used for the alignment only, %u resets\n",
+    std::fprintf(stderr,
+                 "gnss position: %u in, %u fused, %u gated, %u late, %u dropped, %u while leveling, %u used for the "
+                 "alignment only, %zu pending at the end; %u resets\n",
                  c.gnss_position.received, c.gnss_position.fused, c.gnss_position.gated, c.gnss_position.late,
-                 c.alignment_only, c.position_resets);
+                 c.gnss_position.dropped, c.while_leveling, c.alignment_only, s.gnss_pending, c.position_resets);
     std::fprintf(stderr, "gnss velocity: %u in, %u fused, %u gated\n", c.gnss_velocity.received, c.gnss_velocity.fused,
                  c.gnss_velocity.gated);
     std::fprintf(stderr, "magnetometer:  %u in, %u fused, %u gated, %u late, %u dropped (queue full)\n", c.mag.received,
@@ -145,6 +151,8 @@ void add_online_command(CLI::App& app, Commands& out) {
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--horizon", a->horizon, "the engine's delayed fusion horizon, s (default 0.25)")
       ->check(CLI::PositiveNumber);
+  cmd->add_option("--output-rate", a->output_rate, "output rate in Hz (0: every IMU sample)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--no-mag", a->no_mag, "do not fuse the magnetometer");
   cmd->add_flag("--vehicle", a->vehicle, "land vehicle: lateral and vertical velocity zero while moving");
   cmd->add_flag("--walking", a->walking,

@@ -217,6 +217,8 @@ void run(const imunav::Dataset& data, const imunav::Config& config, const Online
     }
   }
   sum.counts = nav.counts();
+  sum.gnss_pending = static_cast<std::size_t>(nav.pending_gnss());
+  sum.mag_pending = static_cast<std::size_t>(nav.pending_mag());
   if (stream) {
     header.records = static_cast<std::uint32_t>((bytes.size() - sizeof(header)) / sizeof(imunav_replay_record));
     std::memcpy(bytes.data(), &header, sizeof(header));

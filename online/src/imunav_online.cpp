@@ -98,6 +98,9 @@ void imunav_online_get_counts(const imunav_online* nav, imunav_online_counts* c)
   put(k.gnss_velocity, c->gnss_velocity);
   c->imu_processed = k.imu_processed;
   c->alignment_only = k.alignment_only;
+  c->while_leveling = k.while_leveling;
+  c->pending_mag = static_cast<uint32_t>(engine(nav)->pending_mag());
+  c->pending_gnss = static_cast<uint32_t>(engine(nav)->pending_gnss());
   c->zupt = k.zupt;
   c->zupt_gated = k.zupt_gated;
   c->vehicle = k.vehicle;

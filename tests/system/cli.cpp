@@ -76,6 +76,39 @@ TEST(Cli, FuseWritesContractTrajectoryAndSummary) {
   fs::remove_all(out);
 }
 
+// imunav online: the walk through the online engine, the contract columns, counts that add up,
+// the replay stream, and no overwriting without --force.
+TEST(Cli, OnlineWritesTheContractTrajectoryAndTheReplayStream) {
+  const fs::path out = temp_dir("online");
+  const fs::path stream = temp_dir("online_stream").string() + ".bin";
+  const Result r = run("online " + kWalk + " --out " + out.string() + " --stream " + stream.string() + " -q");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("error against the truth"), std::string::npos) << r.out;
+  const std::string traj = slurp(out / "trajectory.csv");
+  EXPECT_EQ(traj.rfind("t,lat,lon,alt,n,e,d,vn,ve,vd,qw,qx,qy,qz,roll_deg,pitch_deg,yaw_deg,sigma_n,sigma_e,sigma_d,", 0), 0u);
+  const nlohmann::json s = nlohmann::json::parse(slurp(out / "summary.json"));
+  EXPECT_EQ(s["engine"], "online");
+  EXPECT_EQ(s["precision"], "float");  // --stream holds the float engine's outputs
+  const nlohmann::json& g = s["counts"]["gnss_position"];
+  EXPECT_EQ(g["received"], 536);
+  // Every fix is accounted for: fused, gated, late, dropped (before the first IMU sample), taken
+  // while leveling, used by the in-motion alignment only, or still queued at the end.
+  const nlohmann::json& c = s["counts"];
+  EXPECT_EQ(g["fused"].get<int>() + g["gated"].get<int>() + g["late"].get<int>() + g["dropped"].get<int>() +
+                c["gnss_while_leveling"].get<int>() + c["alignment_only"].get<int>() + c["gnss_pending_at_end"].get<int>(),
+            536);
+  EXPECT_GT(g["fused"].get<int>(), 500);
+  EXPECT_EQ(s["output_rows"].get<std::size_t>() + 1, static_cast<std::size_t>(std::count(traj.begin(), traj.end(), '\n')));
+  // The stream: a header and 64-byte records, one per push and per expected output.
+  const auto bytes = fs::file_size(stream);
+  EXPECT_GT(bytes, 20455u * 64u);
+  const Result again = run("online " + kWalk + " --out " + out.string() + " -q");
+  EXPECT_NE(again.code, 0);
+  EXPECT_NE(again.out.find("--force"), std::string::npos) << again.out;
+  fs::remove_all(out);
+  fs::remove(stream);
+}
+
 // --version prints the CMake project version (the one in the top-level CMakeLists.txt).
 TEST(Cli, VersionIsTheProjectVersion) {
   const Result r = run("--version");

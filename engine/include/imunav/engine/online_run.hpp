@@ -34,6 +34,7 @@ struct OnlineRunSummary {
   online::Counts counts;
   std::size_t rows = 0;
   std::size_t gnss_not_pushed = 0;          // disabled, or below gnss.min_fix
+  std::size_t gnss_pending = 0, mag_pending = 0;  // still queued when the recording ended
   double first_navigating_t = 0;            // s; NaN when it never navigated
   std::vector<std::string> warnings;
 };

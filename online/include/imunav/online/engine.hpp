@@ -154,6 +154,7 @@ struct Counts {
   SensorCounts imu, mag, gnss_position, gnss_velocity;
   std::uint32_t imu_processed = 0;     // samples the delayed filter has propagated over
   std::uint32_t alignment_only = 0;    // fixes used only by the in-motion alignment
+  std::uint32_t while_leveling = 0;    // fixes while leveling: they place the start, not fused
   std::uint32_t zupt = 0, vehicle = 0;  // aid updates fused
   std::uint32_t zupt_gated = 0;
   std::uint32_t steps = 0, steps_fused = 0;  // detected while navigating; fused (in outages)
@@ -269,6 +270,10 @@ class Engine {
   const Output<T>& output() const { return out_; }
   Phase phase() const { return phase_; }
   const Counts& counts() const { return counts_; }
+  // Measurements queued for times the filter has not reached yet (at the end of a recording:
+  // pushed, never used).
+  int pending_mag() const { return mag_.size(); }
+  int pending_gnss() const { return gnss_.size(); }
   const Filter& filter() const { return filter_; }  // the delayed filter
   std::int64_t filter_time_us() const { return t_d_; }
   const LocalProjection<T>& projection() const { return projection_; }
@@ -547,7 +552,10 @@ class Engine {
 
   void on_gnss(const GnssIn<T>& g) {
     remember_fix(g);
-    if (phase_ == Phase::Leveling) return;  // the position is placed when leveling ends
+    if (phase_ == Phase::Leveling) {  // the position is placed when leveling ends
+      ++counts_.while_leveling;
+      return;
+    }
     if (phase_ == Phase::Heading && use_gnss_heading_ && feed_alignment(g)) {
       ++counts_.alignment_only;
       return;
