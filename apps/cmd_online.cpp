@@ -96,6 +96,7 @@ int run_online_command(const OnlineArgs& a) {
                  {"mag_pending_at_end", s.mag_pending},
                  {"zupt", c.zupt},
                  {"zupt_gated", c.zupt_gated},
+                 {"zaru", c.zaru},
                  {"vehicle", c.vehicle},
                  {"steps", c.steps},
                  {"steps_fused", c.steps_fused},

@@ -103,6 +103,7 @@ void imunav_online_get_counts(const imunav_online* nav, imunav_online_counts* c)
   c->pending_gnss = static_cast<uint32_t>(engine(nav)->pending_gnss());
   c->zupt = k.zupt;
   c->zupt_gated = k.zupt_gated;
+  c->zaru = k.zaru;
   c->vehicle = k.vehicle;
   c->steps = k.steps;
   c->steps_fused = k.steps_fused;

@@ -54,3 +54,24 @@ def assert_matches_csv_print(traj, csv_cols):
 @pytest.fixture(scope="session")
 def source():
     return SOURCE
+
+
+def assert_same_results(a, b, rel=1e-12, path=""):
+    """Two summaries / reports of the same run by the CLI and by the module: the same keys, counts,
+    strings and flags exactly, every float to `rel` relative. Not bit for bit: the two are separate
+    links of the same static libraries, and an inline template compiled into several objects (the
+    Kalman update is used by the batch engine, the facade and the online engine) can differ in its
+    last bit between them (GCC's inlining and FMA contraction are decided per object); each link
+    keeps one of the copies. The trajectories printed by the writer still agree byte for byte."""
+    if isinstance(a, dict):
+        assert isinstance(b, dict) and set(a) == set(b), f"{path}: keys {sorted(set(a) ^ set(b))}"
+        for k in a:
+            assert_same_results(a[k], b[k], rel, f"{path}.{k}")
+    elif isinstance(a, list):
+        assert isinstance(b, list) and len(a) == len(b), f"{path}: lengths"
+        for i, (x, y) in enumerate(zip(a, b)):
+            assert_same_results(x, y, rel, f"{path}[{i}]")
+    elif isinstance(a, float) and isinstance(b, (float, int)) and not isinstance(b, bool):
+        assert a == pytest.approx(b, rel=rel, abs=1e-300, nan_ok=True), f"{path}: {a} != {b}"
+    else:
+        assert a == b, f"{path}: {a!r} != {b!r}"

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import imunav
-from conftest import SOURCE, assert_matches_csv_print, read_csv_columns, run_cli
+from conftest import SOURCE, assert_matches_csv_print, assert_same_results, read_csv_columns, run_cli
 
 RTK_WALK = SOURCE / "examples" / "rtk-walk"
 LOGGER_BIN = SOURCE / "examples" / "logger" / "IMUDATA-ctverecChuze.BIN"
@@ -36,8 +36,8 @@ def compare(tmp_path, input_path, traj, summary, *flags):
     for s in (summary, cli_summary):  # the latency and correlation estimations' own wall times, as run_time_s
         s.get("gnss_time_offset_estimate", {}).pop("run_time_s", None)
         s.get("gnss_correlation_estimate", {}).pop("run_time_s", None)
-    assert {k: v for k, v in summary.items() if k not in NOT_COMPARED} == \
-           {k: v for k, v in cli_summary.items() if k not in NOT_COMPARED}
+    assert_same_results({k: v for k, v in summary.items() if k not in NOT_COMPARED},
+                        {k: v for k, v in cli_summary.items() if k not in NOT_COMPARED})
     assert summary["dataset"] == str(input_path)
     return cli_summary
 

@@ -4,7 +4,7 @@ import json
 import numpy as np
 
 import imunav
-from conftest import SOURCE, run_cli
+from conftest import SOURCE, assert_same_results, run_cli
 
 SCENARIO = SOURCE / "configs" / "scenarios" / "car-drive-short.json"
 SIM_DRIVE = SOURCE / "examples" / "sim-drive"
@@ -44,7 +44,7 @@ def test_tune_equals_cli(tmp_path):
     written = json.loads((tmp_path / "py.json").read_text())
     for j in (cli, py, written):
         j["tuning_report"].pop("run_time_s")
-    assert py == cli  # the tuned configuration and the whole report
+    assert_same_results(py, cli)  # the tuned configuration and the whole report (conftest: to rounding)
     assert written == py
     cost = py["tuning_report"]["cost"]
     assert cost["kind"] == "truth" and cost["after"] <= cost["before"]

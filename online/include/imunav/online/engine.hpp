@@ -116,6 +116,9 @@ struct Config {
   // Unlike the host's ZUPT (no gate), gated: a vehicle that pulls away smoothly can look still
   // (no vibration, |f| near g) while the filter already knows it moves.
   T zupt_gate_nis = T(21.1075);
+  // After each accepted ZUPT the zero-angular-rate update: the window's mean rate is the gyro bias.
+  bool zaru = true;
+  T zaru_noise_rad_s = T(0.005);
   StillThresholds<T> still;
   bool vehicle = false;
   fusion::Mat3<T> C_vb = fusion::Mat3<T>::Identity();  // body -> vehicle (forward, right, down)
@@ -156,7 +159,7 @@ struct Counts {
   std::uint32_t alignment_only = 0;    // fixes used only by the in-motion alignment
   std::uint32_t while_leveling = 0;    // fixes while leveling: they place the start, not fused
   std::uint32_t zupt = 0, vehicle = 0;  // aid updates fused
-  std::uint32_t zupt_gated = 0;
+  std::uint32_t zupt_gated = 0, zaru = 0;
   std::uint32_t steps = 0, steps_fused = 0;  // detected while navigating; fused (in outages)
   std::uint32_t position_resets = 0, covariance_repairs = 0;
 };
@@ -632,6 +635,10 @@ class Engine {
         const auto st = filter_.fuse_zero_velocity(Mat3::Identity() * n2, cfg_.zupt_gate_nis).status;
         if (st == fusion::UpdateStatus::Accepted) ++counts_.zupt;
         else if (st == fusion::UpdateStatus::Gated) ++counts_.zupt_gated;
+        if (st == fusion::UpdateStatus::Accepted && cfg_.zaru) {
+          const T fs = cfg_.imu_rate_hz, sr = cfg_.zaru_noise_rad_s / fs;
+          if (filter_.fuse_zero_angular_rate(still_.mean_rate() / fs, Mat3::Identity() * (sr * sr)).accepted()) ++counts_.zaru;
+        }
         dirty_ = true;
       }
     }

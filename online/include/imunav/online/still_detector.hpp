@@ -38,9 +38,12 @@ class StillDetector {
     n_ = pos_ = 0;
     sa_ = sa2_ = sg_ = T(0);
     sf_.setZero();
+    sw_.setZero();
     quiet_ = false;
   }
   int window() const { return window_; }
+  // The mean rate over the window (the zero-angular-rate update's measurement).
+  Vec3 mean_rate() const { return n_ > 0 ? Vec3(sw_ / T(n_)) : Vec3::Zero(); }
 
   // Adds one sample; returns whether the window ending at it is still (false until it is full).
   bool add(const Vec3& f_b, const Vec3& w_b, T g) {
@@ -50,16 +53,19 @@ class StillDetector {
       sa2_ -= a_[pos_] * a_[pos_];
       sg_ -= r_[pos_];
       sf_ -= f_[pos_];
+      sw_ -= w_[pos_];
     } else {
       ++n_;
     }
     a_[pos_] = a;
     r_[pos_] = r;
     f_[pos_] = f_b;
+    w_[pos_] = w_b;
     sa_ += a;
     sa2_ += a * a;
     sg_ += r;
     sf_ += f_b;
+    sw_ += w_b;
     pos_ = (pos_ + 1) % window_;
     if (pos_ == 0) resum();
     if (n_ < window_) return false;
@@ -77,19 +83,21 @@ class StillDetector {
   void resum() {
     sa_ = sa2_ = sg_ = T(0);
     sf_.setZero();
+    sw_.setZero();
     for (int i = 0; i < n_; ++i) {
       sa_ += a_[i];
       sa2_ += a_[i] * a_[i];
       sg_ += r_[i];
       sf_ += f_[i];
+      sw_ += w_[i];
     }
   }
 
   T a_[N] = {}, r_[N] = {};
-  Vec3 f_[N];
+  Vec3 f_[N], w_[N];
   int window_ = N, n_ = 0, pos_ = 0;
   T sa_ = T(0), sa2_ = T(0), sg_ = T(0);
-  Vec3 sf_ = Vec3::Zero(), f_start_ = Vec3::Zero();
+  Vec3 sf_ = Vec3::Zero(), sw_ = Vec3::Zero(), f_start_ = Vec3::Zero();
   bool quiet_ = false;
   StillThresholds<T> th_;
 };
