@@ -75,6 +75,26 @@ TEST(OnlineEngine, NavigatesASimulatedDriveWithHonestSigmas) {
   EXPECT_LT(nees, 3.0);
 }
 
+// Fixes without velocity (NMEA GGA, a degraded receiver): the heading from the course of a
+// chord of fixes against the free-yaw frame's mean yaw along it; the drive still navigates.
+TEST(OnlineEngine, PositionOnlyFixesAlignOnAChord) {
+  Dataset d = drive();
+  for (auto& g : d.gnss) g.v_ned.setConstant(NAN);
+  const OnlineRun r = run(d);
+  ASSERT_TRUE(std::isfinite(r.summary.first_navigating_t));
+  EXPECT_EQ(r.summary.counts.gnss_velocity.received, 0u);
+  // With fixes (the 25 s outage from 60 s is bridged by the IMU alone, with no velocity fix
+  // before it to hold the speed: scored apart).
+  const double t0 = d.imu.front().t, t_nav = r.summary.first_navigating_t + 10.0;
+  const analysis::ErrorStats e = analysis::evaluate(r.rows, d.truth, nullptr, [&](double t) {
+    return t >= t_nav && (t < t0 + 60.0 || t > t0 + 95.0);
+  });
+  std::printf("position-only fixes: aligned %.1f s after the start, horizontal RMS %.3f m with fixes\n",
+              r.summary.first_navigating_t - t0, e.horizontal_rms_m);
+  EXPECT_LT(r.summary.first_navigating_t - t0, 30.0);  // it sets off at 10 s
+  EXPECT_LT(e.horizontal_rms_m, 3.5);
+}
+
 // A fix is fused at its own time whenever it arrives inside the horizon: the trajectory is the
 // same, to the bit, whether fixes arrive at once or 0.2 s late.
 TEST(OnlineEngine, ArrivalInsideTheHorizonDoesNotChangeTheTrajectory) {

@@ -482,20 +482,34 @@ class Engine {
         sigma_fix = std::max(aligner_.sigma_yaw(), T(0.0174532925199432958));
       }
     } else if (have_prev_fix_) {
-      // Course along the chord from an anchor fix, once it stands well above the fixes' noise.
-      if (g.t_us - anchor_.t_us > 30000000) anchor_ = prev_fix_;
+      // Course along the chord from an anchor fix (body x forward), once it stands well above
+      // the fixes' noise. The chord's course is the heading along it, so the free-yaw frame is
+      // rotated by the course minus the free frame's mean yaw over the chord's fixes (not its
+      // yaw now: the car may have turned since the anchor), and only while that yaw spread
+      // little (mean resultant above cos 20 deg); sigma: the chord's noise angle and 3 deg for
+      // sideslip and mounting.
+      const T yaw_free = fusion::euler_from_quat<T>(filter_.orientation()).z();
+      if (g.t_us - anchor_.t_us > 30000000) start_chord(prev_fix_, prev_yaw_free_);
+      chord_c_ += std::cos(yaw_free);
+      chord_s_ += std::sin(yaw_free);
+      ++chord_n_;
       const Vec3 d = projection_.to_ned(g.lat_1e7, g.lon_1e7, g.height_m) -
                      projection_.to_ned(anchor_.lat_1e7, anchor_.lon_1e7, anchor_.height_m);
       const T dt = dt_of(g.t_us - anchor_.t_us);
       const T noise = std::hypot(position_sigma(g).x(), position_sigma(anchor_).x());
       const T chord = std::hypot(d.x(), d.y());
-      if (dt > T(0) && chord / dt >= cfg_.course_min_speed_m_s && chord > T(5) * noise) {
+      const T resultant = std::hypot(chord_c_, chord_s_) / T(chord_n_);
+      if (resultant < T(0.94)) {
+        start_chord(g, yaw_free);  // turned too much along this chord: start a new one here
+      } else if (dt > T(0) && chord / dt >= cfg_.course_min_speed_m_s && chord > T(5) * noise) {
         moved_ = true;
-        yaw_fix = std::atan2(d.y(), d.x()) - fusion::euler_from_quat<T>(filter_.orientation()).z();
-        sigma_fix = T(30 * 0.0174532925199432958);
+        yaw_fix = std::atan2(d.y(), d.x()) - std::atan2(chord_s_, chord_c_);
+        sigma_fix = std::hypot(noise / chord, T(3 * 0.0174532925199432958));
       }
+      prev_yaw_free_ = yaw_free;
     } else {
-      anchor_ = g;
+      start_chord(g, fusion::euler_from_quat<T>(filter_.orientation()).z());
+      prev_yaw_free_ = fusion::euler_from_quat<T>(filter_.orientation()).z();
     }
     prev_fix_ = g;
     have_prev_fix_ = true;
@@ -508,6 +522,12 @@ class Engine {
     prev_v_ins_ = filter_.velocity();
     if (moved_) follow_fix(g);
     return moved_;
+  }
+  void start_chord(const GnssIn<T>& g, T yaw_free) {
+    anchor_ = g;
+    chord_c_ = std::cos(yaw_free);
+    chord_s_ = std::sin(yaw_free);
+    chord_n_ = 1;
   }
   // Moving with an unknown heading the fix is not fused, but the position and velocity are put
   // there, so that the output follows the fixes; the jump is taken out of the velocity the next
@@ -735,6 +755,8 @@ class Engine {
   bool have_mag_ = false, have_fix_ = false, field_known_ = false;
   Vec3 last_mag_b_ = Vec3::Zero();
   GnssIn<T> last_fix_, prev_fix_, anchor_;
+  T chord_c_ = T(0), chord_s_ = T(0), prev_yaw_free_ = T(0);
+  int chord_n_ = 0;
   bool moved_ = false, have_prev_fix_ = false;
   Vec3 prev_v_ins_ = Vec3::Zero();
   YawFromVelocityIncrements<T> aligner_;
