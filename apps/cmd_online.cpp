@@ -97,6 +97,7 @@ int run_online_command(const OnlineArgs& a) {
                  {"zupt", c.zupt},
                  {"zupt_gated", c.zupt_gated},
                  {"zaru", c.zaru},
+                 {"mag_suspended", c.mag_suspended},
                  {"vehicle", c.vehicle},
                  {"steps", c.steps},
                  {"steps_fused", c.steps_fused},
@@ -116,8 +117,8 @@ int run_online_command(const OnlineArgs& a) {
                  c.gnss_position.dropped, c.while_leveling, c.alignment_only, s.gnss_pending, c.position_resets);
     std::fprintf(stderr, "gnss velocity: %u in, %u fused, %u gated\n", c.gnss_velocity.received, c.gnss_velocity.fused,
                  c.gnss_velocity.gated);
-    std::fprintf(stderr, "magnetometer:  %u in, %u fused, %u gated, %u late, %u dropped (queue full)\n", c.mag.received,
-                 c.mag.fused, c.mag.gated, c.mag.late, c.mag.dropped);
+    std::fprintf(stderr, "magnetometer:  %u in, %u fused, %u gated, %u judged implausible, %u late, %u dropped (queue full)\n",
+                 c.mag.received, c.mag.fused, c.mag.gated, c.mag_suspended, c.mag.late, c.mag.dropped);
     std::fprintf(stderr, "zupt: %u updates, %u gated; vehicle: %u updates; steps: %u detected, %u fused\n", c.zupt,
                  c.zupt_gated, c.vehicle, c.steps, c.steps_fused);
     for (const auto& w : s.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());

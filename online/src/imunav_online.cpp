@@ -104,6 +104,7 @@ void imunav_online_get_counts(const imunav_online* nav, imunav_online_counts* c)
   c->zupt = k.zupt;
   c->zupt_gated = k.zupt_gated;
   c->zaru = k.zaru;
+  c->mag_suspended = k.mag_suspended;
   c->vehicle = k.vehicle;
   c->steps = k.steps;
   c->steps_fused = k.steps_fused;

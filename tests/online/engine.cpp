@@ -191,6 +191,28 @@ TEST(OnlineEngine, WalkingAidBridgesALongOutageIndoors) {
   EXPECT_GT(e_plain.horizontal_rms_m, 5 * e_walk.horizontal_rms_m);
 }
 
+// A magnetometer 30 uT off (an uncalibrated hard iron) is judged against the model's field
+// and not fused, so the drive comes out as with a good one; a good one is never suspended.
+TEST(OnlineEngine, JudgesTheMagnetometerBeforeTrustingIt) {
+  const OnlineRun good = run(drive_with_mag());
+  Dataset bad = drive_with_mag();
+  for (auto& m : bad.mag) m.m_s += Eigen::Vector3d(30, -10, 20);
+  const OnlineRun r = run(bad);
+  EXPECT_EQ(good.summary.counts.mag_suspended, 0u);
+  EXPECT_GT(good.summary.counts.mag.fused, good.summary.counts.mag.received * 9 / 10);
+  EXPECT_GT(r.summary.counts.mag_suspended, r.summary.counts.mag.received * 9 / 10);
+  Config no_mag = io::default_config();
+  no_mag.mag.enabled = false;
+  const OnlineRun none = run(bad, {}, no_mag);
+  const double e_good = analysis::evaluate(good.rows, bad.truth).horizontal_rms_m;
+  const double e_bad = analysis::evaluate(r.rows, bad.truth).horizontal_rms_m;
+  const double e_none = analysis::evaluate(none.rows, bad.truth).horizontal_rms_m;
+  std::printf("magnetometer 30 uT off: %u of %u samples judged implausible; horizontal RMS %.3f m (without a "
+              "magnetometer %.3f m, with a good one %.3f m)\n",
+              r.summary.counts.mag_suspended, r.summary.counts.mag.received, e_bad, e_none, e_good);
+  EXPECT_LT(e_bad, 1.05 * e_none);  // as if there were none (what the bad one would have cost: not fused)
+}
+
 // Samples the engine cannot use are refused or counted as late, never silently taken.
 TEST(OnlineEngine, RefusesBadSamplesAndCountsLateOnes) {
   online::Config<double> cfg;

@@ -109,6 +109,14 @@ struct Config {
   bool use_mag = true;
   T mag_noise_uT = T(2);
   T mag_gate_nis = T(16.2662);  // chi-square 0.999, 3 degrees of freedom
+  // With the field at the site known (field_n_uT), the magnetometer is judged before it is
+  // trusted (the host's magnitude and inclination limits, mag.*): the bias-corrected field's
+  // magnitude against the model's and its inclination in the navigation frame against the
+  // model's, each averaged over `mag_judge_tau_s`; beyond a limit the magnetometer is suspended
+  // (not fused, counted) until both are back within their tolerances.
+  T mag_judge_tau_s = T(2);
+  T mag_magnitude_limit = T(0.25), mag_magnitude_tolerance = T(0.10);
+  T mag_inclination_limit_rad = T(15 * 0.0174532925199432958), mag_inclination_tolerance_rad = T(5 * 0.0174532925199432958);
 
   // Still aid (ZUPT), vehicle aid (lateral and vertical velocity zero).
   bool zupt = true;
@@ -160,6 +168,7 @@ struct Counts {
   std::uint32_t while_leveling = 0;    // fixes while leveling: they place the start, not fused
   std::uint32_t zupt = 0, vehicle = 0;  // aid updates fused
   std::uint32_t zupt_gated = 0, zaru = 0;
+  std::uint32_t mag_suspended = 0;  // magnetometer samples not fused: judged implausible
   std::uint32_t steps = 0, steps_fused = 0;  // detected while navigating; fused (in outages)
   std::uint32_t position_resets = 0, covariance_repairs = 0;
 };
@@ -227,6 +236,9 @@ class Engine {
     level_f_.setZero();
     level_w_.setZero();
     have_mag_ = have_fix_ = false;
+    mag_ok_ = true;
+    have_judge_ = false;
+    judge_ratio_ = judge_incl_ = T(0);
     field_known_ = false;
     gated_in_row_ = 0;
     since_zupt_ = since_vehicle_ = 0;
@@ -626,8 +638,30 @@ class Engine {
       init_field(m.m_b);
       return;
     }
+    if (!mag_plausible(m)) {
+      ++counts_.mag_suspended;
+      return;
+    }
     const T s2 = cfg_.mag_noise_uT * cfg_.mag_noise_uT;
     count(filter_.fuse_mag(m.m_b, Mat3::Identity() * s2, cfg_.mag_gate_nis).status, counts_.mag);
+  }
+
+  // The magnetometer judge (Config::mag_judge_tau_s): true while the sample may be fused.
+  bool mag_plausible(const MagItem& m) {
+    const Vec3& F = cfg_.field_n_uT;
+    if (!(F.squaredNorm() > T(0))) return true;  // no model of the field: nothing to judge against
+    const Vec3 m_n = filter_.orientation() * (m.m_b - fusion::seg<fusion::State::MagnetometerBias>(filter_.state()));
+    const T ratio = m_n.norm() / F.norm() - T(1);
+    const T incl = std::atan2(m_n.z(), std::hypot(m_n.x(), m_n.y())) - std::atan2(F.z(), std::hypot(F.x(), F.y()));
+    const T a = have_judge_ ? std::min(T(1), dt_of(m.t_us - judge_t_us_) / cfg_.mag_judge_tau_s) : T(1);
+    judge_ratio_ += a * (ratio - judge_ratio_);
+    judge_incl_ += a * (incl - judge_incl_);
+    judge_t_us_ = m.t_us;
+    have_judge_ = true;
+    const T r = std::abs(judge_ratio_), i = std::abs(judge_incl_);
+    if (mag_ok_ && (r > cfg_.mag_magnitude_limit || i > cfg_.mag_inclination_limit_rad)) mag_ok_ = false;
+    else if (!mag_ok_ && r < cfg_.mag_magnitude_tolerance && i < cfg_.mag_inclination_tolerance_rad) mag_ok_ = true;
+    return mag_ok_;
   }
 
   // Per-sample aids at the filter's time.
@@ -754,6 +788,9 @@ class Engine {
   bool use_gnss_heading_ = false;
   bool have_mag_ = false, have_fix_ = false, field_known_ = false;
   Vec3 last_mag_b_ = Vec3::Zero();
+  bool mag_ok_ = true, have_judge_ = false;
+  T judge_ratio_ = T(0), judge_incl_ = T(0);
+  std::int64_t judge_t_us_ = 0;
   GnssIn<T> last_fix_, prev_fix_, anchor_;
   T chord_c_ = T(0), chord_s_ = T(0), prev_yaw_free_ = T(0);
   int chord_n_ = 0;

@@ -85,7 +85,7 @@ typedef struct {
 } imunav_online_sensor_counts;
 typedef struct {
   imunav_online_sensor_counts imu, mag, gnss_position, gnss_velocity;
-  uint32_t imu_processed, alignment_only, while_leveling, zupt, zupt_gated, zaru, vehicle, steps, steps_fused,
+  uint32_t imu_processed, alignment_only, while_leveling, zupt, zupt_gated, zaru, mag_suspended, vehicle, steps, steps_fused,
       position_resets, covariance_repairs;
   uint32_t pending_mag, pending_gnss; /* queued for times the filter has not reached yet */
 } imunav_online_counts;
