@@ -16,7 +16,9 @@ if(IMUNAV_BUILD_TESTS)
   set_tests_properties(Bench.McuTargets PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
   # The online engine replayed on the Cortex-M4 (C API, float) against the host's float run: a
   # walk with u-blox fixes at 4 Hz (100 Hz IMU) and a logger .BIN at the logger's rates (400 Hz
-  # IMU, 100 Hz magnetometer). Each in its own build folder (ctest -j).
+  # IMU, 100 Hz magnetometer, 16 fixes). Each in its own build folder (ctest -j). A recording
+  # without GNSS is not checked here: its free inertial drift grows the last-bit differences of
+  # the two libms past the 0.05 m target (docs/performance.md).
   foreach(replay rtk-walk logger/IMUDATA-chuzePoByte.BIN)
     string(REGEX REPLACE "[^A-Za-z0-9]" "_" tag ${replay})
     add_test(NAME Bench.McuReplay.${tag}

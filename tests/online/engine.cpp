@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "imunav/analysis/evaluate.hpp"
+#include "imunav/engine/batch.hpp"
 #include "imunav/engine/online_run.hpp"
 #include "imunav/io/config_loader.hpp"
 #include "imunav/online/c_config.hpp"
@@ -191,26 +192,29 @@ TEST(OnlineEngine, WalkingAidBridgesALongOutageIndoors) {
   EXPECT_GT(e_plain.horizontal_rms_m, 5 * e_walk.horizontal_rms_m);
 }
 
-// A magnetometer 30 uT off (an uncalibrated hard iron) is judged against the model's field
-// and not fused, so the drive comes out as with a good one; a good one is never suspended.
+// The magnetometer is judged against the model's field once its bias state has learnt the hard
+// iron: a 30 uT hard iron is learnt and the drive comes out as with a calibrated one; the
+// logger's indoor walk, whose field is 18 % above the model's and varies by 16 %, is mostly
+// suspended.
 TEST(OnlineEngine, JudgesTheMagnetometerBeforeTrustingIt) {
   const OnlineRun good = run(drive_with_mag());
-  Dataset bad = drive_with_mag();
-  for (auto& m : bad.mag) m.m_s += Eigen::Vector3d(30, -10, 20);
-  const OnlineRun r = run(bad);
+  Dataset iron = drive_with_mag();
+  for (auto& m : iron.mag) m.m_s += Eigen::Vector3d(30, -10, 20);
+  const OnlineRun r = run(iron);
   EXPECT_EQ(good.summary.counts.mag_suspended, 0u);
   EXPECT_GT(good.summary.counts.mag.fused, good.summary.counts.mag.received * 9 / 10);
-  EXPECT_GT(r.summary.counts.mag_suspended, r.summary.counts.mag.received * 9 / 10);
-  Config no_mag = io::default_config();
-  no_mag.mag.enabled = false;
-  const OnlineRun none = run(bad, {}, no_mag);
-  const double e_good = analysis::evaluate(good.rows, bad.truth).horizontal_rms_m;
-  const double e_bad = analysis::evaluate(r.rows, bad.truth).horizontal_rms_m;
-  const double e_none = analysis::evaluate(none.rows, bad.truth).horizontal_rms_m;
-  std::printf("magnetometer 30 uT off: %u of %u samples judged implausible; horizontal RMS %.3f m (without a "
-              "magnetometer %.3f m, with a good one %.3f m)\n",
-              r.summary.counts.mag_suspended, r.summary.counts.mag.received, e_bad, e_none, e_good);
-  EXPECT_LT(e_bad, 1.05 * e_none);  // as if there were none (what the bad one would have cost: not fused)
+  EXPECT_LT(r.summary.counts.mag_suspended, r.summary.counts.mag.received / 20);
+  const double e_good = analysis::evaluate(good.rows, iron.truth).horizontal_rms_m;
+  const double e_iron = analysis::evaluate(r.rows, iron.truth).horizontal_rms_m;
+  EXPECT_LT(e_iron, 1.05 * e_good);
+  const Dataset indoor =
+      engine::read_recording(std::string(IMUNAV_SOURCE_DIR) + "/examples/logger/IMUDATA-chuzePoByte.BIN");
+  const OnlineRun in = run(indoor);
+  std::printf("30 uT hard iron: %u of %u samples suspended, %.3f m (calibrated %.3f m); logger indoor walk: %u of %u "
+              "suspended\n",
+              r.summary.counts.mag_suspended, r.summary.counts.mag.received, e_iron, e_good,
+              in.summary.counts.mag_suspended, in.summary.counts.mag.received);
+  EXPECT_GT(in.summary.counts.mag_suspended, in.summary.counts.mag.received / 2);
 }
 
 // Samples the engine cannot use are refused or counted as late, never silently taken.

@@ -10,8 +10,12 @@
 // propagated over the oldest one, splitting the sample's interval at every measurement time in
 // it (a sample at t_k holds its rate and specific force over (t_k-1, t_k]) and updating there.
 // A measurement that arrives older than the filter's time is too late for it: counted, not used.
-// Output: the filter's nominal state re-propagated over the samples still in the ring whenever
-// an update changed it, otherwise carried on by each new sample (exact, no output filter).
+// Output: carried on by each new sample. A fix or a reset re-propagates it from the filter's
+// state over the samples still in the ring (exact); the small corrections of the magnetometer
+// and the aids reach it as the correction itself (to first order: a velocity correction also
+// moves the position by dv times the horizon), with an exact re-propagation at least every
+// `output_resync_s` while they come (100 Hz magnetometer updates each re-propagating 100 samples
+// cost three times the filter itself on the Cortex-M4).
 //
 // Phases:
 //   Leveling    roll, pitch (and the gyro bias when still) from the mean of the first
@@ -80,6 +84,9 @@ struct Config {
   fusion::Mat3<T> R_bs_mag = fusion::Mat3<T>::Identity();  // magnetometer sensor axes -> body
   fusion::Vec3<T> lever_arm_b = fusion::Vec3<T>::Zero();   // GNSS antenna in the body, m
   T horizon_s = T(0.25);                   // delayed fusion horizon (>= the latest arrival)
+  // Small corrections (magnetometer, aids) reach the output as a correction; a fix, a reset or
+  // this long since the last one re-propagate it exactly over the horizon.
+  T output_resync_s = T(0.5);
 
   // Alignment (host keys init.*).
   T level_window_s = T(1);
@@ -112,9 +119,11 @@ struct Config {
   // With the field at the site known (field_n_uT), the magnetometer is judged before it is
   // trusted (the host's magnitude and inclination limits, mag.*): the bias-corrected field's
   // magnitude against the model's and its inclination in the navigation frame against the
-  // model's, each averaged over `mag_judge_tau_s`; beyond a limit the magnetometer is suspended
-  // (not fused, counted) until both are back within their tolerances.
+  // model's, each averaged over `mag_judge_tau_s`; beyond a limit, once the bias state has learnt
+  // the hard iron, the magnetometer is suspended (not fused, counted) until both are back within
+  // their tolerances.
   T mag_judge_tau_s = T(2);
+  T mag_judge_bias_sigma_uT = T(2);
   T mag_magnitude_limit = T(0.25), mag_magnitude_tolerance = T(0.10);
   T mag_inclination_limit_rad = T(15 * 0.0174532925199432958), mag_inclination_tolerance_rad = T(5 * 0.0174532925199432958);
 
@@ -248,7 +257,9 @@ class Engine {
     out_ = Output<T>();
     out_x_ = filter_.state();
     out_t_ = 0;
-    out_valid_ = dirty_ = false;
+    out_valid_ = dirty_ = nudged_ = false;
+    pending_dx_.setZero();
+    last_resync_us_ = 0;
     have_newest_ = false;
     newest_t_ = 0;
   }
@@ -600,7 +611,10 @@ class Engine {
     const Mat3 R = sp.cwiseProduct(sp).asDiagonal();
     const auto r = filter_.fuse_gnss_position(z, R, cfg_.lever_arm_b, cfg_.gnss_gate_nis3);
     count(r.status, counts_.gnss_position);
-    if (r.accepted()) last_fused_fix_us_ = g.t_us;
+    if (r.accepted()) {
+      last_fused_fix_us_ = g.t_us;
+      dirty_ = true;  // a fix can move the state by metres: the output is re-propagated
+    }
     if (r.status == fusion::UpdateStatus::Gated) {
       if (++gated_in_row_ >= cfg_.reset_after_gated && cfg_.reset_after_gated > 0) {
         place_at_fix(g);
@@ -613,6 +627,7 @@ class Engine {
     if (!cfg_.use_gnss_velocity || !std::isfinite(g.v_n.x()) || !std::isfinite(g.v_n.y())) return;
     ++counts_.gnss_velocity.received;
     const T s = velocity_sigma(g);
+    dirty_ = true;
     if (std::isfinite(g.v_n.z())) {
       count(filter_.fuse_gnss_velocity(g.v_n, Mat3::Identity() * (s * s), cfg_.lever_arm_b, cfg_.gnss_gate_nis3).status,
             counts_.gnss_velocity);
@@ -643,7 +658,7 @@ class Engine {
       return;
     }
     const T s2 = cfg_.mag_noise_uT * cfg_.mag_noise_uT;
-    count(filter_.fuse_mag(m.m_b, Mat3::Identity() * s2, cfg_.mag_gate_nis).status, counts_.mag);
+    count(nudge([&] { return filter_.fuse_mag(m.m_b, Mat3::Identity() * s2, cfg_.mag_gate_nis).status; }), counts_.mag);
   }
 
   // The magnetometer judge (Config::mag_judge_tau_s): true while the sample may be fused.
@@ -659,7 +674,15 @@ class Engine {
     judge_t_us_ = m.t_us;
     have_judge_ = true;
     const T r = std::abs(judge_ratio_), i = std::abs(judge_incl_);
-    if (mag_ok_ && (r > cfg_.mag_magnitude_limit || i > cfg_.mag_inclination_limit_rad)) mag_ok_ = false;
+    // Only once the bias state has learnt the hard iron (its sigma below mag_judge_bias_sigma_uT):
+    // before, a mismatch is what the bias state is there to take up.
+    const T bias_sigma = std::sqrt(
+        fusion::cov<fusion::State::MagnetometerBias, fusion::State::MagnetometerBias>(filter_.error_covariance())
+            .diagonal()
+            .maxCoeff());
+    if (mag_ok_ && bias_sigma < cfg_.mag_judge_bias_sigma_uT &&
+        (r > cfg_.mag_magnitude_limit || i > cfg_.mag_inclination_limit_rad))
+      mag_ok_ = false;
     else if (!mag_ok_ && r < cfg_.mag_magnitude_tolerance && i < cfg_.mag_inclination_tolerance_rad) mag_ok_ = true;
     return mag_ok_;
   }
@@ -674,26 +697,29 @@ class Engine {
       const Vec3 c = filter_.orientation() * Vec3::UnitX();
       if (dt_of(s.t_us - last_fused_fix_us_) >= cfg_.walking_gnss_gap_s && c.template head<2>().norm() >= T(0.3)) {
         const Vec3 sd(cfg_.walking_speed_noise_m_s, cfg_.walking_lateral_noise_m_s, cfg_.walking_vertical_noise_m_s);
-        if (filter_
-                .fuse_pedestrian_velocity(Vec3(step.speed(), T(0), T(0)), Mat3(sd.cwiseProduct(sd).asDiagonal()),
-                                          cfg_.walking_gate_nis)
-                .accepted())
-          ++counts_.steps_fused;
-        dirty_ = true;
+        const auto st = nudge([&] {
+          return filter_
+              .fuse_pedestrian_velocity(Vec3(step.speed(), T(0), T(0)), Mat3(sd.cwiseProduct(sd).asDiagonal()),
+                                        cfg_.walking_gate_nis)
+              .status;
+        });
+        if (st == fusion::UpdateStatus::Accepted) ++counts_.steps_fused;
       }
     }
     if (cfg_.zupt && zupt_every_ > 0 && ++since_zupt_ >= zupt_every_) {
       since_zupt_ = 0;
       if (is_still_ && filter_.velocity().norm() < cfg_.zupt_max_speed_m_s) {
         const T n2 = cfg_.zupt_noise_m_s * cfg_.zupt_noise_m_s;
-        const auto st = filter_.fuse_zero_velocity(Mat3::Identity() * n2, cfg_.zupt_gate_nis).status;
+        const auto st = nudge([&] { return filter_.fuse_zero_velocity(Mat3::Identity() * n2, cfg_.zupt_gate_nis).status; });
         if (st == fusion::UpdateStatus::Accepted) ++counts_.zupt;
         else if (st == fusion::UpdateStatus::Gated) ++counts_.zupt_gated;
         if (st == fusion::UpdateStatus::Accepted && cfg_.zaru) {
           const T fs = cfg_.imu_rate_hz, sr = cfg_.zaru_noise_rad_s / fs;
-          if (filter_.fuse_zero_angular_rate(still_.mean_rate() / fs, Mat3::Identity() * (sr * sr)).accepted()) ++counts_.zaru;
+          if (nudge([&] {
+                return filter_.fuse_zero_angular_rate(still_.mean_rate() / fs, Mat3::Identity() * (sr * sr)).status;
+              }) == fusion::UpdateStatus::Accepted)
+            ++counts_.zaru;
         }
-        dirty_ = true;
       }
     }
     if (cfg_.vehicle && phase_ == Phase::Navigating && vehicle_every_ > 0 && ++since_vehicle_ >= vehicle_every_) {
@@ -702,8 +728,9 @@ class Engine {
         Eigen::Matrix<T, 2, 2> R = Eigen::Matrix<T, 2, 2>::Zero();
         R(0, 0) = cfg_.vehicle_lateral_noise_m_s * cfg_.vehicle_lateral_noise_m_s;
         R(1, 1) = cfg_.vehicle_vertical_noise_m_s * cfg_.vehicle_vertical_noise_m_s;
-        if (filter_.fuse_nonholonomic(cfg_.C_vb, R, cfg_.vehicle_gate_nis).accepted()) ++counts_.vehicle;
-        dirty_ = true;
+        if (nudge([&] { return filter_.fuse_nonholonomic(cfg_.C_vb, R, cfg_.vehicle_gate_nis).status; }) ==
+            fusion::UpdateStatus::Accepted)
+          ++counts_.vehicle;
       }
     }
   }
@@ -712,7 +739,6 @@ class Engine {
   void count(Status st, SensorCounts& c) {
     if (st == fusion::UpdateStatus::Accepted) {
       ++c.fused;
-      dirty_ = true;
       fusion::ErrorCovariance<T> P = filter_.error_covariance();
       if (fusion::repair_covariance(P)) {
         filter_.set_error_covariance(P);
@@ -725,6 +751,20 @@ class Engine {
     }
   }
 
+  // An update that moves the state a little (magnetometer, ZUPT / ZARU, vehicle, step): its
+  // correction is carried to the output by the next output step (update_output) instead of a
+  // re-propagation over the horizon.
+  template <class Update>
+  fusion::UpdateStatus nudge(Update&& update) {
+    const fusion::NominalVector<T> x0 = filter_.state();
+    const fusion::UpdateStatus st = update();
+    if (st == fusion::UpdateStatus::Accepted) {
+      pending_dx_ += fusion::state_difference<T>(filter_.state(), x0);
+      nudged_ = true;
+    }
+    return st;
+  }
+
   // ---- Output predictor --------------------------------------------------------------------
   void update_output(const Sample& newest) {
     out_.t_us = newest.t_us;
@@ -733,7 +773,8 @@ class Engine {
     if (phase_ == Phase::Leveling) return;
     const T fs = cfg_.imu_rate_hz;
     const fusion::Gravity<T>& grav = filter_.params().gravity;
-    if (dirty_ || !out_valid_) {
+    const bool resync = nudged_ && dt_of(newest.t_us - last_resync_us_) >= cfg_.output_resync_s;
+    if (dirty_ || !out_valid_ || resync) {
       // Re-propagate the filter's state over the samples it has not reached yet.
       out_x_ = filter_.state();
       std::int64_t t = t_d_;
@@ -742,12 +783,27 @@ class Engine {
         if (s.t_us > t) fusion::propagate_nominal(out_x_, s.f_b, s.w_b, dt_of(s.t_us - t), fs, grav, scratch_);
         t = s.t_us;
       }
-      dirty_ = false;
+      dirty_ = nudged_ = false;
+      pending_dx_.setZero();
       out_valid_ = true;
-    } else if (!imu_.empty() && newest.t_us > out_t_) {
-      fusion::propagate_nominal(out_x_, newest.f_b, newest.w_b, dt_of(newest.t_us - out_t_), fs, grav, scratch_);
+      last_resync_us_ = newest.t_us;
     } else if (imu_.empty()) {
       out_x_ = filter_.state();
+      nudged_ = false;
+      pending_dx_.setZero();
+    } else {
+      if (nudged_) {
+        // The small corrections made at the filter's time, carried to now: to first order the
+        // horizon's propagation leaves them as they are, except that a velocity correction has
+        // moved the position by dv times the horizon.
+        fusion::err<fusion::State::Position>(pending_dx_) +=
+            fusion::err<fusion::State::Velocity>(pending_dx_) * dt_of(out_t_ - t_d_);
+        fusion::inject_error<T>(out_x_, pending_dx_);
+        pending_dx_.setZero();
+        nudged_ = false;
+      }
+      if (newest.t_us > out_t_)
+        fusion::propagate_nominal(out_x_, newest.f_b, newest.w_b, dt_of(newest.t_us - out_t_), fs, grav, scratch_);
     }
     out_t_ = newest.t_us;
     out_.p_n = fusion::seg<fusion::State::Position>(out_x_);
@@ -804,7 +860,9 @@ class Engine {
   Output<T> out_;
   fusion::NominalVector<T> out_x_;
   std::int64_t out_t_ = 0;
-  bool out_valid_ = false, dirty_ = false;
+  bool out_valid_ = false, dirty_ = false, nudged_ = false;
+  fusion::ErrorVector<T> pending_dx_ = fusion::ErrorVector<T>::Zero();
+  std::int64_t last_resync_us_ = 0;
   fusion::Transition<T> scratch_{};
 };
 
