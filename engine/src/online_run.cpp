@@ -22,13 +22,7 @@ constexpr double kDeg = M_PI / 180.0;
 std::int64_t to_us(double t) { return std::llround(t * 1e6); }
 std::int32_t to_1e7(double deg) { return static_cast<std::int32_t>(std::lround(deg * 1e7)); }
 
-void put3(const Eigen::Vector3d& v, float* out) {
-  for (int i = 0; i < 3; ++i) out[i] = static_cast<float>(v(i));
-}
-void put33(const Eigen::Matrix3d& R, float* out) {
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) out[3 * i + j] = static_cast<float>(R(i, j));
-}
+using online::c_config_detail::put;  // Eigen (double) -> the C API's float arrays
 
 // The pushes in arrival order: IMU and magnetometer samples when they are taken, fixes
 // `delay` after their time stamp.
@@ -238,15 +232,15 @@ imunav_online_config online_config(const imunav::Dataset& data, const imunav::Co
   imunav_online_config c = online::default_c_config();
   c.imu_rate_hz = static_cast<float>(su.fs);
   const imunav::ProcessNoiseConfig& n = config.process_noise;
-  put3(n.gyroscope_noise, c.gyroscope_noise);
-  put3(n.accelerometer_noise, c.accelerometer_noise);
-  put3(n.gyroscope_bias_noise, c.gyroscope_bias_noise);
-  put3(n.accelerometer_bias_noise, c.accelerometer_bias_noise);
-  put3(n.geomagnetic_vector_noise, c.geomagnetic_vector_noise);
-  put3(n.magnetometer_bias_noise, c.magnetometer_bias_noise);
-  put33(data.info.R_body_sensor, c.R_bs);
-  put33(data.info.R_body_sensor, c.R_bs_mag);
-  put3(data.info.gnss_lever_arm_b, c.lever_arm_b);
+  put(n.gyroscope_noise, c.gyroscope_noise);
+  put(n.accelerometer_noise, c.accelerometer_noise);
+  put(n.gyroscope_bias_noise, c.gyroscope_bias_noise);
+  put(n.accelerometer_bias_noise, c.accelerometer_bias_noise);
+  put(n.geomagnetic_vector_noise, c.geomagnetic_vector_noise);
+  put(n.magnetometer_bias_noise, c.magnetometer_bias_noise);
+  put(data.info.R_body_sensor, c.R_bs);
+  put(data.info.R_body_sensor, c.R_bs_mag);
+  put(data.info.gnss_lever_arm_b, c.lever_arm_b);
   c.horizon_s = static_cast<float>(opt.horizon_s);
   c.level_window_s = static_cast<float>(config.init.still_window_s);
   const std::string& hs = config.init.heading_source;
@@ -257,7 +251,7 @@ imunav_online_config online_config(const imunav::Dataset& data, const imunav::Co
     throw InputError("config", 0, "init.heading_source",
                      "'" + hs + "' is not an alignment the online engine has (auto, mag or course)", FieldKind::key);
   // The WMM field at the reference (the first usable fix) on the recording's date.
-  if (fs_sum.reference_source != "none") put3(fs_sum.field_ned_ut, c.field_n_uT);
+  if (fs_sum.reference_source != "none") put(fs_sum.field_ned_ut, c.field_n_uT);
   c.use_gnss_velocity = config.gnss.use_velocity;
   c.use_mag = su.mag_on;
   c.vehicle = config.vehicle.enabled;

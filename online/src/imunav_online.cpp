@@ -13,10 +13,8 @@ using Vec3 = imunav::fusion::Vec3<float>;
 static_assert(sizeof(Engine) <= IMUNAV_ONLINE_STORAGE_BYTES, "IMUNAV_ONLINE_STORAGE_BYTES is too small for the engine");
 static_assert(alignof(Engine) <= alignof(imunav_online_storage), "imunav_online_storage is not aligned enough");
 
-Vec3 vec(const float* v) { return Vec3(v[0], v[1], v[2]); }
-void put(const Vec3& v, float* out) {
-  for (int i = 0; i < 3; ++i) out[i] = v(i);
-}
+using imunav::online::c_config_detail::put;
+Vec3 vec(const float* v) { return imunav::online::c_config_detail::vec<float>(v); }
 
 Engine* engine(imunav_online* nav) { return reinterpret_cast<Engine*>(nav); }
 const Engine* engine(const imunav_online* nav) { return reinterpret_cast<const Engine*>(nav); }

@@ -37,166 +37,12 @@
 #include "imunav/fusion/covariance_repair.hpp"
 #include "imunav/fusion/filter.hpp"
 #include "imunav/online/buffers.hpp"
+#include "imunav/online/engine_types.hpp"
 #include "imunav/online/local_projection.hpp"
-#include "imunav/online/step_detector.hpp"
-#include "imunav/online/still_detector.hpp"
+#include "imunav/online/mag_judge.hpp"
 #include "imunav/online/yaw_alignment.hpp"
 
 namespace imunav::online {
-
-enum class Phase : std::uint8_t { Leveling = 0, Heading = 1, Navigating = 2 };
-enum class HeadingSource : std::uint8_t { Auto = 0, Magnetometer = 1, Gnss = 2 };
-// What became of a pushed sample.
-enum class PushStatus : std::uint8_t {
-  Queued = 0,   // accepted (fused later, at its time)
-  Late = 1,     // older than the filter's time: not used (counted)
-  Refused = 2,  // not finite, or an IMU time stamp that does not increase
-  Dropped = 3,  // accepted, but the queue was full and its oldest entry was given up
-};
-
-template <typename T>
-struct ImuIn {
-  std::int64_t t_us = 0;
-  fusion::Vec3<T> f_s = fusion::Vec3<T>::Zero();  // specific force, m/s^2, sensor axes
-  fusion::Vec3<T> w_s = fusion::Vec3<T>::Zero();  // rate, rad/s, sensor axes
-};
-template <typename T>
-struct MagIn {
-  std::int64_t t_us = 0;
-  fusion::Vec3<T> m_s = fusion::Vec3<T>::Zero();  // uT, sensor axes
-};
-template <typename T>
-struct GnssIn {
-  std::int64_t t_us = 0;                    // time of the fix (not of its arrival)
-  std::int32_t lat_1e7 = 0, lon_1e7 = 0;    // WGS84, 1e-7 deg
-  T height_m = T(0);                        // above the ellipsoid
-  T h_acc_m = T(0), v_acc_m = T(0);         // 1-sigma; <= 0 or NaN: the configured defaults
-  // NED velocity, m/s; NaN north/east: no velocity; NaN down only: a horizontal velocity.
-  fusion::Vec3<T> v_n = fusion::Vec3<T>::Constant(std::numeric_limits<T>::quiet_NaN());
-  T s_acc_m_s = T(0);                       // 1-sigma; <= 0 or NaN: the configured default
-};
-
-template <typename T>
-struct Config {
-  T imu_rate_hz = T(100);                  // nominal rate fs of the process noises
-  fusion::ProcessNoise<T> noise = default_noise();
-  fusion::Mat3<T> R_bs = fusion::Mat3<T>::Identity();      // IMU sensor axes -> FRD body
-  fusion::Mat3<T> R_bs_mag = fusion::Mat3<T>::Identity();  // magnetometer sensor axes -> body
-  fusion::Vec3<T> lever_arm_b = fusion::Vec3<T>::Zero();   // GNSS antenna in the body, m
-  T horizon_s = T(0.25);                   // delayed fusion horizon (>= the latest arrival)
-  // Small corrections (magnetometer, aids) reach the output as a correction; a fix, a reset or
-  // this long since the last one re-propagate it exactly over the horizon.
-  T output_resync_s = T(0.5);
-
-  // Alignment (host keys init.*).
-  T level_window_s = T(1);
-  HeadingSource heading_source = HeadingSource::Auto;  // Auto: GNSS when a fix came while leveling
-  fusion::Vec3<T> field_n_uT = fusion::Vec3<T>::Zero();  // the field at the site (NED); 0: unknown
-  T sigma_roll_pitch_rad = T(2 * 0.0174532925199432958);
-  T sigma_yaw_mag_rad = T(10 * 0.0174532925199432958);
-  T sigma_velocity_m_s = T(0.5);
-  T sigma_gyro_bias_rad_s = T(0.5 * 0.0174532925199432958);
-  T sigma_accel_bias_m_s2 = T(0.2);
-  T sigma_field_uT = T(0.5), sigma_field_unknown_uT = T(5), sigma_mag_bias_uT = T(20);
-  T course_min_speed_m_s = T(0.2);
-  T alignment_min_dv_m_s = T(1);
-  T alignment_max_sigma_yaw_rad = T(5 * 0.0174532925199432958);
-
-  // GNSS (host keys gnss.*).
-  bool use_gnss_velocity = true;
-  T default_h_acc_m = T(3), default_v_acc_m = T(5), default_s_acc_m_s = T(0.3);
-  T position_noise_scale = T(1), velocity_noise_scale = T(1);
-  // Innovation gates as NIS thresholds (the chi-square quantiles of the host's default
-  // probabilities, so that firmware needs no quantile function): 0.9999 with 3 and 2 degrees
-  // of freedom.
-  T gnss_gate_nis3 = T(21.1075), gnss_gate_nis2 = T(18.4207);
-  int reset_after_gated = 3;
-
-  // Magnetometer.
-  bool use_mag = true;
-  T mag_noise_uT = T(2);
-  T mag_gate_nis = T(16.2662);  // chi-square 0.999, 3 degrees of freedom
-  // With the field at the site known (field_n_uT), the magnetometer is judged before it is
-  // trusted (the host's magnitude and inclination limits, mag.*): the bias-corrected field's
-  // magnitude against the model's and its inclination in the navigation frame against the
-  // model's, each averaged over `mag_judge_tau_s`; beyond a limit, once the bias state has learnt
-  // the hard iron, the magnetometer is suspended (not fused, counted) until both are back within
-  // their tolerances.
-  T mag_judge_tau_s = T(2);
-  T mag_judge_bias_sigma_uT = T(2);
-  T mag_magnitude_limit = T(0.25), mag_magnitude_tolerance = T(0.10);
-  T mag_inclination_limit_rad = T(15 * 0.0174532925199432958), mag_inclination_tolerance_rad = T(5 * 0.0174532925199432958);
-
-  // Still aid (ZUPT), vehicle aid (lateral and vertical velocity zero).
-  bool zupt = true;
-  T zupt_window_s = T(0.5), zupt_rate_hz = T(10), zupt_noise_m_s = T(0.02), zupt_max_speed_m_s = T(3);
-  // Unlike the host's ZUPT (no gate), gated: a vehicle that pulls away smoothly can look still
-  // (no vibration, |f| near g) while the filter already knows it moves.
-  T zupt_gate_nis = T(21.1075);
-  // After each accepted ZUPT the zero-angular-rate update: the window's mean rate is the gyro bias.
-  bool zaru = true;
-  T zaru_noise_rad_s = T(0.005);
-  StillThresholds<T> still;
-  bool vehicle = false;
-  fusion::Mat3<T> C_vb = fusion::Mat3<T>::Identity();  // body -> vehicle (forward, right, down)
-  T vehicle_rate_hz = T(10), vehicle_lateral_noise_m_s = T(0.1), vehicle_vertical_noise_m_s = T(0.1);
-  T vehicle_min_speed_m_s = T(1), vehicle_gate_nis = T(18.4207);
-  // Walking aid (host keys walking.*): per detected step the forward speed L / period (lateral
-  // and vertical 0) in the heading frame, only after `walking_gnss_gap_s` without a fused fix
-  // (an uncalibrated step length is worse than the fixes or a short IMU bridge).
-  bool walking = false;
-  StepConfig<T> steps;
-  T walking_speed_noise_m_s = T(0.15), walking_lateral_noise_m_s = T(0.15), walking_vertical_noise_m_s = T(1);
-  T walking_gnss_gap_s = T(15), walking_gate_nis = T(21.1075);
-
-  // The host defaults (configs/default.json process_noise.*).
-  static fusion::ProcessNoise<T> default_noise() {
-    fusion::ProcessNoise<T> n;
-    n.gyroscope_noise.setConstant(T(1e-4));
-    n.accelerometer_noise.setConstant(T(1));
-    n.gyroscope_bias_noise.setConstant(T(1e-10));
-    n.accelerometer_bias_noise.setConstant(T(1e-7));
-    n.geomagnetic_vector_noise.setConstant(T(1e-9));
-    n.magnetometer_bias_noise.setConstant(T(1e-6));
-    return n;
-  }
-};
-
-struct SensorCounts {
-  std::uint32_t received = 0;  // pushed
-  std::uint32_t fused = 0;     // accepted by the filter
-  std::uint32_t gated = 0;     // refused by the innovation gate
-  std::uint32_t late = 0;      // older than the filter's time when pushed
-  std::uint32_t dropped = 0;   // given up for a full queue (or before the filter could use it)
-  std::uint32_t refused = 0;   // not finite / time not increasing
-};
-struct Counts {
-  SensorCounts imu, mag, gnss_position, gnss_velocity;
-  std::uint32_t imu_processed = 0;     // samples the delayed filter has propagated over
-  std::uint32_t alignment_only = 0;    // fixes used only by the in-motion alignment
-  std::uint32_t while_leveling = 0;    // fixes while leveling: they place the start, not fused
-  std::uint32_t zupt = 0, vehicle = 0;  // aid updates fused
-  std::uint32_t zupt_gated = 0, zaru = 0;
-  std::uint32_t mag_suspended = 0;  // magnetometer samples not fused: judged implausible
-  std::uint32_t steps = 0, steps_fused = 0;  // detected while navigating; fused (in outages)
-  std::uint32_t position_resets = 0, covariance_repairs = 0;
-};
-
-template <typename T>
-struct Output {
-  std::int64_t t_us = 0;           // time of the newest IMU sample
-  Phase phase = Phase::Leveling;
-  bool datum_valid = false;        // a fix has set the datum: lat/lon/height are meaningful
-  fusion::Vec3<T> p_n = fusion::Vec3<T>::Zero();  // position of the body origin, m, from the datum
-  fusion::Vec3<T> v_n = fusion::Vec3<T>::Zero();
-  fusion::Quat<T> q_nb = fusion::Quat<T>::Identity();
-  std::int32_t lat_1e7 = 0, lon_1e7 = 0;
-  T height_m = T(0);
-  // 1-sigma of the delayed filter: position, velocity (NED) and the attitude error about the
-  // north, east and down axes (rad).
-  fusion::Vec3<T> sigma_p_n = fusion::Vec3<T>::Zero(), sigma_v_n = fusion::Vec3<T>::Zero();
-  fusion::Vec3<T> sigma_att_n = fusion::Vec3<T>::Zero();
-};
 
 // Capacities: the IMU ring holds the horizon (rate x horizon_s samples, 100 at 400 Hz and 0.25 s);
 // each measurement queue what arrives within the horizon (25 magnetometer samples at 100 Hz).
@@ -245,9 +91,7 @@ class Engine {
     level_f_.setZero();
     level_w_.setZero();
     have_mag_ = have_fix_ = false;
-    mag_ok_ = true;
-    have_judge_ = false;
-    judge_ratio_ = judge_incl_ = T(0);
+    mag_judge_ = MagJudge<T>();
     field_known_ = false;
     gated_in_row_ = 0;
     since_zupt_ = since_vehicle_ = 0;
@@ -513,26 +357,23 @@ class Engine {
       // sideslip and mounting.
       const T yaw_free = fusion::euler_from_quat<T>(filter_.orientation()).z();
       if (g.t_us - anchor_.t_us > 30000000) start_chord(prev_fix_, prev_yaw_free_);
-      chord_c_ += std::cos(yaw_free);
-      chord_s_ += std::sin(yaw_free);
-      ++chord_n_;
+      chord_.add(yaw_free);
       const Vec3 d = projection_.to_ned(g.lat_1e7, g.lon_1e7, g.height_m) -
                      projection_.to_ned(anchor_.lat_1e7, anchor_.lon_1e7, anchor_.height_m);
       const T dt = dt_of(g.t_us - anchor_.t_us);
       const T noise = std::hypot(position_sigma(g).x(), position_sigma(anchor_).x());
       const T chord = std::hypot(d.x(), d.y());
-      const T resultant = std::hypot(chord_c_, chord_s_) / T(chord_n_);
-      if (resultant < T(0.94)) {
+      if (chord_.resultant() < T(0.94)) {
         start_chord(g, yaw_free);  // turned too much along this chord: start a new one here
       } else if (dt > T(0) && chord / dt >= cfg_.course_min_speed_m_s && chord > T(5) * noise) {
         moved_ = true;
-        yaw_fix = std::atan2(d.y(), d.x()) - std::atan2(chord_s_, chord_c_);
+        yaw_fix = std::atan2(d.y(), d.x()) - chord_.mean_yaw();
         sigma_fix = std::hypot(noise / chord, T(3 * 0.0174532925199432958));
       }
       prev_yaw_free_ = yaw_free;
     } else {
-      start_chord(g, fusion::euler_from_quat<T>(filter_.orientation()).z());
       prev_yaw_free_ = fusion::euler_from_quat<T>(filter_.orientation()).z();
+      start_chord(g, prev_yaw_free_);
     }
     prev_fix_ = g;
     have_prev_fix_ = true;
@@ -548,9 +389,7 @@ class Engine {
   }
   void start_chord(const GnssIn<T>& g, T yaw_free) {
     anchor_ = g;
-    chord_c_ = std::cos(yaw_free);
-    chord_s_ = std::sin(yaw_free);
-    chord_n_ = 1;
+    chord_.start(yaw_free);
   }
   // Moving with an unknown heading the fix is not fused, but the position and velocity are put
   // there, so that the output follows the fixes; the jump is taken out of the velocity the next
@@ -661,30 +500,14 @@ class Engine {
     count(nudge([&] { return filter_.fuse_mag(m.m_b, Mat3::Identity() * s2, cfg_.mag_gate_nis).status; }), counts_.mag);
   }
 
-  // The magnetometer judge (Config::mag_judge_tau_s): true while the sample may be fused.
+  // The magnetometer judge (mag_judge.hpp): true while the sample may be fused.
   bool mag_plausible(const MagItem& m) {
-    const Vec3& F = cfg_.field_n_uT;
-    if (!(F.squaredNorm() > T(0))) return true;  // no model of the field: nothing to judge against
     const Vec3 m_n = filter_.orientation() * (m.m_b - fusion::seg<fusion::State::MagnetometerBias>(filter_.state()));
-    const T ratio = m_n.norm() / F.norm() - T(1);
-    const T incl = std::atan2(m_n.z(), std::hypot(m_n.x(), m_n.y())) - std::atan2(F.z(), std::hypot(F.x(), F.y()));
-    const T a = have_judge_ ? std::min(T(1), dt_of(m.t_us - judge_t_us_) / cfg_.mag_judge_tau_s) : T(1);
-    judge_ratio_ += a * (ratio - judge_ratio_);
-    judge_incl_ += a * (incl - judge_incl_);
-    judge_t_us_ = m.t_us;
-    have_judge_ = true;
-    const T r = std::abs(judge_ratio_), i = std::abs(judge_incl_);
-    // Only once the bias state has learnt the hard iron (its sigma below mag_judge_bias_sigma_uT):
-    // before, a mismatch is what the bias state is there to take up.
     const T bias_sigma = std::sqrt(
         fusion::cov<fusion::State::MagnetometerBias, fusion::State::MagnetometerBias>(filter_.error_covariance())
             .diagonal()
             .maxCoeff());
-    if (mag_ok_ && bias_sigma < cfg_.mag_judge_bias_sigma_uT &&
-        (r > cfg_.mag_magnitude_limit || i > cfg_.mag_inclination_limit_rad))
-      mag_ok_ = false;
-    else if (!mag_ok_ && r < cfg_.mag_magnitude_tolerance && i < cfg_.mag_inclination_tolerance_rad) mag_ok_ = true;
-    return mag_ok_;
+    return mag_judge_.add(m.t_us, m_n, cfg_.field_n_uT, bias_sigma, cfg_);
   }
 
   // Per-sample aids at the filter's time.
@@ -844,12 +667,10 @@ class Engine {
   bool use_gnss_heading_ = false;
   bool have_mag_ = false, have_fix_ = false, field_known_ = false;
   Vec3 last_mag_b_ = Vec3::Zero();
-  bool mag_ok_ = true, have_judge_ = false;
-  T judge_ratio_ = T(0), judge_incl_ = T(0);
-  std::int64_t judge_t_us_ = 0;
+  MagJudge<T> mag_judge_;
   GnssIn<T> last_fix_, prev_fix_, anchor_;
-  T chord_c_ = T(0), chord_s_ = T(0), prev_yaw_free_ = T(0);
-  int chord_n_ = 0;
+  MeanYaw<T> chord_;  // the free frame's yaw at the fixes along the chord from anchor_
+  T prev_yaw_free_ = T(0);
   bool moved_ = false, have_prev_fix_ = false;
   Vec3 prev_v_ins_ = Vec3::Zero();
   YawFromVelocityIncrements<T> aligner_;

@@ -45,4 +45,28 @@ class YawFromVelocityIncrements {
   int pairs_ = 0;
 };
 
+// The circular mean of yaw angles (the free-yaw frame's yaw at the fixes along a chord, for the
+// course alignment of fixes without velocity): mean = atan2(sum sin, sum cos); resultant =
+// |sum| / n, 1 when all are equal, falling as they spread (cos 20 deg = 0.94 for +-20 deg).
+template <typename T>
+class MeanYaw {
+ public:
+  void start(T yaw) {
+    c_ = std::cos(yaw);
+    s_ = std::sin(yaw);
+    n_ = 1;
+  }
+  void add(T yaw) {
+    c_ += std::cos(yaw);
+    s_ += std::sin(yaw);
+    ++n_;
+  }
+  T mean_yaw() const { return std::atan2(s_, c_); }
+  T resultant() const { return n_ > 0 ? std::hypot(c_, s_) / T(n_) : T(0); }
+
+ private:
+  T c_ = T(0), s_ = T(0);
+  int n_ = 0;
+};
+
 }  // namespace imunav::online
