@@ -95,7 +95,6 @@ class Engine {
     field_known_ = false;
     gated_in_row_ = 0;
     since_zupt_ = since_vehicle_ = 0;
-    is_still_ = false;
     aligner_.clear();
     moved_ = have_prev_fix_ = false;
     out_ = Output<T>();
@@ -245,10 +244,9 @@ class Engine {
     const bool still = still_.add(s.f_b, s.w_b, g());
     if (++level_n_ < std::max(1, static_cast<int>(cfg_.level_window_s * cfg_.imu_rate_hz + T(0.5)))) return;
     const Vec3 f = level_f_ / T(level_n_);
-    roll_ = std::atan2(-f.y(), -f.z());
-    pitch_ = std::atan2(f.x(), std::hypot(f.y(), f.z()));
+    const T roll = std::atan2(-f.y(), -f.z()), pitch = std::atan2(f.x(), std::hypot(f.y(), f.z()));
     fusion::NominalVector<T> x = filter_.state();
-    fusion::seg<fusion::State::Orientation>(x) = fusion::vec_from_quat<T>(fusion::quat_from_euler<T>(roll_, pitch_, T(0)));
+    fusion::seg<fusion::State::Orientation>(x) = fusion::vec_from_quat<T>(fusion::quat_from_euler<T>(roll, pitch, T(0)));
     fusion::seg<fusion::State::Position>(x).setZero();
     fusion::seg<fusion::State::Velocity>(x).setZero();
     // The gyro bias as one increment at the nominal rate (state.hpp), when the window was still.
@@ -512,7 +510,7 @@ class Engine {
 
   // Per-sample aids at the filter's time.
   void aids(const Sample& s) {
-    is_still_ = still_.add(s.f_b, s.w_b, g());
+    const bool still = still_.add(s.f_b, s.w_b, g());
     typename StepDetector<T, kStepCapacity>::Step step;
     if (cfg_.walking && steps_.add(s.t_us, s.f_b.norm(), step) && phase_ == Phase::Navigating) {
       ++counts_.steps;
@@ -531,7 +529,7 @@ class Engine {
     }
     if (cfg_.zupt && zupt_every_ > 0 && ++since_zupt_ >= zupt_every_) {
       since_zupt_ = 0;
-      if (is_still_ && filter_.velocity().norm() < cfg_.zupt_max_speed_m_s) {
+      if (still && filter_.velocity().norm() < cfg_.zupt_max_speed_m_s) {
         const T n2 = cfg_.zupt_noise_m_s * cfg_.zupt_noise_m_s;
         const auto st = nudge([&] { return filter_.fuse_zero_velocity(Mat3::Identity() * n2, cfg_.zupt_gate_nis).status; });
         if (st == fusion::UpdateStatus::Accepted) ++counts_.zupt;
@@ -663,7 +661,6 @@ class Engine {
 
   int level_n_ = 0;
   Vec3 level_f_ = Vec3::Zero(), level_w_ = Vec3::Zero();
-  T roll_ = T(0), pitch_ = T(0);
   bool use_gnss_heading_ = false;
   bool have_mag_ = false, have_fix_ = false, field_known_ = false;
   Vec3 last_mag_b_ = Vec3::Zero();
@@ -676,7 +673,6 @@ class Engine {
   YawFromVelocityIncrements<T> aligner_;
   int gated_in_row_ = 0;
   int since_zupt_ = 0, since_vehicle_ = 0;
-  bool is_still_ = false;
 
   Output<T> out_;
   fusion::NominalVector<T> out_x_;
