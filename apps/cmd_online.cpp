@@ -3,6 +3,7 @@
 // stream for the Cortex-M4 (bench/mcu/run.sh --replay).
 #include <cstdio>
 #include <filesystem>
+#include <stdexcept>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -26,6 +27,7 @@ namespace fs = std::filesystem;
 struct OnlineArgs {
   std::string dataset, config_path, out, stream;
   bool single = false, quiet = false, force = false, no_mag = false, vehicle = false, walking = false;
+  bool scale_factors = false;
   double arrival = 0.1, horizon = 0.25, output_rate = -1;
 };
 
@@ -35,6 +37,9 @@ nlohmann::json counts_json(const online::SensorCounts& c) {
 }
 
 int run_online_command(const OnlineArgs& a) {
+  if (a.scale_factors && !a.stream.empty())
+    throw std::invalid_argument("--scale-factors cannot go with --stream: the replay stream is for the C API, which "
+                                "runs the 22-state filter");
   imunav::Config config = a.config_path.empty() ? io::default_config() : io::load_config(a.config_path);
   if (a.no_mag) config.mag.enabled = false;
   if (a.vehicle) config.vehicle.enabled = true;
@@ -60,6 +65,7 @@ int run_online_command(const OnlineArgs& a) {
   opt.gnss_arrival_delay_s = a.arrival;
   opt.horizon_s = a.horizon;
   opt.stream_path = a.stream;
+  opt.scale_factor_states = a.scale_factors;
   const std::string traj = (fs::path(out) / "trajectory.csv").string();
   io::TrajectoryWriter writer(traj, config.output.extra_columns);
   const double t0 = data.imu.empty() ? 0 : data.imu.front().t, span = data.imu.empty() ? 0 : data.imu.back().t - t0;
@@ -103,6 +109,14 @@ int run_online_command(const OnlineArgs& a) {
                  {"steps_fused", c.steps_fused},
                  {"position_resets", c.position_resets},
                  {"covariance_repairs", c.covariance_repairs}};
+  if (opt.scale_factor_states) {
+    auto v = [](const Eigen::Vector3d& x) { return nlohmann::json::array({x.x(), x.y(), x.z()}); };
+    j["scale_factors"] = {{"gyro", v(s.gyro_scale)},
+                          {"gyro_sigma", v(s.gyro_scale_sigma)},
+                          {"accel", v(s.accel_scale)},
+                          {"accel_sigma", v(s.accel_scale_sigma)},
+                          {"model", "w_meas = (1 + k) w + b, per axis (relative)"}};
+  }
   j["warnings"] = s.warnings;
   if (!a.stream.empty()) j["replay_stream"] = a.stream;
   write_file_atomic((fs::path(out) / "summary.json").string(), j.dump(1) + "\n");
@@ -121,6 +135,14 @@ int run_online_command(const OnlineArgs& a) {
                  c.mag.received, c.mag.fused, c.mag.gated, c.mag_suspended, c.mag.late, c.mag.dropped);
     std::fprintf(stderr, "zupt: %u updates, %u gated; vehicle: %u updates; steps: %u detected, %u fused\n", c.zupt,
                  c.zupt_gated, c.vehicle, c.steps, c.steps_fused);
+    if (opt.scale_factor_states)
+      std::fprintf(stderr,
+                   "scale factors (%% , +- 1 sigma): gyro %.2f %.2f %.2f (+- %.2f %.2f %.2f), accel %.2f %.2f %.2f (+- %.2f "
+                   "%.2f %.2f)\n",
+                   100 * s.gyro_scale.x(), 100 * s.gyro_scale.y(), 100 * s.gyro_scale.z(), 100 * s.gyro_scale_sigma.x(),
+                   100 * s.gyro_scale_sigma.y(), 100 * s.gyro_scale_sigma.z(), 100 * s.accel_scale.x(),
+                   100 * s.accel_scale.y(), 100 * s.accel_scale.z(), 100 * s.accel_scale_sigma.x(),
+                   100 * s.accel_scale_sigma.y(), 100 * s.accel_scale_sigma.z());
     for (const auto& w : s.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   }
   if (!std::isfinite(s.first_navigating_t)) {
@@ -160,6 +182,8 @@ void add_online_command(CLI::App& app, Commands& out) {
   cmd->add_flag("--walking", a->walking,
                 "walking: a per-step speed update in GNSS outages longer than walking.gnss_gap (15 s)")
       ->excludes("--vehicle");
+  cmd->add_flag("--scale-factors", a->scale_factors,
+                "estimate the IMU's scale-factor errors too (27 error states instead of 21; not with --stream)");
   cmd->add_flag("-q,--quiet", a->quiet, "no progress or counts on stderr");
   cmd->add_flag("--force", a->force, "write into an OUT_DIR that already holds a run (and replace --stream)");
   out.push_back({cmd, [a] { return run_online_command(*a); }});

@@ -20,6 +20,12 @@ void print_stateinfo() {
   std::printf(
       "\n22 nominal states (insfilterMARG order), 21 error states: the attitude error is a rotation\n"
       "vector in the body frame; the covariance is kept 21x21 and mapped to 22x22 for the quaternion.\n");
+  std::printf("\nOptional, after them (`imunav online --scale-factors`; ErrorStateFilter<T, ScaleFactors>,\n"
+              "28 nominal and 27 error states; w_meas = (1 + k_g) w + b per axis, likewise the accelerometer):\n");
+  for (const auto& b : fusion::State::kScaleFactorTable)
+    if (b.idx >= fusion::kNominalDim)
+      std::printf("%-38s %2d:%-4d %-5s %d:%d\n", b.name, b.idx + 1, b.idx + b.dim, "-", b.err_idx + 1,
+                  b.err_idx + b.err_dim);
 }
 
 }  // namespace

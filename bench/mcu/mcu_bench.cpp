@@ -3,7 +3,8 @@
 // counter advances exactly once every 40 instructions).
 //
 // Measures, through ErrorStateFilter<float> as firmware would call it (one call per sample
-// through a non-inlined function):
+// through a non-inlined function; built with IMUNAV_MCU_SCALE_FACTORS=1 the filter carries the
+// optional scale-factor states, ErrorStateFilter<float, ScaleFactors>):
 //   predict      kPredictCalls consecutive predict() calls from a warmed-up filter
 //   gnss update  fuse_gnss_position + fuse_gnss_velocity (lever arm), in batches
 //   mag update   fuse_mag, in batches
@@ -23,7 +24,11 @@
 namespace {
 
 namespace fu = imunav::fusion;
+#if defined(IMUNAV_MCU_SCALE_FACTORS) && IMUNAV_MCU_SCALE_FACTORS
+using Filter = fu::ErrorStateFilter<float, fu::ScaleFactors>;
+#else
 using Filter = fu::ErrorStateFilter<float>;
+#endif
 using V3 = fu::Vec3<float>;
 using M3 = fu::Mat3<float>;
 
@@ -117,14 +122,15 @@ void warm_up() {
   g_params.noise.magnetometer_bias_noise.setConstant(1e-6f);
   g_filter.set_params(g_params);
   g_filter.reset();
-  fu::NominalVector<float> x = g_filter.state();
+  Filter::StateVector x = g_filter.state();
   fu::seg<fu::State::Orientation>(x) = fu::vec_from_quat<float>(fu::quat_from_euler<float>(0.02f, -0.03f, 0.3f));
   fu::seg<fu::State::GeomagneticField>(x) = kField;
   g_filter.set_state(x);
   const float deg = 3.14159265f / 180.0f;
-  const float sd[7] = {2 * deg, 3.0f, 0.5f, 0.5f * deg / kFs, 0.2f / kFs, 5.0f, 20.0f};
-  fu::ErrorCovariance<float> P0 = fu::ErrorCovariance<float>::Zero();
-  for (int b = 0; b < 7; ++b) P0.block<3, 3>(3 * b, 3 * b) = M3::Identity() * (sd[b] * sd[b]);
+  // The 22 states' sigmas, then (scale-factor layout) 1 % on each scale error.
+  const float sd[9] = {2 * deg, 3.0f, 0.5f, 0.5f * deg / kFs, 0.2f / kFs, 5.0f, 20.0f, 0.01f, 0.01f};
+  Filter::Covariance P0 = Filter::Covariance::Zero();
+  for (int b = 0; b < Filter::kDx / 3; ++b) P0.block<3, 3>(3 * b, 3 * b) = M3::Identity() * (sd[b] * sd[b]);
   g_filter.set_error_covariance(P0);
   g_Rp = V3(0.64f, 0.64f, 2.25f).asDiagonal();
   g_Rv = M3::Identity() * 0.01f;

@@ -74,6 +74,13 @@ for board in mps2_an386 stm32f446; do
   run $CXX "${ldflags[@]}" -T "$here/$board.ld" -Wl,-Map="$build/$board.map" "${objs[@]}" -lm -o "$build/$board.elf"
 done
 
+# The same bench with the optional scale-factor states (ErrorStateFilter<float, ScaleFactors>).
+run $CXX "${cxxflags[@]}" -DIMUNAV_MCU_SCALE_FACTORS=1 -c "$here/mcu_bench.cpp" -o "$build/mcu_bench_scale.o"
+sobjs=("$build/startup.o" "$build/mcu_bench_scale.o" "$build/syscalls.o")
+for board in mps2_an386 stm32f446; do
+  run $CXX "${ldflags[@]}" -T "$here/$board.ld" -Wl,-Map="$build/${board}_scale.map" "${sobjs[@]}" -lm -o "$build/${board}_scale.elf"
+done
+
 # No double-precision arithmetic anywhere in an image: no soft-float double helpers
 # (__aeabi_dadd, __aeabi_f2d, ... and the libgcc __adddf3 family); no heap (_sbrk).
 check_image() {
@@ -99,33 +106,48 @@ sizes() {
     END { print f, r }'
 }
 check_image "$build/stm32f446.elf"
+check_image "$build/stm32f446_scale.elf"
 read -r flash ram < <(sizes "$build/stm32f446.elf")
+read -r sflash sram < <(sizes "$build/stm32f446_scale.elf")
 
+run_bench() {  # ELF OUT
+  if ! timeout 60 qemu-system-arm -M mps2-an386 -cpu cortex-m4 -icount shift=0,sleep=off -nographic -monitor none -serial none \
+       -semihosting-config enable=on,target=native -kernel "$1" > "$2" 2>&1; then
+    echo "mcu: the run of $(basename "$1") failed:" >&2
+    cat "$2" >&2
+    exit 1
+  fi
+  grep -qx done "$2" || { echo "mcu: the run of $(basename "$1") did not finish:" >&2; cat "$2" >&2; exit 1; }
+}
 out="$build/run.txt"
-if ! timeout 60 qemu-system-arm -M mps2-an386 -cpu cortex-m4 -icount shift=0,sleep=off -nographic -monitor none -serial none \
-     -semihosting-config enable=on,target=native -kernel "$build/mps2_an386.elf" > "$out" 2>&1; then
-  echo "mcu: the run failed:" >&2
-  cat "$out" >&2
-  exit 1
-fi
-grep -qx done "$out" || { echo "mcu: the run did not finish:" >&2; cat "$out" >&2; exit 1; }
+sout="$build/run_scale.txt"
+run_bench "$build/mps2_an386.elf" "$out"
+run_bench "$build/mps2_an386_scale.elf" "$sout"
 
 more=0
 [ -n "$replay" ] && more=1
-awk -v json="$json" -v more="$more" -v flash="$flash" -v ram="$ram" -v cpi=2.0 -v mhz=180 '
-  { v[$1] = $2 }
+awk -v json="$json" -v more="$more" -v flash="$flash" -v ram="$ram" -v sflash="$sflash" -v sram="$sram" -v cpi=2.0 -v mhz=180 '
+  FNR == NR { v[$1] = $2; next }
+  { s[$1] = $2 }
   END {
     ipc = v["instructions_per_count"]
     calib = v["calibration_counts"] * ipc
     pr = (v["predict_counts"] - v["predict_empty_counts"]) * ipc / v["predict_calls"]
     gn = (v["gnss_counts"] - v["gnss_empty_counts"]) * ipc / v["update_calls"]
     mg = (v["mag_counts"] - v["mag_empty_counts"]) * ipc / v["update_calls"]
-    if (v["gnss_accepted"] != v["update_calls"] || v["mag_accepted"] != v["update_calls"]) {
+    if (v["gnss_accepted"] != v["update_calls"] || v["mag_accepted"] != v["update_calls"] ||
+        s["gnss_accepted"] != s["update_calls"] || s["mag_accepted"] != s["update_calls"]) {
       print "mcu: not every update was accepted" > "/dev/stderr"; exit 1
     }
     per_s = 400 * pr + 100 * mg + 10 * gn
     share = per_s * cpi / (mhz * 1e6) * 100
     stack = v["stack_bytes"]
+    # The scale-factor layout (27 error states), the same runs.
+    spr = (s["predict_counts"] - s["predict_empty_counts"]) * ipc / s["predict_calls"]
+    sgn = (s["gnss_counts"] - s["gnss_empty_counts"]) * ipc / s["update_calls"]
+    smg = (s["mag_counts"] - s["mag_empty_counts"]) * ipc / s["update_calls"]
+    sper_s = 400 * spr + 100 * smg + 10 * sgn
+    sshare = sper_s * cpi / (mhz * 1e6) * 100
     if (json) {
       printf "{\n"
       printf "  \"predict_instructions\": %.1f,\n", pr
@@ -144,6 +166,14 @@ awk -v json="$json" -v more="$more" -v flash="$flash" -v ram="$ram" -v cpi=2.0 -
       printf "  \"filter_object_bytes\": %d,\n", v["filter_object_bytes"]
       printf "  \"calibration_instructions\": %d,\n", calib
       printf "  \"calibration_expected_instructions\": %d,\n", v["calibration_expected_instructions"]
+      printf "  \"scale_factor_predict_instructions\": %.1f,\n", spr
+      printf "  \"scale_factor_gnss_update_instructions\": %.1f,\n", sgn
+      printf "  \"scale_factor_mag_update_instructions\": %.1f,\n", smg
+      printf "  \"scale_factor_cpu_share_percent_180_mhz\": %.2f,\n", sshare
+      printf "  \"scale_factor_flash_bytes\": %d,\n", sflash
+      printf "  \"scale_factor_static_ram_bytes\": %d,\n", sram
+      printf "  \"scale_factor_stack_bytes\": %d,\n", s["stack_bytes"]
+      printf "  \"scale_factor_filter_object_bytes\": %d,\n", s["filter_object_bytes"]
       printf "  \"state_bits\": %d%s\n", v["state_bits"], more ? "," : ""
       if (!more) printf "}\n"
     } else {
@@ -161,8 +191,16 @@ awk -v json="$json" -v more="$more" -v flash="$flash" -v ram="$ram" -v cpi=2.0 -
       printf "%-44s %12d %14s %10s\n", "heap (bytes)", v["heap_bytes"], "", "0"
       printf "%-44s %12d\n", "sizeof(ErrorStateFilter<float>) (bytes)", v["filter_object_bytes"]
       printf "%-44s %12d (expected %d)\n", "calibration loop (instructions, +-40)", calib, v["calibration_expected_instructions"]
+      printf "with the optional scale-factor states (ErrorStateFilter<float, ScaleFactors>, 27 error states)\n"
+      printf "%-44s %12.1f %14.0f\n", "predict (one IMU sample)", spr, spr * cpi
+      printf "%-44s %12.1f %14.0f\n", "GNSS update (position + velocity)", sgn, sgn * cpi
+      printf "%-44s %12.1f %14.0f\n", "magnetometer update", smg, smg * cpi
+      printf "%-44s %11.2f %%\n", "CPU share of a 180 MHz core", sshare
+      printf "%-44s %12d\n", "flash (bytes)", sflash
+      printf "%-44s %12d\n", "static RAM + stack (bytes)", sram + s["stack_bytes"]
+      printf "%-44s %12d\n", "sizeof(ErrorStateFilter<float, ScaleFactors>)", s["filter_object_bytes"]
     }
-  }' "$out"
+  }' "$out" "$sout"
 
 [ -n "$replay" ] || exit 0
 

@@ -88,12 +88,13 @@ imunav::TrajectoryRow row_of(const Nav& nav, const online::LocalProjection<doubl
   r.rpy_deg = rpy / kDeg;
   r.sigma_p = o.sigma_p_n.template cast<double>();
   r.sigma_v = o.sigma_v_n.template cast<double>();
-  const fusion::ErrorCovariance<double> P = nav.filter().error_covariance().template cast<double>();
+  const fusion::ErrorCovariance<double> P =
+      nav.filter().error_covariance().template topLeftCorner<fusion::kErrorDim, fusion::kErrorDim>().template cast<double>();
   const Eigen::Matrix3d W = fusion::euler_error_jacobian<double>(rpy.x(), rpy.y());
   const Eigen::Matrix3d P_rpy = W * fusion::cov<State::Orientation, State::Orientation>(P) * W.transpose();
   r.sigma_rpy_deg = P_rpy.diagonal().cwiseMax(0.0).cwiseSqrt() / kDeg;
   if (o.phase == online::Phase::Heading) r.sigma_rpy_deg.z() = 180.0;  // the heading is not known yet
-  const fusion::NominalVector<double> x = nav.filter().state().template cast<double>();
+  const fusion::NominalVector<double> x = nav.filter().state().template head<fusion::kNominalDim>().template cast<double>();
   r.b_g = fusion::seg<State::DeltaAngleBias>(x) * fs;
   r.b_a = fusion::seg<State::DeltaVelocityBias>(x) * fs;
   r.m_n = fusion::seg<State::GeomagneticField>(x);
@@ -106,11 +107,11 @@ void append(std::string& out, const V& v) {
   out.append(reinterpret_cast<const char*>(&v), sizeof(V));
 }
 
-template <typename T>
+template <typename T, class Layout>
 void run(const imunav::Dataset& data, const imunav::Config& config, const OnlineRunOptions& opt,
          const std::vector<std::size_t>& fixes, bool mag_on, OnlineRunSummary& sum,
          const std::function<void(const imunav::TrajectoryRow&)>& row) {
-  online::Engine<T> nav(online::config_from_c<T>(sum.config));
+  online::Engine<T, 128, 32, 8, 256, 512, Layout> nav(online::config_from_c<T>(sum.config));
   const double fs = sum.config.imu_rate_hz;
   const std::vector<Event> events = arrivals(data, fixes, mag_on, opt.gnss_arrival_delay_s);
   const bool stream = !opt.stream_path.empty();
@@ -211,6 +212,14 @@ void run(const imunav::Dataset& data, const imunav::Config& config, const Online
     }
   }
   sum.counts = nav.counts();
+  if constexpr (Layout::scale_factors) {
+    const auto& P = nav.filter().error_covariance();
+    sum.gyro_scale = nav.filter().gyro_scale().template cast<double>();
+    sum.accel_scale = nav.filter().accel_scale().template cast<double>();
+    sum.gyro_scale_sigma = fusion::cov<fusion::State::GyroscopeScale, fusion::State::GyroscopeScale>(P).diagonal().cwiseSqrt().template cast<double>();
+    sum.accel_scale_sigma =
+        fusion::cov<fusion::State::AccelerometerScale, fusion::State::AccelerometerScale>(P).diagonal().cwiseSqrt().template cast<double>();
+  }
   sum.gnss_pending = static_cast<std::size_t>(nav.pending_gnss());
   sum.mag_pending = static_cast<std::size_t>(nav.pending_mag());
   if (stream) {
@@ -272,6 +281,9 @@ OnlineRunSummary run_online(const imunav::Dataset& data, const imunav::Config& c
                             const std::function<void(const imunav::TrajectoryRow&)>& row) {
   if (!opt.stream_path.empty() && !opt.single_precision)
     throw std::invalid_argument("the replay stream holds the float engine's output: it needs single_precision");
+  if (!opt.stream_path.empty() && opt.scale_factor_states)
+    throw std::invalid_argument("the replay stream is for the C API, which runs the 22-state filter: it cannot have "
+                                "the scale-factor states");
   if (!(opt.gnss_arrival_delay_s >= 0) || !(opt.gnss_arrival_delay_s < opt.horizon_s))
     throw std::invalid_argument("the GNSS arrival delay must be >= 0 and below the horizon (" +
                                 std::to_string(opt.horizon_s) + " s)");
@@ -295,8 +307,13 @@ OnlineRunSummary run_online(const imunav::Dataset& data, const imunav::Config& c
   else
     sum.gnss_not_pushed = data.gnss.size();
   const bool mag_on = sum.config.use_mag != 0;
-  if (opt.single_precision) run<float>(data, config, opt, fixes, mag_on, sum, row);
-  else run<double>(data, config, opt, fixes, mag_on, sum, row);
+  if (opt.scale_factor_states) {
+    if (opt.single_precision) run<float, fusion::ScaleFactors>(data, config, opt, fixes, mag_on, sum, row);
+    else run<double, fusion::ScaleFactors>(data, config, opt, fixes, mag_on, sum, row);
+  } else {
+    if (opt.single_precision) run<float, fusion::Marg22>(data, config, opt, fixes, mag_on, sum, row);
+    else run<double, fusion::Marg22>(data, config, opt, fixes, mag_on, sum, row);
+  }
   if (config.gnss.velocity_lag_s != 0)
     sum.warnings.push_back("gnss.velocity_lag_s is not applied by the online engine (gnss.time_offset_s is)");
   return sum;

@@ -44,7 +44,10 @@ def test_tune_equals_cli(tmp_path):
     written = json.loads((tmp_path / "py.json").read_text())
     for j in (cli, py, written):
         j["tuning_report"].pop("run_time_s")
-    assert_same_results(py, cli)  # the tuned configuration and the whole report (conftest: to rounding)
+    # The tuned configuration and the whole report. To 1e-6, not the conftest's 1e-12: the two links
+    # keep different copies of the inline Kalman update (conftest), and the optimiser's steps carry
+    # their last-bit differences into the tuned values (6.5e-9 relative measured after 2 iterations).
+    assert_same_results(py, cli, rel=1e-6)
     assert written == py
     cost = py["tuning_report"]["cost"]
     assert cost["kind"] == "truth" and cost["after"] <= cost["before"]

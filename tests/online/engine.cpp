@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <vector>
 
 #include "imunav/analysis/evaluate.hpp"
@@ -319,3 +320,39 @@ TEST(OnlineEngine, CApiIsTheFloatEngine) {
 }
 
 }  // namespace
+
+// The scale-factor states (fusion::ScaleFactors) in the online engine: the 10-minute drive with
+// four outages (15-60 s) on a consumer IMU whose gyro and accelerometer scales are off by up to
+// 1 % (the MPU-6050 preset: gyro 0.8 / -0.6 / 1.0 %, accelerometer 0.5 / -0.4 / 0.7 %), with the
+// vehicle aid. Measured: horizontal RMS 6.02 m with the 22 states, 2.20 m with the 27; the
+// motorway's 60 s outage 2.8 -> 1.0 % of its distance (docs/validation.md).
+TEST(OnlineEngine, ScaleFactorStatesLearnAConsumerImusScaleErrors) {
+  const std::string path = kScenarios + "car-drive-outages.json";
+  std::ifstream in(path);
+  nlohmann::json j = nlohmann::json::parse(in);
+  j["imu"] = {{"preset", "mpu6050"}, {"rate_hz", 200}};
+  const sim::Scenario sc = sim::scenario_from_json(j, path, sim::scenario_preset_dirs(path));
+  const Dataset d = sim::simulate(sc, 1);
+  Config c = io::default_config();
+  c.vehicle.enabled = true;
+  engine::OnlineRunOptions opt;
+  const OnlineRun plain = run(d, opt, c);
+  opt.scale_factor_states = true;
+  const OnlineRun scaled = run(d, opt, c);
+  const analysis::ErrorStats e22 = analysis::evaluate(plain.rows, d.truth);
+  const analysis::ErrorStats e27 = analysis::evaluate(scaled.rows, d.truth);
+  const Eigen::Vector3d k = scaled.summary.gyro_scale, s = scaled.summary.gyro_scale_sigma;
+  std::printf("online engine, MPU-6050 drive, vehicle: horizontal RMS %.3f m (22 states) vs %.3f m (27); gyro scale "
+              "%.2f %.2f %.2f %% +- %.2f %.2f %.2f\n",
+              e22.horizontal_rms_m, e27.horizontal_rms_m, 100 * k.x(), 100 * k.y(), 100 * k.z(), 100 * s.x(),
+              100 * s.y(), 100 * s.z());
+  EXPECT_LT(e27.horizontal_rms_m, 0.6 * e22.horizontal_rms_m);
+  // The yaw axis turns most: its scale is the one the drive tells (truth 1 %); the estimates
+  // stay within 3 sigma of the truth on every axis, and their sigmas are the model's (<= prior).
+  const Eigen::Vector3d truth(0.008, -0.006, 0.010);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_LT(std::abs(k(i) - truth(i)), 3 * s(i)) << "axis " << i;
+    EXPECT_LE(s(i), 0.0100001);
+  }
+  EXPECT_LT(s.z(), 0.9 * 0.01);  // learnt something about the yaw axis
+}

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -109,6 +110,31 @@ TEST(Cli, OnlineWritesTheContractTrajectoryAndTheReplayStream) {
   fs::remove(stream);
 }
 
+// --scale-factors: the 27-state filter, its estimates and sigmas in summary.json; refused with the
+// replay stream (the C API runs the 22 states), before anything is written.
+TEST(Cli, OnlineScaleFactorsReportsTheEstimatesAndRefusesTheStream) {
+  const fs::path out = temp_dir("online_sf");
+  const Result r = run("online " + kWalk + " --out " + out.string() + " --scale-factors -q");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const nlohmann::json s = nlohmann::json::parse(slurp(out / "summary.json"));
+  ASSERT_TRUE(s.contains("scale_factors")) << s.dump(1);
+  for (const char* k : {"gyro", "gyro_sigma", "accel", "accel_sigma"}) {
+    ASSERT_EQ(s["scale_factors"][k].size(), 3u) << k;
+    for (const auto& v : s["scale_factors"][k]) EXPECT_TRUE(std::isfinite(v.get<double>())) << k;
+  }
+  // The sigmas start at 1 % and can only shrink (the random walk is tiny against them).
+  for (const auto& v : s["scale_factors"]["gyro_sigma"]) EXPECT_LE(v.get<double>(), 0.0101);
+  fs::remove_all(out);
+  const fs::path out2 = temp_dir("online_sf_stream");
+  const fs::path stream = out2.string() + ".bin";
+  const Result refused = run("online " + kWalk + " --out " + out2.string() + " --scale-factors --stream " +
+                             stream.string() + " -q");
+  EXPECT_NE(refused.code, 0);
+  EXPECT_NE(refused.out.find("22-state"), std::string::npos) << refused.out;
+  EXPECT_FALSE(fs::exists(stream));
+  fs::remove_all(out2);
+}
+
 // --version prints the CMake project version (the one in the top-level CMakeLists.txt).
 TEST(Cli, VersionIsTheProjectVersion) {
   const Result r = run("--version");
@@ -168,6 +194,14 @@ TEST(Cli, StateinfoListsTheTwentyTwoStatesInOrder) {
     at = pos;
   }
   EXPECT_NE(r.out.find("22     bmz"), std::string::npos) << r.out;
+  // The optional scale-factor states follow the 22 (elements 23:28, error states 22:27).
+  const std::size_t g = r.out.find("Gyroscope Scale Factor Error (XYZ)");
+  const std::size_t a = r.out.find("Accelerometer Scale Factor Error (XYZ)");
+  ASSERT_NE(g, std::string::npos) << r.out;
+  ASSERT_NE(a, std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("23:25", g), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("26:28", a), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("25:27", a), std::string::npos) << r.out;
 }
 
 TEST(Cli, BadConfigKeyIsAnErrorNamingTheKey) {

@@ -26,6 +26,9 @@ struct OnlineRunOptions {
   double horizon_s = 0.25;
   // Writes the replay stream (online/replay_stream.h) here; needs single_precision.
   std::string stream_path;
+  // The filter with the IMU scale-factor states (fusion::ScaleFactors, 27 error states); not
+  // with the replay stream (the C API runs the 22-state layout).
+  bool scale_factor_states = false;
   int expect_every = 10;  // an EXPECT record after every k-th IMU push
 };
 
@@ -36,6 +39,10 @@ struct OnlineRunSummary {
   std::size_t gnss_not_pushed = 0;          // disabled, or below gnss.min_fix
   std::size_t gnss_pending = 0, mag_pending = 0;  // still queued when the recording ended
   double first_navigating_t = 0;            // s; NaN when it never navigated
+  // With scale_factor_states: the estimates at the end (relative, w_meas = (1 + k) w + b) and
+  // their 1-sigma.
+  Eigen::Vector3d gyro_scale = Eigen::Vector3d::Zero(), accel_scale = Eigen::Vector3d::Zero();
+  Eigen::Vector3d gyro_scale_sigma = Eigen::Vector3d::Zero(), accel_scale_sigma = Eigen::Vector3d::Zero();
   std::vector<std::string> warnings;
 };
 

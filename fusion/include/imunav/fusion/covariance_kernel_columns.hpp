@@ -15,10 +15,13 @@ namespace imunav::fusion {
 //   P'_aa = X F_a^T, only its upper triangle (lower one mirrored: P' is exactly symmetric).
 // Written as plain loops over scalars so that the 3x3 blocks of F stay in registers (on a
 // Cortex-M4F much faster than the Eigen expressions; docs/performance.md).
-template <typename T>
-void propagate_covariance_columns(ErrorCovariance<T>& P, const Transition<T>& F, const ProcessNoise<T>& n, T fs) {
+// P may be the storage of a larger layout (S >= 21, state.hpp ScaleFactors): only its leading
+// 21 x 21 block is read and written.
+template <typename T, int S>
+void propagate_covariance_columns(Eigen::Matrix<T, S, S>& P, const Transition<T>& F, const ProcessNoise<T>& n, T fs) {
   using namespace State;
   constexpr int N = kErrorDim;
+  static_assert(S >= N, "the 21 error states lead the storage");
   constexpr int kTop = Velocity::err_idx + Velocity::err_dim;  // theta, p, v are the first 9
   static_assert(Orientation::err_idx == 0 && Position::err_idx == 3 && Velocity::err_idx == 6 &&
                     DeltaAngleBias::err_idx == 9 && DeltaVelocityBias::err_idx == 12,

@@ -47,8 +47,10 @@ constexpr int kRowLanes = Eigen::internal::unpacket_traits<RowPacket<T, MaxLanes
 // The process noise of theta and v is added to the upper triangle before it is written. On an
 // AVX-512 host (AMD Zen 5) this is faster than the previous form, whose transposed cross
 // block was written by scalar stores (docs/performance.md).
-template <typename T, int Lanes = kRowLanes<T>>
-void propagate_covariance_rows(ErrorCovariance<T>& P, const Transition<T>& F, const ProcessNoise<T>& n, T fs) {
+// P may be the storage of a larger layout (S >= 21): only its leading 21 x 21 block is written
+// (the padded reads of X's last packets read the next elements of a column, inside P).
+template <typename T, int Lanes = kRowLanes<T>, int S>
+void propagate_covariance_rows(Eigen::Matrix<T, S, S>& P, const Transition<T>& F, const ProcessNoise<T>& n, T fs) {
   using namespace State;
   using Eigen::internal::padd;
   using Eigen::internal::pblend;
@@ -62,6 +64,7 @@ void propagate_covariance_rows(ErrorCovariance<T>& P, const Transition<T>& F, co
   constexpr int L = Eigen::internal::unpacket_traits<Pk>::size;
   static_assert(L == Lanes && 8 % L == 0 && L >= 2, "the row kernel needs packets of 2, 4 or 8 lanes");
   constexpr int N = kErrorDim;
+  static_assert(S >= N, "the 21 error states lead the storage");
   constexpr int kTop = Velocity::err_idx + Velocity::err_dim;
   static_assert(Orientation::err_idx == 0 && Position::err_idx == 3 && Velocity::err_idx == 6 &&
                     DeltaAngleBias::err_idx == 9 && DeltaVelocityBias::err_idx == 12,

@@ -16,9 +16,8 @@
 namespace imunav::fusion {
 
 // Returns true when P failed a condition and was repaired, false when it was left alone.
-template <typename T>
-bool repair_covariance(ErrorCovariance<T>& P, T floor = T(1e-30)) {
-  constexpr int N = kErrorDim;
+template <typename T, int N>
+bool repair_covariance(Eigen::Matrix<T, N, N>& P, T floor = T(1e-30)) {
   // Cheap necessary conditions: finite positive diagonal, every 2x2 principal minor >= 0
   // (P_ij^2 <= P_ii P_jj, which also makes P_ij finite; a NaN fails every comparison). Counted
   // without early exits so that the column loops vectorise: a filter may run this after every update.
@@ -38,13 +37,14 @@ bool repair_covariance(ErrorCovariance<T>& P, T floor = T(1e-30)) {
   for (int i = 0; i < P.rows(); ++i)
     for (int j = 0; j < P.cols(); ++j)
       if (!std::isfinite(P(i, j))) P(i, j) = i == j ? floor : T(0);
-  const ErrorCovariance<T> S = T(0.5) * (P + P.transpose());
-  const Eigen::SelfAdjointEigenSolver<ErrorCovariance<T>> es(S);
+  using Cov = Eigen::Matrix<T, N, N>;
+  const Cov S = T(0.5) * (P + P.transpose());
+  const Eigen::SelfAdjointEigenSolver<Cov> es(S);
   if (es.info() != Eigen::Success) {
     P = S.diagonal().cwiseMax(floor).asDiagonal();
     return true;
   }
-  const ErrorVector<T> lambda = es.eigenvalues().cwiseMax(floor);
+  const Eigen::Matrix<T, N, 1> lambda = es.eigenvalues().cwiseMax(floor);
   P = es.eigenvectors() * lambda.asDiagonal() * es.eigenvectors().transpose();
   P = T(0.5) * (P + P.transpose());
   for (int i = 0; i < P.rows(); ++i) P(i, i) = std::max(P(i, i), floor);

@@ -32,6 +32,15 @@ struct ProcessNoise {
   Vec3<T> magnetometer_bias_noise = Vec3<T>::Constant(T(0.1));
 };
 
+// The random walks of the optional scale-factor states (layout ScaleFactors,
+// scale_factor_propagation.hpp): dimensionless variance added per nominal sample, as the
+// magnetometer's (Q_k = noise dt fs). 1e-12 per sample at 100 Hz is a walk of about 0.06 % in an hour.
+template <typename T>
+struct ScaleFactorNoise {
+  Vec3<T> gyroscope_scale_noise = Vec3<T>::Constant(T(1e-12));
+  Vec3<T> accelerometer_scale_noise = Vec3<T>::Constant(T(1e-12));
+};
+
 // Gravity in the tangent-plane navigation frame, linear in position:
 //   g_n(p_n) = g0_n + diag(gradient) p_n
 // g0_n is normal gravity at the reference ((0,0,g) in NED); the gradient tilts it towards the

@@ -116,8 +116,9 @@ void propagate_covariance_dense(ErrorCovariance<T>& P, const Transition<T>& F, c
 // Both are tested against the dense reference above (the row kernel with every packet width
 // the build has). The kernel for the target: the row form where Eigen has packets of T (SIMD
 // hosts), the column form otherwise (the Cortex-M4F build defines EIGEN_DONT_VECTORIZE).
-template <typename T>
-void propagate_covariance(ErrorCovariance<T>& P, const Transition<T>& F, const ProcessNoise<T>& n, T fs) {
+// P: the 21 x 21 covariance, or the storage of a larger layout whose leading block it is.
+template <typename T, int S>
+void propagate_covariance(Eigen::Matrix<T, S, S>& P, const Transition<T>& F, const ProcessNoise<T>& n, T fs) {
   if constexpr (kRowLanes<T> >= 2)
     propagate_covariance_rows(P, F, n, fs);
   else

@@ -1,4 +1,5 @@
-// The insfilterMARG 22-element nominal state and the 21-element error state.
+// The insfilterMARG 22-element nominal state and the 21-element error state, and the optional
+// extension by IMU scale-factor errors (28 / 27 elements).
 //
 // Every slice of the state vector and of the covariance goes through the block table
 // below: offsets are derived from the previous block, so sizes and offsets cannot disagree.
@@ -7,6 +8,12 @@
 // The delta-angle and delta-velocity biases are, as in insfilterMARG, the bias of one IMU
 // sample's increment at the nominal rate IMUSampleRate: b_dtheta = b_gyro / fs (rad),
 // b_dvel = b_accel / fs (m/s).
+//
+// Optional scale-factor states (layout ScaleFactors, after the 22): the relative scale errors
+// k_g of the gyroscope and k_a of the accelerometer, per axis (dimensionless), appended as
+//   nominal x (28): ... | k_g (3) | k_a (3)       error dx (27): ... | dk_g (3) | dk_a (3)
+// with the measurement model w_meas = (I + diag(k_g)) w + b (first order: w = (1 - k_g) w_meas - b),
+// as KF-GINS carries them. The 22-state layout (Marg22) stays the default and the facade's view.
 #pragma once
 
 #include <Eigen/Core>
@@ -75,6 +82,16 @@ inline constexpr int error_dim = Last::err_idx + Last::err_dim;
 static_assert(nominal_dim == 22, "insfilterMARG layout has 22 states");
 static_assert(error_dim == 21, "the error state has 21 elements");
 
+// The optional extension (layout ScaleFactors below).
+struct GyroscopeScale : Next<MagnetometerBias, 3, 3> {
+  static constexpr const char* name = "Gyroscope Scale Factor Error (XYZ)";
+  static constexpr const char* unit = "";
+};
+struct AccelerometerScale : Next<GyroscopeScale, 3, 3> {
+  static constexpr const char* name = "Accelerometer Scale Factor Error (XYZ)";
+  static constexpr const char* unit = "";
+};
+
 template <class B>
 constexpr StateBlockInfo info() {
   return {B::idx, B::dim, B::err_idx, B::err_dim, B::name, B::unit};
@@ -84,8 +101,27 @@ inline constexpr std::array<StateBlockInfo, 7> kTable = {
     info<Orientation>(),    info<Position>(),         info<Velocity>(),
     info<DeltaAngleBias>(), info<DeltaVelocityBias>(), info<GeomagneticField>(),
     info<MagnetometerBias>()};
+inline constexpr std::array<StateBlockInfo, 9> kScaleFactorTable = {
+    info<Orientation>(),      info<Position>(),         info<Velocity>(),
+    info<DeltaAngleBias>(),   info<DeltaVelocityBias>(), info<GeomagneticField>(),
+    info<MagnetometerBias>(), info<GyroscopeScale>(),    info<AccelerometerScale>()};
 
 }  // namespace State
+
+// The two layouts the filter can carry (ErrorStateFilter<T, Layout>).
+struct Marg22 {
+  static constexpr int nominal_dim = State::nominal_dim;  // 22
+  static constexpr int error_dim = State::error_dim;      // 21
+  static constexpr bool scale_factors = false;
+  static constexpr const char* name = "insfilterMARG (22 states)";
+};
+struct ScaleFactors {
+  static constexpr int nominal_dim = State::AccelerometerScale::idx + State::AccelerometerScale::dim;
+  static constexpr int error_dim = State::AccelerometerScale::err_idx + State::AccelerometerScale::err_dim;
+  static constexpr bool scale_factors = true;
+  static constexpr const char* name = "insfilterMARG + IMU scale factors (28 states)";
+};
+static_assert(ScaleFactors::nominal_dim == 28 && ScaleFactors::error_dim == 27, "six scale-factor states");
 
 inline constexpr int kNominalDim = State::nominal_dim;
 inline constexpr int kErrorDim = State::error_dim;
@@ -102,6 +138,15 @@ template <typename T>
 using ErrorCovariance = Eigen::Matrix<T, kErrorDim, kErrorDim>;
 template <typename T>
 using NominalCovariance = Eigen::Matrix<T, kNominalDim, kNominalDim>;
+// The same for a layout L.
+template <typename T, class L>
+using NominalVectorOf = Eigen::Matrix<T, L::nominal_dim, 1>;
+template <typename T, class L>
+using ErrorVectorOf = Eigen::Matrix<T, L::error_dim, 1>;
+template <typename T, class L>
+using ErrorCovarianceOf = Eigen::Matrix<T, L::error_dim, L::error_dim>;
+template <typename T, class L>
+using NominalCovarianceOf = Eigen::Matrix<T, L::nominal_dim, L::nominal_dim>;
 
 // Slices through the table: seg<B>(x) of the nominal vector, err<B>(dx) of an error
 // vector or of the columns of a Jacobian row block, cov<A,B>(P) of the error covariance.

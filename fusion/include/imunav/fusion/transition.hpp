@@ -49,8 +49,8 @@ IMUNAV_INLINE NavigationNoise<T> navigation_noise(const Transition<T>& F, const 
 }
 
 // Adds the process noise of the bias and field blocks (diagonal; no kernel changes them).
-template <typename T>
-void add_bias_process_noise(ErrorCovariance<T>& P, const Transition<T>& F, const ProcessNoise<T>& n, T fs) {
+template <typename T, int S>
+void add_bias_process_noise(Eigen::Matrix<T, S, S>& P, const Transition<T>& F, const ProcessNoise<T>& n, T fs) {
   using namespace State;
   const T k = F.dt / fs;  // multiplicative noises: variance * dt / fs
   const T a = F.dt * fs;  // additive noises: variance per nominal sample
@@ -61,8 +61,8 @@ void add_bias_process_noise(ErrorCovariance<T>& P, const Transition<T>& F, const
 }
 
 // Adds the discrete process noise of one sample.
-template <typename T>
-void add_process_noise(ErrorCovariance<T>& P, const Transition<T>& F, const ProcessNoise<T>& n, T fs) {
+template <typename T, int S>
+void add_process_noise(Eigen::Matrix<T, S, S>& P, const Transition<T>& F, const ProcessNoise<T>& n, T fs) {
   using namespace State;
   const NavigationNoise<T> q = navigation_noise(F, n, fs);
   cov<Orientation, Orientation>(P).diagonal() += q.theta;

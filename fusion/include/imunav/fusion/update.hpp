@@ -1,6 +1,7 @@
 // The one generic measurement update of the error-state filter.
 //
-// Given a measurement model's residual r = z - h(x), Jacobian H = dh/d dx (M x 21) and noise R:
+// Given a measurement model's residual r = z - h(x), Jacobian H = dh/d dx (M x N, N = 21 or the
+// 27 of the scale-factor layout, state.hpp) and noise R:
 //   S   = H P H^T + R                     innovation covariance
 //   NIS = r^T S^-1 r                      compared with a chi-square gate (M dof)
 //   K   = P H^T S^-1,  dx = K r
@@ -40,29 +41,42 @@ using Jacobian = Eigen::Matrix<T, M, kErrorDim>;
 static_assert(kErrorDim % 3 == 0, "every error-state block has three elements");
 inline constexpr int kBlocks = kErrorDim / 3;
 inline constexpr std::uint32_t kAllBlocks = (1u << kBlocks) - 1u;
+template <int N>
+constexpr std::uint32_t all_blocks() {
+  static_assert(N % 3 == 0 && N / 3 < 32, "blocks of three");
+  return (1u << (N / 3)) - 1u;
+}
 template <class B>
 constexpr std::uint32_t block_bit() {
   static_assert(B::err_dim == 3 && B::err_idx % 3 == 0, "a block of three");
   return 1u << (B::err_idx / 3);
 }
 
-// x (+) dx on the whole nominal state.
-template <typename T>
-void inject_error(NominalVector<T>& x, const ErrorVector<T>& dx) {
+// x (+) dx on the whole nominal state (any layout: every block after the quaternion is a vector).
+template <typename T, int NX, int N>
+void inject_error(Eigen::Matrix<T, NX, 1>& x, const Eigen::Matrix<T, N, 1>& dx) {
   using namespace State;
+  static_assert(NX - Orientation::dim == N - Orientation::err_dim, "a layout's vector blocks");
   const Quat<T> q = quat_from_vec<T>(seg<Orientation>(x));
   seg<Orientation>(x) = vec_from_quat<T>(boxplus<T>(q, err<Orientation>(dx)));
-  x.template tail<kNominalDim - Orientation::dim>() += dx.template tail<kErrorDim - Orientation::err_dim>();
+  x.template tail<NX - Orientation::dim>() += dx.template tail<N - Orientation::err_dim>();
+}
+// The same for an expression (evaluated once).
+template <typename T, int NX, class D>
+void inject_error(Eigen::Matrix<T, NX, 1>& x, const Eigen::MatrixBase<D>& dx) {
+  const Eigen::Matrix<T, D::RowsAtCompileTime, 1> d = dx;
+  inject_error<T, NX, D::RowsAtCompileTime>(x, d);
 }
 
 // x1 (-) x0 on the whole nominal state (inverse of inject_error).
-template <typename T>
-ErrorVector<T> state_difference(const NominalVector<T>& x1, const NominalVector<T>& x0) {
+template <typename T, int NX>
+Eigen::Matrix<T, NX - 1, 1> state_difference(const Eigen::Matrix<T, NX, 1>& x1, const Eigen::Matrix<T, NX, 1>& x0) {
   using namespace State;
-  ErrorVector<T> dx;
+  constexpr int N = NX - 1;
+  Eigen::Matrix<T, N, 1> dx;
   err<Orientation>(dx) = boxminus<T>(quat_from_vec<T>(seg<Orientation>(x1)), quat_from_vec<T>(seg<Orientation>(x0)));
-  dx.template tail<kErrorDim - Orientation::err_dim>() =
-      x1.template tail<kNominalDim - Orientation::dim>() - x0.template tail<kNominalDim - Orientation::dim>();
+  dx.template tail<N - Orientation::err_dim>() =
+      x1.template tail<NX - Orientation::dim>() - x0.template tail<NX - Orientation::dim>();
   return dx;
 }
 
@@ -80,10 +94,9 @@ enum class CovarianceUpdate { Joseph, OptimalGain };
 // columns so that the column updates of P are contiguous (vectorised on hosts); the upper
 // triangle is computed and mirrored, so P stays exactly symmetric. Called before B is turned
 // into W in place, so the caller needs no copy of B.
-template <typename T, int M, class Rows>
-void joseph_covariance_update(ErrorCovariance<T>& P, const Rows& B, const Eigen::Matrix<T, M, M>& L,
+template <typename T, int M, int N, class Rows>
+void joseph_covariance_update(Eigen::Matrix<T, N, N>& P, const Rows& B, const Eigen::Matrix<T, M, M>& L,
                               const T (&inv_diag)[M], const Eigen::Matrix<T, M, M>& S) {
-  constexpr int N = kErrorDim;
   Eigen::Matrix<T, N, M> K, Bc, KS;
   for (int i = 0; i < N; ++i) {
     T k[M];
@@ -128,13 +141,14 @@ void joseph_covariance_update(ErrorCovariance<T>& P, const Rows& B, const Eigen:
 // exactly symmetric).
 // nonzero_blocks / identity_blocks (model.hpp): the column blocks of H that may be nonzero and
 // those that are exactly the identity (used for M = 3); the defaults make no assumption.
-template <typename T, int M>
-UpdateResult<T, M> kalman_update(NominalVector<T>& x, ErrorCovariance<T>& P, const Eigen::Matrix<T, M, 1>& r,
-                                 const Jacobian<T, M>& H, const Eigen::Matrix<T, M, M>& R, T gate_nis,
-                                 std::uint32_t nonzero_blocks = kAllBlocks, std::uint32_t identity_blocks = 0,
+template <typename T, int M, int NX, int N>
+UpdateResult<T, M> kalman_update(Eigen::Matrix<T, NX, 1>& x, Eigen::Matrix<T, N, N>& P,
+                                 const Eigen::Matrix<T, M, 1>& r, const Eigen::Matrix<T, M, N>& H,
+                                 const Eigen::Matrix<T, M, M>& R, T gate_nis,
+                                 std::uint32_t nonzero_blocks = all_blocks<N>(), std::uint32_t identity_blocks = 0,
                                  CovarianceUpdate form = CovarianceUpdate::Joseph) {
   using namespace State;
-  constexpr int N = kErrorDim;
+  constexpr int kLayoutBlocks = N / 3;
   UpdateResult<T, M> out;
   out.residual = r;
   if (M != 3) identity_blocks = 0;
@@ -166,7 +180,7 @@ UpdateResult<T, M> kalman_update(NominalVector<T>& x, ErrorCovariance<T>& P, con
     }
   };
   bool first = true;
-  for (int b = 0; b < kBlocks; ++b) {
+  for (int b = 0; b < kLayoutBlocks; ++b) {
     const std::uint32_t bit = 1u << b;
     if (!(nonzero_blocks & bit)) continue;
     if (first)
@@ -176,7 +190,7 @@ UpdateResult<T, M> kalman_update(NominalVector<T>& x, ErrorCovariance<T>& P, con
     first = false;
   }
   if (first) B.setZero();  // H without nonzero blocks
-  for (int b = 0; b < kBlocks; ++b) {
+  for (int b = 0; b < kLayoutBlocks; ++b) {
     if (!(nonzero_blocks & (1u << b))) continue;
     const int c0 = 3 * b;
     IMUNAV_UNROLL for (int m = 0; m < M; ++m)
@@ -218,9 +232,9 @@ UpdateResult<T, M> kalman_update(NominalVector<T>& x, ErrorCovariance<T>& P, con
     out.status = UpdateStatus::Gated;
     return out;
   }
-  if (form == CovarianceUpdate::Joseph) joseph_covariance_update<T, M>(P, B, L, inv_diag, out.S);
+  if (form == CovarianceUpdate::Joseph) joseph_covariance_update<T, M, N>(P, B, L, inv_diag, out.S);
   // W = B L^-T (row i: L^-1 B(i, :)^T, in place in B), dx = W z.
-  ErrorVector<T> dx;
+  Eigen::Matrix<T, N, 1> dx;
   for (int i = 0; i < N; ++i) {
     T* w = &B(i, 0);
     forward(w);

@@ -47,14 +47,19 @@ namespace imunav::online {
 // Capacities: the IMU ring holds the horizon (rate x horizon_s samples, 100 at 400 Hz and 0.25 s);
 // each measurement queue what arrives within the horizon (25 magnetometer samples at 100 Hz).
 // What does not fit is counted (SensorCounts::dropped), never silently lost.
+// Layout: the filter's states (fusion/state.hpp): Marg22, or ScaleFactors to estimate the IMU's
+// scale-factor errors as well (Config::sigma_gyro_scale, sigma_accel_scale, scale_noise).
 template <typename T, int kImuCapacity = 128, int kMagCapacity = 32, int kGnssCapacity = 8, int kStillCapacity = 256,
-          int kStepCapacity = 512>
+          int kStepCapacity = 512, class Layout = fusion::Marg22>
 class Engine {
  public:
   using Vec3 = fusion::Vec3<T>;
   using Mat3 = fusion::Mat3<T>;
   using Quat = fusion::Quat<T>;
-  using Filter = fusion::ErrorStateFilter<T>;
+  using Filter = fusion::ErrorStateFilter<T, Layout>;
+  using StateVec = typename Filter::StateVector;
+  using Cov = typename Filter::Covariance;
+  using ErrVec = fusion::ErrorVectorOf<T, Layout>;
 
   explicit Engine(const Config<T>& c = Config<T>()) { configure(c); }
 
@@ -64,6 +69,7 @@ class Engine {
     fusion::FilterParams<T> p;
     p.imu_sample_rate_hz = c.imu_rate_hz;
     p.noise = c.noise;
+    p.scale_noise = c.scale_noise;
     filter_.set_params(p);
     // Through int32 (a horizon below 35 min): float -> int64 would pull in libgcc's double helpers.
     horizon_us_ = static_cast<std::int32_t>(c.horizon_s * T(1e6));
@@ -245,7 +251,7 @@ class Engine {
     if (++level_n_ < std::max(1, static_cast<int>(cfg_.level_window_s * cfg_.imu_rate_hz + T(0.5)))) return;
     const Vec3 f = level_f_ / T(level_n_);
     const T roll = std::atan2(-f.y(), -f.z()), pitch = std::atan2(f.x(), std::hypot(f.y(), f.z()));
-    fusion::NominalVector<T> x = filter_.state();
+    StateVec x = filter_.state();
     fusion::seg<fusion::State::Orientation>(x) = fusion::vec_from_quat<T>(fusion::quat_from_euler<T>(roll, pitch, T(0)));
     fusion::seg<fusion::State::Position>(x).setZero();
     fusion::seg<fusion::State::Velocity>(x).setZero();
@@ -254,7 +260,7 @@ class Engine {
     fusion::seg<fusion::State::DeltaVelocityBias>(x).setZero();
     fusion::seg<fusion::State::MagnetometerBias>(x).setZero();
     filter_.set_state(x);
-    fusion::ErrorCovariance<T> P = fusion::ErrorCovariance<T>::Zero();
+    Cov P = Cov::Zero();
     const T fs = cfg_.imu_rate_hz;
     set_attitude_covariance(P, T(3.14159265358979323846));
     diag<fusion::State::Position>(P, projection_.valid() ? position_sigma(last_fix_) : Vec3::Constant(T(1e4)));
@@ -263,6 +269,10 @@ class Engine {
     diag<fusion::State::DeltaVelocityBias>(P, Vec3::Constant(cfg_.sigma_accel_bias_m_s2 / fs));
     diag<fusion::State::GeomagneticField>(P, Vec3::Constant(cfg_.sigma_field_unknown_uT));
     diag<fusion::State::MagnetometerBias>(P, Vec3::Constant(cfg_.sigma_mag_bias_uT));
+    if constexpr (Layout::scale_factors) {
+      diag<fusion::State::GyroscopeScale>(P, Vec3::Constant(cfg_.sigma_gyro_scale));
+      diag<fusion::State::AccelerometerScale>(P, Vec3::Constant(cfg_.sigma_accel_scale));
+    }
     filter_.set_error_covariance(P);
     if (projection_.valid()) place_at_fix(last_fix_);
     phase_ = Phase::Heading;
@@ -272,7 +282,7 @@ class Engine {
     if (!use_gnss_heading_ && have_mag_) align_with_mag(last_mag_b_);
   }
 
-  void set_attitude_covariance(fusion::ErrorCovariance<T>& P, T sigma_yaw) const {
+  void set_attitude_covariance(Cov& P, T sigma_yaw) const {
     const Mat3 R = filter_.orientation().toRotationMatrix();
     const Vec3 var_n(cfg_.sigma_roll_pitch_rad * cfg_.sigma_roll_pitch_rad,
                      cfg_.sigma_roll_pitch_rad * cfg_.sigma_roll_pitch_rad, sigma_yaw * sigma_yaw);
@@ -282,7 +292,7 @@ class Engine {
     fusion::cov<O, O>(P) = R.transpose() * var_n.asDiagonal() * R;
   }
   template <class B>
-  static void diag(fusion::ErrorCovariance<T>& P, const Vec3& sigma) {
+  static void diag(Cov& P, const Vec3& sigma) {
     P.template middleRows<B::err_dim>(B::err_idx).setZero();
     P.template middleCols<B::err_dim>(B::err_idx).setZero();
     fusion::cov<B, B>(P).diagonal() = sigma.cwiseProduct(sigma);
@@ -291,13 +301,13 @@ class Engine {
   // Rotates the free-yaw attitude by yaw_n about the navigation down axis; the velocity,
   // accelerometer bias and (unless given) the field were integrated in the wrong frame.
   void set_heading(T yaw_n, T sigma_yaw) {
-    fusion::NominalVector<T> x = filter_.state();
+    StateVec x = filter_.state();
     const Quat q = (Quat(Eigen::AngleAxis<T>(yaw_n, Vec3::UnitZ())) * filter_.orientation()).normalized();
     fusion::seg<fusion::State::Orientation>(x) = fusion::vec_from_quat<T>(q);
     fusion::seg<fusion::State::Velocity>(x) = Eigen::AngleAxis<T>(yaw_n, Vec3::UnitZ()) * filter_.velocity();
     fusion::seg<fusion::State::DeltaVelocityBias>(x).setZero();
     filter_.set_state(x);
-    fusion::ErrorCovariance<T> P = filter_.error_covariance();
+    Cov P = filter_.error_covariance();
     set_attitude_covariance(P, sigma_yaw);
     diag<fusion::State::DeltaVelocityBias>(P, Vec3::Constant(cfg_.sigma_accel_bias_m_s2 / cfg_.imu_rate_hz));
     filter_.set_error_covariance(P);
@@ -314,8 +324,8 @@ class Engine {
     init_field(m_b);
   }
   void init_field(const Vec3& m_b) {
-    fusion::NominalVector<T> x = filter_.state();
-    fusion::ErrorCovariance<T> P = filter_.error_covariance();
+    StateVec x = filter_.state();
+    Cov P = filter_.error_covariance();
     if (cfg_.field_n_uT.squaredNorm() > T(0)) {
       fusion::seg<fusion::State::GeomagneticField>(x) = cfg_.field_n_uT;
       diag<fusion::State::GeomagneticField>(P, Vec3::Constant(cfg_.sigma_field_uT));
@@ -417,8 +427,8 @@ class Engine {
   }
   // Position (and velocity) of the body at the fix, covariance of the fix's accuracy.
   void place_at_fix(const GnssIn<T>& g) {
-    fusion::NominalVector<T> x = filter_.state();
-    fusion::ErrorCovariance<T> P = filter_.error_covariance();
+    StateVec x = filter_.state();
+    Cov P = filter_.error_covariance();
     fusion::seg<fusion::State::Position>(x) =
         projection_.to_ned(g.lat_1e7, g.lon_1e7, g.height_m) - filter_.orientation() * cfg_.lever_arm_b;
     diag<fusion::State::Position>(P, position_sigma(g));
@@ -560,7 +570,7 @@ class Engine {
   void count(Status st, SensorCounts& c) {
     if (st == fusion::UpdateStatus::Accepted) {
       ++c.fused;
-      fusion::ErrorCovariance<T> P = filter_.error_covariance();
+      Cov P = filter_.error_covariance();
       if (fusion::repair_covariance(P)) {
         filter_.set_error_covariance(P);
         ++counts_.covariance_repairs;
@@ -577,7 +587,7 @@ class Engine {
   // re-propagation over the horizon.
   template <class Update>
   fusion::UpdateStatus nudge(Update&& update) {
-    const fusion::NominalVector<T> x0 = filter_.state();
+    const StateVec x0 = filter_.state();
     const fusion::UpdateStatus st = update();
     if (st == fusion::UpdateStatus::Accepted) {
       pending_dx_ += fusion::state_difference<T>(filter_.state(), x0);
@@ -601,7 +611,7 @@ class Engine {
       std::int64_t t = t_d_;
       for (int i = 0; i < imu_.size(); ++i) {
         const Sample& s = imu_[i];
-        if (s.t_us > t) fusion::propagate_nominal(out_x_, s.f_b, s.w_b, dt_of(s.t_us - t), fs, grav, scratch_);
+        if (s.t_us > t) propagate_output(s.f_b, s.w_b, dt_of(s.t_us - t), fs, grav);
         t = s.t_us;
       }
       dirty_ = nudged_ = false;
@@ -624,20 +634,28 @@ class Engine {
         nudged_ = false;
       }
       if (newest.t_us > out_t_)
-        fusion::propagate_nominal(out_x_, newest.f_b, newest.w_b, dt_of(newest.t_us - out_t_), fs, grav, scratch_);
+        propagate_output(newest.f_b, newest.w_b, dt_of(newest.t_us - out_t_), fs, grav);
     }
     out_t_ = newest.t_us;
     out_.p_n = fusion::seg<fusion::State::Position>(out_x_);
     out_.v_n = fusion::seg<fusion::State::Velocity>(out_x_);
     out_.q_nb = fusion::quat_from_vec<T>(fusion::seg<fusion::State::Orientation>(out_x_));
     if (projection_.valid()) projection_.from_ned(out_.p_n, out_.lat_1e7, out_.lon_1e7, out_.height_m);
-    const fusion::ErrorCovariance<T>& P = filter_.error_covariance();
+    const Cov& P = filter_.error_covariance();
     out_.sigma_p_n = fusion::cov<fusion::State::Position, fusion::State::Position>(P).diagonal().cwiseSqrt();
     out_.sigma_v_n = fusion::cov<fusion::State::Velocity, fusion::State::Velocity>(P).diagonal().cwiseSqrt();
     const Mat3 R = out_.q_nb.toRotationMatrix();
     out_.sigma_att_n =
         (R * fusion::cov<fusion::State::Orientation, fusion::State::Orientation>(P) * R.transpose()).diagonal().cwiseSqrt();
     if (phase_ == Phase::Heading) out_.sigma_att_n.z() = T(3.14159265358979323846);  // not known yet
+  }
+
+  // The output's strapdown step over one sample (the layout's: scale errors corrected).
+  void propagate_output(const Vec3& f_b, const Vec3& w_b, T dt, T fs, const fusion::Gravity<T>& grav) {
+    if constexpr (Layout::scale_factors)
+      fusion::propagate_nominal_scaled(out_x_, f_b, w_b, dt, fs, grav, scratch_);
+    else
+      fusion::propagate_nominal(out_x_, f_b, w_b, dt, fs, grav, scratch_);
   }
 
   Config<T> cfg_;
@@ -675,10 +693,10 @@ class Engine {
   int since_zupt_ = 0, since_vehicle_ = 0;
 
   Output<T> out_;
-  fusion::NominalVector<T> out_x_;
+  StateVec out_x_;
   std::int64_t out_t_ = 0;
   bool out_valid_ = false, dirty_ = false, nudged_ = false;
-  fusion::ErrorVector<T> pending_dx_ = fusion::ErrorVector<T>::Zero();
+  ErrVec pending_dx_ = ErrVec::Zero();
   std::int64_t last_resync_us_ = 0;
   fusion::Transition<T> scratch_{};
 };

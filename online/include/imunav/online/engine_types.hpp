@@ -66,6 +66,10 @@ struct Config {
   T sigma_gyro_bias_rad_s = T(0.5 * 0.0174532925199432958);
   T sigma_accel_bias_m_s2 = T(0.2);
   T sigma_field_uT = T(0.5), sigma_field_unknown_uT = T(5), sigma_mag_bias_uT = T(20);
+  // The scale-factor errors' initial 1-sigma and random walks (read by Engine<..., ScaleFactors>
+  // only): 1 %, the order of a consumer MEMS IMU's specified tolerance.
+  T sigma_gyro_scale = T(0.01), sigma_accel_scale = T(0.01);
+  fusion::ScaleFactorNoise<T> scale_noise;
   T course_min_speed_m_s = T(0.2);
   T alignment_min_dv_m_s = T(1);
   T alignment_max_sigma_yaw_rad = T(5 * 0.0174532925199432958);
