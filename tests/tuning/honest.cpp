@@ -6,7 +6,9 @@
 //  - a phone-grade receiver (errors correlated over 30 s): truth-free, the GNSS position scale
 //    stays at or above its plausible lower bound (reported), and without the bound it drops;
 //  - the bundled real drive (examples/rtk-drive-a): tuned on its first part, validated on the rest;
-//  - the motion aids' noises are tunable; imunav tune --validate / --objective end to end.
+//  - the motion aids' noises are tunable; imunav tune --validate / --objective end to end;
+//  - truth-free, a result whose run as configured changes the engine's own estimates (latency,
+//    correlation factor, magnetometer verdict) is not handed out.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -15,6 +17,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "imunav/engine/fuse.hpp"
 #include "imunav/io/config_loader.hpp"
 #include "imunav/io/dataset_reader.hpp"
 #include "imunav/io/dataset_writer.hpp"
@@ -205,6 +208,53 @@ TEST(TuneHonest, NeverHandsOutAResultClearlyWorseThanTheStart) {
   std::printf("car-drive-outages, forward truth tuning: %d round(s), horizontal RMS %.3f -> %.3f m\n", r.rounds, before, after);
   for (const std::string& w : r.warnings) std::printf("  warning: %s\n", w.c_str());
   EXPECT_LE(after, 1.1 * before);
+}
+
+// The tuner holds the engine's own estimates (GNSS latency, correlation factor, magnetometer
+// verdict) at what the start configuration finds while it tunes, and hands out a configuration
+// that estimates them again. On the simulated phone-grade highway drive (10 Hz fixes 0.15 s late
+// with correlated errors, an uncalibrated magnetometer) truth-free tuning ended at noises with
+// which, run as configured, the latency estimate no longer applied (0.133 -> 0 s), the correlation
+// factor fell from 14 to 6.7 and the magnetometer was switched off: forward horizontal RMS 0.84 ->
+// 3.79 m and RMS error / RMS sigma 0.86 -> 9.3 on its own data (docs/validation.md). Whatever the
+// tuner does, what it hands out must decide as the start does and not be worse; the first 200 s
+// of that drive (where the correlation factor moved 14 -> 5.7 with the tuned noises).
+TEST(TuneHonest, TruthFreeNeverHandsOutNoisesThatChangeTheEnginesOwnEstimates) {
+  const sim::Scenario sc = sim::load_scenario(std::string(IMUNAV_SOURCE_DIR) + "/configs/scenarios/phone-highway.json");
+  imunav::Dataset d = sim::simulate(sc, 1);
+  const double t_end = d.imu.front().t + 200;
+  auto cut = [&](auto& v) { v.erase(std::remove_if(v.begin(), v.end(), [&](const auto& s) { return s.t >= t_end; }), v.end()); };
+  cut(d.imu);
+  cut(d.gnss);
+  cut(d.mag);
+  cut(d.truth);
+  imunav::Config start = io::default_config();
+  start.smoother.enabled = false;
+  tuning::TuneOptions opt;
+  opt.truth_free = true;
+  const tuning::TuneResult r = tuning::tune({d}, start, opt);
+  for (const std::string& w : r.warnings) std::printf("  warning: %s\n", w.c_str());
+  auto run = [&](const imunav::Config& c, analysis::ErrorStats& e) {
+    std::vector<TrajectoryRow> rows;
+    imunav::Config f = c;
+    f.output.rate_hz = 0;
+    const engine::FuseSummary s = engine::fuse(d, f, [&](const TrajectoryRow& row) { rows.push_back(row); });
+    e = analysis::evaluate(rows, d.truth);
+    return s;
+  };
+  analysis::ErrorStats e0, e1;
+  const engine::FuseSummary s0 = run(start, e0), s1 = run(r.config, e1);
+  const auto factor = [](const engine::FuseSummary& s) {
+    return s.gnss_correlation_estimate.status == "applied" ? s.gnss_correlation_estimate.noise_scale : 1.0;
+  };
+  std::printf("phone-highway (200 s), truth-free: latency %.3f / %.3f s, correlation factor %.3g / %.3g, magnetometer "
+              "%s / %s, horizontal RMS %.3f / %.3f m (start / handed out)\n",
+              s0.gnss_time_offset_s, s1.gnss_time_offset_s, factor(s0), factor(s1), s0.mag_judge.status.c_str(),
+              s1.mag_judge.status.c_str(), e0.horizontal_rms_m, e1.horizontal_rms_m);
+  EXPECT_NEAR(s1.gnss_time_offset_s, s0.gnss_time_offset_s, 0.02);
+  EXPECT_LT(std::abs(std::log(factor(s1) / factor(s0))), std::log(1.5));
+  EXPECT_EQ(s1.mag_judge.status, s0.mag_judge.status);
+  EXPECT_LE(e1.horizontal_rms_m, 1.1 * e0.horizontal_rms_m);
 }
 
 }  // namespace

@@ -9,11 +9,13 @@
 #include <cstdio>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 #include <thread>
 
 #include <ceres/ceres.h>
 #include <ceres/normal_prior.h>
 
+#include "imunav/analysis/evaluate.hpp"
 #include "imunav/engine/fuse.hpp"
 #include "likelihood.hpp"
 #include "parallel.hpp"
@@ -76,6 +78,52 @@ std::vector<double> freeze_headings(const std::vector<imunav::Dataset>& data, co
     out[d].init.sigma_yaw_deg = std::max(s.alignment.heading_sigma_deg, 0.1);
   });
   return yaw;
+}
+
+// What the engine decides by itself on a recording (estimates and verdicts the tuner holds fixed
+// while it tunes: freeze_headings), read off a run as configured. NaN: not estimated in that run
+// (switched off, or given by the configuration, e.g. a tuned gnss.time_offset_s).
+struct Decisions {
+  double time_offset_s = NAN, velocity_lag_s = NAN, correlation_scale = NAN;
+  std::string mag, platform;
+};
+Decisions decisions_of(const engine::FuseSummary& s) {
+  Decisions d;
+  const std::string& lat = s.gnss_time_offset_estimate.status;
+  if (lat == "applied" || lat == "not_applied") {
+    d.time_offset_s = s.gnss_time_offset_s;
+    d.velocity_lag_s = s.gnss_time_offset_estimate.velocity_lag_s;
+  }
+  const std::string& cor = s.gnss_correlation_estimate.status;
+  if (cor == "applied" || cor == "not_applied")
+    d.correlation_scale = cor == "applied" ? s.gnss_correlation_estimate.noise_scale : 1.0;
+  d.mag = s.mag_judge.status;
+  d.platform = s.platform.mode;
+  return d;
+}
+// What changed from a to b that the tuned noises were not tuned with ("" when nothing did):
+// a latency or velocity lag moved by more than 20 ms (0.6 m at 30 m/s), the correlation factor by
+// more than 1.5x (each compared where both runs estimated it), the magnetometer verdict or the
+// platform's aid.
+std::string decision_change(const Decisions& a, const Decisions& b) {
+  char w[200];
+  std::string out;
+  auto add = [&](const char* what) { out += (out.empty() ? "" : "; ") + std::string(what); };
+  if (std::abs(a.time_offset_s - b.time_offset_s) > 0.02) {  // false when either is NaN
+    std::snprintf(w, sizeof w, "the GNSS latency %.3f -> %.3f s", a.time_offset_s, b.time_offset_s);
+    add(w);
+  }
+  if (std::abs(a.velocity_lag_s - b.velocity_lag_s) > 0.02) {
+    std::snprintf(w, sizeof w, "the GNSS velocity lag %.3f -> %.3f s", a.velocity_lag_s, b.velocity_lag_s);
+    add(w);
+  }
+  if (std::abs(std::log(a.correlation_scale / b.correlation_scale)) > std::log(1.5)) {
+    std::snprintf(w, sizeof w, "the GNSS correlation factor %.3g -> %.3g", a.correlation_scale, b.correlation_scale);
+    add(w);
+  }
+  if (a.mag != b.mag) add(("the magnetometer " + a.mag + " -> " + b.mag).c_str());
+  if (a.platform != b.platform) add(("the aid " + a.platform + " -> " + b.platform).c_str());
+  return out;
 }
 
 // The configuration the cost runs with: gates off, and the output of the objective (truth-free
@@ -366,12 +414,38 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
     if (res.rounds == 2 && u_first != u && u_first != u0) cand.push_back(u_first);
     std::vector<double> v(cand.size() * data.size());
     std::vector<std::size_t> n(v.size(), 0);
+    std::vector<Decisions> dec(v.size());
     parallel_for(v.size(), t.threads, [&](std::size_t i) {
       imunav::Config c = config_of(cand[i / data.size()]);
       c.smoother.enabled = opt.objective == Objective::smoothed;
       const imunav::Dataset& d = data[i % data.size()];
-      v[i] = opt.truth_free ? negative_log_likelihood(d, c, &n[i]) : truth_errors(d, c).horizontal_rms_m;
+      if (opt.truth_free) {
+        // The likelihood is taken as tuned (gates off, the tuner's fixed latency); what the
+        // engine decides by itself comes from a run as configured.
+        v[i] = negative_log_likelihood(d, c, &n[i]);
+        imunav::Config f = c;
+        f.output.rate_hz = 1e-3;
+        f.smoother.enabled = false;
+        dec[i] = decisions_of(engine::fuse(d, f, [](const imunav::TrajectoryRow&) {}));
+      } else {
+        std::vector<imunav::TrajectoryRow> rows;
+        imunav::Config f = c;
+        f.output.rate_hz = 0;
+        dec[i] = decisions_of(engine::fuse(d, f, [&](const imunav::TrajectoryRow& r) { rows.push_back(r); }));
+        v[i] = analysis::evaluate(rows, d.truth).horizontal_rms_m;
+      }
     });
+    // A candidate whose run as configured decides otherwise than the start's (the engine's own
+    // estimates move with the noises: a latency the tuned noises no longer find, say) was tuned
+    // for conditions it does not reproduce; truth-free nothing else would show it (a late but
+    // consistent track has small innovations), and a likelihood over other streams or other
+    // noises is not comparable. It is not handed out.
+    std::vector<std::string> change(cand.size());
+    for (std::size_t k = 1; k < cand.size(); ++k)
+      for (std::size_t d = 0; d < data.size(); ++d) {
+        const std::string c = decision_change(dec[d], dec[k * data.size() + d]);
+        if (!c.empty()) change[k] += (change[k].empty() ? "" : "; ") + res.datasets[d].name + ": " + c;
+      }
     std::vector<double> sum(cand.size(), 0.0);
     double updates = 0;
     for (std::size_t i = 0; i < v.size(); ++i) sum[i / data.size()] += v[i];
@@ -382,7 +456,14 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
     std::size_t best = 1;  // the result unless it is clearly worse than another
     for (std::size_t k = 0; k < cand.size(); ++k)
       if (sum[k] < sum[best] && clearly_worse(sum[1], sum[k])) best = k;
-    if (best != 1) {
+    if (opt.truth_free && !change[1].empty()) {
+      best = 0;  // the start reproduces its own decisions by construction
+      for (std::size_t k = 2; k < cand.size(); ++k)
+        if (change[k].empty() && sum[k] < sum[best]) best = k;
+      res.warnings.push_back("run as configured, the tuned values change what the engine estimates by itself (" +
+                             change[1] + "), which was held fixed while tuning: " +
+                             (best == 0 ? "the start values" : "round 1's") + " are kept");
+    } else if (best != 1) {
       char w[400];
       std::snprintf(w, sizeof w,
                     "run as configured (each aligning its own heading), the tuned values are worse on the tuning data "
@@ -390,6 +471,11 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
                     best == 0 ? "the start values" : "round 1's", opt.truth_free ? "negative log-likelihood" : "horizontal RMS sum, m",
                     sum[1], sum[best]);
       res.warnings.push_back(w);
+    } else if (!change[1].empty()) {
+      res.warnings.push_back("run as configured, the tuned values change what the engine estimates by itself (" +
+                             change[1] + "); with truth its errors decide, and they are not worse");
+    }
+    if (best != 1) {
       if (best == 0) {
         u = u0;
         res.cost_after = res.cost_before;
