@@ -97,7 +97,7 @@ void judge_mag(const imunav::Dataset& data, const imunav::Config& config, Setup&
     su.mag_noise_scale = j.noise_scale;
     sum.warnings.push_back("magnetometer de-weighted (noise x" + std::to_string(static_cast<int>(std::lround(j.noise_scale))) + "): " + joined(j.reasons));
   }
-  if (j.bias_fitted) {
+  if (j.bias_fitted && !config.mag.bias_known()) {  // a configured bias (make_setup) stays
     su.mag_bias0 = j.bias_ut;
     su.sigma_mag_bias0 = j.bias_sigma_ut;
   }

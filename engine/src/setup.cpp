@@ -133,6 +133,10 @@ Setup make_setup(const imunav::Dataset& data, const imunav::Config& config, Fuse
   filter_params(config, tg, su);
   enable_motion_aids(config, tg.g0, config.vehicle.enabled, config.walking.enabled, su);
   su.mag_on = config.mag.enabled && !data.mag.empty();
+  if (config.mag.bias_known()) {  // a known hard iron: the bias state starts there
+    su.mag_bias0 = config.mag.bias_ut;
+    su.sigma_mag_bias0 = config.mag.bias_sigma_ut;
+  }
   su.gnss_on = config.gnss.enabled && first_fix != nullptr;
   return su;
 }

@@ -179,6 +179,11 @@ const std::vector<Entry>& table() {
        "magnetic heading off the GNSS-aided heading by more than this: disabled"},
       {"mag.heading_min_speed_m_s", Kind::number, IMUNAV_REF(double, mag.heading_min_speed_m_s), kNonNegative, {},
        false, "m/s", "the heading is compared only while the estimated speed is above this"},
+      {"mag.bias_ut", Kind::vector3, IMUNAV_REF(V, mag.bias_ut), kAny, {}, false, "uT",
+       "a known hard-iron bias of the magnetometer in body axes (a calibration's offset): the bias state starts "
+       "here when every mag.bias_sigma_ut is > 0, instead of at 0 or at the judge's fit"},
+      {"mag.bias_sigma_ut", Kind::vector3, IMUNAV_REF(V, mag.bias_sigma_ut), kNonNegative, {}, false, "uT",
+       "the 1-sigma of mag.bias_ut; 0 (the default): no bias is known (init.sigma_mag_bias_ut, or the judge's fit)"},
 
       {"init.still_window_s", Kind::number, IMUNAV_REF(double, init.still_window_s), kNonNegative, {}, false, "s",
        "length of the leveling window at the start"},

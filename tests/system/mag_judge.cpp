@@ -125,6 +125,37 @@ TEST(MagJudgeDrive, ALargeHardIronIsFittedAndTheMagnetometerUsed) {
   EXPECT_LT(r.yaw_rms_deg, no_mag_run().yaw_rms_deg);
 }
 
+// The judge's fit given as configuration (mag.bias_ut / mag.bias_sigma_ut, the judge off: what the
+// tuner holds per dataset) is the judged run: the same trajectory, the bias not judged again.
+TEST(MagJudgeDrive, AFittedHardIronGivenAsConfigurationIsTheJudgedRun) {
+  sim::Scenario sc = sim::load_scenario(kScenario);
+  sc.mag->hard_iron_ut = Vector3d(10, -25, -45);
+  const imunav::Dataset ds = sim::simulate(sc, 1);
+  imunav::Config c = imunav::test::plain_config();
+  std::vector<imunav::TrajectoryRow> judged, given;
+  const engine::FuseSummary s = engine::fuse(ds, c, [&](const imunav::TrajectoryRow& r) { judged.push_back(r); });
+  ASSERT_EQ(s.mag_judge.status, "used");
+  ASSERT_TRUE(s.mag_judge.bias_fitted);
+  c.mag.judge = false;
+  c.mag.bias_ut = s.mag_judge.bias_ut;
+  c.mag.bias_sigma_ut = s.mag_judge.bias_sigma_ut;
+  const engine::FuseSummary g = engine::fuse(ds, c, [&](const imunav::TrajectoryRow& r) { given.push_back(r); });
+  EXPECT_EQ(g.mag_judge.status, "not_judged");
+  ASSERT_EQ(judged.size(), given.size());
+  double worst = 0;
+  for (std::size_t i = 0; i < judged.size(); ++i) worst = std::max(worst, (judged[i].p_ned - given[i].p_ned).norm());
+  EXPECT_LT(worst, 1e-9);
+  EXPECT_EQ(g.mag.fused, s.mag.fused);
+  // Without the bias the unjudged run starts the bias at 0 and steers a worse heading.
+  c.mag.bias_sigma_ut.setZero();
+  std::vector<imunav::TrajectoryRow> plain;
+  engine::fuse(ds, c, [&](const imunav::TrajectoryRow& r) { plain.push_back(r); });
+  double worst_plain = 0;
+  for (std::size_t i = 0; i < judged.size() && i < plain.size(); ++i)
+    worst_plain = std::max(worst_plain, (judged[i].p_ned - plain[i].p_ned).norm());
+  EXPECT_GT(worst_plain, 1e-3);
+}
+
 TEST(MagJudgeDrive, ASoftIronIsSwitchedOff) {
   sim::Scenario sc = sim::load_scenario(kScenario);
   sc.mag->soft_iron << 1.3, 0.25, 0, 0.25, 0.75, 0, 0, 0, 1.0;

@@ -53,12 +53,18 @@ std::vector<double> freeze_headings(const std::vector<imunav::Dataset>& data, co
     // run found: the noises are tuned on fixes at the times the engine will use.
     out[d].gnss.time_offset_s = s.gnss_time_offset_s;
     out[d].gnss.velocity_lag_s = s.gnss_time_offset_estimate.velocity_lag_s;
-    // The magnetometer judge's verdict is as discrete (and its reference pass doubles every run):
-    // one it switches off stays off, one it uses as it is stays used. A de-weighted one, or one
-    // whose bias it fitted for the start, is judged again in each run (the scale multiplies the
-    // tuned mag.noise_ut; the bias has no configuration key to carry it).
+    // The magnetometer judge's verdict is as discrete (and its reference pass costs twice a run:
+    // 0.11 s against 0.04 s for the simulated phone drive): one it switches off stays off, one it
+    // uses stays used, with the hard iron it fitted held as a known bias (mag.bias_ut). A
+    // de-weighted one is judged again in each run (its scale multiplies the tuned mag.noise_ut).
     if (s.mag_judge.status == "disabled") out[d].mag.enabled = false;
     if (s.mag_judge.status == "used" && !s.mag_judge.bias_fitted) out[d].mag.judge = false;
+    if (s.mag_judge.status == "used" && s.mag_judge.bias_fitted && !x.mag.bias_known() &&
+        (s.mag_judge.bias_sigma_ut.array() > 0).all()) {
+      out[d].mag.judge = false;
+      out[d].mag.bias_ut = s.mag_judge.bias_ut;
+      out[d].mag.bias_sigma_ut = s.mag_judge.bias_sigma_ut;
+    }
     // So is the GNSS correlation estimate (its test compares the fix-to-fix changes with the
     // reported accuracies times the tuned gnss.position_noise_scale, and its forward pass over ten
     // minutes would double every run): its factor is kept apart from the tuned scale.

@@ -70,6 +70,11 @@ struct MagConfig {
   double heading_tolerance_deg = 2.0;
   double heading_limit_deg = 5.0;
   double heading_min_speed_m_s = 2.0;   // the heading is compared only while moving faster
+  // A known hard-iron bias (body axes) and its 1-sigma: the bias state starts there. Used when every
+  // sigma is > 0; it replaces the judge's own fit (the tuner freezes the judge's fit this way).
+  Eigen::Vector3d bias_ut = Eigen::Vector3d::Zero();
+  Eigen::Vector3d bias_sigma_ut = Eigen::Vector3d::Zero();
+  bool bias_known() const { return (bias_sigma_ut.array() > 0).all(); }
 };
 
 struct InitConfig {
