@@ -111,7 +111,13 @@ template <typename T, class Layout>
 void run(const imunav::Dataset& data, const imunav::Config& config, const OnlineRunOptions& opt,
          const std::vector<std::size_t>& fixes, bool mag_on, OnlineRunSummary& sum,
          const std::function<void(const imunav::TrajectoryRow&)>& row) {
-  online::Engine<T, 128, 32, 8, 256, 512, Layout> nav(online::config_from_c<T>(sum.config));
+  online::Config<T> cfg = online::config_from_c<T>(sum.config);
+  // The scale-factor states' prior and random walks (the C API has no scale-factor states).
+  cfg.sigma_gyro_scale = static_cast<T>(config.imu.scale_sigma_gyro);
+  cfg.sigma_accel_scale = static_cast<T>(config.imu.scale_sigma_accel);
+  cfg.scale_noise.gyroscope_scale_noise.setConstant(static_cast<T>(config.imu.scale_noise_gyro));
+  cfg.scale_noise.accelerometer_scale_noise.setConstant(static_cast<T>(config.imu.scale_noise_accel));
+  online::Engine<T, 128, 32, 8, 256, 512, Layout> nav(cfg);
   const double fs = sum.config.imu_rate_hz;
   const std::vector<Event> events = arrivals(data, fixes, mag_on, opt.gnss_arrival_delay_s);
   const bool stream = !opt.stream_path.empty();

@@ -98,6 +98,16 @@ const std::vector<Entry>& table() {
        false, "rad/s",
        "gyro range: samples with any component at or above it in magnitude are counted as saturated; 0: range unknown, "
        "not checked"},
+      {"imu.scale_sigma_gyro", Kind::number, IMUNAV_REF(double, imu.scale_sigma_gyro), kPositive, {}, false, "-",
+       "initial 1-sigma of each gyro axis's relative scale-factor error, for the optional scale-factor states "
+       "(imunav online --scale-factors; 0.01 = 1 %, the order of a consumer MEMS gyro's tolerance; a tactical-grade "
+       "IMU's few hundred ppm want less)"},
+      {"imu.scale_sigma_accel", Kind::number, IMUNAV_REF(double, imu.scale_sigma_accel), kPositive, {}, false, "-",
+       "the same for the accelerometer"},
+      {"imu.scale_noise_gyro", Kind::number, IMUNAV_REF(double, imu.scale_noise_gyro), kNonNegative, {}, false, "-",
+       "random walk of the gyro scale-factor states: variance added per IMU sample at imu_sample_rate_hz"},
+      {"imu.scale_noise_accel", Kind::number, IMUNAV_REF(double, imu.scale_noise_accel), kNonNegative, {}, false, "-",
+       "the same for the accelerometer"},
 
       {"gnss.enabled", Kind::boolean, IMUNAV_REF(bool, gnss.enabled), kAny, {}, false, "",
        "fuse gnss.csv positions"},

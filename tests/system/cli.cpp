@@ -124,7 +124,19 @@ TEST(Cli, OnlineScaleFactorsReportsTheEstimatesAndRefusesTheStream) {
   }
   // The sigmas start at 1 % and can only shrink (the random walk is tiny against them).
   for (const auto& v : s["scale_factors"]["gyro_sigma"]) EXPECT_LE(v.get<double>(), 0.0101);
+  // imu.scale_sigma_gyro and scale_noise_gyro set the prior and the walk (a tactical-grade IMU: 100 ppm).
+  const fs::path cfg = out.string() + "-config.json";
+  std::ofstream(cfg) << R"({"imu": {"scale_sigma_gyro": 1e-4, "scale_noise_gyro": 0}})";
+  const fs::path out_tight = out.string() + "-tight";
+  const Result tight = run("online " + kWalk + " --out " + out_tight.string() + " --scale-factors --config " +
+                           cfg.string() + " -q");
+  ASSERT_EQ(tight.code, 0) << tight.out;
+  const nlohmann::json t = nlohmann::json::parse(slurp(out_tight / "summary.json"));
+  for (const auto& v : t["scale_factors"]["gyro_sigma"]) EXPECT_LE(v.get<double>(), 1.0001e-4);
+  for (const auto& v : t["scale_factors"]["accel_sigma"]) EXPECT_GT(v.get<double>(), 1e-3);  // still 1 %
   fs::remove_all(out);
+  fs::remove_all(out_tight);
+  fs::remove(cfg);
   const fs::path out2 = temp_dir("online_sf_stream");
   const fs::path stream = out2.string() + ".bin";
   const Result refused = run("online " + kWalk + " --out " + out2.string() + " --scale-factors --stream " +
