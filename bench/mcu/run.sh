@@ -81,12 +81,11 @@ for board in mps2_an386 stm32f446; do
   run $CXX "${ldflags[@]}" -T "$here/$board.ld" -Wl,-Map="$build/${board}_scale.map" "${sobjs[@]}" -lm -o "$build/${board}_scale.elf"
 done
 
-# No double-precision arithmetic anywhere in an image: no soft-float double helpers
-# (__aeabi_dadd, __aeabi_f2d, ... and the libgcc __adddf3 family); no heap (_sbrk).
+# No double-precision arithmetic anywhere in an image (image_checks.sh); no heap (_sbrk).
+. "$here/image_checks.sh"
 check_image() {
   local bad
-  bad="$(arm-none-eabi-nm "$1" | awk '{print $NF}' |
-         grep -E '^__aeabi_(d[a-z0-9]+|[a-z0-9]+2d)$|^__[a-z]+df[0-9]$|^__(extendsfdf2|truncdfsf2)$' || true)"
+  bad="$(double_helpers "$1")"
   if [ -n "$bad" ]; then
     echo "mcu: double-precision soft-float calls in $(basename "$1"):" $bad >&2
     exit 1
@@ -96,19 +95,11 @@ check_image() {
     exit 1
   fi
 }
-# F446 sizes: flash = every allocated section loaded from flash (vectors, code, constants,
-# the .data image); static RAM = .data + .bss.
-sizes() {
-  arm-none-eabi-size -A "$1" | awk '
-    $1 == ".isr_vector" || $1 == ".text" || $1 == ".ARM.exidx" { f += $2 }
-    $1 == ".data" { f += $2; r += $2 }
-    $1 == ".bss" { r += $2 }
-    END { print f, r }'
-}
+
 check_image "$build/stm32f446.elf"
 check_image "$build/stm32f446_scale.elf"
-read -r flash ram < <(sizes "$build/stm32f446.elf")
-read -r sflash sram < <(sizes "$build/stm32f446_scale.elf")
+read -r flash ram < <(image_sizes "$build/stm32f446.elf")
+read -r sflash sram < <(image_sizes "$build/stm32f446_scale.elf")
 
 run_bench() {  # ELF OUT
   if ! timeout 60 qemu-system-arm -M mps2-an386 -cpu cortex-m4 -icount shift=0,sleep=off -nographic -monitor none -serial none \
@@ -215,7 +206,7 @@ for board in mps2_an386 stm32f446; do
   run $CXX "${ldflags[@]}" -T "$here/$board.ld" -Wl,-Map="$build/replay_$board.map" "${robjs[@]}" -lm -o "$build/replay_$board.elf"
 done
 check_image "$build/replay_stm32f446.elf"
-read -r rflash rram < <(sizes "$build/replay_stm32f446.elf")
+read -r rflash rram < <(image_sizes "$build/replay_stm32f446.elf")
 rout="$build/replay.txt"
 if ! timeout 600 qemu-system-arm -M mps2-an386 -cpu cortex-m4 -icount shift=0,sleep=off -nographic -monitor none -serial none \
      -semihosting-config enable=on,target=native,arg=replay,arg="$stream" -kernel "$build/replay_mps2_an386.elf" > "$rout" 2>&1; then

@@ -3,7 +3,7 @@
 # own CMake project and toolchain file (a separate cmake run: the host build's compiler is not
 # used), then checks the image:
 #   - no heap: no _sbrk, none of newlib's allocator, and malloc/free only as syscalls.c's traps;
-#   - no double-precision soft-float helpers (the grep of bench/mcu/run.sh's check_image);
+#   - no double-precision soft-float helpers (bench/mcu/image_checks.sh, as bench/mcu/run.sh);
 #   - flash (.isr_vector + .text + .ARM.exidx + .data) <= 262144 bytes and static RAM
 #     (.data + .bss) <= 65536 bytes, both printed.
 #   [IMUNAV_SOURCE_DIR=CHECKOUT] build_check.sh BUILD_DIR
@@ -36,26 +36,22 @@ elf="$build/imunav_fw.elf"
 echo "built $elf (engine sources: $src)"
 
 fail=0
-syms="$(arm-none-eabi-nm "$elf" | awk '{print $NF}')"
-
-# Soft-float double helpers: __aeabi_dadd, __aeabi_f2d, ... and libgcc's __adddf3 family.
-bad="$(echo "$syms" | grep -E '^__aeabi_(d[a-z0-9]+|[a-z0-9]+2d)$|^__[a-z]+df[0-9]$|^__(extendsfdf2|truncdfsf2)$' || true)"
-if [ -n "$bad" ]; then
-  echo "FAIL: double-precision soft-float calls:" $bad
-  fail=1
-else
-  echo "ok   no double-precision soft-float helpers"
-fi
-
+. "$here/../../bench/mcu/image_checks.sh"  # double_helpers, image_sizes (as bench/mcu/run.sh)
+expect_none() {  # what found ok-text
+  if [ -n "$2" ]; then
+    echo "FAIL: $1:" $2
+    fail=1
+  else
+    echo "ok   $3"
+  fi
+}
+expect_none "double-precision soft-float calls" "$(double_helpers "$elf")" "no double-precision soft-float helpers"
 # The heap: _sbrk (and its reentrant form) must be absent, and so must newlib's allocator
 # (nano: __malloc_free_list / __malloc_sbrk_start; full: __malloc_av_ / __malloc_sbrk_base).
-bad="$(echo "$syms" | grep -xE '_sbrk|_sbrk_r|__malloc_free_list|__malloc_sbrk_start|__malloc_av_|__malloc_sbrk_base|__malloc_lock' || true)"
-if [ -n "$bad" ]; then
-  echo "FAIL: newlib's heap is linked:" $bad
-  fail=1
-else
-  echo "ok   no _sbrk, no newlib allocator"
-fi
+expect_none "newlib's heap is linked" \
+  "$(arm-none-eabi-nm "$elf" | awk '{print $NF}' |
+     grep -xE '_sbrk|_sbrk_r|__malloc_free_list|__malloc_sbrk_start|__malloc_av_|__malloc_sbrk_base|__malloc_lock' || true)" \
+  "no _sbrk, no newlib allocator"
 # Every malloc-family symbol that is defined must be the trap of syscalls.c (nm -l: its source).
 while read -r name file; do
   case "$file" in
@@ -66,11 +62,7 @@ done < <(arm-none-eabi-nm -l --defined-only "$elf" |
          awk '$3 ~ /^(_?_?(malloc|calloc|realloc|free)(_r)?)$/ { print $3, ($4 == "" ? "(unknown)" : $4) }')
 
 # Sizes, as bench/mcu/run.sh counts them for the STM32F446.
-read -r flash ram < <(arm-none-eabi-size -A "$elf" | awk '
-  $1 == ".isr_vector" || $1 == ".text" || $1 == ".ARM.exidx" { f += $2 }
-  $1 == ".data" { f += $2; r += $2 }
-  $1 == ".bss" { r += $2 }
-  END { print f + 0, r + 0 }')
+read -r flash ram < <(image_sizes "$elf")
 check() {  # name value limit
   if [ "$2" -le "$3" ]; then
     echo "ok   $1 = $2 bytes (<= $3)"

@@ -39,11 +39,13 @@ Objective objective_from_string(const std::string& name) {
   throw std::invalid_argument("objective '" + name + "': expected forward or smoothed");
 }
 
-analysis::ErrorStats truth_errors(const imunav::Dataset& data, const imunav::Config& config) {
+analysis::ErrorStats truth_errors(const imunav::Dataset& data, const imunav::Config& config,
+                                  engine::FuseSummary* summary) {
   std::vector<imunav::TrajectoryRow> rows;
   imunav::Config c = config;
   c.output.rate_hz = 0;
-  engine::fuse(data, c, [&](const imunav::TrajectoryRow& r) { rows.push_back(r); });
+  const engine::FuseSummary s = engine::fuse(data, c, [&](const imunav::TrajectoryRow& r) { rows.push_back(r); });
+  if (summary) *summary = s;
   return analysis::evaluate(rows, data.truth);
 }
 

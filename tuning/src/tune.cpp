@@ -15,7 +15,6 @@
 #include <ceres/ceres.h>
 #include <ceres/normal_prior.h>
 
-#include "imunav/analysis/evaluate.hpp"
 #include "imunav/engine/fuse.hpp"
 #include "likelihood.hpp"
 #include "parallel.hpp"
@@ -434,11 +433,9 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
         f.smoother.enabled = false;
         dec[i] = decisions_of(engine::fuse(d, f, [](const imunav::TrajectoryRow&) {}));
       } else {
-        std::vector<imunav::TrajectoryRow> rows;
-        imunav::Config f = c;
-        f.output.rate_hz = 0;
-        dec[i] = decisions_of(engine::fuse(d, f, [&](const imunav::TrajectoryRow& r) { rows.push_back(r); }));
-        v[i] = analysis::evaluate(rows, d.truth).horizontal_rms_m;
+        engine::FuseSummary s;
+        v[i] = truth_errors(d, c, &s).horizontal_rms_m;
+        dec[i] = decisions_of(s);
       }
     });
     // A candidate whose run as configured decides otherwise than the start's (the engine's own

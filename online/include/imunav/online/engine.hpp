@@ -10,12 +10,8 @@
 // propagated over the oldest one, splitting the sample's interval at every measurement time in
 // it (a sample at t_k holds its rate and specific force over (t_k-1, t_k]) and updating there.
 // A measurement that arrives older than the filter's time is too late for it: counted, not used.
-// Output: carried on by each new sample. A fix or a reset re-propagates it from the filter's
-// state over the samples still in the ring (exact); the small corrections of the magnetometer
-// and the aids reach it as the correction itself (to first order: a velocity correction also
-// moves the position by dv times the horizon), with an exact re-propagation at least every
-// `output_resync_s` while they come (100 Hz magnetometer updates each re-propagating 100 samples
-// cost three times the filter itself on the Cortex-M4).
+// Output: carried on to the newest sample by output_predictor.hpp (exact after a fix or a
+// reset, small corrections as themselves).
 //
 // Phases:
 //   Leveling    roll, pitch (and the gyro bias when still) from the mean of the first
@@ -40,6 +36,7 @@
 #include "imunav/online/engine_types.hpp"
 #include "imunav/online/local_projection.hpp"
 #include "imunav/online/mag_judge.hpp"
+#include "imunav/online/output_predictor.hpp"
 #include "imunav/online/yaw_alignment.hpp"
 
 namespace imunav::online {
@@ -59,7 +56,6 @@ class Engine {
   using Filter = fusion::ErrorStateFilter<T, Layout>;
   using StateVec = typename Filter::StateVector;
   using Cov = typename Filter::Covariance;
-  using ErrVec = fusion::ErrorVectorOf<T, Layout>;
 
   explicit Engine(const Config<T>& c = Config<T>()) { configure(c); }
 
@@ -103,12 +99,7 @@ class Engine {
     since_zupt_ = since_vehicle_ = 0;
     aligner_.clear();
     moved_ = have_prev_fix_ = false;
-    out_ = Output<T>();
-    out_x_ = filter_.state();
-    out_t_ = 0;
-    out_valid_ = dirty_ = nudged_ = false;
-    pending_dx_.setZero();
-    last_resync_us_ = 0;
+    output_.reset(filter_.state());
     have_newest_ = false;
     newest_t_ = 0;
   }
@@ -125,7 +116,7 @@ class Engine {
     have_newest_ = true;
     newest_t_ = s.t_us;
     process();
-    update_output(b);
+    output_.update(b, phase_, filter_, imu_, t_d_, cfg_.imu_rate_hz, cfg_.output_resync_s, projection_);
     return PushStatus::Queued;
   }
   PushStatus push_mag(const MagIn<T>& s) {
@@ -142,7 +133,7 @@ class Engine {
   }
 
   // ---- Output ------------------------------------------------------------------------------
-  const Output<T>& output() const { return out_; }
+  const Output<T>& output() const { return output_.output(); }
   Phase phase() const { return phase_; }
   const Counts& counts() const { return counts_; }
   // Measurements queued for times the filter has not reached yet (at the end of a recording:
@@ -180,7 +171,7 @@ class Engine {
     ++c.dropped;
     return PushStatus::Dropped;
   }
-  static T dt_of(std::int64_t dt_us) { return T(dt_us) * T(1e-6); }
+  static T dt_of(std::int64_t dt_us) { return seconds<T>(dt_us); }
   T g() const { return filter_.params().gravity.g0_n.z(); }
 
   // Propagates the delayed filter over every sample older than the horizon (and over the
@@ -312,7 +303,7 @@ class Engine {
     diag<fusion::State::DeltaVelocityBias>(P, Vec3::Constant(cfg_.sigma_accel_bias_m_s2 / cfg_.imu_rate_hz));
     filter_.set_error_covariance(P);
     phase_ = Phase::Navigating;
-    dirty_ = true;
+    output_.mark_dirty();
   }
 
   void align_with_mag(const Vec3& m_b) {
@@ -440,7 +431,7 @@ class Engine {
     }
     filter_.set_state(x);
     filter_.set_error_covariance(P);
-    dirty_ = true;
+    output_.mark_dirty();
   }
 
   void on_gnss(const GnssIn<T>& g) {
@@ -460,7 +451,7 @@ class Engine {
     count(r.status, counts_.gnss_position);
     if (r.accepted()) {
       last_fused_fix_us_ = g.t_us;
-      dirty_ = true;  // a fix can move the state by metres: the output is re-propagated
+      output_.mark_dirty();  // a fix can move the state by metres: the output is re-propagated
     }
     if (r.status == fusion::UpdateStatus::Gated) {
       if (++gated_in_row_ >= cfg_.reset_after_gated && cfg_.reset_after_gated > 0) {
@@ -474,7 +465,7 @@ class Engine {
     if (!cfg_.use_gnss_velocity || !std::isfinite(g.v_n.x()) || !std::isfinite(g.v_n.y())) return;
     ++counts_.gnss_velocity.received;
     const T s = velocity_sigma(g);
-    dirty_ = true;
+    output_.mark_dirty();
     if (std::isfinite(g.v_n.z())) {
       count(filter_.fuse_gnss_velocity(g.v_n, Mat3::Identity() * (s * s), cfg_.lever_arm_b, cfg_.gnss_gate_nis3).status,
             counts_.gnss_velocity);
@@ -583,79 +574,13 @@ class Engine {
   }
 
   // An update that moves the state a little (magnetometer, ZUPT / ZARU, vehicle, step): its
-  // correction is carried to the output by the next output step (update_output) instead of a
-  // re-propagation over the horizon.
+  // correction is carried to the output as itself instead of a re-propagation over the horizon.
   template <class Update>
   fusion::UpdateStatus nudge(Update&& update) {
     const StateVec x0 = filter_.state();
     const fusion::UpdateStatus st = update();
-    if (st == fusion::UpdateStatus::Accepted) {
-      pending_dx_ += fusion::state_difference<T>(filter_.state(), x0);
-      nudged_ = true;
-    }
+    if (st == fusion::UpdateStatus::Accepted) output_.add_correction(filter_.state(), x0);
     return st;
-  }
-
-  // ---- Output predictor --------------------------------------------------------------------
-  void update_output(const Sample& newest) {
-    out_.t_us = newest.t_us;
-    out_.phase = phase_;
-    out_.datum_valid = projection_.valid();
-    if (phase_ == Phase::Leveling) return;
-    const T fs = cfg_.imu_rate_hz;
-    const fusion::Gravity<T>& grav = filter_.params().gravity;
-    const bool resync = nudged_ && dt_of(newest.t_us - last_resync_us_) >= cfg_.output_resync_s;
-    if (dirty_ || !out_valid_ || resync) {
-      // Re-propagate the filter's state over the samples it has not reached yet.
-      out_x_ = filter_.state();
-      std::int64_t t = t_d_;
-      for (int i = 0; i < imu_.size(); ++i) {
-        const Sample& s = imu_[i];
-        if (s.t_us > t) propagate_output(s.f_b, s.w_b, dt_of(s.t_us - t), fs, grav);
-        t = s.t_us;
-      }
-      dirty_ = nudged_ = false;
-      pending_dx_.setZero();
-      out_valid_ = true;
-      last_resync_us_ = newest.t_us;
-    } else if (imu_.empty()) {
-      out_x_ = filter_.state();
-      nudged_ = false;
-      pending_dx_.setZero();
-    } else {
-      if (nudged_) {
-        // The small corrections made at the filter's time, carried to now: to first order the
-        // horizon's propagation leaves them as they are, except that a velocity correction has
-        // moved the position by dv times the horizon.
-        fusion::err<fusion::State::Position>(pending_dx_) +=
-            fusion::err<fusion::State::Velocity>(pending_dx_) * dt_of(out_t_ - t_d_);
-        fusion::inject_error<T>(out_x_, pending_dx_);
-        pending_dx_.setZero();
-        nudged_ = false;
-      }
-      if (newest.t_us > out_t_)
-        propagate_output(newest.f_b, newest.w_b, dt_of(newest.t_us - out_t_), fs, grav);
-    }
-    out_t_ = newest.t_us;
-    out_.p_n = fusion::seg<fusion::State::Position>(out_x_);
-    out_.v_n = fusion::seg<fusion::State::Velocity>(out_x_);
-    out_.q_nb = fusion::quat_from_vec<T>(fusion::seg<fusion::State::Orientation>(out_x_));
-    if (projection_.valid()) projection_.from_ned(out_.p_n, out_.lat_1e7, out_.lon_1e7, out_.height_m);
-    const Cov& P = filter_.error_covariance();
-    out_.sigma_p_n = fusion::cov<fusion::State::Position, fusion::State::Position>(P).diagonal().cwiseSqrt();
-    out_.sigma_v_n = fusion::cov<fusion::State::Velocity, fusion::State::Velocity>(P).diagonal().cwiseSqrt();
-    const Mat3 R = out_.q_nb.toRotationMatrix();
-    out_.sigma_att_n =
-        (R * fusion::cov<fusion::State::Orientation, fusion::State::Orientation>(P) * R.transpose()).diagonal().cwiseSqrt();
-    if (phase_ == Phase::Heading) out_.sigma_att_n.z() = T(3.14159265358979323846);  // not known yet
-  }
-
-  // The output's strapdown step over one sample (the layout's: scale errors corrected).
-  void propagate_output(const Vec3& f_b, const Vec3& w_b, T dt, T fs, const fusion::Gravity<T>& grav) {
-    if constexpr (Layout::scale_factors)
-      fusion::propagate_nominal_scaled(out_x_, f_b, w_b, dt, fs, grav, scratch_);
-    else
-      fusion::propagate_nominal(out_x_, f_b, w_b, dt, fs, grav, scratch_);
   }
 
   Config<T> cfg_;
@@ -692,13 +617,7 @@ class Engine {
   int gated_in_row_ = 0;
   int since_zupt_ = 0, since_vehicle_ = 0;
 
-  Output<T> out_;
-  StateVec out_x_;
-  std::int64_t out_t_ = 0;
-  bool out_valid_ = false, dirty_ = false, nudged_ = false;
-  ErrVec pending_dx_ = ErrVec::Zero();
-  std::int64_t last_resync_us_ = 0;
-  fusion::Transition<T> scratch_{};
+  OutputPredictor<T, Layout> output_;
 };
 
 }  // namespace imunav::online

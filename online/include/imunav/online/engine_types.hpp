@@ -12,6 +12,12 @@
 
 namespace imunav::online {
 
+// A time difference on the engine's microsecond clock, in seconds.
+template <typename T>
+T seconds(std::int64_t dt_us) {
+  return T(dt_us) * T(1e-6);
+}
+
 enum class Phase : std::uint8_t { Leveling = 0, Heading = 1, Navigating = 2 };
 enum class HeadingSource : std::uint8_t { Auto = 0, Magnetometer = 1, Gnss = 2 };
 // What became of a pushed sample.

@@ -101,6 +101,10 @@
 #include "imunav/base/config.hpp"
 #include "imunav/base/dataset.hpp"
 
+namespace imunav::engine {
+struct FuseSummary;
+}  // namespace imunav::engine
+
 namespace imunav::tuning {
 
 struct TunableInfo {
@@ -250,8 +254,10 @@ imunav::Config tuning_config(const imunav::Config& c);
 // The truth-free cost of one configuration on one dataset (gates off, as the tuner): the sum of
 // ln det S + r^T S^-1 r over all fused updates; `updates` receives their number.
 double negative_log_likelihood(const imunav::Dataset& data, const imunav::Config& config, std::size_t* updates = nullptr);
-// Errors of a fused run against data.truth (the configuration as given, gates and smoother included).
-analysis::ErrorStats truth_errors(const imunav::Dataset& data, const imunav::Config& config);
+// Errors of a fused run against data.truth (the configuration as given, gates and smoother
+// included); `summary` receives the run's summary.
+analysis::ErrorStats truth_errors(const imunav::Dataset& data, const imunav::Config& config,
+                                  engine::FuseSummary* summary = nullptr);
 
 // The equivalent sensor figures in datasheet units with the simulator's names (configs/sensors):
 // gyro_noise_density = sqrt(GyroscopeNoise / fs) rad/s/sqrt(Hz), accel_noise_density (m/s^2/sqrt(Hz)),
