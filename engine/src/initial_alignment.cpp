@@ -195,10 +195,15 @@ bool Pass::try_align(const imunav::GnssSample& g) {
   double yaw_fix = NAN, sigma_fix = NAN;
   if (vel) {
     const double speed = std::hypot(g.v_ned.x(), g.v_ned.y());
+    // Pairs only between fixes that both fed the alignment. While still the fixes are fused, and
+    // the inertial increments after an update carry its tilt and bias corrections, which answer
+    // the receiver's velocity jitter: a hovering drone's pairs fitted a random yaw with a small
+    // sigma (tests/system/multicopter.cpp).
+    const bool was_moving = moved_;
     if (speed >= ic_.course_min_speed_m_s) moved_ = true;
     // Increments over at least ~1 s, whatever the GNSS rate, so that each pair carries signal.
     if (have_prev_fix_ && moved_ && g.t - prev_fix_.t < 0.9) return true;
-    if (have_prev_fix_) aligner_.add((v_ned() - prev_v_ins_).head<2>(), (g.v_ned - prev_fix_.v_ned).head<2>());
+    if (have_prev_fix_ && was_moving) aligner_.add((v_ned() - prev_v_ins_).head<2>(), (g.v_ned - prev_fix_.v_ned).head<2>());
     if (aligner_.pairs() >= 5 && aligner_.excitation() >= ic_.alignment_min_dv_m_s &&
         aligner_.sigma_yaw() <= ic_.alignment_max_sigma_yaw_deg * kDeg) {
       yaw_fix = aligner_.yaw();

@@ -200,8 +200,8 @@ const std::vector<Entry>& table() {
       {"init.heading_source", Kind::string, IMUNAV_REF(std::string, init.heading_source), kAny,
        {"auto", "mag", "course", "fixed"}, false, "",
        "how the initial heading is found: mag (tilt-compensated magnetometer + WMM declination), course "
-       "(GNSS in-motion alignment), fixed (heading_deg); auto: mag if there is a magnetometer, else course "
-       "if there is GNSS, else fixed"},
+       "(GNSS in-motion alignment), fixed (heading_deg); auto: course if there is GNSS (the magnetometer "
+       "when the motion never aligns it), else mag if there is a magnetometer, else fixed"},
       {"init.heading_deg", Kind::number, IMUNAV_REF(double, init.heading_deg), kAngle, {}, false, "deg",
        "initial heading (yaw) when heading_source is fixed"},
       {"init.course_min_speed_m_s", Kind::number, IMUNAV_REF(double, init.course_min_speed_m_s), kNonNegative, {},

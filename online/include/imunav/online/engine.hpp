@@ -334,13 +334,15 @@ class Engine {
     const bool vel = std::isfinite(g.v_n.x()) && std::isfinite(g.v_n.y());
     T yaw_fix = std::numeric_limits<T>::quiet_NaN(), sigma_fix = T(0);
     if (vel) {
+      // Pairs only between fixes that both fed the alignment (the host's Pass::try_align).
+      const bool was_moving = moved_;
       if (std::hypot(g.v_n.x(), g.v_n.y()) >= cfg_.course_min_speed_m_s) moved_ = true;
       // Increments over at least ~1 s, whatever the GNSS rate, so that each pair carries signal.
       if (have_prev_fix_ && moved_ && g.t_us - prev_fix_.t_us < 900000) {
         follow_fix(g);
         return true;
       }
-      if (have_prev_fix_)
+      if (have_prev_fix_ && was_moving)
         aligner_.add((filter_.velocity() - prev_v_ins_).template head<2>(), (g.v_n - prev_fix_.v_n).template head<2>());
       if (aligner_.pairs() >= 5 && aligner_.excitation() >= cfg_.alignment_min_dv_m_s &&
           aligner_.sigma_yaw() <= cfg_.alignment_max_sigma_yaw_rad) {

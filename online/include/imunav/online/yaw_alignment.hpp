@@ -31,12 +31,16 @@ class YawFromVelocityIncrements {
   // sqrt(sum |b_k|^2), m/s: how much the velocity changed over the window.
   T excitation() const { return std::sqrt(excitation_); }
   T yaw() const { return std::atan2(cross_, dot_); }
-  // 1-sigma of psi from the fit residual: sum |b - R a|^2 = sum|a|^2 + sum|b|^2 - 2 |(dot, cross)|.
+  // 1-sigma of psi from the fit residual: sum |b - R a|^2 = sum|a|^2 + sum|b|^2 - 2 |(dot, cross)|
+  // gives the noise per component sigma_e^2; psi is known to sigma_e^2 / sum |a|^2 (the
+  // rotation's lever is the increments it rotates). The smaller of sum |a|^2 and sum |b|^2 is
+  // taken: increments that are noise on one side (a hovering drone's GNSS velocity jitter
+  // against an INS that barely moved) carry no yaw, however many pairs there are.
   T sigma_yaw() const {
     if (pairs_ < 2) return T(3.14159265358979323846);
     const T res = std::max(T(0), sq_a_ + excitation_ - T(2) * std::hypot(cross_, dot_));
     const T sigma_e2 = res / (T(2) * T(pairs_) - T(1));  // per component, 2n equations, 1 unknown
-    return std::sqrt(sigma_e2 / std::max(excitation_, T(1e-12)));
+    return std::sqrt(sigma_e2 / std::max(std::min(sq_a_, excitation_), T(1e-12)));
   }
   void clear() { *this = YawFromVelocityIncrements(); }
 

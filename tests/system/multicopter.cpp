@@ -1,0 +1,93 @@
+// A multicopter flight through the engine with the default configuration
+// (configs/scenarios/multicopter.json: 30 s of hover, yaw spins in place, forward, sideways and
+// crabbed flight; MPU-6050 at 250 Hz, a calibrated magnetometer at 2 Hz, u-blox at 5 Hz). The
+// heading is never the course there, and a hover gives the in-motion alignment nothing but
+// GNSS velocity jitter: the alignment must wait for real motion (it used to take a random
+// heading after 25 s of hover, and the run was 46 deg off in yaw RMS smoothed, 59 deg forward),
+// the magnetometer judge must then find the calibrated magnetometer usable, and the heading
+// must stay within the 2 deg that the onboard EKF of a drone holds.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "imunav/analysis/evaluate.hpp"
+#include "imunav/engine/fuse.hpp"
+#include "imunav/io/config_loader.hpp"
+#include "imunav/sim/scenario.hpp"
+#include "imunav/sim/simulate.hpp"
+
+namespace {
+
+using namespace imunav;
+
+const std::string kScenario = std::string(IMUNAV_SOURCE_DIR) + "/configs/scenarios/multicopter.json";
+// The flight's first motion: hover 30 s, a 120 deg spin (6 s), hover 5 s, the nose tips down (2 s).
+constexpr double kFirstTranslation_s = 43.0;
+
+struct FlightRun {
+  engine::FuseSummary summary;
+  analysis::ErrorStats stats;
+  double yaw_rms_deg = 0, yaw_max_deg = 0;  // after the first 5 s
+  double within_3_sigma = 0;                // share of epochs with |yaw error| <= 3 sigma_yaw
+};
+
+FlightRun fly(int seed, bool smooth) {
+  const imunav::Dataset ds = sim::simulate(sim::load_scenario(kScenario), seed);
+  imunav::Config c = io::default_config();
+  c.smoother.enabled = smooth;
+  std::vector<imunav::TrajectoryRow> rows;
+  FlightRun r;
+  r.summary = engine::fuse(ds, c, [&](const imunav::TrajectoryRow& row) { rows.push_back(row); });
+  std::vector<analysis::EpochError> per_epoch;
+  r.stats = analysis::evaluate(rows, ds.truth, &per_epoch);
+  double s2 = 0;
+  std::size_t n = 0, inside = 0, row = 0;
+  for (const analysis::EpochError& e : per_epoch) {
+    if (e.t < rows.front().t + 5.0) continue;
+    while (row + 1 < rows.size() && rows[row + 1].t <= e.t) ++row;
+    s2 += e.yaw_deg * e.yaw_deg;
+    r.yaw_max_deg = std::max(r.yaw_max_deg, std::abs(e.yaw_deg));
+    inside += std::abs(e.yaw_deg) <= 3.0 * rows[row].sigma_rpy_deg.z();
+    ++n;
+  }
+  r.yaw_rms_deg = std::sqrt(s2 / static_cast<double>(n));
+  r.within_3_sigma = static_cast<double>(inside) / static_cast<double>(n);
+  std::printf("[ multicopter ] seed %d %-8s aligned at %.1f s (%s), magnetometer %s; yaw RMS %.2f deg, max %.2f deg, "
+              "%.1f %% within 3 sigma; horizontal RMS %.3f m\n",
+              seed, smooth ? "smoothed" : "forward", r.summary.alignment.heading_t,
+              r.summary.alignment.heading_source.c_str(), r.summary.mag_judge.status.c_str(), r.yaw_rms_deg,
+              r.yaw_max_deg, 100 * r.within_3_sigma, r.stats.horizontal_rms_m);
+  return r;
+}
+
+void expect_good_heading(const FlightRun& r, double max_deg) {
+  EXPECT_EQ(r.summary.alignment.heading_source, "course");
+  EXPECT_GE(r.summary.alignment.heading_t, kFirstTranslation_s);  // not in the hover
+  EXPECT_EQ(r.summary.mag_judge.status, "used");
+  EXPECT_EQ(r.summary.mag.fused, r.summary.mag.input);
+  EXPECT_EQ(r.summary.verdict.status, "ok");
+  EXPECT_LT(r.yaw_rms_deg, 1.5);
+  EXPECT_LT(r.yaw_max_deg, max_deg);
+  EXPECT_GT(r.within_3_sigma, 0.95);
+  EXPECT_LT(r.stats.horizontal_rms_m, 0.5);
+}
+
+TEST(MulticopterFlight, SmoothedHeadingWithin2DegreesOnTwoSeeds) {
+  for (int seed : {1, 2}) {
+    SCOPED_TRACE(seed);
+    expect_good_heading(fly(seed, true), 2.0);
+  }
+}
+
+TEST(MulticopterFlight, ForwardHeadingWithin2DegreesRmsOnTwoSeeds) {
+  for (int seed : {1, 2}) {
+    SCOPED_TRACE(seed);
+    expect_good_heading(fly(seed, false), 5.0);
+  }
+}
+
+}  // namespace
