@@ -283,11 +283,11 @@ TEST(GnssTimeOffset, TunerHoldsTheEngineEstimate) {
     EXPECT_EQ(r.datasets[0].time_offset_s, s.gnss_time_offset_s);
     EXPECT_EQ(r.datasets[0].velocity_lag_s, s.gnss_time_offset_estimate.velocity_lag_s);
   }
-  // A second round holds what the engine finds with round 1's noises, which can be far lower
-  // (0.047 s here: the estimate moves with the accelerometer noise, docs/validation.md); it is
-  // the engine's, positive and below the search's end. The tuned configuration, run as
-  // configured, finds the latency again.
-  EXPECT_GT(r.datasets[0].time_offset_s, 0.0);
+  // The latency reported is the one the handed-out noises were tuned under, and the handed-out
+  // configuration, run as configured, finds it again (within the tuner's 20 ms). Here round 1's
+  // noises make the engine find 0.047 s, round 2 tuned under that, and its noises find 0.116 s
+  // again: neither round reproduces what it was tuned under, and the start values are kept.
+  EXPECT_GT(r.datasets[0].time_offset_s, 0.05);
   EXPECT_LT(r.datasets[0].time_offset_s, 0.25);
   imunav::Config tuned = tuning::tuning_config(r.config);
   tuned.gnss.estimate_time_offset = true;
@@ -296,8 +296,7 @@ TEST(GnssTimeOffset, TunerHoldsTheEngineEstimate) {
   const engine::FuseSummary st = engine::fuse(late, tuned, [](const imunav::TrajectoryRow&) {});
   std::printf("the engine's with the tuned noises %.4f s\n", st.gnss_time_offset_s);
   EXPECT_EQ(st.gnss_time_offset_estimate.status, "applied");
-  EXPECT_GT(st.gnss_time_offset_s, 0.05);
-  EXPECT_LT(st.gnss_time_offset_s, 0.25);
+  EXPECT_NEAR(st.gnss_time_offset_s, r.datasets[0].time_offset_s, 0.02);
   EXPECT_TRUE(r.config.gnss.estimate_time_offset);
   EXPECT_EQ(r.config.gnss.time_offset_s, 0.0) << "a dataset's latency is not the output's";
   // Estimation off in the base: nothing held.

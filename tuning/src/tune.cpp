@@ -330,6 +330,7 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
                                std::find(t.keys.begin(), t.keys.end(), "gnss.time_offset_s") == t.keys.end() &&
                                std::find(t.keys.begin(), t.keys.end(), "gnss.velocity_lag_s") == t.keys.end();
   std::vector<double> yaw = freeze_headings(data, inner_config(base_in, opt), t.threads, estimate_delays, t.bases);
+  const std::vector<imunav::Config> bases_start = t.bases;  // the start values' headings and delays
   std::vector<double> per0, per1;
   std::vector<std::size_t> up0, up1;
   res.cost_before = costs(u, per0, opt.truth_free ? &up0 : nullptr);
@@ -438,15 +439,19 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
         dec[i] = decisions_of(s);
       }
     });
-    // A candidate whose run as configured decides otherwise than the start's (the engine's own
+    // A candidate whose run as configured decides otherwise than what it was tuned under (the engine's own
     // estimates move with the noises: a latency the tuned noises no longer find, say) was tuned
     // for conditions it does not reproduce; truth-free nothing else would show it (a late but
     // consistent track has small innovations), and a likelihood over other streams or other
     // noises is not comparable. It is not handed out.
+    // Each is compared with what it was tuned under: round 1's result and a one-round result with
+    // the start's decisions; a second round's result with round 1's (its headings and delays were
+    // found with round 1's noises), when round 1's is a candidate of its own.
     std::vector<std::string> change(cand.size());
     for (std::size_t k = 1; k < cand.size(); ++k)
       for (std::size_t d = 0; d < data.size(); ++d) {
-        const std::string c = decision_change(dec[d], dec[k * data.size() + d]);
+        const std::size_t tuned_under = k == 1 && cand.size() == 3 ? 2 : 0;
+        const std::string c = decision_change(dec[tuned_under * data.size() + d], dec[k * data.size() + d]);
         if (!c.empty()) change[k] += (change[k].empty() ? "" : "; ") + res.datasets[d].name + ": " + c;
       }
     std::vector<double> sum(cand.size(), 0.0);
@@ -481,6 +486,10 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
     if (best != 1) {
       if (best == 0) {
         u = u0;
+        if (res.rounds == 2) {  // the start values with their own headings and delays, not round 2's
+          t.bases = bases_start;
+          t.forget();
+        }
         res.cost_after = res.cost_before;
         per1 = per0;
         up1 = up0;
