@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "imunav/base/error.hpp"
+#include "imunav/online/still_detector.hpp"
 #include "pass.hpp"
 
 namespace imunav::engine {
@@ -34,8 +35,7 @@ StillWindow leveling_window(const std::vector<imunav::ImuSample>& imu, const Eig
   const Eigen::Vector3d sd_f = (qf / N - out.f_b.cwiseAbs2()).cwiseMax(0.0).cwiseSqrt();
   const Eigen::Vector3d sd_w = (qw / N - out.w_b.cwiseAbs2()).cwiseMax(0.0).cwiseSqrt();
   // Stationary: small accelerometer and gyro scatter, a plausible gravity magnitude.
-  out.still = sd_f.maxCoeff() < 0.3 && sd_w.maxCoeff() < 0.03 && out.w_b.norm() < 0.1 &&
-              std::abs(out.f_b.norm() - 9.8) < 1.0;
+  out.still = online::leveling_window_still<double>(out.f_b, sd_f, out.w_b, sd_w);
   out.t_end = imu[n - 1].t;
   return out;
 }

@@ -10,7 +10,7 @@ namespace {
 // f(k), w(k): sample k's specific force and rate in some axes; R rotates the means to the body.
 template <class F, class W>
 StillDetection still_of(std::size_t n, F f_b, W w_b, const Eigen::Matrix3d& R, double fs, double g,
-                        const imunav::ZuptConfig& c) {
+                        const imunav::ZuptConfig& c, const Eigen::Vector3d& w0 = Eigen::Vector3d::Zero()) {
   StillDetection out;
   out.window = static_cast<std::size_t>(std::max(2.0, std::round(c.window_s * fs)));
   out.still.assign(n, 0);
@@ -24,7 +24,7 @@ StillDetection still_of(std::size_t n, F f_b, W w_b, const Eigen::Matrix3d& R, d
     const double a = f_b(k).norm();
     sa += a;
     sa2 += a * a;
-    sg += w_b(k).norm();
+    sg += (w_b(k) - w0).norm();
     sw += w_b(k);
     sf += f_b(k);
     if (k >= out.window) {
@@ -32,7 +32,7 @@ StillDetection still_of(std::size_t n, F f_b, W w_b, const Eigen::Matrix3d& R, d
       const double aj = f_b(j).norm();
       sa -= aj;
       sa2 -= aj * aj;
-      sg -= w_b(j).norm();
+      sg -= (w_b(j) - w0).norm();
       sw -= w_b(j);
       sf -= f_b(j);
     }
@@ -115,10 +115,10 @@ StillDetection detect_still(const std::vector<Eigen::Vector3d>& f_b, const std::
 }
 
 StillDetection detect_still(const std::vector<imunav::ImuSample>& imu, const Eigen::Matrix3d& R_bs, double fs, double g,
-                            const imunav::ZuptConfig& c) {
+                            const imunav::ZuptConfig& c, const Eigen::Vector3d& w0_s) {
   return still_of(
       imu.size(), [&](std::size_t k) -> const Eigen::Vector3d& { return imu[k].f_s; },
-      [&](std::size_t k) -> const Eigen::Vector3d& { return imu[k].w_s; }, R_bs, fs, g, c);
+      [&](std::size_t k) -> const Eigen::Vector3d& { return imu[k].w_s; }, R_bs, fs, g, c, w0_s);
 }
 
 std::vector<Step> detect_steps(const std::vector<Eigen::Vector3d>& f_b, const std::vector<double>& t, double fs,

@@ -90,7 +90,9 @@ void filter_params(const imunav::Config& config, const earth::TangentGravity& tg
 
 MotionDetections detect_motion(const imunav::Config& config, double g0, const Setup& su) {
   const std::vector<imunav::ImuSample>& imu = *su.imu;
-  return {detect_still(imu, su.R_bs, su.fs, g0, config.zupt), detect_steps(imu, su.fs, g0, config.walking)};
+  // The leveling window's mean rate, when it was still, is the gyro's zero-rate offset.
+  const Eigen::Vector3d w0_s = su.still.still ? Eigen::Vector3d(su.R_bs.transpose() * su.still.w_b) : Eigen::Vector3d::Zero();
+  return {detect_still(imu, su.R_bs, su.fs, g0, config.zupt, w0_s), detect_steps(imu, su.fs, g0, config.walking)};
 }
 
 void enable_motion_aids(const imunav::Config& config, double g0, bool vehicle, bool walking, Setup& su,

@@ -28,9 +28,12 @@ struct StillDetection {
 StillDetection detect_still(const std::vector<Eigen::Vector3d>& f_b, const std::vector<Eigen::Vector3d>& w_b,
                             double fs, double g, const imunav::ZuptConfig& c);
 // The same on samples in sensor axes, R_bs rotating them to the body: the norms do not depend on
-// the axes and the means are rotated, so nothing is copied.
+// the axes and the means are rotated, so nothing is copied. The rate test is on |w - w0_s|, w0_s
+// the gyro's zero-rate offset in sensor axes (the leveling window's mean rate): a consumer gyro's
+// offset of a few deg/s would otherwise keep the device from ever looking still. mean_w_b stays
+// the raw mean (the ZARU measures the offset).
 StillDetection detect_still(const std::vector<imunav::ImuSample>& imu, const Eigen::Matrix3d& R_bs, double fs, double g,
-                            const imunav::ZuptConfig& c);
+                            const imunav::ZuptConfig& c, const Eigen::Vector3d& w0_s = Eigen::Vector3d::Zero());
 
 // One detected step. h = s - b with s the trailing moving average of |f| over smoothing_s and
 // b over 1 s (gravity and accelerometer scale drop out): a step starts when h rises above

@@ -92,6 +92,8 @@ class Engine {
     level_n_ = 0;
     level_f_.setZero();
     level_w_.setZero();
+    level_f2_.setZero();
+    level_w2_.setZero();
     have_mag_ = have_fix_ = false;
     mag_judge_ = MagJudge<T>();
     field_known_ = false;
@@ -238,16 +240,21 @@ class Engine {
   void accumulate_level(const Sample& s) {
     level_f_ += s.f_b;
     level_w_ += s.w_b;
-    const bool still = still_.add(s.f_b, s.w_b, g());
+    level_f2_ += s.f_b.cwiseAbs2();
+    level_w2_ += s.w_b.cwiseAbs2();
+    still_.add(s.f_b, s.w_b, g());  // fills the detector's window
     if (++level_n_ < std::max(1, static_cast<int>(cfg_.level_window_s * cfg_.imu_rate_hz + T(0.5)))) return;
-    const Vec3 f = level_f_ / T(level_n_);
+    const Vec3 f = level_f_ / T(level_n_), w = level_w_ / T(level_n_);
+    const Vec3 sd_f = (level_f2_ / T(level_n_) - f.cwiseAbs2()).cwiseMax(T(0)).cwiseSqrt();
+    const Vec3 sd_w = (level_w2_ / T(level_n_) - w.cwiseAbs2()).cwiseMax(T(0)).cwiseSqrt();
+    const bool still = leveling_window_still<T>(f, sd_f, w, sd_w);
     const T roll = std::atan2(-f.y(), -f.z()), pitch = std::atan2(f.x(), std::hypot(f.y(), f.z()));
     StateVec x = filter_.state();
     fusion::seg<fusion::State::Orientation>(x) = fusion::vec_from_quat<T>(fusion::quat_from_euler<T>(roll, pitch, T(0)));
     fusion::seg<fusion::State::Position>(x).setZero();
     fusion::seg<fusion::State::Velocity>(x).setZero();
     // The gyro bias as one increment at the nominal rate (state.hpp), when the window was still.
-    fusion::seg<fusion::State::DeltaAngleBias>(x) = still ? Vec3(level_w_ / T(level_n_) / cfg_.imu_rate_hz) : Vec3::Zero();
+    fusion::seg<fusion::State::DeltaAngleBias>(x) = still ? Vec3(w / cfg_.imu_rate_hz) : Vec3::Zero();
     fusion::seg<fusion::State::DeltaVelocityBias>(x).setZero();
     fusion::seg<fusion::State::MagnetometerBias>(x).setZero();
     filter_.set_state(x);
@@ -513,7 +520,10 @@ class Engine {
 
   // Per-sample aids at the filter's time.
   void aids(const Sample& s) {
-    const bool still = still_.add(s.f_b, s.w_b, g());
+    // The rate without the gyro's zero-rate offset (the bias state, rad/s): a consumer gyro's
+    // offset of a few deg/s would otherwise keep the device from ever looking still.
+    const Vec3 b_w = fusion::seg<fusion::State::DeltaAngleBias>(filter_.state()) * cfg_.imu_rate_hz;
+    const bool still = still_.add(s.f_b, s.w_b - b_w, g());
     typename StepDetector<T, kStepCapacity>::Step step;
     if (cfg_.walking && steps_.add(s.t_us, s.f_b.norm(), step) && phase_ == Phase::Navigating) {
       ++counts_.steps;
@@ -540,7 +550,7 @@ class Engine {
         if (st == fusion::UpdateStatus::Accepted && cfg_.zaru) {
           const T fs = cfg_.imu_rate_hz, sr = cfg_.zaru_noise_rad_s / fs;
           if (nudge([&] {
-                return filter_.fuse_zero_angular_rate(still_.mean_rate() / fs, Mat3::Identity() * (sr * sr)).status;
+                return filter_.fuse_zero_angular_rate((still_.mean_rate() + b_w) / fs, Mat3::Identity() * (sr * sr)).status;
               }) == fusion::UpdateStatus::Accepted)
             ++counts_.zaru;
         }
@@ -605,7 +615,7 @@ class Engine {
   std::int64_t newest_t_ = 0;
 
   int level_n_ = 0;
-  Vec3 level_f_ = Vec3::Zero(), level_w_ = Vec3::Zero();
+  Vec3 level_f_ = Vec3::Zero(), level_w_ = Vec3::Zero(), level_f2_ = Vec3::Zero(), level_w2_ = Vec3::Zero();
   bool use_gnss_heading_ = false;
   bool have_mag_ = false, have_fix_ = false, field_known_ = false;
   Vec3 last_mag_b_ = Vec3::Zero();

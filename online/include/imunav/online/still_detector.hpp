@@ -1,6 +1,7 @@
 // Still detection over a trailing window of IMU samples (the host's detector,
 // engine/src/motion_aids.cpp, sample by sample): still when over the last `window` samples
 //   std(|f_b|) < accel_std,   |mean |f_b| - g| < gravity_tol,   mean |w_b| < gyro_rate,
+// with w_b the rate after the gyro's zero-rate offset (the filter's bias estimate) is taken out,
 // and, over a still period, the window's mean f_b within accel_change of its value when the
 // period began (the host's vehicle.still_accel_change_m_s2): a car pulling away smoothly keeps
 // |f| near g and no vibration, but its specific force turns towards the acceleration.
@@ -13,6 +14,19 @@
 #include <Eigen/Core>
 
 namespace imunav::online {
+
+// The leveling window (the host's initial_alignment.cpp and the online engine): still when the
+// per-axis scatter of the specific force and of the rate is small, |mean f| is near gravity and
+// the mean rate is below what a consumer gyro's zero-rate offset reaches (0.1 rad/s, 5.7 deg/s:
+// the offset itself is what the window measures as the initial gyro bias). The scatter, not
+// the mean rate, tells rest from motion there; the detector below tests the mean rate once that
+// offset is known and taken out.
+template <typename T>
+bool leveling_window_still(const Eigen::Matrix<T, 3, 1>& mean_f, const Eigen::Matrix<T, 3, 1>& sd_f,
+                           const Eigen::Matrix<T, 3, 1>& mean_w, const Eigen::Matrix<T, 3, 1>& sd_w) {
+  return sd_f.maxCoeff() < T(0.3) && sd_w.maxCoeff() < T(0.03) && mean_w.norm() < T(0.1) &&
+         std::abs(mean_f.norm() - T(9.8)) < T(1.0);
+}
 
 template <typename T>
 struct StillThresholds {
