@@ -1,22 +1,26 @@
-// imunav calibrate accel|mag: the logger's calibration procedures (tuning/calibrate.hpp).
+// imunav calibrate accel|mag|scale: the logger's calibration procedures (tuning/calibrate.hpp) and
+// the IMU scale factors estimated from a drive (engine/scale_estimate.hpp).
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 
 #include "commands.hpp"
 #include "log_input.hpp"
 #include "imunav/earth/earth.hpp"
 #include "imunav/earth/magnetic.hpp"
+#include "imunav/engine/scale_estimate.hpp"
+#include "imunav/io/config_loader.hpp"
 #include "imunav/tuning/calibrate.hpp"
 
 namespace imunav::cli {
 namespace {
 
 struct CalibrateArgs {
-  std::string input, out, field = "fit";
-  double gravity = 0, window = 0.5, min_duration = 1.0, accel_threshold = 0, gyro_threshold = 0;
+  std::string input, out, field = "fit", config_path, calibration;
+  double gravity = 0, window = 0.5, min_duration = 1.0, accel_threshold = 0, gyro_threshold = 0, n_sigma = 3.0;
   bool no_full = false, quiet = false;
 };
 
@@ -146,10 +150,70 @@ int run_mag(const CalibrateArgs& a) {
   return 0;
 }
 
+// The scale factors of a drive with GNSS. A calibration given with --calibration is applied first
+// and composed into the result (M = M_scale M_given, the given bias kept); an --out file whose
+// accelerometer or gyro section would be replaced must be that file (nothing is lost silently).
+int run_scale(const CalibrateArgs& a) {
+  imunav::Dataset d = read_dataset_or_log(a.input, a.quiet);
+  const imunav::Config config = a.config_path.empty() ? io::default_config() : io::load_config(a.config_path);
+  io::Calibration given;
+  if (!a.calibration.empty()) {
+    given = io::load_calibration(a.calibration);
+    io::apply_calibration(d, given);
+  }
+  io::Calibration old;  // an --out file that exists: its magnetometer section is kept
+  if (a.calibration.empty() && std::filesystem::exists(a.out)) {
+    try {
+      old = io::load_calibration(a.out);
+    } catch (const std::exception& e) {
+      throw std::invalid_argument(a.out + " exists and is not a calibration file (" + e.what() + "); not overwritten");
+    }
+    if (old.accel || old.gyro)
+      throw std::invalid_argument(a.out + " already has an accelerometer or gyroscope section, which this would replace: "
+                                  "give it as --calibration " + a.out + " to estimate on top of it and compose the two, "
+                                  "or write to another file");
+  }
+  engine::ScaleEstimateOptions o;
+  o.n_sigma = a.n_sigma;
+  if (!a.quiet) std::fprintf(stderr, "estimating the IMU scale factors (a forward fuse, then the online engine with the scale-factor states)\n");
+  const engine::ScaleEstimate e = engine::estimate_imu_scale(d, config, o);
+  for (const std::string& w : e.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  std::printf("%s: %.1f s; platform aid %s, GNSS latency %.3f s, correlation factor %.3g, magnetometer %s\n", a.input.c_str(),
+              e.duration_s, e.platform.c_str(), e.gnss_time_offset_s, e.gnss_correlation_noise_scale,
+              e.mag_used ? "used" : "not used");
+  auto section = [&](const char* name, const engine::ScaleAxisEstimate (&axes)[3], const Eigen::Matrix3d& M,
+                     const std::optional<io::TriadCorrection>& before) {
+    io::TriadCorrection t;
+    nlohmann::json rep = nlohmann::json::array();
+    for (int i = 0; i < 3; ++i) {
+      std::printf("  %-5s %c: %+8.3f %% +- %.3f %%  %s\n", name, "xyz"[i], 100 * axes[i].k, 100 * axes[i].sigma,
+                  axes[i].corrected ? "corrected" : "not significant: left alone");
+      rep.push_back({{"axis", std::string(1, "xyz"[i])}, {"scale_error", axes[i].k}, {"sigma", axes[i].sigma},
+                     {"corrected", axes[i].corrected}});
+    }
+    t.matrix = before ? Eigen::Matrix3d(M * before->matrix) : M;
+    if (before) t.bias = before->bias;
+    t.report = {{"method", "IMU scale-factor states (online engine, body axes FRD; w_meas = (1 + k) w + b)"},
+                {"n_sigma", a.n_sigma}, {"axes", rep}, {"composed_with", a.calibration.empty() ? "" : a.calibration}};
+    return t;
+  };
+  io::Calibration cal = given;
+  if (!cal.mag) cal.mag = old.mag;
+  cal.source = a.input;
+  cal.gyro = section("gyro", e.gyro, e.gyro_matrix, given.gyro);
+  cal.accel = section("accel", e.accel, e.accel_matrix, given.accel);
+  if (!e.any_gyro() && !e.any_accel())
+    std::printf("no scale error stands out of its uncertainty (%.3g sigma): the calibration corrects nothing\n", a.n_sigma);
+  io::save_calibration(cal, a.out);
+  std::printf("calibration: %s (imunav fuse --calibration %s)\n", a.out.c_str(), a.out.c_str());
+  return 0;
+}
+
 }  // namespace
 
 void add_calibrate_command(CLI::App& app, Commands& out) {
-  auto* cmd = app.add_subcommand("calibrate", "sensor calibration: accelerometer six-position / full model, magnetometer ellipsoid");
+  auto* cmd = app.add_subcommand(
+      "calibrate", "sensor calibration: accelerometer six-position / full model, magnetometer ellipsoid, IMU scale factors from a drive");
   cmd->require_subcommand(1);
   const char* input_help = "dataset directory (imu.csv, mag.csv) or an IMUnav .BIN / logger CSV";
   const char* out_help = "calibration JSON (for 'imunav fuse --calibration'); sections already in it are kept";
@@ -180,6 +244,21 @@ void add_calibrate_command(CLI::App& app, Commands& out) {
                  "the GNSS fixes) or a value in uT");
   cm->add_flag("-q,--quiet", mag->quiet, "no decode report on stderr");
   out.push_back({cm, [mag] { return run_mag(*mag); }});
+
+  auto sc = std::make_shared<CalibrateArgs>();
+  auto* cs = cmd->add_subcommand(
+      "scale", "gyroscope and accelerometer scale factors per axis from a drive with GNSS (the scale-factor states)");
+  cs->add_option("INPUT", sc->input, "recording with GNSS (dataset directory, logger .BIN, ULog, ROS 2 bag, phone export)")
+      ->required();
+  cs->add_option("--out", sc->out, "calibration JSON (for 'imunav fuse --calibration'); its magnetometer section is kept")
+      ->required();
+  cs->add_option("--config", sc->config_path, "JSON configuration (the defaults otherwise)");
+  cs->add_option("--calibration", sc->calibration,
+                 "a calibration applied first (imunav calibrate accel, say); the result is composed with it");
+  cs->add_option("--n-sigma", sc->n_sigma, "an axis is corrected when its estimate exceeds this many sigmas (default 3)")
+      ->check(CLI::PositiveNumber);
+  cs->add_flag("-q,--quiet", sc->quiet, "no decode report or progress on stderr");
+  out.push_back({cs, [sc] { return run_scale(*sc); }});
 }
 
 }  // namespace imunav::cli

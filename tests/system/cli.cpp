@@ -147,6 +147,55 @@ TEST(Cli, OnlineScaleFactorsReportsTheEstimatesAndRefusesTheStream) {
   fs::remove_all(out2);
 }
 
+// imunav calibrate scale: the file it writes (a tactical-grade walk: nothing stands out, the
+// matrices are the identity, every axis reported), that it does not replace another calibration's
+// IMU sections, that it composes with one given as --calibration and keeps a magnetometer section.
+TEST(Cli, CalibrateScaleWritesComposesAndReplacesNothingSilently) {
+  const fs::path dir = temp_dir("calibrate_scale");
+  fs::create_directories(dir);
+  const fs::path cal = dir / "scale.json";
+  const Result r = run("calibrate scale " + kWalk + " --out " + cal.string() + " -q");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("corrects nothing"), std::string::npos) << r.out;
+  const nlohmann::json c = nlohmann::json::parse(slurp(cal));
+  for (const char* sec : {"gyro", "accel"}) {
+    ASSERT_TRUE(c.contains(sec)) << c.dump(1);
+    ASSERT_EQ(c[sec]["report"]["axes"].size(), 3u);
+    for (const auto& a : c[sec]["report"]["axes"]) {
+      EXPECT_FALSE(a["corrected"].get<bool>());
+      EXPECT_LE(std::abs(a["scale_error"].get<double>()), 3 * a["sigma"].get<double>());
+    }
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) EXPECT_EQ(c[sec]["matrix"][i][j].get<double>(), i == j ? 1.0 : 0.0);
+  }
+  // An accelerometer calibration (and a magnetometer section) already in the output file: refused, file unchanged.
+  const fs::path given = dir / "given.json";
+  const std::string given_text =
+      R"({"accel": {"matrix": [[1.01, 0, 0], [0, 0.99, 0], [0, 0, 1.0]], "bias": [0.1, -0.2, 0.05]},)"
+      R"( "mag": {"matrix": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "bias": [3, 4, 5]}})";
+  std::ofstream(given) << given_text;
+  const Result refused = run("calibrate scale " + kWalk + " --out " + given.string() + " -q");
+  EXPECT_NE(refused.code, 0);
+  EXPECT_NE(refused.out.find("--calibration"), std::string::npos) << refused.out;
+  EXPECT_EQ(slurp(given), given_text);
+  // Given as --calibration it is applied first and composed: nothing corrected here, so its
+  // accelerometer matrix and bias come out as they were, and its magnetometer section is kept.
+  const fs::path composed = dir / "composed.json";
+  const Result ok = run("calibrate scale " + kWalk + " --calibration " + given.string() + " --out " + composed.string() + " -q");
+  ASSERT_EQ(ok.code, 0) << ok.out;
+  const nlohmann::json k = nlohmann::json::parse(slurp(composed));
+  EXPECT_NEAR(k["accel"]["matrix"][0][0].get<double>(), 1.01, 1e-12);
+  EXPECT_NEAR(k["accel"]["matrix"][1][1].get<double>(), 0.99, 1e-12);
+  EXPECT_NEAR(k["accel"]["bias"][1].get<double>(), -0.2, 1e-12);
+  ASSERT_TRUE(k.contains("mag"));
+  EXPECT_NEAR(k["mag"]["bias"][2].get<double>(), 5.0, 1e-12);
+  // The result is what imunav fuse --calibration reads.
+  const Result fused = run("fuse " + kWalk + " --calibration " + composed.string() + " --no-smooth --out " +
+                           (dir / "run").string() + " -q");
+  EXPECT_EQ(fused.code, 0) << fused.out;
+  fs::remove_all(dir);
+}
+
 // --version prints the CMake project version (the one in the top-level CMakeLists.txt).
 TEST(Cli, VersionIsTheProjectVersion) {
   const Result r = run("--version");

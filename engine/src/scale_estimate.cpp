@@ -1,0 +1,78 @@
+#include "imunav/engine/scale_estimate.hpp"
+
+#include <cmath>
+
+#include "imunav/base/error.hpp"
+#include "imunav/engine/fuse.hpp"
+#include "imunav/engine/online_run.hpp"
+#include "setup.hpp"
+
+namespace imunav::engine {
+namespace {
+
+// M = R_bs^T diag(1 / (1 + k)) R_bs over the corrected axes (k = 0 elsewhere).
+Eigen::Matrix3d sensor_correction(const ScaleAxisEstimate (&axes)[3], const Eigen::Matrix3d& R_bs) {
+  Eigen::Vector3d d = Eigen::Vector3d::Ones();
+  for (int i = 0; i < 3; ++i)
+    if (axes[i].corrected) d(i) = 1.0 / (1.0 + axes[i].k);
+  return R_bs.transpose() * d.asDiagonal() * R_bs;
+}
+
+void judge(ScaleAxisEstimate (&axes)[3], const Eigen::Vector3d& k, const Eigen::Vector3d& sigma, double n_sigma) {
+  for (int i = 0; i < 3; ++i) {
+    axes[i].k = k(i);
+    axes[i].sigma = sigma(i);
+    axes[i].corrected = std::isfinite(k(i)) && std::isfinite(sigma(i)) && std::abs(k(i)) > n_sigma * sigma(i);
+  }
+}
+
+}  // namespace
+
+ScaleEstimate estimate_imu_scale(const imunav::Dataset& data, const imunav::Config& config,
+                                 const ScaleEstimateOptions& opt) {
+  bool any_fix = false;
+  if (config.gnss.enabled)
+    for (const imunav::GnssSample& g : data.gnss) any_fix = any_fix || gnss_usable(g, config.gnss);
+  if (!any_fix)
+    throw InputError(data.dir, 0, "", "no usable GNSS fix: the IMU scale factors are not observable without one",
+                     FieldKind::none);
+  ScaleEstimate out;
+  if (data.imu.size() >= 2) out.duration_s = data.imu.back().t - data.imu.front().t;
+
+  // What the batch engine decides for this recording, run forward.
+  imunav::Config first = config;
+  first.smoother.enabled = false;
+  first.output.rate_hz = 1e-3;
+  const FuseSummary s = fuse(data, first, [](const imunav::TrajectoryRow&) {});
+  imunav::Config c = config;
+  out.platform = s.platform.mode;
+  c.vehicle.enabled = s.platform.mode == "vehicle";
+  c.walking.enabled = s.platform.mode == "walking";
+  out.gnss_time_offset_s = s.gnss_time_offset_s;
+  c.gnss.time_offset_s = s.gnss_time_offset_s;
+  if (s.gnss_correlation_estimate.status == "applied") {
+    out.gnss_correlation_noise_scale = s.gnss_correlation_estimate.noise_scale;
+    c.gnss.correlation_noise_scale = out.gnss_correlation_noise_scale;
+  }
+  out.mag_used = s.mag.fused > 0;
+  c.mag.enabled = config.mag.enabled && out.mag_used;
+  if (config.mag.enabled && !data.mag.empty() && !out.mag_used)
+    out.warnings.push_back("the magnetometer is left out: the batch engine did not fuse it (" + s.mag_judge.status + ")");
+
+  OnlineRunOptions o;
+  o.scale_factor_states = true;
+  // A latency beyond the default horizon needs a longer one (run_online raises it and says so).
+  const OnlineRunSummary r = run_online(data, c, o, [](const imunav::TrajectoryRow&) {});
+  for (const std::string& w : r.warnings) out.warnings.push_back(w);
+  if (!std::isfinite(r.first_navigating_t))
+    throw InputError(data.dir, 0, "", "the online engine never navigated (no alignment): no scale factors estimated",
+                     FieldKind::none);
+  judge(out.gyro, r.gyro_scale, r.gyro_scale_sigma, opt.n_sigma);
+  judge(out.accel, r.accel_scale, r.accel_scale_sigma, opt.n_sigma);
+  const Eigen::Matrix3d& R_bs = data.info.R_body_sensor;
+  out.gyro_matrix = sensor_correction(out.gyro, R_bs);
+  out.accel_matrix = sensor_correction(out.accel, R_bs);
+  return out;
+}
+
+}  // namespace imunav::engine
