@@ -16,8 +16,8 @@ namespace {
 // gives its prior variance back after the updates. Always inlined: the compiler's fused
 // multiply-adds in var_yaw depend on the code around it, and inline the result is bit for bit
 // the one of the code these replace (not inlined, or kept in a struct, its last bit changes).
-IMUNAV_INLINE void freeze_yaw(Filter& filter, const NavFrame& nav, Eigen::Vector3d& u_yaw, double& var_yaw) {
-  u_yaw = filter.orientation().conjugate() * nav.in(Eigen::Vector3d(Eigen::Vector3d::UnitZ()));
+IMUNAV_INLINE void freeze_yaw(Filter& filter, const NavFrame& nav, double& var_yaw) {
+  const Eigen::Vector3d u_yaw = filter.orientation().conjugate() * nav.in(Eigen::Vector3d(Eigen::Vector3d::UnitZ()));
   fusion::ErrorCovariance<double> P = filter.error_covariance();
   var_yaw = u_yaw.dot(cov<State::Orientation, State::Orientation>(P) * u_yaw);
   fusion::ErrorCovariance<double> T = fusion::ErrorCovariance<double>::Identity();
@@ -25,8 +25,17 @@ IMUNAV_INLINE void freeze_yaw(Filter& filter, const NavFrame& nav, Eigen::Vector
   filter.set_error_covariance(T * P * T.transpose());
 }
 
-IMUNAV_INLINE void thaw_yaw(Filter& filter, const Eigen::Vector3d& u_yaw, double var_yaw) {
-  fusion::ErrorCovariance<double> P = filter.error_covariance();
+// The yaw axis is taken again after the updates: they tilted the attitude, and the prior variance
+// (up to pi^2) given back along the axis of before would leak var_yaw * tilt^2 into roll and
+// pitch at every update. With a stiff filter (small process noise, a precise velocity) that leak
+// fed larger tilt corrections and the still phase diverged (roll 80 deg after 20 s at rest).
+// What the updates left along the new axis is taken out first, so that the yaw variance is the
+// prior's again, uncorrelated.
+IMUNAV_INLINE void thaw_yaw(Filter& filter, const NavFrame& nav, double var_yaw) {
+  const Eigen::Vector3d u_yaw = filter.orientation().conjugate() * nav.in(Eigen::Vector3d(Eigen::Vector3d::UnitZ()));
+  fusion::ErrorCovariance<double> T = fusion::ErrorCovariance<double>::Identity();
+  cov<State::Orientation, State::Orientation>(T) -= u_yaw * u_yaw.transpose();
+  fusion::ErrorCovariance<double> P = T * filter.error_covariance() * T.transpose();
   cov<State::Orientation, State::Orientation>(P) += var_yaw * u_yaw * u_yaw.transpose();
   filter.set_error_covariance(P);
 }
@@ -95,9 +104,8 @@ void Pass::apply_gnss(const imunav::GnssSample& g) {
   // Without a heading (still phase) the gate is meaningless: fuse ungated, with the yaw frozen.
   const double gate = heading_known_ ? su_.gate_gnss : INFINITY;
   const bool freeze = !heading_known_;
-  Eigen::Vector3d u_yaw = Eigen::Vector3d::Zero();
   double var_yaw = 0;
-  if (freeze) freeze_yaw(filter_, su_.nav, u_yaw, var_yaw);
+  if (freeze) freeze_yaw(filter_, su_.nav, var_yaw);
   const Eigen::Vector3d z_ned = su_.frame.to_ned({g.lat_deg, g.lon_deg, g.alt_m});
   const Eigen::Vector3d z = su_.nav.in(z_ned);
   if (gnss_probe_ && heading_known_)
@@ -129,7 +137,7 @@ void Pass::apply_gnss(const imunav::GnssSample& g) {
                                                  heading_known_ ? su_.gate_gnss_h : INFINITY));
     }
   }
-  if (freeze) thaw_yaw(filter_, u_yaw, var_yaw);
+  if (freeze) thaw_yaw(filter_, su_.nav, var_yaw);
   prev_v_ins_ = v_ned();
 }
 
@@ -201,9 +209,8 @@ void Pass::apply_aids(std::size_t k) {
   if (still && t + 1e-9 >= next_zupt_t_) {
     next_zupt_t_ = t + 1.0 / config_.zupt.update_rate_hz;
     const bool freeze = !heading_known_;  // as in apply_gnss()
-    Eigen::Vector3d u_yaw = Eigen::Vector3d::Zero();
     double var_yaw = 0;
-    if (freeze) freeze_yaw(filter_, su_.nav, u_yaw, var_yaw);
+    if (freeze) freeze_yaw(filter_, su_.nav, var_yaw);
     const double sv = config_.zupt.velocity_noise_m_s;
     ++sum_->zupt.input;
     const auto u = filter_.fuse_zero_velocity(Eigen::Matrix3d::Identity() * (sv * sv), su_.gate_zupt);
@@ -215,7 +222,7 @@ void Pass::apply_aids(std::size_t k) {
            filter_.fuse_zero_angular_rate(su_.still_det.mean_w_b[k] / su_.fs, Eigen::Matrix3d::Identity() * (sr * sr),
                                           su_.gate_zupt));
     }
-    if (freeze) thaw_yaw(filter_, u_yaw, var_yaw);
+    if (freeze) thaw_yaw(filter_, su_.nav, var_yaw);
   }
   if (moving && heading_known_ && t + 1e-9 >= next_nhc_t_) {
     const imunav::VehicleConfig& vc = config_.vehicle;

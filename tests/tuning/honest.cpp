@@ -210,6 +210,31 @@ TEST(TuneHonest, NeverHandsOutAResultClearlyWorseThanTheStart) {
   EXPECT_LE(after, 1.1 * before);
 }
 
+// Tuned on the 10-minute drive (seed 1, forward truth tuning from the defaults), validated on the
+// next seed: the target of the tuning issue, forward <= 0.85 x the default's error there with
+// honest sigmas. It used to keep the defaults: round 1's noises (a stiff filter with a precise
+// velocity) made the still phase before the heading alignment diverge when run as configured
+// (engine/src/updates.cpp, thaw_yaw), so the tuner found them worse than the start (22.6 m
+// against 1.66 m) and handed out nothing.
+TEST(TuneHonest, TunedOnTheTenMinuteDriveLowersTheForwardErrorOnTheNextSeed) {
+  const sim::Scenario sc = sim::load_scenario(std::string(IMUNAV_SOURCE_DIR) + "/configs/scenarios/car-drive-outages.json");
+  const imunav::Dataset d1 = sim::simulate(sc, 1), d2 = sim::simulate(sc, 2);
+  imunav::Config start = io::default_config();
+  start.smoother.enabled = false;
+  tuning::TuneResult r = tuning::tune({d1}, start, tuning::TuneOptions{});
+  tuning::validate(r, {d2}, start);
+  const tuning::DatasetCost& v = r.validation.at(0);
+  std::printf("car-drive-outages, forward truth tuning on seed 1: %.3f -> %.3f m; seed 2: %.3f -> %.3f m, error / sigma "
+              "%.2f -> %.2f\n",
+              r.datasets[0].before.errors.horizontal_rms_m, r.datasets[0].after.errors.horizontal_rms_m,
+              v.before.errors.horizontal_rms_m, v.after.errors.horizontal_rms_m, v.before.error_to_sigma,
+              v.after.error_to_sigma);
+  for (const std::string& w : r.warnings) std::printf("  warning: %s\n", w.c_str());
+  EXPECT_LE(v.after.errors.horizontal_rms_m, 0.85 * v.before.errors.horizontal_rms_m);
+  EXPECT_GE(v.after.error_to_sigma, 0.7);
+  EXPECT_LE(v.after.error_to_sigma, 1.5);
+}
+
 // The tuner holds the engine's own estimates (GNSS latency, correlation factor, magnetometer
 // verdict) at what the start configuration finds while it tunes, and hands out a configuration
 // that estimates them again. On the simulated phone-grade highway drive (10 Hz fixes 0.15 s late
