@@ -181,6 +181,8 @@ int run_scale(const CalibrateArgs& a) {
   std::printf("%s: %.1f s; platform aid %s, GNSS latency %.3f s, correlation factor %.3g, magnetometer %s\n", a.input.c_str(),
               e.duration_s, e.platform.c_str(), e.gnss_time_offset_s, e.gnss_correlation_noise_scale,
               e.mag_used ? "used" : "not used");
+  std::printf("online run: %zu GNSS positions fused, %zu gated, %zu position reset(s)\n", e.gnss_fused, e.gnss_gated,
+              e.position_resets);
   auto section = [&](const char* name, const engine::ScaleAxisEstimate (&axes)[3], const Eigen::Matrix3d& M,
                      const std::optional<io::TriadCorrection>& before) {
     io::TriadCorrection t;

@@ -67,6 +67,9 @@ ScaleEstimate estimate_imu_scale(const imunav::Dataset& data, const imunav::Conf
   if (!std::isfinite(r.first_navigating_t))
     throw InputError(data.dir, 0, "", "the online engine never navigated (no alignment): no scale factors estimated",
                      FieldKind::none);
+  out.gnss_fused = r.counts.gnss_position.fused;
+  out.gnss_gated = r.counts.gnss_position.gated;
+  out.position_resets = r.counts.position_resets;
   judge(out.gyro, r.gyro_scale, r.gyro_scale_sigma, opt.n_sigma);
   judge(out.accel, r.accel_scale, r.accel_scale_sigma, opt.n_sigma);
   const Eigen::Matrix3d& R_bs = data.info.R_body_sensor;

@@ -13,6 +13,7 @@
 // 22 states on corrected samples (`imunav fuse --calibration`).
 #pragma once
 
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,8 @@ struct ScaleEstimate {
   double gnss_time_offset_s = 0, gnss_correlation_noise_scale = 1;
   bool mag_used = false;
   double duration_s = 0;  // recording time
+  // The online run's GNSS position updates: fused, gated, and the position resets it needed.
+  std::size_t gnss_fused = 0, gnss_gated = 0, position_resets = 0;
   std::vector<std::string> warnings;
 };
 
