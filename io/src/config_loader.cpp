@@ -253,7 +253,8 @@ const std::vector<Entry>& table() {
        false, "m/s^2", "still: mean specific-force magnitude within this of gravity, and the mean specific-force vector within "
        "this of the gravity the estimated attitude predicts (a smooth acceleration is not still)"},
       {"zupt.gyro_rad_s", Kind::number, IMUNAV_REF(double, zupt.gyro_rad_s), kPositive, {}, false, "rad/s",
-       "still: mean angular-rate magnitude over the window below this"},
+       "still: mean angular-rate magnitude over the window below this, the gyro's zero-rate offset (the "
+       "leveling window's mean rate) taken out"},
       {"zupt.max_speed_m_s", Kind::number, IMUNAV_REF(double, zupt.max_speed_m_s), kPositive, {}, false, "m/s",
        "no ZUPT while the estimated speed is above this (motion at constant velocity looks still to any IMU-only "
        "detector)"},
