@@ -9,6 +9,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -17,8 +19,10 @@
 #include "imunav/analysis/evaluate.hpp"
 #include "imunav/engine/fuse.hpp"
 #include "imunav/io/config_loader.hpp"
+#include "imunav/io/open_input.hpp"
 #include "imunav/sim/scenario.hpp"
 #include "imunav/sim/simulate.hpp"
+#include "support/ulog_writer.hpp"
 
 namespace {
 
@@ -87,6 +91,50 @@ TEST(MulticopterFlight, ForwardHeadingWithin2DegreesRmsOnTwoSeeds) {
   for (int seed : {1, 2}) {
     SCOPED_TRACE(seed);
     expect_good_heading(fly(seed, false), 5.0);
+  }
+}
+
+// The same flight as a PX4 log (tests/support/ulog_writer.hpp: sensor_combined, the
+// magnetometer as two instances of which the reader must take the real one, sensor_gps, and the
+// reference as vehicle_global_position + vehicle_attitude, what EKF2 logs) read from the .ulg
+// and fused with the defaults: the PX4 targets of the input issue, attitude within 2 deg and
+// position within 1 m of the log's reference.
+TEST(MulticopterFlight, FromAPx4LogWithinTheOnboardTargets) {
+  const imunav::Dataset sim = sim::simulate(sim::load_scenario(kScenario), 1);
+  constexpr double kBoot = 35.0;  // the autopilot booted 35 s before the flight's start
+  const std::string path = (std::filesystem::temp_directory_path() / "imunav_test_multicopter.ulg").string();
+  {
+    std::ofstream f(path, std::ios::binary);
+    f << test::ulog_from_dataset(sim, kBoot);
+  }
+  const io::OpenedInput in = io::open_input(path);
+  std::filesystem::remove(path);
+  ASSERT_EQ(in.type, io::LogType::ulog);
+  const imunav::Dataset& ds = in.dataset;
+  ASSERT_FALSE(ds.truth.empty());
+  for (bool smooth : {true, false}) {
+    imunav::Config c = io::default_config();
+    c.smoother.enabled = smooth;
+    std::vector<imunav::TrajectoryRow> rows;
+    const engine::FuseSummary s = engine::fuse(ds, c, [&](const imunav::TrajectoryRow& r) { rows.push_back(r); });
+    std::vector<analysis::EpochError> per;
+    const analysis::ErrorStats e = analysis::evaluate(rows, ds.truth, &per);
+    double y2 = 0;
+    std::size_t n = 0;
+    for (const analysis::EpochError& x : per)
+      if (x.t > rows.front().t + 5.0) {
+        y2 += x.yaw_deg * x.yaw_deg;
+        ++n;
+      }
+    const double yaw_rms = std::sqrt(y2 / static_cast<double>(n));
+    std::printf("[ multicopter ] from the .ulg, %s: attitude RMS %.2f deg, yaw RMS %.2f deg (after 5 s), horizontal RMS "
+                "%.3f m, magnetometer %s\n",
+                smooth ? "smoothed" : "forward", e.attitude_rms_deg, yaw_rms, e.horizontal_rms_m, s.mag_judge.status.c_str());
+    SCOPED_TRACE(smooth ? "smoothed" : "forward");
+    EXPECT_EQ(s.mag_judge.status, "used");
+    EXPECT_LT(yaw_rms, 2.0);
+    EXPECT_LT(e.attitude_rms_deg, 2.0);
+    EXPECT_LT(e.horizontal_rms_m, 1.0);
   }
 }
 
