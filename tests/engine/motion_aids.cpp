@@ -99,4 +99,25 @@ TEST(MotionAids, SensorAxisSamplesDecideAsTheBodyAxisOnes) {
   }
 }
 
+// A gyro's zero-rate offset (a few deg/s on a consumer part) is taken out of the rate test when
+// it is given: at rest with a 4 deg/s offset the window is still only with the offset, and the
+// mean rate it keeps for the ZARU is the raw one (the offset is what the ZARU measures).
+TEST(MotionAidsOffset, AGivenZeroRateOffsetIsTakenOutOfTheRateTest) {
+  const double fs = 200, g = 9.81;
+  const Vector3d offset(0.01, -0.02, 0.07);  // rad/s
+  std::vector<ImuSample> imu;
+  for (int k = 0; k < 1000; ++k) imu.push_back({k / fs, Vector3d(0, 0, -g), offset});
+  imunav::ZuptConfig zc;
+  const engine::StillDetection raw = engine::detect_still(imu, Eigen::Matrix3d::Identity(), fs, g, zc);
+  const engine::StillDetection taken_out = engine::detect_still(imu, Eigen::Matrix3d::Identity(), fs, g, zc, offset);
+  std::size_t n_raw = 0, n_out = 0;
+  for (std::size_t k = 0; k < imu.size(); ++k) {
+    n_raw += raw.still[k];
+    n_out += taken_out.still[k];
+  }
+  EXPECT_EQ(n_raw, 0u);
+  EXPECT_EQ(n_out, imu.size() - taken_out.window + 1);
+  EXPECT_LT((taken_out.mean_w_b[900] - offset).norm(), 1e-12);
+}
+
 }  // namespace
