@@ -20,22 +20,11 @@ StillWindow leveling_window(const std::vector<imunav::ImuSample>& imu, const Eig
   StillWindow out;
   std::size_t n = 0;
   while (n < imu.size() && (imu[n].t <= imu[0].t + window_s || n < 2)) ++n;
-  Eigen::Vector3d sf = Eigen::Vector3d::Zero(), sw = Eigen::Vector3d::Zero();
-  Eigen::Vector3d qf = Eigen::Vector3d::Zero(), qw = Eigen::Vector3d::Zero();
-  for (std::size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3d f_b = R_bs * imu[i].f_s, w_b = R_bs * imu[i].w_s;
-    sf += f_b;
-    sw += w_b;
-    qf += f_b.cwiseAbs2();
-    qw += w_b.cwiseAbs2();
-  }
-  const double N = static_cast<double>(n);
-  out.f_b = sf / N;
-  out.w_b = sw / N;
-  const Eigen::Vector3d sd_f = (qf / N - out.f_b.cwiseAbs2()).cwiseMax(0.0).cwiseSqrt();
-  const Eigen::Vector3d sd_w = (qw / N - out.w_b.cwiseAbs2()).cwiseMax(0.0).cwiseSqrt();
-  // Stationary: small accelerometer and gyro scatter, a plausible gravity magnitude.
-  out.still = online::leveling_window_still<double>(out.f_b, sd_f, out.w_b, sd_w);
+  online::LevelingWindow<double> lw;
+  for (std::size_t i = 0; i < n; ++i) lw.add(R_bs * imu[i].f_s, R_bs * imu[i].w_s);
+  out.f_b = lw.mean_f();
+  out.w_b = lw.mean_w();
+  out.still = lw.still();  // stationary: small scatter, a plausible gravity magnitude
   out.t_end = imu[n - 1].t;
   return out;
 }

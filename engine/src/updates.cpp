@@ -16,13 +16,22 @@ namespace {
 // gives its prior variance back after the updates. Always inlined: the compiler's fused
 // multiply-adds in var_yaw depend on the code around it, and inline the result is bit for bit
 // the one of the code these replace (not inlined, or kept in a struct, its last bit changes).
-IMUNAV_INLINE void freeze_yaw(Filter& filter, const NavFrame& nav, double& var_yaw) {
-  const Eigen::Vector3d u_yaw = filter.orientation().conjugate() * nav.in(Eigen::Vector3d(Eigen::Vector3d::UnitZ()));
-  fusion::ErrorCovariance<double> P = filter.error_covariance();
-  var_yaw = u_yaw.dot(cov<State::Orientation, State::Orientation>(P) * u_yaw);
+IMUNAV_INLINE Eigen::Vector3d yaw_axis_b(const Filter& filter, const NavFrame& nav) {
+  return filter.orientation().conjugate() * nav.in(Eigen::Vector3d(Eigen::Vector3d::UnitZ()));
+}
+// T P T^T with T = I - u u^T on the attitude block: the yaw component's variance and
+// correlations taken out.
+IMUNAV_INLINE fusion::ErrorCovariance<double> without_yaw(const fusion::ErrorCovariance<double>& P, const Eigen::Vector3d& u_yaw) {
   fusion::ErrorCovariance<double> T = fusion::ErrorCovariance<double>::Identity();
   cov<State::Orientation, State::Orientation>(T) -= u_yaw * u_yaw.transpose();
-  filter.set_error_covariance(T * P * T.transpose());
+  return T * P * T.transpose();
+}
+
+IMUNAV_INLINE void freeze_yaw(Filter& filter, const NavFrame& nav, double& var_yaw) {
+  const Eigen::Vector3d u_yaw = yaw_axis_b(filter, nav);
+  const fusion::ErrorCovariance<double>& P = filter.error_covariance();
+  var_yaw = u_yaw.dot(cov<State::Orientation, State::Orientation>(P) * u_yaw);
+  filter.set_error_covariance(without_yaw(P, u_yaw));
 }
 
 // The yaw axis is taken again after the updates: they tilted the attitude, and the prior variance
@@ -32,10 +41,8 @@ IMUNAV_INLINE void freeze_yaw(Filter& filter, const NavFrame& nav, double& var_y
 // What the updates left along the new axis is taken out first, so that the yaw variance is the
 // prior's again, uncorrelated.
 IMUNAV_INLINE void thaw_yaw(Filter& filter, const NavFrame& nav, double var_yaw) {
-  const Eigen::Vector3d u_yaw = filter.orientation().conjugate() * nav.in(Eigen::Vector3d(Eigen::Vector3d::UnitZ()));
-  fusion::ErrorCovariance<double> T = fusion::ErrorCovariance<double>::Identity();
-  cov<State::Orientation, State::Orientation>(T) -= u_yaw * u_yaw.transpose();
-  fusion::ErrorCovariance<double> P = T * filter.error_covariance() * T.transpose();
+  const Eigen::Vector3d u_yaw = yaw_axis_b(filter, nav);
+  fusion::ErrorCovariance<double> P = without_yaw(filter.error_covariance(), u_yaw);
   cov<State::Orientation, State::Orientation>(P) += var_yaw * u_yaw * u_yaw.transpose();
   filter.set_error_covariance(P);
 }

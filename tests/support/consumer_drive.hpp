@@ -4,14 +4,12 @@
 
 #include <fstream>
 #include <string>
-#include <vector>
 
 #include <nlohmann/json.hpp>
 
-#include "imunav/analysis/evaluate.hpp"
-#include "imunav/engine/fuse.hpp"
 #include "imunav/io/config_loader.hpp"
 #include "imunav/sim/scenario.hpp"
+#include "support/fuse_scored.hpp"
 
 namespace imunav::test {
 
@@ -28,10 +26,7 @@ inline sim::Scenario consumer_drive(const nlohmann::json& imu) {
 inline double horizontal_rms(const imunav::Dataset& d, bool smooth, engine::FuseSummary* out = nullptr) {
   imunav::Config c = io::default_config();
   c.smoother.enabled = smooth;
-  std::vector<imunav::TrajectoryRow> rows;
-  const engine::FuseSummary s = engine::fuse(d, c, [&](const imunav::TrajectoryRow& r) { rows.push_back(r); });
-  if (out) *out = s;
-  return analysis::evaluate(rows, d.truth).horizontal_rms_m;
+  return fuse_and_score(d, c, d.truth, out).horizontal_rms_m;
 }
 
 }  // namespace imunav::test

@@ -17,6 +17,7 @@
 #include "imunav/sim/scenario.hpp"
 #include "imunav/sim/simulate.hpp"
 #include "support/matching_config.hpp"
+#include "support/yaw_errors.hpp"
 
 namespace {
 
@@ -39,12 +40,9 @@ DriveRun fuse(const imunav::Dataset& ds, bool mag) {
   r.summary = engine::fuse(ds, c, [&](const imunav::TrajectoryRow& row) { rows.push_back(row); });
   std::vector<analysis::EpochError> per_epoch;
   r.stats = analysis::evaluate(rows, ds.truth, &per_epoch);
-  double s2 = 0;
-  for (const analysis::EpochError& e : per_epoch) {
-    s2 += e.yaw_deg * e.yaw_deg;
-    r.yaw_max_deg = std::max(r.yaw_max_deg, std::abs(e.yaw_deg));
-  }
-  r.yaw_rms_deg = std::sqrt(s2 / static_cast<double>(per_epoch.size()));
+  const test::YawErrors y = test::yaw_errors(per_epoch);
+  r.yaw_rms_deg = y.rms_deg;
+  r.yaw_max_deg = y.max_deg;
   return r;
 }
 

@@ -23,6 +23,7 @@
 #include "imunav/sim/scenario.hpp"
 #include "imunav/sim/simulate.hpp"
 #include "support/ulog_writer.hpp"
+#include "support/yaw_errors.hpp"
 
 namespace {
 
@@ -48,18 +49,17 @@ FlightRun fly(int seed, bool smooth) {
   r.summary = engine::fuse(ds, c, [&](const imunav::TrajectoryRow& row) { rows.push_back(row); });
   std::vector<analysis::EpochError> per_epoch;
   r.stats = analysis::evaluate(rows, ds.truth, &per_epoch);
-  double s2 = 0;
-  std::size_t n = 0, inside = 0, row = 0;
+  const double from_t = rows.front().t + 5.0;
+  const test::YawErrors y = test::yaw_errors(per_epoch, from_t);
+  r.yaw_rms_deg = y.rms_deg;
+  r.yaw_max_deg = y.max_deg;
+  std::size_t inside = 0, row = 0;
   for (const analysis::EpochError& e : per_epoch) {
-    if (e.t < rows.front().t + 5.0) continue;
+    if (e.t < from_t) continue;
     while (row + 1 < rows.size() && rows[row + 1].t <= e.t) ++row;
-    s2 += e.yaw_deg * e.yaw_deg;
-    r.yaw_max_deg = std::max(r.yaw_max_deg, std::abs(e.yaw_deg));
     inside += std::abs(e.yaw_deg) <= 3.0 * rows[row].sigma_rpy_deg.z();
-    ++n;
   }
-  r.yaw_rms_deg = std::sqrt(s2 / static_cast<double>(n));
-  r.within_3_sigma = static_cast<double>(inside) / static_cast<double>(n);
+  r.within_3_sigma = static_cast<double>(inside) / static_cast<double>(y.epochs);
   std::printf("[ multicopter ] seed %d %-8s aligned at %.1f s (%s), magnetometer %s; yaw RMS %.2f deg, max %.2f deg, "
               "%.1f %% within 3 sigma; horizontal RMS %.3f m\n",
               seed, smooth ? "smoothed" : "forward", r.summary.alignment.heading_t,
@@ -119,14 +119,7 @@ TEST(MulticopterFlight, FromAPx4LogWithinTheOnboardTargets) {
     const engine::FuseSummary s = engine::fuse(ds, c, [&](const imunav::TrajectoryRow& r) { rows.push_back(r); });
     std::vector<analysis::EpochError> per;
     const analysis::ErrorStats e = analysis::evaluate(rows, ds.truth, &per);
-    double y2 = 0;
-    std::size_t n = 0;
-    for (const analysis::EpochError& x : per)
-      if (x.t > rows.front().t + 5.0) {
-        y2 += x.yaw_deg * x.yaw_deg;
-        ++n;
-      }
-    const double yaw_rms = std::sqrt(y2 / static_cast<double>(n));
+    const double yaw_rms = test::yaw_errors(per, rows.front().t + 5.0).rms_deg;
     std::printf("[ multicopter ] from the .ulg, %s: attitude RMS %.2f deg, yaw RMS %.2f deg (after 5 s), horizontal RMS "
                 "%.3f m, magnetometer %s\n",
                 smooth ? "smoothed" : "forward", e.attitude_rms_deg, yaw_rms, e.horizontal_rms_m, s.mag_judge.status.c_str());

@@ -89,11 +89,7 @@ class Engine {
     phase_ = Phase::Leveling;
     started_ = false;
     t_d_ = 0;
-    level_n_ = 0;
-    level_f_.setZero();
-    level_w_.setZero();
-    level_f2_.setZero();
-    level_w2_.setZero();
+    level_.clear();
     have_mag_ = have_fix_ = false;
     mag_judge_ = MagJudge<T>();
     field_known_ = false;
@@ -238,16 +234,11 @@ class Engine {
 
   // ---- Alignment ---------------------------------------------------------------------------
   void accumulate_level(const Sample& s) {
-    level_f_ += s.f_b;
-    level_w_ += s.w_b;
-    level_f2_ += s.f_b.cwiseAbs2();
-    level_w2_ += s.w_b.cwiseAbs2();
+    level_.add(s.f_b, s.w_b);
     still_.add(s.f_b, s.w_b, g());  // fills the detector's window
-    if (++level_n_ < std::max(1, static_cast<int>(cfg_.level_window_s * cfg_.imu_rate_hz + T(0.5)))) return;
-    const Vec3 f = level_f_ / T(level_n_), w = level_w_ / T(level_n_);
-    const Vec3 sd_f = (level_f2_ / T(level_n_) - f.cwiseAbs2()).cwiseMax(T(0)).cwiseSqrt();
-    const Vec3 sd_w = (level_w2_ / T(level_n_) - w.cwiseAbs2()).cwiseMax(T(0)).cwiseSqrt();
-    const bool still = leveling_window_still<T>(f, sd_f, w, sd_w);
+    if (level_.size() < std::max(1, static_cast<int>(cfg_.level_window_s * cfg_.imu_rate_hz + T(0.5)))) return;
+    const Vec3 f = level_.mean_f(), w = level_.mean_w();
+    const bool still = level_.still();
     const T roll = std::atan2(-f.y(), -f.z()), pitch = std::atan2(f.x(), std::hypot(f.y(), f.z()));
     StateVec x = filter_.state();
     fusion::seg<fusion::State::Orientation>(x) = fusion::vec_from_quat<T>(fusion::quat_from_euler<T>(roll, pitch, T(0)));
@@ -614,8 +605,7 @@ class Engine {
   bool have_newest_ = false;
   std::int64_t newest_t_ = 0;
 
-  int level_n_ = 0;
-  Vec3 level_f_ = Vec3::Zero(), level_w_ = Vec3::Zero(), level_f2_ = Vec3::Zero(), level_w2_ = Vec3::Zero();
+  LevelingWindow<T> level_;
   bool use_gnss_heading_ = false;
   bool have_mag_ = false, have_fix_ = false, field_known_ = false;
   Vec3 last_mag_b_ = Vec3::Zero();

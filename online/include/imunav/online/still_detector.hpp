@@ -15,18 +15,39 @@
 
 namespace imunav::online {
 
-// The leveling window (the host's initial_alignment.cpp and the online engine): still when the
-// per-axis scatter of the specific force and of the rate is small, |mean f| is near gravity and
-// the mean rate is below what a consumer gyro's zero-rate offset reaches (0.1 rad/s, 5.7 deg/s:
-// the offset itself is what the window measures as the initial gyro bias). The scatter, not
-// the mean rate, tells rest from motion there; the detector below tests the mean rate once that
-// offset is known and taken out.
+// The leveling window (the host's initial_alignment.cpp and the online engine): the sums of the
+// specific force and the rate over the first samples, and whether the device was still there:
+// the per-axis scatter of both small, |mean f| near gravity and the mean rate below what a
+// consumer gyro's zero-rate offset reaches (0.1 rad/s, 5.7 deg/s: the offset itself is what the
+// window measures as the initial gyro bias). The scatter, not the mean rate, tells rest from
+// motion there; the detector below tests the mean rate once that offset is known and taken out.
 template <typename T>
-bool leveling_window_still(const Eigen::Matrix<T, 3, 1>& mean_f, const Eigen::Matrix<T, 3, 1>& sd_f,
-                           const Eigen::Matrix<T, 3, 1>& mean_w, const Eigen::Matrix<T, 3, 1>& sd_w) {
-  return sd_f.maxCoeff() < T(0.3) && sd_w.maxCoeff() < T(0.03) && mean_w.norm() < T(0.1) &&
-         std::abs(mean_f.norm() - T(9.8)) < T(1.0);
-}
+class LevelingWindow {
+ public:
+  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  void clear() { *this = LevelingWindow(); }
+  void add(const Vec3& f_b, const Vec3& w_b) {
+    sf_ += f_b;
+    sw_ += w_b;
+    qf_ += f_b.cwiseAbs2();
+    qw_ += w_b.cwiseAbs2();
+    ++n_;
+  }
+  int size() const { return n_; }
+  Vec3 mean_f() const { return sf_ / T(n_); }
+  Vec3 mean_w() const { return sw_ / T(n_); }
+  bool still() const {
+    const Vec3 f = mean_f(), w = mean_w();
+    const Vec3 sd_f = (qf_ / T(n_) - f.cwiseAbs2()).cwiseMax(T(0)).cwiseSqrt();
+    const Vec3 sd_w = (qw_ / T(n_) - w.cwiseAbs2()).cwiseMax(T(0)).cwiseSqrt();
+    return sd_f.maxCoeff() < T(0.3) && sd_w.maxCoeff() < T(0.03) && w.norm() < T(0.1) &&
+           std::abs(f.norm() - T(9.8)) < T(1.0);
+  }
+
+ private:
+  Vec3 sf_ = Vec3::Zero(), sw_ = Vec3::Zero(), qf_ = Vec3::Zero(), qw_ = Vec3::Zero();
+  int n_ = 0;
+};
 
 template <typename T>
 struct StillThresholds {
