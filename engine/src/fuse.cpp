@@ -197,7 +197,7 @@ Setup start_run(const imunav::Dataset& data, const imunav::Config& config, FuseS
   // alignment), and the initial position.
   level(config.init, su, sum);
   heading = initial_heading(data, config, su, sum);
-  initial_position(data, config, su);
+  initial_position(data, config, su, sum);
   align(data, config, su, sum, heading);
   // The magnetometer judge and the platform detection look at one GNSS-aided reference pass.
   const ReferencePass ref = run_reference_pass(data, config, su, sum, heading);

@@ -99,17 +99,100 @@ InitialHeading initial_heading(const imunav::Dataset& data, const imunav::Config
   return heading;
 }
 
-void initial_position(const imunav::Dataset& data, const imunav::Config& config, Setup& su) {
+namespace {
+
+// Unmodelled acceleration of a moving start (a car pulling away or braking), m/s^2: what a
+// straight-line fit of the first fixes misses at the first IMU sample.
+constexpr double kStartAccel_m_s2 = 1.0;
+// The first fixes of a moving start that the velocity fit takes, s after the first IMU sample.
+constexpr double kStartFitWindow_s = 3.5;
+
+// Velocity at t0 of a start in motion, from the first fixes. A fix with its own velocity gives
+// it; else a straight line p_i = p_a + v (t_i - t0) fitted to the fixes in the first seconds
+// (weighted by their accuracies). Its 1-sigma adds the unmodelled acceleration over the time
+// from t0 to where the fixes are. False when there is nothing to fit (fewer than two fixes,
+// less than 0.5 s apart).
+struct StartVelocity {
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();
+  Eigen::Vector3d sigma_noise = Eigen::Vector3d::Zero();  // from the fixes' noise alone
+  Eigen::Vector3d sigma = Eigen::Vector3d::Zero();        // with the unmodelled acceleration
+};
+bool moving_start_velocity(const std::vector<const imunav::GnssSample*>& fixes, double t0, const imunav::GnssConfig& gc,
+                           const earth::LocalFrame& frame, StartVelocity& out) {
+  if (fixes.empty()) return false;
+  const imunav::GnssSample& first = *fixes.front();
+  if (has_horizontal_velocity(first)) {
+    const double s = std::isfinite(first.s_acc_m_s) ? first.s_acc_m_s : gc.default_s_acc_m_s;
+    const bool vd_known = std::isfinite(first.v_ned.z());
+    out.v = Eigen::Vector3d(first.v_ned.x(), first.v_ned.y(), vd_known ? first.v_ned.z() : 0.0);
+    out.sigma_noise = Eigen::Vector3d(s, s, vd_known ? s : 1.0);
+    out.sigma = out.sigma_noise + Eigen::Vector3d::Constant(kStartAccel_m_s2 * std::abs(first.t - t0));
+    return true;
+  }
+  if (fixes.size() < 2 || fixes.back()->t - first.t < 0.5) return false;
+  // Weighted least squares per axis: p = a + v tau, tau = t - t0, weights 1 / acc^2.
+  Eigen::Vector3d sw = Eigen::Vector3d::Zero(), swt = sw, swtt = sw, swp = sw, swtp = sw;
+  for (const imunav::GnssSample* g : fixes) {
+    const double tau = g->t - t0;
+    const double h = std::isfinite(g->h_acc_m) ? g->h_acc_m : gc.default_h_acc_m;
+    const double vv = std::isfinite(g->v_acc_m) ? g->v_acc_m : gc.default_v_acc_m;
+    const Eigen::Vector3d w(1.0 / (h * h), 1.0 / (h * h), 1.0 / (vv * vv));
+    const Eigen::Vector3d p = frame.to_ned({g->lat_deg, g->lon_deg, g->alt_m});
+    sw += w;
+    swt += w * tau;
+    swtt += w * tau * tau;
+    swp += w.cwiseProduct(p);
+    swtp += (w * tau).cwiseProduct(p);
+  }
+  for (int i = 0; i < 3; ++i) {
+    const double det = sw[i] * swtt[i] - swt[i] * swt[i];
+    out.v[i] = (sw[i] * swtp[i] - swt[i] * swp[i]) / det;
+    out.sigma_noise[i] = std::sqrt(sw[i] / det);  // var(v) = sum w / det
+    out.sigma[i] = out.sigma_noise[i] + kStartAccel_m_s2 * swt[i] / sw[i];
+  }
+  return true;
+}
+
+}  // namespace
+
+void initial_position(const imunav::Dataset& data, const imunav::Config& config, Setup& su, FuseSummary& sum) {
   if (!su.gnss_on) return;
   const double t0 = data.imu.front().t;
   const imunav::GnssSample* best = nullptr;
-  for (const auto& g : data.gnss)
-    if (gnss_usable(g, config.gnss) && (!best || std::abs(g.t - t0) < std::abs(best->t - t0))) best = &g;
-  su.p0 = su.frame.to_ned({best->lat_deg, best->lon_deg, best->alt_m});
-  const double grow = 2.0 * std::abs(best->t - t0);
+  std::vector<const imunav::GnssSample*> first_fixes;
+  for (const auto& g : data.gnss) {
+    if (!gnss_usable(g, config.gnss)) continue;
+    if (!best || std::abs(g.t - t0) < std::abs(best->t - t0)) best = &g;
+    if (g.t >= t0 - 0.5 && g.t <= t0 + kStartFitWindow_s) first_fixes.push_back(&g);
+  }
+  // A start in motion. The fixes decide when they clearly move (3 sigma of their noise): the IMU
+  // cannot tell, driving straight at a constant speed looks as still to it as standing. When
+  // they cannot tell, a leveling window that was not still takes their velocity and its sigma.
+  su.v0.setZero();
+  su.sigma_v0 = Eigen::Vector3d::Constant(config.init.sigma_velocity_m_s);
+  StartVelocity sv;
+  if (moving_start_velocity(first_fixes, t0, config.gnss, su.frame, sv)) {
+    const double speed = std::hypot(sv.v.x(), sv.v.y());
+    const bool moving = speed > std::max(3.0 * std::hypot(sv.sigma_noise.x(), sv.sigma_noise.y()),
+                                         config.init.course_min_speed_m_s);
+    if (moving || !su.still.still) {
+      su.v0 = sv.v;
+      su.sigma_v0 = sv.sigma.cwiseMax(config.init.sigma_velocity_m_s);
+      sum.alignment.velocity_source = "gnss";
+    }
+  }
+  sum.alignment.speed_m_s = std::hypot(su.v0.x(), su.v0.y());
+  // The fix carried back to t0 with that velocity; its uncertainty grown by the velocity's over
+  // the time between them, and by 2 m/s of unknown motion at a start taken as still.
+  const double dt = best->t - t0;
+  su.p0 = su.frame.to_ned({best->lat_deg, best->lon_deg, best->alt_m}) - su.v0 * dt;
+  const Eigen::Vector3d grow = sum.alignment.velocity_source == "gnss"
+                                   ? Eigen::Vector3d(su.sigma_v0 * std::abs(dt) +
+                                                     Eigen::Vector3d::Constant(0.5 * kStartAccel_m_s2 * dt * dt))
+                                   : Eigen::Vector3d::Constant(2.0 * std::abs(dt));
   const double h = std::isfinite(best->h_acc_m) ? best->h_acc_m : config.gnss.default_h_acc_m;
   const double v = std::isfinite(best->v_acc_m) ? best->v_acc_m : config.gnss.default_v_acc_m;
-  su.sigma_p0 = Eigen::Vector3d(h + grow, h + grow, v + grow);
+  su.sigma_p0 = Eigen::Vector3d(h, h, v) + grow;
 }
 
 void align(const imunav::Dataset& data, const imunav::Config& config, const Setup& su, FuseSummary& sum,

@@ -40,9 +40,13 @@ void level(const imunav::InitConfig& ic, Setup& su, FuseSummary& sum);
 InitialHeading initial_heading(const imunav::Dataset& data, const imunav::Config& config, const Setup& su,
                                FuseSummary& sum);
 
-// The initial position: the usable fix closest in time to the first IMU sample, its
-// uncertainty grown by 2 m/s of motion over the time between them (GNSS on only).
-void initial_position(const imunav::Dataset& data, const imunav::Config& config, Setup& su);
+// The initial position and velocity (GNSS on only). The velocity is that of the first fixes
+// (their own, or a straight-line fit over the first 3.5 s; sum.alignment.velocity_source
+// "gnss") when they move clearly (speed above 3 sigma of their noise and
+// init.course_min_speed_m_s) or the leveling window was not still; else zero. The position is the usable fix
+// closest in time to the first IMU sample carried back to it with that velocity, its
+// uncertainty grown by the velocity's (2 m/s of motion at rest) over the time between them.
+void initial_position(const imunav::Dataset& data, const imunav::Config& config, Setup& su, FuseSummary& sum);
 
 // Records the alignment in sum.alignment; for an in-motion alignment, first runs a pass to it
 // and carries the heading found back to the first IMU sample (or falls back to the

@@ -44,13 +44,13 @@ void Pass::initialise(const InitialHeading& h) {
   fusion::NominalVector<double> x0 = filter_.state();
   seg<State::Orientation>(x0) = fusion::vec_from_quat<double>(q0);
   seg<State::Position>(x0) = su_.p0;
-  seg<State::Velocity>(x0).setZero();
+  seg<State::Velocity>(x0) = su_.v0;
   seg<State::DeltaAngleBias>(x0) = su_.still.still ? Eigen::Vector3d(su_.still.w_b / su_.fs) : Eigen::Vector3d::Zero();
   seg<State::GeomagneticField>(x0) = sum_->field_ned_ut;
   fusion::ErrorCovariance<double> P0 = fusion::ErrorCovariance<double>::Zero();
   cov<State::Orientation, State::Orientation>(P0) = attitude_covariance(q0, ic_.sigma_roll_pitch_deg * kDeg, h.sigma);
   cov<State::Position, State::Position>(P0) = su_.sigma_p0.cwiseAbs2().asDiagonal();
-  cov<State::Velocity, State::Velocity>(P0) = Eigen::Matrix3d::Identity() * std::pow(ic_.sigma_velocity_m_s, 2);
+  cov<State::Velocity, State::Velocity>(P0) = su_.sigma_v0.cwiseAbs2().asDiagonal();
   cov<State::DeltaAngleBias, State::DeltaAngleBias>(P0) =
       Eigen::Matrix3d::Identity() * std::pow(ic_.sigma_gyro_bias_deg_s * kDeg / su_.fs, 2);
   cov<State::DeltaVelocityBias, State::DeltaVelocityBias>(P0) =
@@ -65,8 +65,10 @@ void Pass::initialise(const InitialHeading& h) {
   const NavFrame& nav = su_.nav;
   seg<State::Orientation>(x0) = fusion::vec_from_quat<double>(nav.in(q0));
   seg<State::Position>(x0) = nav.in(Eigen::Vector3d(seg<State::Position>(x0)));
+  seg<State::Velocity>(x0) = nav.in(Eigen::Vector3d(seg<State::Velocity>(x0)));
   seg<State::GeomagneticField>(x0) = nav.in(Eigen::Vector3d(seg<State::GeomagneticField>(x0)));
   cov<State::Position, State::Position>(P0) = nav.in(Eigen::Matrix3d(cov<State::Position, State::Position>(P0)));
+  cov<State::Velocity, State::Velocity>(P0) = nav.in(Eigen::Matrix3d(cov<State::Velocity, State::Velocity>(P0)));
   filter_.set_state(x0);
   filter_.set_error_covariance(P0);
 }

@@ -53,6 +53,9 @@ struct Setup {
   Eigen::Vector3d mag_bias0 = Eigen::Vector3d::Zero(), sigma_mag_bias0 = Eigen::Vector3d::Zero();
   Eigen::Vector3d sigma_p0 = Eigen::Vector3d::Constant(1e-3);
   Eigen::Vector3d p0 = Eigen::Vector3d::Zero();
+  // Initial velocity (NED) and its 1-sigma per axis: zero and init.sigma_velocity_m_s, or the
+  // first fixes' velocity for a start in motion (initial_alignment.hpp).
+  Eigen::Vector3d v0 = Eigen::Vector3d::Zero(), sigma_v0 = Eigen::Vector3d::Constant(0.5);
   double gate_gnss = 0, gate_gnss_h = 0, gate_mag = 0;  // gate_gnss_h: 2 dof (horizontal velocity)
   // Motion aids (motion_aids.hpp): which are on, the still flags and steps, the gates.
   bool zupt_on = false, nhc_on = false, walk_on = false;

@@ -73,7 +73,9 @@ nlohmann::json summary_to_json(const FuseSummary& s) {
                     {"heading_source", a.heading_source},
                     {"heading_known", a.heading_known},
                     {"heading_t", a.heading_t},
-                    {"heading_sigma_deg", a.heading_sigma_deg}};
+                    {"heading_sigma_deg", a.heading_sigma_deg},
+                    {"velocity_source", a.velocity_source},
+                    {"speed_m_s", a.speed_m_s}};
   const MagJudgement& m = s.mag_judge;
   const auto num = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); };
   j["mag_judge"] = {{"status", m.status},

@@ -67,6 +67,8 @@ struct Alignment {
   double heading_t = 0;         // when the heading became known
   bool heading_known = false;
   double heading_sigma_deg = 0;  // 1-sigma of the initial heading
+  std::string velocity_source = "rest";  // rest | gnss (a start in motion: the first fixes' velocity)
+  double speed_m_s = 0;                  // initial horizontal speed
 };
 
 // Can the run be trusted (engine/verdict.hpp): ok | degraded | failed, with the reasons.

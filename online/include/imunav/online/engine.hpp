@@ -96,7 +96,7 @@ class Engine {
     gated_in_row_ = 0;
     since_zupt_ = since_vehicle_ = 0;
     aligner_.clear();
-    moved_ = have_prev_fix_ = false;
+    moved_ = have_prev_fix_ = velocity_known_ = false;
     output_.reset(filter_.state());
     have_newest_ = false;
     newest_t_ = 0;
@@ -233,12 +233,16 @@ class Engine {
   }
 
   // ---- Alignment ---------------------------------------------------------------------------
+  // The initial velocity's 1-sigma after a leveling window that was not still, m/s (a car's speed).
+  static constexpr T kSigmaVelocityMoving = T(10);
+
   void accumulate_level(const Sample& s) {
     level_.add(s.f_b, s.w_b);
     still_.add(s.f_b, s.w_b, g());  // fills the detector's window
     if (level_.size() < std::max(1, static_cast<int>(cfg_.level_window_s * cfg_.imu_rate_hz + T(0.5)))) return;
     const Vec3 f = level_.mean_f(), w = level_.mean_w();
     const bool still = level_.still();
+    velocity_known_ = still;
     const T roll = std::atan2(-f.y(), -f.z()), pitch = std::atan2(f.x(), std::hypot(f.y(), f.z()));
     StateVec x = filter_.state();
     fusion::seg<fusion::State::Orientation>(x) = fusion::vec_from_quat<T>(fusion::quat_from_euler<T>(roll, pitch, T(0)));
@@ -253,7 +257,9 @@ class Engine {
     const T fs = cfg_.imu_rate_hz;
     set_attitude_covariance(P, T(3.14159265358979323846));
     diag<fusion::State::Position>(P, projection_.valid() ? position_sigma(last_fix_) : Vec3::Constant(T(1e4)));
-    diag<fusion::State::Velocity>(P, Vec3::Constant(cfg_.sigma_velocity_m_s));
+    // Not still: the device may be moving at any speed, which only the fixes will tell.
+    diag<fusion::State::Velocity>(
+        P, Vec3::Constant(still ? cfg_.sigma_velocity_m_s : std::max(cfg_.sigma_velocity_m_s, kSigmaVelocityMoving)));
     diag<fusion::State::DeltaAngleBias>(P, Vec3::Constant(cfg_.sigma_gyro_bias_rad_s / fs));
     diag<fusion::State::DeltaVelocityBias>(P, Vec3::Constant(cfg_.sigma_accel_bias_m_s2 / fs));
     diag<fusion::State::GeomagneticField>(P, Vec3::Constant(cfg_.sigma_field_unknown_uT));
@@ -331,6 +337,8 @@ class Engine {
   bool feed_alignment(const GnssIn<T>& g) {
     const bool vel = std::isfinite(g.v_n.x()) && std::isfinite(g.v_n.y());
     T yaw_fix = std::numeric_limits<T>::quiet_NaN(), sigma_fix = T(0);
+    Vec3 v_chord = Vec3::Constant(std::numeric_limits<T>::quiet_NaN());
+    T sigma_v_chord = T(0);
     if (vel) {
       // Pairs only between fixes that both fed the alignment (the host's Pass::try_align).
       const bool was_moving = moved_;
@@ -362,9 +370,19 @@ class Engine {
       const T dt = dt_of(g.t_us - anchor_.t_us);
       const T noise = std::hypot(position_sigma(g).x(), position_sigma(anchor_).x());
       const T chord = std::hypot(d.x(), d.y());
+      const bool moving = dt > T(0) && chord / dt >= cfg_.course_min_speed_m_s && chord > T(3) * noise;
+      if (moving && !velocity_known_) {
+        // A start in motion, without GNSS velocity: the free-yaw system has integrated nothing
+        // but the accelerations since leveling, and the chord's mean velocity is the best there
+        // is (the fixes are followed with it from here); its sigma: the chord's noise over its
+        // time and 1 m/s^2 of unmodelled acceleration over half of it.
+        moved_ = true;
+        v_chord = d / dt;
+        sigma_v_chord = std::hypot(noise / dt, T(0.5) * dt);
+      }
       if (chord_.resultant() < T(0.94)) {
         start_chord(g, yaw_free);  // turned too much along this chord: start a new one here
-      } else if (dt > T(0) && chord / dt >= cfg_.course_min_speed_m_s && chord > T(5) * noise) {
+      } else if (moving && chord > T(5) * noise) {
         moved_ = true;
         yaw_fix = std::atan2(d.y(), d.x()) - chord_.mean_yaw();
         sigma_fix = std::hypot(noise / chord, T(3 * 0.0174532925199432958));
@@ -379,12 +397,23 @@ class Engine {
     if (std::isfinite(yaw_fix)) {
       set_heading(yaw_fix, sigma_fix);
       place_at_fix(g);
+      if (v_chord.allFinite()) set_velocity(v_chord, sigma_v_chord);
       if (have_mag_) init_field(last_mag_b_);
       return false;
     }
     prev_v_ins_ = filter_.velocity();
     if (moved_) follow_fix(g);
+    if (v_chord.allFinite()) set_velocity(v_chord, sigma_v_chord);
     return moved_;
+  }
+  void set_velocity(const Vec3& v_n, T sigma) {
+    StateVec x = filter_.state();
+    Cov P = filter_.error_covariance();
+    fusion::seg<fusion::State::Velocity>(x) = v_n;
+    diag<fusion::State::Velocity>(P, Vec3::Constant(sigma));
+    filter_.set_state(x);
+    filter_.set_error_covariance(P);
+    output_.mark_dirty();
   }
   void start_chord(const GnssIn<T>& g, T yaw_free) {
     anchor_ = g;
@@ -428,6 +457,7 @@ class Engine {
       if (!std::isfinite(v.z())) v.z() = filter_.velocity().z();
       fusion::seg<fusion::State::Velocity>(x) = v;
       diag<fusion::State::Velocity>(P, Vec3::Constant(velocity_sigma(g)));
+      velocity_known_ = true;
     }
     filter_.set_state(x);
     filter_.set_error_covariance(P);
@@ -536,7 +566,10 @@ class Engine {
       if (still && filter_.velocity().norm() < cfg_.zupt_max_speed_m_s) {
         const T n2 = cfg_.zupt_noise_m_s * cfg_.zupt_noise_m_s;
         const auto st = nudge([&] { return filter_.fuse_zero_velocity(Mat3::Identity() * n2, cfg_.zupt_gate_nis).status; });
-        if (st == fusion::UpdateStatus::Accepted) ++counts_.zupt;
+        if (st == fusion::UpdateStatus::Accepted) {
+          ++counts_.zupt;
+          velocity_known_ = true;
+        }
         else if (st == fusion::UpdateStatus::Gated) ++counts_.zupt_gated;
         if (st == fusion::UpdateStatus::Accepted && cfg_.zaru) {
           const T fs = cfg_.imu_rate_hz, sr = cfg_.zaru_noise_rad_s / fs;
@@ -614,6 +647,9 @@ class Engine {
   MeanYaw<T> chord_;  // the free frame's yaw at the fixes along the chord from anchor_
   T prev_yaw_free_ = T(0);
   bool moved_ = false, have_prev_fix_ = false;
+  // The velocity was known once since leveling (a still leveling window, a fused ZUPT, a fix
+  // with velocity): the free-yaw system's velocity then beats a chord's mean velocity.
+  bool velocity_known_ = false;
   Vec3 prev_v_ins_ = Vec3::Zero();
   YawFromVelocityIncrements<T> aligner_;
   int gated_in_row_ = 0;

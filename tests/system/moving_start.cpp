@@ -1,0 +1,123 @@
+// A recording that starts in motion: a logger switched on while driving, or a drive cut in two
+// (engine/src/initial_alignment.cpp initial_position; the online engine's chord alignment in
+// online/include/imunav/online/engine.hpp). The engine must start at the speed the first fixes
+// show, not at rest: a car at 10 m/s held at zero velocity with a 0.5 m/s sigma ran 25 m off in
+// 3 s and the filter restarted from a fix twice.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "imunav/analysis/evaluate.hpp"
+#include "imunav/engine/online_run.hpp"
+#include "imunav/io/config_loader.hpp"
+#include "imunav/io/dataset_reader.hpp"
+#include "imunav/sim/scenario.hpp"
+#include "imunav/sim/simulate.hpp"
+#include "support/fuse_scored.hpp"
+
+namespace {
+
+using namespace imunav;
+
+const std::string kRoot = IMUNAV_SOURCE_DIR;
+
+// Everything from `a` seconds after the first IMU sample on.
+template <class S>
+void keep_from(std::vector<S>& v, double t) {
+  v.erase(std::remove_if(v.begin(), v.end(), [&](const S& s) { return s.t < t; }), v.end());
+}
+imunav::Dataset cut_from(const imunav::Dataset& full, double a) {
+  imunav::Dataset d = full;
+  const double t = full.imu.front().t + a;
+  keep_from(d.imu, t);
+  keep_from(d.mag, t);
+  keep_from(d.gnss, t);
+  keep_from(d.truth, t);
+  return d;
+}
+
+// Horizontal speed of the truth at its first epoch.
+double truth_speed(const imunav::Dataset& d) { return std::hypot(d.truth.front().v_ned.x(), d.truth.front().v_ned.y()); }
+
+struct Scored {
+  double forward = 0, smoothed = 0, online = 0;
+  engine::FuseSummary summary;  // the forward run's
+};
+
+Scored score(const imunav::Dataset& d) {
+  Scored s;
+  imunav::Config c = io::default_config();
+  c.smoother.enabled = false;
+  s.forward = test::fuse_and_score(d, c, d.truth, &s.summary).horizontal_rms_m;
+  c.smoother.enabled = true;
+  s.smoothed = test::fuse_and_score(d, c, d.truth).horizontal_rms_m;
+  std::vector<imunav::TrajectoryRow> rows;
+  engine::run_online(d, io::default_config(), {}, [&](const imunav::TrajectoryRow& r) { rows.push_back(r); });
+  s.online = analysis::evaluate(rows, d.truth).horizontal_rms_m;
+  return s;
+}
+
+// The bundled real drive (1 Hz position-only fixes, 1.5 m noise) cut while the car drives at
+// 8-11 m/s. Measured (docs/validation.md, "A start in motion"): forward / smoothed / online
+// 1.280 / 0.617 / 2.115 m from the midpoint and 1.368 / 0.675 / 2.002 m from 100 s; before,
+// 3.339 / 2.633 / 3.852 m and 2.383 / 2.076 / 2.410 m, with two divergence resets in each batch
+// run. The start speed is a straight-line fit over 3.5 s of 1.5 m fixes: its 1-sigma, 1 m/s^2 of
+// unmodelled acceleration over the ~2 s to the fixes' mean time included, is about 3 m/s.
+TEST(MovingStart, TheRealDriveCutWhileDrivingStartsAtItsSpeed) {
+  const imunav::Dataset full = io::read_dataset(kRoot + "/examples/rtk-drive-a");
+  for (const double a : {100.0, 0.5 * (full.imu.back().t - full.imu.front().t)}) {
+    const imunav::Dataset d = cut_from(full, a);
+    const Scored s = score(d);
+    const engine::Alignment& al = s.summary.alignment;
+    std::printf("[ moving start ] rtk-drive-a from %.1f s (truth %.2f m/s, started at %.2f m/s from %s): forward %.3f m, "
+                "smoothed %.3f m, online %.3f m; %zu divergence resets\n",
+                a, truth_speed(d), al.speed_m_s, al.velocity_source.c_str(), s.forward, s.smoothed, s.online,
+                s.summary.gnss_position.resets);
+    EXPECT_EQ(al.velocity_source, "gnss");
+    EXPECT_NEAR(al.speed_m_s, truth_speed(d), 2.0);
+    EXPECT_EQ(s.summary.gnss_position.resets, 0u);
+    EXPECT_LT(s.forward, 1.6);
+    EXPECT_LT(s.smoothed, 0.8);
+    EXPECT_LT(s.online, 2.7);
+  }
+}
+
+// A simulated car on the motorway at a constant 16 m/s when the recording starts: to the IMU
+// this is indistinguishable from standing still (no rotation, |f| = g), so the leveling window
+// looks still and only the fixes (with their own velocity) say otherwise. Measured: forward
+// 0.749 m, smoothed 0.702 m; before, 13.05 / 13.16 m (started at rest, two divergence resets).
+TEST(MovingStart, AConstantSpeedThatLooksStillToTheImu) {
+  const std::string path = kRoot + "/configs/scenarios/car-drive-short.json";
+  const imunav::Dataset d = cut_from(sim::simulate(sim::load_scenario(path), 1), 100.0);
+  const Scored s = score(d);
+  const engine::Alignment& al = s.summary.alignment;
+  std::printf("[ moving start ] car-drive-short from 100 s (truth %.2f m/s, leveling %s, started at %.2f m/s): forward "
+              "%.3f m, smoothed %.3f m, online %.3f m; %zu divergence resets\n",
+              truth_speed(d), al.still ? "still" : "moving", al.speed_m_s, s.forward, s.smoothed, s.online,
+              s.summary.gnss_position.resets);
+  ASSERT_GT(truth_speed(d), 10.0);
+  EXPECT_TRUE(al.still);
+  EXPECT_EQ(al.velocity_source, "gnss");
+  EXPECT_NEAR(al.speed_m_s, truth_speed(d), 0.5);
+  EXPECT_EQ(s.summary.gnss_position.resets, 0u);
+  EXPECT_LT(s.forward, 1.2);
+  EXPECT_LT(s.smoothed, 1.0);
+}
+
+// A device at rest keeps starting at rest: the fixes' scatter is not motion.
+TEST(MovingStart, AStillStartStaysAtRest) {
+  const imunav::Dataset d = io::read_dataset(kRoot + "/examples/rtk-walk");
+  imunav::Config c = io::default_config();
+  c.smoother.enabled = false;
+  engine::FuseSummary sum;
+  test::fuse_and_score(d, c, d.truth, &sum);
+  EXPECT_TRUE(sum.alignment.still);
+  EXPECT_EQ(sum.alignment.velocity_source, "rest");
+  EXPECT_EQ(sum.alignment.speed_m_s, 0.0);
+}
+
+}  // namespace
