@@ -167,18 +167,21 @@ void initial_position(const imunav::Dataset& data, const imunav::Config& config,
   }
   // A start in motion. The fixes decide when they clearly move (3 sigma of their noise): the IMU
   // cannot tell, driving straight at a constant speed looks as still to it as standing. When
-  // they cannot tell, a leveling window that was not still takes their velocity and its sigma.
+  // they cannot tell, the start is at rest; after a leveling window that was not still, with a
+  // sigma that covers the speed they show (taking that speed itself made a car that pulls away
+  // from a stop start at 2.4 m/s instead of 0.3 m/s).
   su.v0.setZero();
   su.sigma_v0 = Eigen::Vector3d::Constant(config.init.sigma_velocity_m_s);
   StartVelocity sv;
   if (moving_start_velocity(first_fixes, t0, config.gnss, su.frame, sv)) {
     const double speed = std::hypot(sv.v.x(), sv.v.y());
-    const bool moving = speed > std::max(3.0 * std::hypot(sv.sigma_noise.x(), sv.sigma_noise.y()),
-                                         config.init.course_min_speed_m_s);
-    if (moving || !su.still.still) {
+    const double noise = std::hypot(sv.sigma_noise.x(), sv.sigma_noise.y());
+    if (speed > std::max(3.0 * noise, config.init.course_min_speed_m_s)) {
       su.v0 = sv.v;
       su.sigma_v0 = sv.sigma.cwiseMax(config.init.sigma_velocity_m_s);
       sum.alignment.velocity_source = "gnss";
+    } else if (!su.still.still) {
+      su.sigma_v0.head<2>().setConstant(std::max(config.init.sigma_velocity_m_s, speed + noise));
     }
   }
   sum.alignment.speed_m_s = std::hypot(su.v0.x(), su.v0.y());

@@ -43,7 +43,8 @@ InitialHeading initial_heading(const imunav::Dataset& data, const imunav::Config
 // The initial position and velocity (GNSS on only). The velocity is that of the first fixes
 // (their own, or a straight-line fit over the first 3.5 s; sum.alignment.velocity_source
 // "gnss") when they move clearly (speed above 3 sigma of their noise and
-// init.course_min_speed_m_s) or the leveling window was not still; else zero. The position is the usable fix
+// init.course_min_speed_m_s); else zero, with a horizontal sigma that covers the speed they show
+// when the leveling window was not still. The position is the usable fix
 // closest in time to the first IMU sample carried back to it with that velocity, its
 // uncertainty grown by the velocity's (2 m/s of motion at rest) over the time between them.
 void initial_position(const imunav::Dataset& data, const imunav::Config& config, Setup& su, FuseSummary& sum);

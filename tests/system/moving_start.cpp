@@ -108,6 +108,25 @@ TEST(MovingStart, AConstantSpeedThatLooksStillToTheImu) {
   EXPECT_LT(s.smoothed, 1.0);
 }
 
+// A car that pulls away from a stop (the drive cut at 196.4 s, 0.3 m/s): the first fixes' mean
+// speed (2.4 m/s) is the acceleration's, not the start's, and they cannot tell it from noise. The
+// start is at rest with a sigma that covers it. Measured: forward 1.270 m (1.280 m before any of
+// this; 1.550 m when the fit's speed was taken).
+TEST(MovingStart, ACarPullingAwayStartsAtRest) {
+  const imunav::Dataset full = io::read_dataset(kRoot + "/examples/rtk-drive-a");
+  const imunav::Dataset d = cut_from(full, 196.4);
+  imunav::Config c = io::default_config();
+  c.smoother.enabled = false;
+  engine::FuseSummary sum;
+  const double e = test::fuse_and_score(d, c, d.truth, &sum).horizontal_rms_m;
+  std::printf("[ moving start ] rtk-drive-a from 196.4 s (truth %.2f m/s, leveling %s): started from %s, forward %.3f m\n",
+              truth_speed(d), sum.alignment.still ? "still" : "moving", sum.alignment.velocity_source.c_str(), e);
+  ASSERT_LT(truth_speed(d), 0.5);
+  EXPECT_FALSE(sum.alignment.still);
+  EXPECT_EQ(sum.alignment.velocity_source, "rest");
+  EXPECT_LT(e, 1.35);
+}
+
 // A device at rest keeps starting at rest: the fixes' scatter is not motion.
 TEST(MovingStart, AStillStartStaysAtRest) {
   const imunav::Dataset d = io::read_dataset(kRoot + "/examples/rtk-walk");
