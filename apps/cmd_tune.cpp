@@ -20,7 +20,7 @@ struct TuneArgs {
   std::vector<std::string> datasets, validate;
   std::string config_path, out, params, calibration, objective = "forward";
   bool truth_free = false, quiet = false, wide_bounds = false, central = false;
-  double consistency_weight = 1.0;
+  double consistency_weight = 1.0, significance = 1.0;
   int max_iterations = 30, threads = 0;
   double log_step = 1e-2, prior_decades = 2.0;
   double position_weight = 1, velocity_weight = 1, attitude_weight = 0.1;
@@ -104,6 +104,7 @@ int run_tune(const TuneArgs& a) {
   opt.objective = tuning::objective_from_string(a.objective);
   opt.plausible_bounds = !a.wide_bounds;
   opt.consistency_weight = a.consistency_weight;
+  opt.significance = a.significance;
   opt.max_iterations = a.max_iterations;
   opt.threads = a.threads;
   opt.log_step = a.log_step;
@@ -177,6 +178,10 @@ void add_tune_command(CLI::App& app, Commands& out) {
   cmd->add_option("--consistency-weight", a->consistency_weight,
                   "weight of the penalties on a mean NIS outside [0.625, 1.6] x dof and, with truth, on an RMS error / RMS sigma "
                   "outside [0.87, 1.15] (default 1; 0: none)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--significance", a->significance,
+                  "hand out the tuned values only when the objective falls by this many units of -ln L per tuned "
+                  "parameter (default 1: Akaike's criterion; 0: any gain)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--params", a->params,
                   "comma-separated parameters to tune (e.g. gyroscope_noise,accelerometer_noise,mag.noise_ut); "

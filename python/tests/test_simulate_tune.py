@@ -50,5 +50,8 @@ def test_tune_equals_cli(tmp_path):
     assert_same_results(py, cli, rel=1e-6)
     assert written == py
     cost = py["tuning_report"]["cost"]
-    assert cost["kind"] == "truth" and cost["after"] <= cost["before"]
+    # What the optimiser lowers is the objective (the errors, the consistency penalties, the prior):
+    # the errors alone may rise to buy honest sigmas (here RMS error / RMS sigma 0.58 at the start).
+    assert cost["kind"] == "truth" and py["tuning_report"]["rounds"] == 1
+    assert cost["objective_after"] <= cost["objective_before"]
     assert cost["prior_decades"] == 3

@@ -120,6 +120,44 @@ TEST(TuneHonest, RealDriveTunedOnTheFirstPartValidatesOnTheRest) {
   }
 }
 
+// Akaike's criterion (TuneOptions::significance): the first half of the real drive (131 s, the
+// defaults with the detected vehicle aid as the start) cannot pay for five parameters. The
+// optimiser's values lower its objective by about 0.12 (5 needed) and, handed out anyway, make
+// the other half worse (measured: forward 1.280 -> 1.322 m). The tuner keeps the start values,
+// says why, and still reports where the optimiser ended.
+TEST(TuneHonest, WhatTheDataDoNotPayForIsNotHandedOut) {
+  const imunav::Dataset d = io::read_dataset(std::string(IMUNAV_SOURCE_DIR) + "/examples/rtk-drive-a");
+  const double mid = 0.5 * (d.imu.front().t + d.imu.back().t);
+  const imunav::Dataset first = part(d, -INFINITY, mid), rest = part(d, mid, INFINITY);
+  const imunav::Config start = io::default_config();
+  tuning::TuneOptions opt;
+  opt.threads = 2;
+  tuning::TuneResult kept = tuning::tune({first}, start, opt);
+  opt.significance = 0;
+  tuning::TuneResult any = tuning::tune({first}, start, opt);
+  tuning::validate(kept, {rest}, start);
+  tuning::validate(any, {rest}, start);
+  const double gain = kept.objective_before - kept.objective_optimised;
+  std::printf("rtk-drive-a first half: objective gain %.3f for %zu parameters; second half %.3f m with the start, "
+              "%.3f m with the optimised values\n",
+              gain, kept.params.size(), kept.validation[0].after.errors.horizontal_rms_m,
+              any.validation[0].after.errors.horizontal_rms_m);
+  EXPECT_GT(gain, 0.0);
+  EXPECT_LT(gain, static_cast<double>(kept.params.size()));
+  EXPECT_TRUE(std::any_of(kept.warnings.begin(), kept.warnings.end(),
+                          [](const std::string& w) { return w.find("Akaike") != std::string::npos; }));
+  bool moved = false;
+  for (std::size_t i = 0; i < kept.params.size(); ++i) {
+    EXPECT_EQ(kept.params[i].value, kept.params[i].start) << kept.params[i].key;
+    EXPECT_DOUBLE_EQ(any.params[i].value, any.params[i].optimised) << any.params[i].key;
+    EXPECT_DOUBLE_EQ(kept.params[i].optimised, any.params[i].optimised) << kept.params[i].key;
+    moved = moved || std::abs(std::log(kept.params[i].optimised / kept.params[i].start)) > 0.05;
+  }
+  EXPECT_TRUE(moved);
+  EXPECT_EQ(kept.validation[0].after.errors.horizontal_rms_m, kept.validation[0].before.errors.horizontal_rms_m);
+  EXPECT_GT(any.validation[0].after.errors.horizontal_rms_m, kept.validation[0].after.errors.horizontal_rms_m);
+}
+
 TEST(TuneHonest, MotionAidNoisesAreTunable) {
   EXPECT_EQ(tuning::tunable_key("vehicle.lateral_noise_m_s"), "vehicle.lateral_noise_m_s");
   EXPECT_EQ(tuning::tunable_key("velocity_noise_m_s"), "zupt.velocity_noise_m_s");

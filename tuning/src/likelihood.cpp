@@ -10,13 +10,29 @@ namespace imunav::tuning {
 
 namespace detail {
 
-double nll_of(const engine::FuseSummary& s, std::size_t* updates) {
-  const engine::StreamCounts* all[] = {&s.gnss_position, &s.gnss_velocity, &s.mag, &s.zupt, &s.zaru, &s.nhc, &s.steps};
+StreamMask judged_streams(const std::vector<std::string>& tuned_keys) {
+  const auto tuned = [&](const char* prefix) {
+    return std::any_of(tuned_keys.begin(), tuned_keys.end(), [&](const std::string& k) { return k.rfind(prefix, 0) == 0; });
+  };
+  return {true,
+          true,
+          true,
+          tuned("zupt.velocity_noise"),
+          tuned("zupt.rate_noise"),
+          tuned("vehicle."),
+          tuned("walking.")};
+}
+
+double nll_of(const engine::FuseSummary& s, const StreamMask& judged, std::size_t* updates) {
+  // In the order of kMeasurementStreams.
+  const engine::StreamCounts* all[kStreams] = {&s.gnss_position, &s.gnss_velocity, &s.mag, &s.zupt,
+                                               &s.zaru,          &s.nhc,           &s.steps};
   double nll = 0;
   std::size_t n = 0;
-  for (const engine::StreamCounts* c : all) {
-    nll += c->nll_sum;
-    n += c->fused;
+  for (std::size_t k = 0; k < kStreams; ++k) {
+    if (!judged[k]) continue;
+    nll += all[k]->nll_sum;
+    n += all[k]->fused;
   }
   if (updates) *updates = n;
   return nll;
@@ -46,33 +62,34 @@ double band_excess(double log_ratio, double band) {
   return log_ratio > band ? log_ratio - band : log_ratio < -band ? log_ratio + band : 0.0;
 }
 
-void nis_excess(const std::vector<StreamConsistency>& streams, double* excess) {
+void nis_excess(const std::vector<StreamConsistency>& streams, const StreamMask& judged, double* excess) {
   for (std::size_t k = 0; k < kStreams; ++k) {
     excess[k] = 0;
+    if (!judged[k]) continue;
     for (const StreamConsistency& s : streams)
       if (s.stream == engine::to_string(kMeasurementStreams[k]) && s.mean_nis > 0 && s.dof > 0)
         excess[k] = band_excess(std::log(s.nis_ratio()), kNisBand);
   }
 }
 
-double nis_penalty(const std::vector<StreamConsistency>& streams) {
+double nis_penalty(const std::vector<StreamConsistency>& streams, const StreamMask& judged) {
+  double excess[kStreams];
+  nis_excess(streams, judged, excess);
   double p = 0;
-  for (const StreamConsistency& s : streams) {
-    if (!(s.mean_nis > 0 && s.dof > 0)) continue;
-    const double e = band_excess(std::log(s.nis_ratio()), kNisBand);
-    p += static_cast<double>(s.updates) * e * e;
-  }
+  for (std::size_t k = 0; k < kStreams; ++k)
+    for (const StreamConsistency& s : streams)
+      if (s.stream == engine::to_string(kMeasurementStreams[k])) p += static_cast<double>(s.updates) * excess[k] * excess[k];
   return p;
 }
 
-NllTerms nll_terms(const imunav::Dataset& data, const imunav::Config& config) {
+NllTerms nll_terms(const imunav::Dataset& data, const imunav::Config& config, const StreamMask& judged) {
   imunav::Config c = tuning_config(config);
   c.output.rate_hz = 1e-3;  // the rows are not needed
   c.smoother.enabled = false;  // the innovations are those of the forward filter
   const engine::FuseSummary s = engine::fuse(data, c, [](const imunav::TrajectoryRow&) {});
   NllTerms t;
-  t.nll = nll_of(s, &t.updates);
-  t.nis_penalty = nis_penalty(stream_consistency(s.innovations));
+  t.nll = nll_of(s, judged, &t.updates);
+  t.nis_penalty = nis_penalty(stream_consistency(s.innovations), judged);
   return t;
 }
 
@@ -83,19 +100,18 @@ imunav::Config tuning_config(const imunav::Config& c) {
   t.gnss.gate_probability = 1.0;
   t.mag.gate_probability = 1.0;
   t.gnss.reset_after_gated = 0;
-  t.zupt.gate_probability = 1.0;
-  t.vehicle.gate_probability = 1.0;
-  t.walking.gate_probability = 1.0;
-  // The noises are tuned for the filter itself: an aid the detection would switch on adds
-  // updates whose tiny innovations (a car's lateral speed is zero) swamp the likelihood of the
-  // sensors' noises. A configured aid stays.
+  // The motion aids keep their gates: in vehicle mode the ZUPT's gate is what rejects the still
+  // detections that a smooth acceleration fakes. Without it the real drive's forward error at the
+  // start values was 1.554 m in the tuner's runs against 1.041 m as configured, and the noises
+  // were tuned for that broken filter. The platform is not detected again in every run: the
+  // tuner holds the aid the start configuration's detection chose (tune.cpp, freeze_headings).
   t.platform.detect = false;
   t.gnss.estimate_time_offset = false;  // the latency is the tuner's own parameter (gnss.time_offset_s)
   return t;
 }
 
 double negative_log_likelihood(const imunav::Dataset& data, const imunav::Config& config, std::size_t* updates) {
-  const detail::NllTerms t = detail::nll_terms(data, config);
+  const detail::NllTerms t = detail::nll_terms(data, config, detail::kAllStreams);
   if (updates) *updates = t.updates;
   return t.nll;
 }

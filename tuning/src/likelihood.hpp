@@ -2,7 +2,9 @@
 // fused updates' innovations, from the fuse summary, and the NIS-consistency penalty.
 #pragma once
 
+#include <array>
 #include <cstddef>
+#include <string>
 #include <vector>
 
 #include "imunav/engine/fuse.hpp"
@@ -10,9 +12,6 @@
 
 namespace imunav::tuning::detail {
 
-// Sum of ln det S + r^T S^-1 r over the fused updates of s (GNSS position and velocity,
-// magnetometer, motion aids); their number in *updates when given.
-double nll_of(const engine::FuseSummary& s, std::size_t* updates);
 
 // The consistency penalties (TuneOptions::consistency_weight) are quadratic in how far a log
 // ratio is outside a band about 0 (0 inside): smooth (C1) in the noises, so they join the NLL and
@@ -29,11 +28,24 @@ constexpr engine::EventStream kMeasurementStreams[] = {
     engine::EventStream::Step};
 constexpr std::size_t kStreams = sizeof(kMeasurementStreams) / sizeof(kMeasurementStreams[0]);
 
+// The streams that are judged: their NLL and NIS enter the costs. The sensors always; a motion
+// aid only when one of its noises is tuned. An aid's pseudo-measurement noise is a deliberately
+// conservative bound (a car's lateral speed is not 0.1 m/s noisy), so its mean NIS sits far below
+// its degrees of freedom whatever the filter: penalising that with noises it cannot change drove
+// the process noises 2-4 decades stiffer on a real drive, and worse as run (tests/tuning).
+using StreamMask = std::array<bool, kStreams>;
+StreamMask judged_streams(const std::vector<std::string>& tuned_keys);
+constexpr StreamMask kAllStreams = {true, true, true, true, true, true, true};
+
+// Sum of ln det S + r^T S^-1 r over the fused updates of the judged streams of s; their number
+// in *updates when given.
+double nll_of(const engine::FuseSummary& s, const StreamMask& judged, std::size_t* updates);
+
 // band_excess(ln(mean NIS / dof), kNisBand) of each of kMeasurementStreams (0 without updates).
-void nis_excess(const std::vector<StreamConsistency>& streams, double* excess);
+void nis_excess(const std::vector<StreamConsistency>& streams, const StreamMask& judged, double* excess);
 
 // The truth-free NIS penalty (before the weight): sum over the streams of updates * excess^2.
-double nis_penalty(const std::vector<StreamConsistency>& streams);
+double nis_penalty(const std::vector<StreamConsistency>& streams, const StreamMask& judged);
 // The fused updates of each stream: their number, mean degrees of freedom and mean NIS.
 std::vector<StreamConsistency> stream_consistency(const std::vector<engine::Innovation>& innovations);
 
@@ -42,7 +54,7 @@ struct NllTerms {
   double nll = 0, nis_penalty = 0;
   std::size_t updates = 0;
 };
-NllTerms nll_terms(const imunav::Dataset& data, const imunav::Config& config);
+NllTerms nll_terms(const imunav::Dataset& data, const imunav::Config& config, const StreamMask& judged);
 
 // assess() of every dataset with the start and the tuned configuration (2 x datasets runs in
 // parallel) into out (resized; name, has_truth, before, after).

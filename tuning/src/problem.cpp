@@ -15,7 +15,7 @@ bool Tuner::nll(const double* u, double* total, double* grad, std::vector<double
     std::vector<double> x(u, u + n());
     if (p > 0) x[(p - 1) / 2] += ((p - 1) % 2 == 0 ? 1.0 : -1.0) * opt.log_step;
     ++runs;
-    const NllTerms t = nll_terms(data[d], config_at(x.data(), d));
+    const NllTerms t = nll_terms(data[d], config_at(x.data(), d), judged);
     pen[idx] = opt.consistency_weight * t.nis_penalty;
     v[idx] = t.nll + pen[idx];
     up[idx] = t.updates;

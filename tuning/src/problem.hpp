@@ -45,6 +45,7 @@ struct Tuner {
   // Jacobian was evaluated and that Jacobian (Tuner::truth); empty: no cache. forget() when the
   // bases change.
   std::vector<std::vector<double>> last_u, last_r, last_ju, last_j;
+  StreamMask judged = kAllStreams;  // the streams whose NLL and NIS enter the cost (judged_streams)
   void forget() {
     for (auto& x : last_u) x.clear();
     for (auto& x : last_ju) x.clear();

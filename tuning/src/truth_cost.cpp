@@ -77,7 +77,7 @@ bool truth_residuals(const imunav::Dataset& d, const imunav::Config& cfg, const 
     }
   }
   double* c = r + L.errors();
-  nis_excess(stream_consistency(sum.innovations), c);
+  nis_excess(stream_consistency(sum.innovations), L.judged, c);
   c[kStreams] = s2 > 0 ? band_excess(0.5 * std::log(e2 / s2), kSigmaBand) : 0.0;
   for (std::size_t j = 0; j < L.residuals(); ++j)
     if (!std::isfinite(r[j])) return false;

@@ -27,6 +27,7 @@ struct TruthLayout {
   int per_epoch = 3;
   std::unique_ptr<earth::LocalFrame> frame;
   double consistency = 0;  // weight of the consistency residuals: Ceres' 0.5 consistency sum h^2
+  StreamMask judged = kAllStreams;  // the streams whose mean NIS is penalised (judged_streams)
   // The times of the epochs, ascending: the runs emit rows only at the IMU epochs bracketing
   // them (output.at_times_s), which interpolate to what rows at every IMU epoch would. A row
   // (its geodetic conversion) costs as much as a third of a filter step.

@@ -39,7 +39,7 @@ constexpr double kAsUsedNllPerUpdate = 0.1;
 // depends on the noises, and would make the cost jump; so are the estimated vehicle mounting and
 // the magnetometer judge's verdict. Returns the headings (NaN: never known).
 std::vector<double> freeze_headings(const std::vector<imunav::Dataset>& data, const imunav::Config& c, int threads,
-                                    bool estimate_delays, std::vector<imunav::Config>& out) {
+                                    bool estimate_delays, bool detect_platform, std::vector<imunav::Config>& out) {
   out.assign(data.size(), c);
   std::vector<double> yaw(data.size(), NAN);
   parallel_for(data.size(), threads, [&](std::size_t d) {
@@ -47,7 +47,14 @@ std::vector<double> freeze_headings(const std::vector<imunav::Dataset>& data, co
     x.output.rate_hz = 1e-3;
     x.smoother.enabled = false;
     x.gnss.estimate_time_offset = estimate_delays;
+    x.platform.detect = detect_platform;
     const engine::FuseSummary s = engine::fuse(data[d], x, [](const imunav::TrajectoryRow&) {});
+    // The platform's aid as the engine will apply it: a detected vehicle is tuned with its
+    // constraint (the noises of a filter without it are not those of the filter in use: on the
+    // real drive they made the forward error 7 % worse on the data they were tuned on). A
+    // detected walker is tuned without its step update, which a detected walker fuses only in
+    // GNSS gaps of platform.walking_gnss_gap_s and a configured one always.
+    if (s.platform.source == "detected" && s.platform.mode == "vehicle") out[d].vehicle.enabled = true;
     // The receiver's delays, estimated here when the base estimates them, are held at what this
     // run found: the noises are tuned on fixes at the times the engine will use.
     out[d].gnss.time_offset_s = s.gnss_time_offset_s;
@@ -131,7 +138,8 @@ std::string decision_change(const Decisions& a, const Decisions& b) {
   return out;
 }
 
-// The configuration the cost runs with: gates off, and the output of the objective (truth-free
+// The configuration the cost runs with: GNSS and magnetometer gates off (the aids keep theirs:
+// tuning_config()), and the output of the objective (truth-free
 // the NLL switches the smoother off itself).
 imunav::Config inner_config(const imunav::Config& c, const TuneOptions& opt) {
   imunav::Config t = tuning_config(c);
@@ -166,6 +174,7 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
   if (!(opt.error_correlation_s > 0)) throw std::invalid_argument("tune: error_correlation_s must be > 0");
   if (opt.max_iterations < 1) throw std::invalid_argument("tune: max_iterations must be >= 1");
   if (!(opt.consistency_weight >= 0)) throw std::invalid_argument("tune: consistency_weight must be >= 0");
+  if (!(opt.significance >= 0)) throw std::invalid_argument("tune: significance must be >= 0");
   if (opt.plausible_bounds && !(opt.plausible_scale_lower > 0 && opt.plausible_scale_upper > opt.plausible_scale_lower))
     throw std::invalid_argument("tune: the plausible scale range must be 0 < lower < upper");
   TuneResult res;
@@ -180,6 +189,7 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
     t.keys.push_back(key);
   }
   if (t.keys.empty()) throw std::invalid_argument("tune: nothing to tune");
+  t.judged = judged_streams(t.keys);
   const int hw = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   t.threads = opt.threads > 0 ? opt.threads : hw;
 
@@ -222,6 +232,7 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
     res.datasets[d].has_truth = !data[d].truth.empty();
     if (!opt.truth_free) {
       t.layouts.push_back(truth_layout(data[d]));
+      t.layouts.back().judged = t.judged;
       if (t.layouts.back().epochs.empty())
         throw std::invalid_argument("tune: " + res.datasets[d].name +
                                     " has no truth.csv epochs inside its IMU time span (use truth-free tuning)");
@@ -329,7 +340,7 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
                                base_in.gnss.velocity_lag_s == 0 &&
                                std::find(t.keys.begin(), t.keys.end(), "gnss.time_offset_s") == t.keys.end() &&
                                std::find(t.keys.begin(), t.keys.end(), "gnss.velocity_lag_s") == t.keys.end();
-  std::vector<double> yaw = freeze_headings(data, inner_config(base_in, opt), t.threads, estimate_delays, t.bases);
+  std::vector<double> yaw = freeze_headings(data, inner_config(base_in, opt), t.threads, estimate_delays, base_in.platform.detect, t.bases);
   const std::vector<imunav::Config> bases_start = t.bases;  // the start values' headings and delays
   std::vector<double> per0, per1;
   std::vector<std::size_t> up0, up1;
@@ -361,7 +372,7 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
     return o;
   };
   const double objective0 = objective(u, per0);
-  double objective1 = objective0;
+  double objective1 = objective0, objective_round1 = objective0;
   const std::vector<double> u0 = u;
   std::vector<double> u_first;               // round 1's result, with ...
   std::vector<imunav::Config> bases_first;  // ... the headings it was tuned with
@@ -385,12 +396,13 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
     }
     res.cost_after = after;
     res.rounds = round + 1;
+    if (round == 0) objective_round1 = objective1;
     if (round == 1) break;
     u_first = u;
     bases_first = t.bases;
     std::vector<imunav::Config> bases;
     const std::vector<double> yaw1 =
-        freeze_headings(data, inner_config(config_of(u), opt), t.threads, estimate_delays, bases);
+        freeze_headings(data, inner_config(config_of(u), opt), t.threads, estimate_delays, base_in.platform.detect, bases);
     bool moved = false;
     for (std::size_t d = 0; d < data.size(); ++d) {
       const double tol = std::max(0.5, 0.5 * t.bases[d].init.sigma_yaw_deg);
@@ -404,12 +416,41 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
     t.forget();
     yaw = yaw1;
   }
+  res.objective_before = objective0;
+  res.objective_after = res.objective_optimised = objective1;
+  for (std::size_t i = 0; i < t.n(); ++i) res.params[i].optimised = value_of_u(t.keys[i], u[i]);
+  // Akaike: k parameters fitted to pure noise lower -ln L by k / 2 on average, and a model is
+  // worth its k parameters when it lowers -ln L by more than k. The truth objective is -ln L of
+  // the m_d errors (linearised, tune.hpp), the truth-free one -2 ln L. Round 1's gain decides (a
+  // second round starts from its result under other headings). On 131 s of the real drive the
+  // tuned noises lowered the truth objective by 0.3 for 5 parameters and were worse on the drive's
+  // other half (1.282 -> 1.320 m); on the simulated 10-minute drive the gain is 22.
+  const double k_params = opt.significance * static_cast<double>(t.n()) * (opt.truth_free ? 2.0 : 1.0);
+  const double gain = objective0 - objective_round1;
   if (objective1 > objective0 && res.rounds == 1) {
+    res.objective_after = objective0;
     u = u0;
     res.cost_after = res.cost_before;
     per1 = per0;
     up1 = up0;
     res.warnings.push_back("tuning did not lower the cost; the start values are kept");
+  } else if (u != u0 && gain < k_params) {
+    char w[400];
+    std::snprintf(w, sizeof w,
+                  "tuning lowered the objective by %.3g, less than the %.3g that %zu tuned parameters must pay for "
+                  "(Akaike; --significance): the data do not tell these values from the start's, which are kept "
+                  "(longer or more recordings may)",
+                  gain, k_params, t.n());
+    res.warnings.push_back(w);
+    res.objective_after = objective0;
+    u = u0;
+    if (res.rounds == 2) {  // the start values with their own headings and delays, not round 2's
+      t.bases = bases_start;
+      t.forget();
+    }
+    res.cost_after = res.cost_before;
+    per1 = per0;
+    up1 = up0;
   } else if (u != u0) {
     // As used, each configuration aligns its own heading. A result clearly worse than the start or
     // than round 1's on the data it was tuned on (by more than kAsUsedMargin: the horizontal RMS
@@ -426,9 +467,11 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
       c.smoother.enabled = opt.objective == Objective::smoothed;
       const imunav::Dataset& d = data[i % data.size()];
       if (opt.truth_free) {
-        // The likelihood is taken as tuned (gates off, the tuner's fixed latency); what the
+        // The likelihood is taken as tuned (sensor gates off, the tuner's fixed latency); what the
         // engine decides by itself comes from a run as configured.
-        v[i] = negative_log_likelihood(d, c, &n[i]);
+        const NllTerms nt = nll_terms(d, c, t.judged);
+        v[i] = nt.nll;
+        n[i] = nt.updates;
         imunav::Config f = c;
         f.output.rate_hz = 1e-3;
         f.smoother.enabled = false;
@@ -521,7 +564,9 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
   res.config = config_of(u);
   for (std::size_t i = 0; i < t.n(); ++i) {
     TunedParameter& p = res.params[i];
-    p.value = value_of_u(t.keys[i], u[i]);
+    // A kept start value is handed out as given, not through exp(ln x) (1.0000000000000009e-4).
+    p.value = u[i] == t.u0[i] ? std::clamp(p.start, p.lower, p.upper) : value_of_u(t.keys[i], u[i]);
+    set_parameter(res.config, t.keys[i], p.value);
     const double lo = u_of_value(t.keys[i], p.lower), hi = u_of_value(t.keys[i], p.upper);
     p.at_bound = std::abs(u[i] - lo) < 0.01 * (hi - lo) || std::abs(u[i] - hi) < 0.01 * (hi - lo);
     if (!p.at_bound) continue;

@@ -75,10 +75,14 @@ nlohmann::json tuned_config_json(const TuneResult& r) {
   json rep;
   rep["identified"] = identified_sensor_figures(r.config, r.imu_sample_rate_hz);
   rep["cost"] = {{"kind", r.cost_kind},
-                 {"meaning", r.cost_kind == "nll" ? "sum over datasets of ln det S + r^T S^-1 r over the fused updates (gates off)"
-                                                  : "0.5 * sum of squared weighted per-epoch errors against truth.csv (gates off)"},
+                 {"meaning", r.cost_kind == "nll" ? "sum over datasets of ln det S + r^T S^-1 r over the fused updates of the sensors and of the aids whose noises are tuned (GNSS and magnetometer gates off)"
+                                                  : "0.5 * sum of squared weighted per-epoch errors against truth.csv (GNSS and magnetometer gates off)"},
                  {"before", r.cost_before},
                  {"after", r.cost_after},
+                 {"objective_meaning", "what the optimiser lowers: the scaled cost plus the consistency penalties and the prior"},
+                 {"objective_before", r.objective_before},
+                 {"objective_after", r.objective_after},
+                 {"objective_optimised", r.objective_optimised},
                  {"prior_decades", r.prior_decades},
                  {"prior_cost", r.prior_cost}};
   rep["objective"] = to_string(r.objective);
@@ -89,7 +93,7 @@ nlohmann::json tuned_config_json(const TuneResult& r) {
   rep["run_time_s"] = r.run_time_s;
   json ps = json::array();
   for (const auto& p : r.params)
-    ps.push_back({{"key", p.key}, {"unit", p.unit}, {"start", p.start}, {"value", p.value}, {"lower", p.lower},
+    ps.push_back({{"key", p.key}, {"unit", p.unit}, {"start", p.start}, {"value", p.value}, {"optimised", p.optimised}, {"lower", p.lower},
                   {"upper", p.upper}, {"at_bound", p.at_bound}, {"plausible_bound", p.plausible_bound}});
   rep["parameters"] = ps;
   rep["bounds_hit"] = r.bounds_hit;

@@ -437,8 +437,12 @@ def part_fusion(out, plt, res):
     tuned = os.path.join(out, "tuned.json")
     # --consistency-weight 0: plain least squares on the errors. The walk's truth is the receiver's
     # own RTK solution, so its errors against truth say nothing about how honest the sigmas are.
+    # --significance 0: the fit is handed out although it does not pass Akaike's criterion on this
+    # one walk (tuned and scored on the same data: the lab shows what tuning does, not what a
+    # second walk would gain).
     text = c.run("tune", d, "--config", ncfg, "--out", tuned, "--threads", "1", "--max-iterations", "10",
-                 "--params", "accelerometer_noise,gyroscope_noise", "--consistency-weight", "0", "-q")
+                 "--params", "accelerometer_noise,gyroscope_noise", "--consistency-weight", "0",
+                 "--significance", "0", "-q")
     with open(os.path.join(out, "tune.txt"), "w") as f:
         f.write(text)
     tj = c.read_json(tuned)

@@ -69,13 +69,16 @@
 // whose IMU errors the filter does not model (rtk-drive-a: position_noise_scale 2.3, RMS error /
 // RMS sigma 0.40); truth-free, the innovations cannot tell a slowly wandering receiver error from
 // the motion, so a phone-grade drive pulled position_noise_scale to 0.029 (sigmas 13-27x too
-// small). So (1) each stream's mean NIS outside [0.625, 1.6] x dof and, with truth, the RMS
+// small). So (1) each judged stream's mean NIS outside [0.625, 1.6] x dof and, with truth, the RMS
 // horizontal error / RMS sigma outside [0.87, 1.15] are penalised quadratically in the log of the
 // ratio (0 inside: the data decide there; truth-free weighted per update like the NLL, with truth
 // like the m_d errors); (2) truth-free, the GNSS accuracy scales have a plausible range [0.5, 5]
 // (a flat prior with steep walls, then clamped): the receiver's own accuracy estimate is what
 // describes its total error, trusted to within 2x optimistic to 5x pessimistic. A parameter that
-// ends at a bound is listed in TuneResult::bounds_hit with a warning. After tuning, assess() of
+// ends at a bound is listed in TuneResult::bounds_hit with a warning. The judged streams are the
+// sensors' and those of the motion aids whose noises are tuned: an aid's pseudo-measurement noise
+// is a conservative bound, its mean NIS far below its dof whatever the process noises, and
+// penalising it drove them 2-4 decades stiffer on the real drive. After tuning, assess() of
 // every dataset (and of validate()'s) reports errors, RMS error / RMS sigma and each stream's
 // mean NIS for the start and the tuned configuration; warnings name those outside [0.7, 1.5] and
 // [0.5, 2] x dof.
@@ -166,6 +169,11 @@ struct TuneOptions {
   // Truth mode: the per-epoch errors of a filter are correlated over about this time; a dataset
   // weighs like (IMU time span / error_correlation_s) independent errors against the prior.
   double error_correlation_s = 10.0;
+  // What the data must pay for the tuned values to be handed out: the optimised objective must
+  // fall by at least significance x (Akaike's) one unit of -ln L per tuned parameter (with truth;
+  // truth-free the objective is -2 ln L: two). Fitting k parameters to pure noise lowers -ln L by
+  // k / 2 on average. 0: any gain is handed out.
+  double significance = 1.0;
   // Honesty (see "Consistency" in the header comment). plausible_bounds: truth-free, the scales
   // of receiver-reported accuracies (gnss.position_noise_scale, gnss.velocity_noise_scale) stay in
   // [plausible_scale_lower, plausible_scale_upper] instead of the table's [0.01, 100].
@@ -181,6 +189,7 @@ struct TuneOptions {
 struct TunedParameter {
   std::string key, unit;
   double start = 0, value = 0, lower = 0, upper = 0;
+  double optimised = 0;   // where the optimiser ended, handed out (value) or not (value = start)
   bool at_bound = false;  // within 1 % (in ln) of a bound
   bool plausible_bound = false;  // lower / upper are the plausible range (TuneOptions::plausible_bounds)
 };
@@ -227,6 +236,10 @@ struct TuneResult {
   double cost_before = 0, cost_after = 0;  // unregularised
   double prior_decades = 0;  // TuneOptions::prior_decades used
   double prior_cost = 0;     // the prior's term at the result, in the units of the optimised objective
+  // The optimised objective (the scaled costs, the consistency penalties and the prior) at the
+  // start and at the result: it falls, where the unregularised cost may rise to buy honest sigmas.
+  double objective_before = 0, objective_after = 0;
+  double objective_optimised = 0;  // at the optimiser's end, whether handed out or not
   Objective objective = Objective::forward;
   std::vector<DatasetCost> datasets;
   // validate(): the held-out datasets with the start and the tuned configuration.
@@ -248,11 +261,13 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
 // grew, whose error-to-sigma ratio left [0.7, 1.5] or whose mean NIS left [0.5, 2] x dof.
 void validate(TuneResult& r, const std::vector<imunav::Dataset>& data, const imunav::Config& start, int threads = 0);
 
-// The configuration used inside the tuner: gates off (GNSS, magnetometer, motion aids), no
-// divergence resets, no latency estimation (gnss.time_offset_s is a parameter of its own).
+// The configuration used inside the tuner: GNSS and magnetometer gates off (the motion aids keep
+// theirs), no divergence resets, no platform detection (the tuner holds the detected aid), no
+// latency estimation (gnss.time_offset_s is a parameter of its own).
 imunav::Config tuning_config(const imunav::Config& c);
-// The truth-free cost of one configuration on one dataset (gates off, as the tuner): the sum of
-// ln det S + r^T S^-1 r over all fused updates; `updates` receives their number.
+// The truth-free cost of one configuration on one dataset (tuning_config()): the sum of
+// ln det S + r^T S^-1 r over all fused updates; `updates` receives their number. (The tuner
+// itself sums the sensors' updates and those of the aids whose noises it tunes.)
 double negative_log_likelihood(const imunav::Dataset& data, const imunav::Config& config, std::size_t* updates = nullptr);
 // Errors of a fused run against data.truth (the configuration as given, gates and smoother
 // included); `summary` receives the run's summary.
