@@ -128,7 +128,8 @@ double Pass::sigma_yaw() const {
 void Pass::probe_track(double t) {
   if (t + 1e-9 < next_track_t_) return;
   next_track_t_ = t + kTrackProbeInterval_s;
-  track_probe_->push_back({t, q_nb_ned(), v_ned(), sigma_yaw(), heading_known_});
+  const Eigen::Matrix3d P_vv = su_.nav.out(Eigen::Matrix3d(cov<State::Velocity, State::Velocity>(filter_.error_covariance())));
+  track_probe_->push_back({t, q_nb_ned(), v_ned(), sigma_yaw(), heading_known_, std::sqrt(0.5 * (P_vv(0, 0) + P_vv(1, 1)))});
 }
 
 void Pass::begin(const InitialHeading& h, const RowSink* sink) {

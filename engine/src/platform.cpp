@@ -15,6 +15,11 @@ constexpr double kMaxStepIntervalSpread = 0.3;   // a cadence: std / mean of the
 constexpr std::size_t kMinStepsPerWindow = 4;
 constexpr double kMinWalkSpeed_m_s = 0.5;
 constexpr double kHoverSpeed_m_s = 0.3;          // slower: stopped (a vehicle) or hovering
+// The vehicle test reads the velocity's direction in the body: only where the reference pass knows
+// the velocity to this share of the speed (a lateral error of that size is the vehicle limit's
+// share). In and after GNSS gaps the free-inertial velocity wanders sideways: a car with three
+// 30 s gaps in 131 s showed a median lateral share of 0.20 over all its samples.
+constexpr double kMaxVelocitySigmaShare = 0.15;
 constexpr double kMinSlow_s = 10.0;              // the hover test needs this much slow time        // the walking direction is taken where faster
 
 double quantile(std::vector<double> v, double q) {
@@ -50,6 +55,7 @@ void vehicle_test(const std::vector<TrackSample>& track, const std::vector<doubl
       slow_still += k < still_imu.size() && still_imu[k];
     }
     if (!s.heading_known || !(s.sigma_yaw < kMaxSigmaYaw_rad) || !(s.v_n.norm() > c.vehicle_min_speed_m_s)) continue;
+    if (s.sigma_v > kMaxVelocitySigmaShare * s.v_n.head<2>().norm()) continue;
     const Eigen::Quaterniond q_bn = s.q_nb.conjugate();
     e_b.push_back((q_bn * s.v_n).normalized());
     down_b.push_back(q_bn * Eigen::Vector3d::UnitZ());

@@ -270,6 +270,40 @@ TEST(MotionAids, VehicleModeOnTheRealDriveWithGapsIsNeverWorseThanPlain) {
   }
 }
 
+// The drive's second half (from its midpoint, the car at 9 m/s) with three 30 s gaps: GNSS covers
+// 36 % of it. The platform test reads the direction of the reference pass's velocity in the body;
+// in and after the gaps that velocity wanders sideways, and over all samples the car moved
+// "sideways" (median lateral share 0.20): no aid, worst gaps 29.6 / 127.7 / 55.8 % of the
+// distance. Only samples whose velocity the pass knows to 15 % of the speed count now: vehicle,
+// median lateral share 0.057, worst gaps 16.4 / 16.5 / 14.4 % (docs/validation.md).
+TEST(MotionAids, TheDrivesSecondHalfWithThreeGapsIsStillACar) {
+  const imunav::Dataset full = io::read_dataset(kRoot + "/examples/rtk-drive-a");
+  const double mid = 0.5 * (full.imu.front().t + full.imu.back().t);
+  imunav::Dataset ds = full;
+  auto before_mid = [&](double t) { return t < mid; };
+  ds.imu.erase(std::remove_if(ds.imu.begin(), ds.imu.end(), [&](const auto& s) { return before_mid(s.t); }), ds.imu.end());
+  ds.truth.erase(std::remove_if(ds.truth.begin(), ds.truth.end(), [&](const auto& s) { return before_mid(s.t); }),
+                 ds.truth.end());
+  const double t0 = ds.imu.front().t;
+  const std::vector<std::pair<double, double>> gaps = {{20, 50}, {65, 95}, {100, 130}};
+  ds.gnss.erase(std::remove_if(ds.gnss.begin(), ds.gnss.end(),
+                               [&](const imunav::GnssSample& g) {
+                                 return before_mid(g.t) || std::any_of(gaps.begin(), gaps.end(), [&](const auto& w) {
+                                          return g.t - t0 >= w.first && g.t - t0 < w.second;
+                                        });
+                               }),
+                ds.gnss.end());
+  imunav::Config cfg = io::default_config();
+  cfg.smoother.enabled = false;
+  const FusedRun r = fuse_run(ds, cfg);
+  double worst = 0;
+  for (const auto& [a, b] : gaps) worst = std::max(worst, 100 * r.max_h(t0 + a, t0 + b) / distance(ds, t0 + a, t0 + b));
+  std::printf("[ aids nhc  ] rtk-drive-a second half, 3 gaps, forward: platform %s (lateral share %.3f), worst gap %.1f %%\n",
+              r.summary.platform.mode.c_str(), r.summary.platform.lateral_ratio, worst);
+  EXPECT_EQ(r.summary.platform.mode, "vehicle");
+  EXPECT_LT(worst, 25.0);
+}
+
 // ---- Walking mode on walk-indoors --------------------------------------------------------------
 
 TEST(MotionAids, WalkingModeBoundsIndoorGap) {

@@ -48,6 +48,7 @@ struct TrackSample {
   Eigen::Vector3d v_n = Eigen::Vector3d::Zero();
   double sigma_yaw = NAN;  // rad
   bool heading_known = false;
+  double sigma_v = NAN;    // horizontal velocity 1-sigma (RMS of north and east), m/s; NaN: not known
 };
 
 struct PlatformDecision {
