@@ -31,6 +31,7 @@ void Pass::check_saturation(std::size_t k) {
 }
 
 void Pass::check_covariance() {
+  if (!fusion::covariance_needs_repair(filter_.error_covariance())) return;
   fusion::ErrorCovariance<double> P = filter_.error_covariance();
   if (!fusion::repair_covariance(P)) return;
   ++sum_->filter.covariance_repairs;

@@ -15,12 +15,12 @@
 
 namespace imunav::fusion {
 
-// Returns true when P failed a condition and was repaired, false when it was left alone.
+// The cheap necessary conditions: finite positive diagonal, every 2x2 principal minor >= 0
+// (P_ij^2 <= P_ii P_jj, which also makes P_ij finite; a NaN fails every comparison). Counted
+// without early exits so that the column loops vectorise: a filter may run this after every
+// update, on the filter's own P (no copy: 3.5 kB in double, 1.7 kB on the Cortex-M4's stack).
 template <typename T, int N>
-bool repair_covariance(Eigen::Matrix<T, N, N>& P, T floor = T(1e-30)) {
-  // Cheap necessary conditions: finite positive diagonal, every 2x2 principal minor >= 0
-  // (P_ij^2 <= P_ii P_jj, which also makes P_ij finite; a NaN fails every comparison). Counted
-  // without early exits so that the column loops vectorise: a filter may run this after every update.
+bool covariance_needs_repair(const Eigen::Matrix<T, N, N>& P) {
   T d[N];
   int bad = 0;
   for (int i = 0; i < N; ++i) {
@@ -32,7 +32,13 @@ bool repair_covariance(Eigen::Matrix<T, N, N>& P, T floor = T(1e-30)) {
     const T* c = &P(0, j);
     for (int i = 0; i < N; ++i) bad += !(c[i] * c[i] <= d[i] * lim);
   }
-  if (bad == 0) return false;
+  return bad != 0;
+}
+
+// Returns true when P failed a condition and was repaired, false when it was left alone.
+template <typename T, int N>
+bool repair_covariance(Eigen::Matrix<T, N, N>& P, T floor = T(1e-30)) {
+  if (!covariance_needs_repair(P)) return false;
   // Non-finite entries carry no information: no correlation, the floor variance on the diagonal.
   for (int i = 0; i < P.rows(); ++i)
     for (int j = 0; j < P.cols(); ++j)

@@ -597,6 +597,7 @@ class Engine {
   void count(Status st, SensorCounts& c) {
     if (st == fusion::UpdateStatus::Accepted) {
       ++c.fused;
+      if (!fusion::covariance_needs_repair(filter_.error_covariance())) return;
       Cov P = filter_.error_covariance();
       if (fusion::repair_covariance(P)) {
         filter_.set_error_covariance(P);
