@@ -20,6 +20,7 @@ constexpr double kHoverSpeed_m_s = 0.3;          // slower: stopped (a vehicle) 
 // share). In and after GNSS gaps the free-inertial velocity wanders sideways: a car with three
 // 30 s gaps in 131 s showed a median lateral share of 0.20 over all its samples.
 constexpr double kMaxVelocitySigmaShare = 0.15;
+constexpr double kWalkMaxSigmaV_m_s = 0.5;  // the walking test's speeds: known to this (or to the share)
 constexpr double kMinSlow_s = 10.0;              // the hover test needs this much slow time        // the walking direction is taken where faster
 
 double quantile(std::vector<double> v, double q) {
@@ -114,6 +115,9 @@ void walking_test(const std::vector<TrackSample>& track, const std::vector<Step>
     for (std::size_t j = track_from; j < it; ++j) {
       const TrackSample& s = track[j];
       if (!s.heading_known || !(s.sigma_yaw < kMaxSigmaYaw_rad)) continue;
+      // Speed and direction only where the pass knows the velocity (a pass without GNSS for
+      // minutes indoors reported a walker at 5.3 m/s).
+      if (s.sigma_v > std::max(kWalkMaxSigmaV_m_s, kMaxVelocitySigmaShare * s.v_n.head<2>().norm())) continue;
       speeds.push_back(s.v_n.norm());
       if (s.v_n.head<2>().norm() < kMinWalkSpeed_m_s) continue;
       const Eigen::Vector3d x_n = s.q_nb * Eigen::Vector3d::UnitX();

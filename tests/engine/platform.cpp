@@ -85,6 +85,23 @@ TEST(Platform, APlatformThatMovesSidewaysIsNoVehicle) {
   EXPECT_NE(d.reason.find("sideways"), std::string::npos) << d.reason;
 }
 
+TEST(Platform, OnlyAVelocityThePassKnowsCounts) {
+  // A car (x forward, 10 m/s) whose reference pass loses the GNSS for 30 s of every 45: there the
+  // free-inertial velocity wanders 40 % sideways and its sigma says so (3 m/s). Counted, those
+  // samples made a car "move sideways"; the well-known ones (0.3 m/s) say vehicle.
+  Track t = make_track(
+      [](int k) { return Eigen::Vector3d(10, (k % 450) < 300 ? ((k / 450) % 2 ? -4.0 : 4.0) : 0.1, 0); },
+      [](int) { return 0.0; });
+  for (std::size_t k = 0; k < t.track.size(); ++k) t.track[k].sigma_v = (k % 450) < 300 ? 3.0 : 0.3;
+  const PlatformDecision known = detect(t);
+  EXPECT_EQ(known.mode, "vehicle") << known.reason;
+  EXPECT_LT(known.lateral_ratio, 0.05);
+  for (auto& s : t.track) s.sigma_v = NAN;  // not known: every sample counts
+  const PlatformDecision all = detect(t);
+  EXPECT_EQ(all.mode, "none") << all.reason;
+  EXPECT_GT(all.lateral_ratio, 0.2);
+}
+
 TEST(Platform, APlatformThatBanksIsNoLandVehicle) {
   const Track t = make_track([](int) { return Eigen::Vector3d(20, 0, 0); }, [](int k) { return 30 * std::sin(0.03 * k); });
   const PlatformDecision d = detect(t);
@@ -134,6 +151,16 @@ TEST(Platform, AWalkerIsDetectedAndGetsTheAidUnlessSwitchedOff) {
   d = detect(across, c);
   EXPECT_EQ(d.mode, "none");
   EXPECT_NEAR(d.walk_axis_offset_deg, 90.0, 1.0);
+  // A pass that lost the GNSS for the second half and drifted to 5.3 m/s there, its velocity
+  // sigma saying so: the speed is the known half's, and the walker stays one.
+  Track drifted = t;
+  for (std::size_t k = drifted.track.size() / 2; k < drifted.track.size(); ++k) {
+    drifted.track[k].v_n *= 5.3 / 1.3;
+    drifted.track[k].sigma_v = 2.0;
+  }
+  d = detect(drifted, c);
+  EXPECT_EQ(d.mode, "walking") << d.reason;
+  EXPECT_NEAR(d.walk_speed_m_s, 1.3, 1e-9);
 }
 
 TEST(Platform, TooLittleMotionDecidesNothing) {
