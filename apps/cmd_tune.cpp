@@ -140,9 +140,13 @@ int run_tune(const TuneArgs& a) {
   std::printf("tuned configuration: %s\n", a.out.c_str());
   std::printf("cost (%s): %.8g -> %.8g after %d iteration(s), %zu filter runs, %.1f s (%s)\n", r.cost_kind.c_str(),
               r.cost_before, r.cost_after, r.iterations, r.filter_runs, r.run_time_s, r.termination.c_str());
-  for (const auto& p : r.params)
-    std::printf("  %-40s %12.5g -> %-12.5g %s%s\n", p.key.c_str(), p.start, p.value, p.unit.c_str(),
-                p.at_bound ? "  (at a bound)" : "");
+  for (const auto& p : r.params) {
+    char kept[64] = "";
+    if (p.value == p.start && std::abs(std::log(p.optimised / p.start)) > 1e-3)
+      std::snprintf(kept, sizeof kept, "  (optimised %.5g, not handed out)", p.optimised);
+    std::printf("  %-40s %12.5g -> %-12.5g %s%s%s\n", p.key.c_str(), p.start, p.value, p.unit.c_str(),
+                p.at_bound ? "  (at a bound)" : "", kept);
+  }
   const nlohmann::json& id = j["tuning_report"]["identified"];
   std::printf("identified (fs = %.6g Hz): gyro_noise_density %s rad/s/sqrt(Hz), accel_noise_density %s m/s^2/sqrt(Hz),\n"
               "  gyro_bias_random_walk %s rad/s^2/sqrt(Hz), accel_bias_random_walk %s m/s^3/sqrt(Hz)\n",
