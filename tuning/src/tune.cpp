@@ -427,12 +427,20 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
   // other half (1.282 -> 1.320 m); on the simulated 10-minute drive the gain is 22.
   const double k_params = opt.significance * static_cast<double>(t.n()) * (opt.truth_free ? 2.0 : 1.0);
   const double gain = objective0 - objective_round1;
-  if (objective1 > objective0 && res.rounds == 1) {
-    res.objective_after = objective0;
+  // The start values handed out, with their own headings and delays (not round 2's).
+  auto keep_start = [&] {
     u = u0;
+    if (res.rounds == 2) {
+      t.bases = bases_start;
+      t.forget();
+    }
+    res.objective_after = objective0;
     res.cost_after = res.cost_before;
     per1 = per0;
     up1 = up0;
+  };
+  if (objective1 > objective0 && res.rounds == 1) {
+    keep_start();
     res.warnings.push_back("tuning did not lower the cost; the start values are kept");
   } else if (u != u0 && gain < k_params) {
     char w[400];
@@ -442,15 +450,7 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
                   "(longer or more recordings may)",
                   gain, k_params, t.n());
     res.warnings.push_back(w);
-    res.objective_after = objective0;
-    u = u0;
-    if (res.rounds == 2) {  // the start values with their own headings and delays, not round 2's
-      t.bases = bases_start;
-      t.forget();
-    }
-    res.cost_after = res.cost_before;
-    per1 = per0;
-    up1 = up0;
+    keep_start();
   } else if (u != u0) {
     // As used, each configuration aligns its own heading. A result clearly worse than the start or
     // than round 1's on the data it was tuned on (by more than kAsUsedMargin: the horizontal RMS
@@ -528,18 +528,12 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
     }
     if (best != 1) {
       if (best == 0) {
-        u = u0;
-        if (res.rounds == 2) {  // the start values with their own headings and delays, not round 2's
-          t.bases = bases_start;
-          t.forget();
-        }
-        res.cost_after = res.cost_before;
-        per1 = per0;
-        up1 = up0;
+        keep_start();
       } else {
         u = u_first;
         t.bases = bases_first;
         t.forget();
+        res.objective_after = objective_round1;
         res.cost_after = costs(u, per1, opt.truth_free ? &up1 : nullptr);
       }
     }
