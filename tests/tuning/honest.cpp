@@ -158,6 +158,34 @@ TEST(TuneHonest, WhatTheDataDoNotPayForIsNotHandedOut) {
   EXPECT_GT(any.validation[0].after.errors.horizontal_rms_m, kept.validation[0].after.errors.horizontal_rms_m);
 }
 
+// The NIS warnings judge the sensors, and a motion aid only when its noises are tuned: a ZUPT's
+// mean NIS far below its dof is its conservative noise, not a fault of the filter.
+TEST(TuneHonest, ConsistencyWarningsJudgeTheSensorsAndTheTunedAids) {
+  tuning::Consistency c;
+  c.error_to_sigma = 1.0;
+  for (const auto& [stream, ratio] : {std::pair<const char*, double>{"gnss_position", 0.1}, {"zupt", 0.01}, {"nhc", 3.0}}) {
+    tuning::StreamConsistency s;
+    s.stream = stream;
+    s.updates = 100;
+    s.dof = 3;
+    s.mean_nis = 3 * ratio;
+    c.streams.push_back(s);
+  }
+  const auto names = [](const std::vector<std::string>& w) {
+    std::string all;
+    for (const auto& x : w) all += x + "\n";
+    return all;
+  };
+  const std::vector<std::string> sensors = tuning::consistency_warnings(c, "d", {"process_noise.gyroscope_noise"});
+  EXPECT_EQ(sensors.size(), 1u) << names(sensors);
+  EXPECT_NE(names(sensors).find("gnss_position"), std::string::npos);
+  const std::vector<std::string> aids =
+      tuning::consistency_warnings(c, "d", {"zupt.velocity_noise_m_s", "vehicle.lateral_noise_m_s"});
+  EXPECT_EQ(aids.size(), 3u) << names(aids);
+  c.error_to_sigma = 0.3;
+  EXPECT_EQ(tuning::consistency_warnings(c, "d").size(), 2u);  // and the error-to-sigma ratio
+}
+
 TEST(TuneHonest, MotionAidNoisesAreTunable) {
   EXPECT_EQ(tuning::tunable_key("vehicle.lateral_noise_m_s"), "vehicle.lateral_noise_m_s");
   EXPECT_EQ(tuning::tunable_key("velocity_noise_m_s"), "zupt.velocity_noise_m_s");

@@ -92,6 +92,8 @@ void validate(TuneResult& r, const std::vector<imunav::Dataset>& data, const imu
   const int nt = threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   r.validation.clear();
   detail::assess_datasets(data, start, r.config, r.objective, nt, r.validation);
+  std::vector<std::string> keys;
+  for (const TunedParameter& p : r.params) keys.push_back(p.key);
   for (DatasetCost& v : r.validation) {
     char b[200];
     if (v.has_truth) {
@@ -102,11 +104,18 @@ void validate(TuneResult& r, const std::vector<imunav::Dataset>& data, const imu
         r.warnings.push_back(b);
       }
     }
-    for (const std::string& w : consistency_warnings(v.after, "validation " + v.name)) r.warnings.push_back(w);
+    for (const std::string& w : consistency_warnings(v.after, "validation " + v.name, keys)) r.warnings.push_back(w);
   }
 }
 
-std::vector<std::string> consistency_warnings(const Consistency& c, const std::string& what) {
+std::vector<std::string> consistency_warnings(const Consistency& c, const std::string& what,
+                                              const std::vector<std::string>& tuned_keys) {
+  const detail::StreamMask judged = detail::judged_streams(tuned_keys);
+  const auto is_judged = [&](const std::string& stream) {
+    for (std::size_t k = 0; k < detail::kStreams; ++k)
+      if (stream == engine::to_string(detail::kMeasurementStreams[k])) return judged[k];
+    return true;
+  };
   std::vector<std::string> w;
   char b[240];
   if (std::isfinite(c.error_to_sigma) && !in_band(c.error_to_sigma, 0.7, 1.5)) {
@@ -115,7 +124,7 @@ std::vector<std::string> consistency_warnings(const Consistency& c, const std::s
     w.push_back(b);
   }
   for (const StreamConsistency& s : c.streams)
-    if (!in_band(s.nis_ratio(), 0.5, 2.0)) {
+    if (is_judged(s.stream) && !in_band(s.nis_ratio(), 0.5, 2.0)) {
       std::snprintf(b, sizeof b, "%s: %s mean NIS %.3g for %.3g degrees of freedom (%zu updates), outside [0.5, 2] x dof",
                     what.c_str(), s.stream.c_str(), s.mean_nis, s.dof, s.updates);
       w.push_back(b);

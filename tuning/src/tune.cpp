@@ -578,7 +578,7 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
   // The start and the tuned configuration as the objective's output: errors, sigmas, NIS.
   assess_datasets(data, base_in, res.config, opt.objective, t.threads, res.datasets);
   for (const DatasetCost& d : res.datasets)
-    for (const std::string& w : consistency_warnings(d.after, d.name)) res.warnings.push_back(w);
+    for (const std::string& w : consistency_warnings(d.after, d.name, t.keys)) res.warnings.push_back(w);
   {
     imunav::Config c = base_in;
     c.output.rate_hz = 1e-3;

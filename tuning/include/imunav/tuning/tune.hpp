@@ -215,8 +215,11 @@ struct Consistency {
 };
 Consistency assess(const imunav::Dataset& data, const imunav::Config& config, Objective objective);
 // One sentence per figure of c outside its band (error_to_sigma [0.7, 1.5], nis_ratio [0.5, 2]),
-// each starting with `what`.
-std::vector<std::string> consistency_warnings(const Consistency& c, const std::string& what);
+// each starting with `what`. A stream's NIS is judged for the sensors (GNSS, magnetometer) and for
+// the motion aids whose noises are among `tuned_keys`: an aid's pseudo-measurement noise is a
+// conservative bound whose NIS sits far below its dof by design (it is still in c.streams).
+std::vector<std::string> consistency_warnings(const Consistency& c, const std::string& what,
+                                              const std::vector<std::string>& tuned_keys = {});
 
 struct DatasetCost {
   std::string name;
