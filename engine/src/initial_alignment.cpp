@@ -122,7 +122,7 @@ bool moving_start_velocity(const std::vector<const imunav::GnssSample*>& fixes, 
   if (fixes.empty()) return false;
   const imunav::GnssSample& first = *fixes.front();
   if (has_horizontal_velocity(first)) {
-    const double s = std::isfinite(first.s_acc_m_s) ? first.s_acc_m_s : gc.default_s_acc_m_s;
+    const double s = s_acc_of(first, gc);
     const bool vd_known = std::isfinite(first.v_ned.z());
     out.v = Eigen::Vector3d(first.v_ned.x(), first.v_ned.y(), vd_known ? first.v_ned.z() : 0.0);
     out.sigma_noise = Eigen::Vector3d(s, s, vd_known ? s : 1.0);
@@ -134,8 +134,7 @@ bool moving_start_velocity(const std::vector<const imunav::GnssSample*>& fixes, 
   Eigen::Vector3d sw = Eigen::Vector3d::Zero(), swt = sw, swtt = sw, swp = sw, swtp = sw;
   for (const imunav::GnssSample* g : fixes) {
     const double tau = g->t - t0;
-    const double h = std::isfinite(g->h_acc_m) ? g->h_acc_m : gc.default_h_acc_m;
-    const double vv = std::isfinite(g->v_acc_m) ? g->v_acc_m : gc.default_v_acc_m;
+    const double h = h_acc_of(*g, gc), vv = v_acc_of(*g, gc);
     const Eigen::Vector3d w(1.0 / (h * h), 1.0 / (h * h), 1.0 / (vv * vv));
     const Eigen::Vector3d p = frame.to_ned({g->lat_deg, g->lon_deg, g->alt_m});
     sw += w;
@@ -173,10 +172,12 @@ void initial_position(const imunav::Dataset& data, const imunav::Config& config,
   su.v0.setZero();
   su.sigma_v0 = Eigen::Vector3d::Constant(config.init.sigma_velocity_m_s);
   StartVelocity sv;
+  bool moving = false;
   if (moving_start_velocity(first_fixes, t0, config.gnss, su.frame, sv)) {
     const double speed = std::hypot(sv.v.x(), sv.v.y());
     const double noise = std::hypot(sv.sigma_noise.x(), sv.sigma_noise.y());
-    if (speed > std::max(3.0 * noise, config.init.course_min_speed_m_s)) {
+    moving = speed > std::max(3.0 * noise, config.init.course_min_speed_m_s);
+    if (moving) {
       su.v0 = sv.v;
       su.sigma_v0 = sv.sigma.cwiseMax(config.init.sigma_velocity_m_s);
       sum.alignment.velocity_source = "gnss";
@@ -189,13 +190,11 @@ void initial_position(const imunav::Dataset& data, const imunav::Config& config,
   // the time between them, and by 2 m/s of unknown motion at a start taken as still.
   const double dt = best->t - t0;
   su.p0 = su.frame.to_ned({best->lat_deg, best->lon_deg, best->alt_m}) - su.v0 * dt;
-  const Eigen::Vector3d grow = sum.alignment.velocity_source == "gnss"
-                                   ? Eigen::Vector3d(su.sigma_v0 * std::abs(dt) +
+  const Eigen::Vector3d grow = moving ? Eigen::Vector3d(su.sigma_v0 * std::abs(dt) +
                                                      Eigen::Vector3d::Constant(0.5 * kStartAccel_m_s2 * dt * dt))
                                    : Eigen::Vector3d::Constant(2.0 * std::abs(dt));
-  const double h = std::isfinite(best->h_acc_m) ? best->h_acc_m : config.gnss.default_h_acc_m;
-  const double v = std::isfinite(best->v_acc_m) ? best->v_acc_m : config.gnss.default_v_acc_m;
-  su.sigma_p0 = Eigen::Vector3d(h, h, v) + grow;
+  const double h = h_acc_of(*best, config.gnss);
+  su.sigma_p0 = Eigen::Vector3d(h, h, v_acc_of(*best, config.gnss)) + grow;
 }
 
 void align(const imunav::Dataset& data, const imunav::Config& config, const Setup& su, FuseSummary& sum,

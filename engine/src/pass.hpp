@@ -145,7 +145,7 @@ class Pass {
   Eigen::Quaterniond q_nb_ned() const { return su_.nav.out(filter_.orientation()); }
   Eigen::Vector3d v_ned() const { return su_.nav.out(filter_.velocity()); }
   double gnss_velocity_sigma(const imunav::GnssSample& g) const {
-    return (std::isfinite(g.s_acc_m_s) ? g.s_acc_m_s : config_.gnss.default_s_acc_m_s) * config_.gnss.velocity_noise_scale;
+    return s_acc_of(g, config_.gnss) * config_.gnss.velocity_noise_scale;
   }
 
   const imunav::Dataset& data_;

@@ -5,7 +5,7 @@
 #include "imunav/base/error.hpp"
 #include "imunav/engine/fuse.hpp"
 #include "imunav/engine/online_run.hpp"
-#include "setup.hpp"
+#include "run_start.hpp"
 
 namespace imunav::engine {
 namespace {
@@ -30,10 +30,7 @@ void judge(ScaleAxisEstimate (&axes)[3], const Eigen::Vector3d& k, const Eigen::
 
 ScaleEstimate estimate_imu_scale(const imunav::Dataset& data, const imunav::Config& config,
                                  const ScaleEstimateOptions& opt) {
-  bool any_fix = false;
-  if (config.gnss.enabled)
-    for (const imunav::GnssSample& g : data.gnss) any_fix = any_fix || gnss_usable(g, config.gnss);
-  if (!any_fix)
+  if (!has_usable_gnss_inside_imu(data, config))
     throw InputError(data.dir, 0, "", "no usable GNSS fix: the IMU scale factors are not observable without one",
                      FieldKind::none);
   ScaleEstimate out;

@@ -24,6 +24,16 @@ inline bool gnss_usable(const imunav::GnssSample& g, const imunav::GnssConfig& c
 inline bool has_velocity(const imunav::GnssSample& g) { return g.v_ned.allFinite(); }
 // North and east given (vd may be empty: NMEA RMC / VTG, phones): any velocity at all.
 inline bool has_horizontal_velocity(const imunav::GnssSample& g) { return g.v_ned.head<2>().allFinite(); }
+// The fix's reported 1-sigma accuracies, or the configured defaults where the receiver gives none.
+inline double h_acc_of(const imunav::GnssSample& g, const imunav::GnssConfig& c) {
+  return std::isfinite(g.h_acc_m) ? g.h_acc_m : c.default_h_acc_m;
+}
+inline double v_acc_of(const imunav::GnssSample& g, const imunav::GnssConfig& c) {
+  return std::isfinite(g.v_acc_m) ? g.v_acc_m : c.default_v_acc_m;
+}
+inline double s_acc_of(const imunav::GnssSample& g, const imunav::GnssConfig& c) {
+  return std::isfinite(g.s_acc_m_s) ? g.s_acc_m_s : c.default_s_acc_m_s;
+}
 
 // Mean specific force and rate over the leveling window, and whether it looked stationary.
 struct StillWindow {

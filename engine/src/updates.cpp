@@ -51,8 +51,7 @@ IMUNAV_INLINE void thaw_yaw(Filter& filter, const NavFrame& nav, double var_yaw)
 
 Eigen::Matrix3d Pass::gnss_position_noise(const imunav::GnssSample& g) const {
   const double k = config_.gnss.position_noise_scale * config_.gnss.correlation_noise_scale;
-  const double h = (std::isfinite(g.h_acc_m) ? g.h_acc_m : config_.gnss.default_h_acc_m) * k;
-  const double v = (std::isfinite(g.v_acc_m) ? g.v_acc_m : config_.gnss.default_v_acc_m) * k;
+  const double h = h_acc_of(g, config_.gnss) * k, v = v_acc_of(g, config_.gnss) * k;
   return Eigen::Vector3d(h * h, h * h, v * v).asDiagonal();
 }
 

@@ -112,9 +112,8 @@ std::vector<std::string> consistency_warnings(const Consistency& c, const std::s
                                               const std::vector<std::string>& tuned_keys) {
   const detail::StreamMask judged = detail::judged_streams(tuned_keys);
   const auto is_judged = [&](const std::string& stream) {
-    for (std::size_t k = 0; k < detail::kStreams; ++k)
-      if (stream == engine::to_string(detail::kMeasurementStreams[k])) return judged[k];
-    return true;
+    const std::size_t k = detail::stream_index(stream);
+    return k == detail::kStreams || judged[k];
   };
   std::vector<std::string> w;
   char b[240];

@@ -10,6 +10,12 @@ namespace imunav::tuning {
 
 namespace detail {
 
+std::size_t stream_index(const std::string& name) {
+  for (std::size_t k = 0; k < kStreams; ++k)
+    if (name == engine::to_string(kMeasurementStreams[k])) return k;
+  return kStreams;
+}
+
 StreamMask judged_streams(const std::vector<std::string>& tuned_keys) {
   const auto tuned = [&](const char* prefix) {
     return std::any_of(tuned_keys.begin(), tuned_keys.end(), [&](const std::string& k) { return k.rfind(prefix, 0) == 0; });
@@ -63,12 +69,10 @@ double band_excess(double log_ratio, double band) {
 }
 
 void nis_excess(const std::vector<StreamConsistency>& streams, const StreamMask& judged, double* excess) {
-  for (std::size_t k = 0; k < kStreams; ++k) {
-    excess[k] = 0;
-    if (!judged[k]) continue;
-    for (const StreamConsistency& s : streams)
-      if (s.stream == engine::to_string(kMeasurementStreams[k]) && s.mean_nis > 0 && s.dof > 0)
-        excess[k] = band_excess(std::log(s.nis_ratio()), kNisBand);
+  std::fill(excess, excess + kStreams, 0.0);
+  for (const StreamConsistency& s : streams) {
+    const std::size_t k = stream_index(s.stream);
+    if (k < kStreams && judged[k] && s.mean_nis > 0 && s.dof > 0) excess[k] = band_excess(std::log(s.nis_ratio()), kNisBand);
   }
 }
 
@@ -76,9 +80,10 @@ double nis_penalty(const std::vector<StreamConsistency>& streams, const StreamMa
   double excess[kStreams];
   nis_excess(streams, judged, excess);
   double p = 0;
-  for (std::size_t k = 0; k < kStreams; ++k)
-    for (const StreamConsistency& s : streams)
-      if (s.stream == engine::to_string(kMeasurementStreams[k])) p += static_cast<double>(s.updates) * excess[k] * excess[k];
+  for (const StreamConsistency& s : streams) {
+    const std::size_t k = stream_index(s.stream);
+    if (k < kStreams) p += static_cast<double>(s.updates) * excess[k] * excess[k];
+  }
   return p;
 }
 

@@ -33,6 +33,8 @@ constexpr std::size_t kStreams = sizeof(kMeasurementStreams) / sizeof(kMeasureme
 // conservative bound (a car's lateral speed is not 0.1 m/s noisy), so its mean NIS sits far below
 // its degrees of freedom whatever the filter: penalising that with noises it cannot change drove
 // the process noises 2-4 decades stiffer on a real drive, and worse as run (tests/tuning).
+// The index of a stream's name (engine::to_string) in kMeasurementStreams; kStreams if none.
+std::size_t stream_index(const std::string& name);
 using StreamMask = std::array<bool, kStreams>;
 StreamMask judged_streams(const std::vector<std::string>& tuned_keys);
 constexpr StreamMask kAllStreams = {true, true, true, true, true, true, true};

@@ -139,8 +139,8 @@ std::string decision_change(const Decisions& a, const Decisions& b) {
 }
 
 // The configuration the cost runs with: GNSS and magnetometer gates off (the aids keep theirs:
-// tuning_config()), and the output of the objective (truth-free
-// the NLL switches the smoother off itself).
+// tuning_config()), and the output of the objective (truth-free the NLL switches the smoother
+// off itself).
 imunav::Config inner_config(const imunav::Config& c, const TuneOptions& opt) {
   imunav::Config t = tuning_config(c);
   t.smoother.enabled = opt.objective == Objective::smoothed && !opt.truth_free;
@@ -423,8 +423,8 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
   // worth its k parameters when it lowers -ln L by more than k. The truth objective is -ln L of
   // the m_d errors (linearised, tune.hpp), the truth-free one -2 ln L. Round 1's gain decides (a
   // second round starts from its result under other headings). On 131 s of the real drive the
-  // tuned noises lowered the truth objective by 0.3 for 5 parameters and were worse on the drive's
-  // other half (1.282 -> 1.320 m); on the simulated 10-minute drive the gain is 22.
+  // tuned noises lowered the truth objective by about 0.1 for 5 parameters and were worse on the
+  // drive's other half (tests/tuning/honest.cpp); on the simulated 10-minute drive the gain is 122.
   const double k_params = opt.significance * static_cast<double>(t.n()) * (opt.truth_free ? 2.0 : 1.0);
   const double gain = objective0 - objective_round1;
   // The start values handed out, with their own headings and delays (not round 2's).
@@ -555,7 +555,7 @@ TuneResult tune(const std::vector<imunav::Dataset>& data, const imunav::Config& 
     }
   }
 
-  res.config = config_of(u);
+  res.config = base_in;  // with the values below
   for (std::size_t i = 0; i < t.n(); ++i) {
     TunedParameter& p = res.params[i];
     // A kept start value is handed out as given, not through exp(ln x) (1.0000000000000009e-4).
