@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "fusion/test_support.hpp"
+#include "imunav/fusion/rts.hpp"
 
 namespace imunav::test {
 namespace {
@@ -75,6 +76,29 @@ TEST_P(PropagationStep, NominalStepEqualsTheTextbookStrapdown) {
 }
 
 INSTANTIATE_TEST_SUITE_P(IdentityAndRandomAttitudes, PropagationStep, ::testing::Range(0, 8));
+
+// The smoother's interval transition (fusion/rts.hpp): composing sub-steps block by block gives
+// rows 0..8, columns 0..14 of the dense product F_n ... F_1, and the product's other entries are
+// those of the identity (the structure NavTransition relies on).
+TEST(Propagation, ComposedIntervalTransitionEqualsTheDenseProduct) {
+  std::mt19937_64 rng(77);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  NominalVector<double> x = random_state(rng, false);
+  Gravity<double> g;
+  g.gradient = Eigen::Vector3d(-1.5e-6, -1.6e-6, 3.1e-6) * 1e4;
+  NavTransition<double> G = nav_transition_identity<double>();
+  ErrorCovariance<double> dense = ErrorCovariance<double>::Identity();
+  for (int k = 0; k < 7; ++k) {
+    const Eigen::Vector3d f_b(3 * u(rng), 3 * u(rng), -9.8 + 3 * u(rng)), w_b(2 * u(rng), 2 * u(rng), 2 * u(rng));
+    const Transition<double> F = propagate_nominal(x, f_b, w_b, 0.01 + 0.005 * u(rng), 100.0, g);
+    compose_transition(G, F);
+    dense = transition_matrix(F) * dense;
+  }
+  ErrorCovariance<double> from_blocks = ErrorCovariance<double>::Identity();
+  from_blocks.topLeftCorner<9, 15>() = G;
+  EXPECT_LT((from_blocks - dense).cwiseAbs().maxCoeff(), 1e-12 * std::max(1.0, dense.cwiseAbs().maxCoeff()))
+      << "composed\n" << from_blocks << "\ndense\n" << dense;
+}
 
 TEST(Propagation, StructuredEqualsDenseReference) {
   std::mt19937_64 rng(7);

@@ -44,25 +44,27 @@ inline void compose_transition(NavTransition<T>& G, const Transition<T>& F) {
   static_assert(State::Orientation::err_idx == 0 && State::Position::err_idx == 3 && State::Velocity::err_idx == 6 &&
                     State::DeltaAngleBias::err_idx == 9 && State::DeltaVelocityBias::err_idx == 12,
                 "layout");
-  // Rows 0..8 of the sub-step's transition (the entries of transition_matrix(F)), columns 0..14.
-  NavTransition<T> M = NavTransition<T>::Zero();
+  // Rows 0..8 of the sub-step's transition (the entries of transition_matrix(F)) times G, block
+  // by block: with G_th, G_p, G_v its row blocks (3 x 15) and h = dt / 2,
+  //   theta' = A G_th                                     + [0 Th_bth 0]
+  //   v'     = V_th G_th + diag(V_p) G_p + G_v            + [0 V_bth V_bv]
+  //   p'     = G_p + dt G_v + h (V_th G_th + diag(V_p) G_p) + h [0 V_bth V_bv]
+  // (rows 9..14 of G are [0 I], so the bias columns of F add to columns 9..14). The blocks of
+  // zeros and identities cost nothing this way (a dense 9 x 9 by 9 x 15 product is 4.5 times the
+  // multiplications).
+  using Rows = Eigen::Matrix<T, 3, 15>;
   const T h = T(0.5) * F.dt;
-  M.template block<3, 3>(0, 0) = F.A;
-  M.template block<3, 3>(0, 9) = F.Th_bth;
-  M.template block<3, 3>(3, 0) = h * F.V_th;
-  M.template block<3, 3>(3, 3) = Mat3<T>::Identity() + h * Mat3<T>(F.V_p.asDiagonal());
-  M.template block<3, 3>(3, 6) = F.dt * Mat3<T>::Identity();
-  M.template block<3, 3>(3, 9) = h * F.V_bth;
-  M.template block<3, 3>(3, 12) = h * F.V_bv;
-  M.template block<3, 3>(6, 0) = F.V_th;
-  M.template block<3, 3>(6, 3) = F.V_p.asDiagonal();
-  M.template block<3, 3>(6, 6).setIdentity();
-  M.template block<3, 3>(6, 9) = F.V_bth;
-  M.template block<3, 3>(6, 12) = F.V_bv;
-  // Rows 9..14 of G are [0 I]: the bias columns of M add to columns 9..14.
-  NavTransition<T> out = M.template leftCols<9>().lazyProduct(G.template topRows<9>());
-  out.template rightCols<6>() += M.template rightCols<6>();
-  G = out;
+  const Rows G_th = G.template topRows<3>();
+  const Rows G_p = G.template middleRows<3>(3);
+  const Rows G_v = G.template bottomRows<3>();
+  Rows dv = F.V_p.asDiagonal() * G_p;
+  dv.noalias() += F.V_th * G_th;
+  dv.template middleCols<3>(9) += F.V_bth;
+  dv.template middleCols<3>(12) += F.V_bv;
+  G.template topRows<3>().noalias() = F.A * G_th;
+  G.template block<3, 3>(0, 9) += F.Th_bth;
+  G.template middleRows<3>(3) = G_p + F.dt * G_v + h * dv;
+  G.template bottomRows<3>() = G_v + dv;
 }
 
 // What the forward pass keeps of one node.
@@ -85,8 +87,15 @@ inline void rts_step(const RtsNode<T>& j, const RtsNode<T>& j1, NominalVector<T>
   ErrorCovariance<T> FP;  // = Phi P_j|j = (P_j|j Phi^T)^T
   FP.template topRows<9>() = j1.G.lazyProduct(j.P_post.template topRows<15>());
   FP.template bottomRows<12>() = j.P_post.template bottomRows<12>();
-  const Eigen::LDLT<ErrorCovariance<T>> ldlt(j1.P_pred);
-  const ErrorCovariance<T> C = ldlt.solve(FP).transpose();
+  // C^T = P_b|a^-1 Phi P_a|a: a Cholesky factorisation of the predicted covariance (positive
+  // definite: the process noise is added to every sub-step), the pivoting LDLT only if that fails.
+  ErrorCovariance<T> C;
+  const Eigen::LLT<ErrorCovariance<T>> llt(j1.P_pred);
+  if (llt.info() == Eigen::Success) {
+    C = llt.solve(FP).transpose();
+  } else {
+    C = Eigen::LDLT<ErrorCovariance<T>>(j1.P_pred).solve(FP).transpose();
+  }
   const ErrorVector<T> dx = state_difference(xs, j1.x_pred);
   NominalVector<T> x = j.x_post;
   inject_error<T>(x, C * dx);
