@@ -153,13 +153,15 @@ std::vector<BatchResult> run_batch(const std::vector<BatchInput>& inputs, const 
   std::vector<BatchResult> results(inputs.size());
   int jobs = options.jobs > 0 ? options.jobs : static_cast<int>(std::thread::hardware_concurrency());
   jobs = std::max(1, std::min<int>(jobs, static_cast<int>(std::max<std::size_t>(1, inputs.size()))));
+  imunav::Config run_config = config;
+  if (jobs > 1) run_config.smoother.replay_thread = false;  // the recordings are already spread over the threads
   std::atomic<std::size_t> next{0};
   std::size_t done = 0;
   std::mutex m;
   auto worker = [&] {
     for (std::size_t i; (i = next++) < inputs.size();) {
       // run_one() catches everything a fuse can throw; a bad_alloc in the callback is the caller's.
-      results[i] = run_one(inputs[i], config, (fs::path(out_dir) / names[i]).string());
+      results[i] = run_one(inputs[i], run_config, (fs::path(out_dir) / names[i]).string());
       std::lock_guard<std::mutex> lock(m);
       ++done;
       if (options.on_done) options.on_done(results[i], done, inputs.size());

@@ -1,6 +1,11 @@
 #include "smoothing.hpp"
 
 #include <algorithm>
+#include <array>
+#include <condition_variable>
+#include <exception>
+#include <mutex>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -34,12 +39,14 @@ void smooth(const imunav::Dataset& data, const imunav::Config& config, const Set
   rows.reserve(sum.output_rows);
   fusion::NominalVector<double> xs = fwd.filter().state();
   fusion::ErrorCovariance<double> Ps = fwd.filter().error_covariance();
-  std::vector<SmootherNode> nodes;
   std::vector<FuseEvent> events = std::move(sum.events);  // the replays' copies need none
   sum.events.clear();
   std::vector<Innovation> innovations = std::move(sum.innovations);
   sum.innovations.clear();
-  for (std::size_t i = checkpoints.size(); i-- > 0;) {
+
+  // Segment i's nodes, from the replay of its checkpoint; nodes.back() is the state at the next
+  // checkpoint, whose smoothed value is known when segment i is smoothed.
+  const auto replay = [&](std::size_t i, std::vector<SmootherNode>& nodes) {
     FuseSummary replay_sum = sum;
     Pass rp(checkpoints[i], replay_sum);
     nodes.clear();
@@ -52,12 +59,79 @@ void smooth(const imunav::Dataset& data, const imunav::Config& config, const Set
     rp.record_into(&nodes, config.smoother.merge_intervals);
     for (std::size_t k = first_sample[i]; k < first_sample[i + 1]; ++k) rp.step(k);
     rp.close_record();
-    // nodes.back() is the state at the next checkpoint, whose smoothed value (xs, Ps) is known.
+  };
+  const auto smooth_segment = [&](const std::vector<SmootherNode>& nodes) {
     for (std::size_t j = nodes.size(); j-- > 0;) {
       if (j + 1 < nodes.size()) fusion::rts_step(nodes[j], nodes[j + 1], xs, Ps);
       if (nodes[j].output) rows.push_back(make_row(nodes[j].t, xs, Ps, su.fs, su.nav, su.frame));
     }
-    if (progress) progress(0.5 + 0.5 * static_cast<double>(checkpoints.size() - i) / static_cast<double>(checkpoints.size()));
+  };
+  const std::size_t segments = checkpoints.size();
+  const auto report = [&](std::size_t i) {
+    if (progress) progress(0.5 + 0.5 * static_cast<double>(segments - i) / static_cast<double>(segments));
+  };
+  if (!config.smoother.replay_thread || segments < 2) {
+    std::vector<SmootherNode> nodes;
+    for (std::size_t i = segments; i-- > 0;) {
+      replay(i, nodes);
+      smooth_segment(nodes);
+      report(i);
+    }
+  } else {
+    // The replays are independent forward runs from their checkpoints: a second thread replays
+    // segment i - 1 while this one smooths segment i (two node buffers in turn). The results are
+    // those of the sequential loop above, bit for bit.
+    std::array<std::vector<SmootherNode>, 2> buffer;
+    std::array<bool, 2> ready{false, false};
+    std::mutex m;
+    std::condition_variable cv;
+    std::exception_ptr failure;
+    bool stop = false;
+    std::thread replayer([&] {
+      for (std::size_t i = segments; i-- > 0;) {
+        const std::size_t b = i % 2;
+        {
+          std::unique_lock<std::mutex> lock(m);
+          cv.wait(lock, [&] { return !ready[b] || stop; });
+          if (stop) return;
+        }
+        try {
+          replay(i, buffer[b]);
+        } catch (...) {
+          const std::lock_guard<std::mutex> lock(m);
+          failure = std::current_exception();
+          stop = true;
+          cv.notify_all();
+          return;
+        }
+        const std::lock_guard<std::mutex> lock(m);
+        ready[b] = true;
+        cv.notify_all();
+      }
+    });
+    for (std::size_t i = segments; i-- > 0;) {
+      const std::size_t b = i % 2;
+      {
+        std::unique_lock<std::mutex> lock(m);
+        cv.wait(lock, [&] { return ready[b] || stop; });
+        if (stop) break;
+      }
+      try {
+        smooth_segment(buffer[b]);
+        report(i);
+      } catch (...) {
+        const std::lock_guard<std::mutex> lock(m);
+        failure = std::current_exception();
+        stop = true;
+        cv.notify_all();
+        break;
+      }
+      const std::lock_guard<std::mutex> lock(m);
+      ready[b] = false;
+      cv.notify_all();
+    }
+    replayer.join();
+    if (failure) std::rethrow_exception(failure);
   }
   sum.events = std::move(events);
   sum.innovations = std::move(innovations);

@@ -241,6 +241,9 @@ const std::vector<Entry>& table() {
        "Rauch-Tung-Striebel smoothing: every epoch uses the whole recording (imunav fuse --smooth)"},
       {"smoother.checkpoint_samples", Kind::integer, IMUNAV_REF(int, smoother.checkpoint_samples), kPositive, {},
        false, "", "IMU samples per segment the smoother replays from a checkpoint (memory against time)"},
+      {"smoother.replay_thread", Kind::boolean, IMUNAV_REF(bool, smoother.replay_thread), kAny, {}, false, "",
+       "replay the next segment on a second thread while the current one is smoothed (the same results; the "
+       "tuner and imunav batch with more than one job run without it)"},
 
       {"zupt.enabled", Kind::boolean, IMUNAV_REF(bool, zupt.enabled), kAny, {}, false, "",
        "zero-velocity (ZUPT) and zero-angular-rate (ZARU) updates while the still detector says the device is "

@@ -324,4 +324,35 @@ TEST(SmootherIntervals, EqualThePerSampleRecursion) {
   }
 }
 
+// The replay of the next segment on a second thread (smoother.replay_thread) changes when the
+// work is done, not what: the rows are the sequential smoother's, bit for bit, over many segments
+// (the last one short), and the row count is that of the forward run.
+TEST(SmootherIntervals, TheReplayThreadGivesTheSequentialRowsExactly) {
+  const sim::Scenario sc = sim::load_scenario(kShort);
+  const imunav::Dataset ds = sim::simulate(sc, 2);
+  imunav::Config sequential = matching_config(sc);
+  sequential.smoother.enabled = true;
+  sequential.smoother.checkpoint_samples = 777;
+  sequential.output.rate_hz = 10;
+  sequential.smoother.replay_thread = false;
+  imunav::Config threaded = sequential;
+  threaded.smoother.replay_thread = true;
+  imunav::Config forward = sequential;
+  forward.smoother.enabled = false;
+  std::vector<imunav::TrajectoryRow> a, b, f;
+  engine::fuse(ds, sequential, [&](const imunav::TrajectoryRow& r) { a.push_back(r); });
+  engine::fuse(ds, threaded, [&](const imunav::TrajectoryRow& r) { b.push_back(r); });
+  engine::fuse(ds, forward, [&](const imunav::TrajectoryRow& r) { f.push_back(r); });
+  ASSERT_GT(ds.imu.size(), 10u * 777u);
+  ASSERT_EQ(a.size(), f.size());
+  ASSERT_EQ(a.size(), b.size());
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (a[i].t != b[i].t || a[i].p_ned != b[i].p_ned || a[i].v_ned != b[i].v_ned || a[i].q_nb != b[i].q_nb ||
+        a[i].sigma_p != b[i].sigma_p || a[i].sigma_rpy_deg != b[i].sigma_rpy_deg)
+      ++differ;
+  }
+  EXPECT_EQ(differ, 0u);
+}
+
 }  // namespace

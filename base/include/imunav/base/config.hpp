@@ -106,6 +106,7 @@ struct ReferenceConfig {
 struct SmootherConfig {
   bool enabled = true;                  // Rauch-Tung-Striebel smoothing over the forward filter
   int checkpoint_samples = 4000;        // IMU samples per replayed segment (memory vs. time)
+  bool replay_thread = true;            // replay the next segment on a second thread (same results)
   // Not a configuration key (tests): false keeps one node per propagation sub-step instead of
   // one per interval between updates and rows (fusion/rts.hpp); the same results to rounding.
   bool merge_intervals = true;
