@@ -23,6 +23,7 @@
 #include "imunav/analysis/evaluate.hpp"
 #include "imunav/engine/fuse.hpp"
 #include "imunav/engine/motion_aids.hpp"
+#include "imunav/engine/online_run.hpp"
 #include "imunav/io/config_loader.hpp"
 #include "imunav/io/dataset_reader.hpp"
 #include "imunav/io/trajectory_writer.hpp"
@@ -268,6 +269,47 @@ TEST(MotionAids, VehicleModeOnTheRealDriveWithGapsIsNeverWorseThanPlain) {
     EXPECT_LT(worst[0][1], 20.0);
     EXPECT_LT(worst[1][1], 2.0);
   }
+}
+
+// The online engine's ZUPT takes the host's checks on a still window (Pass::apply_aids): the
+// window-mean specific force against the gravity the attitude predicts, and in vehicle mode no
+// ZUPT above the aid's minimum speed and the window-mean rate against the gyro-bias state. On
+// the bundled real drive the car slows to 1.3 m/s in a turn 10 s after it set off and creeps on
+// without vibration; the detector's norms took that for a stop, the ZUPT held the speed at 0.2
+// m/s while the car pulled away, and the fixes that followed in the next turn dragged the yaw
+// 20 deg off. Measured (online --vehicle, docs/validation.md): whole drive 1.540 -> 1.155 m;
+// a 30 s gap 7 s after the start 3.2 -> 1.7 % of the distance (scripts/gap_drift.py; 1.2 % here,
+// where the gap and the truth epochs are cut a little differently).
+TEST(MotionAids, TheOnlineEngineTakesNoCreepForAStop) {
+  const imunav::Dataset full = io::read_dataset(kRoot + "/examples/rtk-drive-a");
+  const double t0 = full.imu.front().t;
+  imunav::Config cfg = io::default_config();
+  cfg.vehicle.enabled = true;
+  double whole = 0, early = 0;
+  for (int gap = 0; gap < 2; ++gap) {
+    imunav::Dataset ds = full;
+    if (gap)
+      ds.gnss.erase(std::remove_if(ds.gnss.begin(), ds.gnss.end(),
+                                   [&](const imunav::GnssSample& g) { return g.t - t0 >= 42 && g.t - t0 < 72; }),
+                    ds.gnss.end());
+    std::vector<imunav::TrajectoryRow> rows;
+    engine::run_online(ds, cfg, {}, [&](const imunav::TrajectoryRow& r) { rows.push_back(r); });
+    std::vector<analysis::EpochError> err;
+    const analysis::ErrorStats e = analysis::evaluate(rows, ds.truth, &err);
+    if (!gap) {
+      whole = e.horizontal_rms_m;
+      continue;
+    }
+    double m = 0;
+    for (const auto& x : err)
+      if (x.t > t0 + 42 && x.t < t0 + 72) m = std::max(m, x.horizontal_m);
+    early = 100 * m / distance(ds, t0 + 42, t0 + 72);
+  }
+  std::printf("[ aids nhc  ] rtk-drive-a online --vehicle: horizontal RMS %.3f m; a 30 s gap 7 s after the start: "
+              "worst %.1f %% of the distance\n",
+              whole, early);
+  EXPECT_LT(whole, 1.35);
+  EXPECT_LT(early, 2.5);
 }
 
 // The drive's second half (from its midpoint, the car at 9 m/s) with three 30 s gaps: GNSS covers

@@ -79,6 +79,8 @@ class StillDetector {
   int window() const { return window_; }
   // The mean rate over the window (the zero-angular-rate update's measurement).
   Vec3 mean_rate() const { return n_ > 0 ? Vec3(sw_ / T(n_)) : Vec3::Zero(); }
+  // The mean specific force over the window (the gravity check against the attitude).
+  Vec3 mean_force() const { return n_ > 0 ? Vec3(sf_ / T(n_)) : Vec3::Zero(); }
 
   // Adds one sample; returns whether the window ending at it is still (false until it is full).
   bool add(const Vec3& f_b, const Vec3& w_b, T g) {
