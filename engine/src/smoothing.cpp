@@ -13,6 +13,46 @@
 
 namespace imunav::engine {
 
+namespace {
+
+// The two node buffers between the replaying thread and the smoothing one: ready[b] says buffer
+// b holds a replayed segment not smoothed yet; the first exception on either side stops both.
+struct Handoff {
+  std::mutex m;
+  std::condition_variable cv;
+  std::array<bool, 2> ready{false, false};
+  bool stop = false;
+  std::exception_ptr failure;
+
+  // Waits until ready[b] == want; false if the other side failed.
+  bool wait_for(std::size_t b, bool want) {
+    std::unique_lock<std::mutex> lock(m);
+    cv.wait(lock, [&] { return ready[b] == want || stop; });
+    return !stop;
+  }
+  void put(std::size_t b, bool value) {
+    const std::lock_guard<std::mutex> lock(m);
+    ready[b] = value;
+    cv.notify_all();
+  }
+  // Runs f; an exception is kept for the caller and stops both sides.
+  template <class F>
+  bool guarded(F&& f) {
+    try {
+      f();
+      return true;
+    } catch (...) {
+      const std::lock_guard<std::mutex> lock(m);
+      if (!failure) failure = std::current_exception();
+      stop = true;
+      cv.notify_all();
+      return false;
+    }
+  }
+};
+
+}  // namespace
+
 void smooth(const imunav::Dataset& data, const imunav::Config& config, const Setup& su, FuseSummary& sum,
             const InitialHeading& heading, const RowSink& sink, const Progress& progress) {
   const std::size_t n = data.imu.size();
@@ -82,56 +122,25 @@ void smooth(const imunav::Dataset& data, const imunav::Config& config, const Set
     // segment i - 1 while this one smooths segment i (two node buffers in turn). The results are
     // those of the sequential loop above, bit for bit.
     std::array<std::vector<SmootherNode>, 2> buffer;
-    std::array<bool, 2> ready{false, false};
-    std::mutex m;
-    std::condition_variable cv;
-    std::exception_ptr failure;
-    bool stop = false;
+    Handoff h;
     std::thread replayer([&] {
       for (std::size_t i = segments; i-- > 0;) {
         const std::size_t b = i % 2;
-        {
-          std::unique_lock<std::mutex> lock(m);
-          cv.wait(lock, [&] { return !ready[b] || stop; });
-          if (stop) return;
-        }
-        try {
-          replay(i, buffer[b]);
-        } catch (...) {
-          const std::lock_guard<std::mutex> lock(m);
-          failure = std::current_exception();
-          stop = true;
-          cv.notify_all();
-          return;
-        }
-        const std::lock_guard<std::mutex> lock(m);
-        ready[b] = true;
-        cv.notify_all();
+        if (!h.wait_for(b, false) || !h.guarded([&] { replay(i, buffer[b]); })) return;
+        h.put(b, true);
       }
     });
     for (std::size_t i = segments; i-- > 0;) {
       const std::size_t b = i % 2;
-      {
-        std::unique_lock<std::mutex> lock(m);
-        cv.wait(lock, [&] { return ready[b] || stop; });
-        if (stop) break;
-      }
-      try {
-        smooth_segment(buffer[b]);
-        report(i);
-      } catch (...) {
-        const std::lock_guard<std::mutex> lock(m);
-        failure = std::current_exception();
-        stop = true;
-        cv.notify_all();
+      if (!h.wait_for(b, true) || !h.guarded([&] {
+            smooth_segment(buffer[b]);
+            report(i);
+          }))
         break;
-      }
-      const std::lock_guard<std::mutex> lock(m);
-      ready[b] = false;
-      cv.notify_all();
+      h.put(b, false);
     }
     replayer.join();
-    if (failure) std::rethrow_exception(failure);
+    if (h.failure) std::rethrow_exception(h.failure);
   }
   sum.events = std::move(events);
   sum.innovations = std::move(innovations);

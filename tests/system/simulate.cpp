@@ -15,6 +15,8 @@
 
 #include <unistd.h>
 
+#include <stdexcept>
+
 #include <gtest/gtest.h>
 
 #include "support/matching_config.hpp"
@@ -353,6 +355,26 @@ TEST(SmootherIntervals, TheReplayThreadGivesTheSequentialRowsExactly) {
       ++differ;
   }
   EXPECT_EQ(differ, 0u);
+}
+
+// An exception on the smoothing side (here from the progress callback) reaches the caller, and
+// the replaying thread stops instead of waiting for a buffer that is never freed.
+TEST(SmootherIntervals, AnExceptionWhileSmoothingStopsTheReplayThread) {
+  const sim::Scenario sc = sim::load_scenario(kShort);
+  const imunav::Dataset ds = sim::simulate(sc, 2);
+  imunav::Config c = matching_config(sc);
+  c.smoother.enabled = true;
+  c.smoother.checkpoint_samples = 500;
+  c.smoother.replay_thread = true;
+  int calls_after = 0;
+  const auto progress = [&](double f) {
+    if (f > 0.6) {
+      ++calls_after;
+      throw std::runtime_error("stopped by the caller");
+    }
+  };
+  EXPECT_THROW(engine::fuse(ds, c, [](const imunav::TrajectoryRow&) {}, progress), std::runtime_error);
+  EXPECT_EQ(calls_after, 1);
 }
 
 }  // namespace
