@@ -77,6 +77,25 @@ TEST_P(PropagationStep, NominalStepEqualsTheTextbookStrapdown) {
 
 INSTANTIATE_TEST_SUITE_P(IdentityAndRandomAttitudes, PropagationStep, ::testing::Range(0, 8));
 
+// The smoother's solve with the predicted covariance (fusion/rts.hpp, cholesky_solve_rows)
+// against Eigen's: X = P^-1 B for a random, badly conditioned covariance.
+TEST(Propagation, SmootherCholeskySolveEqualsEigens) {
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> n(0.0, 1.0);
+  ErrorCovariance<double> A, B;
+  for (int i = 0; i < kErrorDim; ++i)
+    for (int j = 0; j < kErrorDim; ++j) A(i, j) = n(rng), B(i, j) = n(rng);
+  ErrorCovariance<double> P = A * A.transpose();
+  for (int i = 0; i < kErrorDim; ++i) P(i, i) += std::pow(10.0, -8.0 + 0.5 * i);  // 1e-8 .. 1e2 scales
+  const Eigen::LLT<ErrorCovariance<double>> llt(P);
+  ASSERT_EQ(llt.info(), Eigen::Success);
+  Eigen::Matrix<double, kErrorDim, kErrorDim, Eigen::RowMajor> X = B;
+  cholesky_solve_rows(llt.matrixLLT(), X);
+  const ErrorCovariance<double> expected = llt.solve(B);
+  EXPECT_LT((ErrorCovariance<double>(X) - expected).norm(), 1e-9 * expected.norm());
+  EXPECT_LT((P * ErrorCovariance<double>(X) - B).norm(), 1e-9 * B.norm());
+}
+
 // The smoother's interval transition (fusion/rts.hpp): composing sub-steps block by block gives
 // rows 0..8, columns 0..14 of the dense product F_n ... F_1, and the product's other entries are
 // those of the identity (the structure NavTransition relies on).

@@ -76,6 +76,22 @@ struct RtsNode {
   bool reset = false;  // the state was restarted at this node
 };
 
+// X <- P^-1 X for P = L L^T (L: the lower triangle of `llt`), X row-major: forward then back
+// substitution, each step an update of one 21-wide row of X by another (contiguous in a
+// row-major X). For this size it is several times faster than Eigen's general triangular solver,
+// which blocks and packs for large matrices.
+template <typename T, int N>
+inline void cholesky_solve_rows(const Eigen::Matrix<T, N, N>& llt, Eigen::Matrix<T, N, N, Eigen::RowMajor>& X) {
+  for (int i = 0; i < N; ++i) {  // L Y = X
+    for (int k = 0; k < i; ++k) X.row(i) -= llt(i, k) * X.row(k);
+    X.row(i) *= T(1) / llt(i, i);
+  }
+  for (int i = N - 1; i >= 0; --i) {  // L^T Z = Y
+    for (int k = i + 1; k < N; ++k) X.row(i) -= llt(k, i) * X.row(k);
+    X.row(i) *= T(1) / llt(i, i);
+  }
+}
+
 // Smoothed state at node j from node j, node j+1 and the smoothed state at j+1 (in/out).
 template <typename T>
 inline void rts_step(const RtsNode<T>& j, const RtsNode<T>& j1, NominalVector<T>& xs, ErrorCovariance<T>& Ps) {
@@ -84,23 +100,27 @@ inline void rts_step(const RtsNode<T>& j, const RtsNode<T>& j1, NominalVector<T>
     Ps = j.P_post;
     return;
   }
-  ErrorCovariance<T> FP;  // = Phi P_j|j = (P_j|j Phi^T)^T
-  FP.template topRows<9>() = j1.G.lazyProduct(j.P_post.template topRows<15>());
-  FP.template bottomRows<12>() = j.P_post.template bottomRows<12>();
-  // C^T = P_b|a^-1 Phi P_a|a: a Cholesky factorisation of the predicted covariance (positive
-  // definite: the process noise is added to every sub-step), the pivoting LDLT only if that fails.
-  ErrorCovariance<T> C;
+  // Ct = C^T = P_b|a^-1 Phi P_a|a, row-major. Its right-hand side Phi P_a|a: rows 0..8 are
+  // G P_a|a(0..14, :) = (P_a|a(:, 0..14) G^T)^T (P symmetric), and the first 9 rows of a
+  // row-major 21 x 21 are the memory of a column-major 21 x 9; the other rows are P_a|a's.
+  using RowMajorCov = Eigen::Matrix<T, kErrorDim, kErrorDim, Eigen::RowMajor>;
+  RowMajorCov Ct;
+  Eigen::Map<Eigen::Matrix<T, kErrorDim, 9>>(Ct.data()).noalias() =
+      j.P_post.template leftCols<15>() * j1.G.transpose();
+  Ct.template bottomRows<12>() = j.P_post.template bottomRows<12>();
+  // A Cholesky factorisation of the predicted covariance (positive definite: the process noise is
+  // added to every sub-step), the pivoting LDLT only if that fails.
   const Eigen::LLT<ErrorCovariance<T>> llt(j1.P_pred);
   if (llt.info() == Eigen::Success) {
-    C = llt.solve(FP).transpose();
+    cholesky_solve_rows(llt.matrixLLT(), Ct);
   } else {
-    C = Eigen::LDLT<ErrorCovariance<T>>(j1.P_pred).solve(FP).transpose();
+    Ct = Eigen::LDLT<ErrorCovariance<T>>(j1.P_pred).solve(ErrorCovariance<T>(Ct));
   }
   const ErrorVector<T> dx = state_difference(xs, j1.x_pred);
   NominalVector<T> x = j.x_post;
-  inject_error<T>(x, C * dx);
+  inject_error<T>(x, Ct.transpose() * dx);
   xs = x;
-  const ErrorCovariance<T> P = j.P_post + C * (Ps - j1.P_pred) * C.transpose();
+  const ErrorCovariance<T> P = j.P_post + Ct.transpose() * (Ps - j1.P_pred) * Ct;
   Ps = T(0.5) * (P + P.transpose());
 }
 
