@@ -154,7 +154,7 @@ std::vector<BatchResult> run_batch(const std::vector<BatchInput>& inputs, const 
   int jobs = options.jobs > 0 ? options.jobs : static_cast<int>(std::thread::hardware_concurrency());
   jobs = std::max(1, std::min<int>(jobs, static_cast<int>(std::max<std::size_t>(1, inputs.size()))));
   imunav::Config run_config = config;
-  if (jobs > 1) run_config.smoother.replay_thread = false;  // the recordings are already spread over the threads
+  if (jobs > 1) run_config.second_thread = false;  // the recordings are already spread over the threads
   std::atomic<std::size_t> next{0};
   std::size_t done = 0;
   std::mutex m;

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <future>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -56,15 +57,15 @@ FuseSummary fuse_with_time_offset(const imunav::Dataset& data, const imunav::Con
 
 // GNSS position errors possibly correlated over many fixes: estimated on the first ten minutes
 // (gnss_correlation.hpp), then the whole recording fused with the position noise it asks for.
-FuseSummary fuse_with_correlation(const imunav::Dataset& data, const imunav::Config& config,
-                                  const GnssCorrelationEstimate& e, const RowSink& sink, const Progress& progress) {
+imunav::Config with_correlation(const imunav::Config& config, const GnssCorrelationEstimate& e) {
   imunav::Config c = config;
   c.gnss.estimate_correlation = false;
-  const bool applied = e.status == "applied";
-  if (applied) c.gnss.correlation_noise_scale = e.noise_scale;
-  FuseSummary s = fuse(data, c, sink, progress);
+  if (e.status == "applied") c.gnss.correlation_noise_scale = e.noise_scale;
+  return c;
+}
+void note_correlation(FuseSummary& s, const GnssCorrelationEstimate& e) {
   s.gnss_correlation_estimate = e;
-  if (applied) {
+  if (e.status == "applied") {
     char line[300];
     std::snprintf(line, sizeof line,
                   "GNSS position errors correlated over about %.1f s (fix-to-fix change ratio %.3f at %.2f s, %.3f at "
@@ -74,68 +75,17 @@ FuseSummary fuse_with_correlation(const imunav::Dataset& data, const imunav::Con
     s.warnings.push_back(line);
   }
   s.run_time_s += e.run_time_s;
+}
+FuseSummary fuse_with_correlation(const imunav::Dataset& data, const imunav::Config& config,
+                                  const GnssCorrelationEstimate& e, const RowSink& sink, const Progress& progress) {
+  FuseSummary s = fuse(data, with_correlation(config, e), sink, progress);
+  note_correlation(s, e);
   return s;
 }
 FuseSummary fuse_estimating_correlation(const imunav::Dataset& data, const imunav::Config& config, const RowSink& sink,
                                         const Progress& progress) {
   return fuse_with_correlation(data, config, estimate_gnss_correlation(data, config), sink, progress);
 }
-
-// Receiver latency unknown: estimated on the first window of the recording (gnss_latency.hpp),
-// then the whole recording fused with the offset found, or with none. Fixes whose errors are
-// correlated over many fixes weigh too much in the estimation's passes (its position-only search
-// found 0.267 s for 0.15 s on a simulated drive with errors correlated over 20 s; 0.133 s with the
-// noise raised): the correlation estimate (gnss_correlation.hpp) runs first, at offset 0, and its
-// noise factor is used in the passes. It stands for the fuse when no delay is applied; otherwise
-// the fuse estimates it again on the moved fixes.
-FuseSummary fuse_estimating_time_offset(const imunav::Dataset& data, const imunav::Config& config, const RowSink& sink,
-                                        const Progress& progress) {
-  imunav::Config for_latency = config;
-  GnssCorrelationEstimate pre;
-  if (estimates_correlation(config)) {
-    pre = estimate_gnss_correlation(data, config);
-    if (pre.status == "applied") for_latency.gnss.correlation_noise_scale = pre.noise_scale;
-    for_latency.gnss.estimate_correlation = false;
-  }
-  const GnssLatencyEstimate e = estimate_gnss_latency(data, for_latency);
-  imunav::Config c = config;
-  c.gnss.estimate_time_offset = false;
-  const bool applied = e.status == "applied";
-  if (applied) c.gnss.time_offset_s = e.value_s;
-  c.gnss.velocity_lag_s = e.velocity_lag_s;
-  // Fixes left as they are: the correlation estimate made on them stands; moved, it is made again.
-  const bool moved = applied || e.velocity_lag_s != 0;
-  FuseSummary s = estimates_correlation(config) && !moved ? fuse_with_correlation(data, c, pre, sink, progress)
-                                                          : fuse(data, c, sink, progress);
-  if (estimates_correlation(config) && moved) s.run_time_s += pre.run_time_s;
-  const std::size_t dropped = s.gnss_time_offset_estimate.velocity_dropped;
-  s.gnss_time_offset_estimate = e;  // in place of what fuse_with_time_offset() said ("known")
-  s.gnss_time_offset_estimate.velocity_dropped = dropped;
-  char line[200];
-  if (applied) {
-    std::snprintf(line, sizeof line,
-                  "GNSS receiver latency estimated and applied: fixes taken as %.3f s (+- %.3f) older than their "
-                  "stamps (likelihood gain %.1f > %.1f; gnss.estimate_time_offset)",
-                  e.value_s, e.sigma_s, e.nll_gain, e.threshold);
-    s.warnings.push_back(line);
-  }
-  if (e.velocity_lag_s != 0) {
-    std::snprintf(line, sizeof line,
-                  "GNSS velocity lag estimated and applied: the velocity is %.3f s (+- %.3f) older than its stamp "
-                  "against the IMU, %.3f s more than the position (gnss.velocity_lag_s)",
-                  e.velocity_value_s, e.velocity_sigma_s, e.velocity_lag_s);
-    s.warnings.push_back(line);
-  }
-  if (!applied && std::isfinite(e.nll_gain) && e.nll_gain > e.threshold) {
-    std::snprintf(line, sizeof line, "GNSS receiver latency not applied: best offset %.3f s, %s", e.value_s,
-                  e.reason.c_str());
-    s.warnings.push_back(line);
-  }
-  s.run_time_s += e.run_time_s;
-  return s;
-}
-
-
 
 void warn_about_imu(FuseSummary& sum) {
   if (sum.imu.max_gap_s > 0.1)
@@ -208,20 +158,36 @@ Setup start_run(const imunav::Dataset& data, const imunav::Config& config, FuseS
 
 bool repair_covariance(Eigen::Matrix<double, 21, 21>& P, double floor) { return fusion::repair_covariance(P, floor); }
 
-FuseSummary fuse(const imunav::Dataset& data, const imunav::Config& config, const RowSink& sink, const Progress& progress) {
-  if (config.gnss.time_offset_s != 0 || config.gnss.velocity_lag_s != 0)
-    return fuse_with_time_offset(data, config, sink, progress);
-  if (config.gnss.estimate_time_offset) return fuse_estimating_time_offset(data, config, sink, progress);
-  if (estimates_correlation(config)) return fuse_estimating_correlation(data, config, sink, progress);
-  const auto wall_start = std::chrono::steady_clock::now();
-  FuseSummary sum = count_inputs(data);
-  if (config.gnss.correlation_noise_scale != 1.0) {  // given (fuse_with_correlation() puts its estimate here after)
-    sum.gnss_correlation_estimate.status = "known";
-    sum.gnss_correlation_estimate.reason = "gnss.correlation_noise_scale given";
-    sum.gnss_correlation_estimate.noise_scale = config.gnss.correlation_noise_scale;
-  }
+namespace {
+
+// What a run has before its pass: the input counts, the setup and the initial alignment
+// (start_run), and when it began.
+struct Prepared {
+  std::chrono::steady_clock::time_point wall_start;
+  FuseSummary sum;
   InitialHeading heading;
-  const Setup su = start_run(data, config, sum, heading);
+  Setup su;
+};
+
+Prepared prepare_run(const imunav::Dataset& data, const imunav::Config& config) {
+  Prepared p;
+  p.wall_start = std::chrono::steady_clock::now();
+  p.sum = count_inputs(data);
+  if (config.gnss.correlation_noise_scale != 1.0) {  // given (fuse_with_correlation() puts its estimate here after)
+    p.sum.gnss_correlation_estimate.status = "known";
+    p.sum.gnss_correlation_estimate.reason = "gnss.correlation_noise_scale given";
+    p.sum.gnss_correlation_estimate.noise_scale = config.gnss.correlation_noise_scale;
+  }
+  p.su = start_run(data, config, p.sum, p.heading);
+  return p;
+}
+
+// The pass (or the smoother) over the whole recording, then the verdict.
+FuseSummary finish_run(const imunav::Dataset& data, const imunav::Config& config, Prepared& p, const RowSink& sink,
+                       const Progress& progress) {
+  FuseSummary& sum = p.sum;
+  const Setup& su = p.su;
+  const InitialHeading& heading = p.heading;
 
   // The output as it leaves: what the verdict is judged from besides the counts.
   RunHealth health;
@@ -252,8 +218,96 @@ FuseSummary fuse(const imunav::Dataset& data, const imunav::Config& config, cons
   warn_about_imu(sum);
   sum.verdict = judge_run(sum, health);
   if (progress) progress(1.0);
-  sum.run_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-  return sum;
+  sum.run_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - p.wall_start).count();
+  return std::move(sum);
+}
+
+// Receiver latency unknown: estimated on the first window of the recording (gnss_latency.hpp),
+// then the whole recording fused with the offset found, or with none. Fixes whose errors are
+// correlated over many fixes weigh too much in the estimation's passes (its position-only search
+// found 0.267 s for 0.15 s on a simulated drive with errors correlated over 20 s; 0.133 s with the
+// noise raised): the correlation estimate (gnss_correlation.hpp) runs first, at offset 0, and its
+// noise factor is used in the passes. It stands for the fuse when no delay is applied; otherwise
+// the fuse estimates it again on the moved fixes.
+FuseSummary fuse_estimating_time_offset(const imunav::Dataset& data, const imunav::Config& config, const RowSink& sink,
+                                        const Progress& progress) {
+  const auto wall_start = std::chrono::steady_clock::now();
+  imunav::Config for_latency = config;
+  GnssCorrelationEstimate pre;
+  if (estimates_correlation(config)) {
+    pre = estimate_gnss_correlation(data, config);
+    if (pre.status == "applied") for_latency.gnss.correlation_noise_scale = pre.noise_scale;
+    for_latency.gnss.estimate_correlation = false;
+  }
+  imunav::Config c = config;
+  c.gnss.estimate_time_offset = false;
+  // The run's start-up (alignment, reference pass) as it is when no delay is applied, the common
+  // case: on a second thread while the latency is searched, used if no delay is (and discarded,
+  // the start-up made again on the moved fixes, if one is).
+  const imunav::Config undelayed = estimates_correlation(config) ? with_correlation(c, pre) : c;
+  std::future<Prepared> start;
+  if (config.second_thread)
+    start = std::async(std::launch::async, [&] { return prepare_run(data, undelayed); });
+  GnssLatencyEstimate e;
+  try {
+    e = estimate_gnss_latency(data, for_latency);
+  } catch (...) {
+    if (start.valid()) start.wait();
+    throw;
+  }
+  const bool applied = e.status == "applied";
+  if (applied) c.gnss.time_offset_s = e.value_s;
+  c.gnss.velocity_lag_s = e.velocity_lag_s;
+  // Fixes left as they are: the correlation estimate made on them stands; moved, it is made again.
+  const bool moved = applied || e.velocity_lag_s != 0;
+  FuseSummary s;
+  if (moved) {
+    if (start.valid()) {
+      start.wait();  // its result (or failure) belongs to fixes that are no longer the run's
+    }
+    s = fuse(data, c, sink, progress);
+  } else {
+    Prepared p = start.valid() ? start.get() : prepare_run(data, undelayed);
+    s = finish_run(data, undelayed, p, sink, progress);
+    if (estimates_correlation(config)) note_correlation(s, pre);
+  }
+  const std::size_t dropped = s.gnss_time_offset_estimate.velocity_dropped;
+  s.gnss_time_offset_estimate = e;  // in place of what fuse_with_time_offset() said ("known")
+  s.gnss_time_offset_estimate.velocity_dropped = dropped;
+  char line[200];
+  if (applied) {
+    std::snprintf(line, sizeof line,
+                  "GNSS receiver latency estimated and applied: fixes taken as %.3f s (+- %.3f) older than their "
+                  "stamps (likelihood gain %.1f > %.1f; gnss.estimate_time_offset)",
+                  e.value_s, e.sigma_s, e.nll_gain, e.threshold);
+    s.warnings.push_back(line);
+  }
+  if (e.velocity_lag_s != 0) {
+    std::snprintf(line, sizeof line,
+                  "GNSS velocity lag estimated and applied: the velocity is %.3f s (+- %.3f) older than its stamp "
+                  "against the IMU, %.3f s more than the position (gnss.velocity_lag_s)",
+                  e.velocity_value_s, e.velocity_sigma_s, e.velocity_lag_s);
+    s.warnings.push_back(line);
+  }
+  if (!applied && std::isfinite(e.nll_gain) && e.nll_gain > e.threshold) {
+    std::snprintf(line, sizeof line, "GNSS receiver latency not applied: best offset %.3f s, %s", e.value_s,
+                  e.reason.c_str());
+    s.warnings.push_back(line);
+  }
+  // The whole of it: the correlation estimate, the search (the start-up beside it), the run.
+  s.run_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  return s;
+}
+
+}  // namespace
+
+FuseSummary fuse(const imunav::Dataset& data, const imunav::Config& config, const RowSink& sink, const Progress& progress) {
+  if (config.gnss.time_offset_s != 0 || config.gnss.velocity_lag_s != 0)
+    return fuse_with_time_offset(data, config, sink, progress);
+  if (config.gnss.estimate_time_offset) return fuse_estimating_time_offset(data, config, sink, progress);
+  if (estimates_correlation(config)) return fuse_estimating_correlation(data, config, sink, progress);
+  Prepared p = prepare_run(data, config);
+  return finish_run(data, config, p, sink, progress);
 }
 
 }  // namespace imunav::engine

@@ -110,7 +110,7 @@ void smooth(const imunav::Dataset& data, const imunav::Config& config, const Set
   const auto report = [&](std::size_t i) {
     if (progress) progress(0.5 + 0.5 * static_cast<double>(segments - i) / static_cast<double>(segments));
   };
-  if (!config.smoother.replay_thread || segments < 2) {
+  if (!config.second_thread || segments < 2) {
     std::vector<SmootherNode> nodes;
     for (std::size_t i = segments; i-- > 0;) {
       replay(i, nodes);

@@ -21,7 +21,7 @@ struct SmootherNode : fusion::RtsNode<double> {
 // its checkpoint to regenerate its nodes, smooth them (fusion/rts.hpp), keep the output rows;
 // every smoothed row goes to `sink` in time order, the counts of the forward pass to `sum`.
 // Memory: one Pass copy per checkpoint (~4 kB) + one segment of nodes (~8 kB each; two with
-// smoother.replay_thread, whose second thread replays the next segment meanwhile) + the rows.
+// second_thread, whose second thread replays the next segment meanwhile) + the rows.
 void smooth(const imunav::Dataset& data, const imunav::Config& config, const Setup& su, FuseSummary& sum,
             const InitialHeading& heading, const RowSink& sink, const Progress& progress);
 

@@ -71,6 +71,10 @@ const std::vector<Entry>& table() {
       {"start_utc", Kind::string, IMUNAV_REF(std::string, start_utc), kAny, {}, true, "",
        "UTC date/time of the data (ISO 8601) for the geomagnetic model; overrides dataset.json start_utc when "
        "not empty"},
+      {"second_thread", Kind::boolean, IMUNAV_REF(bool, second_thread), kAny, {}, false, "",
+       "the engine may use a second thread, with the same results: the smoother replays the next segment while "
+       "it smooths one, and the forward start-up runs during the GNSS latency search (the tuner and imunav batch "
+       "with more than one job run without it)"},
 
       {"process_noise.gyroscope_noise", Kind::vector3, IMUNAV_REF(V, process_noise.gyroscope_noise), kNonNegative,
        {}, false, "(rad/s)^2", "GyroscopeNoise: variance of the gyro white noise per IMU sample, N_g^2 * fs"},
@@ -241,9 +245,6 @@ const std::vector<Entry>& table() {
        "Rauch-Tung-Striebel smoothing: every epoch uses the whole recording (imunav fuse --smooth)"},
       {"smoother.checkpoint_samples", Kind::integer, IMUNAV_REF(int, smoother.checkpoint_samples), kPositive, {},
        false, "", "IMU samples per segment the smoother replays from a checkpoint (memory against time)"},
-      {"smoother.replay_thread", Kind::boolean, IMUNAV_REF(bool, smoother.replay_thread), kAny, {}, false, "",
-       "replay the next segment on a second thread while the current one is smoothed (the same results; the "
-       "tuner and imunav batch with more than one job run without it)"},
 
       {"zupt.enabled", Kind::boolean, IMUNAV_REF(bool, zupt.enabled), kAny, {}, false, "",
        "zero-velocity (ZUPT) and zero-angular-rate (ZARU) updates while the still detector says the device is "

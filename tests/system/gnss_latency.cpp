@@ -229,3 +229,35 @@ TEST(GnssLatency, AtRestItCannotBeTold) {
 }
 
 }  // namespace
+
+namespace {
+
+// The forward start-up on a second thread while the latency is searched (second_thread): used
+// when no delay is applied, discarded when one is. Either way the run is the one-thread run: the
+// same rows, counts and decisions.
+TEST(GnssLatency, TheStartUpBesideTheSearchIsTheOneThreadRun) {
+  for (const double latency : {0.0, 0.15}) {
+    SCOPED_TRACE("latency " + std::to_string(latency));
+    const sim::Scenario sc = drive(latency);
+    const imunav::Dataset ds = sim::simulate(sc, 1);
+    imunav::Config one = matching_config(sc);
+    one.second_thread = false;
+    imunav::Config two = one;
+    two.second_thread = true;
+    const FusedRun a = fuse_run(ds, one), b = fuse_run(ds, two);
+    EXPECT_EQ(b.summary.gnss_time_offset_estimate.status, latency > 0 ? "applied" : "not_applied");
+    EXPECT_EQ(a.summary.gnss_time_offset_estimate.value_s, b.summary.gnss_time_offset_estimate.value_s);
+    EXPECT_EQ(a.summary.gnss_position.fused, b.summary.gnss_position.fused);
+    EXPECT_EQ(a.summary.warnings, b.summary.warnings);
+    EXPECT_EQ(a.summary.platform.mode, b.summary.platform.mode);
+    ASSERT_EQ(a.rows.size(), b.rows.size());
+    ASSERT_GT(a.rows.size(), 1000u);
+    for (std::size_t i = 0; i < a.rows.size(); ++i) {
+      ASSERT_EQ(a.rows[i].p_ned, b.rows[i].p_ned) << "row " << i;
+      ASSERT_EQ(a.rows[i].q_nb, b.rows[i].q_nb) << "row " << i;
+      ASSERT_EQ(a.rows[i].sigma_p, b.rows[i].sigma_p) << "row " << i;
+    }
+  }
+}
+
+}  // namespace

@@ -326,7 +326,7 @@ TEST(SmootherIntervals, EqualThePerSampleRecursion) {
   }
 }
 
-// The replay of the next segment on a second thread (smoother.replay_thread) changes when the
+// The replay of the next segment on a second thread (second_thread) changes when the
 // work is done, not what: the rows are the sequential smoother's, bit for bit, over many segments
 // (the last one short), and the row count is that of the forward run.
 TEST(SmootherIntervals, TheReplayThreadGivesTheSequentialRowsExactly) {
@@ -336,9 +336,9 @@ TEST(SmootherIntervals, TheReplayThreadGivesTheSequentialRowsExactly) {
   sequential.smoother.enabled = true;
   sequential.smoother.checkpoint_samples = 777;
   sequential.output.rate_hz = 10;
-  sequential.smoother.replay_thread = false;
+  sequential.second_thread = false;
   imunav::Config threaded = sequential;
-  threaded.smoother.replay_thread = true;
+  threaded.second_thread = true;
   imunav::Config forward = sequential;
   forward.smoother.enabled = false;
   std::vector<imunav::TrajectoryRow> a, b, f;
@@ -365,7 +365,7 @@ TEST(SmootherIntervals, AnExceptionWhileSmoothingStopsTheReplayThread) {
   imunav::Config c = matching_config(sc);
   c.smoother.enabled = true;
   c.smoother.checkpoint_samples = 500;
-  c.smoother.replay_thread = true;
+  c.second_thread = true;
   int calls_after = 0;
   const auto progress = [&](double f) {
     if (f > 0.6) {

@@ -53,7 +53,7 @@ Consistency assess(const imunav::Dataset& data, const imunav::Config& config, Ob
   imunav::Config c = config;
   c.output.rate_hz = 0;  // every IMU sample: interpolated at the truth epochs
   c.smoother.enabled = objective == Objective::smoothed;
-  c.smoother.replay_thread = false;  // the runs are already spread over the threads
+  c.second_thread = false;  // the runs are already spread over the threads
   std::vector<imunav::TrajectoryRow> rows;
   const engine::FuseSummary s = engine::fuse(data, c, [&](const imunav::TrajectoryRow& r) { rows.push_back(r); });
   Consistency out;

@@ -144,7 +144,7 @@ std::string decision_change(const Decisions& a, const Decisions& b) {
 imunav::Config inner_config(const imunav::Config& c, const TuneOptions& opt) {
   imunav::Config t = tuning_config(c);
   t.smoother.enabled = opt.objective == Objective::smoothed && !opt.truth_free;
-  t.smoother.replay_thread = false;  // the runs are already spread over the threads
+  t.second_thread = false;  // the runs are already spread over the threads
   return t;
 }
 

@@ -106,7 +106,6 @@ struct ReferenceConfig {
 struct SmootherConfig {
   bool enabled = true;                  // Rauch-Tung-Striebel smoothing over the forward filter
   int checkpoint_samples = 4000;        // IMU samples per replayed segment (memory vs. time)
-  bool replay_thread = true;            // replay the next segment on a second thread (same results)
   // Not a configuration key (tests): false keeps one node per propagation sub-step instead of
   // one per interval between updates and rows (fusion/rts.hpp); the same results to rounding.
   bool merge_intervals = true;
@@ -191,6 +190,9 @@ struct Config {
   double imu_sample_rate_hz = 0.0;      // 0: estimated from the IMU time stamps (median)
   std::string frame = "NED";            // NED | ENU for the n,e,d / vn,ve,vd columns of the facade
   std::string start_utc;                // overrides dataset.json start_utc when not empty
+  // The engine may use a second thread (the same results): the smoother replays the next
+  // segment while it smooths one, the forward start-up runs during the GNSS latency search.
+  bool second_thread = true;
   ProcessNoiseConfig process_noise;
   ImuConfig imu;
   GnssConfig gnss;
