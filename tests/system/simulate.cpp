@@ -329,12 +329,18 @@ TEST(SmootherIntervals, EqualThePerSampleRecursion) {
 // The replay of the next segment on a second thread (second_thread) changes when the
 // work is done, not what: the rows are the sequential smoother's, bit for bit, over many segments
 // (the last one short), and the row count is that of the forward run.
+// The smoothed configuration of a scenario, over segments of `checkpoint` samples.
+imunav::Config smoothed_over(const sim::Scenario& sc, int checkpoint) {
+  imunav::Config c = matching_config(sc);
+  c.smoother.enabled = true;
+  c.smoother.checkpoint_samples = checkpoint;
+  return c;
+}
+
 TEST(SmootherIntervals, TheReplayThreadGivesTheSequentialRowsExactly) {
   const sim::Scenario sc = sim::load_scenario(kShort);
   const imunav::Dataset ds = sim::simulate(sc, 2);
-  imunav::Config sequential = matching_config(sc);
-  sequential.smoother.enabled = true;
-  sequential.smoother.checkpoint_samples = 777;
+  imunav::Config sequential = smoothed_over(sc, 777);
   sequential.output.rate_hz = 10;
   sequential.second_thread = false;
   imunav::Config threaded = sequential;
@@ -362,9 +368,7 @@ TEST(SmootherIntervals, TheReplayThreadGivesTheSequentialRowsExactly) {
 TEST(SmootherIntervals, AnExceptionWhileSmoothingStopsTheReplayThread) {
   const sim::Scenario sc = sim::load_scenario(kShort);
   const imunav::Dataset ds = sim::simulate(sc, 2);
-  imunav::Config c = matching_config(sc);
-  c.smoother.enabled = true;
-  c.smoother.checkpoint_samples = 500;
+  imunav::Config c = smoothed_over(sc, 500);
   c.second_thread = true;
   int calls_after = 0;
   const auto progress = [&](double f) {
