@@ -10,6 +10,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <system_error>
 
 #include "imunav/base/error.hpp"
 #include "imunav/engine/verdict.hpp"
@@ -246,8 +247,13 @@ FuseSummary fuse_estimating_time_offset(const imunav::Dataset& data, const imuna
   // the start-up made again on the moved fixes, if one is).
   const imunav::Config undelayed = estimates_correlation(config) ? with_correlation(c, pre) : c;
   std::future<Prepared> start;
-  if (config.second_thread)
-    start = std::async(std::launch::async, [&] { return prepare_run(data, undelayed); });
+  if (config.second_thread) {
+    try {
+      start = std::async(std::launch::async, [&] { return prepare_run(data, undelayed); });
+    } catch (const std::system_error&) {
+      // no thread to be had: the start-up is made after the search, as with second_thread false
+    }
+  }
   GnssLatencyEstimate e;
   try {
     e = estimate_gnss_latency(data, for_latency);

@@ -5,6 +5,7 @@
 #include <condition_variable>
 #include <exception>
 #include <mutex>
+#include <system_error>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -110,26 +111,36 @@ void smooth(const imunav::Dataset& data, const imunav::Config& config, const Set
   const auto report = [&](std::size_t i) {
     if (progress) progress(0.5 + 0.5 * static_cast<double>(segments - i) / static_cast<double>(segments));
   };
-  if (!config.second_thread || segments < 2) {
+  const auto one_thread = [&] {
     std::vector<SmootherNode> nodes;
     for (std::size_t i = segments; i-- > 0;) {
       replay(i, nodes);
       smooth_segment(nodes);
       report(i);
     }
+  };
+  // The replays are independent forward runs from their checkpoints: a second thread replays
+  // segment i - 1 while this one smooths segment i (two node buffers in turn). The results are
+  // those of the one-thread loop, bit for bit.
+  std::array<std::vector<SmootherNode>, 2> buffer;
+  Handoff h;
+  std::thread replayer;
+  if (config.second_thread && segments >= 2) {
+    try {
+      replayer = std::thread([&] {
+        for (std::size_t i = segments; i-- > 0;) {
+          const std::size_t b = i % 2;
+          if (!h.wait_for(b, false) || !h.guarded([&] { replay(i, buffer[b]); })) return;
+          h.put(b, true);
+        }
+      });
+    } catch (const std::system_error&) {
+      // no thread to be had: one thread does it all
+    }
+  }
+  if (!replayer.joinable()) {
+    one_thread();
   } else {
-    // The replays are independent forward runs from their checkpoints: a second thread replays
-    // segment i - 1 while this one smooths segment i (two node buffers in turn). The results are
-    // those of the sequential loop above, bit for bit.
-    std::array<std::vector<SmootherNode>, 2> buffer;
-    Handoff h;
-    std::thread replayer([&] {
-      for (std::size_t i = segments; i-- > 0;) {
-        const std::size_t b = i % 2;
-        if (!h.wait_for(b, false) || !h.guarded([&] { replay(i, buffer[b]); })) return;
-        h.put(b, true);
-      }
-    });
     for (std::size_t i = segments; i-- > 0;) {
       const std::size_t b = i % 2;
       if (!h.wait_for(b, true) || !h.guarded([&] {
