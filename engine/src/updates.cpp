@@ -2,6 +2,8 @@
 // divergence reset), magnetometer, ZUPT / ZARU, non-holonomic constraint and steps.
 #include "pass.hpp"
 
+#include "imunav/online/still_detector.hpp"
+
 namespace imunav::engine {
 
 using fusion::cov;
@@ -171,12 +173,8 @@ void Pass::apply_aids(std::size_t k) {
   const double speed = filter_.velocity().norm();
   const bool moving = su_.nhc_on && speed > config_.vehicle.min_speed_m_s;  // vehicle: still needs a stop
   bool still = su_.zupt_on && su_.still_det.still[k] && !moving && speed < config_.zupt.max_speed_m_s;
-  if (still) {
-    // Still only if the window-mean specific force (bias-corrected) is the gravity the attitude
-    // predicts, f_b = -R_nb^T g_n: a smooth acceleration passes the detector but tilts f.
-    const Eigen::Vector3d f_pred = -(filter_.orientation().conjugate() * su_.params.gravity.at(filter_.position()));
-    still = (su_.still_det.mean_f_b[k] - filter_.accel_bias() - f_pred).norm() < config_.zupt.accel_gravity_tol_m_s2;
-  }
+  // Still only if the window-mean specific force is the gravity the attitude predicts.
+  if (still) still = online::force_is_gravity(filter_, su_.still_det.mean_f_b[k], config_.zupt.accel_gravity_tol_m_s2);
   // Vehicle mode: the gravity check alone can be fooled: ZUPTs while a vehicle creeps off tilt
   // the attitude (and the accel bias) until the prediction follows the acceleration. A device at
   // rest does not change its f_b, so once a still period has lasted a detector window its mean
@@ -200,15 +198,11 @@ void Pass::apply_aids(std::size_t k) {
       }
     }
   }
-  // Vehicle mode: a rolling car's rate is not its gyro bias; the window-mean rate against the
-  // bias state, r = z - b_dtheta with S = P_bb + R (the ZARU innovation), gated as the ZUPT is,
-  // tells a creep from a stop.
+  // Vehicle mode: a rolling car's rate is not its gyro bias (the window-mean rate against the
+  // bias state, gated as the ZUPT is, tells a creep from a stop).
   if (still && su_.nhc_on) {
-    const double sr = config_.zupt.rate_noise_rad_s / su_.fs;
     const Eigen::Vector3d r = su_.still_det.mean_w_b[k] / su_.fs - seg<State::DeltaAngleBias>(filter_.state());
-    const Eigen::Matrix3d S = cov<State::DeltaAngleBias, State::DeltaAngleBias>(filter_.error_covariance()) +
-                              Eigen::Matrix3d::Identity() * (sr * sr);
-    if (r.dot(S.ldlt().solve(r)) > su_.gate_zupt) still = false;
+    still = online::rate_is_bias(filter_, r, config_.zupt.rate_noise_rad_s / su_.fs, su_.gate_zupt);
   }
   if (still && !was_still_) ++sum_->still_periods;
   was_still_ = still;

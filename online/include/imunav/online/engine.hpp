@@ -593,23 +593,16 @@ class Engine {
     }
   }
 
-  // The host's checks on a still window (engine/src/updates.cpp, Pass::apply_aids), which the
-  // detector's norms cannot make: the window-mean specific force (bias-corrected) is the gravity
-  // the attitude predicts, f_b = -R_nb^T g_n (a smooth acceleration passes the detector but tilts
-  // f); in vehicle mode no ZUPT above the aid's minimum speed (the filter's estimate), and the
-  // window-mean rate against the bias state, r = z - b_w with
-  // S = P_bb + R (the ZARU innovation), within the ZUPT's gate (a rolling car's rate is not its
-  // gyro bias).
+  // The host's checks on a still window (still_detector.hpp, as Pass::apply_aids makes them): the
+  // specific force is gravity; in vehicle mode also no ZUPT above the aid's minimum speed (the
+  // filter's estimate), and the rate is the gyro bias.
   bool at_rest() const {
-    if (cfg_.vehicle && filter_.velocity().norm() > cfg_.vehicle_min_speed_m_s) return false;  // still needs a stop
-    const Vec3 f_pred = -(filter_.orientation().conjugate() * filter_.params().gravity.at(filter_.position()));
-    if ((still_.mean_force() - filter_.accel_bias() - f_pred).norm() >= cfg_.still.gravity_tol_m_s2) return false;
+    if (!force_is_gravity(filter_, still_.mean_force(), cfg_.still.gravity_tol_m_s2)) return false;
     if (!cfg_.vehicle) return true;
-    const T fs = cfg_.imu_rate_hz, sr = cfg_.zaru_noise_rad_s / fs;
-    const Vec3 r = still_.mean_rate() / fs;  // the detector's rate has the bias state taken out already
-    const Mat3 S = fusion::cov<fusion::State::DeltaAngleBias, fusion::State::DeltaAngleBias>(filter_.error_covariance()) +
-                   Mat3::Identity() * (sr * sr);
-    return r.dot(S.ldlt().solve(r)) <= cfg_.zupt_gate_nis;
+    if (filter_.velocity().norm() > cfg_.vehicle_min_speed_m_s) return false;  // still needs a stop
+    // The detector's rate has the bias state taken out already.
+    return rate_is_bias(filter_, Vec3(still_.mean_rate() / cfg_.imu_rate_hz), cfg_.zaru_noise_rad_s / cfg_.imu_rate_hz,
+                        cfg_.zupt_gate_nis);
   }
 
   template <class Status>

@@ -11,9 +11,31 @@
 #include <algorithm>
 #include <cmath>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 
+#include "imunav/fusion/state.hpp"
+
 namespace imunav::online {
+
+// Two checks on a window the detector calls still, which its norms cannot make; the host's pass
+// (engine/src/updates.cpp) and the online engine make them with these.
+// The window-mean specific force (bias-corrected) is the gravity the attitude predicts,
+// f_b = -R_nb^T g_n, within tol: a smooth acceleration passes the detector but tilts f.
+template <class Filter, class Vec3, typename T>
+bool force_is_gravity(const Filter& f, const Vec3& mean_f_b, T tol) {
+  const Vec3 f_pred = -(f.orientation().conjugate() * f.params().gravity.at(f.position()));
+  return (mean_f_b - f.accel_bias() - f_pred).norm() < tol;
+}
+// The window-mean rate against the gyro-bias state: r = z - b_dtheta (delta angle per sample),
+// with S = P_bb + R the zero-angular-rate update's innovation covariance, within `gate` (NIS): a
+// rolling car's rate is not its gyro bias. sr: the ZARU's noise (rad per sample).
+template <class Filter, class Vec3, typename T>
+bool rate_is_bias(const Filter& f, const Vec3& r_dtheta, T sr, T gate) {
+  using B = fusion::State::DeltaAngleBias;
+  const auto S = (fusion::cov<B, B>(f.error_covariance()) + Eigen::Matrix<T, 3, 3>::Identity() * (sr * sr)).eval();
+  return r_dtheta.dot(S.ldlt().solve(r_dtheta)) <= gate;
+}
 
 // The leveling window (the host's initial_alignment.cpp and the online engine): the sums of the
 // specific force and the rate over the first samples, and whether the device was still there:
