@@ -134,11 +134,11 @@ void add_decode_command(CLI::App& app, Commands& out) {
   cmd->add_option("--out", args->out, "IMUnav: the logger CSV layout; UBX / NMEA: a contract gnss.csv");
   cmd->add_option("--dataset", args->dataset,
                   "IMUnav / ULog / ROS 2 bag / phone export: write a contract dataset directory (imu.csv, mag.csv, gnss.csv, dataset.json; a ULog's "
-                  "vehicle_global_position as truth.csv)");
+                  "vehicle_global_position, a ROS 2 bag's Odometry placed on the GNSS fixes, as truth.csv)");
   cmd->add_option("--type", args->type, "auto (default), bin, csv, ulog, ros2, ubx or nmea")
       ->check(CLI::IsMember({"auto", "bin", "csv", "ulog", "ros2", "ubx", "nmea"}));
   cmd->add_option("--ros-topic", args->ros_topics,
-                  "ROS 2 bag: the topic of a stream, imu=NAME, mag=NAME or gnss=NAME (repeatable; default: chosen by "
+                  "ROS 2 bag: the topic of a stream, imu=NAME, mag=NAME, gnss=NAME or reference=NAME (an Odometry as truth.csv; repeatable; default: chosen by "
                   "message type, docs/ros2.md)");
   cmd->add_option("--imu", args->imu, "IMUnav dataset: IMU samples from the adis (ADIS16505, default) or mpu (MPU6050) block")
       ->check(CLI::IsMember({"adis", "mpu"}));

@@ -197,7 +197,7 @@ void add_fuse_command(CLI::App& app, Commands& out) {
       ->excludes("--walking");
   fuse->add_option("--calibration", args->calibration, "sensor calibration JSON from 'imunav calibrate' (applied to the samples)");
   fuse->add_option("--ros-topic", args->ros_topics,
-                   "ROS 2 bag: the topic of a stream, imu=NAME, mag=NAME or gnss=NAME (repeatable; default: chosen by "
+                   "ROS 2 bag: the topic of a stream, imu=NAME, mag=NAME, gnss=NAME or reference=NAME (an Odometry as truth.csv; repeatable; default: chosen by "
                    "message type, docs/ros2.md)");
   fuse->add_flag("--report", args->report, "also write OUT_DIR/report.html (as 'imunav report OUT_DIR')");
   fuse->add_flag("--force", args->force,

@@ -223,8 +223,8 @@ std::map<std::string, std::string> parse_ros_topic_options(const std::vector<std
   for (const std::string& item : items) {
     const std::size_t eq = item.find('=');
     const std::string key = item.substr(0, eq);
-    if (eq == std::string::npos || eq + 1 >= item.size() || (key != "imu" && key != "mag" && key != "gnss"))
-      throw std::invalid_argument("--ros-topic: expected imu=NAME, mag=NAME or gnss=NAME, got '" + item + "'");
+    if (eq == std::string::npos || eq + 1 >= item.size() || (key != "imu" && key != "mag" && key != "gnss" && key != "reference"))
+      throw std::invalid_argument("--ros-topic: expected imu=NAME, mag=NAME, gnss=NAME or reference=NAME, got '" + item + "'");
     out[key] = item.substr(eq + 1);
   }
   return out;

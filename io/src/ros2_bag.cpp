@@ -169,10 +169,26 @@ RosNavSatFix decode_ros_nav_sat_fix(std::string_view cdr) {
   return m;
 }
 
+RosOdometry decode_ros_odometry(std::string_view cdr) {
+  Cdr c(cdr);
+  RosOdometry m;
+  m.header = c.header();
+  m.child_frame_id = c.str("child_frame_id");
+  c.vec3(m.position, "pose.pose.position");
+  c.doubles(m.orientation, "pose.pose.orientation");
+  std::array<double, 36> covariance;
+  c.doubles(covariance, "pose.covariance");
+  c.vec3(m.linear, "twist.twist.linear");
+  Eigen::Vector3d angular;
+  c.vec3(angular, "twist.twist.angular");
+  c.doubles(covariance, "twist.covariance");
+  return m;
+}
+
 void add_ros2_message(RosBag& bag, std::size_t topic, std::int64_t receive_ns, std::string_view data,
                       const std::string& file) {
   RosTopic& t = bag.topics.at(topic);
-  const std::size_t index = t.imu.size() + t.mag.size() + t.fix.size() + t.bad;
+  const std::size_t index = t.imu.size() + t.mag.size() + t.fix.size() + t.odom.size() + t.bad;
   try {
     const auto stamp = [&](RosStamp& s) {
       s.receive_ns = receive_ns;
@@ -182,6 +198,7 @@ void add_ros2_message(RosBag& bag, std::size_t topic, std::int64_t receive_ns, s
       case RosType::imu: t.imu.push_back(decode_ros_imu(data)); stamp(t.imu.back()); break;
       case RosType::magnetic_field: t.mag.push_back(decode_ros_magnetic_field(data)); stamp(t.mag.back()); break;
       case RosType::nav_sat_fix: t.fix.push_back(decode_ros_nav_sat_fix(data)); stamp(t.fix.back()); break;
+      case RosType::odometry: t.odom.push_back(decode_ros_odometry(data)); stamp(t.odom.back()); break;
       default: return;
     }
     ++bag.report.decoded;
@@ -273,7 +290,7 @@ void read_db3(RosBag& bag, const std::string& file) {
       auto it = std::find_if(bag.topics.begin(), bag.topics.end(),
                              [&](const RosTopic& x) { return x.name == t.name && x.type == t.type; });
       if (it == bag.topics.end()) {
-        if (t.kind != RosType::other && t.kind != RosType::odometry && t.serialization_format != "cdr") {
+        if (t.kind != RosType::other && t.serialization_format != "cdr") {
           ++bag.report.skipped_topics;
           bag.report.add(file + ": topic '" + t.name + "' (" + t.type + "): serialization format '" +
                          t.serialization_format + "', not cdr: its messages are skipped");
@@ -300,8 +317,7 @@ void read_db3(RosBag& bag, const std::string& file) {
       }
       RosTopic& t = bag.topics[it->second];
       t.messages += n;
-      const bool known = t.kind != RosType::other && t.kind != RosType::odometry;
-      if (known && t.serialization_format == "cdr")
+      if (t.kind != RosType::other && t.serialization_format == "cdr")
         decode.insert(id);
       else
         bag.report.other_messages += n;

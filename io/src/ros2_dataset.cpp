@@ -12,6 +12,7 @@
 #include <ctime>
 #include <filesystem>
 
+#include "ros2_reference.hpp"
 #include "stream_stats.hpp"
 
 namespace imunav::io {
@@ -25,11 +26,12 @@ const char* type_name(RosType k) {
     case RosType::imu: return "sensor_msgs/msg/Imu";
     case RosType::magnetic_field: return "sensor_msgs/msg/MagneticField";
     case RosType::nav_sat_fix: return "sensor_msgs/msg/NavSatFix";
+    case RosType::odometry: return "nav_msgs/msg/Odometry";
     default: return "";
   }
 }
 
-std::size_t decoded(const RosTopic& t) { return t.imu.size() + t.mag.size() + t.fix.size(); }
+std::size_t decoded(const RosTopic& t) { return t.imu.size() + t.mag.size() + t.fix.size() + t.odom.size(); }
 
 std::string plural(std::size_t n, const char* what) { return std::to_string(n) + " " + what + (n == 1 ? "" : "s"); }
 
@@ -231,6 +233,65 @@ void read_gnss(const RosTopic& tp, Dataset& ds, RosConversion& c) {
   c.gnss_dropped += sort_stream(ds.gnss, c);
 }
 
+// The Odometry topic as truth.csv: the named one, or of those that can be placed the one whose
+// fit to the GNSS leaves the least. Each topic's outcome is a candidate line; `why` collects the
+// reasons of the topics not placed, for the list of unused topics.
+void read_reference(const RosBag& bag, const RosOptions& o, Dataset& ds, RosConversion& c,
+                    std::map<std::string, std::string>& why) {
+  const std::vector<const RosTopic*> ts = of_kind(bag, RosType::odometry);
+  if (ts.empty()) return;
+  const RosTopic* given = named(bag, o, "reference", RosType::odometry);
+  std::vector<detail::OdometryPlacement> fits;
+  int best = -1;
+  for (std::size_t i = 0; i < ts.size(); ++i) {
+    fits.push_back(given && ts[i] != given ? detail::OdometryPlacement{} : detail::place_odometry(*ts[i], ds.gnss));
+    if (given && ts[i] != given) fits.back().why = "another topic is named as the reference";
+    const detail::OdometryPlacement& f = fits.back();
+    if (f.placed && (best < 0 || f.rms_horizontal_m < fits[best].rms_horizontal_m)) best = static_cast<int>(i);
+  }
+  for (std::size_t i = 0; i < ts.size(); ++i) {
+    const detail::OdometryPlacement& f = fits[i];
+    char b[512];
+    if (f.placed)
+      std::snprintf(b, sizeof b, "reference %s: %zu messages, frame '%s': placed by a fit to %zu GNSS fixes, rotated %.2f deg to "
+                    "east-north-up, residual %.2f m RMS horizontal, %.2f m vertical%s",
+                    ts[i]->name.c_str(), f.samples, f.frame.c_str(), f.fixes, f.psi_deg, f.rms_horizontal_m, f.rms_vertical_m,
+                    static_cast<int>(i) == best ? " (taken)" : " (not taken: another fits better)");
+    else
+      std::snprintf(b, sizeof b, "reference %s: %zu messages, not placed: %s", ts[i]->name.c_str(), ts[i]->odom.size(), f.why.c_str());
+    c.candidates.push_back(b);
+    if (static_cast<int>(i) != best) why[ts[i]->name] = f.placed ? "another reference fits the GNSS better" : f.why;
+  }
+  if (best < 0) {
+    for (std::size_t i = 0; i < ts.size(); ++i)
+      if (ts[i] == given) ds.warnings.push_back(given->name + ": not used as the reference: " + fits[i].why);
+    return;
+  }
+  detail::OdometryPlacement& f = fits[best];
+  c.reference_topic = ts[best]->name;
+  c.reference_frame = f.frame;
+  c.reference_child_frame = f.child_frame;
+  c.reference_samples = f.samples;
+  c.reference_dropped = f.dropped;
+  c.reference_fixes = f.fixes;
+  c.reference_psi_deg = f.psi_deg;
+  c.reference_rms_m = f.rms_horizontal_m;
+  ds.truth = std::move(f.truth);
+  char b[768];
+  std::snprintf(b, sizeof b, "nav_msgs/msg/Odometry %s (pose of '%s' in frame '%s'%s%s), placed on the Earth by a fit to the GNSS "
+                "fixes of %s (%zu fixes: rotated %.2f deg to east-north-up, residual %.2f m RMS horizontal): fitted to the same "
+                "fixes, not independent",
+                c.reference_topic.c_str(), f.child_frame.c_str(), f.frame.c_str(), f.attitude ? ", attitude" : ", no attitude",
+                f.velocity ? " and velocity" : "", c.gnss_topic.c_str(), f.fixes, f.psi_deg, f.rms_horizontal_m);
+  ds.info.truth_source = b;
+  ds.info.truth_independent = false;
+  if (f.attitude && f.child_frame != c.imu_frame)
+    ds.warnings.push_back(c.reference_topic + ": the reference is the pose of '" + f.child_frame + "', the IMU's frame is '" +
+                          c.imu_frame + "': both are taken as the same point and axes (no tf is read)");
+  if (!f.attitude)
+    ds.warnings.push_back(c.reference_topic + ": some messages have no unit orientation quaternion: truth.csv has no attitude");
+}
+
 std::string iso_utc(double unix_s) {
   const std::time_t s = static_cast<std::time_t>(std::floor(unix_s));
   std::tm tm{};
@@ -283,6 +344,8 @@ Dataset ros2_to_dataset(const RosBag& bag, const RosOptions& options, RosConvers
   for (const RosTopic* t : fixes)
     c.candidates.push_back("gnss " + t->name + ": " + plural(decoded(*t), "message") + (t == gnss ? " (taken)" : ""));
   if (gnss) read_gnss(*gnss, ds, c);
+  std::map<std::string, std::string> reference_why;
+  read_reference(bag, options, ds, c, reference_why);
 
   c.imu_samples = ds.imu.size();
   c.mag_samples = ds.mag.size();
@@ -290,10 +353,10 @@ Dataset ros2_to_dataset(const RosBag& bag, const RosOptions& options, RosConvers
   c.t_first = ds.imu.front().t;
   c.t_last = ds.imu.back().t;
   for (const RosTopic& t : bag.topics) {
-    if (t.name == c.imu_topic || t.name == c.mag_topic || t.name == c.gnss_topic) continue;
+    if (t.name == c.imu_topic || t.name == c.mag_topic || t.name == c.gnss_topic || t.name == c.reference_topic) continue;
     std::string u = t.name + " (" + t.type + ", " + plural(t.messages, "message") + ")";
     if (t.kind == RosType::odometry)
-      u += ": not used as a reference: its pose is in a local frame without a place on the Earth (docs/ros2.md)";
+      u += ": not used as the reference: " + (reference_why.count(t.name) ? reference_why[t.name] : std::string("not decoded"));
     else if (t.kind != RosType::other)
       u += ": not chosen";
     c.unused_topics.push_back(u);
@@ -310,6 +373,7 @@ Dataset ros2_to_dataset(const RosBag& bag, const RosOptions& options, RosConvers
                         " decoded by imunav: IMU = " + c.imu_topic +
                         (c.mag_topic.empty() ? "" : ", magnetometer = " + c.mag_topic + " (tesla x 1e6 = uT)") +
                         (c.gnss_topic.empty() ? "" : ", GNSS = " + c.gnss_topic + " (NavSatFix, status >= 0)") +
+                        (c.reference_topic.empty() ? "" : ", truth = " + c.reference_topic + " (Odometry placed by a fit to the GNSS)") +
                         (c.imu_ned ? ". IMU frame '" + c.imu_frame + "' taken as FRD (its _ned suffix)."
                                    : ". REP-103 FLU axes taken to FRD as (x, -y, -z).");
 
@@ -329,7 +393,8 @@ Dataset ros2_to_dataset(const RosBag& bag, const RosOptions& options, RosConvers
       {c.mag_no_data, c.mag_topic + ": " + plural(c.mag_no_data, "message") + " without a field (covariance[0] = -1): dropped"},
       {c.mag_dropped - c.mag_no_data, c.mag_topic + ": " + plural(c.mag_dropped - c.mag_no_data, "sample") + " non-finite or not later than the previous one: dropped"},
       {c.gnss_no_fix, c.gnss_topic + ": " + plural(c.gnss_no_fix, "message") + " without a fix (status -1): not used"},
-      {c.gnss_dropped, c.gnss_topic + ": " + plural(c.gnss_dropped, "fix") + " with an invalid position or altitude, or not later than the previous one: dropped"}};
+      {c.gnss_dropped, c.gnss_topic + ": " + plural(c.gnss_dropped, "fix") + " with an invalid position or altitude, or not later than the previous one: dropped"},
+      {c.reference_dropped, c.reference_topic + ": " + plural(c.reference_dropped, "message") + " with a non-finite position or not later than the previous one: dropped from truth.csv"}};
   for (const auto& [n, text] : dropped)
     if (n) ds.warnings.push_back(name + ": " + text);
   if (conv_out) *conv_out = c;

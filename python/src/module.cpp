@@ -228,6 +228,7 @@ py::dict decode(const py::object& path_obj, const std::string& type_name, const 
     c["imu_topic"] = conv.imu_topic;
     c["mag_topic"] = conv.mag_topic;
     c["gnss_topic"] = conv.gnss_topic;
+    c["reference_topic"] = conv.reference_topic;
     c["candidates"] = conv.candidates;
     c["unused_topics"] = conv.unused_topics;
     out["conversion"] = c;

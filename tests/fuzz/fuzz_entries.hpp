@@ -12,7 +12,8 @@
 //               part: no such file): parse_phone_export and phone_to_dataset throw nothing but
 //               InputError; the streams are strictly increasing, the values finite, the texts written.
 //   ros2        CDR messages framed as [topic byte][uint16 LE length][bytes] into a bag of an Imu,
-//               a MagneticField and a NavSatFix topic: decoding throws nothing but CdrError (each
+//               a MagneticField, a NavSatFix and an Odometry topic (the reference placed on the
+//               fixes when it fits): decoding throws nothing but CdrError (each
 //               counted as a bad message, naming its topic and index), ros2_to_dataset nothing
 //               but InputError; the dataset's streams are strictly increasing and its texts can
 //               be written.
@@ -175,11 +176,16 @@ inline int ros2(const std::uint8_t* data, std::size_t size) {
     (void)io::decode_ros_nav_sat_fix(in);
   } catch (const io::CdrError&) {
   }
+  try {
+    (void)io::decode_ros_odometry(in);
+  } catch (const io::CdrError&) {
+  }
   io::RosBag bag;
   bag.path = "fuzz.db3";
-  const char* types[] = {"sensor_msgs/msg/Imu", "sensor_msgs/msg/MagneticField", "sensor_msgs/msg/NavSatFix"};
-  const char* names[] = {"/imu", "/mag", "/fix"};
-  for (int k = 0; k < 3; ++k) {
+  const char* types[] = {"sensor_msgs/msg/Imu", "sensor_msgs/msg/MagneticField", "sensor_msgs/msg/NavSatFix",
+                         "nav_msgs/msg/Odometry"};
+  const char* names[] = {"/imu", "/mag", "/fix", "/odom"};
+  for (int k = 0; k < 4; ++k) {
     io::RosTopic t;
     t.name = names[k];
     t.type = types[k];
@@ -189,7 +195,7 @@ inline int ros2(const std::uint8_t* data, std::size_t size) {
   }
   std::size_t at = 0, n = 0;
   while (at + 3 <= size) {
-    const std::size_t topic = data[at] % 3;
+    const std::size_t topic = data[at] % 4;
     const std::size_t len = std::min<std::size_t>(data[at + 1] | (data[at + 2] << 8), size - at - 3);
     io::add_ros2_message(bag, topic, 1000000000LL * static_cast<long long>(n), in.substr(at + 3, len), "fuzz.db3");
     ++bag.topics[topic].messages;

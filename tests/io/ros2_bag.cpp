@@ -98,7 +98,14 @@ TEST(Ros2Bag, EachMessageTypeReadBackAndMappedToFrd) {
   EXPECT_EQ(bag.ros_distro, "jazzy");
   EXPECT_EQ(bag.report.files, 1u);
   EXPECT_EQ(bag.report.total_messages, 200u + 100u + 2u + 2u + 2u);
-  EXPECT_EQ(bag.report.other_messages, 4u);  // the Odometry and the Image messages: not read
+  EXPECT_EQ(bag.report.other_messages, 2u);  // the Image messages: not read
+  const RosTopic* odom = bag.topic("/odom");
+  ASSERT_NE(odom, nullptr);
+  ASSERT_EQ(odom->odom.size(), 2u);
+  EXPECT_EQ(odom->odom[1].position, Vector3d(10, 0, 0));
+  EXPECT_EQ(odom->odom[1].orientation[3], 1.0);
+  EXPECT_EQ(odom->odom[1].header.frame_id, "odom");
+  EXPECT_EQ(odom->odom[1].child_frame_id, "base_link");
   const RosTopic* imu = bag.topic("/imu/data");
   ASSERT_NE(imu, nullptr);
   ASSERT_EQ(imu->imu.size(), 200u);
@@ -141,7 +148,9 @@ TEST(Ros2Bag, EachMessageTypeReadBackAndMappedToFrd) {
   EXPECT_TRUE(ds.info.R_body_sensor.isIdentity());
   EXPECT_TRUE(ds.truth.empty());
   ASSERT_EQ(c.unused_topics.size(), 2u);
-  EXPECT_NE(c.unused_topics[0].find("/odom (nav_msgs/msg/Odometry, 2 messages): not used as a reference"), std::string::npos)
+  // Two GNSS fixes cannot place the odometry's frame on the Earth.
+  EXPECT_NE(c.unused_topics[0].find("/odom (nav_msgs/msg/Odometry, 2 messages): not used as the reference: only 2 GNSS fix(es) "
+                                    "within its time span"), std::string::npos)
       << c.unused_topics[0];
   EXPECT_EQ(c.unused_topics[1], "/camera/image_raw (sensor_msgs/msg/Image, 2 messages)");
   EXPECT_TRUE(ds.warnings.empty()) << ds.warnings.front();
@@ -417,5 +426,39 @@ TEST(Ros2Bag, OpenInputTakesADb3FileAndForcedType) {
   const OpenedInput dec = open_input(file, o);
   EXPECT_EQ(dec.type, LogType::ros2_bag);
   EXPECT_TRUE(dec.dataset.imu.empty());
-  EXPECT_EQ(dec.ros2.report.decoded, 302u);
+  EXPECT_EQ(dec.ros2.report.decoded, 304u);  // 200 IMU, 100 magnetometer, 2 fixes, 2 odometry
+}
+
+// An Odometry that stands still while the fixes scatter about it: its heading against the GNSS
+// cannot be found, so it is not placed, and the reason is listed with the unused topic.
+TEST(Ros2Bag, AnOdometryTooShortForItsHeadingIsNotPlaced) {
+  const fs::path d = temp_dir("odom_still");
+  const std::string file = (d / "still_0.db3").string();
+  {
+    BagWriter w(file);
+    const int imu = w.topic("/imu/data", "sensor_msgs/msg/Imu");
+    const int fix = w.topic("/fix", "sensor_msgs/msg/NavSatFix");
+    const int odom = w.topic("/odom", "nav_msgs/msg/Odometry");
+    for (int k = 0; k <= 3000; ++k) {
+      const double t = 0.01 * k;
+      w.write(imu, ns(t, kBase), imu_cdr(stamp(t, kBase), Vector3d::Zero(), Vector3d(0, 0, 9.81)));
+      if (k % 10 == 0) w.write(odom, ns(t, kBase), odometry_cdr(stamp(t, kBase), Vector3d(0.01 * std::sin(t), 0, 0)));
+      if (k % 100 == 0)  // +-1 m about the point, 1 m accuracy
+        w.write(fix, ns(t, kBase), navsatfix_cdr(stamp(t, kBase), 50.1 + 9e-6 * std::sin(1.7 * k), 14.4 + 1.4e-5 * std::cos(2.3 * k),
+                                                 300, 1.0, 4.0));
+    }
+  }
+  RosConversion c;
+  const Dataset ds = ros2_to_dataset(read_ros2_bag(file), {}, &c);
+  EXPECT_TRUE(ds.truth.empty());
+  EXPECT_TRUE(c.reference_topic.empty());
+  ASSERT_EQ(c.unused_topics.size(), 1u);
+  EXPECT_NE(c.unused_topics[0].find("not used as the reference: its track spans 0.0 m RMS about its middle: too short to give its "
+                                    "heading to 1 deg against 31 GNSS fixes"), std::string::npos)
+      << c.unused_topics[0];
+  // Named, a type other than Odometry is an error naming both.
+  RosOptions o;
+  o.topics["reference"] = "/fix";
+  EXPECT_NE(error_of([&] { ros2_to_dataset(read_ros2_bag(file), o); }).find("topic '/fix' (given for reference) is a sensor_msgs/msg/NavSatFix, not a nav_msgs/msg/Odometry"),
+            std::string::npos);
 }

@@ -17,6 +17,8 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <GeographicLib/LocalCartesian.hpp>
 
 #include "imunav/base/dataset.hpp"
 #include "imunav/base/files.hpp"
@@ -106,14 +108,30 @@ inline std::string navsatfix_cdr(const Stamp& s, double lat, double lon, double 
   return c.bytes();
 }
 
-// nav_msgs/msg/Odometry (header, child_frame_id, pose with covariance, twist with covariance).
-inline std::string odometry_cdr(const Stamp& s, const Eigen::Vector3d& p) {
+// nav_msgs/msg/Odometry (header, child_frame_id, pose with covariance, twist with covariance):
+// position `p` and orientation `q` (child -> frame) in `frame`, linear twist `v` in the child frame.
+inline std::string odometry_cdr(const Stamp& s, const Eigen::Vector3d& p,
+                                const Eigen::Quaterniond& q = Eigen::Quaterniond::Identity(),
+                                const Eigen::Vector3d& v = Eigen::Vector3d::Zero(), const std::string& frame = "odom",
+                                const std::string& child = "base_link") {
   CdrWriter c;
-  c.header(s.sec, s.nsec, "odom").str("base_link");
-  c.vec3(p).put(0.0).put(0.0).put(0.0).put(1.0).cov(0, 36);
-  c.vec3(Eigen::Vector3d::Zero()).vec3(Eigen::Vector3d::Zero()).cov(0, 36);
+  c.header(s.sec, s.nsec, frame).str(child);
+  c.vec3(p).put(q.x()).put(q.y()).put(q.z()).put(q.w()).cov(0, 36);
+  c.vec3(v).vec3(Eigen::Vector3d::Zero()).cov(0, 36);
   return c.bytes();
 }
+
+// The simulated truth as nav_msgs/msg/Odometry in a local frame "odom" (z up): the ENU position
+// about the first truth sample rotated by -psi about up, shifted by -origin and scaled by `scale`
+// (1: a rigid frame; otherwise an odometry with a scale error); orientation FLU -> odom; twist in
+// FLU. Every `stride`-th truth sample, the first `span_s` seconds.
+struct OdometryTopic {
+  double psi_deg = 0;                                  // odom -> ENU: a rotation about up by psi
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();    // in ENU
+  double scale = 1;
+  int stride = 1;
+  double span_s = INFINITY;
+};
 
 // A rosbag2 sqlite3 file.
 class BagWriter {
@@ -184,7 +202,8 @@ inline void write_bag_metadata(const std::filesystem::path& dir, const std::vect
 // A simulated dataset (samples rotated to the FRD body with its sensor_to_body) as a bag
 // directory: /imu/data (FLU), /imu/mag (FLU, tesla), /gnss/fix (diagonal covariance from
 // h_acc, v_acc), stamps base + t, receive times 2 ms later; split into `files` .db3 files by time.
-inline void bag_from_dataset(const Dataset& ds, const std::filesystem::path& dir, std::int32_t base, int files = 1) {
+inline void bag_from_dataset(const Dataset& ds, const std::filesystem::path& dir, std::int32_t base, int files = 1,
+                             const OdometryTopic* odometry = nullptr) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   const Eigen::Matrix3d& R = ds.info.R_body_sensor;
@@ -208,6 +227,28 @@ inline void bag_from_dataset(const Dataset& ds, const std::filesystem::path& dir
       const GnssSample& s = ds.gnss[g];
       w.write(fix, ns(s.t + 0.002, base),
               navsatfix_cdr(stamp(s.t, base), s.lat_deg, s.lon_deg, s.alt_m, s.h_acc_m * s.h_acc_m, s.v_acc_m * s.v_acc_m));
+    }
+    if (odometry && f == 0) {
+      const int odom = w.topic("/odometry/filtered", "nav_msgs/msg/Odometry");
+      const TruthSample& r0 = ds.truth.front();
+      const GeographicLib::LocalCartesian enu(r0.lat_deg, r0.lon_deg, r0.alt_m);
+      Eigen::Matrix3d A_ned_enu;
+      A_ned_enu << 0, 1, 0, 1, 0, 0, 0, 0, -1;
+      const Eigen::Matrix3d B = Eigen::Vector3d(1, -1, -1).asDiagonal();  // FRD <-> FLU
+      const Eigen::Matrix3d R_o_enu =
+          Eigen::AngleAxisd(-odometry->psi_deg * M_PI / 180, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      for (std::size_t k = 0; k < ds.truth.size(); k += static_cast<std::size_t>(odometry->stride)) {
+        const TruthSample& r = ds.truth[k];
+        if (r.t - r0.t > odometry->span_s) break;
+        Eigen::Vector3d e;
+        enu.Forward(r.lat_deg, r.lon_deg, r.alt_m, e.x(), e.y(), e.z());
+        const Eigen::Matrix3d R_nb = Eigen::Quaterniond(r.q_nb[0], r.q_nb[1], r.q_nb[2], r.q_nb[3]).toRotationMatrix();
+        const Eigen::Matrix3d R_enu_flu = A_ned_enu.transpose() * R_nb * B;
+        const Eigen::Vector3d p = odometry->scale * (R_o_enu * (e - odometry->origin));
+        w.write(odom, ns(r.t + 0.002, base),
+                odometry_cdr(stamp(r.t, base), p, Eigen::Quaterniond(R_o_enu * R_enu_flu),
+                             R_enu_flu.transpose() * A_ned_enu.transpose() * r.v_ned));
+      }
     }
   }
   write_bag_metadata(dir, names);

@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Geometry>
+#include <GeographicLib/LocalCartesian.hpp>
 #include <nlohmann/json.hpp>
 
 #include "support/fuse_scored.hpp"
@@ -130,6 +132,106 @@ TEST(Ros2System, SimulatedDriveFusedFromABagMatchesTheSimulatedTruth) {
   EXPECT_NEAR(static_cast<double>(io::open_input(inputs[1].path).dataset.imu.size()), sim.imu.size() / 2.0, 2.0);
   fs::remove_all(root);
   fs::remove_all(bag);
+}
+
+// An Odometry topic (robot_localization's /odometry/filtered, say) in a local frame turned 35 deg
+// from east-north-up and shifted: placed on the GNSS fixes it is the simulated truth again, to
+// the fixes' noise over their number; an odometry with a 5 % scale error cannot be placed.
+TEST(Ros2System, AnOdometryPlacedOnTheGnssFixesIsTheTruthNotIndependent) {
+  const sim::Scenario sc = scenario();
+  const Dataset sim = sim::simulate(sc, 2);
+  const fs::path bag = fs::temp_directory_path() / "imunav_test_ros2_odometry";
+  test::OdometryTopic odom;
+  odom.psi_deg = 35;
+  odom.origin = Eigen::Vector3d(120, -40, 2);
+  odom.stride = 2;
+  test::bag_from_dataset(sim, bag, kBase, 1, &odom);
+
+  io::OpenedInput in = io::open_input(bag.string());
+  const Dataset& ds = in.dataset;
+  const io::RosConversion& c = in.ros2_conversion;
+  EXPECT_EQ(c.reference_topic, "/odometry/filtered");
+  EXPECT_FALSE(ds.info.truth_independent);
+  EXPECT_NE(ds.info.truth_source.find("placed on the Earth by a fit to the GNSS fixes of /gnss/fix"), std::string::npos)
+      << ds.info.truth_source;
+  EXPECT_NEAR(c.reference_psi_deg, 35.0, 0.3);
+  EXPECT_EQ(c.reference_fixes, sim.gnss.size());
+  ASSERT_EQ(ds.truth.size(), (sim.truth.size() + 1) / 2);
+  // The child frame is base_link, the IMU's imu_link: said, and taken as the same.
+  ASSERT_EQ(ds.warnings.size(), 1u);
+  EXPECT_NE(ds.warnings[0].find("the reference is the pose of 'base_link', the IMU's frame is 'imu_link'"), std::string::npos);
+
+  std::vector<TruthSample> truth = sim.truth;
+  for (TruthSample& r : truth) r.t += kBase;
+  const GeographicLib::LocalCartesian enu(truth[0].lat_deg, truth[0].lon_deg, truth[0].alt_m);
+  double h2 = 0, v2 = 0, vel = 0, att = 0;
+  for (std::size_t k = 0; k < ds.truth.size(); ++k) {
+    const TruthSample &a = ds.truth[k], &b = truth[2 * k];
+    ASSERT_NEAR(a.t, b.t, 1e-6);
+    double xa, ya, za, xb, yb, zb;
+    enu.Forward(a.lat_deg, a.lon_deg, a.alt_m, xa, ya, za);
+    enu.Forward(b.lat_deg, b.lon_deg, b.alt_m, xb, yb, zb);
+    h2 += ((xa - xb) * (xa - xb) + (ya - yb) * (ya - yb)) / ds.truth.size();
+    v2 += (za - zb) * (za - zb) / ds.truth.size();
+    vel = std::max(vel, (a.v_ned - b.v_ned).norm());
+    const Eigen::Quaterniond qa(a.q_nb[0], a.q_nb[1], a.q_nb[2], a.q_nb[3]), qb(b.q_nb[0], b.q_nb[1], b.q_nb[2], b.q_nb[3]);
+    att = std::max(att, qa.angularDistance(qb) * 180 / M_PI);
+  }
+  std::printf("[ ros2     ] odometry placed on %zu fixes: rotated %.3f deg (35 made), residual %.2f m; against the truth "
+              "%.3f m RMS horizontal, %.3f m vertical, velocity %.4f m/s, attitude %.3f deg at most\n",
+              c.reference_fixes, c.reference_psi_deg, c.reference_rms_m, std::sqrt(h2), std::sqrt(v2), vel, att);
+  // The fit's error is the fixes' noise averaged over their number: the residual / sqrt(n).
+  const double averaged = c.reference_rms_m / std::sqrt(static_cast<double>(c.reference_fixes));
+  EXPECT_LT(std::sqrt(h2), 2 * averaged);
+  EXPECT_LT(std::sqrt(v2), 2 * averaged);
+  EXPECT_LT(vel, 0.1);  // the rotation's error times the speed
+  EXPECT_LT(att, 0.3);
+
+  // The CLI writes it as truth.csv, marked not independent; fuse scores against it and says so.
+  const fs::path dir = fs::temp_directory_path() / "imunav_test_ros2_odometry_dataset";
+  const fs::path log = fs::temp_directory_path() / "imunav_test_ros2_odometry.log";
+  fs::remove_all(dir);
+  ASSERT_EQ(test::run_cli("decode " + bag.string() + " --dataset " + dir.string(), log), 0) << read_file(log.string());
+  std::string text = read_file(log.string());
+  EXPECT_NE(text.find("topic: reference /odometry/filtered"), std::string::npos) << text;
+  EXPECT_NE(text.find("(taken)"), std::string::npos) << text;
+  const Dataset back = io::read_dataset(dir.string());
+  ASSERT_EQ(back.truth.size(), ds.truth.size());
+  EXPECT_FALSE(back.info.truth_independent);
+  EXPECT_NEAR(back.truth[10].lat_deg, ds.truth[10].lat_deg, 1e-8);
+  EXPECT_TRUE(back.truth[10].q_nb.allFinite());
+  EXPECT_TRUE(back.truth[10].v_ned.allFinite());
+
+  // A 5 % scale error: the rigid fit leaves more than 3 x the fixes' accuracy; no truth, said.
+  odom.scale = 1.05;
+  test::bag_from_dataset(sim, bag, kBase, 1, &odom);
+  in = io::open_input(bag.string());
+  EXPECT_TRUE(in.dataset.truth.empty());
+  EXPECT_TRUE(in.ros2_conversion.reference_topic.empty());
+  ASSERT_FALSE(in.ros2_conversion.unused_topics.empty());
+  EXPECT_NE(in.ros2_conversion.unused_topics.back().find("/odometry/filtered (nav_msgs/msg/Odometry, "), std::string::npos);
+  EXPECT_NE(in.ros2_conversion.unused_topics.back().find("not used as the reference: the best fit to"), std::string::npos)
+      << in.ros2_conversion.unused_topics.back();
+  // Named, it is still not placed: a warning says why.
+  io::InputOptions named;
+  named.ros2.topics["reference"] = "/odometry/filtered";
+  in = io::open_input(bag.string(), named);
+  EXPECT_TRUE(in.dataset.truth.empty());
+  ASSERT_FALSE(in.dataset.warnings.empty());
+  EXPECT_NE(in.dataset.warnings.back().find("/odometry/filtered: not used as the reference: the best fit"), std::string::npos)
+      << in.dataset.warnings.back();
+
+  // Only the first 5 s of the drive: 5 fixes are too few to place it.
+  odom.scale = 1;
+  odom.span_s = 5;
+  test::bag_from_dataset(sim, bag, kBase, 1, &odom);
+  in = io::open_input(bag.string());
+  EXPECT_TRUE(in.dataset.truth.empty());
+  EXPECT_NE(in.ros2_conversion.unused_topics.back().find("not used as the reference: only 5 GNSS fix(es) within its time span"),
+            std::string::npos)
+      << in.ros2_conversion.unused_topics.back();
+  fs::remove_all(bag);
+  fs::remove_all(dir);
 }
 
 }  // namespace

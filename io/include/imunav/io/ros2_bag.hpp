@@ -20,6 +20,8 @@
 //   sensor_msgs/msg/MagneticField  header, magnetic_field (x,y,z, tesla), magnetic_field_covariance[9]
 //   sensor_msgs/msg/NavSatFix      header, status (int8 status, uint16 service), latitude,
 //                            longitude, altitude, position_covariance[9], uint8 position_covariance_type
+//   nav_msgs/msg/Odometry    header, string child_frame_id, pose (position x,y,z, orientation
+//                            x,y,z,w, covariance[36]), twist (linear, angular, covariance[36])
 // Other types are counted, not read (their message data stays in the database).
 //
 // What the reader does with problems (none is silent: each is counted in RosBagReport, the first
@@ -55,8 +57,7 @@ class CdrError : public std::runtime_error {
 // The message types read (kinds of RosTopic).
 enum class RosType { other, imu, magnetic_field, nav_sat_fix, odometry };
 
-// "sensor_msgs/msg/Imu" -> imu, ..., "nav_msgs/msg/Odometry" -> odometry (counted, not decoded),
-// anything else -> other. The ROS 1 style names without "/msg/" are accepted too.
+// "sensor_msgs/msg/Imu" -> imu, ..., "nav_msgs/msg/Odometry" -> odometry, anything else -> other. The ROS 1 style names without "/msg/" are accepted too.
 RosType ros_type_of(const std::string& type);
 
 struct RosHeader {
@@ -96,10 +97,20 @@ struct RosNavSatFix : RosStamp {
   std::uint8_t position_covariance_type = 0;         // 0 unknown, 1 approximated, 2 diagonal known, 3 known
 };
 
+// nav_msgs/msg/Odometry: the pose of child_frame_id in header.frame_id (REP-105: a world-fixed
+// frame such as odom or map, z up), the twist in child_frame_id.
+struct RosOdometry : RosStamp {
+  std::string child_frame_id;
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();  // m, header.frame_id
+  std::array<double, 4> orientation{};                 // x, y, z, w: child frame -> header.frame_id
+  Eigen::Vector3d linear = Eigen::Vector3d::Zero();    // twist.linear, m/s, child frame
+};
+
 // Decoding one message's bytes (the messages.data blob); CdrError on anything out of bounds.
 RosImu decode_ros_imu(std::string_view cdr);
 RosMagneticField decode_ros_magnetic_field(std::string_view cdr);
 RosNavSatFix decode_ros_nav_sat_fix(std::string_view cdr);
+RosOdometry decode_ros_odometry(std::string_view cdr);
 
 // One topic of the bag (topics of the same name in several files are one topic).
 struct RosTopic {
@@ -110,6 +121,7 @@ struct RosTopic {
   std::vector<RosImu> imu;
   std::vector<RosMagneticField> mag;
   std::vector<RosNavSatFix> fix;
+  std::vector<RosOdometry> odom;
 };
 
 struct RosBagReport : DecodeReport {

@@ -13,9 +13,13 @@
 //          (no fix) not used; lat, lon, alt (above the WGS84 ellipsoid; NaN altitude dropped);
 //          fix = 3 for STATUS_FIX, 4 for SBAS / GBAS; h_acc = sqrt((c_EE + c_NN) / 2) and v_acc =
 //          sqrt(c_UU) of position_covariance when position_covariance_type >= 1, else empty.
-//   Odometry (nav_msgs/msg/Odometry) is not used as a reference: its pose is in a local frame
-//          (odom / map) that has no place on the Earth without an anchor and whose axes need not
-//          be east-north-up; it is listed among the topics not used, with that reason.
+//   truth  a nav_msgs/msg/Odometry topic (named as "reference", or of several the one whose fit
+//          is best) placed on the Earth by a fit to the GNSS fixes (ros2_reference.hpp:
+//          a rotation about up and a shift; refused, with the reason, when the fit is poor or
+//          ill-posed): pose -> lat, lon, alt; orientation (FLU child frame -> odometry frame)
+//          -> q_nb (FRD -> NED); twist.linear (child frame) -> v_ned. Not independent (it is
+//          fitted to the same fixes; robot_localization's output fuses them too):
+//          DatasetInfo::truth_independent = false, truth_source says how it was placed.
 // Frames: REP-103 body axes are FLU (x forward, y left, z up); imunav's are FRD, so the vectors
 // are taken as (x, -y, -z). A frame_id ending in "_ned" (REP-145's name for a device that
 // reports NED / FRD) is taken as FRD already. RosOptions::R_body_sensor then takes these FRD
@@ -41,7 +45,7 @@ namespace imunav::io {
 struct RosOptions {
   // The FRD sensor axes (after the FLU -> FRD flip) to the body; identity: the IMU is the body.
   Eigen::Matrix3d R_body_sensor = Eigen::Matrix3d::Identity();
-  // Topic names chosen by the caller: "imu", "mag", "gnss" -> topic name; a named topic must
+  // Topic names chosen by the caller: "imu", "mag", "gnss", "reference" -> topic name; a named topic must
   // exist with the right type (InputError otherwise). Unnamed streams are chosen by type.
   std::map<std::string, std::string> topics;
 };
@@ -62,6 +66,10 @@ struct RosConversion {
   std::string imu_frame, mag_frame, gnss_frame;  // header.frame_id of the first message taken
   bool imu_ned = false;                          // frame_id ending in _ned: taken as FRD
   std::vector<std::string> unused_topics;        // "/camera/image (sensor_msgs/msg/Image, 300 messages)"
+  // The Odometry reference (truth.csv), when one was placed.
+  std::string reference_topic, reference_frame, reference_child_frame;
+  std::size_t reference_samples = 0, reference_dropped = 0, reference_fixes = 0;
+  double reference_psi_deg = 0, reference_rms_m = 0;  // the fit: rotation to east-north-up, horizontal residual
 };
 
 // The dataset of a bag; InputError (naming the bag) if it has no IMU topic with two usable samples
