@@ -113,6 +113,7 @@ void enable_motion_aids(const imunav::Config& config, double g0, bool vehicle, b
   // mode the ZUPT is gated at least as strictly as the non-holonomic constraint.
   su.gate_zupt = fusion::chi_square_quantile<double>(
       3, su.nhc_on ? std::min(config.zupt.gate_probability, config.vehicle.gate_probability) : config.zupt.gate_probability);
+  su.gate_zupt_aided = std::min(su.gate_zupt, fusion::chi_square_quantile<double>(3, config.zupt.aided_gate_probability));
   su.gate_nhc = fusion::chi_square_quantile<double>(2, config.vehicle.gate_probability);
   su.gate_step = fusion::chi_square_quantile<double>(3, config.walking.gate_probability);
 }

@@ -72,7 +72,7 @@ struct Setup {
   StillDetection still_det;
   std::vector<Step> steps;
   Eigen::Matrix3d C_vb = Eigen::Matrix3d::Identity();  // IMU body -> vehicle frame
-  double gate_zupt = 0, gate_nhc = 0, gate_step = 0;
+  double gate_zupt = 0, gate_zupt_aided = 0, gate_nhc = 0, gate_step = 0;  // gate_zupt_aided: while GNSS aids
   double walk_min_gnss_gap_s = 0;  // steps fused only this long after the last fused GNSS fix (a detected walker)
 };
 

@@ -175,13 +175,22 @@ void Pass::apply_aids(std::size_t k) {
   bool still = su_.zupt_on && su_.still_det.still[k] && !moving && speed < config_.zupt.max_speed_m_s;
   // Still only if the window-mean specific force is the gravity the attitude predicts.
   if (still) still = online::force_is_gravity(filter_, su_.still_det.mean_f_b[k], config_.zupt.accel_gravity_tol_m_s2);
-  // Vehicle mode: the gravity check alone can be fooled: ZUPTs while a vehicle creeps off tilt
-  // the attitude (and the accel bias) until the prediction follows the acceleration. A device at
-  // rest does not change its f_b, so once a still period has lasted a detector window its mean
-  // specific force is the anchor, and a change beyond still_accel_change_m_s2 ends it; before
-  // that (a device settling into rest) the anchor follows. The anchor is taken anew once the
-  // detector let go. (A hand-held device sways at rest: the other modes do without.)
-  if (su_.nhc_on) {
+  // While GNSS aids (a position fused within zupt.aided_window_s) the velocity is known, and a
+  // ZUPT far outside it is motion the detector cannot see: the gate is then the stricter
+  // zupt.aided_gate_probability. After a free-inertial stretch the velocity error may be far
+  // outside any gate, and zupt.gate_probability (default: none) applies.
+  const bool aided = t - last_gnss_fused_t_ < config_.zupt.aided_window_s;
+  const double gate = aided ? su_.gate_zupt_aided : su_.gate_zupt;
+  // Vehicle mode, and without a platform aid while GNSS aids: the gravity check alone can be
+  // fooled. ZUPTs while a vehicle pulls away smoothly tilt the attitude (and the accel bias) until
+  // the prediction follows the acceleration. A device at rest does not change its f_b, so once a
+  // still period has lasted a detector window its mean specific force is the anchor, and a change
+  // beyond vehicle.still_accel_change_m_s2 ends it; before that (a device settling into rest) the
+  // anchor follows. The anchor is taken anew once the detector let go. A hand-held device sways
+  // at rest, which this would cut into pieces: walking mode, and free-inertial stretches where a
+  // ZUPT is all there is, do without. (The online engine's detector anchors in every mode.)
+  const bool checked = su_.nhc_on || (aided && !su_.walk_on);
+  if (checked) {
     const Eigen::Vector3d& f_b = su_.still_det.mean_f_b[k];
     if (!still) {
       rest_anchor_set_ = rest_anchor_set_ && su_.still_det.still[k];
@@ -197,12 +206,14 @@ void Pass::apply_aids(std::size_t k) {
         still = false;
       }
     }
+  } else {
+    rest_anchor_set_ = false;
   }
-  // Vehicle mode: a rolling car's rate is not its gyro bias (the window-mean rate against the
+  // The same cases: a rolling car's rate is not its gyro bias (the window-mean rate against the
   // bias state, gated as the ZUPT is, tells a creep from a stop).
-  if (still && su_.nhc_on) {
+  if (still && checked) {
     const Eigen::Vector3d r = su_.still_det.mean_w_b[k] / su_.fs - seg<State::DeltaAngleBias>(filter_.state());
-    still = online::rate_is_bias(filter_, r, config_.zupt.rate_noise_rad_s / su_.fs, su_.gate_zupt);
+    still = online::rate_is_bias(filter_, r, config_.zupt.rate_noise_rad_s / su_.fs, gate);
   }
   if (still && !was_still_) ++sum_->still_periods;
   was_still_ = still;
@@ -213,7 +224,7 @@ void Pass::apply_aids(std::size_t k) {
     if (freeze) freeze_yaw(filter_, su_.nav, var_yaw);
     const double sv = config_.zupt.velocity_noise_m_s;
     ++sum_->zupt.input;
-    const auto u = filter_.fuse_zero_velocity(Eigen::Matrix3d::Identity() * (sv * sv), su_.gate_zupt);
+    const auto u = filter_.fuse_zero_velocity(Eigen::Matrix3d::Identity() * (sv * sv), gate);
     note(sum_->zupt, EventStream::Zupt, u);
     if (u.accepted() && config_.zupt.zaru) {
       const double sr = config_.zupt.rate_noise_rad_s / su_.fs;

@@ -273,6 +273,12 @@ const std::vector<Entry>& table() {
       {"zupt.gate_probability", Kind::number, IMUNAV_REF(double, zupt.gate_probability), kProbability, {}, false, "",
        "chi-square gate on the ZUPT and ZARU innovations (1 disables: after a free-inertial stretch the velocity error is "
        "far outside any gate, and a still device has no velocity); a ZARU follows only an accepted ZUPT"},
+      {"zupt.aided_gate_probability", Kind::number, IMUNAV_REF(double, zupt.aided_gate_probability), kProbability, {}, false,
+       "", "chi-square gate on the ZUPT (and the still window's rate check) while GNSS aids, a position fused within "
+       "zupt.aided_window_s: the velocity is known then, and an innovation beyond the gate is motion the detector cannot "
+       "see (a car pulling away smoothly); the stricter of this and zupt.gate_probability applies"},
+      {"zupt.aided_window_s", Kind::number, IMUNAV_REF(double, zupt.aided_window_s), kPositive, {}, false, "s",
+       "a ZUPT counts as GNSS-aided (zupt.aided_gate_probability) when a GNSS position was fused within this before it"},
 
       {"vehicle.enabled", Kind::boolean, IMUNAV_REF(bool, vehicle.enabled), kAny, {}, false, "",
        "land-vehicle mode (imunav fuse --vehicle): non-holonomic constraint while moving, ZUPT when stopped"},
@@ -289,7 +295,7 @@ const std::vector<Entry>& table() {
        "mean direction of the body-frame velocity while driving; roll is not observable this way and stays); "
        "summary platform.mount"},
       {"vehicle.still_accel_change_m_s2", Kind::number, IMUNAV_REF(double, vehicle.still_accel_change_m_s2), kPositive,
-       {}, false, "m/s^2", "still (vehicle mode): also the mean specific-force vector (body axes) within this of its "
+       {}, false, "m/s^2", "still (vehicle mode, and without a platform aid while GNSS aids): also the mean specific-force vector (body axes) within this of its "
        "value once the still period has lasted zupt.window_s; the updates of a still period cannot hide a slow start "
        "this way, as they can tilt the attitude the gravity check uses"},
       {"vehicle.axle_offset_m", Kind::number, IMUNAV_REF(double, vehicle.axle_offset_m), kNonNegative, {}, false, "m",

@@ -312,6 +312,36 @@ TEST(MotionAids, TheOnlineEngineTakesNoCreepForAStop) {
   EXPECT_LT(early, 2.5);
 }
 
+// rtk-drive-a pulls away smoothly 34 s and 205 s after its start: no vibration and |f| near g,
+// so the still detector calls the first two seconds of each still. Without a platform aid (fuse
+// --zupt --platform none) a ZUPT each 0.1 s held the speed near 0 while the car reached 1.2 m/s,
+// tilting the attitude: 1.994 m horizontal RMS, against 1.524 m without ZUPT. Such a still
+// period now also needs the specific-force anchor and the rate check of vehicle mode, and while
+// GNSS aids the ZUPT is gated (zupt.aided_gate_probability): 1.369 m (docs/validation.md).
+TEST(MotionAids, AZuptWithoutAPlatformAidCannotHideASmoothPullAway) {
+  const imunav::Dataset ds = io::read_dataset(kRoot + "/examples/rtk-drive-a");
+  const double t0 = ds.imu.front().t;
+  imunav::Config cfg = io::default_config();
+  cfg.platform.detect = false;
+  cfg.smoother.enabled = false;
+  cfg.zupt.enabled = true;
+  const FusedRun with = fuse_run(ds, cfg);
+  cfg.zupt.enabled = false;
+  const FusedRun without = fuse_run(ds, cfg);
+  const double v_with = std::max(max_velocity_error(with, ds, t0 + 34, t0 + 38), max_velocity_error(with, ds, t0 + 205, t0 + 209));
+  const double v_without =
+      std::max(max_velocity_error(without, ds, t0 + 34, t0 + 38), max_velocity_error(without, ds, t0 + 205, t0 + 209));
+  const double rms_with = analysis::evaluate(with.rows, ds.truth).horizontal_rms_m;
+  const double rms_without = analysis::evaluate(without.rows, ds.truth).horizontal_rms_m;
+  std::printf("[ aids zupt ] rtk-drive-a forward, no platform aid: with ZUPT %.3f m (%zu ZUPTs, %zu gated), without %.3f m; "
+              "largest velocity error while pulling away %.2f / %.2f m/s\n",
+              rms_with, with.summary.zupt.fused, with.summary.zupt.gated, rms_without, v_with, v_without);
+  EXPECT_EQ(with.summary.platform.mode, "none");
+  EXPECT_GT(with.summary.zupt.fused, 350u);  // the stops are still taken (437 before, 404 now)
+  EXPECT_LT(rms_with, rms_without);          // the aid does not hurt
+  EXPECT_LT(v_with, 0.6);  // 1.26 m/s before (0.66 without ZUPT)
+}
+
 // The drive's second half (from its midpoint, the car at 9 m/s) with three 30 s gaps: GNSS covers
 // 36 % of it. The platform test reads the direction of the reference pass's velocity in the body;
 // in and after the gaps that velocity wanders sideways, and over all samples the car moved

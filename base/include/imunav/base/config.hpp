@@ -136,6 +136,8 @@ struct ZuptConfig {
   double rate_noise_rad_s = 0.005;      // ZARU 1-sigma per axis of the window-mean rate
   double update_rate_hz = 10.0;         // updates per second while still
   double gate_probability = 1.0;        // chi-square gate (1: none; a still device has no velocity)
+  double aided_gate_probability = 0.9999;  // the gate while GNSS aids (a position fused within aided_window_s)
+  double aided_window_s = 2.0;
 };
 
 // Land vehicle: non-holonomic constraint while moving; stops by ZUPT.
@@ -146,7 +148,7 @@ struct VehicleConfig {
   double vertical_noise_m_s = 0.1;      // 1-sigma of the vertical velocity
   double min_speed_m_s = 1.0;           // applied above this speed (filter estimate)
   bool estimate_mount = true;           // mount_rpy_deg from the GNSS-aided reference pass when it can be (engine/platform.hpp)
-  double still_accel_change_m_s2 = 0.2;  // still also needs the mean f within this of its value at the start of the still period
+  double still_accel_change_m_s2 = 0.2;  // still (also without a platform aid while GNSS aids) needs the mean f within this of its value at the start of the still period
   double axle_offset_m = 1.5;           // 1-sigma of the IMU's distance to the rear axle: lateral noise grows by |w_z| times it
   double update_rate_hz = 10.0;
   double gate_probability = 0.9999;
