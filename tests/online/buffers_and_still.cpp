@@ -72,6 +72,29 @@ TEST(StillDetector, RestIsStillAndASmoothPullAwayIsNot) {
   EXPECT_EQ(still_turning, 0);
 }
 
+// A window filled with raw rates and then rid of an offset is the window that took the rates
+// without it from the start: the same mean rate, the same verdicts on the samples that follow.
+TEST(StillDetector, AnOffsetRemovedFromTheWindowIsAsIfNeverThere) {
+  const double g = 9.81;
+  const V3 offset(0.039, 0.018, -0.004);  // a consumer gyro's zero-rate offset, rad/s
+  StillDetector<double, 64> raw, clean;
+  raw.configure(50, StillThresholds<double>());
+  clean.configure(50, StillThresholds<double>());
+  for (int k = 0; k < 70; ++k) {  // past the window: some samples already replaced
+    const V3 w(0.002 * std::sin(0.3 * k), 0.001 * std::cos(0.7 * k), 0.0005 * k / 70.0);
+    raw.add(V3(0, 0, -g), w + offset, g);
+    clean.add(V3(0, 0, -g), w, g);
+  }
+  EXPECT_GT((raw.mean_rate() - clean.mean_rate()).norm(), 0.04);
+  raw.remove_rate(offset);
+  EXPECT_LT((raw.mean_rate() - clean.mean_rate()).norm(), 1e-15);
+  for (int k = 0; k < 100; ++k) {
+    const V3 w(0, 0, k < 60 ? 0.0 : 0.1);  // still, then turning
+    EXPECT_EQ(raw.add(V3(0, 0, -g), w, g), clean.add(V3(0, 0, -g), w, g)) << k;
+  }
+  EXPECT_LT((raw.mean_rate() - clean.mean_rate()).norm(), 1e-15);
+}
+
 }  // namespace
 
 namespace {

@@ -47,4 +47,28 @@ TEST(GyroZeroRateOffset, AFewDegreesPerSecondDoNotHideTheStops) {
   EXPECT_LT(o1, 1.25 * o0 + 0.1);
 }
 
+// The online engine levels on the first second, takes the window's mean rate as the gyro bias,
+// and its still detector then tests the rate without that bias. The detector's window had been
+// filled with the leveling's raw rates, so the first ZARU measured the offset twice: a 2.2 deg/s
+// roll-gyro offset became a 4 deg/s bias, the roll drifted 2 deg in a few seconds of standing,
+// the gravity check stopped every ZUPT, and with --vehicle the drive never found its heading.
+TEST(GyroZeroRateOffset, TheOnlineEngineTakesTheOffsetOnce) {
+  json imu = {{"preset", "mpu6050"}, {"rate_hz", 200}, {"gyro_turn_on_bias", 0.0}};
+  const Eigen::Vector3d offset(0.039, 0.018, -0.004);  // rad/s: 2.2, 1.0, -0.2 deg/s
+  imu["gyro_bias"] = {offset.x(), offset.y(), offset.z()};
+  const imunav::Dataset d = sim::simulate(consumer_drive(imu), 3);
+  imunav::Config c = io::default_config();
+  c.vehicle.enabled = true;
+  std::vector<imunav::TrajectoryRow> rows;
+  engine::run_online(d, c, {}, [&](const imunav::TrajectoryRow& r) { rows.push_back(r); });
+  double worst = 0;  // the bias estimate's error while the car stands (it sets off at 20 s)
+  for (const imunav::TrajectoryRow& r : rows)
+    if (r.t > 2 && r.t < 19) worst = std::max(worst, (r.b_g - offset).norm());
+  const double rms = analysis::evaluate(rows, d.truth).horizontal_rms_m;
+  std::printf("[ gyro offset ] online --vehicle, a 2.2 deg/s roll-gyro offset: bias error at rest %.3f deg/s at most, "
+              "horizontal RMS %.3f m\n", worst * 180 / M_PI, rms);
+  EXPECT_LT(worst * 180 / M_PI, 0.2);  // 1.8 deg/s before
+  EXPECT_LT(rms, 10.0);                // no heading, no trajectory before
+}
+
 }  // namespace

@@ -269,6 +269,10 @@ class Engine {
       diag<fusion::State::AccelerometerScale>(P, Vec3::Constant(cfg_.sigma_accel_scale));
     }
     filter_.set_error_covariance(P);
+    // The detector's window holds the leveling's raw rates; from here it takes the rate without
+    // the bias state (aids()), and the ZARU measures its mean plus that bias: a window of raw
+    // rates would measure the offset twice (a 2.2 deg/s offset became a 4 deg/s bias).
+    still_.remove_rate(fusion::seg<fusion::State::DeltaAngleBias>(x) * cfg_.imu_rate_hz);
     if (projection_.valid()) place_at_fix(last_fix_);
     phase_ = Phase::Heading;
     // Auto: the in-motion GNSS alignment when a fix came while leveling, else the magnetometer.

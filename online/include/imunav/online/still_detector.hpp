@@ -104,6 +104,16 @@ class StillDetector {
   // The mean specific force over the window (the gravity check against the attitude).
   Vec3 mean_force() const { return n_ > 0 ? Vec3(sf_ / T(n_)) : Vec3::Zero(); }
 
+  // Takes `dw` out of the rates the window holds, as if they had been added without it (the gyro
+  // bias known once the leveling window that filled the detector ends).
+  void remove_rate(const Vec3& dw) {
+    for (int i = 0; i < n_; ++i) {
+      w_[i] -= dw;
+      r_[i] = w_[i].norm();
+    }
+    resum();
+  }
+
   // Adds one sample; returns whether the window ending at it is still (false until it is full).
   bool add(const Vec3& f_b, const Vec3& w_b, T g) {
     const T a = f_b.norm(), r = w_b.norm();
