@@ -305,11 +305,17 @@ TEST(MotionAids, TheOnlineEngineTakesNoCreepForAStop) {
       if (x.t > t0 + 42 && x.t < t0 + 72) m = std::max(m, x.horizontal_m);
     early = 100 * m / distance(ds, t0 + 42, t0 + 72);
   }
+  // Without the vehicle aid, while GNSS aids: the rate check too (1.748 m before it, 1.534 m with it).
+  cfg.vehicle.enabled = false;
+  std::vector<imunav::TrajectoryRow> rows;
+  engine::run_online(full, cfg, {}, [&](const imunav::TrajectoryRow& r) { rows.push_back(r); });
+  const double plain = analysis::evaluate(rows, full.truth).horizontal_rms_m;
   std::printf("[ aids nhc  ] rtk-drive-a online --vehicle: horizontal RMS %.3f m; a 30 s gap 7 s after the start: "
-              "worst %.1f %% of the distance\n",
-              whole, early);
+              "worst %.1f %% of the distance; without the vehicle aid %.3f m\n",
+              whole, early, plain);
   EXPECT_LT(whole, 1.35);
   EXPECT_LT(early, 2.5);
+  EXPECT_LT(plain, 1.65);
 }
 
 // rtk-drive-a pulls away smoothly 34 s and 205 s after its start: no vibration and |f| near g,

@@ -567,7 +567,7 @@ class Engine {
     }
     if (cfg_.zupt && zupt_every_ > 0 && ++since_zupt_ >= zupt_every_) {
       since_zupt_ = 0;
-      if (still && filter_.velocity().norm() < cfg_.zupt_max_speed_m_s && at_rest()) {
+      if (still && filter_.velocity().norm() < cfg_.zupt_max_speed_m_s && at_rest(s.t_us)) {
         const T n2 = cfg_.zupt_noise_m_s * cfg_.zupt_noise_m_s;
         const auto st = nudge([&] { return filter_.fuse_zero_velocity(Mat3::Identity() * n2, cfg_.zupt_gate_nis).status; });
         if (st == fusion::UpdateStatus::Accepted) {
@@ -599,11 +599,13 @@ class Engine {
 
   // The host's checks on a still window (still_detector.hpp, as Pass::apply_aids makes them): the
   // specific force is gravity; in vehicle mode also no ZUPT above the aid's minimum speed (the
-  // filter's estimate), and the rate is the gyro bias.
-  bool at_rest() const {
+  // filter's estimate); in vehicle mode, and without the walking aid while GNSS aids, the rate is
+  // the gyro bias (a car pulling away smoothly turns a little, a hand-held walker sways).
+  bool at_rest(std::int64_t t_us) const {
     if (!force_is_gravity(filter_, still_.mean_force(), cfg_.still.gravity_tol_m_s2)) return false;
-    if (!cfg_.vehicle) return true;
-    if (filter_.velocity().norm() > cfg_.vehicle_min_speed_m_s) return false;  // still needs a stop
+    const bool aided = last_fused_fix_us_ != 0 && dt_of(t_us - last_fused_fix_us_) < cfg_.zupt_aided_window_s;
+    if (!cfg_.vehicle && (cfg_.walking || !aided)) return true;
+    if (cfg_.vehicle && filter_.velocity().norm() > cfg_.vehicle_min_speed_m_s) return false;  // still needs a stop
     // The detector's rate has the bias state taken out already.
     return rate_is_bias(filter_, Vec3(still_.mean_rate() / cfg_.imu_rate_hz), cfg_.zaru_noise_rad_s / cfg_.imu_rate_hz,
                         cfg_.zupt_gate_nis);

@@ -111,6 +111,9 @@ struct Config {
   // Unlike the host's ZUPT (no gate), gated: a vehicle that pulls away smoothly can look still
   // (no vibration, |f| near g) while the filter already knows it moves.
   T zupt_gate_nis = T(21.1075);
+  // While GNSS aids (a fix fused within zupt_aided_window_s; the host's zupt.aided_window_s),
+  // also without the vehicle aid the still window's rate must be the gyro bias (not walking).
+  T zupt_aided_window_s = T(2);
   // After each accepted ZUPT the zero-angular-rate update: the window's mean rate is the gyro bias.
   bool zaru = true;
   T zaru_noise_rad_s = T(0.005);
