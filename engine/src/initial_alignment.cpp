@@ -185,6 +185,7 @@ void initial_position(const imunav::Dataset& data, const imunav::Config& config,
       su.sigma_v0.head<2>().setConstant(std::max(config.init.sigma_velocity_m_s, speed + noise));
     }
   }
+  su.start_at_rest = !moving;
   sum.alignment.speed_m_s = std::hypot(su.v0.x(), su.v0.y());
   // The fix carried back to t0 with that velocity; its uncertainty grown by the velocity's over
   // the time between them, and by 2 m/s of unknown motion at a start taken as still.
@@ -232,11 +233,12 @@ void align(const imunav::Dataset& data, const imunav::Config& config, const Setu
 
 // Heading alignment: rotate the free-yaw attitude by yaw_n about the navigation z axis and
 // restart the states that were integrated in the wrong frame (velocity, position, accel bias).
-void Pass::align_heading(double yaw_n, double sigma_yaw, const imunav::GnssSample& g) {
-  const Eigen::Quaterniond q =
-      (Eigen::Quaterniond(Eigen::AngleAxisd(yaw_n, Eigen::Vector3d::UnitZ())) * q_nb_ned()).normalized();
+void Pass::align_heading(double yaw_n, double sigma_yaw, const imunav::GnssSample& g, bool rotate_velocity) {
+  const Eigen::AngleAxisd Rz(yaw_n, Eigen::Vector3d::UnitZ());
+  const Eigen::Quaterniond q = (Eigen::Quaterniond(Rz) * q_nb_ned()).normalized();
   fusion::NominalVector<double> x = filter_.state();
   seg<State::Orientation>(x) = fusion::vec_from_quat<double>(su_.nav.in(q));
+  if (rotate_velocity) seg<State::Velocity>(x) = su_.nav.in(Eigen::Vector3d(Rz * v_ned()));
   seg<State::DeltaVelocityBias>(x).setZero();
   filter_.set_state(x);
   fusion::ErrorCovariance<double> P = filter_.error_covariance();
@@ -283,9 +285,61 @@ bool Pass::try_align(const imunav::GnssSample& g) {
       yaw_fix = aligner_.yaw();
       sigma_fix = std::max(aligner_.sigma_yaw(), 1.0 * kDeg);
     }
+  } else if (have_prev_fix_ && su_.start_at_rest && !ins_chord_failed_) {
+    // No velocity in the file, a start at rest (the first fixes show no motion, initial_position):
+    // the fixes' displacement from the last fix at rest
+    // against the free-yaw frame's own over the same time. The frame's velocity started known
+    // (zero), so its displacement is the path in that frame, whatever way the device is mounted:
+    // yaw = course(fixes) - course(inertial). Once the inertial speed shows motion the fixes
+    // only feed this (an update with an unknown heading would pull the frame's velocity towards
+    // them); sigma: the chord's noise angle, the inertial displacement's error from 0.1 m/s^2 of
+    // tilt and bias over the chord's time, and 2 deg.
+    const Eigen::Vector3d p_free = su_.nav.out(filter_.position());
+    const Eigen::Vector3d d = su_.frame.to_ned({g.lat_deg, g.lon_deg, g.alt_m}) -
+                              su_.frame.to_ned({course_anchor_.lat_deg, course_anchor_.lon_deg, course_anchor_.alt_m});
+    const Eigen::Vector2d d_ins = (p_free - ins_anchor_ned_).head<2>();
+    const double dt = g.t - course_anchor_.t;
+    const double noise = std::sqrt(gnss_position_noise(g)(0, 0) + gnss_position_noise(course_anchor_)(0, 0));
+    // Moving: an inertial speed above 3 sigma of the filter's (and course_min_speed_m_s).
+    const Eigen::Matrix3d P_v = su_.nav.out(Eigen::Matrix3d(cov<State::Velocity, State::Velocity>(filter_.error_covariance())));
+    const double s_v = std::sqrt(0.5 * (P_v(0, 0) + P_v(1, 1)));
+    // Or the velocity grew by more than 0.5 m/s since the previous fix: a car pulling away
+    // gains 1-2 m/s a second, while at rest the fixes' corrections move it by tenths.
+    const bool gained = (v_ned() - prev_v_ins_).head<2>().norm() > 0.5;
+    prev_v_ins_ = v_ned();
+    if (!moved_ && (gained || v_ned().head<2>().norm() >= std::max(ic_.course_min_speed_m_s, 3.0 * s_v))) moved_ = true;
+    if (!moved_) {
+      course_anchor_ = g;  // still at rest: fused, and the anchor follows
+      ins_anchor_ned_ = p_free;
+    } else if (d.head<2>().norm() > 5.0 * noise && d_ins.norm() > 5.0 * noise) {
+      // The two displacements must agree in length (to a third), or the inertial one is not the
+      // path (a drift, a tilt from leveling in motion, a walker's sway taken for a start).
+      const double ratio = d_ins.norm() / d.head<2>().norm();
+      if (ratio > 0.75 && ratio < 1.0 / 0.75) {
+        yaw_fix = std::atan2(d.y(), d.x()) - std::atan2(d_ins.y(), d_ins.x());
+        sigma_fix = std::sqrt(std::pow(noise / d.head<2>().norm(), 2) + std::pow(0.05 * dt * dt / d_ins.norm(), 2) +
+                              std::pow(2.0 * kDeg, 2));
+      } else {
+        ins_chord_failed_ = true;
+      }
+    } else if (dt > 10.0) {
+      ins_chord_failed_ = true;  // no chord in 10 s of motion: the inertial displacement drifts
+    }
+    if (ins_chord_failed_) {  // the body-x course below, from this fix on, fused again
+      moved_ = false;
+      course_anchor_ = g;
+    }
+    if (std::isfinite(yaw_fix)) {
+      prev_fix_ = g;
+      align_heading(yaw_fix, sigma_fix, g, true);
+      return false;
+    }
+    prev_fix_ = g;
+    return moved_;
   } else if (have_prev_fix_) {
-    // No velocity in the file: course over ground along the chord from an anchor fix (body x
-    // forward, straight travel), once the chord stands well above the noise of its two fixes.
+    // No velocity in the file, a start in motion: course over ground along the chord from an
+    // anchor fix (body x forward, straight travel), once the chord stands well above the noise of
+    // its two fixes.
     if (g.t - course_anchor_.t > 30.0) course_anchor_ = prev_fix_;
     const Eigen::Vector3d d = su_.frame.to_ned({g.lat_deg, g.lon_deg, g.alt_m}) -
                               su_.frame.to_ned({course_anchor_.lat_deg, course_anchor_.lon_deg, course_anchor_.alt_m});
@@ -297,6 +351,7 @@ bool Pass::try_align(const imunav::GnssSample& g) {
     }
   } else {
     course_anchor_ = g;
+    ins_anchor_ned_ = su_.nav.out(filter_.position());
   }
   prev_fix_ = g;
   have_prev_fix_ = true;

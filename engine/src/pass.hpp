@@ -137,7 +137,8 @@ class Pass {
   void check_covariance();
   void check_saturation(std::size_t k);
   bool try_align(const imunav::GnssSample& g);  // true: the fix was consumed by the alignment
-  void align_heading(double yaw_n, double sigma_yaw, const imunav::GnssSample& g);
+  // rotate_velocity: the velocity state is the free-yaw frame's own (not pulled to fixes), turn it too.
+  void align_heading(double yaw_n, double sigma_yaw, const imunav::GnssSample& g, bool rotate_velocity = false);
   void reset_to_fix(const imunav::GnssSample& g);
   Eigen::Matrix3d gnss_position_noise(const imunav::GnssSample& g) const;
   Eigen::Vector3d gnss_velocity_tangent(const imunav::GnssSample& g) const;  // local NED at the fix -> tangent plane
@@ -178,6 +179,10 @@ class Pass {
   imunav::GnssSample course_anchor_;  // start of the chord for the course alignment without velocity
   bool have_prev_fix_ = false;
   bool moved_ = false;  // the GNSS speed has exceeded init.course_min_speed_m_s
+  // Without GNSS velocity, after a still start: the free-yaw frame's position at course_anchor_
+  // (the last fix at rest), whose displacement since is compared with the fixes' (try_align).
+  Eigen::Vector3d ins_anchor_ned_ = Eigen::Vector3d::Zero();
+  bool ins_chord_failed_ = false;  // it did not align in time: the body-x course from here
   Eigen::Vector3d prev_v_ins_ = Eigen::Vector3d::Zero();
   std::size_t consecutive_gated_ = 0;
   double next_zupt_t_ = -INFINITY, next_nhc_t_ = -INFINITY;

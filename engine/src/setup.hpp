@@ -66,6 +66,7 @@ struct Setup {
   // Initial velocity (NED) and its 1-sigma per axis: zero and init.sigma_velocity_m_s, or the
   // first fixes' velocity for a start in motion (initial_alignment.hpp).
   Eigen::Vector3d v0 = Eigen::Vector3d::Zero(), sigma_v0 = Eigen::Vector3d::Constant(0.5);
+  bool start_at_rest = false;  // the first fixes show no motion (initial_position): the start velocity is zero
   double gate_gnss = 0, gate_gnss_h = 0, gate_mag = 0;  // gate_gnss_h: 2 dof (horizontal velocity)
   // Motion aids (motion_aids.hpp): which are on, the still flags and steps, the gates.
   bool zupt_on = false, nhc_on = false, walk_on = false;

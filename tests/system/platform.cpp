@@ -54,6 +54,37 @@ TEST(PlatformRecordings, TheRealDriveIsAVehicleAndItsAidLowersTheError) {
   }
 }
 
+// The real drive as a device nobody configured would record it: no sensor_to_body, no lever arm,
+// the IMU in its own axes (upside down and facing backwards in the car), and turned again about
+// each axis. Its fixes have no velocity, and the course-over-ground alignment took the IMU's x
+// axis as forward: 126 m horizontal RMS (a heading 180 deg off), 104-123 m turned. The start is
+// at rest, so the fixes' displacement is now compared with the free-yaw frame's own since the
+// last fix at rest, whatever the mounting: each run is a vehicle again, as good as configured.
+TEST(PlatformRecordings, TheRealDriveRecordedInAnyMountingIsAsGoodAsConfigured) {
+  const imunav::Dataset recorded = io::read_dataset(kRoot + "/examples/rtk-drive-a");
+  imunav::Config c = io::default_config();
+  c.smoother.enabled = false;
+  const double configured = fuse(recorded, c).stats.horizontal_rms_m;
+  const Eigen::Vector3d turns[] = {{0, 0, 0}, {90, 0, 0}, {0, 90, 0}, {0, 0, 90}};
+  for (const Eigen::Vector3d& rpy : turns) {
+    imunav::Dataset ds = recorded;
+    // Sensor axes s' turned by R from the recorded ones: v_s' = R^T v_s.
+    const Eigen::Matrix3d R = fusion::quat_from_euler(rpy.x() * M_PI / 180, rpy.y() * M_PI / 180, rpy.z() * M_PI / 180).toRotationMatrix();
+    for (imunav::ImuSample& m : ds.imu) {
+      m.f_s = R.transpose() * m.f_s;
+      m.w_s = R.transpose() * m.w_s;
+    }
+    ds.info.R_body_sensor.setIdentity();
+    ds.info.gnss_lever_arm_b.setZero();
+    const PlatformRun r = fuse(ds, c);
+    std::printf("[ platform ] rtk-drive-a unconfigured, IMU turned (%.0f, %.0f, %.0f) deg: forward horizontal RMS %.3f m "
+                "(configured %.3f m), %s\n",
+                rpy.x(), rpy.y(), rpy.z(), r.stats.horizontal_rms_m, configured, r.summary.platform.mode.c_str());
+    EXPECT_EQ(r.summary.platform.mode, "vehicle") << r.summary.platform.reason;
+    EXPECT_LT(r.stats.horizontal_rms_m, 1.1 * configured);
+  }
+}
+
 // The walker's step update waits for an outage longer than the IMU bridges by itself: the bundled
 // real walk (full-rate RTK-grade fixes) keeps its accuracy, and the simulated indoor walk (a
 // 151 s GNSS gap) is bridged.
