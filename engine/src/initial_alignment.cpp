@@ -219,6 +219,7 @@ void align(const imunav::Dataset& data, const imunav::Config& config, const Setu
       heading.sigma = a.sigma_yaw0;
       heading.known = true;
       al.heading_t = a.t;
+      al.course_method = scratch.alignment.course_method;
     } else if (config.init.heading_source == "auto" && su.mag_on) {
       sum.warnings.push_back("not enough motion for the GNSS heading alignment: heading from the magnetometer");
       mag_heading(data, config.init, su, sum, heading);
@@ -284,6 +285,7 @@ bool Pass::try_align(const imunav::GnssSample& g) {
         aligner_.sigma_yaw() <= ic_.alignment_max_sigma_yaw_deg * kDeg) {
       yaw_fix = aligner_.yaw();
       sigma_fix = std::max(aligner_.sigma_yaw(), 1.0 * kDeg);
+      sum_->alignment.course_method = "velocity_increments";
     }
   } else if (have_prev_fix_ && su_.start_at_rest && !ins_chord_failed_) {
     // No velocity in the file, a start at rest (the first fixes show no motion, initial_position):
@@ -331,6 +333,7 @@ bool Pass::try_align(const imunav::GnssSample& g) {
     }
     if (std::isfinite(yaw_fix)) {
       prev_fix_ = g;
+      sum_->alignment.course_method = "displacement";
       align_heading(yaw_fix, sigma_fix, g, true);
       return false;
     }
@@ -348,6 +351,7 @@ bool Pass::try_align(const imunav::GnssSample& g) {
     if (dt > 0 && d.head<2>().norm() / dt >= ic_.course_min_speed_m_s && d.head<2>().norm() > 5.0 * noise) {
       yaw_fix = std::atan2(d.y(), d.x()) - fusion::euler_from_quat<double>(q_nb_ned()).z();
       sigma_fix = ic_.sigma_yaw_deg * kDeg;
+      sum_->alignment.course_method = "body_x";
     }
   } else {
     course_anchor_ = g;

@@ -71,6 +71,7 @@ nlohmann::json summary_to_json(const FuseSummary& s) {
                     {"pitch_deg", a.pitch_deg},
                     {"yaw_deg", a.yaw_deg},
                     {"heading_source", a.heading_source},
+                    {"course_method", a.course_method},
                     {"heading_known", a.heading_known},
                     {"heading_t", a.heading_t},
                     {"heading_sigma_deg", a.heading_sigma_deg},

@@ -81,6 +81,7 @@ TEST(PlatformRecordings, TheRealDriveRecordedInAnyMountingIsAsGoodAsConfigured) 
                 "(configured %.3f m), %s\n",
                 rpy.x(), rpy.y(), rpy.z(), r.stats.horizontal_rms_m, configured, r.summary.platform.mode.c_str());
     EXPECT_EQ(r.summary.platform.mode, "vehicle") << r.summary.platform.reason;
+    EXPECT_EQ(r.summary.alignment.course_method, "displacement");
     EXPECT_LT(r.stats.horizontal_rms_m, 1.1 * configured);
   }
 }

@@ -64,6 +64,10 @@ struct Alignment {
   bool still = false;           // the leveling window looked stationary
   double roll_deg = 0, pitch_deg = 0, yaw_deg = 0;
   std::string heading_source;   // mag | course (GNSS in-motion alignment) | fixed
+  // How a course alignment found the heading: velocity_increments (GNSS velocity), displacement
+  // (fixes against the free-yaw frame's displacement after a start at rest: any mounting) or
+  // body_x (the chord's course taken as the IMU x axis's heading); empty for the other sources.
+  std::string course_method;
   double heading_t = 0;         // when the heading became known
   bool heading_known = false;
   double heading_sigma_deg = 0;  // 1-sigma of the initial heading
