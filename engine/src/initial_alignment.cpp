@@ -270,6 +270,19 @@ void Pass::align_heading(double yaw_n, double sigma_yaw, const imunav::GnssSampl
 bool Pass::try_align(const imunav::GnssSample& g) {
   const bool vel = has_horizontal_velocity(g);
   double yaw_fix = NAN, sigma_fix = NAN;
+  bool displacement = false;  // the displacement alignment below fed on this fix
+  // The chord from course_anchor_ to g: its horizontal NED vector, its time, and its 1-sigma
+  // noise (the two fixes' horizontal noises).
+  struct Chord {
+    Eigen::Vector2d d;
+    double dt, noise;
+  };
+  const auto chord_to = [&](const imunav::GnssSample& f) {
+    const Eigen::Vector3d d = su_.frame.to_ned({f.lat_deg, f.lon_deg, f.alt_m}) -
+                              su_.frame.to_ned({course_anchor_.lat_deg, course_anchor_.lon_deg, course_anchor_.alt_m});
+    return Chord{d.head<2>(), f.t - course_anchor_.t,
+                 std::sqrt(gnss_position_noise(f)(0, 0) + gnss_position_noise(course_anchor_)(0, 0))};
+  };
   if (vel) {
     const double speed = std::hypot(g.v_ned.x(), g.v_ned.y());
     // Pairs only between fixes that both fed the alignment. While still the fixes are fused, and
@@ -289,67 +302,53 @@ bool Pass::try_align(const imunav::GnssSample& g) {
     }
   } else if (have_prev_fix_ && su_.start_at_rest && !ins_chord_failed_) {
     // No velocity in the file, a start at rest (the first fixes show no motion, initial_position):
-    // the fixes' displacement from the last fix at rest
-    // against the free-yaw frame's own over the same time. The frame's velocity started known
-    // (zero), so its displacement is the path in that frame, whatever way the device is mounted:
-    // yaw = course(fixes) - course(inertial). Once the inertial speed shows motion the fixes
-    // only feed this (an update with an unknown heading would pull the frame's velocity towards
-    // them); sigma: the chord's noise angle, the inertial displacement's error from 0.1 m/s^2 of
-    // tilt and bias over the chord's time, and 2 deg.
+    // the fixes' displacement from the last fix at rest against the free-yaw frame's own over the
+    // same time. The frame's velocity started known (zero), so its displacement is the path in
+    // that frame, whatever way the device is mounted: yaw = course(fixes) - course(inertial).
+    // Once the inertial speed shows motion the fixes only feed this (an update with an unknown
+    // heading would pull the frame's velocity towards them); sigma: the chord's noise angle, the
+    // inertial displacement's error from 0.1 m/s^2 of tilt and bias over the chord's time, and 2 deg.
+    displacement = true;
     const Eigen::Vector3d p_free = su_.nav.out(filter_.position());
-    const Eigen::Vector3d d = su_.frame.to_ned({g.lat_deg, g.lon_deg, g.alt_m}) -
-                              su_.frame.to_ned({course_anchor_.lat_deg, course_anchor_.lon_deg, course_anchor_.alt_m});
+    const Chord c = chord_to(g);
     const Eigen::Vector2d d_ins = (p_free - ins_anchor_ned_).head<2>();
-    const double dt = g.t - course_anchor_.t;
-    const double noise = std::sqrt(gnss_position_noise(g)(0, 0) + gnss_position_noise(course_anchor_)(0, 0));
-    // Moving: an inertial speed above 3 sigma of the filter's (and course_min_speed_m_s).
+    // Moving: an inertial speed above 3 sigma of the filter's (and course_min_speed_m_s), or a
+    // gain of 0.5 m/s since the previous fix (a car pulling away gains 1-2 m/s a second, while at
+    // rest the fixes' corrections move it by tenths).
     const Eigen::Matrix3d P_v = su_.nav.out(Eigen::Matrix3d(cov<State::Velocity, State::Velocity>(filter_.error_covariance())));
     const double s_v = std::sqrt(0.5 * (P_v(0, 0) + P_v(1, 1)));
-    // Or the velocity grew by more than 0.5 m/s since the previous fix: a car pulling away
-    // gains 1-2 m/s a second, while at rest the fixes' corrections move it by tenths.
     const bool gained = (v_ned() - prev_v_ins_).head<2>().norm() > 0.5;
-    prev_v_ins_ = v_ned();
     if (!moved_ && (gained || v_ned().head<2>().norm() >= std::max(ic_.course_min_speed_m_s, 3.0 * s_v))) moved_ = true;
     if (!moved_) {
       course_anchor_ = g;  // still at rest: fused, and the anchor follows
       ins_anchor_ned_ = p_free;
-    } else if (d.head<2>().norm() > 5.0 * noise && d_ins.norm() > 5.0 * noise) {
+    } else if (c.d.norm() > 5.0 * c.noise && d_ins.norm() > 5.0 * c.noise) {
       // The two displacements must agree in length (to a third), or the inertial one is not the
       // path (a drift, a tilt from leveling in motion, a walker's sway taken for a start).
-      const double ratio = d_ins.norm() / d.head<2>().norm();
+      const double ratio = d_ins.norm() / c.d.norm();
       if (ratio > 0.75 && ratio < 1.0 / 0.75) {
-        yaw_fix = std::atan2(d.y(), d.x()) - std::atan2(d_ins.y(), d_ins.x());
-        sigma_fix = std::sqrt(std::pow(noise / d.head<2>().norm(), 2) + std::pow(0.05 * dt * dt / d_ins.norm(), 2) +
+        yaw_fix = std::atan2(c.d.y(), c.d.x()) - std::atan2(d_ins.y(), d_ins.x());
+        sigma_fix = std::sqrt(std::pow(c.noise / c.d.norm(), 2) + std::pow(0.05 * c.dt * c.dt / d_ins.norm(), 2) +
                               std::pow(2.0 * kDeg, 2));
+        sum_->alignment.course_method = "displacement";
       } else {
         ins_chord_failed_ = true;
       }
-    } else if (dt > 10.0) {
+    } else if (c.dt > 10.0) {
       ins_chord_failed_ = true;  // no chord in 10 s of motion: the inertial displacement drifts
     }
     if (ins_chord_failed_) {  // the body-x course below, from this fix on, fused again
       moved_ = false;
       course_anchor_ = g;
     }
-    if (std::isfinite(yaw_fix)) {
-      prev_fix_ = g;
-      sum_->alignment.course_method = "displacement";
-      align_heading(yaw_fix, sigma_fix, g, true);
-      return false;
-    }
-    prev_fix_ = g;
-    return moved_;
   } else if (have_prev_fix_) {
     // No velocity in the file, a start in motion: course over ground along the chord from an
     // anchor fix (body x forward, straight travel), once the chord stands well above the noise of
     // its two fixes.
     if (g.t - course_anchor_.t > 30.0) course_anchor_ = prev_fix_;
-    const Eigen::Vector3d d = su_.frame.to_ned({g.lat_deg, g.lon_deg, g.alt_m}) -
-                              su_.frame.to_ned({course_anchor_.lat_deg, course_anchor_.lon_deg, course_anchor_.alt_m});
-    const double dt = g.t - course_anchor_.t;
-    const double noise = std::sqrt(gnss_position_noise(g)(0, 0) + gnss_position_noise(course_anchor_)(0, 0));
-    if (dt > 0 && d.head<2>().norm() / dt >= ic_.course_min_speed_m_s && d.head<2>().norm() > 5.0 * noise) {
-      yaw_fix = std::atan2(d.y(), d.x()) - fusion::euler_from_quat<double>(q_nb_ned()).z();
+    const Chord c = chord_to(g);
+    if (c.dt > 0 && c.d.norm() / c.dt >= ic_.course_min_speed_m_s && c.d.norm() > 5.0 * c.noise) {
+      yaw_fix = std::atan2(c.d.y(), c.d.x()) - fusion::euler_from_quat<double>(q_nb_ned()).z();
       sigma_fix = ic_.sigma_yaw_deg * kDeg;
       sum_->alignment.course_method = "body_x";
     }
@@ -360,13 +359,13 @@ bool Pass::try_align(const imunav::GnssSample& g) {
   prev_fix_ = g;
   have_prev_fix_ = true;
   if (std::isfinite(yaw_fix)) {
-    align_heading(yaw_fix, sigma_fix, g);
+    align_heading(yaw_fix, sigma_fix, g, displacement);  // that velocity is the free frame's own
     return false;  // fuse this fix normally
   }
   // Once moving, an update with an unknown heading would corrupt the biases and rotate the
   // free-yaw frame under the collected increments: the fix only feeds the alignment.
   prev_v_ins_ = v_ned();
-  return vel && moved_;
+  return (vel || displacement) && moved_;
 }
 
 // Heading at t0 = the free-yaw start heading rotated like the free frame; its uncertainty
