@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "fusion/test_support.hpp"
+#include "imunav/fusion/rts.hpp"
 
 namespace imunav::test {
 namespace {
@@ -70,6 +71,74 @@ TEST(ScaleFactorPropagation, JacobianMatchesManifoldDifference) {
     // The scale columns are not zero (the test would pass on a transition without them).
     EXPECT_GT((numeric.block<9, 6>(0, kErrorDim).cwiseAbs().maxCoeff()), 1e-3);
   }
+}
+
+// The smoother's interval transition with the scale states (fusion/rts.hpp): the composed rows
+// theta, p, v over columns 0..14 and the six scale columns are those of the dense product of the
+// 27 x 27 sub-step transitions, whose other entries stay the identity's.
+TEST(ScaleFactorSmoother, ComposedIntervalTransitionEqualsTheDenseProduct) {
+  std::mt19937_64 rng(78);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  X28 x = random_scaled_state(rng);
+  Gravity<double> g;
+  g.gradient = Eigen::Vector3d(-1.5e-6, -1.6e-6, 3.1e-6) * 1e4;
+  NavTransitionOf<double, SF> G = nav_transition_identity<double, SF>();
+  P27 dense = P27::Identity();
+  for (int k = 0; k < 7; ++k) {
+    const Eigen::Vector3d f_b(3 * u(rng), 3 * u(rng), -9.8 + 3 * u(rng)), w_b(2 * u(rng), 2 * u(rng), 2 * u(rng));
+    Transition<double> F;
+    const ScaleTransition<double> S = propagate_nominal_scaled(x, f_b, w_b, 0.01 + 0.005 * u(rng), 100.0, g, F);
+    compose_transition(G, F, S);
+    dense = transition_matrix_scaled(F, S) * dense;
+  }
+  P27 from_blocks = P27::Identity();
+  from_blocks.topLeftCorner<9, 15>() = G.leftCols<15>();
+  from_blocks.block<9, 6>(0, kErrorDim) = G.rightCols<6>();
+  EXPECT_LT((from_blocks - dense).cwiseAbs().maxCoeff(), 1e-12 * std::max(1.0, dense.cwiseAbs().maxCoeff()))
+      << "composed\n" << from_blocks << "\ndense\n" << dense;
+  EXPECT_GT((dense.block<9, 6>(0, kErrorDim).cwiseAbs().maxCoeff()), 1e-3);  // the scale columns are there
+}
+
+// One backward step with the scale states against the textbook formulas with the dense
+// transition: C = P_a|a Phi^T P_b|a^-1, x^s_a = x_a|a (+) C (x^s_b (-) x_b|a),
+// P^s_a = P_a|a + C (P^s_b - P_b|a) C^T.
+TEST(ScaleFactorSmoother, BackwardStepEqualsTheDenseFormulas) {
+  std::mt19937_64 rng(79);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const auto random_cov = [&] {
+    const Eigen::Matrix<double, kN, kN> A = Eigen::Matrix<double, kN, kN>::Random();
+    P27 P = 1e-2 * A * A.transpose() + 1e-3 * P27::Identity();
+    return P27(0.5 * (P + P.transpose()));
+  };
+  RtsNode<double, SF> a, b;
+  a.x_post = random_scaled_state(rng);
+  a.P_post = random_cov();
+  X28 x = a.x_post;
+  Gravity<double> g;
+  P27 Phi = P27::Identity();
+  for (int k = 0; k < 5; ++k) {
+    const Eigen::Vector3d f_b(3 * u(rng), 3 * u(rng), -9.8 + 3 * u(rng)), w_b(2 * u(rng), 2 * u(rng), 2 * u(rng));
+    Transition<double> F;
+    const ScaleTransition<double> S = propagate_nominal_scaled(x, f_b, w_b, 0.01, 100.0, g, F);
+    compose_transition(b.G, F, S);
+    Phi = transition_matrix_scaled(F, S) * Phi;
+  }
+  b.x_pred = x;
+  b.P_pred = P27(Phi * a.P_post * Phi.transpose() + 1e-3 * P27::Identity());
+  ErrorVectorOf<double, SF> d;
+  for (int i = 0; i < kN; ++i) d(i) = 0.01 * u(rng);
+  X28 xs = b.x_pred;
+  inject_error(xs, d);
+  P27 Ps = random_cov();
+  const P27 Ps_b = Ps;
+  const X28 xs_b = xs;
+  rts_step<double, SF>(a, b, xs, Ps);
+  const P27 C = a.P_post * Phi.transpose() * b.P_pred.inverse();
+  X28 x_expected = a.x_post;
+  inject_error(x_expected, ErrorVectorOf<double, SF>(C * state_difference(xs_b, b.x_pred)));
+  const P27 P_expected = a.P_post + C * (Ps_b - b.P_pred) * C.transpose();
+  EXPECT_LT((xs - x_expected).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT((Ps - P_expected).cwiseAbs().maxCoeff(), 1e-9 * P_expected.cwiseAbs().maxCoeff());
 }
 
 TEST(ScaleFactorPropagation, StructuredEqualsDenseReference) {

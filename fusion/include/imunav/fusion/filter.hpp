@@ -82,8 +82,8 @@ class ErrorStateFilter {
     if (!(dt > T(0)) || !f_b.allFinite() || !w_b.allFinite()) return false;
     const T fs = params_.imu_sample_rate_hz;
     if constexpr (L::scale_factors) {
-      const ScaleTransition<T> S = propagate_nominal_scaled(x_, f_b, w_b, dt, fs, params_.gravity, F_);
-      propagate_covariance_scaled(P_, F_, S, params_.noise, params_.scale_noise, fs);
+      S_ = propagate_nominal_scaled(x_, f_b, w_b, dt, fs, params_.gravity, F_);
+      propagate_covariance_scaled(P_, F_, S_, params_.noise, params_.scale_noise, fs);
       w_meas_b_ = w_b - seg<State::GyroscopeScale>(x_).cwiseProduct(w_b);
     } else {
       propagate_nominal(x_, f_b, w_b, dt, fs, params_.gravity, F_);  // in place: no copy of F
@@ -203,8 +203,10 @@ class ErrorStateFilter {
   Vec gyro_scale() const { return seg<State::GyroscopeScale>(x_); }
   Vec accel_scale() const { return seg<State::AccelerometerScale>(x_); }
   const Vec& last_gyro() const { return w_meas_b_; }
-  // The error-state transition of the last predict (for smoothers).
+  // The error-state transition of the last predict (for smoothers); with the scale-factor
+  // states, its scale columns come from last_scale_transition() too (scale_columns()).
   const Transition<T>& last_transition() const { return F_; }
+  const ScaleTransition<T>& last_scale_transition() const { return S_; }
 
  private:
   Eigen::Matrix<T, kNx, kDx> nominal_jacobian() const {
@@ -220,6 +222,7 @@ class ErrorStateFilter {
   Covariance P_;
   Vec w_meas_b_;
   Transition<T> F_{};
+  ScaleTransition<T> S_{Vec::Zero(), Vec::Zero()};  // ScaleFactors layout only
 };
 
 }  // namespace imunav::fusion

@@ -20,39 +20,45 @@
 #include <Eigen/Cholesky>
 
 #include "imunav/fusion/propagation.hpp"
+#include "imunav/fusion/scale_factor_propagation.hpp"
 #include "imunav/fusion/update.hpp"
 
 namespace imunav::fusion {
 
 // The rows of the error-state transition that are not the identity (theta, p, v: rows 0..8)
-// over the states they depend on (theta .. b_dvel: columns 0..14); a product of sub-step
-// transitions keeps this structure (its other rows stay the identity, columns 15..20 of
-// rows 0..8 stay zero).
+// over the states they depend on (theta .. b_dvel: columns 0..14, and with the scale-factor
+// layout the six scale states, error columns 21..26, kept here as columns 15..20); a product of
+// sub-step transitions keeps this structure (its other rows stay the identity, the field and
+// magnetometer-bias columns of rows 0..8 stay zero).
+template <class L>
+inline constexpr int kNavColumns = 15 + (L::error_dim - kErrorDim);
+template <typename T, class L = Marg22>
+using NavTransitionOf = Eigen::Matrix<T, 9, kNavColumns<L>>;
 template <typename T>
-using NavTransition = Eigen::Matrix<T, 9, 15>;
+using NavTransition = NavTransitionOf<T, Marg22>;
 
-template <typename T>
-NavTransition<T> nav_transition_identity() {
-  NavTransition<T> G = NavTransition<T>::Zero();
+template <typename T, class L = Marg22>
+NavTransitionOf<T, L> nav_transition_identity() {
+  NavTransitionOf<T, L> G = NavTransitionOf<T, L>::Zero();
   G.template leftCols<9>().setIdentity();
   return G;
 }
 
 // G <- F G: one more sub-step appended to the interval.
-template <typename T>
-inline void compose_transition(NavTransition<T>& G, const Transition<T>& F) {
+template <typename T, int W>
+inline void compose_transition(Eigen::Matrix<T, 9, W>& G, const Transition<T>& F) {
   static_assert(State::Orientation::err_idx == 0 && State::Position::err_idx == 3 && State::Velocity::err_idx == 6 &&
                     State::DeltaAngleBias::err_idx == 9 && State::DeltaVelocityBias::err_idx == 12,
                 "layout");
   // Rows 0..8 of the sub-step's transition (the entries of transition_matrix(F)) times G, block
-  // by block: with G_th, G_p, G_v its row blocks (3 x 15) and h = dt / 2,
+  // by block: with G_th, G_p, G_v its row blocks (3 x W) and h = dt / 2,
   //   theta' = A G_th                                     + [0 Th_bth 0]
   //   v'     = V_th G_th + diag(V_p) G_p + G_v            + [0 V_bth V_bv]
   //   p'     = G_p + dt G_v + h (V_th G_th + diag(V_p) G_p) + h [0 V_bth V_bv]
   // (rows 9..14 of G are [0 I], so the bias columns of F add to columns 9..14). The blocks of
   // zeros and identities cost nothing this way (a dense 9 x 9 by 9 x 15 product is 4.5 times the
   // multiplications).
-  using Rows = Eigen::Matrix<T, 3, 15>;
+  using Rows = Eigen::Matrix<T, 3, W>;
   const T h = T(0.5) * F.dt;
   const Rows G_th = G.template topRows<3>();
   const Rows G_p = G.template middleRows<3>(3);
@@ -67,12 +73,20 @@ inline void compose_transition(NavTransition<T>& G, const Transition<T>& F) {
   G.template bottomRows<3>() = G_v + dv;
 }
 
-// What the forward pass keeps of one node.
+// The same with the scale-factor states: the scale rows of G are the identity, so the
+// sub-step's scale columns (scale_factor_propagation.hpp, scale_columns()) add to G's.
 template <typename T>
+inline void compose_transition(NavTransitionOf<T, ScaleFactors>& G, const Transition<T>& F, const ScaleTransition<T>& S) {
+  compose_transition<T, kNavColumns<ScaleFactors>>(G, F);
+  G.template rightCols<6>() += scale_columns(F, S);
+}
+
+// What the forward pass keeps of one node.
+template <typename T, class L = Marg22>
 struct RtsNode {
-  NavTransition<T> G = nav_transition_identity<T>();  // from the previous node to this one
-  NominalVector<T> x_pred, x_post;
-  ErrorCovariance<T> P_pred, P_post;
+  NavTransitionOf<T, L> G = nav_transition_identity<T, L>();  // from the previous node to this one
+  NominalVectorOf<T, L> x_pred, x_post;
+  ErrorCovarianceOf<T, L> P_pred, P_post;
   bool reset = false;  // the state was restarted at this node
 };
 
@@ -93,34 +107,42 @@ inline void cholesky_solve_rows(const Eigen::Matrix<T, N, N>& llt, Eigen::Matrix
 }
 
 // Smoothed state at node j from node j, node j+1 and the smoothed state at j+1 (in/out).
-template <typename T>
-inline void rts_step(const RtsNode<T>& j, const RtsNode<T>& j1, NominalVector<T>& xs, ErrorCovariance<T>& Ps) {
+template <typename T, class L>
+inline void rts_step(const RtsNode<T, L>& j, const RtsNode<T, L>& j1, NominalVectorOf<T, L>& xs,
+                     ErrorCovarianceOf<T, L>& Ps) {
+  constexpr int N = L::error_dim;
+  using Cov = ErrorCovarianceOf<T, L>;
   if (j1.reset) {
     xs = j.x_post;
     Ps = j.P_post;
     return;
   }
   // Ct = C^T = P_b|a^-1 Phi P_a|a, row-major. Its right-hand side Phi P_a|a: rows 0..8 are
-  // G P_a|a(0..14, :) = (P_a|a(:, 0..14) G^T)^T (P symmetric), and the first 9 rows of a
-  // row-major 21 x 21 are the memory of a column-major 21 x 9; the other rows are P_a|a's.
-  using RowMajorCov = Eigen::Matrix<T, kErrorDim, kErrorDim, Eigen::RowMajor>;
+  // G P_a|a(cols of G, :) = (P_a|a(:, cols of G) G^T)^T (P symmetric), and the first 9 rows of a
+  // row-major N x N are the memory of a column-major N x 9; the other rows are P_a|a's.
+  using RowMajorCov = Eigen::Matrix<T, N, N, Eigen::RowMajor>;
   RowMajorCov Ct;
-  Eigen::Map<Eigen::Matrix<T, kErrorDim, 9>>(Ct.data()).noalias() =
-      j.P_post.template leftCols<15>() * j1.G.transpose();
-  Ct.template bottomRows<12>() = j.P_post.template bottomRows<12>();
+  Eigen::Map<Eigen::Matrix<T, N, 9>> top(Ct.data());
+  if constexpr (L::scale_factors) {
+    top.noalias() = j.P_post.template leftCols<15>() * j1.G.template leftCols<15>().transpose();
+    top.noalias() += j.P_post.template rightCols<6>() * j1.G.template rightCols<6>().transpose();
+  } else {
+    top.noalias() = j.P_post.template leftCols<15>() * j1.G.transpose();
+  }
+  Ct.template bottomRows<N - 9>() = j.P_post.template bottomRows<N - 9>();
   // A Cholesky factorisation of the predicted covariance (positive definite: the process noise is
   // added to every sub-step), the pivoting LDLT only if that fails.
-  const Eigen::LLT<ErrorCovariance<T>> llt(j1.P_pred);
+  const Eigen::LLT<Cov> llt(j1.P_pred);
   if (llt.info() == Eigen::Success) {
     cholesky_solve_rows(llt.matrixLLT(), Ct);
   } else {
-    Ct = Eigen::LDLT<ErrorCovariance<T>>(j1.P_pred).solve(ErrorCovariance<T>(Ct));
+    Ct = Eigen::LDLT<Cov>(j1.P_pred).solve(Cov(Ct));
   }
-  const ErrorVector<T> dx = state_difference(xs, j1.x_pred);
-  NominalVector<T> x = j.x_post;
+  const ErrorVectorOf<T, L> dx = state_difference(xs, j1.x_pred);
+  NominalVectorOf<T, L> x = j.x_post;
   inject_error<T>(x, Ct.transpose() * dx);
   xs = x;
-  const ErrorCovariance<T> P = j.P_post + Ct.transpose() * (Ps - j1.P_pred) * Ct;
+  const Cov P = j.P_post + Ct.transpose() * (Ps - j1.P_pred) * Ct;
   Ps = T(0.5) * (P + P.transpose());
 }
 
