@@ -34,20 +34,37 @@ void print_counts(const char* name, const engine::StreamCounts& c) {
   std::fprintf(stderr, "\n");
 }
 
-int run_fuse(const std::string& dataset, const std::string& config_path, std::string out, double output_rate,
-             bool no_mag, bool no_gnss_velocity, bool quiet, int smooth, const std::string& calibration, bool zupt,
-             bool vehicle, bool walking, const std::string& platform, bool report, bool force,
-             const std::vector<std::string>& ros_topics) {
+struct FuseArgs {
+  std::string dataset, config_path, out, calibration, platform;
+  double output_rate = -1;
+  bool no_mag = false, no_gnss_velocity = false, quiet = false;
+  bool smooth = false, no_smooth = false;
+  bool zupt = false, vehicle = false, walking = false;
+  bool scale_factors = false;
+  bool report = false;
+  bool force = false;
+  std::vector<std::string> ros_topics;
+};
+
+int run_fuse(const FuseArgs& a) {
+  const std::string& dataset = a.dataset;
+  const std::string& platform = a.platform;
+  const std::vector<std::string>& ros_topics = a.ros_topics;
+  const bool quiet = a.quiet;
+  std::string out = a.out;
+  const std::string& config_path = a.config_path;
+  const std::string& calibration = a.calibration;
   imunav::Config config = config_path.empty() ? io::default_config() : io::load_config(config_path);
   std::optional<io::Calibration> cal;  // imunav calibrate: applied to the samples before fusing
   if (!calibration.empty()) cal = io::load_calibration(calibration);
-  if (smooth >= 0) config.smoother.enabled = smooth == 1;
-  if (output_rate >= 0) config.output.rate_hz = output_rate;
-  if (no_mag) config.mag.enabled = false;
-  if (no_gnss_velocity) config.gnss.use_velocity = false;
-  if (zupt) config.zupt.enabled = true;
-  if (vehicle) config.vehicle.enabled = true;
-  if (walking) config.walking.enabled = true;
+  if (a.smooth || a.no_smooth) config.smoother.enabled = a.smooth;
+  if (a.output_rate >= 0) config.output.rate_hz = a.output_rate;
+  if (a.no_mag) config.mag.enabled = false;
+  if (a.no_gnss_velocity) config.gnss.use_velocity = false;
+  if (a.zupt) config.zupt.enabled = true;
+  if (a.vehicle) config.vehicle.enabled = true;
+  if (a.walking) config.walking.enabled = true;
+  if (a.scale_factors) config.imu.scale_factor_states = true;
   if (!platform.empty()) {  // overrides the configuration's choice
     config.vehicle.enabled = platform == "vehicle";
     config.walking.enabled = platform == "walking";
@@ -56,7 +73,7 @@ int run_fuse(const std::string& dataset, const std::string& config_path, std::st
   if (out.empty()) out = (fs::path("imunav-out") / fs::path(dataset).lexically_normal().filename()).string();
   // A run's folder holds that run's files only; one this run created goes again if it stops before
   // writing into it (bad input).
-  const io::OutputDir out_dir(out, io::OutputKind::run, force);
+  const io::OutputDir out_dir(out, io::OutputKind::run, a.force);
   const bool tty = isatty(fileno(stderr));
   engine::Progress progress;
   int last = -1;
@@ -148,20 +165,9 @@ int run_fuse(const std::string& dataset, const std::string& config_path, std::st
       std::printf("error against %s (%zu epochs): horizontal RMS %.3f m, 95%% %.3f m, max %.3f m, vertical RMS %.3f m\n",
                   truth_name.c_str(), e.epochs, e.horizontal_rms_m, e.horizontal_p95_m, e.horizontal_max_m, e.vertical_rms_m);
   }
-  if (report) run_report(out, "", fs::is_directory(dataset) && !phone && !bag_dir ? dataset : "", quiet);
+  if (a.report) run_report(out, "", fs::is_directory(dataset) && !phone && !bag_dir ? dataset : "", quiet);
   return s.verdict.status == "failed" ? imunav::exit_code::kRunFailed : imunav::exit_code::kOk;
 }
-
-struct FuseArgs {
-  std::string dataset, config_path, out, calibration, platform;
-  double output_rate = -1;
-  bool no_mag = false, no_gnss_velocity = false, quiet = false;
-  bool smooth = false, no_smooth = false;
-  bool zupt = false, vehicle = false, walking = false;
-  bool report = false;
-  bool force = false;
-  std::vector<std::string> ros_topics;
-};
 
 }  // namespace
 
@@ -195,6 +201,9 @@ void add_fuse_command(CLI::App& app, Commands& out) {
       ->check(CLI::IsMember({"auto", "vehicle", "walking", "none"}))
       ->excludes("--vehicle")
       ->excludes("--walking");
+  fuse->add_flag("--scale-factors", args->scale_factors,
+                 "six more error states: the gyro's and the accelerometer's scale-factor errors per axis (config "
+                 "imu.scale_factor_states; summary.json scale_factors)");
   fuse->add_option("--calibration", args->calibration, "sensor calibration JSON from 'imunav calibrate' (applied to the samples)");
   fuse->add_option("--ros-topic", args->ros_topics,
                    "ROS 2 bag: the topic of a stream, imu=NAME, mag=NAME, gnss=NAME or reference=NAME (an Odometry as truth.csv; repeatable; default: chosen by "
@@ -202,13 +211,7 @@ void add_fuse_command(CLI::App& app, Commands& out) {
   fuse->add_flag("--report", args->report, "also write OUT_DIR/report.html (as 'imunav report OUT_DIR')");
   fuse->add_flag("--force", args->force,
                  "write into an OUT_DIR that already holds a run, a dataset or other files (an earlier run's files are removed)");
-  out.push_back({fuse, [args] {
-                   return run_fuse(args->dataset, args->config_path, args->out, args->output_rate, args->no_mag,
-                                   args->no_gnss_velocity, args->quiet,
-                                   args->no_smooth ? 0 : args->smooth ? 1 : -1, args->calibration, args->zupt,
-                                   args->vehicle, args->walking, args->platform, args->report, args->force,
-                                   args->ros_topics);
-                 }});
+  out.push_back({fuse, [args] { return run_fuse(*args); }});
 }
 
 }  // namespace imunav::cli

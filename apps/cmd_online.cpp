@@ -37,10 +37,11 @@ nlohmann::json counts_json(const online::SensorCounts& c) {
 }
 
 int run_online_command(const OnlineArgs& a) {
-  if (a.scale_factors && !a.stream.empty())
-    throw std::invalid_argument("--scale-factors cannot go with --stream: the replay stream is for the C API, which "
-                                "runs the 22-state filter");
   imunav::Config config = a.config_path.empty() ? io::default_config() : io::load_config(a.config_path);
+  if (a.scale_factors) config.imu.scale_factor_states = true;
+  if (config.imu.scale_factor_states && !a.stream.empty())
+    throw std::invalid_argument("--scale-factors (imu.scale_factor_states) cannot go with --stream: the replay stream is "
+                                "for the C API, which runs the 22-state filter");
   if (a.no_mag) config.mag.enabled = false;
   if (a.vehicle) config.vehicle.enabled = true;
   if (a.walking) config.walking.enabled = true;
@@ -65,7 +66,7 @@ int run_online_command(const OnlineArgs& a) {
   opt.gnss_arrival_delay_s = a.arrival;
   opt.horizon_s = a.horizon;
   opt.stream_path = a.stream;
-  opt.scale_factor_states = a.scale_factors;
+  opt.scale_factor_states = config.imu.scale_factor_states;
   const std::string traj = (fs::path(out) / "trajectory.csv").string();
   io::TrajectoryWriter writer(traj, config.output.extra_columns);
   const double t0 = data.imu.empty() ? 0 : data.imu.front().t, span = data.imu.empty() ? 0 : data.imu.back().t - t0;
@@ -183,7 +184,8 @@ void add_online_command(CLI::App& app, Commands& out) {
                 "walking: a per-step speed update in GNSS outages longer than walking.gnss_gap (15 s)")
       ->excludes("--vehicle");
   cmd->add_flag("--scale-factors", a->scale_factors,
-                "estimate the IMU's scale-factor errors too (27 error states instead of 21; not with --stream)");
+                "estimate the IMU's scale-factor errors too (27 error states instead of 21; config imu.scale_factor_states; not "
+                "with --stream)");
   cmd->add_flag("-q,--quiet", a->quiet, "no progress or counts on stderr");
   cmd->add_flag("--force", a->force, "write into an OUT_DIR that already holds a run (and replace --stream)");
   out.push_back({cmd, [a] { return run_online_command(*a); }});

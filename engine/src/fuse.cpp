@@ -210,6 +210,10 @@ FuseSummary finish_run(const imunav::Dataset& data, const imunav::Config& config
   const Alignment aligned = sum.alignment;
   if (config.smoother.enabled) {
     smooth(data, config, su, sum, heading, judged_sink, progress);
+  } else if (config.imu.scale_factor_states) {
+    PassOf<fusion::ScaleFactors> pass(data, config, su, sum);
+    pass.run(heading, &judged_sink, progress, false);
+    note_scale_factors(pass.filter(), sum);
   } else {
     Pass(data, config, su, sum).run(heading, &judged_sink, progress, false);
   }

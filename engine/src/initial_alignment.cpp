@@ -234,21 +234,22 @@ void align(const imunav::Dataset& data, const imunav::Config& config, const Setu
 
 // Heading alignment: rotate the free-yaw attitude by yaw_n about the navigation z axis and
 // restart the states that were integrated in the wrong frame (velocity, position, accel bias).
-void Pass::align_heading(double yaw_n, double sigma_yaw, const imunav::GnssSample& g, bool rotate_velocity) {
+template <class L>
+void PassOf<L>::align_heading(double yaw_n, double sigma_yaw, const imunav::GnssSample& g, bool rotate_velocity) {
   const Eigen::AngleAxisd Rz(yaw_n, Eigen::Vector3d::UnitZ());
   const Eigen::Quaterniond q = (Eigen::Quaterniond(Rz) * q_nb_ned()).normalized();
-  fusion::NominalVector<double> x = filter_.state();
+  StateVec x = filter_.state();
   seg<State::Orientation>(x) = fusion::vec_from_quat<double>(su_.nav.in(q));
   if (rotate_velocity) seg<State::Velocity>(x) = su_.nav.in(Eigen::Vector3d(Rz * v_ned()));
   seg<State::DeltaVelocityBias>(x).setZero();
   filter_.set_state(x);
-  fusion::ErrorCovariance<double> P = filter_.error_covariance();
+  Cov P = filter_.error_covariance();
   const Eigen::Matrix3d R = q.toRotationMatrix();
   const Eigen::Matrix3d P_th_n = R * cov<State::Orientation, State::Orientation>(P) * R.transpose();
   const double s_rp = std::sqrt(0.5 * (P_th_n(0, 0) + P_th_n(1, 1)));
   for (int idx : {State::Orientation::err_idx, State::DeltaVelocityBias::err_idx}) {
-    P.middleRows<3>(idx).setZero();
-    P.middleCols<3>(idx).setZero();
+    P.template middleRows<3>(idx).setZero();
+    P.template middleCols<3>(idx).setZero();
   }
   cov<State::Orientation, State::Orientation>(P) = attitude_covariance(q, s_rp, sigma_yaw);
   cov<State::DeltaVelocityBias, State::DeltaVelocityBias>(P) =
@@ -267,7 +268,8 @@ void Pass::align_heading(double yaw_n, double sigma_yaw, const imunav::GnssSampl
 
 // In-motion alignment (alignment.hpp). While still, fixes are fused (yaw does not matter at
 // rest); once moving they only feed the yaw fit until it is good enough.
-bool Pass::try_align(const imunav::GnssSample& g) {
+template <class L>
+bool PassOf<L>::try_align(const imunav::GnssSample& g) {
   const bool vel = has_horizontal_velocity(g);
   double yaw_fix = NAN, sigma_fix = NAN;
   bool displacement = false;  // the displacement alignment below fed on this fix
@@ -293,7 +295,7 @@ bool Pass::try_align(const imunav::GnssSample& g) {
     if (speed >= ic_.course_min_speed_m_s) moved_ = true;
     // Increments over at least ~1 s, whatever the GNSS rate, so that each pair carries signal.
     if (have_prev_fix_ && moved_ && g.t - prev_fix_.t < 0.9) return true;
-    if (have_prev_fix_ && was_moving) aligner_.add((v_ned() - prev_v_ins_).head<2>(), (g.v_ned - prev_fix_.v_ned).head<2>());
+    if (have_prev_fix_ && was_moving) aligner_.add((v_ned() - prev_v_ins_).template head<2>(), (g.v_ned - prev_fix_.v_ned).head<2>());
     if (aligner_.pairs() >= 5 && aligner_.excitation() >= ic_.alignment_min_dv_m_s &&
         aligner_.sigma_yaw() <= ic_.alignment_max_sigma_yaw_deg * kDeg) {
       yaw_fix = aligner_.yaw();
@@ -317,8 +319,8 @@ bool Pass::try_align(const imunav::GnssSample& g) {
     // rest the fixes' corrections move it by tenths).
     const Eigen::Matrix3d P_v = su_.nav.out(Eigen::Matrix3d(cov<State::Velocity, State::Velocity>(filter_.error_covariance())));
     const double s_v = std::sqrt(0.5 * (P_v(0, 0) + P_v(1, 1)));
-    const bool gained = (v_ned() - prev_v_ins_).head<2>().norm() > 0.5;
-    if (!moved_ && (gained || v_ned().head<2>().norm() >= std::max(ic_.course_min_speed_m_s, 3.0 * s_v))) moved_ = true;
+    const bool gained = (v_ned() - prev_v_ins_).template head<2>().norm() > 0.5;
+    if (!moved_ && (gained || v_ned().template head<2>().norm() >= std::max(ic_.course_min_speed_m_s, 3.0 * s_v))) moved_ = true;
     if (!moved_) {
       course_anchor_ = g;  // still at rest: fused, and the anchor follows
       ins_anchor_ned_ = p_free;
@@ -370,7 +372,8 @@ bool Pass::try_align(const imunav::GnssSample& g) {
 
 // Heading at t0 = the free-yaw start heading rotated like the free frame; its uncertainty
 // grows with the z gyro bias uncertainty over the time to the alignment.
-AlignmentResult Pass::alignment_result() const {
+template <class L>
+AlignmentResult PassOf<L>::alignment_result() const {
   AlignmentResult r;
   r.aligned = true;
   r.t = t_cur_;
@@ -380,5 +383,14 @@ AlignmentResult Pass::alignment_result() const {
   r.sigma_yaw0 = std::hypot(sum_->alignment.heading_sigma_deg * kDeg, s_bg * (t_cur_ - t0_));
   return r;
 }
+
+// The members defined here, for both layouts (the class itself: pass.cpp).
+#define IMUNAV_PASS_ALIGNMENT(L)                                                                        \
+  template void PassOf<L>::align_heading(double, double, const imunav::GnssSample&, bool); \
+  template bool PassOf<L>::try_align(const imunav::GnssSample&);                           \
+  template AlignmentResult PassOf<L>::alignment_result() const;
+IMUNAV_PASS_ALIGNMENT(fusion::Marg22)
+IMUNAV_PASS_ALIGNMENT(fusion::ScaleFactors)
+#undef IMUNAV_PASS_ALIGNMENT
 
 }  // namespace imunav::engine

@@ -10,7 +10,8 @@ using fusion::cov;
 using fusion::seg;
 namespace State = fusion::State;
 
-void Pass::event(EventStream stream, EventKind kind, double value) {
+template <class L>
+void PassOf<L>::event(EventStream stream, EventKind kind, double value) {
   if (sum_->events.size() >= kMaxEvents) {
     ++sum_->events_dropped;
     return;
@@ -19,7 +20,8 @@ void Pass::event(EventStream stream, EventKind kind, double value) {
 }
 
 // A sample at the sensor's range (raw sensor axes) is counted and reported; it is still used.
-void Pass::check_saturation(std::size_t k) {
+template <class L>
+void PassOf<L>::check_saturation(std::size_t k) {
   const imunav::ImuConfig& c = config_.imu;
   const imunav::ImuSample& s = data_.imu[k];
   const double ra = c.saturation_accel_m_s2 > 0 ? s.f_s.cwiseAbs().maxCoeff() / c.saturation_accel_m_s2 : 0.0;
@@ -30,25 +32,27 @@ void Pass::check_saturation(std::size_t k) {
   event(EventStream::Imu, EventKind::Saturated, r);
 }
 
-void Pass::check_covariance() {
+template <class L>
+void PassOf<L>::check_covariance() {
   if (!fusion::covariance_needs_repair(filter_.error_covariance())) return;
-  fusion::ErrorCovariance<double> P = filter_.error_covariance();
+  Cov P = filter_.error_covariance();
   if (!fusion::repair_covariance(P)) return;
   ++sum_->filter.covariance_repairs;
   event(EventStream::Filter, EventKind::CovarianceRepair);
   filter_.set_error_covariance(P);
 }
 
-void Pass::initialise(const InitialHeading& h) {
+template <class L>
+void PassOf<L>::initialise(const InitialHeading& h) {
   heading_known_ = h.known;
   const Eigen::Quaterniond q0 = fusion::quat_from_euler(su_.roll, su_.pitch, h.yaw);
-  fusion::NominalVector<double> x0 = filter_.state();
+  StateVec x0 = filter_.state();
   seg<State::Orientation>(x0) = fusion::vec_from_quat<double>(q0);
   seg<State::Position>(x0) = su_.p0;
   seg<State::Velocity>(x0) = su_.v0;
   seg<State::DeltaAngleBias>(x0) = su_.still.still ? Eigen::Vector3d(su_.still.w_b / su_.fs) : Eigen::Vector3d::Zero();
   seg<State::GeomagneticField>(x0) = sum_->field_ned_ut;
-  fusion::ErrorCovariance<double> P0 = fusion::ErrorCovariance<double>::Zero();
+  Cov P0 = Cov::Zero();
   cov<State::Orientation, State::Orientation>(P0) = attitude_covariance(q0, ic_.sigma_roll_pitch_deg * kDeg, h.sigma);
   cov<State::Position, State::Position>(P0) = su_.sigma_p0.cwiseAbs2().asDiagonal();
   cov<State::Velocity, State::Velocity>(P0) = su_.sigma_v0.cwiseAbs2().asDiagonal();
@@ -62,6 +66,12 @@ void Pass::initialise(const InitialHeading& h) {
   cov<State::MagnetometerBias, State::MagnetometerBias>(P0) =
       su_.sigma_mag_bias0.isZero() ? Eigen::Matrix3d(Eigen::Matrix3d::Identity() * std::pow(ic_.sigma_mag_bias_ut, 2))
                                    : Eigen::Matrix3d(su_.sigma_mag_bias0.cwiseAbs2().asDiagonal());
+  if constexpr (L::scale_factors) {  // relative scale errors, zero with the configured 1-sigma
+    cov<State::GyroscopeScale, State::GyroscopeScale>(P0) =
+        Eigen::Matrix3d::Identity() * std::pow(config_.imu.scale_sigma_gyro, 2);
+    cov<State::AccelerometerScale, State::AccelerometerScale>(P0) =
+        Eigen::Matrix3d::Identity() * std::pow(config_.imu.scale_sigma_accel, 2);
+  }
   // Built in NED above; into the filter's navigation frame.
   const NavFrame& nav = su_.nav;
   seg<State::Orientation>(x0) = fusion::vec_from_quat<double>(nav.in(q0));
@@ -74,7 +84,8 @@ void Pass::initialise(const InitialHeading& h) {
   filter_.set_error_covariance(P0);
 }
 
-void Pass::predict(std::size_t k, double dt) {
+template <class L>
+void PassOf<L>::predict(std::size_t k, double dt) {
   // The last node had nothing applied since its prediction (not the segment's start node, no
   // row, no reset, the state and covariance bit for bit the predicted ones): this sub-step
   // extends its interval. Its x_post / P_post are written by the next close_record().
@@ -86,14 +97,18 @@ void Pass::predict(std::size_t k, double dt) {
   if (inertial_probe_) V_inertial_ += v_ned() - v_before;
   if (rec_) {
     if (!extend) rec_->emplace_back();  // G = identity
-    SmootherNode& n = rec_->back();
-    fusion::compose_transition(n.G, filter_.last_transition());
+    Node& n = rec_->back();
+    if constexpr (L::scale_factors)
+      fusion::compose_transition(n.G, filter_.last_transition(), filter_.last_scale_transition());
+    else
+      fusion::compose_transition(n.G, filter_.last_transition());
     n.x_pred = filter_.state();
     n.P_pred = filter_.error_covariance();
   }
 }
 
-bool Pass::wanted_by_times(std::size_t k) {
+template <class L>
+bool PassOf<L>::wanted_by_times(std::size_t k) {
   const std::vector<double>& times = config_.output.at_times_s;
   const std::vector<imunav::ImuSample>& imu = data_.imu;
   const double t_prev = k > 0 ? imu[k - 1].t : -INFINITY;
@@ -103,7 +118,8 @@ bool Pass::wanted_by_times(std::size_t k) {
   return next_time_ < times.size() && times[next_time_] <= t_next;
 }
 
-void Pass::emit(std::size_t k) {
+template <class L>
+void PassOf<L>::emit(std::size_t k) {
   const double t = data_.imu[k].t;
   const double out_dt = config_.output.rate_hz > 0 ? 1.0 / config_.output.rate_hz : 0.0;
   if (!config_.output.at_times_s.empty()) {
@@ -116,24 +132,27 @@ void Pass::emit(std::size_t k) {
     rec_->back().output = true;
     rec_->back().t = t;
   }
-  if (sink_ && *sink_) (*sink_)(make_row(t, filter_.state(), filter_.error_covariance(), su_.fs, su_.nav, su_.frame));
+  if (sink_ && *sink_) (*sink_)(make_row(t, marg_state(filter_.state()), marg_covariance(filter_.error_covariance()), su_.fs, su_.nav, su_.frame));
   ++sum_->output_rows;
 }
 
 // The 1-sigma of the attitude error about the navigation frame's vertical (body axis u = R_nb^T z_n).
-double Pass::sigma_yaw() const {
+template <class L>
+double PassOf<L>::sigma_yaw() const {
   const Eigen::Vector3d u = filter_.orientation().conjugate() * su_.nav.in(Eigen::Vector3d(Eigen::Vector3d::UnitZ()));
   return std::sqrt(u.dot(cov<State::Orientation, State::Orientation>(filter_.error_covariance()) * u));
 }
 
-void Pass::probe_track(double t) {
+template <class L>
+void PassOf<L>::probe_track(double t) {
   if (t + 1e-9 < next_track_t_) return;
   next_track_t_ = t + kTrackProbeInterval_s;
   const Eigen::Matrix3d P_vv = su_.nav.out(Eigen::Matrix3d(cov<State::Velocity, State::Velocity>(filter_.error_covariance())));
   track_probe_->push_back({t, q_nb_ned(), v_ned(), sigma_yaw(), heading_known_, std::sqrt(0.5 * (P_vv(0, 0) + P_vv(1, 1)))});
 }
 
-void Pass::begin(const InitialHeading& h, const RowSink* sink) {
+template <class L>
+void PassOf<L>::begin(const InitialHeading& h, const RowSink* sink) {
   start_heading_ = h;
   sink_ = sink;
   initialise(h);
@@ -150,7 +169,8 @@ void Pass::begin(const InitialHeading& h, const RowSink* sink) {
   sum_->imu.used = 1;
 }
 
-bool Pass::step(std::size_t k) {
+template <class L>
+bool PassOf<L>::step(std::size_t k) {
   const std::vector<imunav::ImuSample>& imu = data_.imu;
   const double tk = imu[k].t;
   const double gap = tk - imu[k - 1].t;
@@ -198,7 +218,8 @@ bool Pass::step(std::size_t k) {
   return aligned;
 }
 
-void Pass::finish() {
+template <class L>
+void PassOf<L>::finish() {
   close_record();
   sum_->mag.outside_imu += data_.mag.size() - im_;
   for (; ig_ < data_.gnss.size(); ++ig_) {
@@ -209,7 +230,8 @@ void Pass::finish() {
     sum_->warnings.push_back("the heading never became known (not enough motion for the GNSS alignment)");
 }
 
-AlignmentResult Pass::run(const InitialHeading& h, const RowSink* sink, const Progress& progress, bool stop_at_alignment) {
+template <class L>
+AlignmentResult PassOf<L>::run(const InitialHeading& h, const RowSink* sink, const Progress& progress, bool stop_at_alignment) {
   begin(h, sink);
   const std::size_t n = data_.imu.size();
   const std::size_t progress_step = std::max<std::size_t>(1, n / 100);
@@ -220,5 +242,8 @@ AlignmentResult Pass::run(const InitialHeading& h, const RowSink* sink, const Pr
   finish();
   return {};
 }
+
+template class PassOf<fusion::Marg22>;
+template class PassOf<fusion::ScaleFactors>;
 
 }  // namespace imunav::engine

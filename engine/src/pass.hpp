@@ -68,13 +68,33 @@ struct GnssVelocityFix {
   double sigma = NAN;
 };
 
-class Pass {
+// The 22 insfilterMARG elements of a layout's state and their 21 x 21 error covariance (what the
+// rows and the setup's judges read): the state itself for Marg22, its leading part with the
+// scale-factor states.
+inline const fusion::NominalVector<double>& marg_state(const fusion::NominalVector<double>& x) { return x; }
+inline fusion::NominalVector<double> marg_state(const fusion::NominalVectorOf<double, fusion::ScaleFactors>& x) {
+  return x.head<fusion::kNominalDim>();
+}
+inline const fusion::ErrorCovariance<double>& marg_covariance(const fusion::ErrorCovariance<double>& P) { return P; }
+inline fusion::ErrorCovariance<double> marg_covariance(const fusion::ErrorCovarianceOf<double, fusion::ScaleFactors>& P) {
+  return P.topLeftCorner<fusion::kErrorDim, fusion::kErrorDim>();
+}
+
+// L: the filter's state layout (fusion/state.hpp): Marg22, or ScaleFactors with
+// imu.scale_factor_states (the final pass only; the setup's passes run the 22 states).
+template <class L>
+class PassOf {
  public:
-  Pass(const imunav::Dataset& data, const imunav::Config& config, const Setup& setup, FuseSummary& sum)
+  using FilterT = fusion::ErrorStateFilter<double, L>;
+  using StateVec = typename FilterT::StateVector;
+  using Cov = typename FilterT::Covariance;
+  using Node = SmootherNodeOf<L>;
+
+  PassOf(const imunav::Dataset& data, const imunav::Config& config, const Setup& setup, FuseSummary& sum)
       : data_(data), config_(config), ic_(config.init), su_(setup), sum_(&sum), filter_(setup.params) {}
 
   // A copy that continues from this pass's state but counts into `scratch` (smoother replays).
-  Pass(const Pass& other, FuseSummary& scratch) : Pass(other) { sum_ = &scratch; }
+  PassOf(const PassOf& other, FuseSummary& scratch) : PassOf(other) { sum_ = &scratch; }
 
   // Runs the pass; with stop_at_alignment it returns as soon as the in-motion alignment is done
   // (no rows, counts meaningless) and reports the initial heading it implies.
@@ -90,7 +110,7 @@ class Pass {
   // With a recorder the propagation sub-steps are kept for the smoother (smoothing.hpp): with
   // `merge`, a sub-step after one that had no update, no row and no reset extends that node's
   // interval (fusion/rts.hpp) instead of adding a node; without, one node per sub-step.
-  void record_into(std::vector<SmootherNode>* rec, bool merge = true) {
+  void record_into(std::vector<Node>* rec, bool merge = true) {
     rec_ = rec;
     merge_ = merge;
   }
@@ -100,7 +120,7 @@ class Pass {
       rec_->back().P_post = filter_.error_covariance();
     }
   }
-  const Filter& filter() const { return filter_; }
+  const FilterT& filter() const { return filter_; }
   // With a probe the magnetometer samples are recorded instead of fused.
   void probe_mag_into(std::vector<MagProbe>* probe) { mag_probe_ = probe; }
   // With a track probe the state is recorded every kTrackProbeInterval_s (platform detection).
@@ -154,13 +174,13 @@ class Pass {
   const imunav::InitConfig& ic_;
   const Setup& su_;
   FuseSummary* sum_;
-  Filter filter_;
+  FilterT filter_;
   // Loop state.
   std::size_t im_ = 0, ig_ = 0;
   double t0_ = 0, t_cur_ = 0, next_out_ = 0;
   std::size_t next_time_ = 0;  // output.at_times_s: the first time after the previous epoch
   const RowSink* sink_ = nullptr;
-  std::vector<SmootherNode>* rec_ = nullptr;
+  std::vector<Node>* rec_ = nullptr;
   bool merge_ = true;
   std::vector<MagProbe>* mag_probe_ = nullptr;
   std::vector<TrackSample>* track_probe_ = nullptr;
@@ -194,6 +214,22 @@ class Pass {
   double rest_anchor_t_ = 0;  // when rest_f_b_ was taken
 };
 
+using Pass = PassOf<fusion::Marg22>;
+
+// The scale-factor estimates at the end of a pass into `sum` (nothing for the 22 states).
+template <class F>
+void note_scale_factors(const F& f, FuseSummary& sum) {
+  if constexpr (F::Layout::scale_factors) {
+    using G = fusion::State::GyroscopeScale;
+    using A = fusion::State::AccelerometerScale;
+    sum.scale_factor_states = true;
+    sum.gyro_scale = f.gyro_scale();
+    sum.accel_scale = f.accel_scale();
+    sum.gyro_scale_sigma = fusion::cov<G, G>(f.error_covariance()).diagonal().cwiseSqrt();
+    sum.accel_scale_sigma = fusion::cov<A, A>(f.error_covariance()).diagonal().cwiseSqrt();
+  }
+}
+
 // Counts the update's outcome; accepted ones add to the innovation statistics (the NIS sum and
 // the negative log-likelihood sum of ln det S + r^T S^-1 r that truth-free tuning minimises).
 template <int M>
@@ -209,8 +245,9 @@ void count(StreamCounts& c, const fusion::UpdateResult<double, M>& u) {
   }
 }
 
+template <class L>
 template <int M>
-void Pass::note(StreamCounts& c, EventStream stream, const fusion::UpdateResult<double, M>& u) {
+void PassOf<L>::note(StreamCounts& c, EventStream stream, const fusion::UpdateResult<double, M>& u) {
   count(c, u);
   if (gnss_scores_ && u.status != fusion::UpdateStatus::NumericalFailure &&
       (stream == EventStream::GnssPosition || stream == EventStream::GnssVelocity))

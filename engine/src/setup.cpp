@@ -81,6 +81,9 @@ void filter_params(const imunav::Config& config, const earth::TangentGravity& tg
   const imunav::ProcessNoiseConfig& pn = config.process_noise;
   su.params.noise = {pn.gyroscope_noise,          pn.accelerometer_noise,     pn.gyroscope_bias_noise,
                      pn.accelerometer_bias_noise, pn.geomagnetic_vector_noise, pn.magnetometer_bias_noise};
+  // Read by the scale-factor layout only (imu.scale_factor_states).
+  su.params.scale_noise.gyroscope_scale_noise.setConstant(config.imu.scale_noise_gyro);
+  su.params.scale_noise.accelerometer_scale_noise.setConstant(config.imu.scale_noise_accel);
   su.gate_gnss = fusion::chi_square_quantile<double>(3, config.gnss.gate_probability);
   su.gate_gnss_h = fusion::chi_square_quantile<double>(2, config.gnss.gate_probability);
   su.gate_mag = fusion::chi_square_quantile<double>(3, config.mag.gate_probability);

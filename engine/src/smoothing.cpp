@@ -52,17 +52,18 @@ struct Handoff {
   }
 };
 
-}  // namespace
-
-void smooth(const imunav::Dataset& data, const imunav::Config& config, const Setup& su, FuseSummary& sum,
-            const InitialHeading& heading, const RowSink& sink, const Progress& progress) {
+template <class L>
+void smooth_layout(const imunav::Dataset& data, const imunav::Config& config, const Setup& su, FuseSummary& sum,
+                   const InitialHeading& heading, const RowSink& sink, const Progress& progress) {
+  using PassL = PassOf<L>;
+  using Node = SmootherNodeOf<L>;
   const std::size_t n = data.imu.size();
   const std::size_t every = static_cast<std::size_t>(std::max(1, config.smoother.checkpoint_samples));
   FuseSummary scratch = sum;
-  Pass fwd(data, config, su, sum);
+  PassL fwd(data, config, su, sum);
   const RowSink none;
   fwd.begin(heading, &none);
-  std::vector<Pass> checkpoints{Pass(fwd, scratch)};
+  std::vector<PassL> checkpoints{PassL(fwd, scratch)};
   std::vector<std::size_t> first_sample{1};  // segment i processes samples first_sample[i] ..
   const std::size_t progress_step = std::max<std::size_t>(1, n / 100);
   for (std::size_t k = 1; k < n; ++k) {
@@ -74,12 +75,13 @@ void smooth(const imunav::Dataset& data, const imunav::Config& config, const Set
     if (progress && k % progress_step == 0) progress(0.5 * static_cast<double>(k) / static_cast<double>(n));
   }
   fwd.finish();
+  note_scale_factors(fwd.filter(), sum);
   first_sample.push_back(n);
 
   std::vector<imunav::TrajectoryRow> rows;  // in reverse time order
   rows.reserve(sum.output_rows);
-  fusion::NominalVector<double> xs = fwd.filter().state();
-  fusion::ErrorCovariance<double> Ps = fwd.filter().error_covariance();
+  typename PassL::StateVec xs = fwd.filter().state();
+  typename PassL::Cov Ps = fwd.filter().error_covariance();
   std::vector<FuseEvent> events = std::move(sum.events);  // the replays' copies need none
   sum.events.clear();
   std::vector<Innovation> innovations = std::move(sum.innovations);
@@ -87,11 +89,11 @@ void smooth(const imunav::Dataset& data, const imunav::Config& config, const Set
 
   // Segment i's nodes, from the replay of its checkpoint; nodes.back() is the state at the next
   // checkpoint, whose smoothed value is known when segment i is smoothed.
-  const auto replay = [&](std::size_t i, std::vector<SmootherNode>& nodes) {
+  const auto replay = [&](std::size_t i, std::vector<Node>& nodes) {
     FuseSummary replay_sum = sum;
-    Pass rp(checkpoints[i], replay_sum);
+    PassL rp(checkpoints[i], replay_sum);
     nodes.clear();
-    SmootherNode start;
+    Node start;
     start.x_post = start.x_pred = rp.filter().state();
     start.P_post = start.P_pred = rp.filter().error_covariance();
     start.output = i == 0;  // the first epoch; later checkpoints end the segment before them
@@ -101,10 +103,10 @@ void smooth(const imunav::Dataset& data, const imunav::Config& config, const Set
     for (std::size_t k = first_sample[i]; k < first_sample[i + 1]; ++k) rp.step(k);
     rp.close_record();
   };
-  const auto smooth_segment = [&](const std::vector<SmootherNode>& nodes) {
+  const auto smooth_segment = [&](const std::vector<Node>& nodes) {
     for (std::size_t j = nodes.size(); j-- > 0;) {
-      if (j + 1 < nodes.size()) fusion::rts_step(nodes[j], nodes[j + 1], xs, Ps);
-      if (nodes[j].output) rows.push_back(make_row(nodes[j].t, xs, Ps, su.fs, su.nav, su.frame));
+      if (j + 1 < nodes.size()) fusion::rts_step<double, L>(nodes[j], nodes[j + 1], xs, Ps);
+      if (nodes[j].output) rows.push_back(make_row(nodes[j].t, marg_state(xs), marg_covariance(Ps), su.fs, su.nav, su.frame));
     }
   };
   const std::size_t segments = checkpoints.size();
@@ -112,7 +114,7 @@ void smooth(const imunav::Dataset& data, const imunav::Config& config, const Set
     if (progress) progress(0.5 + 0.5 * static_cast<double>(segments - i) / static_cast<double>(segments));
   };
   const auto one_thread = [&] {
-    std::vector<SmootherNode> nodes;
+    std::vector<Node> nodes;
     for (std::size_t i = segments; i-- > 0;) {
       replay(i, nodes);
       smooth_segment(nodes);
@@ -122,7 +124,7 @@ void smooth(const imunav::Dataset& data, const imunav::Config& config, const Set
   // The replays are independent forward runs from their checkpoints: a second thread replays
   // segment i - 1 while this one smooths segment i (two node buffers in turn). The results are
   // those of the one-thread loop, bit for bit.
-  std::array<std::vector<SmootherNode>, 2> buffer;
+  std::array<std::vector<Node>, 2> buffer;
   Handoff h;
   std::thread replayer;
   if (config.second_thread && segments >= 2) {
@@ -156,6 +158,16 @@ void smooth(const imunav::Dataset& data, const imunav::Config& config, const Set
   sum.events = std::move(events);
   sum.innovations = std::move(innovations);
   for (auto it = rows.rbegin(); it != rows.rend(); ++it) sink(*it);
+}
+
+}  // namespace
+
+void smooth(const imunav::Dataset& data, const imunav::Config& config, const Setup& su, FuseSummary& sum,
+            const InitialHeading& heading, const RowSink& sink, const Progress& progress) {
+  if (config.imu.scale_factor_states)
+    smooth_layout<fusion::ScaleFactors>(data, config, su, sum, heading, sink, progress);
+  else
+    smooth_layout<fusion::Marg22>(data, config, su, sum, heading, sink, progress);
 }
 
 }  // namespace imunav::engine

@@ -12,10 +12,12 @@
 namespace imunav::engine {
 
 // One propagation sub-step as a pass records it for the smoother.
-struct SmootherNode : fusion::RtsNode<double> {
+template <class L>
+struct SmootherNodeOf : fusion::RtsNode<double, L> {
   bool output = false;  // an output epoch
   double t = 0;
 };
+using SmootherNode = SmootherNodeOf<fusion::Marg22>;
 
 // Forward pass with checkpoints, then segment by segment backwards: replay the segment from
 // its checkpoint to regenerate its nodes, smooth them (fusion/rts.hpp), keep the output rows;

@@ -135,6 +135,14 @@ nlohmann::json summary_to_json(const FuseSummary& s) {
                  {"still_periods", s.still_periods},
                  {"filter", {{"covariance_repairs", s.filter.covariance_repairs}}},
                  {"events", {{"recorded", s.events.size()}, {"dropped", s.events_dropped}}}};
+  if (s.scale_factor_states) {
+    const auto v = [](const Eigen::Vector3d& x) { return nlohmann::json::array({x.x(), x.y(), x.z()}); };
+    j["scale_factors"] = {{"gyro", v(s.gyro_scale)},
+                          {"gyro_sigma", v(s.gyro_scale_sigma)},
+                          {"accel", v(s.accel_scale)},
+                          {"accel_sigma", v(s.accel_scale_sigma)},
+                          {"model", "w_meas = (1 + k) w + b, per axis (relative)"}};
+  }
   j["output_rows"] = s.output_rows;
   j["run_time_s"] = s.run_time_s;
   j["warnings"] = s.warnings;

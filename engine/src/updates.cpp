@@ -18,20 +18,23 @@ namespace {
 // gives its prior variance back after the updates. Always inlined: the compiler's fused
 // multiply-adds in var_yaw depend on the code around it, and inline the result is bit for bit
 // the one of the code these replace (not inlined, or kept in a struct, its last bit changes).
-IMUNAV_INLINE Eigen::Vector3d yaw_axis_b(const Filter& filter, const NavFrame& nav) {
+template <class F>
+IMUNAV_INLINE Eigen::Vector3d yaw_axis_b(const F& filter, const NavFrame& nav) {
   return filter.orientation().conjugate() * nav.in(Eigen::Vector3d(Eigen::Vector3d::UnitZ()));
 }
 // T P T^T with T = I - u u^T on the attitude block: the yaw component's variance and
 // correlations taken out.
-IMUNAV_INLINE fusion::ErrorCovariance<double> without_yaw(const fusion::ErrorCovariance<double>& P, const Eigen::Vector3d& u_yaw) {
-  fusion::ErrorCovariance<double> T = fusion::ErrorCovariance<double>::Identity();
+template <class Cov>
+IMUNAV_INLINE Cov without_yaw(const Cov& P, const Eigen::Vector3d& u_yaw) {
+  Cov T = Cov::Identity();
   cov<State::Orientation, State::Orientation>(T) -= u_yaw * u_yaw.transpose();
   return T * P * T.transpose();
 }
 
-IMUNAV_INLINE void freeze_yaw(Filter& filter, const NavFrame& nav, double& var_yaw) {
+template <class F>
+IMUNAV_INLINE void freeze_yaw(F& filter, const NavFrame& nav, double& var_yaw) {
   const Eigen::Vector3d u_yaw = yaw_axis_b(filter, nav);
-  const fusion::ErrorCovariance<double>& P = filter.error_covariance();
+  const typename F::Covariance& P = filter.error_covariance();
   var_yaw = u_yaw.dot(cov<State::Orientation, State::Orientation>(P) * u_yaw);
   filter.set_error_covariance(without_yaw(P, u_yaw));
 }
@@ -42,16 +45,18 @@ IMUNAV_INLINE void freeze_yaw(Filter& filter, const NavFrame& nav, double& var_y
 // fed larger tilt corrections and the still phase diverged (roll 80 deg after 20 s at rest).
 // What the updates left along the new axis is taken out first, so that the yaw variance is the
 // prior's again, uncorrelated.
-IMUNAV_INLINE void thaw_yaw(Filter& filter, const NavFrame& nav, double var_yaw) {
+template <class F>
+IMUNAV_INLINE void thaw_yaw(F& filter, const NavFrame& nav, double var_yaw) {
   const Eigen::Vector3d u_yaw = yaw_axis_b(filter, nav);
-  fusion::ErrorCovariance<double> P = without_yaw(filter.error_covariance(), u_yaw);
+  typename F::Covariance P = without_yaw(filter.error_covariance(), u_yaw);
   cov<State::Orientation, State::Orientation>(P) += var_yaw * u_yaw * u_yaw.transpose();
   filter.set_error_covariance(P);
 }
 
 }  // namespace
 
-Eigen::Matrix3d Pass::gnss_position_noise(const imunav::GnssSample& g) const {
+template <class L>
+Eigen::Matrix3d PassOf<L>::gnss_position_noise(const imunav::GnssSample& g) const {
   const double k = config_.gnss.position_noise_scale * config_.gnss.correlation_noise_scale;
   const double h = h_acc_of(g, config_.gnss) * k, v = v_acc_of(g, config_.gnss) * k;
   return Eigen::Vector3d(h * h, h * h, v * v).asDiagonal();
@@ -63,7 +68,8 @@ Eigen::Matrix3d Pass::gnss_position_noise(const imunav::GnssSample& g) const {
 // Horizontal velocity only (vd empty): rotated with vd = 0 (a tilt times vd is negligible).
 // The local NED is taken at the filter's position, not at the fix's: a gated fix (an outlier)
 // must not change anything.
-Eigen::Vector3d Pass::gnss_velocity_tangent(const imunav::GnssSample& g) const {
+template <class L>
+Eigen::Vector3d PassOf<L>::gnss_velocity_tangent(const imunav::GnssSample& g) const {
   const Eigen::Vector3d v(g.v_ned.x(), g.v_ned.y(), std::isfinite(g.v_ned.z()) ? g.v_ned.z() : 0.0);
   const earth::Geodetic at = su_.frame.to_geodetic(su_.nav.out(filter_.position()));
   return earth::R_ned_ecef(su_.frame.reference()) * (earth::R_ned_ecef(at).transpose() * v);
@@ -71,17 +77,18 @@ Eigen::Vector3d Pass::gnss_velocity_tangent(const imunav::GnssSample& g) const {
 
 // Divergence reset: position (antenna minus lever arm) and, where the fix has it, velocity
 // restart from the fix; their correlations with the other states are dropped.
-void Pass::reset_to_fix(const imunav::GnssSample& g) {
+template <class L>
+void PassOf<L>::reset_to_fix(const imunav::GnssSample& g) {
   const Eigen::Vector3d& lever_b = data_.info.gnss_lever_arm_b;
-  fusion::NominalVector<double> x = filter_.state();
+  StateVec x = filter_.state();
   seg<State::Position>(x) = su_.nav.in(Eigen::Vector3d(su_.frame.to_ned({g.lat_deg, g.lon_deg, g.alt_m}) - q_nb_ned() * lever_b));
   if (has_velocity(g)) seg<State::Velocity>(x) = su_.nav.in(gnss_velocity_tangent(g));
   filter_.set_state(x);
-  fusion::ErrorCovariance<double> P = filter_.error_covariance();
+  Cov P = filter_.error_covariance();
   const Eigen::Matrix3d P_vv = cov<State::Velocity, State::Velocity>(P);
   for (int idx : {State::Position::err_idx, State::Velocity::err_idx}) {
-    P.middleRows<3>(idx).setZero();
-    P.middleCols<3>(idx).setZero();
+    P.template middleRows<3>(idx).setZero();
+    P.template middleCols<3>(idx).setZero();
   }
   cov<State::Position, State::Position>(P) = su_.nav.in(gnss_position_noise(g));
   const double s_v = gnss_velocity_sigma(g);
@@ -91,7 +98,8 @@ void Pass::reset_to_fix(const imunav::GnssSample& g) {
   mark_reset();  // the smoother does not carry information across a restart
 }
 
-void Pass::apply_gnss(const imunav::GnssSample& g) {
+template <class L>
+void PassOf<L>::apply_gnss(const imunav::GnssSample& g) {
   const bool vel = has_horizontal_velocity(g);
   if (!config_.gnss.enabled) {
     ++sum_->gnss_position.disabled;
@@ -149,7 +157,8 @@ void Pass::apply_gnss(const imunav::GnssSample& g) {
   prev_v_ins_ = v_ned();
 }
 
-void Pass::apply_mag(const imunav::MagSample& m) {
+template <class L>
+void PassOf<L>::apply_mag(const imunav::MagSample& m) {
   if (mag_probe_) {
     mag_probe_->push_back({t_cur_, data_.info.R_body_sensor * m.m_s, q_nb_ned(), sigma_yaw(), v_ned().norm(), heading_known_});
     return;
@@ -168,7 +177,8 @@ void Pass::apply_mag(const imunav::MagSample& m) {
 
 // Motion aids at IMU sample k (after the propagation to it). Before the heading is known (GNSS
 // in-motion alignment still to come) only ZUPT / ZARU run, with the yaw frozen as for GNSS.
-void Pass::apply_aids(std::size_t k) {
+template <class L>
+void PassOf<L>::apply_aids(std::size_t k) {
   const double t = data_.imu[k].t;
   const double speed = filter_.velocity().norm();
   const bool moving = su_.nhc_on && speed > config_.vehicle.min_speed_m_s;  // vehicle: still needs a stop
@@ -266,5 +276,17 @@ void Pass::apply_aids(std::size_t k) {
                                           su_.gate_step));
   }
 }
+
+// The members defined here, for both layouts (the class itself: pass.cpp).
+#define IMUNAV_PASS_UPDATES(L)                                                         \
+  template Eigen::Matrix3d PassOf<L>::gnss_position_noise(const imunav::GnssSample&) const; \
+  template Eigen::Vector3d PassOf<L>::gnss_velocity_tangent(const imunav::GnssSample&) const; \
+  template void PassOf<L>::reset_to_fix(const imunav::GnssSample&);                        \
+  template void PassOf<L>::apply_gnss(const imunav::GnssSample&);                          \
+  template void PassOf<L>::apply_mag(const imunav::MagSample&);                            \
+  template void PassOf<L>::apply_aids(std::size_t);
+IMUNAV_PASS_UPDATES(fusion::Marg22)
+IMUNAV_PASS_UPDATES(fusion::ScaleFactors)
+#undef IMUNAV_PASS_UPDATES
 
 }  // namespace imunav::engine

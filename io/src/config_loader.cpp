@@ -102,9 +102,14 @@ const std::vector<Entry>& table() {
        false, "rad/s",
        "gyro range: samples with any component at or above it in magnitude are counted as saturated; 0: range unknown, "
        "not checked"},
+      {"imu.scale_factor_states", Kind::boolean, IMUNAV_REF(bool, imu.scale_factor_states), kAny, {}, false, "",
+       "carry the gyro's and the accelerometer's relative scale-factor errors per axis as six more error states "
+       "(27 instead of the 21 of insfilterMARG's 22-state layout), forward and smoothed; summary.json "
+       "scale_factors gives the estimates (imunav fuse --scale-factors; imunav online --scale-factors reads the "
+       "same priors)"},
       {"imu.scale_sigma_gyro", Kind::number, IMUNAV_REF(double, imu.scale_sigma_gyro), kPositive, {}, false, "-",
        "initial 1-sigma of each gyro axis's relative scale-factor error, for the optional scale-factor states "
-       "(imunav online --scale-factors; 0.01 = 1 %, the order of a consumer MEMS gyro's tolerance; a tactical-grade "
+       "(imu.scale_factor_states, imunav online --scale-factors; 0.01 = 1 %, the order of a consumer MEMS gyro's tolerance; a tactical-grade "
        "IMU's few hundred ppm want less)"},
       {"imu.scale_sigma_accel", Kind::number, IMUNAV_REF(double, imu.scale_sigma_accel), kPositive, {}, false, "-",
        "the same for the accelerometer"},

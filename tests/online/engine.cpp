@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <fstream>
 #include <vector>
 
 #include "imunav/analysis/evaluate.hpp"
@@ -14,6 +13,7 @@
 #include "imunav/online/imunav_online.h"
 #include "imunav/sim/scenario.hpp"
 #include "imunav/sim/simulate.hpp"
+#include "support/consumer_drive.hpp"
 
 namespace {
 
@@ -327,12 +327,7 @@ TEST(OnlineEngine, CApiIsTheFloatEngine) {
 // vehicle aid. Measured: horizontal RMS 6.02 m with the 22 states, 2.20 m with the 27; the
 // motorway's 60 s outage 2.8 -> 1.0 % of its distance (docs/validation.md).
 TEST(OnlineEngine, ScaleFactorStatesLearnAConsumerImusScaleErrors) {
-  const std::string path = kScenarios + "car-drive-outages.json";
-  std::ifstream in(path);
-  nlohmann::json j = nlohmann::json::parse(in);
-  j["imu"] = {{"preset", "mpu6050"}, {"rate_hz", 200}};
-  const sim::Scenario sc = sim::scenario_from_json(j, path, sim::scenario_preset_dirs(path));
-  const Dataset d = sim::simulate(sc, 1);
+  const Dataset d = sim::simulate(imunav::test::consumer_drive({{"preset", "mpu6050"}, {"rate_hz", 200}}), 1);
   Config c = io::default_config();
   c.vehicle.enabled = true;
   engine::OnlineRunOptions opt;

@@ -147,6 +147,36 @@ TEST(Cli, OnlineScaleFactorsReportsTheEstimatesAndRefusesTheStream) {
   fs::remove_all(out2);
 }
 
+// fuse --scale-factors (or imu.scale_factor_states in the configuration): the 27-state filter,
+// forward and smoothed, its estimates in summary.json; without it summary.json has none.
+TEST(Cli, FuseScaleFactorsReportsTheEstimates) {
+  const fs::path out = temp_dir("fuse_sf");
+  for (const std::string how : {" --scale-factors", " --no-smooth --config CFG"}) {
+    const fs::path cfg = out.string() + "-config.json";
+    std::ofstream(cfg) << R"({"imu": {"scale_factor_states": true, "scale_sigma_gyro": 1e-4, "scale_noise_gyro": 0}})";
+    std::string args = how;
+    if (const auto at = args.find("CFG"); at != std::string::npos) args.replace(at, 3, cfg.string());
+    const Result r = run("fuse " + kWalk + " --out " + out.string() + args + " --force -q");
+    ASSERT_EQ(r.code, 0) << r.out;
+    const nlohmann::json s = nlohmann::json::parse(slurp(out / "summary.json"));
+    ASSERT_TRUE(s.contains("scale_factors")) << how;
+    for (const char* k : {"gyro", "gyro_sigma", "accel", "accel_sigma"}) {
+      ASSERT_EQ(s["scale_factors"][k].size(), 3u) << k;
+      for (const auto& v : s["scale_factors"][k]) EXPECT_TRUE(std::isfinite(v.get<double>())) << k;
+    }
+    // The configured prior and walk reach the filter: 100 ppm for the gyro, the default 1 % for the
+    // accelerometer.
+    const double prior = how == " --scale-factors" ? 0.0101 : 1.0001e-4;
+    for (const auto& v : s["scale_factors"]["gyro_sigma"]) EXPECT_LE(v.get<double>(), prior) << how;
+    for (const auto& v : s["scale_factors"]["accel_sigma"]) EXPECT_GT(v.get<double>(), 1e-3) << how;
+    fs::remove(cfg);
+  }
+  const Result plain = run("fuse " + kWalk + " --out " + out.string() + " --no-smooth --force -q");
+  ASSERT_EQ(plain.code, 0) << plain.out;
+  EXPECT_FALSE(nlohmann::json::parse(slurp(out / "summary.json")).contains("scale_factors"));
+  fs::remove_all(out);
+}
+
 // imunav calibrate scale: the file it writes (a tactical-grade walk: nothing stands out, the
 // matrices are the identity, every axis reported), that it does not replace another calibration's
 // IMU sections, that it composes with one given as --calibration and keeps a magnetometer section.

@@ -286,11 +286,15 @@ TEST(SimulateFusion, ErrorsMatchSigmasAndOutagesRecover) {
 // and at 10 Hz (intervals of many sub-steps), over several replayed segments.
 namespace {
 
+// The same with the scale-factor states (imu.scale_factor_states: interval transitions with
+// their six columns, the 27-state backward step).
 TEST(SmootherIntervals, EqualThePerSampleRecursion) {
   const sim::Scenario sc = sim::load_scenario(kShort);
   const imunav::Dataset ds = sim::simulate(sc, 1);
+  for (const bool scale_factors : {false, true})
   for (const double rate : {0.0, 10.0}) {
     imunav::Config per_sample = matching_config(sc);
+    per_sample.imu.scale_factor_states = scale_factors;
     per_sample.smoother.enabled = true;
     per_sample.smoother.checkpoint_samples = 1500;
     per_sample.output.rate_hz = rate;
@@ -313,9 +317,9 @@ TEST(SmootherIntervals, EqualThePerSampleRecursion) {
       ds_a = std::max(ds_a, ((a[i].sigma_rpy_deg - b[i].sigma_rpy_deg).array() / a[i].sigma_rpy_deg.array()).abs().maxCoeff());
       dbias = std::max(dbias, (a[i].b_g - b[i].b_g).cwiseAbs().maxCoeff() + (a[i].b_a - b[i].b_a).cwiseAbs().maxCoeff());
     }
-    std::printf("rate %g Hz, %zu rows: max |dp| %.3g m, |dv| %.3g m/s, |dq| %.3g, sigma rel p %.3g v %.3g att %.3g, "
+    std::printf("%s, rate %g Hz, %zu rows: max |dp| %.3g m, |dv| %.3g m/s, |dq| %.3g, sigma rel p %.3g v %.3g att %.3g, "
                 "bias %.3g\n",
-                rate, a.size(), dp, dv, da, ds_p, ds_v, ds_a, dbias);
+                scale_factors ? "27 states" : "21 states", rate, a.size(), dp, dv, da, ds_p, ds_v, ds_a, dbias);
     EXPECT_LT(dp, 1e-7);
     EXPECT_LT(dv, 1e-9);
     EXPECT_LT(da, 1e-10);

@@ -21,9 +21,10 @@ struct ProcessNoiseConfig {
 struct ImuConfig {
   double saturation_accel_m_s2 = 0.0;   // accelerometer range: |component| >= this is saturated (0: unknown)
   double saturation_gyro_rad_s = 0.0;   // gyro range: |component| >= this is saturated (0: unknown)
-  // The optional scale-factor states (fusion ScaleFactors layout; read by imunav online
-  // --scale-factors): initial 1-sigma of the relative scale errors and their random walks
-  // (variance added per nominal sample).
+  // The optional scale-factor states (fusion ScaleFactors layout: imunav fuse and the tuner with
+  // scale_factor_states, imunav online --scale-factors): initial 1-sigma of the relative scale
+  // errors and their random walks (variance added per nominal sample).
+  bool scale_factor_states = false;
   double scale_sigma_gyro = 0.01, scale_sigma_accel = 0.01;
   double scale_noise_gyro = 1e-12, scale_noise_accel = 1e-12;
 };
