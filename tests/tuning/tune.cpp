@@ -189,6 +189,19 @@ TEST(Tune, ParameterNamesAndValues) {
   EXPECT_EQ(k, (std::vector<std::string>{"process_noise.gyroscope_noise", "process_noise.accelerometer_noise",
                                           "process_noise.gyroscope_bias_noise", "process_noise.accelerometer_bias_noise",
                                           "gnss.position_noise_scale", "gnss.velocity_noise_scale"}));
+  // With the scale-factor states their random walks join the default set (their priors are
+  // tunable on request).
+  imunav::Config scaled = imunav::test::plain_config();
+  scaled.imu.scale_factor_states = true;
+  const std::vector<std::string> ks = tuning::default_tune_parameters({d}, scaled);
+  ASSERT_EQ(ks.size(), k.size() + 2);
+  EXPECT_EQ(std::vector<std::string>(ks.end() - 2, ks.end()),
+            (std::vector<std::string>{"imu.scale_noise_gyro", "imu.scale_noise_accel"}));
+  EXPECT_EQ(tuning::tunable_key("scale_sigma_gyro"), "imu.scale_sigma_gyro");
+  EXPECT_EQ(tuning::tunable_key("scale_noise_accel"), "imu.scale_noise_accel");
+  tuning::set_parameter(scaled, "imu.scale_sigma_gyro", 0.003);
+  EXPECT_EQ(scaled.imu.scale_sigma_gyro, 0.003);
+  EXPECT_EQ(tuning::get_parameter(scaled, "imu.scale_noise_gyro"), scaled.imu.scale_noise_gyro);
 }
 
 // The tuner's filter runs do not estimate the receiver latency (it is a parameter of its own).

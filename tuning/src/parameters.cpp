@@ -36,6 +36,10 @@ double* scalar_param(imunav::Config& c, const std::string& key) {
   if (key == "walking.speed_noise_m_s") return &c.walking.speed_noise_m_s;
   if (key == "walking.lateral_noise_m_s") return &c.walking.lateral_noise_m_s;
   if (key == "walking.vertical_noise_m_s") return &c.walking.vertical_noise_m_s;
+  if (key == "imu.scale_sigma_gyro") return &c.imu.scale_sigma_gyro;
+  if (key == "imu.scale_sigma_accel") return &c.imu.scale_sigma_accel;
+  if (key == "imu.scale_noise_gyro") return &c.imu.scale_noise_gyro;
+  if (key == "imu.scale_noise_accel") return &c.imu.scale_noise_accel;
   return nullptr;
 }
 
@@ -96,6 +100,12 @@ const std::vector<TunableInfo>& tunable_parameters() {
       {"walking.speed_noise_m_s", "m/s", 1e-3, 10.0},
       {"walking.lateral_noise_m_s", "m/s", 1e-3, 10.0},
       {"walking.vertical_noise_m_s", "m/s", 1e-3, 10.0},
+      // The scale-factor states (imu.scale_factor_states): their prior, from a navigation-grade
+      // 10 ppm to 5 %, and their random walk per IMU sample (1e-8 at 100 Hz: 0.8 % a minute).
+      {"imu.scale_sigma_gyro", "-", 1e-5, 0.05},
+      {"imu.scale_sigma_accel", "-", 1e-5, 0.05},
+      {"imu.scale_noise_gyro", "-", 1e-22, 1e-8},
+      {"imu.scale_noise_accel", "-", 1e-22, 1e-8},
   };
   return t;
 }
@@ -175,6 +185,13 @@ std::vector<std::string> default_tune_parameters(const std::vector<imunav::Datas
     k.push_back("walking.speed_noise_m_s");
     k.push_back("walking.lateral_noise_m_s");
     k.push_back("walking.vertical_noise_m_s");
+  }
+  // The scale-factor states' random walks, not their priors: a recording holds one draw of the
+  // scale errors, not their spread over parts (tuned on a simulated consumer drive, the gyro prior
+  // went 1 % -> 0.04 % against a 1 % truth and the held-out seed got worse); --params has them.
+  if (base.imu.scale_factor_states) {
+    k.push_back("imu.scale_noise_gyro");
+    k.push_back("imu.scale_noise_accel");
   }
   return k;
 }

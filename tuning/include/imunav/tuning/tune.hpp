@@ -1,4 +1,4 @@
-// Automatic noise tuning of the 22-state filter with Ceres Solver.
+// Automatic noise tuning of the filter (22 states, or 28 with imu.scale_factor_states) with Ceres Solver.
 //
 // Parameters: the six insfilterMARG process noises (process_noise.*, tuned as one value per key:
 // the geometric mean of the three axes, whose ratios are kept) and the measurement noises
@@ -6,11 +6,14 @@
 // gnss.default_h_acc_m, default_v_acc_m, default_s_acc_m_s when a stream reports none;
 // mag.noise_ut; the motion aids' zupt.velocity_noise_m_s, zupt.rate_noise_rad_s,
 // vehicle.lateral_noise_m_s, vehicle.vertical_noise_m_s, walking.speed_noise_m_s,
-// walking.lateral_noise_m_s, walking.vertical_noise_m_s). All are optimised as u = ln(value)
+// walking.lateral_noise_m_s, walking.vertical_noise_m_s; with imu.scale_factor_states the scale
+// states' priors and random walks imu.scale_sigma_gyro, scale_sigma_accel, scale_noise_gyro,
+// scale_noise_accel). All are optimised as u = ln(value)
 // between bounds (tunable_parameters()), except gnss.time_offset_s and gnss.velocity_lag_s (the
 // receiver latency and its velocity's own lag, which may be zero or negative): u = value / 0.1 s.
 // The default set (default_tune_parameters) has the aids' noises when the base switches the aids
-// on; the two delays only on request.
+// on, the scale states' random walks when it carries them; the two delays and the scale states'
+// priors only on request.
 //
 // Every cost evaluation runs engine::fuse() over each dataset with the gates disabled
 // (gate_probability = 1), no divergence resets (reset_after_gated = 0) and the initial heading
