@@ -25,6 +25,7 @@
 #include "run_start.hpp"
 #include "setup.hpp"
 #include "smoothing.hpp"
+#include "text.hpp"
 
 namespace imunav::engine {
 namespace {
@@ -90,8 +91,8 @@ FuseSummary fuse_estimating_correlation(const imunav::Dataset& data, const imuna
 
 void warn_about_imu(FuseSummary& sum) {
   if (sum.imu.max_gap_s > 0.1)
-    sum.warnings.push_back("IMU gap of " + std::to_string(sum.imu.max_gap_s) + " s after t = " +
-                           std::to_string(sum.imu.max_gap_at_t) + " (bridged by propagation)");
+    sum.warnings.push_back("IMU gap of " + number_text(sum.imu.max_gap_s) + " s after t = " +
+                           number_text(sum.imu.max_gap_at_t, 10) + " (bridged by propagation)");
   if (sum.imu.saturated > 0)
     sum.warnings.push_back(std::to_string(sum.imu.saturated) +
                            " IMU samples at the sensor range (imu.saturation_*): the motion there is underestimated");

@@ -7,6 +7,7 @@
 #include "imunav/base/error.hpp"
 #include "imunav/online/still_detector.hpp"
 #include "pass.hpp"
+#include "text.hpp"
 
 namespace imunav::engine {
 
@@ -47,8 +48,8 @@ void mag_heading(const imunav::Dataset& data, const imunav::InitConfig& ic, cons
   const Eigen::Vector3d m_b = m_sum / n;
   const double ratio = m_b.norm() / sum.field_ned_ut.norm();
   if (ratio < 0.75 || ratio > 1.33)
-    sum.warnings.push_back("magnetometer magnitude " + std::to_string(m_b.norm()) + " uT against " +
-                           std::to_string(sum.field_ned_ut.norm()) +
+    sum.warnings.push_back("magnetometer magnitude " + number_text(m_b.norm(), 3) + " uT against " +
+                           number_text(sum.field_ned_ut.norm(), 3) +
                            " uT of the field model: uncalibrated? (imunav calibrate mag); the initial heading may be wrong");
   const Eigen::Vector3d m_level = fusion::quat_from_euler(su.roll, su.pitch, 0.0) * m_b;
   h.source = "mag";
@@ -68,7 +69,7 @@ Eigen::Matrix3d attitude_covariance(const Eigen::Quaterniond& q_nb, double s_rp,
 void level(const imunav::InitConfig& ic, Setup& su, FuseSummary& sum) {
   su.still = leveling_window(*su.imu, su.R_bs, ic.still_window_s);
   if (!su.still.still)
-    sum.warnings.push_back("the first " + std::to_string(ic.still_window_s) +
+    sum.warnings.push_back("the first " + number_text(ic.still_window_s) +
                            " s do not look stationary: leveling from the mean specific force anyway");
   su.roll = std::atan2(-su.still.f_b.y(), -su.still.f_b.z());
   su.pitch = std::atan2(su.still.f_b.x(), std::hypot(su.still.f_b.y(), su.still.f_b.z()));

@@ -6,6 +6,7 @@
 
 #include "imunav/base/error.hpp"
 #include "imunav/earth/magnetic.hpp"
+#include "text.hpp"
 
 namespace imunav::engine {
 namespace {
@@ -50,7 +51,7 @@ earth::TangentGravity earth_models(const imunav::Dataset& data, const imunav::Co
   if (sum.start_utc.empty()) {
     sum.decimal_year = earth::wmm_for_date(2025.0).decimal_year;  // the newest shipped model's epoch
     sum.warnings.push_back("no start_utc in dataset.json or config: geomagnetic field taken at " +
-                           std::to_string(sum.decimal_year));
+                           number_text(sum.decimal_year, 6));
   } else {
     sum.decimal_year = earth::decimal_year_from_iso8601(sum.start_utc);
   }
@@ -58,9 +59,9 @@ earth::TangentGravity earth_models(const imunav::Dataset& data, const imunav::Co
   // ~0.1 %/year: outside every model the nearest valid epoch is a far better guess than no field.
   const earth::WmmChoice model = earth::wmm_for_date(sum.decimal_year);
   if (model.clamped) {
-    sum.warnings.push_back("recording date " + std::to_string(sum.decimal_year) + " is outside the shipped magnetic "
+    sum.warnings.push_back("recording date " + number_text(sum.decimal_year, 6) + " is outside the shipped magnetic "
                            "models (WMM2015v2 to WMM2025): geomagnetic field of " + model.title + " taken at " +
-                           std::to_string(model.decimal_year));
+                           number_text(model.decimal_year, 6));
     sum.decimal_year = model.decimal_year;
   }
   sum.magnetic_model = model.title;
