@@ -148,7 +148,8 @@ void PassOf<L>::probe_track(double t) {
   if (t + 1e-9 < next_track_t_) return;
   next_track_t_ = t + kTrackProbeInterval_s;
   const Eigen::Matrix3d P_vv = su_.nav.out(Eigen::Matrix3d(cov<State::Velocity, State::Velocity>(filter_.error_covariance())));
-  track_probe_->push_back({t, q_nb_ned(), v_ned(), sigma_yaw(), heading_known_, std::sqrt(0.5 * (P_vv(0, 0) + P_vv(1, 1)))});
+  track_probe_->push_back({t, q_nb_ned(), v_ned(), sigma_yaw(), heading_known_, std::sqrt(0.5 * (P_vv(0, 0) + P_vv(1, 1))),
+                           std::sqrt(P_vv(2, 2))});
 }
 
 template <class L>

@@ -21,6 +21,13 @@ constexpr double kHoverSpeed_m_s = 0.3;          // slower: stopped (a vehicle) 
 // 30 s gaps in 131 s showed a median lateral share of 0.20 over all its samples.
 constexpr double kMaxVelocitySigmaShare = 0.15;
 constexpr double kWalkMaxSigmaV_m_s = 0.5;  // the walking test's speeds: known to this (or to the share)
+// A land vehicle does not climb or descend steeply: a road's grade stays below ~25 % (14 deg),
+// a multicopter takes off and lands vertically. This long at a path angle above kSteep_deg and
+// a vertical speed above kSteepMin_m_s (known to kSteepMaxSigma_m_s) is not a land vehicle.
+constexpr double kSteep_deg = 30.0;
+constexpr double kSteepMin_m_s = 1.0;
+constexpr double kSteepMaxSigma_m_s = 0.3;
+constexpr double kMaxSteep_s = 3.0;
 constexpr double kMinSlow_s = 10.0;              // the hover test needs this much slow time        // the walking direction is taken where faster
 
 double quantile(std::vector<double> v, double q) {
@@ -49,7 +56,10 @@ void vehicle_test(const std::vector<TrackSample>& track, const std::vector<doubl
                   const std::vector<std::uint8_t>& still_imu, const imunav::PlatformConfig& c, PlatformDecision& d) {
   std::vector<Eigen::Vector3d> e_b, down_b;
   std::size_t slow = 0, slow_still = 0;
+  std::size_t steep = 0;
   for (const TrackSample& s : track) {
+    const double v_d = std::abs(s.v_n.z()), v_h = s.v_n.head<2>().norm();
+    if (v_d > kSteepMin_m_s && std::atan2(v_d, v_h) * kRad > kSteep_deg && s.sigma_vd < kSteepMaxSigma_m_s) ++steep;
     if (s.heading_known && s.v_n.norm() < kHoverSpeed_m_s && !still_imu.empty()) {
       const std::size_t k = static_cast<std::size_t>(std::lower_bound(t_imu.begin(), t_imu.end(), s.t) - t_imu.begin());
       ++slow;
@@ -64,6 +74,7 @@ void vehicle_test(const std::vector<TrackSample>& track, const std::vector<doubl
   d.vehicle_moving_s = static_cast<double>(e_b.size()) * track_dt(track);
   d.slow_s = static_cast<double>(slow) * track_dt(track);
   d.slow_still_fraction = slow ? static_cast<double>(slow_still) / static_cast<double>(slow) : NAN;
+  d.steep_s = static_cast<double>(steep) * track_dt(track);
   if (e_b.size() < 10) return;
   Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
   for (const Eigen::Vector3d& e : e_b) M += e * e.transpose();
@@ -187,14 +198,17 @@ PlatformDecision detect(const std::vector<TrackSample>& track, const std::vector
   const bool straight = d.lateral_ratio < c.vehicle_max_lateral_ratio;
   const bool level = d.roll_p90_deg < c.vehicle_max_roll_deg;
   const bool stands = !(d.slow_s >= kMinSlow_s) || d.slow_still_fraction >= c.vehicle_min_still_fraction;
-  if (straight && level && stands) {
+  const bool on_ground = d.steep_s < kMaxSteep_s;
+  if (straight && level && stands && on_ground) {
     d.mode = "vehicle";
     d.reason = fmt("land vehicle: the velocity stays along one body axis (median lateral share %.3f) and the roll "
                    "about it within %.1f deg (90th percentile) over %.0f s of driving", d.lateral_ratio, d.roll_p90_deg,
                    d.vehicle_moving_s);
     return d;
   }
-  const std::string why = !stands ? fmt("it hovers (slower than %.1f m/s for %.0f s, only %.0f %% of it still)", kHoverSpeed_m_s,
+  const std::string why = !on_ground ? fmt("it climbs or descends steeply (%.0f s at more than %.0f deg and %.0f m/s "
+                                            "vertical: a take-off or a landing)", d.steep_s, kSteep_deg, kSteepMin_m_s)
+                          : !stands ? fmt("it hovers (slower than %.1f m/s for %.0f s, only %.0f %% of it still)", kHoverSpeed_m_s,
                                         d.slow_s, 100 * d.slow_still_fraction)
                           : !straight ? fmt("it moves sideways (median lateral share %.3f, a vehicle has below %.3f)",
                                           d.lateral_ratio, c.vehicle_max_lateral_ratio)

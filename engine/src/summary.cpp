@@ -110,6 +110,7 @@ nlohmann::json summary_to_json(const FuseSummary& s) {
                      {"roll_p90_deg", num(p.roll_p90_deg)},
                      {"slow_s", p.slow_s},
                      {"slow_still_fraction", num(p.slow_still_fraction)},
+                     {"steep_s", p.steep_s},
                      {"forward_axis_b", vec(p.forward_b)}}},
                    {"walking",
                     {{"moving_s", p.walk_moving_s},

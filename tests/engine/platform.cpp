@@ -1,5 +1,6 @@
 // Platform detection (engine/platform.hpp) on tracks made to measure: a car with a mounting
-// offset, a platform that moves sideways, one that banks, one that hovers, a walker.
+// offset, a platform that moves sideways, one that banks, one that hovers, one that takes off
+// vertically, a walker.
 #include "imunav/engine/platform.hpp"
 
 #include <cmath>
@@ -119,6 +120,31 @@ TEST(Platform, APlatformThatHoversIsNoVehicle) {
   EXPECT_EQ(hover.mode, "none");
   EXPECT_NE(hover.reason.find("hovers"), std::string::npos) << hover.reason;
   EXPECT_EQ(detect(make_track(v, level, 1)).mode, "vehicle");
+}
+
+// A multicopter on a mission flies nose first like a car (no lateral velocity, little roll,
+// still on the ground before and after), but takes off and lands vertically; a car on a 12 deg
+// road (21 %) at 15 m/s descends at 3 m/s, but not steeply.
+TEST(Platform, APlatformThatTakesOffVerticallyIsNoLandVehicle) {
+  const auto level = [](int) { return 0.0; };
+  const auto mission = [](int k) {  // body FRD: 2 m/s up for 6 s, then forward at 10 m/s
+    return k < 60 ? Eigen::Vector3d(0.2, 0, -2.0) : Eigen::Vector3d(10, 0, 0);
+  };
+  Track t = make_track(mission, level);
+  for (TrackSample& s : t.track) s.sigma_vd = 0.1;
+  const PlatformDecision d = detect(t);
+  EXPECT_EQ(d.mode, "none") << d.reason;
+  EXPECT_NEAR(d.steep_s, 6.0, 0.15);
+  EXPECT_NE(d.reason.find("steeply"), std::string::npos) << d.reason;
+  // The same climb with its vertical speed not known (sigma 0.5 m/s) tells nothing.
+  for (TrackSample& s : t.track) s.sigma_vd = 0.5;
+  EXPECT_EQ(detect(t).mode, "vehicle");
+  const auto downhill = [](int) { return Eigen::Vector3d(15 * std::cos(12 * kDeg), 0, 15 * std::sin(12 * kDeg)); };
+  Track road = make_track(downhill, level);
+  for (TrackSample& s : road.track) s.sigma_vd = 0.1;
+  const PlatformDecision r = detect(road);
+  EXPECT_EQ(r.mode, "vehicle") << r.reason;
+  EXPECT_EQ(r.steep_s, 0.0);
 }
 
 TEST(Platform, AWalkerIsDetectedAndGetsTheAidUnlessSwitchedOff) {

@@ -40,9 +40,10 @@ struct FlightRun {
   double within_3_sigma = 0;                // share of epochs with |yaw error| <= 3 sigma_yaw
 };
 
-FlightRun fly(int seed, bool smooth) {
-  const imunav::Dataset ds = sim::simulate(sim::load_scenario(kScenario), seed);
+FlightRun fly(int seed, bool smooth, const std::string& scenario = kScenario, bool vehicle = false) {
+  const imunav::Dataset ds = sim::simulate(sim::load_scenario(scenario), seed);
   imunav::Config c = io::default_config();
+  c.vehicle.enabled = vehicle;
   c.smoother.enabled = smooth;
   std::vector<imunav::TrajectoryRow> rows;
   FlightRun r;
@@ -99,6 +100,26 @@ TEST(MulticopterFlight, ForwardHeadingWithin2DegreesRmsOnTwoSeeds) {
 // reference as vehicle_global_position + vehicle_attitude, what EKF2 logs) read from the .ulg
 // and fused with the defaults: the PX4 targets of the input issue, attitude within 2 deg and
 // position within 1 m of the log's reference.
+// A mission flown nose first (configs/scenarios/multicopter-mission.json) moves like a car: no
+// lateral velocity, little roll, still on the ground. Its vertical take-off and landing tell it
+// from one, and the land vehicle's constraint stays off. Measured on seed 1: forward yaw RMS
+// 0.76 deg without it, 1.05 deg with it forced (the constraint's vertical row is wrong while the
+// nose tilts with the acceleration), vertical RMS 0.26 against 0.30 m.
+TEST(MulticopterMission, IsNoLandVehicleAndHoldsItsHeading) {
+  const std::string mission = std::string(IMUNAV_SOURCE_DIR) + "/configs/scenarios/multicopter-mission.json";
+  const FlightRun r = fly(1, false, mission);
+  const FlightRun forced = fly(1, false, mission, true);
+  std::printf("mission, forward: platform %s (%s); yaw RMS %.2f deg, horizontal RMS %.3f m, vertical %.3f m; with "
+              "the vehicle aid forced %.2f deg, %.3f m, %.3f m\n",
+              r.summary.platform.mode.c_str(), r.summary.platform.reason.c_str(), r.yaw_rms_deg, r.stats.horizontal_rms_m,
+              r.stats.vertical_rms_m, forced.yaw_rms_deg, forced.stats.horizontal_rms_m, forced.stats.vertical_rms_m);
+  EXPECT_EQ(r.summary.platform.mode, "none");
+  EXPECT_GT(r.summary.platform.steep_s, 20.0);  // 2 x 20 s of climb and descent at 55 deg
+  EXPECT_LT(r.summary.platform.lateral_ratio, 0.05);  // what the car test alone would have passed
+  EXPECT_LT(r.yaw_rms_deg, 2.0);
+  EXPECT_LT(r.yaw_rms_deg, forced.yaw_rms_deg);
+}
+
 TEST(MulticopterFlight, FromAPx4LogWithinTheOnboardTargets) {
   const imunav::Dataset sim = sim::simulate(sim::load_scenario(kScenario), 1);
   constexpr double kBoot = 35.0;  // the autopilot booted 35 s before the flight's start

@@ -49,6 +49,7 @@ struct TrackSample {
   double sigma_yaw = NAN;  // rad
   bool heading_known = false;
   double sigma_v = NAN;    // horizontal velocity 1-sigma (RMS of north and east), m/s; NaN: not known
+  double sigma_vd = NAN;   // vertical velocity 1-sigma, m/s; NaN: not known
 };
 
 struct PlatformDecision {
@@ -64,6 +65,7 @@ struct PlatformDecision {
   double roll_p90_deg = NAN;
   double slow_s = 0;              // time below 0.3 m/s with the heading known
   double slow_still_fraction = NAN;  // share of it the still detector calls still
+  double steep_s = 0;             // time climbing or descending steeply (a vertical take-off, a landing)
   Eigen::Vector3d forward_b = Eigen::Vector3d::Constant(NAN);  // u, unit, body axes
   // Walking test.
   double walk_moving_s = 0;       // time not still
