@@ -23,10 +23,13 @@ constexpr double kMaxVelocitySigmaShare = 0.15;
 constexpr double kWalkMaxSigmaV_m_s = 0.5;  // the walking test's speeds: known to this (or to the share)
 // A land vehicle does not climb or descend steeply: a road's grade stays below ~25 % (14 deg),
 // a multicopter takes off and lands vertically. This long at a path angle above kSteep_deg and
-// a vertical speed above kSteepMin_m_s (known to kSteepMaxSigma_m_s) is not a land vehicle.
+// a vertical speed above kSteepMin_m_s and kSteepSigmas of its 1-sigma, counted in runs of at
+// least kSteepRun_s (a parked car's vertical velocity noise can cross the limit for a sample,
+// not for a second), is not a land vehicle.
 constexpr double kSteep_deg = 30.0;
 constexpr double kSteepMin_m_s = 1.0;
-constexpr double kSteepMaxSigma_m_s = 0.3;
+constexpr double kSteepSigmas = 5.0;
+constexpr double kSteepRun_s = 1.0;
 constexpr double kMaxSteep_s = 3.0;
 constexpr double kMinSlow_s = 10.0;              // the hover test needs this much slow time        // the walking direction is taken where faster
 
@@ -56,10 +59,14 @@ void vehicle_test(const std::vector<TrackSample>& track, const std::vector<doubl
                   const std::vector<std::uint8_t>& still_imu, const imunav::PlatformConfig& c, PlatformDecision& d) {
   std::vector<Eigen::Vector3d> e_b, down_b;
   std::size_t slow = 0, slow_still = 0;
-  std::size_t steep = 0;
+  const double dt = track_dt(track);
+  double steep_s = 0, run_s = 0;
   for (const TrackSample& s : track) {
     const double v_d = std::abs(s.v_n.z()), v_h = s.v_n.head<2>().norm();
-    if (v_d > kSteepMin_m_s && std::atan2(v_d, v_h) * kRad > kSteep_deg && s.sigma_vd < kSteepMaxSigma_m_s) ++steep;
+    const bool steep = v_d > kSteepMin_m_s && v_d > kSteepSigmas * s.sigma_vd && std::atan2(v_d, v_h) * kRad > kSteep_deg;
+    const double before = run_s;
+    run_s = steep ? run_s + dt : 0.0;
+    if (run_s >= kSteepRun_s) steep_s += before < kSteepRun_s ? run_s : dt;  // the whole run once it counts
     if (s.heading_known && s.v_n.norm() < kHoverSpeed_m_s && !still_imu.empty()) {
       const std::size_t k = static_cast<std::size_t>(std::lower_bound(t_imu.begin(), t_imu.end(), s.t) - t_imu.begin());
       ++slow;
@@ -74,7 +81,7 @@ void vehicle_test(const std::vector<TrackSample>& track, const std::vector<doubl
   d.vehicle_moving_s = static_cast<double>(e_b.size()) * track_dt(track);
   d.slow_s = static_cast<double>(slow) * track_dt(track);
   d.slow_still_fraction = slow ? static_cast<double>(slow_still) / static_cast<double>(slow) : NAN;
-  d.steep_s = static_cast<double>(steep) * track_dt(track);
+  d.steep_s = steep_s;
   if (e_b.size() < 10) return;
   Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
   for (const Eigen::Vector3d& e : e_b) M += e * e.transpose();

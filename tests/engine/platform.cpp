@@ -136,9 +136,16 @@ TEST(Platform, APlatformThatTakesOffVerticallyIsNoLandVehicle) {
   EXPECT_EQ(d.mode, "none") << d.reason;
   EXPECT_NEAR(d.steep_s, 6.0, 0.15);
   EXPECT_NE(d.reason.find("steeply"), std::string::npos) << d.reason;
-  // The same climb with its vertical speed not known (sigma 0.5 m/s) tells nothing.
+  // The same climb with its vertical speed not known (sigma 0.5 m/s: 2 m/s is 4 sigma) tells nothing.
   for (TrackSample& s : t.track) s.sigma_vd = 0.5;
   EXPECT_EQ(detect(t).mode, "vehicle");
+  // Nor do short spikes: 0.9 s runs, 10 of them (a parked car's vertical velocity noise).
+  Track spikes = make_track([](int k) { return k % 50 < 9 ? Eigen::Vector3d(0.2, 0, -2.0) : Eigen::Vector3d(10, 0, 0); },
+                            level);
+  for (TrackSample& s : spikes.track) s.sigma_vd = 0.1;
+  const PlatformDecision sp = detect(spikes);
+  EXPECT_EQ(sp.steep_s, 0.0);
+  EXPECT_EQ(sp.mode, "vehicle") << sp.reason;
   const auto downhill = [](int) { return Eigen::Vector3d(15 * std::cos(12 * kDeg), 0, 15 * std::sin(12 * kDeg)); };
   Track road = make_track(downhill, level);
   for (TrackSample& s : road.track) s.sigma_vd = 0.1;
