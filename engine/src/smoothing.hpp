@@ -23,7 +23,8 @@ using SmootherNode = SmootherNodeOf<fusion::Marg22>;
 // its checkpoint to regenerate its nodes, smooth them (fusion/rts.hpp), keep the output rows;
 // every smoothed row goes to `sink` in time order, the counts of the forward pass to `sum`.
 // Memory: one Pass copy per checkpoint (~4 kB) + one segment of nodes (~8 kB each; two with
-// second_thread, whose second thread replays the next segment meanwhile) + the rows.
+// second_thread, whose second thread replays the next segment meanwhile) + the rows; with
+// imu.scale_factor_states (27 error states) ~7 kB and ~12 kB.
 void smooth(const imunav::Dataset& data, const imunav::Config& config, const Setup& su, FuseSummary& sum,
             const InitialHeading& heading, const RowSink& sink, const Progress& progress);
 
