@@ -175,13 +175,13 @@ int run_scale(const CalibrateArgs& a) {
   }
   engine::ScaleEstimateOptions o;
   o.n_sigma = a.n_sigma;
-  if (!a.quiet) std::fprintf(stderr, "estimating the IMU scale factors (a forward fuse, then the online engine with the scale-factor states)\n");
+  if (!a.quiet) std::fprintf(stderr, "estimating the IMU scale factors (a forward fuse with the scale-factor states)\n");
   const engine::ScaleEstimate e = engine::estimate_imu_scale(d, config, o);
   for (const std::string& w : e.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   std::printf("%s: %.1f s; platform aid %s, GNSS latency %.3f s, correlation factor %.3g, magnetometer %s\n", a.input.c_str(),
               e.duration_s, e.platform.c_str(), e.gnss_time_offset_s, e.gnss_correlation_noise_scale,
               e.mag_used ? "used" : "not used");
-  std::printf("online run: %zu GNSS positions fused, %zu gated, %zu position reset(s)\n", e.gnss_fused, e.gnss_gated,
+  std::printf("forward run: %zu GNSS positions fused, %zu gated, %zu position reset(s)\n", e.gnss_fused, e.gnss_gated,
               e.position_resets);
   auto section = [&](const char* name, const engine::ScaleAxisEstimate (&axes)[3], const Eigen::Matrix3d& M,
                      const std::optional<io::TriadCorrection>& before) {
@@ -195,7 +195,7 @@ int run_scale(const CalibrateArgs& a) {
     }
     t.matrix = before ? Eigen::Matrix3d(M * before->matrix) : M;
     if (before) t.bias = before->bias;
-    t.report = {{"method", "IMU scale-factor states (online engine, body axes FRD; w_meas = (1 + k) w + b)"},
+    t.report = {{"method", "IMU scale-factor states (batch engine forward, body axes FRD; w_meas = (1 + k) w + b)"},
                 {"n_sigma", a.n_sigma}, {"axes", rep}, {"composed_with", a.calibration.empty() ? "" : a.calibration}};
     return t;
   };

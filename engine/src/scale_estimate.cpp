@@ -4,7 +4,6 @@
 
 #include "imunav/base/error.hpp"
 #include "imunav/engine/fuse.hpp"
-#include "imunav/engine/online_run.hpp"
 #include "run_start.hpp"
 
 namespace imunav::engine {
@@ -36,37 +35,26 @@ ScaleEstimate estimate_imu_scale(const imunav::Dataset& data, const imunav::Conf
   ScaleEstimate out;
   if (data.imu.size() >= 2) out.duration_s = data.imu.back().t - data.imu.front().t;
 
-  // What the batch engine decides for this recording, run forward.
-  imunav::Config first = config;
-  first.smoother.enabled = false;
-  first.output.rate_hz = 1e-3;
-  const FuseSummary s = fuse(data, first, [](const imunav::TrajectoryRow&) {});
+  // The batch engine forward with the scale-factor states: it decides the platform's aid, the
+  // receiver latency, the GNSS correlation factor and the magnetometer verdict as fuse does.
   imunav::Config c = config;
-  out.platform = s.platform.mode;
-  c.vehicle.enabled = s.platform.mode == "vehicle";
-  c.walking.enabled = s.platform.mode == "walking";
-  out.gnss_time_offset_s = s.gnss_time_offset_s;
-  c.gnss.time_offset_s = s.gnss_time_offset_s;
-  if (s.gnss_correlation_estimate.status == "applied") {
-    out.gnss_correlation_noise_scale = s.gnss_correlation_estimate.noise_scale;
-    c.gnss.correlation_noise_scale = out.gnss_correlation_noise_scale;
-  }
-  out.mag_used = s.mag.fused > 0;
-  c.mag.enabled = config.mag.enabled && out.mag_used;
-  if (config.mag.enabled && !data.mag.empty() && !out.mag_used)
-    out.warnings.push_back("the magnetometer is left out: the batch engine did not fuse it (" + s.mag_judge.status + ")");
-
-  OnlineRunOptions o;
-  o.scale_factor_states = true;
-  // A latency beyond the default horizon needs a longer one (run_online raises it and says so).
-  const OnlineRunSummary r = run_online(data, c, o, [](const imunav::TrajectoryRow&) {});
-  for (const std::string& w : r.warnings) out.warnings.push_back(w);
-  if (!std::isfinite(r.first_navigating_t))
-    throw InputError(data.dir, 0, "", "the online engine never navigated (no alignment): no scale factors estimated",
+  c.imu.scale_factor_states = true;
+  c.smoother.enabled = false;
+  c.output.rate_hz = 1e-3;
+  const FuseSummary r = fuse(data, c, [](const imunav::TrajectoryRow&) {});
+  if (!r.alignment.heading_known)
+    throw InputError(data.dir, 0, "", "the heading never became known (no GNSS alignment): no scale factors estimated",
                      FieldKind::none);
-  out.gnss_fused = r.counts.gnss_position.fused;
-  out.gnss_gated = r.counts.gnss_position.gated;
-  out.position_resets = r.counts.position_resets;
+  out.platform = r.platform.mode;
+  out.gnss_time_offset_s = r.gnss_time_offset_s;
+  if (r.gnss_correlation_estimate.status == "applied") out.gnss_correlation_noise_scale = r.gnss_correlation_estimate.noise_scale;
+  out.mag_used = r.mag.fused > 0;
+  if (config.mag.enabled && !data.mag.empty() && !out.mag_used)
+    out.warnings.push_back("the magnetometer is left out: the batch engine did not fuse it (" + r.mag_judge.status + ")");
+  for (const std::string& w : r.warnings) out.warnings.push_back(w);
+  out.gnss_fused = r.gnss_position.fused;
+  out.gnss_gated = r.gnss_position.gated;
+  out.position_resets = r.gnss_position.resets;
   judge(out.gyro, r.gyro_scale, r.gyro_scale_sigma, opt.n_sigma);
   judge(out.accel, r.accel_scale, r.accel_scale_sigma, opt.n_sigma);
   const Eigen::Matrix3d& R_bs = data.info.R_body_sensor;

@@ -1,8 +1,8 @@
 // IMU scale factors estimated from a recording with GNSS (`imunav calibrate scale`): the
-// recording runs through the online engine with the scale-factor states (fusion ScaleFactors
-// layout: w_meas = (1 + k_g) w + b_g, f_meas = (1 + k_a) f + b_a per body axis, random walks), in
-// double, with what the batch engine decides by itself for it (a forward `fuse` first: the
-// platform's aid, the receiver latency, the GNSS correlation factor, the magnetometer verdict).
+// recording runs forward through the batch engine with the scale-factor states
+// (imu.scale_factor_states, fusion ScaleFactors layout: w_meas = (1 + k_g) w + b_g,
+// f_meas = (1 + k_a) f + b_a per body axis, random walks), deciding by itself as `fuse` does
+// (the platform's aid, the receiver latency, the GNSS correlation factor, the magnetometer verdict).
 // An axis whose estimate stands clear of its 1-sigma (|k| > n_sigma sigma) is corrected; the
 // others are left alone, so that a recording without the excitation to tell a scale error
 // (a straight drive, no turns) corrects nothing.
@@ -10,7 +10,8 @@
 // The correction in the sensor axes, where a calibration file applies it (io/calibration.hpp,
 // w_corrected = M (w - b)): M = R_bs^T diag(1 / (1 + k)) R_bs, R_bs the sensor-to-body rotation,
 // with k = 0 on the axes not corrected. The batch engine, its smoother and the tuner then run the
-// 22 states on corrected samples (`imunav fuse --calibration`).
+// 22 states on corrected samples (`imunav fuse --calibration`), where `fuse --scale-factors`
+// would carry the states through every run.
 #pragma once
 
 #include <cstddef>
@@ -39,12 +40,12 @@ struct ScaleEstimate {
   Eigen::Matrix3d accel_matrix = Eigen::Matrix3d::Identity();  // M_a, sensor axes
   bool any_gyro() const { return gyro[0].corrected || gyro[1].corrected || gyro[2].corrected; }
   bool any_accel() const { return accel[0].corrected || accel[1].corrected || accel[2].corrected; }
-  // The batch engine's decisions the online run was given.
+  // What the run decided.
   std::string platform = "none";
   double gnss_time_offset_s = 0, gnss_correlation_noise_scale = 1;
   bool mag_used = false;
   double duration_s = 0;  // recording time
-  // The online run's GNSS position updates: fused, gated, and the position resets it needed.
+  // The run's GNSS position updates: fused, gated, and the position resets it needed.
   std::size_t gnss_fused = 0, gnss_gated = 0, position_resets = 0;
   std::vector<std::string> warnings;
 };
