@@ -386,7 +386,7 @@ AlignmentResult PassOf<L>::alignment_result() const {
 }
 
 // The members defined here, for both layouts (the class itself: pass.cpp).
-#define IMUNAV_PASS_ALIGNMENT(L)                                                                        \
+#define IMUNAV_PASS_ALIGNMENT(L)                                                           \
   template void PassOf<L>::align_heading(double, double, const imunav::GnssSample&, bool); \
   template bool PassOf<L>::try_align(const imunav::GnssSample&);                           \
   template AlignmentResult PassOf<L>::alignment_result() const;

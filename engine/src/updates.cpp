@@ -278,12 +278,12 @@ void PassOf<L>::apply_aids(std::size_t k) {
 }
 
 // The members defined here, for both layouts (the class itself: pass.cpp).
-#define IMUNAV_PASS_UPDATES(L)                                                         \
-  template Eigen::Matrix3d PassOf<L>::gnss_position_noise(const imunav::GnssSample&) const; \
+#define IMUNAV_PASS_UPDATES(L)                                                                \
+  template Eigen::Matrix3d PassOf<L>::gnss_position_noise(const imunav::GnssSample&) const;   \
   template Eigen::Vector3d PassOf<L>::gnss_velocity_tangent(const imunav::GnssSample&) const; \
-  template void PassOf<L>::reset_to_fix(const imunav::GnssSample&);                        \
-  template void PassOf<L>::apply_gnss(const imunav::GnssSample&);                          \
-  template void PassOf<L>::apply_mag(const imunav::MagSample&);                            \
+  template void PassOf<L>::reset_to_fix(const imunav::GnssSample&);                           \
+  template void PassOf<L>::apply_gnss(const imunav::GnssSample&);                             \
+  template void PassOf<L>::apply_mag(const imunav::MagSample&);                               \
   template void PassOf<L>::apply_aids(std::size_t);
 IMUNAV_PASS_UPDATES(fusion::Marg22)
 IMUNAV_PASS_UPDATES(fusion::ScaleFactors)

@@ -291,42 +291,43 @@ namespace {
 TEST(SmootherIntervals, EqualThePerSampleRecursion) {
   const sim::Scenario sc = sim::load_scenario(kShort);
   const imunav::Dataset ds = sim::simulate(sc, 1);
-  for (const bool scale_factors : {false, true})
-  for (const double rate : {0.0, 10.0}) {
-    imunav::Config per_sample = matching_config(sc);
-    per_sample.imu.scale_factor_states = scale_factors;
-    per_sample.smoother.enabled = true;
-    per_sample.smoother.checkpoint_samples = 1500;
-    per_sample.output.rate_hz = rate;
-    per_sample.smoother.merge_intervals = false;
-    imunav::Config interval = per_sample;
-    interval.smoother.merge_intervals = true;
-    std::vector<imunav::TrajectoryRow> a, b;
-    engine::fuse(ds, per_sample, [&](const imunav::TrajectoryRow& r) { a.push_back(r); });
-    engine::fuse(ds, interval, [&](const imunav::TrajectoryRow& r) { b.push_back(r); });
-    ASSERT_EQ(a.size(), b.size());
-    ASSERT_GT(a.size(), 100u);
-    double dp = 0, dv = 0, da = 0, ds_p = 0, ds_v = 0, ds_a = 0, dbias = 0;
-    for (std::size_t i = 0; i < a.size(); ++i) {
-      ASSERT_EQ(a[i].t, b[i].t);
-      dp = std::max(dp, (a[i].p_ned - b[i].p_ned).cwiseAbs().maxCoeff());
-      dv = std::max(dv, (a[i].v_ned - b[i].v_ned).cwiseAbs().maxCoeff());
-      da = std::max(da, std::min((a[i].q_nb - b[i].q_nb).cwiseAbs().maxCoeff(), (a[i].q_nb + b[i].q_nb).cwiseAbs().maxCoeff()));
-      ds_p = std::max(ds_p, ((a[i].sigma_p - b[i].sigma_p).array() / a[i].sigma_p.array()).abs().maxCoeff());
-      ds_v = std::max(ds_v, ((a[i].sigma_v - b[i].sigma_v).array() / a[i].sigma_v.array()).abs().maxCoeff());
-      ds_a = std::max(ds_a, ((a[i].sigma_rpy_deg - b[i].sigma_rpy_deg).array() / a[i].sigma_rpy_deg.array()).abs().maxCoeff());
-      dbias = std::max(dbias, (a[i].b_g - b[i].b_g).cwiseAbs().maxCoeff() + (a[i].b_a - b[i].b_a).cwiseAbs().maxCoeff());
+  for (const bool scale_factors : {false, true}) {
+    for (const double rate : {0.0, 10.0}) {
+      imunav::Config per_sample = matching_config(sc);
+      per_sample.imu.scale_factor_states = scale_factors;
+      per_sample.smoother.enabled = true;
+      per_sample.smoother.checkpoint_samples = 1500;
+      per_sample.output.rate_hz = rate;
+      per_sample.smoother.merge_intervals = false;
+      imunav::Config interval = per_sample;
+      interval.smoother.merge_intervals = true;
+      std::vector<imunav::TrajectoryRow> a, b;
+      engine::fuse(ds, per_sample, [&](const imunav::TrajectoryRow& r) { a.push_back(r); });
+      engine::fuse(ds, interval, [&](const imunav::TrajectoryRow& r) { b.push_back(r); });
+      ASSERT_EQ(a.size(), b.size());
+      ASSERT_GT(a.size(), 100u);
+      double dp = 0, dv = 0, da = 0, ds_p = 0, ds_v = 0, ds_a = 0, dbias = 0;
+      for (std::size_t i = 0; i < a.size(); ++i) {
+        ASSERT_EQ(a[i].t, b[i].t);
+        dp = std::max(dp, (a[i].p_ned - b[i].p_ned).cwiseAbs().maxCoeff());
+        dv = std::max(dv, (a[i].v_ned - b[i].v_ned).cwiseAbs().maxCoeff());
+        da = std::max(da, std::min((a[i].q_nb - b[i].q_nb).cwiseAbs().maxCoeff(), (a[i].q_nb + b[i].q_nb).cwiseAbs().maxCoeff()));
+        ds_p = std::max(ds_p, ((a[i].sigma_p - b[i].sigma_p).array() / a[i].sigma_p.array()).abs().maxCoeff());
+        ds_v = std::max(ds_v, ((a[i].sigma_v - b[i].sigma_v).array() / a[i].sigma_v.array()).abs().maxCoeff());
+        ds_a = std::max(ds_a, ((a[i].sigma_rpy_deg - b[i].sigma_rpy_deg).array() / a[i].sigma_rpy_deg.array()).abs().maxCoeff());
+        dbias = std::max(dbias, (a[i].b_g - b[i].b_g).cwiseAbs().maxCoeff() + (a[i].b_a - b[i].b_a).cwiseAbs().maxCoeff());
+      }
+      std::printf("%s, rate %g Hz, %zu rows: max |dp| %.3g m, |dv| %.3g m/s, |dq| %.3g, sigma rel p %.3g v %.3g att %.3g, "
+                  "bias %.3g\n",
+                  scale_factors ? "27 states" : "21 states", rate, a.size(), dp, dv, da, ds_p, ds_v, ds_a, dbias);
+      EXPECT_LT(dp, 1e-7);
+      EXPECT_LT(dv, 1e-9);
+      EXPECT_LT(da, 1e-10);
+      EXPECT_LT(ds_p, 1e-8);
+      EXPECT_LT(ds_v, 1e-8);
+      EXPECT_LT(ds_a, 1e-8);
+      EXPECT_LT(dbias, 1e-10);
     }
-    std::printf("%s, rate %g Hz, %zu rows: max |dp| %.3g m, |dv| %.3g m/s, |dq| %.3g, sigma rel p %.3g v %.3g att %.3g, "
-                "bias %.3g\n",
-                scale_factors ? "27 states" : "21 states", rate, a.size(), dp, dv, da, ds_p, ds_v, ds_a, dbias);
-    EXPECT_LT(dp, 1e-7);
-    EXPECT_LT(dv, 1e-9);
-    EXPECT_LT(da, 1e-10);
-    EXPECT_LT(ds_p, 1e-8);
-    EXPECT_LT(ds_v, 1e-8);
-    EXPECT_LT(ds_a, 1e-8);
-    EXPECT_LT(dbias, 1e-10);
   }
 }
 
