@@ -110,14 +110,7 @@ int run_online_command(const OnlineArgs& a) {
                  {"steps_fused", c.steps_fused},
                  {"position_resets", c.position_resets},
                  {"covariance_repairs", c.covariance_repairs}};
-  if (opt.scale_factor_states) {
-    auto v = [](const Eigen::Vector3d& x) { return nlohmann::json::array({x.x(), x.y(), x.z()}); };
-    j["scale_factors"] = {{"gyro", v(s.gyro_scale)},
-                          {"gyro_sigma", v(s.gyro_scale_sigma)},
-                          {"accel", v(s.accel_scale)},
-                          {"accel_sigma", v(s.accel_scale_sigma)},
-                          {"model", "w_meas = (1 + k) w + b, per axis (relative)"}};
-  }
+  if (s.scale_factors.estimated) j["scale_factors"] = engine::scale_factors_json(s.scale_factors);
   j["warnings"] = s.warnings;
   if (!a.stream.empty()) j["replay_stream"] = a.stream;
   write_file_atomic((fs::path(out) / "summary.json").string(), j.dump(1) + "\n");
@@ -136,14 +129,15 @@ int run_online_command(const OnlineArgs& a) {
                  c.mag.received, c.mag.fused, c.mag.gated, c.mag_suspended, c.mag.late, c.mag.dropped);
     std::fprintf(stderr, "zupt: %u updates, %u gated; vehicle: %u updates; steps: %u detected, %u fused\n", c.zupt,
                  c.zupt_gated, c.vehicle, c.steps, c.steps_fused);
-    if (opt.scale_factor_states)
+    if (s.scale_factors.estimated) {
+      const engine::ScaleFactorEstimate& k = s.scale_factors;
       std::fprintf(stderr,
                    "scale factors (%% , +- 1 sigma): gyro %.2f %.2f %.2f (+- %.2f %.2f %.2f), accel %.2f %.2f %.2f (+- %.2f "
                    "%.2f %.2f)\n",
-                   100 * s.gyro_scale.x(), 100 * s.gyro_scale.y(), 100 * s.gyro_scale.z(), 100 * s.gyro_scale_sigma.x(),
-                   100 * s.gyro_scale_sigma.y(), 100 * s.gyro_scale_sigma.z(), 100 * s.accel_scale.x(),
-                   100 * s.accel_scale.y(), 100 * s.accel_scale.z(), 100 * s.accel_scale_sigma.x(),
-                   100 * s.accel_scale_sigma.y(), 100 * s.accel_scale_sigma.z());
+                   100 * k.gyro.x(), 100 * k.gyro.y(), 100 * k.gyro.z(), 100 * k.gyro_sigma.x(), 100 * k.gyro_sigma.y(),
+                   100 * k.gyro_sigma.z(), 100 * k.accel.x(), 100 * k.accel.y(), 100 * k.accel.z(),
+                   100 * k.accel_sigma.x(), 100 * k.accel_sigma.y(), 100 * k.accel_sigma.z());
+    }
     for (const auto& w : s.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   }
   if (!std::isfinite(s.first_navigating_t)) {

@@ -214,7 +214,7 @@ FuseSummary finish_run(const imunav::Dataset& data, const imunav::Config& config
   } else if (config.imu.scale_factor_states) {
     PassOf<fusion::ScaleFactors> pass(data, config, su, sum);
     pass.run(heading, &judged_sink, progress, false);
-    note_scale_factors(pass.filter(), sum);
+    sum.scale_factors = scale_factor_estimate(pass.filter());
   } else {
     Pass(data, config, su, sum).run(heading, &judged_sink, progress, false);
   }

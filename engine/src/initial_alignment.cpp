@@ -318,7 +318,7 @@ bool PassOf<L>::try_align(const imunav::GnssSample& g) {
     // Moving: an inertial speed above 3 sigma of the filter's (and course_min_speed_m_s), or a
     // gain of 0.5 m/s since the previous fix (a car pulling away gains 1-2 m/s a second, while at
     // rest the fixes' corrections move it by tenths).
-    const Eigen::Matrix3d P_v = su_.nav.out(Eigen::Matrix3d(cov<State::Velocity, State::Velocity>(filter_.error_covariance())));
+    const Eigen::Matrix3d P_v = P_vv_ned();
     const double s_v = std::sqrt(0.5 * (P_v(0, 0) + P_v(1, 1)));
     const bool gained = (v_ned() - prev_v_ins_).template head<2>().norm() > 0.5;
     if (!moved_ && (gained || v_ned().template head<2>().norm() >= std::max(ic_.course_min_speed_m_s, 3.0 * s_v))) moved_ = true;

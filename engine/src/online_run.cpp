@@ -218,14 +218,7 @@ void run(const imunav::Dataset& data, const imunav::Config& config, const Online
     }
   }
   sum.counts = nav.counts();
-  if constexpr (Layout::scale_factors) {
-    const auto& P = nav.filter().error_covariance();
-    sum.gyro_scale = nav.filter().gyro_scale().template cast<double>();
-    sum.accel_scale = nav.filter().accel_scale().template cast<double>();
-    sum.gyro_scale_sigma = fusion::cov<fusion::State::GyroscopeScale, fusion::State::GyroscopeScale>(P).diagonal().cwiseSqrt().template cast<double>();
-    sum.accel_scale_sigma =
-        fusion::cov<fusion::State::AccelerometerScale, fusion::State::AccelerometerScale>(P).diagonal().cwiseSqrt().template cast<double>();
-  }
+  if constexpr (Layout::scale_factors) sum.scale_factors = scale_factor_estimate(nav.filter());
   sum.gnss_pending = static_cast<std::size_t>(nav.pending_gnss());
   sum.mag_pending = static_cast<std::size_t>(nav.pending_mag());
   if (stream) {

@@ -132,7 +132,7 @@ void PassOf<L>::emit(std::size_t k) {
     rec_->back().output = true;
     rec_->back().t = t;
   }
-  if (sink_ && *sink_) (*sink_)(make_row(t, marg_state(filter_.state()), marg_covariance(filter_.error_covariance()), su_.fs, su_.nav, su_.frame));
+  if (sink_ && *sink_) (*sink_)(make_row(t, filter_.marg_state(), fusion::marg_covariance<double>(filter_.error_covariance()), su_.fs, su_.nav, su_.frame));
   ++sum_->output_rows;
 }
 
@@ -147,7 +147,7 @@ template <class L>
 void PassOf<L>::probe_track(double t) {
   if (t + 1e-9 < next_track_t_) return;
   next_track_t_ = t + kTrackProbeInterval_s;
-  const Eigen::Matrix3d P_vv = su_.nav.out(Eigen::Matrix3d(cov<State::Velocity, State::Velocity>(filter_.error_covariance())));
+  const Eigen::Matrix3d P_vv = P_vv_ned();
   track_probe_->push_back({t, q_nb_ned(), v_ned(), sigma_yaw(), heading_known_, std::sqrt(0.5 * (P_vv(0, 0) + P_vv(1, 1))),
                            std::sqrt(P_vv(2, 2))});
 }

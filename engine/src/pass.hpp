@@ -68,18 +68,6 @@ struct GnssVelocityFix {
   double sigma = NAN;
 };
 
-// The 22 insfilterMARG elements of a layout's state and their 21 x 21 error covariance (what the
-// rows and the setup's judges read): the state itself for Marg22, its leading part with the
-// scale-factor states.
-inline const fusion::NominalVector<double>& marg_state(const fusion::NominalVector<double>& x) { return x; }
-inline fusion::NominalVector<double> marg_state(const fusion::NominalVectorOf<double, fusion::ScaleFactors>& x) {
-  return x.head<fusion::kNominalDim>();
-}
-inline const fusion::ErrorCovariance<double>& marg_covariance(const fusion::ErrorCovariance<double>& P) { return P; }
-inline fusion::ErrorCovariance<double> marg_covariance(const fusion::ErrorCovarianceOf<double, fusion::ScaleFactors>& P) {
-  return P.topLeftCorner<fusion::kErrorDim, fusion::kErrorDim>();
-}
-
 // L: the filter's state layout (fusion/state.hpp): Marg22, or ScaleFactors with
 // imu.scale_factor_states (the final pass only; the setup's passes run the 22 states).
 template <class L>
@@ -165,6 +153,10 @@ class PassOf {
   // The filter's attitude, velocity in NED whatever its navigation frame.
   Eigen::Quaterniond q_nb_ned() const { return su_.nav.out(filter_.orientation()); }
   Eigen::Vector3d v_ned() const { return su_.nav.out(filter_.velocity()); }
+  // The velocity's covariance in NED (m/s)^2.
+  Eigen::Matrix3d P_vv_ned() const {
+    return su_.nav.out(Eigen::Matrix3d(fusion::cov<fusion::State::Velocity, fusion::State::Velocity>(filter_.error_covariance())));
+  }
   double gnss_velocity_sigma(const imunav::GnssSample& g) const {
     return s_acc_of(g, config_.gnss) * config_.gnss.velocity_noise_scale;
   }
@@ -215,20 +207,6 @@ class PassOf {
 };
 
 using Pass = PassOf<fusion::Marg22>;
-
-// The scale-factor estimates at the end of a pass into `sum` (nothing for the 22 states).
-template <class F>
-void note_scale_factors(const F& f, FuseSummary& sum) {
-  if constexpr (F::Layout::scale_factors) {
-    using G = fusion::State::GyroscopeScale;
-    using A = fusion::State::AccelerometerScale;
-    sum.scale_factor_states = true;
-    sum.gyro_scale = f.gyro_scale();
-    sum.accel_scale = f.accel_scale();
-    sum.gyro_scale_sigma = fusion::cov<G, G>(f.error_covariance()).diagonal().cwiseSqrt();
-    sum.accel_scale_sigma = fusion::cov<A, A>(f.error_covariance()).diagonal().cwiseSqrt();
-  }
-}
 
 // Counts the update's outcome; accepted ones add to the innovation statistics (the NIS sum and
 // the negative log-likelihood sum of ln det S + r^T S^-1 r that truth-free tuning minimises).

@@ -78,8 +78,8 @@ void vehicle_test(const std::vector<TrackSample>& track, const std::vector<doubl
     e_b.push_back((q_bn * s.v_n).normalized());
     down_b.push_back(q_bn * Eigen::Vector3d::UnitZ());
   }
-  d.vehicle_moving_s = static_cast<double>(e_b.size()) * track_dt(track);
-  d.slow_s = static_cast<double>(slow) * track_dt(track);
+  d.vehicle_moving_s = static_cast<double>(e_b.size()) * dt;
+  d.slow_s = static_cast<double>(slow) * dt;
   d.slow_still_fraction = slow ? static_cast<double>(slow_still) / static_cast<double>(slow) : NAN;
   d.steep_s = steep_s;
   if (e_b.size() < 10) return;

@@ -55,8 +55,8 @@ ScaleEstimate estimate_imu_scale(const imunav::Dataset& data, const imunav::Conf
   out.gnss_fused = r.gnss_position.fused;
   out.gnss_gated = r.gnss_position.gated;
   out.position_resets = r.gnss_position.resets;
-  judge(out.gyro, r.gyro_scale, r.gyro_scale_sigma, opt.n_sigma);
-  judge(out.accel, r.accel_scale, r.accel_scale_sigma, opt.n_sigma);
+  judge(out.gyro, r.scale_factors.gyro, r.scale_factors.gyro_sigma, opt.n_sigma);
+  judge(out.accel, r.scale_factors.accel, r.scale_factors.accel_sigma, opt.n_sigma);
   const Eigen::Matrix3d& R_bs = data.info.R_body_sensor;
   out.gyro_matrix = sensor_correction(out.gyro, R_bs);
   out.accel_matrix = sensor_correction(out.accel, R_bs);

@@ -75,7 +75,7 @@ void smooth_layout(const imunav::Dataset& data, const imunav::Config& config, co
     if (progress && k % progress_step == 0) progress(0.5 * static_cast<double>(k) / static_cast<double>(n));
   }
   fwd.finish();
-  note_scale_factors(fwd.filter(), sum);
+  if constexpr (L::scale_factors) sum.scale_factors = scale_factor_estimate(fwd.filter());
   first_sample.push_back(n);
 
   std::vector<imunav::TrajectoryRow> rows;  // in reverse time order
@@ -106,7 +106,7 @@ void smooth_layout(const imunav::Dataset& data, const imunav::Config& config, co
   const auto smooth_segment = [&](const std::vector<Node>& nodes) {
     for (std::size_t j = nodes.size(); j-- > 0;) {
       if (j + 1 < nodes.size()) fusion::rts_step<double, L>(nodes[j], nodes[j + 1], xs, Ps);
-      if (nodes[j].output) rows.push_back(make_row(nodes[j].t, marg_state(xs), marg_covariance(Ps), su.fs, su.nav, su.frame));
+      if (nodes[j].output) rows.push_back(make_row(nodes[j].t, fusion::marg_state<double>(xs), fusion::marg_covariance<double>(Ps), su.fs, su.nav, su.frame));
     }
   };
   const std::size_t segments = checkpoints.size();

@@ -16,6 +16,15 @@ nlohmann::json counts_json(const StreamCounts& c) {
 
 }  // namespace
 
+nlohmann::json scale_factors_json(const ScaleFactorEstimate& e) {
+  const auto v = [](const Eigen::Vector3d& x) { return nlohmann::json::array({x.x(), x.y(), x.z()}); };
+  return {{"gyro", v(e.gyro)},
+          {"gyro_sigma", v(e.gyro_sigma)},
+          {"accel", v(e.accel)},
+          {"accel_sigma", v(e.accel_sigma)},
+          {"model", "w_meas = (1 + k) w + b, per axis (relative)"}};
+}
+
 nlohmann::json summary_to_json(const FuseSummary& s) {
   nlohmann::json j;
   // Without a geodetic reference only its source ("none"): no coordinates to mistake for one.
@@ -136,14 +145,7 @@ nlohmann::json summary_to_json(const FuseSummary& s) {
                  {"still_periods", s.still_periods},
                  {"filter", {{"covariance_repairs", s.filter.covariance_repairs}}},
                  {"events", {{"recorded", s.events.size()}, {"dropped", s.events_dropped}}}};
-  if (s.scale_factor_states) {
-    const auto v = [](const Eigen::Vector3d& x) { return nlohmann::json::array({x.x(), x.y(), x.z()}); };
-    j["scale_factors"] = {{"gyro", v(s.gyro_scale)},
-                          {"gyro_sigma", v(s.gyro_scale_sigma)},
-                          {"accel", v(s.accel_scale)},
-                          {"accel_sigma", v(s.accel_scale_sigma)},
-                          {"model", "w_meas = (1 + k) w + b, per axis (relative)"}};
-  }
+  if (s.scale_factors.estimated) j["scale_factors"] = scale_factors_json(s.scale_factors);
   j["output_rows"] = s.output_rows;
   j["run_time_s"] = s.run_time_s;
   j["warnings"] = s.warnings;

@@ -336,7 +336,7 @@ TEST(OnlineEngine, ScaleFactorStatesLearnAConsumerImusScaleErrors) {
   const OnlineRun scaled = run(d, opt, c);
   const analysis::ErrorStats e22 = analysis::evaluate(plain.rows, d.truth);
   const analysis::ErrorStats e27 = analysis::evaluate(scaled.rows, d.truth);
-  const Eigen::Vector3d k = scaled.summary.gyro_scale, s = scaled.summary.gyro_scale_sigma;
+  const Eigen::Vector3d k = scaled.summary.scale_factors.gyro, s = scaled.summary.scale_factors.gyro_sigma;
   std::printf("online engine, MPU-6050 drive, vehicle: horizontal RMS %.3f m (22 states) vs %.3f m (27); gyro scale "
               "%.2f %.2f %.2f %% +- %.2f %.2f %.2f\n",
               e22.horizontal_rms_m, e27.horizontal_rms_m, 100 * k.x(), 100 * k.y(), 100 * k.z(), 100 * s.x(),

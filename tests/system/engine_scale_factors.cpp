@@ -64,11 +64,11 @@ TEST(EngineScaleFactors, HeldAtZeroTheyChangeNothingForwardOrSmoothed) {
                 dsig);
     EXPECT_LT(dp, 1e-8);
     EXPECT_LT(dsig, 1e-8);
-    EXPECT_FALSE(plain.summary.scale_factor_states);
-    EXPECT_TRUE(held.summary.scale_factor_states);
+    EXPECT_FALSE(plain.summary.scale_factors.estimated);
+    EXPECT_TRUE(held.summary.scale_factors.estimated);
     // imu.scale_noise_* reach the filter: no random walk, the sigma stays the prior's.
-    EXPECT_LT(held.summary.gyro_scale_sigma.maxCoeff(), 1.01e-9);
-    EXPECT_LT(held.summary.gyro_scale.cwiseAbs().maxCoeff(), 1e-8);
+    EXPECT_LT(held.summary.scale_factors.gyro_sigma.maxCoeff(), 1.01e-9);
+    EXPECT_LT(held.summary.scale_factors.gyro.cwiseAbs().maxCoeff(), 1e-8);
   }
 }
 
@@ -83,7 +83,7 @@ TEST(EngineScaleFactors, AConsumerImusScaleErrorsAreLearntAndLowerTheForwardErro
     const Fused r27 = fuse(d, c);
     const imunav::analysis::ErrorStats e22 = imunav::analysis::evaluate(r22.rows, d.truth);
     const imunav::analysis::ErrorStats e27 = imunav::analysis::evaluate(r27.rows, d.truth);
-    const Eigen::Vector3d k = r27.summary.gyro_scale, s = r27.summary.gyro_scale_sigma;
+    const Eigen::Vector3d k = r27.summary.scale_factors.gyro, s = r27.summary.scale_factors.gyro_sigma;
     std::printf("%s: horizontal RMS %.3f m (22 states) vs %.3f m (27); gyro scale %.2f %.2f %.2f %% +- %.2f %.2f %.2f\n",
                 smoothed ? "smoothed" : "forward", e22.horizontal_rms_m, e27.horizontal_rms_m, 100 * k.x(), 100 * k.y(),
                 100 * k.z(), 100 * s.x(), 100 * s.y(), 100 * s.z());

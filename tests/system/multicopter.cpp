@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -109,10 +110,12 @@ TEST(MulticopterMission, IsNoLandVehicleAndHoldsItsHeading) {
   const std::string mission = std::string(IMUNAV_SOURCE_DIR) + "/configs/scenarios/multicopter-mission.json";
   const FlightRun r = fly(1, false, mission);
   const FlightRun forced = fly(1, false, mission, true);
-  std::printf("mission, forward: platform %s (%s); yaw RMS %.2f deg, horizontal RMS %.3f m, vertical %.3f m; with "
-              "the vehicle aid forced %.2f deg, %.3f m, %.3f m\n",
-              r.summary.platform.mode.c_str(), r.summary.platform.reason.c_str(), r.yaw_rms_deg, r.stats.horizontal_rms_m,
-              r.stats.vertical_rms_m, forced.yaw_rms_deg, forced.stats.horizontal_rms_m, forced.stats.vertical_rms_m);
+  const FlightRun smoothed = fly(1, true, mission), smoothed_forced = fly(1, true, mission, true);  // printed only
+  std::printf("mission: platform %s (%s)\n", r.summary.platform.mode.c_str(), r.summary.platform.reason.c_str());
+  for (const auto& [name, run] : {std::pair<const char*, const FlightRun*>{"forward", &r}, {"forward, vehicle aid forced", &forced},
+                                  {"smoothed", &smoothed}, {"smoothed, vehicle aid forced", &smoothed_forced}})
+    std::printf("  %-28s yaw RMS %.2f max %.2f deg, horizontal RMS %.3f m, vertical RMS %.3f m\n", name, run->yaw_rms_deg,
+                run->yaw_max_deg, run->stats.horizontal_rms_m, run->stats.vertical_rms_m);
   EXPECT_EQ(r.summary.platform.mode, "none");
   EXPECT_GT(r.summary.platform.steep_s, 20.0);  // 2 x 20 s of climb and descent at 55 deg
   EXPECT_LT(r.summary.platform.lateral_ratio, 0.05);  // what the car test alone would have passed

@@ -18,6 +18,7 @@
 #include "imunav/earth/earth.hpp"
 #include "imunav/engine/mag_judge.hpp"
 #include "imunav/engine/platform.hpp"
+#include "imunav/engine/scale_factors.hpp"
 
 namespace imunav::engine {
 
@@ -151,11 +152,7 @@ struct FuseSummary {
   StreamCounts zupt, zaru, nhc, steps;
   std::size_t still_periods = 0;  // times the still detector went from moving to still
   FilterCounts filter;
-  // imu.scale_factor_states: the relative scale errors (w_meas = (1 + k) w + b, per axis) and
-  // their 1-sigma at the end of the forward pass (the smoothed estimate there too).
-  bool scale_factor_states = false;
-  Eigen::Vector3d gyro_scale = Eigen::Vector3d::Zero(), gyro_scale_sigma = Eigen::Vector3d::Zero();
-  Eigen::Vector3d accel_scale = Eigen::Vector3d::Zero(), accel_scale_sigma = Eigen::Vector3d::Zero();
+  ScaleFactorEstimate scale_factors;  // imu.scale_factor_states (scale_factors.hpp)
   std::vector<FuseEvent> events;  // in time order, at most kMaxEvents
   std::size_t events_dropped = 0;
   std::vector<Innovation> innovations;  // in time order, every accepted or gated update (32 bytes each)

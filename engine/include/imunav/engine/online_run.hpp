@@ -12,6 +12,7 @@
 #include "imunav/base/config.hpp"
 #include "imunav/base/dataset.hpp"
 #include "imunav/base/trajectory_row.hpp"
+#include "imunav/engine/scale_factors.hpp"
 #include "imunav/online/engine.hpp"
 #include "imunav/online/imunav_online.h"
 
@@ -39,10 +40,7 @@ struct OnlineRunSummary {
   std::size_t gnss_not_pushed = 0;          // disabled, or below gnss.min_fix
   std::size_t gnss_pending = 0, mag_pending = 0;  // still queued when the recording ended
   double first_navigating_t = 0;            // s; NaN when it never navigated
-  // With scale_factor_states: the estimates at the end (relative, w_meas = (1 + k) w + b) and
-  // their 1-sigma.
-  Eigen::Vector3d gyro_scale = Eigen::Vector3d::Zero(), accel_scale = Eigen::Vector3d::Zero();
-  Eigen::Vector3d gyro_scale_sigma = Eigen::Vector3d::Zero(), accel_scale_sigma = Eigen::Vector3d::Zero();
+  ScaleFactorEstimate scale_factors;  // with scale_factor_states (scale_factors.hpp)
   std::vector<std::string> warnings;
 };
 

@@ -111,12 +111,7 @@ class ErrorStateFilter {
     }
   }
   // The 22 insfilterMARG elements of the state, what the measurement models read.
-  decltype(auto) marg_state() const {
-    if constexpr (L::scale_factors)
-      return NominalVector<T>(x_.template head<kNominalDim>());
-    else
-      return (x_);
-  }
+  decltype(auto) marg_state() const { return fusion::marg_state<T>(x_); }
 
   // GNSS antenna position z_n (navigation frame, m), covariance R, lever arm l_b (body, m).
   UpdateResult<T, 3> fuse_gnss_position(const Vec& z_n, const Mat& R, const Vec& l_b,

@@ -148,6 +148,25 @@ using ErrorCovarianceOf = Eigen::Matrix<T, L::error_dim, L::error_dim>;
 template <typename T, class L>
 using NominalCovarianceOf = Eigen::Matrix<T, L::nominal_dim, L::nominal_dim>;
 
+// The 22 insfilterMARG elements of a layout's state, and their 21 x 21 error covariance: the
+// state itself for Marg22 (a reference, no copy), its leading part with the scale factors.
+template <typename T>
+const NominalVector<T>& marg_state(const NominalVector<T>& x) {
+  return x;
+}
+template <typename T>
+NominalVector<T> marg_state(const NominalVectorOf<T, ScaleFactors>& x) {
+  return x.template head<kNominalDim>();
+}
+template <typename T>
+const ErrorCovariance<T>& marg_covariance(const ErrorCovariance<T>& P) {
+  return P;
+}
+template <typename T>
+ErrorCovariance<T> marg_covariance(const ErrorCovarianceOf<T, ScaleFactors>& P) {
+  return P.template topLeftCorner<kErrorDim, kErrorDim>();
+}
+
 // Slices through the table: seg<B>(x) of the nominal vector, err<B>(dx) of an error
 // vector or of the columns of a Jacobian row block, cov<A,B>(P) of the error covariance.
 template <class B, class V>
