@@ -20,6 +20,7 @@
 #include <array>
 
 #include "imunav/fusion/conventions.hpp"
+#include "imunav/fusion/loops.hpp"
 
 namespace imunav::fusion {
 
@@ -151,19 +152,19 @@ using NominalCovarianceOf = Eigen::Matrix<T, L::nominal_dim, L::nominal_dim>;
 // The 22 insfilterMARG elements of a layout's state, and their 21 x 21 error covariance: the
 // state itself for Marg22 (a reference, no copy), its leading part with the scale factors.
 template <typename T>
-const NominalVector<T>& marg_state(const NominalVector<T>& x) {
+IMUNAV_INLINE const NominalVector<T>& marg_state(const NominalVector<T>& x) {
   return x;
 }
 template <typename T>
-NominalVector<T> marg_state(const NominalVectorOf<T, ScaleFactors>& x) {
+IMUNAV_INLINE NominalVector<T> marg_state(const NominalVectorOf<T, ScaleFactors>& x) {
   return x.template head<kNominalDim>();
 }
 template <typename T>
-const ErrorCovariance<T>& marg_covariance(const ErrorCovariance<T>& P) {
+IMUNAV_INLINE const ErrorCovariance<T>& marg_covariance(const ErrorCovariance<T>& P) {
   return P;
 }
 template <typename T>
-ErrorCovariance<T> marg_covariance(const ErrorCovarianceOf<T, ScaleFactors>& P) {
+IMUNAV_INLINE ErrorCovariance<T> marg_covariance(const ErrorCovarianceOf<T, ScaleFactors>& P) {
   return P.template topLeftCorner<kErrorDim, kErrorDim>();
 }
 
