@@ -20,7 +20,6 @@
 #include <array>
 
 #include "imunav/fusion/conventions.hpp"
-#include "imunav/fusion/loops.hpp"
 
 namespace imunav::fusion {
 
@@ -152,19 +151,19 @@ using NominalCovarianceOf = Eigen::Matrix<T, L::nominal_dim, L::nominal_dim>;
 // The 22 insfilterMARG elements of a layout's state, and their 21 x 21 error covariance: the
 // state itself for Marg22 (a reference, no copy), its leading part with the scale factors.
 template <typename T>
-IMUNAV_INLINE const NominalVector<T>& marg_state(const NominalVector<T>& x) {
+const NominalVector<T>& marg_state(const NominalVector<T>& x) {
   return x;
 }
 template <typename T>
-IMUNAV_INLINE NominalVector<T> marg_state(const NominalVectorOf<T, ScaleFactors>& x) {
+NominalVector<T> marg_state(const NominalVectorOf<T, ScaleFactors>& x) {
   return x.template head<kNominalDim>();
 }
 template <typename T>
-IMUNAV_INLINE const ErrorCovariance<T>& marg_covariance(const ErrorCovariance<T>& P) {
+const ErrorCovariance<T>& marg_covariance(const ErrorCovariance<T>& P) {
   return P;
 }
 template <typename T>
-IMUNAV_INLINE ErrorCovariance<T> marg_covariance(const ErrorCovarianceOf<T, ScaleFactors>& P) {
+ErrorCovariance<T> marg_covariance(const ErrorCovarianceOf<T, ScaleFactors>& P) {
   return P.template topLeftCorner<kErrorDim, kErrorDim>();
 }
 
