@@ -106,7 +106,7 @@ TEST(ScaleFactorSmoother, BackwardStepEqualsTheDenseFormulas) {
   std::mt19937_64 rng(79);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   const auto random_cov = [&] {
-    const Eigen::Matrix<double, kN, kN> A = Eigen::Matrix<double, kN, kN>::Random();
+    const Eigen::Matrix<double, kN, kN> A = Eigen::Matrix<double, kN, kN>::NullaryExpr([&] { return u(rng); });
     P27 P = 1e-2 * A * A.transpose() + 1e-3 * P27::Identity();
     return P27(0.5 * (P + P.transpose()));
   };

@@ -110,8 +110,16 @@ class ErrorStateFilter {
                                  params_.covariance_update);
     }
   }
-  // The 22 insfilterMARG elements of the state, what the measurement models read.
-  decltype(auto) marg_state() const { return fusion::marg_state<T>(x_); }
+  // The 22 insfilterMARG elements of the state, what the measurement models read (state.hpp's
+  // marg_state() for the filter's own state, written out here: called through it, the
+  // Cortex-M4's scale-layout updates took 5 % more instructions, and forced inline the host's
+  // rounding in the updates moved).
+  decltype(auto) marg_state() const {
+    if constexpr (L::scale_factors)
+      return NominalVector<T>(x_.template head<kNominalDim>());
+    else
+      return (x_);
+  }
 
   // GNSS antenna position z_n (navigation frame, m), covariance R, lever arm l_b (body, m).
   UpdateResult<T, 3> fuse_gnss_position(const Vec& z_n, const Mat& R, const Vec& l_b,
