@@ -11,10 +11,11 @@
 namespace imunav::cli {
 namespace {
 
-int run_evaluate(const std::string& traj, const std::string& dataset) {
+int run_evaluate(const std::string& traj, const std::string& dataset, bool at_antenna) {
   const imunav::Dataset data = io::read_dataset(dataset);
   if (data.truth.empty()) throw std::runtime_error(dataset + ": no truth.csv to evaluate against");
-  const analysis::ErrorStats e = analysis::evaluate(io::read_trajectory(traj), data.truth);
+  const Eigen::Vector3d point_b = at_antenna ? data.info.gnss_lever_arm_b : Eigen::Vector3d::Zero();
+  const analysis::ErrorStats e = analysis::evaluate(io::read_trajectory(traj), data.truth, nullptr, nullptr, point_b);
   if (e.epochs == 0)  // never a 0.0 for nothing
     throw InputError(traj, 0, "",
                      "no epoch can be scored against " + dataset +
@@ -30,10 +31,14 @@ int run_evaluate(const std::string& traj, const std::string& dataset) {
 void add_evaluate_command(CLI::App& app, Commands& out) {
   auto traj = std::make_shared<std::string>();
   auto dataset = std::make_shared<std::string>();
+  auto at_antenna = std::make_shared<bool>(false);
   auto* cmd = app.add_subcommand("evaluate", "errors of a trajectory.csv against a dataset's truth.csv");
   cmd->add_option("TRAJECTORY", *traj, "trajectory.csv")->required();
   cmd->add_option("DATASET_DIR", *dataset, "dataset with truth.csv")->required();
-  out.push_back({cmd, [traj, dataset] { return run_evaluate(*traj, *dataset); }});
+  cmd->add_flag("--at-antenna", *at_antenna,
+                "compare the trajectory's positions moved from the IMU to the GNSS antenna (dataset.json "
+                "gnss_lever_arm_m), where a receiver's own RTK reference is");
+  out.push_back({cmd, [traj, dataset, at_antenna] { return run_evaluate(*traj, *dataset, *at_antenna); }});
 }
 
 void add_config_command(CLI::App& app, Commands& out) {

@@ -39,11 +39,18 @@ def main():
     ap.add_argument("dataset")
     ap.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     ap.add_argument("--after", type=float, default=-math.inf, help="score only truth epochs at t >= this")
+    ap.add_argument("--at-antenna", action="store_true",
+                    help="move the trajectory's positions from the IMU to the GNSS antenna (dataset.json "
+                    "gnss_lever_arm_m, body axes), where a receiver's own RTK reference is; the sigmas stay the IMU's")
     a = ap.parse_args()
+    lever = [0.0, 0.0, 0.0]
+    if a.at_antenna:
+        with open(os.path.join(a.dataset, "dataset.json")) as f:
+            lever = [float(v) for v in json.load(f).get("gnss_lever_arm_m", lever)]
 
     traj = []
     for r in read_csv(a.trajectory):
-        row = [num(r, k) for k in ("t", "lat", "lon", "alt", "sigma_n", "sigma_e", "sigma_d")]
+        row = [num(r, k) for k in ("t", "lat", "lon", "alt", "sigma_n", "sigma_e", "sigma_d", "qw", "qx", "qy", "qz")]
         if all(math.isfinite(x) for x in row):
             traj.append(row)
     if len(traj) < 2:
@@ -75,6 +82,12 @@ def main():
             math.radians(x[2] - lon) * (n_r + alt) * math.cos(phi),
             -(x[3] - alt),
         ]
+        if a.at_antenna:  # + R_nb l_b, the attitude of the row before (the lever arm is centimetres)
+            qw, qx, qy, qz = traj[max(i - 1, 0)][7:11]
+            R = [[1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qw * qz), 2 * (qx * qz + qw * qy)],
+                 [2 * (qx * qy + qw * qz), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qw * qx)],
+                 [2 * (qx * qz - qw * qy), 2 * (qy * qz + qw * qx), 1 - 2 * (qx * qx + qy * qy)]]
+            d = [d[j] + sum(R[j][k] * lever[k] for k in range(3)) for j in range(3)]
         for k in range(3):
             se[k] += d[k] ** 2
             ss[k] += x[4 + k] ** 2

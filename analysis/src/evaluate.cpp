@@ -9,7 +9,8 @@
 namespace imunav::analysis {
 
 ErrorStats evaluate(const std::vector<imunav::TrajectoryRow>& traj, const std::vector<imunav::TruthSample>& truth,
-                    std::vector<EpochError>* per_epoch, const std::function<bool(double)>& in_window) {
+                    std::vector<EpochError>* per_epoch, const std::function<bool(double)>& in_window,
+                    const Eigen::Vector3d& point_b) {
   ErrorStats st;
   if (traj.size() < 2 || truth.empty()) return st;
   const earth::LocalFrame frame({truth.front().lat_deg, truth.front().lon_deg, truth.front().alt_m});
@@ -27,7 +28,11 @@ ErrorStats evaluate(const std::vector<imunav::TrajectoryRow>& traj, const std::v
     const Eigen::Vector3d pa = frame.to_ned({a.lat, a.lon, a.alt});
     const Eigen::Vector3d pb = frame.to_ned({b.lat, b.lon, b.alt});
     if (!pa.allFinite() || !pb.allFinite()) continue;  // no geodetic position (empty lat/lon/alt): not scored
-    const Eigen::Vector3d p = pa + u * (pb - pa);
+    Eigen::Vector3d p = pa + u * (pb - pa);
+    if (!point_b.isZero()) {
+      if (!a.q_nb.allFinite() || !b.q_nb.allFinite()) continue;  // no attitude: the point cannot be placed
+      p += fusion::quat_from_vec<double>(a.q_nb).slerp(u, fusion::quat_from_vec<double>(b.q_nb)).normalized() * point_b;
+    }
     const Eigen::Vector3d d = p - frame.to_ned({ref.lat_deg, ref.lon_deg, ref.alt_m});
     const double h = std::hypot(d.x(), d.y());
     eh.push_back(h);

@@ -15,6 +15,8 @@
 #include <string>
 #include <algorithm>
 
+#include <Eigen/Geometry>
+
 #include <nlohmann/json.hpp>
 
 #include "imunav/analysis/evaluate.hpp"
@@ -281,6 +283,47 @@ TEST(Evaluate, PerEpochErrorVectorAndWrappedYaw) {
   epochs.clear();
   analysis::evaluate(rows, truth, &epochs);
   EXPECT_TRUE(std::isnan(epochs.front().yaw_deg));  // no reference attitude: no yaw error
+}
+
+// A reference at the GNSS antenna (an RTK receiver's own solution): the trajectory of the IMU
+// differs from it by R_nb l_b, turning with the heading; compared at the antenna (point_b = l_b)
+// the error is what the estimate has beyond that, here nothing.
+TEST(Evaluate, ComparesAtTheReferencesPointOnThePlatform) {
+  const earth::LocalFrame frame({40.0, -105.0, 1600.0});
+  const Eigen::Vector3d l_b(0.3, -0.5, -1.2);  // FRD: forward, left, up from the IMU
+  std::vector<TrajectoryRow> rows;
+  std::vector<TruthSample> truth;
+  for (int i = 0; i <= 40; ++i) {
+    // Circling: position on a 20 m circle, the heading along it, 2 deg of roll.
+    const double yaw = 0.15 * i;
+    const Eigen::Quaterniond q = Eigen::AngleAxisd(yaw + M_PI / 2, Eigen::Vector3d::UnitZ()) *
+                                 Eigen::AngleAxisd(2 * M_PI / 180, Eigen::Vector3d::UnitX());
+    const Eigen::Vector3d p_imu(20 * std::cos(yaw), 20 * std::sin(yaw), -1.0);
+    const earth::Geodetic g = frame.to_geodetic(p_imu);
+    const earth::Geodetic r = frame.to_geodetic(p_imu + q * l_b);
+    TrajectoryRow row;
+    row.t = i;
+    row.lat = g.lat_deg, row.lon = g.lon_deg, row.alt = g.alt_m;
+    row.q_nb = Eigen::Vector4d(q.w(), q.x(), q.y(), q.z());
+    rows.push_back(row);
+    TruthSample ref;
+    ref.t = i;
+    ref.lat_deg = r.lat_deg, ref.lon_deg = r.lon_deg, ref.alt_m = r.alt_m;
+    truth.push_back(ref);
+  }
+  const analysis::ErrorStats at_imu = analysis::evaluate(rows, truth);
+  EXPECT_NEAR(at_imu.horizontal_rms_m, l_b.head<2>().norm(), 0.05);  // the lever arm, as it stands level
+  EXPECT_NEAR(at_imu.vertical_rms_m, 1.2, 0.05);
+  const analysis::ErrorStats at_antenna = analysis::evaluate(rows, truth, nullptr, nullptr, l_b);
+  ASSERT_EQ(at_antenna.epochs, at_imu.epochs);
+  EXPECT_LT(at_antenna.horizontal_max_m, 1e-4);  // the two local frames differ by micrometres
+  EXPECT_LT(at_antenna.vertical_rms_m, 1e-4);
+  // A lever arm with the wrong sign doubles the offset instead.
+  EXPECT_NEAR(analysis::evaluate(rows, truth, nullptr, nullptr, -l_b).vertical_rms_m, 2.4, 0.1);
+  // Rows without attitude cannot be moved: not scored.
+  for (TrajectoryRow& r : rows) r.q_nb.setConstant(NAN);
+  EXPECT_EQ(analysis::evaluate(rows, truth, nullptr, nullptr, l_b).epochs, 0u);
+  EXPECT_EQ(analysis::evaluate(rows, truth).epochs, at_imu.epochs);
 }
 
 // An hour at 100 Hz with the extra columns and 10 Hz innovations: the page stays small.

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <sstream>
 
 #include <csignal>
@@ -74,6 +75,22 @@ TEST(Cli, FuseWritesContractTrajectoryAndSummary) {
   EXPECT_EQ(s["reference"]["source"], "first_fix");
   EXPECT_NEAR(s["reference"]["lat_deg"].get<double>(), 40.0966916, 1e-7);
   EXPECT_FALSE(fs::exists(out / "trajectory.csv.tmp"));
+  // The walk's reference is its receiver's own RTK solution, at the antenna 5 cm from the IMU
+  // (dataset.json gnss_lever_arm_m): most of the error of the IMU's trajectory is that lever arm.
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(r.out, m,
+                                std::regex("horizontal RMS ([0-9.]+) m[^\n]*\n  with the trajectory moved to the GNSS "
+                                           "antenna \\(lever arm 0.050 m[^)]*\\): horizontal RMS ([0-9.]+) m")))
+      << r.out;
+  const double at_imu = std::stod(m[1]), at_antenna = std::stod(m[2]);
+  EXPECT_LT(at_antenna, 0.5 * at_imu);
+  // imunav evaluate gives the same two figures.
+  const std::string traj_csv = (out / "trajectory.csv").string();
+  const Result e0 = run("evaluate " + traj_csv + " " + kWalk), e1 = run("evaluate " + traj_csv + " " + kWalk + " --at-antenna");
+  ASSERT_EQ(e0.code, 0) << e0.out;
+  ASSERT_EQ(e1.code, 0) << e1.out;
+  EXPECT_NEAR(nlohmann::json::parse(e0.out)["horizontal_rms_m"].get<double>(), at_imu, 6e-4);
+  EXPECT_NEAR(nlohmann::json::parse(e1.out)["horizontal_rms_m"].get<double>(), at_antenna, 6e-4);
   fs::remove_all(out);
 }
 

@@ -33,9 +33,14 @@ struct EpochError {
 // `in_window`, when given, selects the reference epochs to score (e.g. those inside GNSS gaps).
 // Epochs where the trajectory has no geodetic position (empty lat / lon / alt: a run without a
 // geodetic reference) are not scored; with none left, epochs is 0.
+// `point_b`: where on the platform the reference's positions are, in body axes (FRD, m) from the
+// trajectory's point (the IMU). A receiver's own reference (RTK) is at its antenna, the dataset's
+// `gnss_lever_arm_m`: the trajectory's position is compared as p_n + R_nb point_b (its attitude
+// interpolated by slerp). Velocity and attitude are compared as they are.
 ErrorStats evaluate(const std::vector<imunav::TrajectoryRow>& trajectory, const std::vector<imunav::TruthSample>& truth,
                     std::vector<EpochError>* per_epoch = nullptr,
-                    const std::function<bool(double)>& in_window = nullptr);
+                    const std::function<bool(double)>& in_window = nullptr,
+                    const Eigen::Vector3d& point_b = Eigen::Vector3d::Zero());
 
 nlohmann::json error_stats_to_json(const ErrorStats& e);
 
