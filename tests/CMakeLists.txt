@@ -2,7 +2,8 @@
 # analysis, engine, tuning; tests/<folder>/*.cpp -> <folder>_tests) and system/ (whole-pipeline
 # runs: the CLI, real and simulated recordings through the engine). Every test is registered in
 # CTest on its own (ctest -j runs them in parallel) and labelled with its folder (ctest -L io).
-# Helpers shared between folders are in support/; tests/fuzz, tests/data, tests/consumer are
+# Helpers shared between folders are in support/ (seed_each_test.cpp: every test starts from
+# the same rand() state, as when CTest runs it alone); tests/fuzz, tests/data, tests/consumer are
 # the libFuzzer targets, the test data and the installed-package consumer.
 include(GoogleTest)
 # Per-test timeout; the sanitizer build (scripts/sanitize.sh) runs 10-50x slower and raises it.
@@ -13,7 +14,7 @@ foreach(folder fusion online base earth sim io analysis engine tuning system)
     continue()
   endif()
   set(name ${folder}_tests)
-  add_executable(${name} ${sources})
+  add_executable(${name} ${sources} ${CMAKE_CURRENT_SOURCE_DIR}/support/seed_each_test.cpp)
   # SQLite3: tests/support/ros2_bag_writer.hpp writes ROS 2 bags with the sqlite3 C API.
   target_link_libraries(${name} PRIVATE imunav_engine imunav_tuning imunav_sim imunav_online_c GTest::gtest_main SQLite::SQLite3 imunav_warnings)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
