@@ -28,6 +28,22 @@ int run_evaluate(const std::string& traj, const std::string& dataset, bool at_an
 
 }  // namespace
 
+std::size_t print_errors(const std::string& name, const std::vector<imunav::TrajectoryRow>& rows,
+                         const std::vector<imunav::TruthSample>& truth, const Eigen::Vector3d& lever_arm_b) {
+  const analysis::ErrorStats e = analysis::evaluate(rows, truth);
+  if (e.epochs == 0) return 0;
+  std::printf("error against %s (%zu epochs): horizontal RMS %.3f m, 95%% %.3f m, max %.3f m, vertical RMS %.3f m\n",
+              name.c_str(), e.epochs, e.horizontal_rms_m, e.horizontal_p95_m, e.horizontal_max_m, e.vertical_rms_m);
+  // A lever arm of centimetres is most of a small error against a reference at the antenna.
+  if (!lever_arm_b.isZero()) {
+    const analysis::ErrorStats at = analysis::evaluate(rows, truth, nullptr, nullptr, lever_arm_b);
+    std::printf("  with the trajectory moved to the GNSS antenna (lever arm %.3f m; where a receiver's RTK reference "
+                "is): horizontal RMS %.3f m, 95%% %.3f m, max %.3f m, vertical RMS %.3f m\n",
+                lever_arm_b.norm(), at.horizontal_rms_m, at.horizontal_p95_m, at.horizontal_max_m, at.vertical_rms_m);
+  }
+  return e.epochs;
+}
+
 void add_evaluate_command(CLI::App& app, Commands& out) {
   auto traj = std::make_shared<std::string>();
   auto dataset = std::make_shared<std::string>();

@@ -159,22 +159,9 @@ int run_fuse(const FuseArgs& a) {
   if (!truth_name.empty() && !engine::has_geodetic_reference(s)) {
     std::printf("error against %s: not available (%s)\n", truth_name.c_str(), analysis::kNoGeodeticReference);
   } else if (!truth_name.empty()) {
-    const std::vector<imunav::TrajectoryRow> rows = io::read_trajectory(traj);
-    const analysis::ErrorStats e = analysis::evaluate(rows, truth);
-    if (e.epochs == 0)  // never a figure for nothing
+    if (print_errors(truth_name, io::read_trajectory(traj), truth, lever_arm_b) == 0)  // never a figure for nothing
       std::printf("error against %s: not available (no reference epoch overlaps the trajectory with a geodetic "
                   "position)\n", truth_name.c_str());
-    else
-      std::printf("error against %s (%zu epochs): horizontal RMS %.3f m, 95%% %.3f m, max %.3f m, vertical RMS %.3f m\n",
-                  truth_name.c_str(), e.epochs, e.horizontal_rms_m, e.horizontal_p95_m, e.horizontal_max_m, e.vertical_rms_m);
-    // The trajectory is the IMU's point; a receiver's own reference (RTK) is at its antenna, and
-    // a lever arm of centimetres is then most of a small error: the same comparison there too.
-    if (e.epochs > 0 && !lever_arm_b.isZero()) {
-      const analysis::ErrorStats at = analysis::evaluate(rows, truth, nullptr, nullptr, lever_arm_b);
-      std::printf("  with the trajectory moved to the GNSS antenna (lever arm %.3f m; where a receiver's RTK reference "
-                  "is): horizontal RMS %.3f m, 95%% %.3f m, max %.3f m, vertical RMS %.3f m\n",
-                  lever_arm_b.norm(), at.horizontal_rms_m, at.horizontal_p95_m, at.horizontal_max_m, at.vertical_rms_m);
-    }
   }
   if (a.report) run_report(out, "", fs::is_directory(dataset) && !phone && !bag_dir ? dataset : "", quiet);
   return s.verdict.status == "failed" ? imunav::exit_code::kRunFailed : imunav::exit_code::kOk;

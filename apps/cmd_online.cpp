@@ -145,10 +145,7 @@ int run_online_command(const OnlineArgs& a) {
     return imunav::exit_code::kRunFailed;
   }
   if (!data.truth.empty() && s.rows > 0) {
-    const analysis::ErrorStats e = analysis::evaluate(io::read_trajectory(traj), data.truth);
-    if (e.epochs > 0)
-      std::printf("error against the truth (%zu epochs): horizontal RMS %.3f m, 95%% %.3f m, max %.3f m, vertical RMS %.3f m\n",
-                  e.epochs, e.horizontal_rms_m, e.horizontal_p95_m, e.horizontal_max_m, e.vertical_rms_m);
+    print_errors("the truth", io::read_trajectory(traj), data.truth, data.info.gnss_lever_arm_b);
   }
   return imunav::exit_code::kOk;
 }

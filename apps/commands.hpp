@@ -8,6 +8,9 @@
 #include <string>
 #include <vector>
 
+#include "imunav/base/dataset.hpp"
+#include "imunav/base/trajectory_row.hpp"
+
 namespace imunav::cli {
 
 struct Command {
@@ -30,6 +33,13 @@ void add_report_command(CLI::App& app, Commands& out);
 void add_online_command(CLI::App& app, Commands& out);
 // The command line as typed (argv joined, arguments with spaces or shell characters quoted), set by
 // main() before a command runs; fuse writes it into summary.json ("command_line").
+// The score lines of `imunav fuse` and `online` (cmd_evaluate.cpp): "error against NAME (N epochs):
+// ..." and, when the dataset has a GNSS lever arm, the same with the trajectory (the IMU's) moved
+// to the antenna, where a receiver's own RTK reference is. Prints nothing and returns 0 when no
+// epoch can be scored; else the epochs scored.
+std::size_t print_errors(const std::string& name, const std::vector<imunav::TrajectoryRow>& rows,
+                         const std::vector<imunav::TruthSample>& truth, const Eigen::Vector3d& lever_arm_b);
+
 const std::string& command_line();
 void set_command_line(int argc, const char* const* argv);
 

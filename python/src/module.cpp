@@ -640,7 +640,7 @@ PYBIND11_MODULE(_imunav, m) {
         "(trajectory, summary): {column of trajectory.csv: float64 array}, summary.json as a dict.\n"
         "config: None (defaults), a dict or a JSON file; smooth / output_rate / mag / gnss_velocity override it;\n"
         "calibration: a file from `imunav calibrate`.");
-  m.def("evaluate", [](const py::dict& traj, const py::object& truth) {
+  m.def("evaluate", [](const py::dict& traj, const py::object& truth, bool at_antenna) {
         bool extra = false;
         const std::vector<imunav::TrajectoryRow> rows = trajectory_rows(traj, &extra);
         imunav::Dataset ref;
@@ -651,9 +651,12 @@ PYBIND11_MODULE(_imunav, m) {
           py::gil_scoped_release nogil;
           ref = io::read_dataset(p);
         }
-        return from_json(analysis::error_stats_to_json(analysis::evaluate(rows, ref.truth)));
+        const Eigen::Vector3d point_b = at_antenna ? ref.info.gnss_lever_arm_b : Eigen::Vector3d::Zero();
+        return from_json(analysis::error_stats_to_json(analysis::evaluate(rows, ref.truth, nullptr, nullptr, point_b)));
       },
-      py::arg("trajectory"), py::arg("truth"));
+      py::arg("trajectory"), py::arg("truth"), py::arg("at_antenna") = false,
+      "Errors of a trajectory dict against a dataset's truth (a directory or a dataset dict), as `imunav evaluate`;\n"
+      "at_antenna: the trajectory's positions moved from the IMU to the GNSS antenna (gnss_lever_arm_m) first.");
   m.def("simulate", &simulate, py::arg("scenario"), py::arg("seed") = py::none(), py::arg("out") = py::none(),
         py::arg("sensors") = std::vector<std::string>{}, py::arg("force") = false,
         "Simulates a scenario file (configs/scenarios) as `imunav simulate`: a dataset dict with truth and a "

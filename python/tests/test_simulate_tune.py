@@ -8,6 +8,7 @@ from conftest import SOURCE, assert_same_results, run_cli
 
 SCENARIO = SOURCE / "configs" / "scenarios" / "car-drive-short.json"
 SIM_DRIVE = SOURCE / "examples" / "sim-drive"
+WALK = SOURCE / "examples" / "rtk-walk"
 SIM_CONFIG = SIM_DRIVE / "fuse-config.json"  # matches the simulated sensors (examples/README.md)
 
 
@@ -32,6 +33,15 @@ def test_simulated_dict_fuses_close_to_truth():
     errors = imunav.evaluate(traj, d)
     assert errors["epochs"] > 100
     assert errors["horizontal_rms_m"] < 5.0  # GNSS-aided car drive: metres, not tens of metres
+
+
+def test_evaluate_at_the_antenna_of_a_real_walk():
+    # The walk's truth is its receiver's RTK solution, at the antenna 5 cm from the IMU.
+    traj, _ = imunav.fuse(WALK, smooth=False, output_rate=0)
+    at_imu = imunav.evaluate(traj, WALK)
+    at_antenna = imunav.evaluate(traj, WALK, at_antenna=True)
+    assert at_antenna["epochs"] == at_imu["epochs"] > 500
+    assert at_antenna["horizontal_rms_m"] < 0.5 * at_imu["horizontal_rms_m"]
 
 
 def test_tune_equals_cli(tmp_path):
