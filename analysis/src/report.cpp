@@ -201,8 +201,11 @@ Plot error_plot(const std::string& title, const std::string& x_label, const std:
 
 // The errors against truth.csv as evaluate() scores them (trajectory interpolated to the
 // reference epochs, local frame about the first one): the RMS line, north / east / down and yaw.
+// With a GNSS lever arm, the same figures with the trajectory (the IMU's) moved to the antenna,
+// where a receiver's own RTK reference is.
 void error_plots(Page& page, std::vector<std::string>& notes, const std::vector<TrajectoryRow>& rows,
-                 const std::vector<TruthSample>& truth, double t0, const std::string& x_label) {
+                 const std::vector<TruthSample>& truth, const Eigen::Vector3d& lever_arm_b, double t0,
+                 const std::string& x_label) {
   std::vector<EpochError> epochs;
   const ErrorStats st = evaluate(rows, truth, &epochs);
   if (st.epochs == 0) {
@@ -211,6 +214,12 @@ void error_plots(Page& page, std::vector<std::string>& notes, const std::vector<
   }
   page.html("<p>" + std::to_string(st.epochs) + " reference epochs: horizontal RMS " + fmt(st.horizontal_rms_m) +
             " m, max " + fmt(st.horizontal_max_m) + " m, vertical RMS " + fmt(st.vertical_rms_m) + " m</p>\n");
+  if (!lever_arm_b.isZero()) {
+    const ErrorStats at = evaluate(rows, truth, nullptr, nullptr, lever_arm_b);
+    page.html("<p>at the GNSS antenna (the trajectory is the IMU's, the lever arm " + fmt(lever_arm_b.norm()) +
+              " m; a receiver's own RTK reference is there): horizontal RMS " + fmt(at.horizontal_rms_m) + " m, max " +
+              fmt(at.horizontal_max_m) + " m, vertical RMS " + fmt(at.vertical_rms_m) + " m</p>\n");
+  }
   std::vector<double> te, err, sig;
   for (const EpochError& e : epochs) te.push_back(e.t - t0);
   for (int k = 0; k < 3; ++k) {
@@ -381,7 +390,7 @@ Report build_report(const std::string& run_dir, const ReportOptions& options) {
   if (!geodetic) page.note(std::string("no errors: ") + kNoGeodeticReference, rep.notes);
   else if (!have_data) page.html("<p class=\"note\">no reference (see above)</p>\n");
   else if (data.truth.empty()) page.note("the input dataset has no truth.csv: no errors", rep.notes);
-  else error_plots(page, rep.notes, rows, data.truth, t0, x_label);
+  else error_plots(page, rep.notes, rows, data.truth, data.info.gnss_lever_arm_b, t0, x_label);
 
   page.section("Estimated biases and geomagnetic field");
   if (!std::isfinite(rows.front().b_g.x()) && !std::isfinite(rows.back().b_g.x()))

@@ -113,6 +113,8 @@ TEST(Report, PageIsSelfContainedAndSmall) {
   // Sections that need the dataset are there (rtk-walk has gnss.csv and truth.csv).
   EXPECT_NE(page.find("GNSS fixes"), std::string::npos);
   EXPECT_NE(page.find("reference epochs: horizontal RMS"), std::string::npos);
+  // Its truth is the receiver's RTK solution, 5 cm from the IMU: the figures at the antenna too.
+  EXPECT_NE(page.find("at the GNSS antenna (the trajectory is the IMU's, the lever arm 0.050 m"), std::string::npos);
   EXPECT_NE(page.find("gnss_position: NIS of"), std::string::npos);
   // The platform decision: the walk is a walker (its aid, the steps waiting for an outage).
   EXPECT_NE(page.find("<p>Platform: motion aid <b>walking</b> (detected): walking: a "), std::string::npos);
