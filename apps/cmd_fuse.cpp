@@ -30,6 +30,7 @@ void print_counts(const char* name, const engine::StreamCounts& c) {
   if (c.outside_imu) std::fprintf(stderr, ", %zu outside IMU time", c.outside_imu);
   if (c.before_alignment) std::fprintf(stderr, ", %zu before heading alignment", c.before_alignment);
   if (c.disabled) std::fprintf(stderr, ", %zu disabled", c.disabled);
+  if (c.excluded) std::fprintf(stderr, ", %zu off the model (not fused)", c.excluded);
   if (c.resets) std::fprintf(stderr, ", %zu divergence resets", c.resets);
   std::fprintf(stderr, "\n");
 }

@@ -20,23 +20,49 @@ double mad_sigma(const std::vector<double>& v) {
   return kMadToSigma * median(d);
 }
 
+// One window: its span [t0, t1) and the median of a value over its samples.
+struct Window {
+  double t0, t1, median;
+};
+
 // Median per window of `value` over the samples where it is finite; a window counts when at
 // least 3 and half of its samples have a value.
-std::vector<double> window_medians(const std::vector<MagJudgeSample>& s, double window_s,
-                                   const std::function<double(const MagJudgeSample&)>& value) {
-  std::vector<double> out, in;
+std::vector<Window> windows_of(const std::vector<MagJudgeSample>& s, double window_s,
+                               const std::function<double(const MagJudgeSample&)>& value) {
+  std::vector<Window> out;
+  std::vector<double> in;
   std::size_t i = 0;
   while (i < s.size()) {
-    const double end = s[i].t + window_s;
+    const double t0 = s[i].t, end = t0 + window_s;
     std::size_t n = 0;
     in.clear();
     for (; i < s.size() && s[i].t < end; ++i, ++n) {
       const double v = value(s[i]);
       if (std::isfinite(v)) in.push_back(v);
     }
-    if (in.size() >= 3 && 2 * in.size() >= n) out.push_back(median(in));
+    if (in.size() >= 3 && 2 * in.size() >= n) out.push_back({t0, i < s.size() ? s[i].t : end, median(in)});
   }
   return out;
+}
+
+std::vector<double> medians(const std::vector<Window>& w) {
+  std::vector<double> out(w.size());
+  std::transform(w.begin(), w.end(), out.begin(), [](const Window& x) { return x.median; });
+  return out;
+}
+
+std::vector<double> window_medians(const std::vector<MagJudgeSample>& s, double window_s,
+                                   const std::function<double(const MagJudgeSample&)>& value) {
+  return medians(windows_of(s, window_s, value));
+}
+
+// Adds [t0, t1) to time-ordered spans, merged with the last one where they touch or overlap.
+void add_span(std::vector<std::array<double, 2>>& spans, double t0, double t1) {
+  if (!spans.empty() && t0 <= spans.back()[1]) {
+    spans.back()[1] = std::max(spans.back()[1], t1);
+    return;
+  }
+  spans.push_back({t0, t1});
 }
 
 std::string fmt(const char* f, double a, double b = 0, double c = 0) {
@@ -93,8 +119,9 @@ MagJudgement judge_magnetometer(const std::vector<MagJudgeSample>& samples, cons
   if (!j.bias_fitted) j.bias_ut.setZero();
   const Eigen::Vector3d b = j.bias_ut;
   const double declination = std::atan2(m_n.y(), m_n.x());
-  const std::vector<double> mag =
-      window_medians(samples, c.judge_window_s, [&](const MagJudgeSample& s) { return (s.m_b - b).norm(); });
+  const std::vector<Window> mag_w =
+      windows_of(samples, c.judge_window_s, [&](const MagJudgeSample& s) { return (s.m_b - b).norm(); });
+  const std::vector<double> mag = medians(mag_w);
   const std::vector<double> inc = window_medians(samples, c.judge_window_s, [&](const MagJudgeSample& s) {
     const Eigen::Vector3d down = s.attitude_known ? Eigen::Vector3d(s.q_nb.conjugate() * Eigen::Vector3d::UnitZ()) : s.down_b;
     return down.allFinite() ? inclination_deg(s.m_b - b, down) : NAN;
@@ -154,6 +181,31 @@ MagJudgement judge_magnetometer(const std::vector<MagJudgeSample>& samples, cons
     ch.worst = 2;
   }
   j.status = ch.worst == 2 ? "disabled" : ch.worst == 1 ? "deweighted" : "used";
+  // The windows off the model (the header): the magnitude against the recording's median (the
+  // model's within the tolerance when used; a de-weighted one keeps its noise for its own offset),
+  // the inclination against the model's.
+  if (ch.worst < 2) {
+    const double ref = j.magnitude_ut;
+    std::vector<std::array<double, 2>> off;
+    for (const Window& w : mag_w)
+      if (100.0 * std::abs(w.median / ref - 1.0) > c.magnitude_tolerance_pct) off.push_back({w.t0, w.t1});
+    // Where the reference pass gives the attitude, the whole vector: |m_b - b - R_nb^T m_n| against
+    // the same share of |m_n| (a bias step moves the magnitude by what depends on the attitude, the
+    // vector by all of it).
+    for (const Window& w : windows_of(samples, c.judge_window_s, [&](const MagJudgeSample& s) {
+           return s.attitude_known ? (s.m_b - b - s.q_nb.conjugate() * m_n).norm() : NAN;
+         }))
+      if (100.0 * w.median / j.wmm_magnitude_ut > c.magnitude_tolerance_pct) off.push_back({w.t0, w.t1});
+    // The inclination only where the reference pass gives the attitude: the accelerometer's down
+    // direction tilts by a/g under a steady acceleration (a car's 1 m/s^2 is 6 deg).
+    if (location_known)
+      for (const Window& w : windows_of(samples, c.judge_window_s, [&](const MagJudgeSample& s) {
+             return s.attitude_known ? inclination_deg(s.m_b - b, s.q_nb.conjugate() * Eigen::Vector3d::UnitZ()) : NAN;
+           }))
+        if (std::abs(w.median - j.wmm_inclination_deg) > c.inclination_tolerance_deg) off.push_back({w.t0, w.t1});
+    std::sort(off.begin(), off.end());
+    for (const auto& w : off) add_span(j.excluded_s, w[0], w[1]);
+  }
   // De-weighted: the error is systematic, the same over a window's samples, and the filter takes
   // each sample as independent; a noise of error * sqrt(samples per window) gives a window of
   // updates the information of one measurement as good as the error the judge found.

@@ -175,6 +175,7 @@ class PassOf {
   std::vector<Node>* rec_ = nullptr;
   bool merge_ = true;
   std::vector<MagProbe>* mag_probe_ = nullptr;
+  std::size_t mag_span_ = 0;  // the first of su_.mag_excluded not yet behind the samples
   std::vector<TrackSample>* track_probe_ = nullptr;
   double next_track_t_ = -INFINITY;
   std::vector<GnssScore>* gnss_scores_ = nullptr;

@@ -3,6 +3,8 @@
 // parameters and gates, the motion aids, the leveling and the initial position.
 #pragma once
 
+#include <array>
+
 #include <cmath>
 #include <vector>
 
@@ -61,6 +63,7 @@ struct Setup {
   bool mag_fuse = true;
   double mag_noise_scale = 1.0;
   Eigen::Vector3d mag_bias0 = Eigen::Vector3d::Zero(), sigma_mag_bias0 = Eigen::Vector3d::Zero();
+  std::vector<std::array<double, 2>> mag_excluded;  // time spans the judge found off the model: not fused
   Eigen::Vector3d sigma_p0 = Eigen::Vector3d::Constant(1e-3);
   Eigen::Vector3d p0 = Eigen::Vector3d::Zero();
   // Initial velocity (NED) and its 1-sigma per axis: zero and init.sigma_velocity_m_s, or the

@@ -10,7 +10,7 @@ nlohmann::json counts_json(const StreamCounts& c) {
   return {{"input", c.input},           {"fused", c.fused},
           {"gated", c.gated},           {"failed", c.failed},
           {"below_min_fix", c.below_min_fix}, {"outside_imu_time", c.outside_imu},
-          {"before_alignment", c.before_alignment}, {"disabled", c.disabled}, {"resets", c.resets},
+          {"before_alignment", c.before_alignment}, {"disabled", c.disabled}, {"excluded", c.excluded}, {"resets", c.resets},
           {"mean_nis", c.fused ? c.nis_sum / static_cast<double>(c.fused) : 0.0}};
 }
 
@@ -104,6 +104,8 @@ nlohmann::json summary_to_json(const FuseSummary& s) {
                      {{"magnitude", m.magnitude_windows},
                       {"inclination", m.inclination_windows},
                       {"heading", m.heading_windows}}},
+                    {"excluded_s", m.excluded_total_s()},
+                    {"excluded_spans", m.excluded_s},
                     {"reasons", m.reasons}};
   const PlatformDecision& p = s.platform;
   const auto vec = [&](const Eigen::Vector3d& v) { return nlohmann::json::array({num(v.x()), num(v.y()), num(v.z())}); };

@@ -171,6 +171,13 @@ void PassOf<L>::apply_mag(const imunav::MagSample& m) {
     ++sum_->mag.before_alignment;
     return;
   }
+  // In a span the judge found off the model (spans in time order, samples too).
+  const auto& ex = su_.mag_excluded;
+  while (mag_span_ < ex.size() && ex[mag_span_][1] <= m.t) ++mag_span_;
+  if (mag_span_ < ex.size() && m.t >= ex[mag_span_][0]) {
+    ++sum_->mag.excluded;
+    return;
+  }
   const double s = config_.mag.noise_ut * su_.mag_noise_scale;
   note(sum_->mag, EventStream::Mag, filter_.fuse_mag(data_.info.R_body_sensor * m.m_s, Eigen::Matrix3d::Identity() * (s * s), su_.gate_mag));
 }

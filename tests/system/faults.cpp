@@ -254,9 +254,17 @@ TEST(FaultsMag, SteelDisturbanceIsGatedAndHeadingHolds) {
   const double yaw_clean = c.max_yaw_error(150, 200);
   const std::size_t gated_extra = r.summary.mag.gated - std::min(r.summary.mag.gated, c.summary.mag.gated);
   std::printf("[ faults   ]   yaw error: max %.2f deg in the episode, %.2f deg in the 40 s after (clean %.2f deg); "
-              "%zu more mag updates gated than clean (of 100 in the episode)\n",
-              yaw_in, yaw_after, yaw_clean, gated_extra);
-  EXPECT_GE(gated_extra, 80u);
+              "%zu more mag updates gated than clean, %zu not fused where the judge found the field off the model "
+              "(of 100 in the episode)\n",
+              yaw_in, yaw_after, yaw_clean, gated_extra, r.summary.mag.excluded);
+  // The episode's samples are not fused: the judge cuts its windows out (their magnitude is far
+  // off), the gate takes what is left.
+  EXPECT_GE(gated_extra + r.summary.mag.excluded, 80u);
+  EXPECT_EQ(c.summary.mag.excluded, 0u);
+  ASSERT_FALSE(r.summary.mag_judge.excluded_s.empty());
+  EXPECT_LT(r.summary.mag_judge.excluded_s.front()[0], 152.0);
+  EXPECT_GT(r.summary.mag_judge.excluded_s.back()[1], 158.0);
+  EXPECT_LT(r.summary.mag_judge.excluded_total_s(), 16.0);  // the episode and its windows' edges, nothing else
   EXPECT_EQ(count_events(r.summary, engine::EventStream::Mag, engine::EventKind::Gated), r.summary.mag.gated);
   EXPECT_LT(yaw_in, 3.0);
   EXPECT_LT(yaw_after, 3.0);

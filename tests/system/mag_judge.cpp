@@ -32,9 +32,10 @@ struct DriveRun {
   double yaw_rms_deg = 0, yaw_max_deg = 0;
 };
 
-DriveRun fuse(const imunav::Dataset& ds, bool mag) {
+DriveRun fuse(const imunav::Dataset& ds, bool mag, bool smooth = true) {
   imunav::Config c = imunav::test::plain_config();
   c.mag.enabled = mag;
+  c.smoother.enabled = smooth;
   std::vector<imunav::TrajectoryRow> rows;
   DriveRun r;
   r.summary = engine::fuse(ds, c, [&](const imunav::TrajectoryRow& row) { rows.push_back(row); });
@@ -170,6 +171,42 @@ TEST(MagJudgeDrive, AFieldRotatedOffTheModelIsSwitchedOff) {
   const DriveRun r = fuse(sim::simulate(sc, 1), true);
   print("field rotated off WMM", r);
   expect_disabled(r);
+}
+
+// The magnetometer's bias steps: for the first minute it reads 8 uT less along a body axis than
+// after (a motor current switched on at take-off, a device moved in the car). The judge fits the
+// bias of the rest of the drive; over that minute the field is 13 % off the model, which the
+// field and bias states would absorb into the heading (before the cut: forward yaw RMS 3.5 deg
+// and 21 m, smoothed 1.6 deg and 2.1 m). Those windows are cut out.
+TEST(MagJudgeDrive, AMinuteWithTheBiasSteppedIsNotFused) {
+  const imunav::Dataset clean = sim::simulate(sim::load_scenario(kScenario), 1);
+  imunav::Dataset ds = clean;
+  const double t_step = ds.mag.front().t + 60.0;
+  std::size_t stepped = 0;
+  for (imunav::MagSample& m : ds.mag)
+    if (m.t < t_step) {
+      m.m_s -= 8.0 * Vector3d(0.6, -0.4, 0.7).normalized();
+      ++stepped;
+    }
+  for (const bool smooth : {false, true}) {
+    const DriveRun r = fuse(ds, true, smooth), c = fuse(clean, true, smooth), n = fuse(clean, false, smooth);
+    print(smooth ? "bias stepped, smoothed" : "bias stepped, forward", r);
+    const engine::MagJudgement& j = r.summary.mag_judge;
+    std::printf("[ mag judge ]   %zu samples not fused over %.1f s (%zu stepped); yaw RMS %.2f deg against %.2f deg "
+                "calibrated, %.2f deg without the magnetometer\n",
+                r.summary.mag.excluded, j.excluded_total_s(), stepped, r.yaw_rms_deg, c.yaw_rms_deg, n.yaw_rms_deg);
+    EXPECT_EQ(j.status, "used");
+    ASSERT_EQ(j.excluded_s.size(), 1u);
+    EXPECT_LE(j.excluded_s.front()[0], ds.mag.front().t);
+    EXPECT_NEAR(j.excluded_s.front()[1], t_step, 2.5);  // to a window
+    EXPECT_NEAR(static_cast<double>(r.summary.mag.excluded), static_cast<double>(stepped), 125.0);
+    EXPECT_TRUE(any_mentions(r.summary.warnings, "magnetometer not fused over"));
+    EXPECT_EQ(c.summary.mag.excluded, 0u);
+    // Forward, the first minute has the heading of a run without the magnetometer; the rest, and
+    // the smoothed run throughout, that of the calibrated one.
+    EXPECT_LT(r.yaw_rms_deg, smooth ? c.yaw_rms_deg + 0.1 : n.yaw_rms_deg);
+    EXPECT_LT(r.stats.horizontal_rms_m, 1.05 * c.stats.horizontal_rms_m);
+  }
 }
 
 }  // namespace

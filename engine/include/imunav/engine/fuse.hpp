@@ -32,6 +32,7 @@ struct StreamCounts {
   std::size_t outside_imu = 0;    // before the first or after the last IMU sample
   std::size_t before_alignment = 0;  // GNSS velocity while heading was not yet known (used to align)
   std::size_t disabled = 0;       // stream switched off by configuration
+  std::size_t excluded = 0;       // magnetometer samples in spans the judge found off the model
   std::size_t resets = 0;         // divergence resets: state restarted from the measurement
   double nis_sum = 0;             // sum of the NIS of the fused updates (mean ~ 3 when consistent)
   double nll_sum = 0;             // sum of ln det S + r^T S^-1 r of the fused updates

@@ -24,7 +24,15 @@
 //                its worst quarter is what a long straight holds).
 //
 // A short disturbance (a steel bridge, a passing lorry) moves fewer than a quarter of the windows
-// and does not change the decision; the gate handles it. Within the tolerances the magnetometer is
+// and does not change the decision; the gate handles it, and the windows it moves are cut out
+// (below). A longer one that the filter would absorb into its field and bias states (a motor current switched on at take-off, a phone put
+// down near a speaker) is cut out: a used or de-weighted magnetometer is not fused in the windows
+// whose magnitude (bias removed) is off the recording's median (the model's, for a magnetometer
+// that is used) by more than the magnitude tolerance, whose vector m_b - b_m - R_nb^T m_n, where
+// the reference pass gives the attitude, is longer than that share of |m_n| (a bias step moves
+// the magnitude by an amount that turns with the attitude, the vector by all of it), or whose
+// inclination, where the reference pass gives the attitude, is off by more than the inclination
+// tolerance (excluded_s). Within the tolerances the magnetometer is
 // used, between a tolerance and its limit de-weighted, beyond a limit disabled; a check with
 // fewer than kMinWindows windows is not made. De-weighted, the error is systematic (the same over
 // the samples of a window) while the filter takes every sample as independent: its noise becomes
@@ -32,6 +40,7 @@
 // updates carries the information of one measurement as good as the judge found it.
 #pragma once
 
+#include <array>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -66,6 +75,13 @@ struct MagJudgement {
   Eigen::Vector3d bias_ut = Eigen::Vector3d::Zero();        // b_m, body axes
   Eigen::Vector3d bias_sigma_ut = Eigen::Vector3d::Zero();  // its 1-sigma (prior of the bias state)
   std::size_t magnitude_windows = 0, inclination_windows = 0, heading_windows = 0;
+  // Time spans [t0, t1) of the windows off the model, merged, in time order: not fused there.
+  std::vector<std::array<double, 2>> excluded_s;
+  double excluded_total_s() const {
+    double s = 0;
+    for (const auto& e : excluded_s) s += e[1] - e[0];
+    return s;
+  }
   std::vector<std::string> reasons;   // one sentence per check outside its tolerance
 };
 
