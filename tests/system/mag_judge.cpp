@@ -192,9 +192,10 @@ TEST(MagJudgeDrive, AMinuteWithTheBiasSteppedIsNotFused) {
     const DriveRun r = fuse(ds, true, smooth), c = fuse(clean, true, smooth), n = fuse(clean, false, smooth);
     print(smooth ? "bias stepped, smoothed" : "bias stepped, forward", r);
     const engine::MagJudgement& j = r.summary.mag_judge;
-    std::printf("[ mag judge ]   %zu samples not fused over %.1f s (%zu stepped); yaw RMS %.2f deg against %.2f deg "
-                "calibrated, %.2f deg without the magnetometer\n",
-                r.summary.mag.excluded, j.excluded_total_s(), stepped, r.yaw_rms_deg, c.yaw_rms_deg, n.yaw_rms_deg);
+    std::printf("[ mag judge ]   %zu samples not fused over %.1f s (%zu stepped); yaw RMS %.2f deg, horizontal RMS "
+                "%.3f m against %.2f deg, %.3f m calibrated, %.2f deg, %.3f m without the magnetometer\n",
+                r.summary.mag.excluded, j.excluded_total_s(), stepped, r.yaw_rms_deg, r.stats.horizontal_rms_m,
+                c.yaw_rms_deg, c.stats.horizontal_rms_m, n.yaw_rms_deg, n.stats.horizontal_rms_m);
     EXPECT_EQ(j.status, "used");
     ASSERT_EQ(j.excluded_s.size(), 1u);
     EXPECT_LE(j.excluded_s.front()[0], ds.mag.front().t);
