@@ -101,10 +101,10 @@ void judge_mag(const imunav::Dataset& data, const imunav::Config& config, Setup&
   su.mag_excluded = j.excluded_s;
   if (!j.excluded_s.empty())
     sum.warnings.push_back("magnetometer not fused over " + number_text(j.excluded_total_s(), 3) + " s in " +
-                           std::to_string(j.excluded_s.size()) + " span(s) where its field is off the model (magnitude beyond " +
-                           number_text(config.mag.magnitude_tolerance_pct) + " % or inclination beyond " +
-                           number_text(config.mag.inclination_tolerance_deg) + " deg: a disturbance the field and bias "
-                           "states would absorb), the first from t = " + number_text(j.excluded_s.front()[0], 10) + " s");
+                           std::to_string(j.excluded_s.size()) + " span(s) where its field is off the model (magnitude off the recording's median, or the vector off the "
+                           "model's where the attitude is known, beyond " + number_text(config.mag.magnitude_tolerance_pct) +
+                           " %, or the inclination beyond " + number_text(config.mag.inclination_tolerance_deg) +
+                           " deg: a disturbance the field and bias states would absorb), the first from t = " + number_text(j.excluded_s.front()[0], 10) + " s");
   if (j.bias_fitted && !config.mag.bias_known()) {  // a configured bias (make_setup) stays
     su.mag_bias0 = j.bias_ut;
     su.sigma_mag_bias0 = j.bias_sigma_ut;

@@ -159,6 +159,7 @@ void PassOf<L>::begin(const InitialHeading& h, const RowSink* sink) {
   initialise(h);
   t0_ = t_cur_ = next_out_ = data_.imu.front().t;
   next_time_ = 0;
+  mag_span_ = 0;
   // Measurements before the first IMU sample are counted, not used.
   for (; im_ < data_.mag.size() && data_.mag[im_].t < t0_; ++im_) ++sum_->mag.outside_imu;
   for (; ig_ < data_.gnss.size() && data_.gnss[ig_].t < t0_; ++ig_) {
