@@ -77,7 +77,7 @@ int main() {
   if (fd < 0) mcu_fail("cannot open the replay stream");
   imunav_replay_header h;
   if (mcu_read(fd, &h, sizeof h) != sizeof h) mcu_fail("short replay header");
-  if (h.magic != IMUNAV_REPLAY_MAGIC || h.version != IMUNAV_REPLAY_VERSION) mcu_fail("not a replay stream (version 1)");
+  if (h.magic != IMUNAV_REPLAY_MAGIC || h.version != IMUNAV_REPLAY_VERSION) mcu_fail("not a replay stream (version 2)");
 
   imunav_online* nav = imunav_online_init(&g_storage, &h.config);
   if (!nav) mcu_fail("imunav_online_init");

@@ -8,6 +8,7 @@
 
 #include "imunav/base/error.hpp"
 #include "imunav/base/files.hpp"
+#include "imunav/base/rpy_and_dates.hpp"
 #include "imunav/earth/earth.hpp"
 #include "imunav/fusion/rotation.hpp"
 #include "imunav/online/c_config.hpp"
@@ -270,9 +271,8 @@ imunav_online_config online_config(const imunav::Dataset& data, const imunav::Co
   c.position_noise_scale = static_cast<float>(config.gnss.position_noise_scale * config.gnss.correlation_noise_scale);
   c.velocity_noise_scale = static_cast<float>(config.gnss.velocity_noise_scale);
   c.mag_noise_uT = static_cast<float>(config.mag.noise_ut);
-  if (config.vehicle.enabled && config.vehicle.mount_rpy_deg.norm() > 0)
-    sum.warnings.push_back("the online engine runs the vehicle aid with the IMU axes as the vehicle axes "
-                           "(vehicle.mount_rpy_deg is not used)");
+  const Eigen::Vector3d& mount = config.vehicle.mount_rpy_deg;  // as the batch engine's (setup.cpp)
+  put(imunav::rotation_from_rpy_deg(mount.x(), mount.y(), mount.z()), c.C_vb);
   return c;
 }
 

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "imunav/analysis/evaluate.hpp"
+#include "imunav/base/rpy_and_dates.hpp"
 #include "imunav/engine/batch.hpp"
 #include "imunav/engine/online_run.hpp"
 #include "imunav/io/config_loader.hpp"
@@ -95,6 +96,43 @@ TEST(OnlineEngine, PositionOnlyFixesAlignOnAChord) {
               r.summary.first_navigating_t - t0, e.horizontal_rms_m);
   EXPECT_LT(r.summary.first_navigating_t - t0, 30.0);  // it sets off at 10 s
   EXPECT_LT(e.horizontal_rms_m, 3.5);
+}
+
+// The vehicle aid's mounting (vehicle.mount_rpy_deg, C_vb body -> vehicle): the IMU turned in the
+// car by 25 deg in yaw and 5 in pitch (the body axes are C_vb^T of the car's), fixes without
+// velocity. The constraint holds in the vehicle's axes and the chord's course is the vehicle's
+// forward axis's, so the configured mounting gives the error of an IMU mounted straight. (The
+// fixes fused while the heading is unknown turn the free-yaw frame: the chord's yaws turn with
+// it, else the alignment was 28 deg off here.)
+TEST(OnlineEngine, TheVehicleAidAndTheChordTakeTheConfiguredMounting) {
+  Dataset straight = drive();
+  for (auto& g : straight.gnss) g.v_ned.setConstant(NAN);
+  const Eigen::Matrix3d C_vb = rotation_from_rpy_deg(0.0, 5.0, 25.0);
+  Dataset turned = straight;  // v_body' = C_vb^T v_body: the sensor's axes, read through a turned body
+  turned.info.R_body_sensor = C_vb.transpose() * straight.info.R_body_sensor;
+  turned.info.gnss_lever_arm_b = C_vb.transpose() * straight.info.gnss_lever_arm_b;
+  Config c = io::default_config();
+  c.vehicle.enabled = true;
+  const auto score = [&](const Dataset& d, const Config& k) {
+    const OnlineRun r = run(d, {}, k);
+    EXPECT_TRUE(std::isfinite(r.summary.first_navigating_t));
+    // With fixes: the 25 s outage from 60 s drifts with the accelerometer biases along the car's
+    // axes, which the turned IMU learns in other combinations (3 against 10 m at its end).
+    const double t0 = d.imu.front().t, t_nav = r.summary.first_navigating_t + 10.0;
+    return analysis::evaluate(r.rows, d.truth, nullptr, [&](double t) {
+             return t >= t_nav && (t < t0 + 60.0 || t > t0 + 95.0);
+           }).horizontal_rms_m;
+  };
+  const double e_straight = score(straight, c);
+  const double e_unconfigured = score(turned, c);
+  Config m = c;
+  m.vehicle.mount_rpy_deg = Eigen::Vector3d(0.0, 5.0, 25.0);
+  const double e_configured = score(turned, m);
+  std::printf("online --vehicle, fixes without velocity: IMU straight %.3f m, turned 25 deg in yaw with the mounting "
+              "configured %.3f m, not configured %.3f m\n",
+              e_straight, e_configured, e_unconfigured);
+  EXPECT_LT(e_configured, 1.1 * e_straight + 0.05);
+  EXPECT_GT(e_unconfigured, 2.0 * e_straight);  // the constraint along the wrong axis, the heading 25 deg off
 }
 
 // A fix is fused at its own time whenever it arrives inside the horizon: the trajectory is the

@@ -1,5 +1,5 @@
 // The in-motion heading alignment's yaw fit (online/yaw_alignment.hpp): the Procrustes yaw of
-// velocity increments b_k = Rz(psi) a_k + e_k, and its 1-sigma.
+// velocity increments b_k = Rz(psi) a_k + e_k, and its 1-sigma; the chord's mean yaw.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -68,6 +68,23 @@ TEST(YawFromVelocityIncrements, ExactIncrementsGiveTheYawAndAZeroSigma) {
   EXPECT_EQ(fit.pairs(), 3);
   EXPECT_NEAR(fit.yaw(), psi, 1e-12);
   EXPECT_LT(fit.sigma_yaw(), 1e-6);
+}
+
+// The chord's mean yaw (MeanYaw): turning what was added turns the mean by as much and keeps
+// the spread; yaws either side of +-180 deg average across it.
+TEST(MeanYaw, TurnsWithTheFrameAndAveragesAcrossTheWrap) {
+  imunav::online::MeanYaw<double> m;
+  m.start(170.0 * kDeg);
+  m.add(-170.0 * kDeg);
+  m.add(176.0 * kDeg);
+  EXPECT_NEAR(std::remainder(m.mean_yaw() - 178.6533 * kDeg, 2 * M_PI), 0.0, 0.001 * kDeg);
+  const double r = m.resultant();
+  EXPECT_LT(r, 1.0);
+  m.turn(-100.0 * kDeg);
+  EXPECT_NEAR(std::remainder(m.mean_yaw() - 78.6533 * kDeg, 2 * M_PI), 0.0, 0.001 * kDeg);
+  EXPECT_NEAR(m.resultant(), r, 1e-12);
+  m.add(78.6533 * kDeg);  // a yaw at the mean leaves it there
+  EXPECT_NEAR(std::remainder(m.mean_yaw() - 78.6533 * kDeg, 2 * M_PI), 0.0, 0.001 * kDeg);
 }
 
 }  // namespace

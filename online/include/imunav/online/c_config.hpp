@@ -59,6 +59,7 @@ Config<T> config_from_c(const imunav_online_config& c) {
   k.position_noise_scale = T(c.position_noise_scale);
   k.velocity_noise_scale = T(c.velocity_noise_scale);
   k.mag_noise_uT = T(c.mag_noise_uT);
+  k.C_vb = mat<T>(c.C_vb);
   return k;
 }
 
@@ -92,6 +93,7 @@ inline imunav_online_config default_c_config() {
   c.position_noise_scale = k.position_noise_scale;
   c.velocity_noise_scale = k.velocity_noise_scale;
   c.mag_noise_uT = k.mag_noise_uT;
+  put(k.C_vb, c.C_vb);
   return c;
 }
 

@@ -20,8 +20,9 @@
 //   Heading     magnetometer heading (tilt compensated; the declination of field_n_uT), or the
 //               in-motion GNSS alignment (yaw_alignment.hpp: velocity increments of the free-yaw
 //               system against the fixes'; without GNSS velocity the course of a chord of fixes,
-//               body x forward). Still, fixes are fused (the yaw does not matter at rest);
-//               moving, they only feed the fit until it is good enough.
+//               along body x, or the vehicle's forward axis with the vehicle aid). Still, fixes
+//               are fused (the yaw does not matter at rest); moving, they only feed the fit
+//               until it is good enough.
 //   Navigating  everything fused; `reset_after_gated` position fixes gated in a row reset the
 //               position (and velocity) to the fix.
 #pragma once
@@ -360,13 +361,13 @@ class Engine {
         sigma_fix = std::max(aligner_.sigma_yaw(), T(0.0174532925199432958));
       }
     } else if (have_prev_fix_) {
-      // Course along the chord from an anchor fix (body x forward), once it stands well above
-      // the fixes' noise. The chord's course is the heading along it, so the free-yaw frame is
-      // rotated by the course minus the free frame's mean yaw over the chord's fixes (not its
-      // yaw now: the car may have turned since the anchor), and only while that yaw spread
-      // little (mean resultant above cos 20 deg); sigma: the chord's noise angle and 3 deg for
-      // sideslip and mounting.
-      const T yaw_free = fusion::euler_from_quat<T>(filter_.orientation()).z();
+      // Course along the chord from an anchor fix, once it stands well above the fixes' noise.
+      // The chord's course is the heading of the axis it runs along (body x, or the vehicle's
+      // forward axis: forward_yaw()), so the free-yaw frame is rotated by the course minus that
+      // axis's mean yaw in the free frame over the chord's fixes (not its yaw now: the car may
+      // have turned since the anchor), and only while that yaw spread little (mean resultant
+      // above cos 20 deg); sigma: the chord's noise angle and 3 deg for sideslip and mounting.
+      const T yaw_free = forward_yaw();
       if (g.t_us - anchor_.t_us > 30000000) start_chord(prev_fix_, prev_yaw_free_);
       chord_.add(yaw_free);
       const Vec3 d = projection_.to_ned(g.lat_1e7, g.lon_1e7, g.height_m) -
@@ -393,7 +394,7 @@ class Engine {
       }
       prev_yaw_free_ = yaw_free;
     } else {
-      prev_yaw_free_ = fusion::euler_from_quat<T>(filter_.orientation()).z();
+      prev_yaw_free_ = forward_yaw();
       start_chord(g, prev_yaw_free_);
     }
     prev_fix_ = g;
@@ -409,6 +410,13 @@ class Engine {
     if (moved_) follow_fix(g);
     if (v_chord.allFinite()) set_velocity(v_chord, sigma_v_chord);
     return moved_;
+  }
+  // The yaw (navigation frame) of the axis a chord of fixes runs along: body x, or with the
+  // vehicle aid the vehicle's forward axis, C_vb^T e_x in the body (the aid's mounting).
+  T forward_yaw() const {
+    const Vec3 u_b = cfg_.vehicle ? Vec3(cfg_.C_vb.transpose().col(0)) : Vec3(Vec3::UnitX());
+    const Vec3 u_n = filter_.orientation() * u_b;
+    return std::atan2(u_n.y(), u_n.x());
   }
   void set_velocity(const Vec3& v_n, T sigma) {
     StateVec x = filter_.state();
@@ -481,7 +489,16 @@ class Engine {
     const Vec3 z = projection_.to_ned(g.lat_1e7, g.lon_1e7, g.height_m);
     const Vec3 sp = position_sigma(g);
     const Mat3 R = sp.cwiseProduct(sp).asDiagonal();
+    const T yaw_before = forward_yaw();
     const auto r = filter_.fuse_gnss_position(z, R, cfg_.lever_arm_b, cfg_.gnss_gate_nis3);
+    // Fused before the heading is known, a fix turns the free-yaw frame (the yaw is free, so a
+    // fix in motion moves it): the chord's yaws, taken in that frame, turn with it.
+    if (phase_ == Phase::Heading) {
+      const T d = forward_yaw() - yaw_before;
+      const T turn = std::atan2(std::sin(d), std::cos(d));  // in (-pi, pi]
+      chord_.turn(turn);
+      prev_yaw_free_ += turn;
+    }
     count(r.status, counts_.gnss_position);
     if (r.accepted()) {
       last_fused_fix_us_ = g.t_us;

@@ -59,6 +59,7 @@ typedef struct {
   float default_h_acc_m, default_v_acc_m, default_s_acc_m_s;
   float position_noise_scale, velocity_noise_scale;
   float mag_noise_uT;
+  float C_vb[9];            /* IMU body -> vehicle (forward, right, down), row major: the vehicle aid's mounting */
 } imunav_online_config;
 
 typedef struct {

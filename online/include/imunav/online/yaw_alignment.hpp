@@ -65,6 +65,13 @@ class MeanYaw {
     s_ += std::sin(yaw);
     ++n_;
   }
+  // Every yaw added so far turned by d (the frame they were taken in has turned).
+  void turn(T d) {
+    const T c = std::cos(d), s = std::sin(d);
+    const T c0 = c_;
+    c_ = c0 * c - s_ * s;
+    s_ = s_ * c + c0 * s;
+  }
   T mean_yaw() const { return std::atan2(s_, c_); }
   T resultant() const { return n_ > 0 ? std::hypot(c_, s_) / T(n_) : T(0); }
 
