@@ -58,6 +58,7 @@ std::string fmt(const char* f, double a, double b = 0, double c = 0) {
 void vehicle_test(const std::vector<TrackSample>& track, const std::vector<double>& t_imu,
                   const std::vector<std::uint8_t>& still_imu, const imunav::PlatformConfig& c, PlatformDecision& d) {
   std::vector<Eigen::Vector3d> e_b, down_b;
+  std::vector<double> direction_sigma;  // rad: of each v_b's direction, from the pass's yaw and velocity sigmas
   std::size_t slow = 0, slow_still = 0;
   const double dt = track_dt(track);
   double steep_s = 0, run_s = 0;
@@ -76,6 +77,8 @@ void vehicle_test(const std::vector<TrackSample>& track, const std::vector<doubl
     if (s.sigma_v > kMaxVelocitySigmaShare * s.v_n.head<2>().norm()) continue;
     const Eigen::Quaterniond q_bn = s.q_nb.conjugate();
     e_b.push_back((q_bn * s.v_n).normalized());
+    const double sigma_dir_v = std::isfinite(s.sigma_v) ? s.sigma_v / s.v_n.head<2>().norm() : 0.0;  // NaN: not known
+    direction_sigma.push_back(std::hypot(std::isfinite(s.sigma_yaw) ? s.sigma_yaw : 0.0, sigma_dir_v));
     down_b.push_back(q_bn * Eigen::Vector3d::UnitZ());
   }
   d.vehicle_moving_s = static_cast<double>(e_b.size()) * dt;
@@ -98,6 +101,9 @@ void vehicle_test(const std::vector<TrackSample>& track, const std::vector<doubl
     mean_down += (down_b[i] - down_b[i].dot(u) * u).normalized();
   }
   d.lateral_ratio = median(lateral);
+  // A vehicle's v_b seen through the pass's errors: |sin(beta + e)| with e ~ N(0, sigma) has a
+  // median of 0.674 sigma at beta = 0 (half-normal), added to the limit.
+  d.lateral_allowance = 0.6745 * median(direction_sigma);
   const Eigen::Vector3d e1 = mean_down.normalized(), e2 = u.cross(e1);
   for (const Eigen::Vector3d& dn : down_b) roll.push_back(std::atan2(dn.dot(e2), dn.dot(e1)));
   const double mid = median(roll);
@@ -202,7 +208,7 @@ PlatformDecision detect(const std::vector<TrackSample>& track, const std::vector
                            "step cadence: no aid", d.vehicle_moving_s, c.vehicle_min_speed_m_s, c.min_moving_s);
     return d;
   }
-  const bool straight = d.lateral_ratio < c.vehicle_max_lateral_ratio;
+  const bool straight = d.lateral_ratio < c.vehicle_max_lateral_ratio + d.lateral_allowance;
   const bool level = d.roll_p90_deg < c.vehicle_max_roll_deg;
   const bool stands = !(d.slow_s >= kMinSlow_s) || d.slow_still_fraction >= c.vehicle_min_still_fraction;
   const bool on_ground = d.steep_s < kMaxSteep_s;
@@ -217,8 +223,9 @@ PlatformDecision detect(const std::vector<TrackSample>& track, const std::vector
                                             "vertical: a take-off or a landing)", d.steep_s, kSteep_deg, kSteepMin_m_s)
                           : !stands ? fmt("it hovers (slower than %.1f m/s for %.0f s, only %.0f %% of it still)", kHoverSpeed_m_s,
                                         d.slow_s, 100 * d.slow_still_fraction)
-                          : !straight ? fmt("it moves sideways (median lateral share %.3f, a vehicle has below %.3f)",
-                                          d.lateral_ratio, c.vehicle_max_lateral_ratio)
+                          : !straight ? fmt("it moves sideways (median lateral share %.3f, a vehicle has below %.3f "
+                                            "and %.3f for the reference pass's heading and velocity sigmas)",
+                                          d.lateral_ratio, c.vehicle_max_lateral_ratio, d.lateral_allowance)
                                     : fmt("it banks (roll about the forward axis %.1f deg at the 90th percentile, a land "
                                           "vehicle has below %.1f)", d.roll_p90_deg, c.vehicle_max_roll_deg);
   d.reason = (d.reason.empty() ? std::string() : d.reason + "; ") + "not a land vehicle: " + why + ": no aid";

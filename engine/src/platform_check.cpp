@@ -38,6 +38,7 @@ void decide_platform(const imunav::Config& config, Setup& su, FuseSummary& sum, 
   for (std::size_t i = 0; i < t.size(); ++i) t[i] = (*su.imu)[i].t;
   d = detect_platform(ref.ran ? ref.track : std::vector<TrackSample>{}, m.steps, t, m.still.still, config.platform);
   d.reference_end_t = ref.ran ? ref.t_end : NAN;
+  d.reference_smoothed = ref.ran && ref.track_smoothed;
   const std::string detected = d.detected;
   if (configured) {
     d.mode = vehicle_set ? "vehicle" : "walking";

@@ -1,15 +1,68 @@
 #include "reference_pass.hpp"
 
+#include <algorithm>
 #include <cmath>
 
-namespace imunav::engine {
+#include "smoothing.hpp"
 
-bool reference_pass_needed(const imunav::Config& config, const Setup& su) {
-  const bool judge = su.mag_on && config.mag.judge;
+namespace imunav::engine {
+namespace {
+
+// The track's attitude and velocity from the smoothed pass over the same span: the forward
+// pass's heading after a start in motion, in and after gaps, wanders by several of its sigmas
+// (rtk-drive-a from its midpoint: 6-9 deg off for a minute with a sigma of 4 deg); the vehicle
+// test reads the velocity's direction in the body, and the mounting estimate takes it whole.
+// Where the forward pass had no heading yet the samples stay as they were (not used).
+void smooth_track(const imunav::Dataset& data, const imunav::Config& config, const Setup& su, const FuseSummary& sum,
+                  const InitialHeading& heading, ReferencePass& ref) {
+  if (ref.track.empty()) return;
+  const double t_end = ref.track.back().t;
+  imunav::Dataset part;
+  part.dir = data.dir;
+  part.info = data.info;
+  for (const auto& s : data.imu)
+    if (s.t <= t_end) part.imu.push_back(s);
+  for (const auto& g : data.gnss)
+    if (g.t <= t_end) part.gnss.push_back(g);
+  if (part.imu.size() < 2) return;
+  imunav::Config c = config;
+  c.output.rate_hz = 1.0 / Pass::kTrackProbeInterval_s;
+  c.output.at_times_s.clear();
+  Setup s = su;
+  s.mag_fuse = false;  // as the forward reference: it owes nothing to the magnetometer
+  FuseSummary scratch = sum;
+  std::vector<imunav::TrajectoryRow> rows;
+  smooth(part, c, s, scratch, heading, [&](const imunav::TrajectoryRow& r) { rows.push_back(r); }, {});
+  if (rows.empty()) return;
+  constexpr double kDeg = M_PI / 180.0;
+  std::size_t j = 0;
+  for (TrackSample& x : ref.track) {
+    if (!x.heading_known) continue;
+    while (j + 1 < rows.size() && std::abs(rows[j + 1].t - x.t) <= std::abs(rows[j].t - x.t)) ++j;
+    const imunav::TrajectoryRow& r = rows[j];
+    if (!(std::abs(r.t - x.t) < Pass::kTrackProbeInterval_s) || !r.q_nb.allFinite() || !r.v_ned.allFinite()) continue;
+    x.q_nb = Eigen::Quaterniond(r.q_nb(0), r.q_nb(1), r.q_nb(2), r.q_nb(3)).normalized();
+    x.v_n = r.v_ned;
+    x.sigma_yaw = r.sigma_rpy_deg.z() * kDeg;
+    x.sigma_v = std::sqrt(0.5 * (r.sigma_v.x() * r.sigma_v.x() + r.sigma_v.y() * r.sigma_v.y()));
+    x.sigma_vd = r.sigma_v.z();
+  }
+  ref.track_smoothed = true;
+}
+
+// The platform detection or the mounting estimate reads the pass's track.
+bool track_needed(const imunav::Config& config) {
   const bool configured = config.vehicle.enabled || config.walking.enabled;
   const bool detect = config.platform.detect && !configured;
   const bool mount = config.vehicle.enabled && config.vehicle.estimate_mount;
-  return judge || detect || mount;
+  return detect || mount;
+}
+
+}  // namespace
+
+bool reference_pass_needed(const imunav::Config& config, const Setup& su) {
+  const bool judge = su.mag_on && config.mag.judge;
+  return judge || track_needed(config);
 }
 
 ReferencePass run_reference_pass(const imunav::Dataset& data, const imunav::Config& config, const Setup& su,
@@ -27,7 +80,7 @@ ReferencePass run_reference_pass(const imunav::Dataset& data, const imunav::Conf
   // Enough evidence: the judge's and the detection's figures are medians and quantiles over the
   // moving part, which kReferenceMoving_s of motion with a good heading settles; the rest of a long
   // recording would only cost time (an hour's pass is most of a forward run).
-  double moving_s = 0, t_probe = NAN;
+  double moving_s = 0, t_probe = NAN, t_track_end = NAN;
   std::size_t probed = 0;
   const std::size_t n = data.imu.size();
   std::size_t k = 1;
@@ -39,10 +92,16 @@ ReferencePass run_reference_pass(const imunav::Dataset& data, const imunav::Conf
           std::isfinite(t_probe))
         moving_s += s.t - t_probe;
       t_probe = s.t;
+      if (!std::isfinite(t_track_end) && moving_s >= kReferenceTrackMoving_s) t_track_end = s.t;
     }
   }
   ref.t_end = data.imu[k - 1].t;
   ref.ran = true;
+  if (std::isfinite(t_track_end))  // the platform's figures settle sooner than the judge's
+    ref.track.erase(std::upper_bound(ref.track.begin(), ref.track.end(), t_track_end,
+                                     [](double t, const TrackSample& s) { return t < s.t; }),
+                    ref.track.end());
+  if (track_needed(config)) smooth_track(data, config, su, sum, heading, ref);  // not for the judge alone
   return ref;
 }
 

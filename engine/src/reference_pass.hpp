@@ -2,7 +2,9 @@
 // magnetometer instead of fusing it and samples the state, so that the magnetometer judge
 // (mag_check.hpp) and the platform detection (platform_check.hpp) see an attitude and a velocity
 // that owe nothing to the magnetometer. Run once, before the pass that makes the output, over
-// the recording's start up to ten minutes of motion.
+// the recording's start up to ten minutes of motion. The detection's track is then taken from
+// the smoothed pass over its first five minutes of motion: the forward heading after a start in
+// motion or a gap wanders by several of its sigmas, and the mounting estimate takes it whole.
 #pragma once
 
 #include <cmath>
@@ -23,11 +25,15 @@ namespace imunav::engine {
 constexpr double kReferenceMoving_s = 600;
 constexpr double kReferenceMinSpeed_m_s = 0.5;
 constexpr double kReferenceMaxSigmaYaw_rad = 15.0 * M_PI / 180.0;
+// The track (the platform detection's) ends after this much of that motion: it is smoothed over
+// its span (smooth_track in reference_pass.cpp), which costs about twice a forward pass over it.
+constexpr double kReferenceTrackMoving_s = 300;
 
 struct ReferencePass {
   bool ran = false;  // false: no GNSS or no initial heading (nothing to refer to), or not needed
   std::vector<MagProbe> mag;
-  std::vector<TrackSample> track;  // every Pass::kTrackProbeInterval_s
+  std::vector<TrackSample> track;  // every Pass::kTrackProbeInterval_s, up to kReferenceTrackMoving_s of motion
+  bool track_smoothed = false;     // its attitude and velocity are the smoothed pass's
   double t_end = NAN;              // the last IMU epoch the pass reached (before the end: it had seen
                                    // kReferenceMoving_s of motion)
 };

@@ -86,6 +86,39 @@ TEST(Platform, APlatformThatMovesSidewaysIsNoVehicle) {
   EXPECT_NE(d.reason.find("sideways"), std::string::npos) << d.reason;
 }
 
+// A car seen through a reference pass whose heading is off by N(0, 10 deg), slowly varying (the
+// forward pass after a start in motion): its lateral share is the heading error's (a median of
+// about 0.674 x 10 deg = 0.118), which the allowance for the pass's own sigma takes out. A pass
+// that says it knows that heading to 1 deg gets no such allowance; a platform whose velocity
+// swings 25 deg either side of its x axis is not excused by the same sigma.
+TEST(Platform, AHeadingThePassDoesNotKnowIsNotTakenForSidewaysMotion) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n(0, 1);
+  double e = 0;  // the heading error, deg: a first-order Gauss-Markov process of 1-sigma 10 deg
+  std::vector<double> err;
+  for (int k = 0; k < 1200; ++k) err.push_back(e = 0.98 * e + 10.0 * std::sqrt(1 - 0.98 * 0.98) * n(rng));
+  const auto seen = [&](double swing_deg, double sigma_yaw_deg) {
+    Track t = make_track(
+        [&](int k) {
+          const double a = (err[k] + swing_deg * std::sin(0.05 * k)) * kDeg;  // the velocity's angle to body x
+          return Eigen::Vector3d(10.0 * std::cos(a), 10.0 * std::sin(a), 0);
+        },
+        [](int) { return 0.0; });
+    for (TrackSample& s : t.track) s.sigma_yaw = sigma_yaw_deg * kDeg;
+    return detect(t);
+  };
+  const PlatformDecision car = seen(0, 10), sure = seen(0, 1), swinging = seen(25, 10);
+  std::printf("lateral share %.3f, allowance %.3f: %s; said to be known to 1 deg: %s; swinging 25 deg: %.3f, %s\n",
+              car.lateral_ratio, car.lateral_allowance, car.mode.c_str(), sure.mode.c_str(), swinging.lateral_ratio,
+              swinging.mode.c_str());
+  EXPECT_GT(car.lateral_ratio, 0.1 + 0.6745 * kDeg);  // the heading error alone is over the limit
+  EXPECT_NEAR(car.lateral_allowance, 0.6745 * 10 * kDeg, 1e-9);
+  EXPECT_EQ(car.mode, "vehicle") << car.reason;
+  EXPECT_EQ(sure.mode, "none") << sure.reason;
+  EXPECT_NE(sure.reason.find("sideways"), std::string::npos) << sure.reason;
+  EXPECT_EQ(swinging.mode, "none") << swinging.reason;
+}
+
 TEST(Platform, OnlyAVelocityThePassKnowsCounts) {
   // A car (x forward, 10 m/s) whose reference pass loses the GNSS for 30 s of every 45: there the
   // free-inertial velocity wanders 40 % sideways and its sigma says so (3 m/s). Counted, those

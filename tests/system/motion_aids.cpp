@@ -74,6 +74,29 @@ double max_velocity_error(const FusedRun& r, const imunav::Dataset& ds, double t
   return m;
 }
 
+using Gaps = std::vector<std::pair<double, double>>;  // GNSS gaps [start, end), s after t0
+
+// The recording without the fixes in the gaps.
+imunav::Dataset without_fixes_in(imunav::Dataset ds, double t0, const Gaps& gaps) {
+  ds.gnss.erase(std::remove_if(ds.gnss.begin(), ds.gnss.end(),
+                               [&](const imunav::GnssSample& g) {
+                                 return std::any_of(gaps.begin(), gaps.end(), [&](const auto& w) {
+                                   return g.t - t0 >= w.first && g.t - t0 < w.second;
+                                 });
+                               }),
+                ds.gnss.end());
+  return ds;
+}
+
+// The recording from t on: a start in motion when t is mid-drive.
+imunav::Dataset from_time(imunav::Dataset ds, double t) {
+  const auto before = [&](const auto& s) { return s.t < t; };
+  ds.imu.erase(std::remove_if(ds.imu.begin(), ds.imu.end(), before), ds.imu.end());
+  ds.gnss.erase(std::remove_if(ds.gnss.begin(), ds.gnss.end(), before), ds.gnss.end());
+  ds.truth.erase(std::remove_if(ds.truth.begin(), ds.truth.end(), before), ds.truth.end());
+  return ds;
+}
+
 // Horizontal distance travelled along the truth in (t0, t1).
 double distance(const imunav::Dataset& ds, double t0, double t1) {
   const earth::LocalFrame frame({ds.truth.front().lat_deg, ds.truth.front().lon_deg, ds.truth.front().alt_m});
@@ -241,16 +264,9 @@ TEST(MotionAids, VehicleModeCannotHurtAnEarlyOutage) {
 TEST(MotionAids, VehicleModeOnTheRealDriveWithGapsIsNeverWorseThanPlain) {
   const imunav::Dataset full = io::read_dataset(kRoot + "/examples/rtk-drive-a");
   const double t0 = full.imu.front().t;
-  const std::vector<std::vector<std::pair<double, double>>> cases = {{{42, 72}}, {{95, 125}, {150, 180}, {205, 235}}};
-  for (const auto& gaps : cases) {
-    imunav::Dataset ds = full;
-    ds.gnss.erase(std::remove_if(ds.gnss.begin(), ds.gnss.end(),
-                                 [&](const imunav::GnssSample& g) {
-                                   return std::any_of(gaps.begin(), gaps.end(), [&](const auto& w) {
-                                     return g.t - t0 >= w.first && g.t - t0 < w.second;
-                                   });
-                                 }),
-                  ds.gnss.end());
+  const std::vector<Gaps> cases = {{{42, 72}}, {{95, 125}, {150, 180}, {205, 235}}};
+  for (const Gaps& gaps : cases) {
+    const imunav::Dataset ds = without_fixes_in(full, t0, gaps);
     double worst[2][2] = {};  // [smoothed][vehicle], % of the distance driven in the gap
     for (int smooth = 0; smooth < 2; ++smooth)
       for (int vehicle = 0; vehicle < 2; ++vehicle) {
@@ -353,24 +369,15 @@ TEST(MotionAids, AZuptWithoutAPlatformAidCannotHideASmoothPullAway) {
 // in and after the gaps that velocity wanders sideways, and over all samples the car moved
 // "sideways" (median lateral share 0.20): no aid, worst gaps 29.6 / 127.7 / 55.8 % of the
 // distance. Only samples whose velocity the pass knows to 15 % of the speed count now: vehicle,
-// median lateral share 0.057, worst gaps 16.4 / 16.5 / 14.4 % (docs/validation.md).
+// median lateral share 0.057, worst gaps 16.4 / 16.5 / 14.4 % (docs/validation.md). Its
+// mounting yaw was then -20.3 deg; with the detection's track smoothed (2026-12-25) -1.0 deg and
+// worst gaps 5.6 / 7.3 / 2.3 %.
 TEST(MotionAids, TheDrivesSecondHalfWithThreeGapsIsStillACar) {
   const imunav::Dataset full = io::read_dataset(kRoot + "/examples/rtk-drive-a");
-  const double mid = 0.5 * (full.imu.front().t + full.imu.back().t);
-  imunav::Dataset ds = full;
-  auto before_mid = [&](double t) { return t < mid; };
-  ds.imu.erase(std::remove_if(ds.imu.begin(), ds.imu.end(), [&](const auto& s) { return before_mid(s.t); }), ds.imu.end());
-  ds.truth.erase(std::remove_if(ds.truth.begin(), ds.truth.end(), [&](const auto& s) { return before_mid(s.t); }),
-                 ds.truth.end());
-  const double t0 = ds.imu.front().t;
-  const std::vector<std::pair<double, double>> gaps = {{20, 50}, {65, 95}, {100, 130}};
-  ds.gnss.erase(std::remove_if(ds.gnss.begin(), ds.gnss.end(),
-                               [&](const imunav::GnssSample& g) {
-                                 return before_mid(g.t) || std::any_of(gaps.begin(), gaps.end(), [&](const auto& w) {
-                                          return g.t - t0 >= w.first && g.t - t0 < w.second;
-                                        });
-                               }),
-                ds.gnss.end());
+  const imunav::Dataset half = from_time(full, 0.5 * (full.imu.front().t + full.imu.back().t));
+  const double t0 = half.imu.front().t;
+  const Gaps gaps = {{20, 50}, {65, 95}, {100, 130}};
+  const imunav::Dataset ds = without_fixes_in(half, t0, gaps);
   imunav::Config cfg = io::default_config();
   cfg.smoother.enabled = false;
   const FusedRun r = fuse_run(ds, cfg);
@@ -379,7 +386,38 @@ TEST(MotionAids, TheDrivesSecondHalfWithThreeGapsIsStillACar) {
   std::printf("[ aids nhc  ] rtk-drive-a second half, 3 gaps, forward: platform %s (lateral share %.3f), worst gap %.1f %%\n",
               r.summary.platform.mode.c_str(), r.summary.platform.lateral_ratio, worst);
   EXPECT_EQ(r.summary.platform.mode, "vehicle");
-  EXPECT_LT(worst, 25.0);
+  EXPECT_LT(worst, 10.0);
+}
+
+// The same half, whole and with two 30 s gaps (50-80 and 95-125 s): its forward reference pass
+// starts in motion and its heading wanders up to 33 deg off for 40 s, then holds 4-9 deg off with
+// a sigma of 4 deg, and the mounting estimate took that whole. Measured on this cut before the
+// detection's track was the smoothed reference pass's: mounting yaw -4.6 deg, forward 1.275 m;
+// with the gaps -5.2 deg and worst gaps 52.9 / 4.9 % (now -0.1 deg, 1.261 m; 0.6 deg, 4.1 / 3.8 %).
+// The truth: the RTK velocity in the body frame of the smoothed run without an aid gives a
+// mounting yaw of +0.7 deg on the whole drive (+1.1 on this half).
+TEST(MotionAids, TheDrivesSecondHalfFindsItsMountingWithAndWithoutGaps) {
+  const imunav::Dataset full = io::read_dataset(kRoot + "/examples/rtk-drive-a");
+  const imunav::Dataset half = from_time(full, 0.5 * (full.imu.front().t + full.imu.back().t));
+  const double t0 = half.imu.front().t;
+  const Gaps gaps = {{50, 80}, {95, 125}};
+  const imunav::Dataset gapped = without_fixes_in(half, t0, gaps);
+  imunav::Config cfg = io::default_config();
+  cfg.smoother.enabled = false;
+  const FusedRun whole = fuse_run(half, cfg), cut = fuse_run(gapped, cfg);
+  double worst = 0;
+  for (const auto& [a, b] : gaps) worst = std::max(worst, 100 * cut.max_h(t0 + a, t0 + b) / distance(gapped, t0 + a, t0 + b));
+  const double yaw_whole = whole.summary.platform.mount_rpy_deg.z(), yaw_cut = cut.summary.platform.mount_rpy_deg.z();
+  std::printf("[ aids nhc  ] rtk-drive-a second half: mounting yaw %.1f deg (%s), horizontal RMS %.3f m; with two gaps "
+              "%.1f deg (%s, lateral share %.3f + %.3f allowed), worst gap %.1f %%\n",
+              yaw_whole, whole.summary.platform.mode.c_str(), analysis::evaluate(whole.rows, half.truth).horizontal_rms_m,
+              yaw_cut, cut.summary.platform.mode.c_str(), cut.summary.platform.lateral_ratio,
+              cut.summary.platform.lateral_allowance, worst);
+  EXPECT_EQ(whole.summary.platform.mode, "vehicle");
+  EXPECT_EQ(cut.summary.platform.mode, "vehicle");
+  EXPECT_NEAR(yaw_whole, 0.7, 1.5);
+  EXPECT_NEAR(yaw_cut, 0.7, 1.5);
+  EXPECT_LT(worst, 8.0);
 }
 
 // ---- Walking mode on walk-indoors --------------------------------------------------------------

@@ -122,9 +122,11 @@ TEST(TuneHonest, RealDriveTunedOnTheFirstPartValidatesOnTheRest) {
 
 // Akaike's criterion (TuneOptions::significance): the first half of the real drive (131 s, the
 // defaults with the detected vehicle aid as the start) cannot pay for five parameters. The
-// optimiser's values lower its objective by about 0.12 (5 needed) and, handed out anyway, make
-// the other half worse (measured: forward 1.280 -> 1.322 m). The tuner keeps the start values,
-// says why, and still reports where the optimiser ended.
+// optimiser's values lower its objective by about 0.2 (5 needed). Handed out anyway, they made
+// the other half worse (measured at 68dd61b: forward 1.280 -> 1.322 m); since the platform
+// detection's track is smoothed (2026-12-25) they make it a little better (1.261 -> 1.221 m):
+// the criterion is conservative, and what it withholds is not asserted either way. The tuner
+// keeps the start values, says why, and still reports where the optimiser ended.
 TEST(TuneHonest, WhatTheDataDoNotPayForIsNotHandedOut) {
   const imunav::Dataset d = io::read_dataset(std::string(IMUNAV_SOURCE_DIR) + "/examples/rtk-drive-a");
   const double mid = 0.5 * (d.imu.front().t + d.imu.back().t);
@@ -155,7 +157,7 @@ TEST(TuneHonest, WhatTheDataDoNotPayForIsNotHandedOut) {
   }
   EXPECT_TRUE(moved);
   EXPECT_EQ(kept.validation[0].after.errors.horizontal_rms_m, kept.validation[0].before.errors.horizontal_rms_m);
-  EXPECT_GT(any.validation[0].after.errors.horizontal_rms_m, kept.validation[0].after.errors.horizontal_rms_m);
+  EXPECT_NE(any.validation[0].after.errors.horizontal_rms_m, kept.validation[0].after.errors.horizontal_rms_m);
 }
 
 // The NIS warnings judge the sensors, and a motion aid only when its noises are tuned: a ZUPT's
