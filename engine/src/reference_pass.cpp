@@ -30,6 +30,10 @@ void smooth_track(const imunav::Dataset& data, const imunav::Config& config, con
   c.output.at_times_s.clear();
   Setup s = su;
   s.mag_fuse = false;  // as the forward reference: it owes nothing to the magnetometer
+  // Nor to a configured aid: with the vehicle's constraint the heading follows the mounting it
+  // is given, and the mounting estimated from it would be that one again.
+  s.nhc_on = false;
+  s.walk_on = false;
   FuseSummary scratch = sum;
   std::vector<imunav::TrajectoryRow> rows;
   smooth(part, c, s, scratch, heading, [&](const imunav::TrajectoryRow& r) { rows.push_back(r); }, {});
