@@ -16,6 +16,8 @@ namespace {
 void smooth_track(const imunav::Dataset& data, const imunav::Config& config, const Setup& su, const FuseSummary& sum,
                   const InitialHeading& heading, ReferencePass& ref) {
   if (ref.track.empty()) return;
+  // A prefix of the recording: the setup's per-sample arrays (body-frame samples, still windows)
+  // index it as they index the whole.
   const double t_end = ref.track.back().t;
   imunav::Dataset part;
   part.dir = data.dir;
