@@ -53,7 +53,10 @@ static void configure(imunav_online_config* cfg) {
   cfg->field_n_uT[2] = 0.0f;
 
   /* The walking aid (a forward speed per detected step, fused only in GNSS outages) stays off
-   * as by default; cfg->walking = 1 for the logger carried on foot. */
+   * as by default; cfg->walking = 1 for the logger carried on foot. In a car: cfg->vehicle = 1,
+   * and C_vb (body -> vehicle, row major; identity by default) the board's mounting if its x
+   * axis is not the car's forward axis (imunav fuse on a drive recorded with it estimates one:
+   * platform.mount.rpy_deg in summary.json, C_vb = Rz(yaw) Ry(pitch) Rx(roll)). */
 
   /* The fix arrives after its epoch: horizon_s (default 0.25 s) must exceed that delay, or the
    * fix is counted late and not used (g_nav_counts.gnss_position.late). */
