@@ -102,8 +102,9 @@ void vehicle_test(const std::vector<TrackSample>& track, const std::vector<doubl
   }
   d.lateral_ratio = median(lateral);
   // A vehicle's v_b seen through the pass's errors: |sin(beta + e)| with e ~ N(0, sigma) has a
-  // median of 0.674 sigma at beta = 0 (half-normal), added to the limit.
-  d.lateral_allowance = 0.6745 * median(direction_sigma);
+  // median of 0.674 sigma at beta = 0 (half-normal), added to the limit, which it at most
+  // doubles: beyond that the pass cannot tell a car from a platform that flies sideways.
+  d.lateral_allowance = std::min(0.6745 * median(direction_sigma), c.vehicle_max_lateral_ratio);
   const Eigen::Vector3d e1 = mean_down.normalized(), e2 = u.cross(e1);
   for (const Eigen::Vector3d& dn : down_b) roll.push_back(std::atan2(dn.dot(e2), dn.dot(e1)));
   const double mid = median(roll);

@@ -88,7 +88,8 @@ TEST(Platform, APlatformThatMovesSidewaysIsNoVehicle) {
 
 // A car seen through a reference pass whose heading is off by N(0, 10 deg), slowly varying (the
 // forward pass after a start in motion): its lateral share is the heading error's (a median of
-// about 0.674 x 10 deg = 0.118), which the allowance for the pass's own sigma takes out. A pass
+// about 0.674 x 10 deg = 0.118), which the allowance for the pass's own sigma takes out (up to
+// the limit again, 0.1). A pass
 // that says it knows that heading to 1 deg gets no such allowance; a platform whose velocity
 // swings 25 deg either side of its x axis is not excused by the same sigma.
 TEST(Platform, AHeadingThePassDoesNotKnowIsNotTakenForSidewaysMotion) {
@@ -112,7 +113,8 @@ TEST(Platform, AHeadingThePassDoesNotKnowIsNotTakenForSidewaysMotion) {
               car.lateral_ratio, car.lateral_allowance, car.mode.c_str(), sure.mode.c_str(), swinging.lateral_ratio,
               swinging.mode.c_str());
   EXPECT_GT(car.lateral_ratio, 0.1 + 0.6745 * kDeg);  // the heading error alone is over the limit
-  EXPECT_NEAR(car.lateral_allowance, 0.6745 * 10 * kDeg, 1e-9);
+  EXPECT_NEAR(car.lateral_allowance, 0.1, 1e-12);  // 0.6745 x 10 deg = 0.118, at most the limit
+  EXPECT_NEAR(seen(0, 5).lateral_allowance, 0.6745 * 5 * kDeg, 1e-9);
   EXPECT_EQ(car.mode, "vehicle") << car.reason;
   EXPECT_EQ(sure.mode, "none") << sure.reason;
   EXPECT_NE(sure.reason.find("sideways"), std::string::npos) << sure.reason;

@@ -8,9 +8,9 @@
 //             share of them, so reversing does not flip it); the lateral ratio
 //             |v_b - (u . v_b) u| / |v_b| (median below vehicle_max_lateral_ratio plus what the
 //             pass's own errors give a vehicle: 0.674 x the median of hypot(sigma_yaw,
-//             sigma_v / |v|), the half-normal's median; a multicopter or a hand-held device
-//             moves sideways, a car does not); and the roll
-//             about u of the body's down axis from its median (90th percentile below
+//             sigma_v / |v|), the half-normal's median, at most the limit again; a multicopter
+//             or a hand-held device moves sideways, a car does not); and the roll about u of
+//             the body's down axis from its median (90th percentile below
 //             vehicle_max_roll_deg: an aircraft or a bicycle banks into turns, a car leans a few
 //             degrees). u is also the mounting: pitch and yaw of the vehicle's forward axis in
 //             the IMU body frame (vehicle.estimate_mount), roll about it is not observable this
@@ -65,7 +65,7 @@ struct PlatformDecision {
   // Vehicle test.
   double vehicle_moving_s = 0;    // time above vehicle_min_speed_m_s with the heading known
   double lateral_ratio = NAN;     // median
-  double lateral_allowance = NAN;  // what the reference pass's errors add to it: 0.674 x the median direction sigma
+  double lateral_allowance = NAN;  // what the reference pass's errors add to it: 0.674 x the median direction sigma, at most the limit
   double roll_p90_deg = NAN;
   double slow_s = 0;              // time below 0.3 m/s with the heading known
   double slow_still_fraction = NAN;  // share of it the still detector calls still
