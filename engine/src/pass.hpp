@@ -81,8 +81,17 @@ class PassOf {
   PassOf(const imunav::Dataset& data, const imunav::Config& config, const Setup& setup, FuseSummary& sum)
       : data_(data), config_(config), ic_(config.init), su_(setup), sum_(&sum), filter_(setup.params) {}
 
-  // A copy that continues from this pass's state but counts into `scratch` (smoother replays).
-  PassOf(const PassOf& other, FuseSummary& scratch) : PassOf(other) { sum_ = &scratch; }
+  // A copy that continues from this pass's state but counts into `scratch` and records into
+  // no probe (smoother checkpoints and replays).
+  PassOf(const PassOf& other, FuseSummary& scratch) : PassOf(other) {
+    sum_ = &scratch;
+    mag_probe_ = nullptr;
+    track_probe_ = nullptr;
+    gnss_scores_ = nullptr;
+    gnss_probe_ = nullptr;
+    inertial_probe_ = nullptr;
+    velocity_probe_ = nullptr;
+  }
 
   // Runs the pass; with stop_at_alignment it returns as soon as the in-motion alignment is done
   // (no rows, counts meaningless) and reports the initial heading it implies.

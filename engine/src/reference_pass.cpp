@@ -3,42 +3,20 @@
 #include <algorithm>
 #include <cmath>
 
-#include "smoothing.hpp"
+#include "checkpointed_pass.hpp"
 
 namespace imunav::engine {
 namespace {
 
-// The track's attitude and velocity from the smoothed pass over the same span: the forward
-// pass's heading after a start in motion, in and after gaps, wanders by several of its sigmas
-// (rtk-drive-a from its midpoint: 6-9 deg off for a minute with a sigma of 4 deg); the vehicle
-// test reads the velocity's direction in the body, and the mounting estimate takes it whole.
-// Where the forward pass had no heading yet the samples stay as they were (not used).
-void smooth_track(const imunav::Dataset& data, const imunav::Config& config, const Setup& su, const FuseSummary& sum,
-                  const InitialHeading& heading, ReferencePass& ref) {
+// The track's attitude and velocity from the smoothed pass over the samples stepped so far: the
+// forward pass's heading after a start in motion, in and after gaps, wanders by several of its
+// sigmas (rtk-drive-a from its midpoint: 6-9 deg off for a minute with a sigma of 4 deg); the
+// vehicle test reads the velocity's direction in the body, and the mounting estimate takes it
+// whole. Where the forward pass had no heading yet the samples stay as they were (not used).
+void smooth_track(CheckpointedPass& cp, ReferencePass& ref) {
   if (ref.track.empty()) return;
-  // A prefix of the recording: the setup's per-sample arrays (body-frame samples, still windows)
-  // index it as they index the whole.
-  const double t_end = ref.track.back().t;
-  imunav::Dataset part;
-  part.dir = data.dir;
-  part.info = data.info;
-  for (const auto& s : data.imu)
-    if (s.t <= t_end) part.imu.push_back(s);
-  for (const auto& g : data.gnss)
-    if (g.t <= t_end) part.gnss.push_back(g);
-  if (part.imu.size() < 2) return;
-  imunav::Config c = config;
-  c.output.rate_hz = 1.0 / Pass::kTrackProbeInterval_s;
-  c.output.at_times_s.clear();
-  Setup s = su;
-  s.mag_fuse = false;  // as the forward reference: it owes nothing to the magnetometer
-  // Nor to a configured aid: with the vehicle's constraint the heading follows the mounting it
-  // is given, and the mounting estimated from it would be that one again.
-  s.nhc_on = false;
-  s.walk_on = false;
-  FuseSummary scratch = sum;
   std::vector<imunav::TrajectoryRow> rows;
-  smooth(part, c, s, scratch, heading, [&](const imunav::TrajectoryRow& r) { rows.push_back(r); }, {});
+  cp.smooth_back([&](const imunav::TrajectoryRow& r) { rows.push_back(r); }, {});
   if (rows.empty()) return;
   constexpr double kDeg = M_PI / 180.0;
   std::size_t j = 0;
@@ -78,11 +56,27 @@ ReferencePass run_reference_pass(const imunav::Dataset& data, const imunav::Conf
   ref.mag.reserve(data.mag.size());
   const double span = data.imu.back().t - data.imu.front().t;
   ref.track.reserve(static_cast<std::size_t>(std::max(0.0, span / Pass::kTrackProbeInterval_s)) + 2);
+  // Rows at the track's interval, for the smoothed track.
+  imunav::Config c = config;
+  c.output.rate_hz = 1.0 / Pass::kTrackProbeInterval_s;
+  c.output.at_times_s.clear();
+  // It owes nothing to the magnetometer (recorded, not fused), nor to a configured aid: with the
+  // vehicle's constraint the heading follows the mounting it is given, and the mounting estimated
+  // from the track would be that one again.
+  Setup s = su;
+  s.mag_fuse = false;
+  s.nhc_on = false;
+  s.walk_on = false;
   FuseSummary scratch = sum;
-  Pass pass(data, config, su, scratch);
+  CheckpointedPass cp(data, c, s, scratch);
+  Pass& pass = cp.pass();
   pass.probe_mag_into(&ref.mag);
   pass.probe_track_into(&ref.track);
-  pass.begin(heading, nullptr);
+  cp.begin(heading);
+  // The track is smoothed when the detection or the mounting estimate reads it (not for the
+  // judge alone): the forward pass keeps checkpoints until the track ends, then goes on alone.
+  bool track_open = true, track_done = false;
+  const bool smoothed_track = track_needed(config);
   // Enough evidence: the judge's and the detection's figures are medians and quantiles over the
   // moving part, which kReferenceMoving_s of motion with a good heading settles; the rest of a long
   // recording would only cost time (an hour's pass is most of a forward run).
@@ -91,23 +85,34 @@ ReferencePass run_reference_pass(const imunav::Dataset& data, const imunav::Conf
   const std::size_t n = data.imu.size();
   std::size_t k = 1;
   for (; k < n && moving_s < kReferenceMoving_s; ++k) {
-    pass.step(k);
+    if (track_open && smoothed_track)
+      cp.step(k);
+    else
+      pass.step(k);
     for (; probed < ref.track.size(); ++probed) {
-      const TrackSample& s = ref.track[probed];
-      if (s.heading_known && s.sigma_yaw < kReferenceMaxSigmaYaw_rad && s.v_n.head<2>().norm() > kReferenceMinSpeed_m_s &&
+      const TrackSample& x = ref.track[probed];
+      if (x.heading_known && x.sigma_yaw < kReferenceMaxSigmaYaw_rad && x.v_n.head<2>().norm() > kReferenceMinSpeed_m_s &&
           std::isfinite(t_probe))
-        moving_s += s.t - t_probe;
-      t_probe = s.t;
-      if (!std::isfinite(t_track_end) && moving_s >= kReferenceTrackMoving_s) t_track_end = s.t;
+        moving_s += x.t - t_probe;
+      t_probe = x.t;
+      if (track_open && moving_s >= kReferenceTrackMoving_s) {
+        t_track_end = x.t;  // the sample just stepped
+        track_open = false;
+      }
+    }
+    if (!track_open && smoothed_track && !track_done) {
+      smooth_track(cp, ref);
+      track_done = true;
     }
   }
   ref.t_end = data.imu[k - 1].t;
   ref.ran = true;
   if (std::isfinite(t_track_end))  // the platform's figures settle sooner than the judge's
     ref.track.erase(std::upper_bound(ref.track.begin(), ref.track.end(), t_track_end,
-                                     [](double t, const TrackSample& s) { return t < s.t; }),
+                                     [](double t, const TrackSample& x) { return t < x.t; }),
                     ref.track.end());
-  if (track_needed(config)) smooth_track(data, config, su, sum, heading, ref);  // not for the judge alone
+  else if (smoothed_track)
+    smooth_track(cp, ref);  // the recording ended first
   return ref;
 }
 

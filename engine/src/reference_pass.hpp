@@ -25,8 +25,9 @@ namespace imunav::engine {
 constexpr double kReferenceMoving_s = 600;
 constexpr double kReferenceMinSpeed_m_s = 0.5;
 constexpr double kReferenceMaxSigmaYaw_rad = 15.0 * M_PI / 180.0;
-// The track (the platform detection's) ends after this much of that motion: it is smoothed over
-// its span (smooth_track in reference_pass.cpp), which costs about twice a forward pass over it.
+// The track (the platform detection's) ends after this much of that motion: the pass keeps the
+// smoother's checkpoints up to there and smooths its span (smooth_track in reference_pass.cpp;
+// the replays cost about one more forward pass over it).
 constexpr double kReferenceTrackMoving_s = 300;
 
 struct ReferencePass {
