@@ -147,7 +147,7 @@ Setup start_run(const imunav::Dataset& data, const imunav::Config& config, FuseS
   Setup su = make_setup(data, config, sum);
   // Initial alignment: leveling, then heading (possibly from a first pass to the in-motion
   // alignment), and the initial position.
-  level(config.init, su, sum);
+  level(data, config, su, sum);
   heading = initial_heading(data, config, su, sum);
   initial_position(data, config, su, sum);
   align(data, config, su, sum, heading);

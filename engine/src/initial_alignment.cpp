@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
+
+#include <Eigen/SVD>
 
 #include "imunav/base/error.hpp"
 #include "imunav/online/still_detector.hpp"
@@ -66,13 +69,168 @@ Eigen::Matrix3d attitude_covariance(const Eigen::Quaterniond& q_nb, double s_rp,
   return R.transpose() * var_n.asDiagonal() * R;
 }
 
-void level(const imunav::InitConfig& ic, Setup& su, FuseSummary& sum) {
+namespace {
+
+// The fixes the in-motion leveling takes: those with a horizontal velocity up to this long after
+// the first IMU sample. Long enough that g * T dwarfs the velocities' noise (5 s: 49 m/s against
+// 0.1-0.5 m/s, some 0.3 deg), short enough that a consumer gyro's unknown bias (0.5 deg/s) turns
+// the integrated frame by little (about 1 deg at the middle of the window).
+constexpr double kMotionLevelingWindow_s = 5.0;
+constexpr std::size_t kMotionLevelingMinFixes = 3;
+constexpr double kMotionLevelingMinSpan_s = 2.0;
+// A fit whose residual, as an angle, is larger than this does not describe the start (a gyro
+// far off, fixes that jump): the mean specific force is used then.
+constexpr double kMotionLevelingMaxResidual_deg = 5.0;
+
+// Whether a fix with a velocity in the leveling window moves clearly: a horizontal speed above
+// 3 sigma of its accuracy and above init.course_min_speed_m_s. A car that pulls away a few
+// seconds after a still second counts: the fit models its acceleration, where the still
+// window's mean specific force only holds while it stands (a simulated drive cut before a
+// pull-away: forward 4.80 m from the still window, 1.31 m from the fit).
+bool first_fixes_move(const imunav::Dataset& data, const imunav::Config& config) {
+  const double t0 = data.imu.front().t;
+  return std::any_of(data.gnss.begin(), data.gnss.end(), [&](const imunav::GnssSample& g) {
+    if (!(g.t >= t0 && g.t <= t0 + kMotionLevelingWindow_s) || !gnss_usable(g, config.gnss) || !has_horizontal_velocity(g))
+      return false;
+    const double speed = g.v_ned.head<2>().norm();
+    return speed > std::max(3.0 * s_acc_of(g, config.gnss), config.init.course_min_speed_m_s);
+  });
+}
+
+// Leveling in motion, the optimisation-based coarse alignment (Wu and Pan, IEEE TAES 49(4),
+// 2013, the velocity integration formula). With b0 the body frame at the first IMU sample and
+// R_b0b(t) integrated from the gyro, for any two fix times t_a < t (earth rate neglected over
+// seconds):
+//   beta = v_n(t) - v_n(t_a) - g_n (t - t_a) = R_nb0 alpha,  alpha = int_ta^t R_b0b f_b dtau.
+// The R_nb0 that fits every fix against the first best (Wahba's problem, solved by SVD; Markley
+// 1988) has the start's roll and pitch, whatever the start's acceleration: gravity's g (t - t_a)
+// fixes the vertical, the velocity changes the rest. The mean specific force is right only
+// without acceleration: in a curve at 22 m/s its roll was 14 deg off. Without a vertical
+// velocity the fixes' vd is taken as 0 (a climb of 1 m/s over the window tilts by 0.2 deg).
+// False when there are not enough fixes or the fit is poor.
+struct StartAttitude {
+  double roll = 0, pitch = 0, yaw = 0;  // rad, of the body at the first IMU sample
+  double sigma_yaw = NAN;               // rad
+  double excitation = 0;                // m/s, root sum square of the fixes' horizontal velocity changes
+  double residual_deg = NAN;            // the fit's RMS residual over |beta|, as an angle
+};
+bool level_from_velocity(const imunav::Dataset& data, const imunav::Config& config, const Setup& su, double g0,
+                         StartAttitude& out) {
+  const std::vector<imunav::ImuSample>& imu = data.imu;
+  const double t0 = imu.front().t;
+  std::vector<const imunav::GnssSample*> fixes;
+  for (const auto& g : data.gnss)
+    if (g.t >= t0 && g.t <= std::min(t0 + kMotionLevelingWindow_s, imu.back().t) && gnss_usable(g, config.gnss) &&
+        has_horizontal_velocity(g))
+      fixes.push_back(&g);
+  if (fixes.size() < kMotionLevelingMinFixes || fixes.back()->t - fixes.front()->t < kMotionLevelingMinSpan_s) return false;
+  // alpha(t) from t0 at each fix (linear between the IMU epochs around it).
+  std::vector<Eigen::Vector3d> alpha(fixes.size());
+  Eigen::Quaterniond q_b0b = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d a_prev = Eigen::Vector3d::Zero(), a = a_prev;
+  std::size_t j = 0;
+  while (j < fixes.size() && fixes[j]->t <= t0) alpha[j++].setZero();
+  for (std::size_t k = 1; k < imu.size() && j < fixes.size(); ++k) {
+    const double dt = imu[k].t - imu[k - 1].t;
+    a_prev = a;
+    a += q_b0b * (su.f_b(k) * dt);  // sample k over (t_k-1, t_k]
+    const Eigen::Vector3d dth = su.w_b(k) * dt;
+    if (dth.norm() > 0) q_b0b = (q_b0b * Eigen::Quaterniond(Eigen::AngleAxisd(dth.norm(), dth.normalized()))).normalized();
+    for (; j < fixes.size() && fixes[j]->t <= imu[k].t; ++j) {
+      const double w = dt > 0 ? (fixes[j]->t - imu[k - 1].t) / dt : 1.0;
+      alpha[j] = a_prev + w * (a - a_prev);
+    }
+  }
+  if (j < fixes.size()) return false;
+  const auto v_of = [](const imunav::GnssSample& g) {
+    return Eigen::Vector3d(g.v_ned.x(), g.v_ned.y(), std::isfinite(g.v_ned.z()) ? g.v_ned.z() : 0.0);
+  };
+  const Eigen::Vector3d g_n(0, 0, g0);
+  std::vector<Eigen::Vector3d> beta(fixes.size());
+  Eigen::Matrix3d B = Eigen::Matrix3d::Zero();
+  for (std::size_t i = 1; i < fixes.size(); ++i) {
+    beta[i] = v_of(*fixes[i]) - v_of(*fixes[0]) - g_n * (fixes[i]->t - fixes[0]->t);
+    alpha[i] -= alpha[0];
+    B += beta[i] * alpha[i].transpose();
+  }
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(B, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::Matrix3d& U = svd.matrixU();
+  const Eigen::Matrix3d& V = svd.matrixV();
+  const double d = (U * V.transpose()).determinant() < 0 ? -1.0 : 1.0;
+  const Eigen::Matrix3d R_nb0 = U * Eigen::Vector3d(1, 1, d).asDiagonal() * V.transpose();
+  double sq = 0, sq_scale = 0, sq_h = 0, s_acc = 0;
+  for (std::size_t i = 1; i < fixes.size(); ++i) {
+    sq += (beta[i] - R_nb0 * alpha[i]).squaredNorm();
+    sq_scale += beta[i].squaredNorm();
+    sq_h += beta[i].head<2>().squaredNorm();
+    s_acc = std::max(s_acc, s_acc_of(*fixes[i], config.gnss));
+  }
+  out.residual_deg = std::asin(std::min(1.0, std::sqrt(sq / std::max(sq_scale, 1e-12)))) / kDeg;
+  if (!(out.residual_deg <= kMotionLevelingMaxResidual_deg)) return false;
+  const Eigen::Vector3d u_b = R_nb0.transpose() * Eigen::Vector3d::UnitZ();  // down in b0
+  out.roll = std::atan2(u_b.y(), u_b.z());
+  out.pitch = std::atan2(-u_b.x(), std::hypot(u_b.y(), u_b.z()));
+  // The yaw rests on the horizontal velocity changes alone (gravity's column says nothing about
+  // it): its 1-sigma is the noise per component over their lever, as for the velocity-increment
+  // alignment (online/yaw_alignment.hpp). Noise independent from pair to pair (the residual's)
+  // averages over the sum of the levers; what every pair shares does not, and counts over their
+  // mean: the first fix's error (the speed accuracy), an unknown accelerometer bias
+  // (init.sigma_accel_bias_m_s2) integrated over the pairs' mean length, which a rotation absorbs,
+  // and the unknown gyro bias (init.sigma_gyro_bias_deg_s) turning the integrated frame over half
+  // the window. With ten fixes a second, counting all of it as independent made a phone's yaw
+  // 92 deg off with a 1-sigma of 2 deg.
+  const double pairs = static_cast<double>(fixes.size() - 1);
+  double t_mean = 0;
+  for (std::size_t i = 1; i < fixes.size(); ++i) t_mean += (fixes[i]->t - fixes[0]->t) / pairs;
+  const double s_ba = config.init.sigma_accel_bias_m_s2 * t_mean;
+  const double white2 = sq / std::max(1.0, 3.0 * pairs - 3.0);
+  const double common2 = s_acc * s_acc + s_ba * s_ba;
+  const double s_bg = config.init.sigma_gyro_bias_deg_s * kDeg * 0.5 * (fixes.back()->t - t0);
+  const double lever2 = std::max(sq_h, 1e-12);
+  out.excitation = std::sqrt(sq_h);
+  out.sigma_yaw = std::sqrt(white2 / lever2 + common2 / (lever2 / pairs) + s_bg * s_bg);
+  out.yaw = std::atan2(R_nb0(1, 0), R_nb0(0, 0));
+  return true;
+}
+
+}  // namespace
+
+void level(const imunav::Dataset& data, const imunav::Config& config, Setup& su, FuseSummary& sum) {
+  const imunav::InitConfig& ic = config.init;
   su.still = leveling_window(*su.imu, su.R_bs, ic.still_window_s);
-  if (!su.still.still)
-    sum.warnings.push_back("the first " + number_text(ic.still_window_s) +
-                           " s do not look stationary: leveling from the mean specific force anyway");
   su.roll = std::atan2(-su.still.f_b.y(), -su.still.f_b.z());
   su.pitch = std::atan2(su.still.f_b.x(), std::hypot(su.still.f_b.y(), su.still.f_b.z()));
+  Alignment& al = sum.alignment;
+  al.leveling = su.still.still ? "still" : "specific_force";
+  // A window that looks still may be a car braking or in a curve on a smooth road (no vibration:
+  // a simulated car braking at 3.8 m/s^2 looked still, and its pitch came out 21 deg off): the
+  // fixes decide when they show motion.
+  const bool fixes_move = su.gnss_on && first_fixes_move(data, config);
+  if (su.still.still && !fixes_move) return;
+  StartAttitude a;
+  if (su.gnss_on && level_from_velocity(data, config, su, sum.gravity_m_s2, a)) {
+    const double roll = a.roll, pitch = a.pitch;
+    char line[300];
+    std::snprintf(line, sizeof line,
+                  "%s: leveled from the GNSS velocities of the first %.0f s against the IMU (roll %.1f, pitch %.1f deg; "
+                  "the mean specific force gave %.1f, %.1f deg)",
+                  su.still.still ? "a start in motion (the fixes move)"
+                                 : ("the first " + number_text(ic.still_window_s) + " s do not look stationary").c_str(),
+                  kMotionLevelingWindow_s, roll / kDeg, pitch / kDeg, su.roll / kDeg, su.pitch / kDeg);
+    sum.warnings.push_back(line);
+    su.roll = roll;
+    su.pitch = pitch;
+    al.leveling = "velocity_increments";
+    al.leveling_residual_deg = a.residual_deg;
+    if (a.excitation >= ic.alignment_min_dv_m_s && a.sigma_yaw <= ic.alignment_max_sigma_yaw_deg * kDeg) {
+      su.start_yaw = a.yaw;
+      su.start_sigma_yaw = std::max(a.sigma_yaw, 1.0 * kDeg);
+    }
+    return;
+  }
+  if (su.still.still) return;  // the fixes move, but too few carry a velocity: the still window stands
+  sum.warnings.push_back("the first " + number_text(ic.still_window_s) +
+                         " s do not look stationary: leveling from the mean specific force anyway");
 }
 
 // auto: GNSS in-motion alignment when there is GNSS (it needs no magnetometer calibration),
@@ -212,6 +370,15 @@ void align(const imunav::Dataset& data, const imunav::Config& config, const Setu
   // GNSS in-motion alignment, post-processed: a first pass runs to the alignment, the heading
   // it finds is carried back to t0 (the free-yaw frame does not change while moving before
   // the alignment), and the trajectory comes from a second pass that knows it from the start.
+  // A start in motion whose first fixes turned or changed speed enough: the leveling's fit gave
+  // the yaw too (level_from_velocity), and the heading is known from the first sample.
+  if (!heading.known && std::isfinite(su.start_sigma_yaw)) {
+    heading.yaw = su.start_yaw;
+    heading.sigma = su.start_sigma_yaw;
+    heading.known = true;
+    al.heading_t = t0;
+    al.course_method = "start_fit";
+  }
   if (!heading.known) {
     FuseSummary scratch = sum;
     const AlignmentResult a = Pass(data, config, su, scratch).run(heading, nullptr, nullptr, true);

@@ -31,9 +31,12 @@ struct AlignmentResult {
 // Attitude covariance (body-frame error) from 1-sigma roll/pitch/yaw-like errors about the nav axes.
 Eigen::Matrix3d attitude_covariance(const Eigen::Quaterniond& q_nb, double s_rp, double s_yaw);
 
-// Leveling: roll and pitch from the mean specific force over init.still_window_s (a warning
-// in `sum` if the window does not look stationary).
-void level(const imunav::InitConfig& ic, Setup& su, FuseSummary& sum);
+// Leveling: roll and pitch from the mean specific force over init.still_window_s. When that
+// window does not look stationary and the first fixes carry a velocity, from those velocities
+// against the gyro-integrated specific force instead (the start's accelerations, a curve's
+// included); else the mean specific force anyway. A warning in `sum` when not stationary;
+// sum.alignment.leveling says which.
+void level(const imunav::Dataset& data, const imunav::Config& config, Setup& su, FuseSummary& sum);
 
 // The heading source (init.heading_source, "auto" resolved) and, unless it is the in-motion
 // alignment, the heading itself. Throws std::runtime_error for a source without its data.

@@ -57,6 +57,9 @@ struct Setup {
   fusion::FilterParams<double> params;
   StillWindow still;
   double roll = 0, pitch = 0;
+  // A start in motion leveled from the first fixes' velocities (initial_alignment.cpp): the yaw
+  // the same fit gives, rad, and its 1-sigma (NaN: no fit, or one that does not see the yaw).
+  double start_yaw = NAN, start_sigma_yaw = NAN;
   bool mag_on = false, gnss_on = false;
   // The magnetometer judge's decision (mag_check.hpp): fuse at all, the noise multiplier, and
   // the bias state's prior (body axes; sigma 0: init.sigma_mag_bias_ut).

@@ -76,6 +76,8 @@ nlohmann::json summary_to_json(const FuseSummary& s) {
   const Alignment& a = s.alignment;
   j["alignment"] = {{"t", a.t},
                     {"still", a.still},
+                    {"leveling", a.leveling},
+                    {"leveling_residual_deg", std::isfinite(a.leveling_residual_deg) ? nlohmann::json(a.leveling_residual_deg) : nlohmann::json(nullptr)},
                     {"roll_deg", a.roll_deg},
                     {"pitch_deg", a.pitch_deg},
                     {"yaw_deg", a.yaw_deg},

@@ -13,6 +13,7 @@
 
 #include "imunav/analysis/evaluate.hpp"
 #include "imunav/engine/online_run.hpp"
+#include "imunav/fusion/rotation.hpp"
 #include "imunav/io/config_loader.hpp"
 #include "imunav/io/dataset_reader.hpp"
 #include "imunav/sim/scenario.hpp"
@@ -140,3 +141,52 @@ TEST(MovingStart, AStillStartStaysAtRest) {
 }
 
 }  // namespace
+
+namespace {
+
+// Roll and pitch of the truth at its first epoch, deg.
+Eigen::Vector2d truth_roll_pitch_deg(const imunav::Dataset& d) {
+  const Eigen::Vector4d& q = d.truth.front().q_nb;
+  const Eigen::Vector3d rpy = fusion::euler_from_quat(Eigen::Quaterniond(q(0), q(1), q(2), q(3))) * (180.0 / M_PI);
+  return rpy.head<2>();
+}
+
+}  // namespace
+
+// A start in motion that accelerates: a simulated car in a curve at 22 m/s (car-drive-mag seed 1
+// from its midpoint) and one braking at 3.8 m/s^2 (car-drive-outages seed 2 from 150 s, which
+// looks still to the IMU: no vibration in the simulation). The mean specific force took the
+// curve's centripetal acceleration for gravity (roll 15.7 deg for a truth of -2.0) and the braking
+// for a pitch of 21 deg; with that, the free-yaw in-motion alignment never converged and no fix
+// was fused: 123 m and 158,674 m forward. Leveled from the first fixes' velocities against the
+// gyro-integrated specific force (initial_alignment.cpp, level_from_velocity): 1.25 and 2.54 m.
+TEST(MovingStart, AnAcceleratingStartIsLeveledFromTheFixesVelocities) {
+  struct Case {
+    const char* scenario;
+    unsigned seed;
+    double from_s;  // < 0: the midpoint
+    double max_forward_m;
+  };
+  for (const Case& c : {Case{"car-drive-mag", 1, -1.0, 2.0}, Case{"car-drive-outages", 2, 150.0, 4.0}}) {
+    const imunav::Dataset full =
+        sim::simulate(sim::load_scenario(kRoot + "/configs/scenarios/" + c.scenario + ".json"), c.seed);
+    const double a = c.from_s >= 0 ? c.from_s : 0.5 * (full.imu.back().t - full.imu.front().t);
+    const imunav::Dataset d = cut_from(full, a);
+    imunav::Config cfg = io::default_config();
+    cfg.smoother.enabled = false;
+    engine::FuseSummary sum;
+    const double e = test::fuse_and_score(d, cfg, d.truth, &sum).horizontal_rms_m;
+    const engine::Alignment& al = sum.alignment;
+    const Eigen::Vector2d truth = truth_roll_pitch_deg(d);
+    std::printf("[ moving start ] %s seed %u from %.1f s (truth %.2f m/s): leveling %s (residual %.2f deg), roll %.2f / "
+                "pitch %.2f deg (truth %.2f / %.2f), heading from %s, forward %.3f m, %zu divergence resets\n",
+                c.scenario, c.seed, a, truth_speed(d), al.leveling.c_str(), al.leveling_residual_deg, al.roll_deg,
+                al.pitch_deg, truth.x(), truth.y(), al.course_method.c_str(), e, sum.gnss_position.resets);
+    EXPECT_EQ(al.leveling, "velocity_increments");
+    EXPECT_NEAR(al.roll_deg, truth.x(), 1.0);
+    EXPECT_NEAR(al.pitch_deg, truth.y(), 1.0);
+    EXPECT_TRUE(al.heading_known);
+    EXPECT_EQ(sum.gnss_position.resets, 0u);
+    EXPECT_LT(e, c.max_forward_m);
+  }
+}

@@ -64,11 +64,18 @@ struct FilterCounts {
 struct Alignment {
   double t = 0;                 // time of the initial state (first IMU sample)
   bool still = false;           // the leveling window looked stationary
+  // How roll and pitch were found: still (the mean specific force at rest), specific_force (the
+  // same in motion: right only without acceleration) or velocity_increments (the first fixes'
+  // velocities against the gyro-integrated specific force, a start in motion).
+  std::string leveling = "still";
+  double leveling_residual_deg = NAN;  // velocity_increments: the fit's RMS residual as an angle
   double roll_deg = 0, pitch_deg = 0, yaw_deg = 0;
   std::string heading_source;   // mag | course (GNSS in-motion alignment) | fixed
   // How a course alignment found the heading: velocity_increments (GNSS velocity), displacement
   // (fixes against the free-yaw frame's displacement after a start at rest: any mounting) or
-  // body_x (the chord's course taken as the IMU x axis's heading); empty for the other sources.
+  // body_x (the chord's course taken as the IMU x axis's heading), start_fit (a start in motion:
+  // the leveling's fit of the first fixes' velocities, when they turned or changed speed enough);
+  // empty for the other sources.
   std::string course_method;
   double heading_t = 0;         // when the heading became known
   bool heading_known = false;
