@@ -153,6 +153,32 @@ Eigen::Vector2d truth_roll_pitch_deg(const imunav::Dataset& d) {
 
 }  // namespace
 
+// The cuts of AnAcceleratingStartIsLeveledFromTheFixesVelocities (below) through the online
+// engine, which levels from its first second too and then, as
+// the fixes of the next 5 s come in, again from their velocities (online/motion_leveling.hpp).
+// Before, it never found its heading on either and said so; measured 15.5 and 3.33 m (the
+// midpoint's curve lies inside the 5 s window; the straight after it holds no yaw, so the fit's
+// increments are fed to the velocity-increment alignment).
+TEST(MovingStart, TheOnlineEngineLevelsAnAcceleratingStartFromTheFixes) {
+  struct Case {
+    const char* scenario;
+    unsigned seed;
+    double from_s;  // < 0: the midpoint
+    double max_m;
+  };
+  for (const Case& c : {Case{"car-drive-mag", 1, -1.0, 30.0}, Case{"car-drive-outages", 2, 150.0, 5.0}}) {
+    const imunav::Dataset full =
+        sim::simulate(sim::load_scenario(kRoot + "/configs/scenarios/" + c.scenario + ".json"), c.seed);
+    const double a = c.from_s >= 0 ? c.from_s : 0.5 * (full.imu.back().t - full.imu.front().t);
+    const imunav::Dataset d = cut_from(full, a);
+    std::vector<imunav::TrajectoryRow> rows;
+    engine::run_online(d, io::default_config(), {}, [&](const imunav::TrajectoryRow& r) { rows.push_back(r); });
+    const double e = analysis::evaluate(rows, d.truth).horizontal_rms_m;
+    std::printf("[ moving start ] online, %s seed %u from %.1f s: horizontal RMS %.3f m\n", c.scenario, c.seed, a, e);
+    EXPECT_LT(e, c.max_m);
+  }
+}
+
 // A start in motion that accelerates: a simulated car in a curve at 22 m/s (car-drive-mag seed 1
 // from its midpoint) and one braking at 3.8 m/s^2 (car-drive-outages seed 2 from 150 s, which
 // looks still to the IMU: no vibration in the simulation). The mean specific force took the

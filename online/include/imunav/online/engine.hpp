@@ -16,7 +16,10 @@
 // Phases:
 //   Leveling    roll, pitch (and the gyro bias when still) from the mean of the first
 //               `level_window_s`; the first GNSS fix sets the datum of the navigation frame
-//               (local_projection.hpp: north/east arc lengths and down from the datum).
+//               (local_projection.hpp: north/east arc lengths and down from the datum). When
+//               the fixes of the next seconds carry a velocity and show motion (or the window
+//               was not still), roll and pitch are made again from them (motion_leveling.hpp),
+//               and the heading too when their velocity changes tell it.
 //   Heading     magnetometer heading (tilt compensated; the declination of field_n_uT), or the
 //               in-motion GNSS alignment (yaw_alignment.hpp: velocity increments of the free-yaw
 //               system against the fixes'; without GNSS velocity the course of a chord of fixes,
@@ -37,6 +40,7 @@
 #include "imunav/online/engine_types.hpp"
 #include "imunav/online/local_projection.hpp"
 #include "imunav/online/mag_judge.hpp"
+#include "imunav/online/motion_leveling.hpp"
 #include "imunav/online/output_predictor.hpp"
 #include "imunav/online/yaw_alignment.hpp"
 
@@ -213,6 +217,10 @@ class Engine {
     predict(s, s.t_us);
     if (phase_ == Phase::Leveling) accumulate_level(s);
     else aids(s);
+    if (phase_ == Phase::Heading && motion_level_.active()) {
+      const Vec3 w = s.w_b - fusion::seg<fusion::State::DeltaAngleBias>(filter_.state()) * cfg_.imu_rate_hz;
+      motion_level_.add_imu(s.f_b, w, s.t_us);
+    }
   }
 
   // Measurements at or before the filter's first time cannot be used.
@@ -280,6 +288,9 @@ class Engine {
     use_gnss_heading_ = cfg_.heading_source == HeadingSource::Gnss ||
                         (cfg_.heading_source == HeadingSource::Auto && (have_fix_ || !cfg_.use_mag));
     if (!use_gnss_heading_ && have_mag_) align_with_mag(last_mag_b_);
+    level_still_ = still;
+    motion_seen_ = false;
+    if (use_gnss_heading_) motion_level_.start(t_d_);
   }
 
   void set_attitude_covariance(Cov& P, T sigma_yaw) const {
@@ -344,6 +355,11 @@ class Engine {
     T yaw_fix = std::numeric_limits<T>::quiet_NaN(), sigma_fix = T(0);
     Vec3 v_chord = Vec3::Constant(std::numeric_limits<T>::quiet_NaN());
     T sigma_v_chord = T(0);
+    if (vel && motion_level_.active() && level_in_motion(g)) {
+      place_at_fix(g);
+      if (have_mag_) init_field(last_mag_b_);
+      return false;  // the heading is known: fused from here
+    }
     if (vel) {
       // Pairs only between fixes that both fed the alignment (the host's Pass::try_align).
       const bool was_moving = moved_;
@@ -411,6 +427,61 @@ class Engine {
     if (v_chord.allFinite()) set_velocity(v_chord, sigma_v_chord);
     return moved_;
   }
+  // The motion leveling (motion_leveling.hpp) over the fixes with velocity of the first
+  // kMotionLevelingWindow_s after leveling; at its end, if the fixes moved (or the leveling
+  // window was not still) and the fit holds, the attitude is replaced: whole when the fit's yaw
+  // is good enough for the alignment (true: the heading is known), else roll and pitch only (the
+  // yaw stays the free frame's, and the velocity-increment fit starts again with the new tilt).
+  static constexpr T kMotionLevelingWindow_s = T(5);
+  bool level_in_motion(const GnssIn<T>& g) {
+    const T speed = std::hypot(g.v_n.x(), g.v_n.y());
+    if (speed > std::max(T(3) * velocity_sigma(g), cfg_.course_min_speed_m_s)) motion_seen_ = true;
+    motion_level_.add_fix(g.t_us, g.v_n, velocity_sigma(g));
+    const bool window_over = motion_level_.span_s() >= kMotionLevelingWindow_s - T(0.05) || motion_level_.full();
+    if (!window_over) return false;
+    motion_level_.stop();
+    if ((level_still_ && !motion_seen_) || motion_level_.span_s() < T(2)) return false;
+    typename MotionLeveling<T>::Result r;
+    if (!motion_level_.solve(this->g(), cfg_.sigma_accel_bias_m_s2, cfg_.sigma_gyro_bias_rad_s, T(5 * 0.0174532925199432958), r))
+      return false;
+    StateVec x = filter_.state();
+    const bool heading = r.sigma_yaw <= cfg_.alignment_max_sigma_yaw_rad && r.excitation >= cfg_.alignment_min_dv_m_s;
+    Quat q = r.q_nb_now;
+    if (!heading) {  // the free frame's yaw kept
+      const T yaw_free = fusion::euler_from_quat<T>(filter_.orientation()).z();
+      const T yaw_fit = fusion::euler_from_quat<T>(q).z();
+      q = (Quat(Eigen::AngleAxis<T>(yaw_free - yaw_fit, Vec3::UnitZ())) * q).normalized();
+    }
+    fusion::seg<fusion::State::Orientation>(x) = fusion::vec_from_quat<T>(q);
+    filter_.set_state(x);
+    Cov P = filter_.error_covariance();
+    set_attitude_covariance(P, T(3.14159265358979323846));
+    filter_.set_error_covariance(P);
+    output_.mark_dirty();
+    if (heading) {
+      set_heading(T(0), std::max(r.sigma_yaw, T(0.0174532925199432958)));
+      return true;
+    }
+    // The fit's fixes feed the velocity-increment alignment again, their inertial increments
+    // made with the new tilt in the free frame (pairs at least ~0.9 s apart, as in
+    // feed_alignment): a curve in the window is what the yaw is found from.
+    aligner_.clear();
+    const T yaw_turn = fusion::euler_from_quat<T>(q).z() - fusion::euler_from_quat<T>(r.q_nb_now).z();
+    const Mat3 R_free = Eigen::AngleAxis<T>(yaw_turn, Vec3::UnitZ()).toRotationMatrix() * r.R_nbL;
+    const Vec3 g_n(T(0), T(0), this->g());
+    for (int i = 1, j = 0; i < motion_level_.fixes(); ++i) {
+      if (motion_level_.tau(i) - motion_level_.tau(j) < T(0.9)) continue;
+      const Vec3 dv_ins = R_free * (motion_level_.alpha(i) - motion_level_.alpha(j)) + g_n * (motion_level_.tau(i) - motion_level_.tau(j));
+      aligner_.add(dv_ins.template head<2>(), (motion_level_.dv(i) - motion_level_.dv(j)).template head<2>());
+      j = i;
+    }
+    prev_fix_ = g;
+    have_prev_fix_ = true;
+    moved_ = true;
+    prev_v_ins_ = filter_.velocity();
+    return false;
+  }
+
   // The yaw (navigation frame) of the axis a chord of fixes runs along: body x, or with the
   // vehicle aid the vehicle's forward axis, C_vb^T e_x in the body (the aid's mounting).
   T forward_yaw() const {
@@ -688,6 +759,8 @@ class Engine {
   bool velocity_known_ = false;
   Vec3 prev_v_ins_ = Vec3::Zero();
   YawFromVelocityIncrements<T> aligner_;
+  MotionLeveling<T> motion_level_;
+  bool level_still_ = false, motion_seen_ = false;
   int gated_in_row_ = 0;
   int since_zupt_ = 0, since_vehicle_ = 0;
 

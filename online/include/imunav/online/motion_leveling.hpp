@@ -1,0 +1,141 @@
+// Leveling a start in motion from GNSS velocity, sample by sample (the host's
+// engine/src/initial_alignment.cpp, level_from_velocity): the optimisation-based coarse alignment
+// (Wu and Pan, IEEE TAES 49(4), 2013, the velocity integration formula). With bL the body frame
+// when it starts and R_bLb(t) integrated from the gyro, for any two fix times t_a < t (earth
+// rate neglected over seconds):
+//   beta = v_n(t) - v_n(t_a) - g_n (t - t_a) = R_nbL alpha,  alpha = int_ta^t R_bLb f_b dtau.
+// The R_nbL that fits every fix against the first best (Wahba's problem, by SVD) has the roll and
+// pitch of the body at the start whatever it accelerated (a car in a curve, braking), where the
+// mean specific force takes the acceleration for gravity. Fixed capacity, no heap.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+
+#include <Eigen/Geometry>
+#include <Eigen/SVD>
+
+namespace imunav::online {
+
+template <typename T, int kMaxFixes = 64>
+class MotionLeveling {
+ public:
+  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  using Mat3 = Eigen::Matrix<T, 3, 3>;
+  using Quat = Eigen::Quaternion<T>;
+
+  struct Result {
+    Quat q_nb_now = Quat::Identity();  // the attitude the fit gives the body at the last IMU sample
+    Mat3 R_nbL = Mat3::Identity();     // and the body when start() was called
+    T sigma_yaw = T(3.14159265358979323846);  // rad, of that attitude's yaw
+    T residual_rad = T(0);  // the fit's RMS residual over |beta|, as an angle
+    T excitation = T(0);    // m/s, root sum square of the fixes' horizontal velocity changes
+  };
+
+  // Field by field, not from a temporary: the object is ~1.8 kB (float), a firmware's stack.
+  void start(std::int64_t t_us) {
+    active_ = true;
+    t_start_us_ = t_prev_us_ = t_first_us_ = t_last_us_ = t_us;
+    q_bLb_ = Quat::Identity();
+    alpha_.setZero();
+    alpha_a_.setZero();
+    v_a_.setZero();
+    s_acc_ = T(0);
+    n_ = 0;
+  }
+  void stop() { active_ = false; }
+  bool active() const { return active_; }
+  int fixes() const { return n_; }
+  bool full() const { return n_ >= kMaxFixes; }
+  // Fix i (0 .. fixes() - 1) against the first: its time after it (s), the specific force
+  // integrated since in the start's body frame, and its velocity's change (vd NaN: 0).
+  T tau(int i) const { return i > 0 ? tau_[i] : T(0); }
+  Vec3 alpha(int i) const { return i > 0 ? alpha_i_[i] : Vec3::Zero(); }
+  Vec3 dv(int i) const { return i > 0 ? v_i_[i] : Vec3::Zero(); }
+  // Seconds from the first fix to the last.
+  T span_s() const { return n_ > 0 ? T(1e-6) * static_cast<T>(t_last_us_ - t_first_us_) : T(0); }
+
+  // The IMU sample at t_us (body frame), over the interval since the previous one.
+  void add_imu(const Vec3& f_b, const Vec3& w_b, std::int64_t t_us) {
+    if (!active_) return;
+    const T dt = T(1e-6) * static_cast<T>(t_us - t_prev_us_);
+    t_prev_us_ = t_us;
+    if (!(dt > T(0))) return;
+    alpha_ += q_bLb_ * (f_b * dt);
+    const Vec3 dth = w_b * dt;
+    const T a = dth.norm();
+    if (a > T(0)) q_bLb_ = (q_bLb_ * Quat(Eigen::AngleAxis<T>(a, dth / a))).normalized();
+  }
+
+  // A fix's velocity (NED; vd NaN: taken as 0) at t_us, about the last IMU sample's time; its
+  // speed accuracy s_acc.
+  void add_fix(std::int64_t t_us, const Vec3& v_n, T s_acc) {
+    if (!active_ || n_ >= kMaxFixes) return;
+    const Vec3 v(v_n.x(), v_n.y(), std::isfinite(v_n.z()) ? v_n.z() : T(0));
+    if (n_ == 0) {
+      t_first_us_ = t_us;
+      v_a_ = v;
+      alpha_a_ = alpha_;
+    } else {
+      const T tau = T(1e-6) * static_cast<T>(t_us - t_first_us_);
+      tau_[n_] = tau;
+      alpha_i_[n_] = alpha_ - alpha_a_;
+      v_i_[n_] = v - v_a_;  // beta without gravity: g is added in solve()
+    }
+    s_acc_ = std::max(s_acc_, s_acc);
+    t_last_us_ = t_us;
+    ++n_;
+  }
+
+  // The fit (at least three fixes): false when its residual exceeds max_residual_rad. sigma_yaw
+  // as the host's: the residual's noise over the sum of the horizontal levers, plus what every
+  // pair shares (the first fix's s_acc, an accelerometer bias of sigma_ba over the pairs' mean
+  // length) over their mean, plus a gyro bias of sigma_bg over half the time since start().
+  bool solve(T g0, T sigma_ba, T sigma_bg, T max_residual_rad, Result& out) const {
+    if (n_ < 3) return false;
+    Mat3 B = Mat3::Zero();
+    for (int i = 1; i < n_; ++i) B += beta(i, g0) * alpha_i_[i].transpose();
+    const Eigen::JacobiSVD<Mat3> svd(B, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    const Mat3 U = svd.matrixU(), V = svd.matrixV();
+    const T d = (U * V.transpose()).determinant() < T(0) ? T(-1) : T(1);
+    const Mat3 R_nbL = U * Vec3(T(1), T(1), d).asDiagonal() * V.transpose();
+    T sq = 0, sq_scale = 0, sq_h = 0, t_mean = 0;
+    for (int i = 1; i < n_; ++i) {
+      const Vec3 b = beta(i, g0);
+      sq += (b - R_nbL * alpha_i_[i]).squaredNorm();
+      sq_scale += b.squaredNorm();
+      sq_h += b.template head<2>().squaredNorm();
+      t_mean += tau_[i];
+    }
+    const T pairs = static_cast<T>(n_ - 1);
+    t_mean /= pairs;
+    out.residual_rad = std::asin(std::min(T(1), std::sqrt(sq / std::max(sq_scale, T(1e-12)))));
+    if (!(out.residual_rad <= max_residual_rad)) return false;
+    const T white2 = sq / std::max(T(1), T(3) * pairs - T(3));
+    const T s_ba = sigma_ba * t_mean;
+    const T common2 = s_acc_ * s_acc_ + s_ba * s_ba;
+    const T s_bg = sigma_bg * T(0.5) * T(1e-6) * static_cast<T>(t_last_us_ - t_start_us_);
+    const T lever2 = std::max(sq_h, T(1e-12));
+    out.sigma_yaw = std::sqrt(white2 / lever2 + common2 / (lever2 / pairs) + s_bg * s_bg);
+    out.excitation = std::sqrt(sq_h);
+    out.R_nbL = R_nbL;
+    out.q_nb_now = (Quat(R_nbL) * q_bLb_).normalized();
+    return true;
+  }
+
+ private:
+  Vec3 beta(int i, T g0) const { return v_i_[i] - Vec3(T(0), T(0), g0 * tau_[i]); }
+
+  bool active_ = false;
+  std::int64_t t_start_us_ = 0, t_prev_us_ = 0, t_first_us_ = 0, t_last_us_ = 0;
+  Quat q_bLb_ = Quat::Identity();
+  Vec3 alpha_ = Vec3::Zero(), alpha_a_ = Vec3::Zero(), v_a_ = Vec3::Zero();
+  T s_acc_ = T(0);
+  int n_ = 0;
+  T tau_[kMaxFixes] = {};
+  Vec3 alpha_i_[kMaxFixes];
+  Vec3 v_i_[kMaxFixes];
+};
+
+}  // namespace imunav::online

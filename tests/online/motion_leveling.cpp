@@ -1,0 +1,94 @@
+// Leveling a start in motion (online/motion_leveling.hpp): a body that turns and accelerates,
+// its specific force and the fixes' velocities made exactly from a known attitude; the fit must
+// give that attitude back, where the mean specific force of the first second does not.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "imunav/fusion/rotation.hpp"
+#include "imunav/online/motion_leveling.hpp"
+
+namespace {
+
+using imunav::online::MotionLeveling;
+using Vec3 = Eigen::Vector3d;
+using Quat = Eigen::Quaterniond;
+constexpr double kDeg = M_PI / 180.0;
+constexpr double kG = 9.80665;
+
+// A car in a curve at 20 m/s (yaw rate 0.12 rad/s, 2.4 m/s^2 centripetal) that also brakes at
+// 1 m/s^2, on a road banked by 3 deg and climbing at 2 deg: the body's attitude at t is
+// Rz(yaw0 + w t) Ry(pitch) Rx(roll).
+struct Truth {
+  double yaw0 = 40 * kDeg, w = 0.12, roll = 3 * kDeg, pitch = 2 * kDeg, v0 = 20, a = -1;
+  Quat q_nb(double t) const { return imunav::fusion::quat_from_euler(roll, pitch, yaw0 + w * t); }
+  double speed(double t) const { return v0 + a * t; }
+  // Velocity along the body's forward axis projected on the level plane, climbing with the pitch.
+  Vec3 v_n(double t) const {
+    const double psi = yaw0 + w * t;
+    return speed(t) * Vec3(std::cos(pitch) * std::cos(psi), std::cos(pitch) * std::sin(psi), -std::sin(pitch));
+  }
+  Vec3 a_n(double t) const {
+    const double psi = yaw0 + w * t;
+    const Vec3 along(std::cos(pitch) * std::cos(psi), std::cos(pitch) * std::sin(psi), -std::sin(pitch));
+    const Vec3 turn(-std::cos(pitch) * std::sin(psi), std::cos(pitch) * std::cos(psi), 0.0);
+    return a * along + speed(t) * w * turn;
+  }
+};
+
+TEST(MotionLeveling, GivesBackTheAttitudeOfAnAcceleratingTurningStart) {
+  const Truth tr;
+  const double fs = 400, dt = 1 / fs;
+  MotionLeveling<double> ml;
+  ml.start(0);
+  Vec3 f_mean = Vec3::Zero();
+  int n_mean = 0;
+  for (int k = 1; k <= static_cast<int>(5 * fs); ++k) {
+    const double t = k * dt, tm = t - 0.5 * dt;  // the sample holds the interval (t - dt, t]
+    const Quat q = tr.q_nb(tm);
+    const Vec3 f_b = q.conjugate() * (tr.a_n(tm) - Vec3(0, 0, kG));
+    const Vec3 w_b = q.conjugate() * Vec3(0, 0, tr.w);  // the turn about the navigation vertical
+    ml.add_imu(f_b, w_b, static_cast<std::int64_t>(std::llround(t * 1e6)));
+    if (t <= 1.0) {
+      f_mean += f_b;
+      ++n_mean;
+    }
+    if (k % static_cast<int>(fs / 10) == 0) ml.add_fix(static_cast<std::int64_t>(std::llround(t * 1e6)), tr.v_n(t), 0.05);
+  }
+  MotionLeveling<double>::Result r;
+  ASSERT_TRUE(ml.solve(kG, 0.0, 0.0, 5 * kDeg, r));
+  // The attitude at the end of the window, and the start's through R_nbL.
+  const Vec3 rpy = imunav::fusion::euler_from_quat(r.q_nb_now);
+  const Vec3 rpy0 = imunav::fusion::euler_from_quat(Quat(r.R_nbL));
+  EXPECT_NEAR(rpy.x(), tr.roll, 0.05 * kDeg);
+  EXPECT_NEAR(rpy.y(), tr.pitch, 0.05 * kDeg);
+  EXPECT_NEAR(std::remainder(rpy.z() - (tr.yaw0 + tr.w * 5.0), 2 * M_PI), 0.0, 0.1 * kDeg);
+  EXPECT_NEAR(rpy0.x(), tr.roll, 0.05 * kDeg);
+  EXPECT_NEAR(std::remainder(rpy0.z() - tr.yaw0, 2 * M_PI), 0.0, 0.1 * kDeg);
+  EXPECT_LT(r.residual_rad, 0.05 * kDeg);
+  EXPECT_GT(r.excitation, 5.0);
+  // What the mean specific force of the first second makes of it: the centripetal acceleration
+  // taken for a roll of about atan(2.4 / 9.8) = 14 deg.
+  const Vec3 f = f_mean / n_mean;
+  EXPECT_GT(std::abs(std::atan2(-f.y(), -f.z()) - tr.roll), 10 * kDeg);
+}
+
+// Fewer than three fixes give no fit; a fix far off the motion makes a residual that refuses it.
+TEST(MotionLeveling, RefusesTooFewFixesAndOnesThatContradictTheImu) {
+  const Truth tr;
+  MotionLeveling<double> ml;
+  ml.start(0);
+  MotionLeveling<double>::Result r;
+  for (int k = 1; k <= 2000; ++k) {
+    const double t = k / 400.0, tm = t - 0.5 / 400.0;
+    const Quat q = tr.q_nb(tm);
+    ml.add_imu(q.conjugate() * (tr.a_n(tm) - Vec3(0, 0, kG)), q.conjugate() * Vec3(0, 0, tr.w),
+               static_cast<std::int64_t>(std::llround(t * 1e6)));
+    if (k == 400 || k == 800) ml.add_fix(static_cast<std::int64_t>(std::llround(t * 1e6)), tr.v_n(t), 0.05);
+  }
+  EXPECT_FALSE(ml.solve(kG, 0.2, 0.0, 5 * kDeg, r));  // two fixes
+  ml.add_fix(5000000, tr.v_n(5.0) + Vec3(15, -15, 0), 0.05);  // 21 m/s off
+  EXPECT_FALSE(ml.solve(kG, 0.2, 0.0, 5 * kDeg, r));
+}
+
+}  // namespace
