@@ -151,6 +151,33 @@ Eigen::Vector2d truth_roll_pitch_deg(const imunav::Dataset& d) {
   return rpy.head<2>();
 }
 
+// The two accelerating starts of the tests below: a simulated car in a curve at 22 m/s
+// (car-drive-mag seed 1 from its midpoint) and one braking at 3.8 m/s^2 (car-drive-outages seed 2
+// from 150 s), with the bound each test puts on its error.
+struct AcceleratingCut {
+  std::string name;
+  imunav::Dataset data;
+  double max_online_m, max_forward_m;
+};
+std::vector<AcceleratingCut> accelerating_cuts() {
+  struct Case {
+    const char* scenario;
+    unsigned seed;
+    double from_s;  // < 0: the midpoint
+    double max_online_m, max_forward_m;
+  };
+  std::vector<AcceleratingCut> cuts;
+  for (const Case& c : {Case{"car-drive-mag", 1, -1.0, 30.0, 2.0}, Case{"car-drive-outages", 2, 150.0, 5.0, 4.0}}) {
+    const imunav::Dataset full =
+        sim::simulate(sim::load_scenario(kRoot + "/configs/scenarios/" + c.scenario + ".json"), c.seed);
+    const double a = c.from_s >= 0 ? c.from_s : 0.5 * (full.imu.back().t - full.imu.front().t);
+    char name[96];
+    std::snprintf(name, sizeof name, "%s seed %u from %.1f s", c.scenario, c.seed, a);
+    cuts.push_back({name, cut_from(full, a), c.max_online_m, c.max_forward_m});
+  }
+  return cuts;
+}
+
 }  // namespace
 
 // The cuts of AnAcceleratingStartIsLeveledFromTheFixesVelocities (below) through the online
@@ -160,22 +187,13 @@ Eigen::Vector2d truth_roll_pitch_deg(const imunav::Dataset& d) {
 // midpoint's curve lies inside the 5 s window; the straight after it holds no yaw, so the fit's
 // increments are fed to the velocity-increment alignment).
 TEST(MovingStart, TheOnlineEngineLevelsAnAcceleratingStartFromTheFixes) {
-  struct Case {
-    const char* scenario;
-    unsigned seed;
-    double from_s;  // < 0: the midpoint
-    double max_m;
-  };
-  for (const Case& c : {Case{"car-drive-mag", 1, -1.0, 30.0}, Case{"car-drive-outages", 2, 150.0, 5.0}}) {
-    const imunav::Dataset full =
-        sim::simulate(sim::load_scenario(kRoot + "/configs/scenarios/" + c.scenario + ".json"), c.seed);
-    const double a = c.from_s >= 0 ? c.from_s : 0.5 * (full.imu.back().t - full.imu.front().t);
-    const imunav::Dataset d = cut_from(full, a);
+  for (const AcceleratingCut& c : accelerating_cuts()) {
+    const imunav::Dataset& d = c.data;
     std::vector<imunav::TrajectoryRow> rows;
     engine::run_online(d, io::default_config(), {}, [&](const imunav::TrajectoryRow& r) { rows.push_back(r); });
     const double e = analysis::evaluate(rows, d.truth).horizontal_rms_m;
-    std::printf("[ moving start ] online, %s seed %u from %.1f s: horizontal RMS %.3f m\n", c.scenario, c.seed, a, e);
-    EXPECT_LT(e, c.max_m);
+    std::printf("[ moving start ] online, %s: horizontal RMS %.3f m\n", c.name.c_str(), e);
+    EXPECT_LT(e, c.max_online_m);
   }
 }
 
@@ -187,26 +205,17 @@ TEST(MovingStart, TheOnlineEngineLevelsAnAcceleratingStartFromTheFixes) {
 // was fused: 123 m and 158,674 m forward. Leveled from the first fixes' velocities against the
 // gyro-integrated specific force (initial_alignment.cpp, level_from_velocity): 1.25 and 2.54 m.
 TEST(MovingStart, AnAcceleratingStartIsLeveledFromTheFixesVelocities) {
-  struct Case {
-    const char* scenario;
-    unsigned seed;
-    double from_s;  // < 0: the midpoint
-    double max_forward_m;
-  };
-  for (const Case& c : {Case{"car-drive-mag", 1, -1.0, 2.0}, Case{"car-drive-outages", 2, 150.0, 4.0}}) {
-    const imunav::Dataset full =
-        sim::simulate(sim::load_scenario(kRoot + "/configs/scenarios/" + c.scenario + ".json"), c.seed);
-    const double a = c.from_s >= 0 ? c.from_s : 0.5 * (full.imu.back().t - full.imu.front().t);
-    const imunav::Dataset d = cut_from(full, a);
+  for (const AcceleratingCut& c : accelerating_cuts()) {
+    const imunav::Dataset& d = c.data;
     imunav::Config cfg = io::default_config();
     cfg.smoother.enabled = false;
     engine::FuseSummary sum;
     const double e = test::fuse_and_score(d, cfg, d.truth, &sum).horizontal_rms_m;
     const engine::Alignment& al = sum.alignment;
     const Eigen::Vector2d truth = truth_roll_pitch_deg(d);
-    std::printf("[ moving start ] %s seed %u from %.1f s (truth %.2f m/s): leveling %s (residual %.2f deg), roll %.2f / "
+    std::printf("[ moving start ] %s (truth %.2f m/s): leveling %s (residual %.2f deg), roll %.2f / "
                 "pitch %.2f deg (truth %.2f / %.2f), heading from %s, forward %.3f m, %zu divergence resets\n",
-                c.scenario, c.seed, a, truth_speed(d), al.leveling.c_str(), al.leveling_residual_deg, al.roll_deg,
+                c.name.c_str(), truth_speed(d), al.leveling.c_str(), al.leveling_residual_deg, al.roll_deg,
                 al.pitch_deg, truth.x(), truth.y(), al.course_method.c_str(), e, sum.gnss_position.resets);
     EXPECT_EQ(al.leveling, "velocity_increments");
     EXPECT_NEAR(al.roll_deg, truth.x(), 1.0);
