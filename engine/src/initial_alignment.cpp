@@ -3,11 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <stdexcept>
 
-#include <Eigen/SVD>
 
 #include "imunav/base/error.hpp"
+#include "imunav/online/motion_leveling.hpp"
 #include "imunav/online/still_detector.hpp"
 #include "pass.hpp"
 #include "text.hpp"
@@ -98,22 +99,19 @@ bool first_fixes_move(const imunav::Dataset& data, const imunav::Config& config)
 }
 
 // Leveling in motion, the optimisation-based coarse alignment (Wu and Pan, IEEE TAES 49(4),
-// 2013, the velocity integration formula). With b0 the body frame at the first IMU sample and
-// R_b0b(t) integrated from the gyro, for any two fix times t_a < t (earth rate neglected over
-// seconds):
-//   beta = v_n(t) - v_n(t_a) - g_n (t - t_a) = R_nb0 alpha,  alpha = int_ta^t R_b0b f_b dtau.
-// The R_nb0 that fits every fix against the first best (Wahba's problem, solved by SVD; Markley
-// 1988) has the start's roll and pitch, whatever the start's acceleration: gravity's g (t - t_a)
-// fixes the vertical, the velocity changes the rest. The mean specific force is right only
-// without acceleration: in a curve at 22 m/s its roll was 14 deg off. Without a vertical
-// velocity the fixes' vd is taken as 0 (a climb of 1 m/s over the window tilts by 0.2 deg).
-// False when there are not enough fixes or the fit is poor.
+// 2013, the velocity integration formula): the fit of online/motion_leveling.hpp, the online
+// engine's, over the IMU from its first sample and the fixes with velocity of the first
+// kMotionLevelingWindow_s. Its rotation has the start's roll and pitch whatever the start's
+// acceleration; the mean specific force is right only without acceleration (in a curve at
+// 22 m/s its roll was 14 deg off). False when there are not enough fixes or the fit is poor.
 struct StartAttitude {
   double roll = 0, pitch = 0, yaw = 0;  // rad, of the body at the first IMU sample
   double sigma_yaw = NAN;               // rad
   double excitation = 0;                // m/s, root sum square of the fixes' horizontal velocity changes
   double residual_deg = NAN;            // the fit's RMS residual over |beta|, as an angle
 };
+// Fixes the host's fit holds at most (20 Hz over the window: 100).
+constexpr int kMotionLevelingCapacity = 256;
 bool level_from_velocity(const imunav::Dataset& data, const imunav::Config& config, const Setup& su, double g0,
                          StartAttitude& out) {
   const std::vector<imunav::ImuSample>& imu = data.imu;
@@ -124,72 +122,32 @@ bool level_from_velocity(const imunav::Dataset& data, const imunav::Config& conf
         has_horizontal_velocity(g))
       fixes.push_back(&g);
   if (fixes.size() < kMotionLevelingMinFixes || fixes.back()->t - fixes.front()->t < kMotionLevelingMinSpan_s) return false;
-  // alpha(t) from t0 at each fix (linear between the IMU epochs around it).
-  std::vector<Eigen::Vector3d> alpha(fixes.size());
-  Eigen::Quaterniond q_b0b = Eigen::Quaterniond::Identity();
-  Eigen::Vector3d a_prev = Eigen::Vector3d::Zero(), a = a_prev;
+  const auto us = [&](double t) { return static_cast<std::int64_t>(std::llround((t - t0) * 1e6)); };
+  // The rates go in raw. The online engine takes its bias state off them (a still window's mean
+  // rate), which on a host is a coin flip: a window that looks still while the fixes move (a
+  // smooth curve) holds the turn rate in its mean, and taking it off as a bias made four of ten
+  // simulated cuts worse (phone-highway from 150 s forward 4.2 -> 23.4 m) and two better. Online,
+  // raw rates were worse: the multicopter cuts, whose hover is still, lost their heading.
+  auto ml = std::make_unique<online::MotionLeveling<double, kMotionLevelingCapacity>>();
+  ml->start(0);
   std::size_t j = 0;
-  while (j < fixes.size() && fixes[j]->t <= t0) alpha[j++].setZero();
+  for (; j < fixes.size() && fixes[j]->t <= t0; ++j) ml->add_fix(us(fixes[j]->t), fixes[j]->v_ned, s_acc_of(*fixes[j], config.gnss));
   for (std::size_t k = 1; k < imu.size() && j < fixes.size(); ++k) {
-    const double dt = imu[k].t - imu[k - 1].t;
-    a_prev = a;
-    a += q_b0b * (su.f_b(k) * dt);  // sample k over (t_k-1, t_k]
-    const Eigen::Vector3d dth = su.w_b(k) * dt;
-    if (dth.norm() > 0) q_b0b = (q_b0b * Eigen::Quaterniond(Eigen::AngleAxisd(dth.norm(), dth.normalized()))).normalized();
-    for (; j < fixes.size() && fixes[j]->t <= imu[k].t; ++j) {
-      const double w = dt > 0 ? (fixes[j]->t - imu[k - 1].t) / dt : 1.0;
-      alpha[j] = a_prev + w * (a - a_prev);
-    }
+    ml->add_imu(su.f_b(k), su.w_b(k), us(imu[k].t));
+    for (; j < fixes.size() && fixes[j]->t <= imu[k].t; ++j)  // at the IMU epoch at or after it
+      ml->add_fix(us(fixes[j]->t), fixes[j]->v_ned, s_acc_of(*fixes[j], config.gnss));
   }
-  if (j < fixes.size()) return false;
-  const auto v_of = [](const imunav::GnssSample& g) {
-    return Eigen::Vector3d(g.v_ned.x(), g.v_ned.y(), std::isfinite(g.v_ned.z()) ? g.v_ned.z() : 0.0);
-  };
-  const Eigen::Vector3d g_n(0, 0, g0);
-  std::vector<Eigen::Vector3d> beta(fixes.size());
-  Eigen::Matrix3d B = Eigen::Matrix3d::Zero();
-  for (std::size_t i = 1; i < fixes.size(); ++i) {
-    beta[i] = v_of(*fixes[i]) - v_of(*fixes[0]) - g_n * (fixes[i]->t - fixes[0]->t);
-    alpha[i] -= alpha[0];
-    B += beta[i] * alpha[i].transpose();
-  }
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(B, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const Eigen::Matrix3d& U = svd.matrixU();
-  const Eigen::Matrix3d& V = svd.matrixV();
-  const double d = (U * V.transpose()).determinant() < 0 ? -1.0 : 1.0;
-  const Eigen::Matrix3d R_nb0 = U * Eigen::Vector3d(1, 1, d).asDiagonal() * V.transpose();
-  double sq = 0, sq_scale = 0, sq_h = 0, s_acc = 0;
-  for (std::size_t i = 1; i < fixes.size(); ++i) {
-    sq += (beta[i] - R_nb0 * alpha[i]).squaredNorm();
-    sq_scale += beta[i].squaredNorm();
-    sq_h += beta[i].head<2>().squaredNorm();
-    s_acc = std::max(s_acc, s_acc_of(*fixes[i], config.gnss));
-  }
-  out.residual_deg = std::asin(std::min(1.0, std::sqrt(sq / std::max(sq_scale, 1e-12)))) / kDeg;
-  if (!(out.residual_deg <= kMotionLevelingMaxResidual_deg)) return false;
-  const Eigen::Vector3d u_b = R_nb0.transpose() * Eigen::Vector3d::UnitZ();  // down in b0
-  out.roll = std::atan2(u_b.y(), u_b.z());
-  out.pitch = std::atan2(-u_b.x(), std::hypot(u_b.y(), u_b.z()));
-  // The yaw rests on the horizontal velocity changes alone (gravity's column says nothing about
-  // it): its 1-sigma is the noise per component over their lever, as for the velocity-increment
-  // alignment (online/yaw_alignment.hpp). Noise independent from pair to pair (the residual's)
-  // averages over the sum of the levers; what every pair shares does not, and counts over their
-  // mean: the first fix's error (the speed accuracy), an unknown accelerometer bias
-  // (init.sigma_accel_bias_m_s2) integrated over the pairs' mean length, which a rotation absorbs,
-  // and the unknown gyro bias (init.sigma_gyro_bias_deg_s) turning the integrated frame over half
-  // the window. With ten fixes a second, counting all of it as independent made a phone's yaw
-  // 92 deg off with a 1-sigma of 2 deg.
-  const double pairs = static_cast<double>(fixes.size() - 1);
-  double t_mean = 0;
-  for (std::size_t i = 1; i < fixes.size(); ++i) t_mean += (fixes[i]->t - fixes[0]->t) / pairs;
-  const double s_ba = config.init.sigma_accel_bias_m_s2 * t_mean;
-  const double white2 = sq / std::max(1.0, 3.0 * pairs - 3.0);
-  const double common2 = s_acc * s_acc + s_ba * s_ba;
-  const double s_bg = config.init.sigma_gyro_bias_deg_s * kDeg * 0.5 * (fixes.back()->t - t0);
-  const double lever2 = std::max(sq_h, 1e-12);
-  out.excitation = std::sqrt(sq_h);
-  out.sigma_yaw = std::sqrt(white2 / lever2 + common2 / (lever2 / pairs) + s_bg * s_bg);
-  out.yaw = std::atan2(R_nb0(1, 0), R_nb0(0, 0));
+  online::MotionLeveling<double, kMotionLevelingCapacity>::Result r;
+  if (!ml->solve(g0, config.init.sigma_accel_bias_m_s2, config.init.sigma_gyro_bias_deg_s * kDeg,
+                 kMotionLevelingMaxResidual_deg * kDeg, r))
+    return false;
+  const Eigen::Vector3d rpy = fusion::euler_from_quat<double>(Eigen::Quaterniond(r.R_nbL));
+  out.roll = rpy.x();
+  out.pitch = rpy.y();
+  out.yaw = rpy.z();
+  out.sigma_yaw = r.sigma_yaw;
+  out.excitation = r.excitation;
+  out.residual_deg = r.residual_rad / kDeg;
   return true;
 }
 
