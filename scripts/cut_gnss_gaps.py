@@ -10,34 +10,24 @@ import os
 import shutil
 import sys
 
+from dataset_cut import arguments, copy_rows, first_and_last_time
+
 
 def main():
-    if len(sys.argv) != 4:
-        sys.exit(__doc__)
-    src, dst, spec = sys.argv[1:4]
-    if os.path.exists(dst):
-        sys.exit(f"cut_gnss_gaps: {dst} exists; choose a new folder")
+    src, dst, spec = arguments("cut_gnss_gaps", __doc__)
     try:
         gaps = [tuple(float(x) for x in g.split(":")) for g in spec.split(",")]
+        if any(len(g) != 2 for g in gaps):
+            raise ValueError
     except ValueError:
         sys.exit(f"cut_gnss_gaps: windows must be START:END[,START:END...] in seconds, got {spec!r}")
-    with open(os.path.join(src, "imu.csv")) as f:
-        f.readline()
-        t0 = float(f.readline().split(",")[0])
+    t0, _ = first_and_last_time("cut_gnss_gaps", os.path.join(src, "imu.csv"))
     os.makedirs(dst)
     for name in os.listdir(src):
         if name != "gnss.csv" and os.path.isfile(os.path.join(src, name)):
             shutil.copy(os.path.join(src, name), dst)
-    kept = dropped = 0
-    with open(os.path.join(src, "gnss.csv")) as f, open(os.path.join(dst, "gnss.csv"), "w") as out:
-        out.write(f.readline())
-        for line in f:
-            t = float(line.split(",")[0]) - t0
-            if any(a <= t < b for a, b in gaps):
-                dropped += 1
-            else:
-                out.write(line)
-                kept += 1
+    kept, dropped = copy_rows("cut_gnss_gaps", os.path.join(src, "gnss.csv"), os.path.join(dst, "gnss.csv"),
+                              lambda t: any(a <= t - t0 < b for a, b in gaps))
     print(f"{dst}: {kept} fixes kept, {dropped} removed in {len(gaps)} window(s)")
 
 

@@ -12,29 +12,14 @@ import os
 import shutil
 import sys
 
+from dataset_cut import arguments, copy_rows, first_and_last_time
+
 CUT = ("imu.csv", "mag.csv", "gnss.csv", "truth.csv")
 
 
-def first_and_last_time(path):
-    with open(path) as f:
-        f.readline()
-        first = last = None
-        for line in f:
-            if line.strip():
-                last = float(line.split(",", 1)[0])
-                first = last if first is None else first
-    if first is None:
-        sys.exit(f"cut_start: {path} has no rows")
-    return first, last
-
-
 def main():
-    if len(sys.argv) != 4:
-        sys.exit(__doc__)
-    src, dst, spec = sys.argv[1:4]
-    if os.path.exists(dst):
-        sys.exit(f"cut_start: {dst} exists; choose a new folder")
-    t0, t1 = first_and_last_time(os.path.join(src, "imu.csv"))
+    src, dst, spec = arguments("cut_start", __doc__)
+    t0, t1 = first_and_last_time("cut_start", os.path.join(src, "imu.csv"))
     if spec == "mid":
         t_cut = 0.5 * (t0 + t1)
     else:
@@ -53,21 +38,7 @@ def main():
         if name not in CUT:
             shutil.copy(path, dst)
             continue
-        kept = dropped = 0
-        with open(path) as f, open(os.path.join(dst, name), "w") as out:
-            out.write(f.readline())
-            for number, line in enumerate(f, start=2):
-                if not line.strip():
-                    continue
-                try:
-                    t = float(line.split(",", 1)[0])
-                except ValueError:
-                    sys.exit(f"cut_start: {path} line {number}, field t: not a number: {line.split(',', 1)[0]!r}")
-                if t < t_cut:
-                    dropped += 1
-                else:
-                    out.write(line)
-                    kept += 1
+        kept, dropped = copy_rows("cut_start", path, os.path.join(dst, name), lambda t: t < t_cut)
         report.append(f"{name} {kept} kept, {dropped} removed")
     print(f"{dst}: from t = {t_cut:.6f} ({t_cut - t0:.3f} s after the first IMU sample); " + "; ".join(report))
 

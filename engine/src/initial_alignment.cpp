@@ -72,63 +72,38 @@ Eigen::Matrix3d attitude_covariance(const Eigen::Quaterniond& q_nb, double s_rp,
 
 namespace {
 
-// The fixes the in-motion leveling takes: those with a horizontal velocity up to this long after
-// the first IMU sample. Long enough that g * T dwarfs the velocities' noise (5 s: 49 m/s against
-// 0.1-0.5 m/s, some 0.3 deg), short enough that a consumer gyro's unknown bias (0.5 deg/s) turns
-// the integrated frame by little (about 1 deg at the middle of the window).
-constexpr double kMotionLevelingWindow_s = 5.0;
-constexpr std::size_t kMotionLevelingMinFixes = 3;
-constexpr double kMotionLevelingMinSpan_s = 2.0;
-// A fit whose residual, as an angle, is larger than this does not describe the start (a gyro
-// far off, fixes that jump): the mean specific force is used then.
-constexpr double kMotionLevelingMaxResidual_deg = 5.0;
-
-// Whether a fix with a velocity in the leveling window moves clearly: a horizontal speed above
-// 3 sigma of its accuracy and above init.course_min_speed_m_s. A car that pulls away a few
-// seconds after a still second counts: the fit models its acceleration, where the still
-// window's mean specific force only holds while it stands (a simulated drive cut before a
-// pull-away: forward 4.80 m from the still window, 1.31 m from the fit).
-bool first_fixes_move(const imunav::Dataset& data, const imunav::Config& config) {
+// The fixes of the in-motion leveling's window (online/motion_leveling.hpp, motion_leveling::
+// kWindow_s after the first IMU sample, and not after the last) that carry a horizontal velocity.
+std::vector<const imunav::GnssSample*> leveling_fixes(const imunav::Dataset& data, const imunav::Config& config) {
   const double t0 = data.imu.front().t;
-  return std::any_of(data.gnss.begin(), data.gnss.end(), [&](const imunav::GnssSample& g) {
-    if (!(g.t >= t0 && g.t <= t0 + kMotionLevelingWindow_s) || !gnss_usable(g, config.gnss) || !has_horizontal_velocity(g))
-      return false;
-    const double speed = g.v_ned.head<2>().norm();
-    return speed > std::max(3.0 * s_acc_of(g, config.gnss), config.init.course_min_speed_m_s);
-  });
+  const double t1 = std::min(t0 + online::motion_leveling::kWindow_s, data.imu.back().t);
+  std::vector<const imunav::GnssSample*> fixes;
+  for (const auto& g : data.gnss)
+    if (g.t >= t0 && g.t <= t1 && gnss_usable(g, config.gnss) && has_horizontal_velocity(g)) fixes.push_back(&g);
+  return fixes;
 }
+
+// Fixes the host's fit holds at most (20 Hz over the window: 100).
+constexpr int kMotionLevelingCapacity = 256;
+using HostMotionLeveling = online::MotionLeveling<double, kMotionLevelingCapacity>;
 
 // Leveling in motion, the optimisation-based coarse alignment (Wu and Pan, IEEE TAES 49(4),
 // 2013, the velocity integration formula): the fit of online/motion_leveling.hpp, the online
-// engine's, over the IMU from its first sample and the fixes with velocity of the first
-// kMotionLevelingWindow_s. Its rotation has the start's roll and pitch whatever the start's
-// acceleration; the mean specific force is right only without acceleration (in a curve at
-// 22 m/s its roll was 14 deg off). False when there are not enough fixes or the fit is poor.
-struct StartAttitude {
-  double roll = 0, pitch = 0, yaw = 0;  // rad, of the body at the first IMU sample
-  double sigma_yaw = NAN;               // rad
-  double excitation = 0;                // m/s, root sum square of the fixes' horizontal velocity changes
-  double residual_deg = NAN;            // the fit's RMS residual over |beta|, as an angle
-};
-// Fixes the host's fit holds at most (20 Hz over the window: 100).
-constexpr int kMotionLevelingCapacity = 256;
+// engine's, over the IMU from its first sample and the window's fixes. Its rotation R_nbL has the
+// start's roll and pitch whatever the start's acceleration; the mean specific force is right
+// only without acceleration (in a curve at 22 m/s its roll was 14 deg off). False when there are
+// not enough fixes or the fit is poor.
 bool level_from_velocity(const imunav::Dataset& data, const imunav::Config& config, const Setup& su, double g0,
-                         StartAttitude& out) {
+                         const std::vector<const imunav::GnssSample*>& fixes, HostMotionLeveling::Result& out) {
   const std::vector<imunav::ImuSample>& imu = data.imu;
   const double t0 = imu.front().t;
-  std::vector<const imunav::GnssSample*> fixes;
-  for (const auto& g : data.gnss)
-    if (g.t >= t0 && g.t <= std::min(t0 + kMotionLevelingWindow_s, imu.back().t) && gnss_usable(g, config.gnss) &&
-        has_horizontal_velocity(g))
-      fixes.push_back(&g);
-  if (fixes.size() < kMotionLevelingMinFixes || fixes.back()->t - fixes.front()->t < kMotionLevelingMinSpan_s) return false;
   const auto us = [&](double t) { return static_cast<std::int64_t>(std::llround((t - t0) * 1e6)); };
   // The rates go in raw. The online engine takes its bias state off them (a still window's mean
   // rate), which on a host is a coin flip: a window that looks still while the fixes move (a
   // smooth curve) holds the turn rate in its mean, and taking it off as a bias made four of ten
   // simulated cuts worse (phone-highway from 150 s forward 4.2 -> 23.4 m) and two better. Online,
   // raw rates were worse: the multicopter cuts, whose hover is still, lost their heading.
-  auto ml = std::make_unique<online::MotionLeveling<double, kMotionLevelingCapacity>>();
+  auto ml = std::make_unique<HostMotionLeveling>();
   ml->start(0);
   std::size_t j = 0;
   for (; j < fixes.size() && fixes[j]->t <= t0; ++j) ml->add_fix(us(fixes[j]->t), fixes[j]->v_ned, s_acc_of(*fixes[j], config.gnss));
@@ -137,18 +112,7 @@ bool level_from_velocity(const imunav::Dataset& data, const imunav::Config& conf
     for (; j < fixes.size() && fixes[j]->t <= imu[k].t; ++j)  // at the IMU epoch at or after it
       ml->add_fix(us(fixes[j]->t), fixes[j]->v_ned, s_acc_of(*fixes[j], config.gnss));
   }
-  online::MotionLeveling<double, kMotionLevelingCapacity>::Result r;
-  if (!ml->solve(g0, config.init.sigma_accel_bias_m_s2, config.init.sigma_gyro_bias_deg_s * kDeg,
-                 kMotionLevelingMaxResidual_deg * kDeg, r))
-    return false;
-  const Eigen::Vector3d rpy = fusion::euler_from_quat<double>(Eigen::Quaterniond(r.R_nbL));
-  out.roll = rpy.x();
-  out.pitch = rpy.y();
-  out.yaw = rpy.z();
-  out.sigma_yaw = r.sigma_yaw;
-  out.excitation = r.excitation;
-  out.residual_deg = r.residual_rad / kDeg;
-  return true;
+  return ml->solve(g0, config.init.sigma_accel_bias_m_s2, config.init.sigma_gyro_bias_deg_s * kDeg, out);
 }
 
 }  // namespace
@@ -163,25 +127,31 @@ void level(const imunav::Dataset& data, const imunav::Config& config, Setup& su,
   // A window that looks still may be a car braking or in a curve on a smooth road (no vibration:
   // a simulated car braking at 3.8 m/s^2 looked still, and its pitch came out 21 deg off): the
   // fixes decide when they show motion.
-  const bool fixes_move = su.gnss_on && first_fixes_move(data, config);
+  const std::vector<const imunav::GnssSample*> fixes =
+      su.gnss_on ? leveling_fixes(data, config) : std::vector<const imunav::GnssSample*>{};
+  const bool fixes_move = std::any_of(fixes.begin(), fixes.end(), [&](const imunav::GnssSample* g) {
+    return online::motion_leveling::fix_moves(g->v_ned.head<2>().norm(), s_acc_of(*g, config.gnss),
+                                              ic.course_min_speed_m_s);
+  });
   if (su.still.still && !fixes_move) return;
-  StartAttitude a;
-  if (su.gnss_on && level_from_velocity(data, config, su, sum.gravity_m_s2, a)) {
-    const double roll = a.roll, pitch = a.pitch;
+  HostMotionLeveling::Result a;
+  if (level_from_velocity(data, config, su, sum.gravity_m_s2, fixes, a)) {
+    const Eigen::Vector3d rpy = fusion::euler_from_quat<double>(Eigen::Quaterniond(a.R_nbL));
+    const double roll = rpy.x(), pitch = rpy.y();
     char line[300];
     std::snprintf(line, sizeof line,
                   "%s: leveled from the GNSS velocities of the first %.0f s against the IMU (roll %.1f, pitch %.1f deg; "
                   "the mean specific force gave %.1f, %.1f deg)",
                   su.still.still ? "a start in motion (the fixes move)"
                                  : ("the first " + number_text(ic.still_window_s) + " s do not look stationary").c_str(),
-                  kMotionLevelingWindow_s, roll / kDeg, pitch / kDeg, su.roll / kDeg, su.pitch / kDeg);
+                  online::motion_leveling::kWindow_s, roll / kDeg, pitch / kDeg, su.roll / kDeg, su.pitch / kDeg);
     sum.warnings.push_back(line);
     su.roll = roll;
     su.pitch = pitch;
     al.leveling = "velocity_increments";
-    al.leveling_residual_deg = a.residual_deg;
+    al.leveling_residual_deg = a.residual_rad / kDeg;
     if (a.excitation >= ic.alignment_min_dv_m_s && a.sigma_yaw <= ic.alignment_max_sigma_yaw_deg * kDeg) {
-      su.start_yaw = a.yaw;
+      su.start_yaw = rpy.z();
       su.start_sigma_yaw = std::max(a.sigma_yaw, 1.0 * kDeg);
     }
     return;

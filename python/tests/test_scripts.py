@@ -84,3 +84,26 @@ def test_mounting_truth_finds_the_mounting_a_trajectory_was_built_with(tmp_path)
     pitch = float(words[words.index("pitch") + 1])
     assert abs(yaw - 2.5) < 0.05, p.stdout
     assert abs(pitch - (-1.2)) < 0.05, p.stdout
+
+
+def test_cut_gnss_gaps_removes_exactly_the_fixes_in_its_windows(tmp_path):
+    dst = tmp_path / "gaps"
+    p = run("cut_gnss_gaps.py", DRIVE, dst, "60:90,120.5:150")
+    assert p.returncode == 0, p.stderr
+    t0 = times(DRIVE / "imu.csv")[0]
+    src, out = times(DRIVE / "gnss.csv"), times(dst / "gnss.csv")
+    assert out == [t for t in src if not (60 <= t - t0 < 90 or 120.5 <= t - t0 < 150)]
+    assert len(out) < len(src)
+    assert (dst / "imu.csv").read_bytes() == (DRIVE / "imu.csv").read_bytes()
+    again = run("cut_gnss_gaps.py", DRIVE, dst, "1:2")
+    assert again.returncode != 0 and "exists" in again.stderr
+    bad = run("cut_gnss_gaps.py", DRIVE, tmp_path / "bad", "60-90")
+    assert bad.returncode != 0 and "START:END" in bad.stderr and not (tmp_path / "bad").exists()
+
+
+def test_a_bad_time_stamp_is_reported_with_its_file_and_line(tmp_path):
+    src = tmp_path / "src"
+    src.mkdir()
+    (src / "imu.csv").write_text("t,wx\n0.0,1\n0.5,1\nabc,1\n1.0,1\n")
+    p = run("cut_start.py", src, tmp_path / "dst", "0.2")
+    assert p.returncode != 0 and "imu.csv line 4, field t: not a number: 'abc'" in p.stderr

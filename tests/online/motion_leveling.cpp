@@ -56,7 +56,7 @@ TEST(MotionLeveling, GivesBackTheAttitudeOfAnAcceleratingTurningStart) {
     if (k % static_cast<int>(fs / 10) == 0) ml.add_fix(static_cast<std::int64_t>(std::llround(t * 1e6)), tr.v_n(t), 0.05);
   }
   MotionLeveling<double>::Result r;
-  ASSERT_TRUE(ml.solve(kG, 0.0, 0.0, 5 * kDeg, r));
+  ASSERT_TRUE(ml.solve(kG, 0.0, 0.0, r));
   // The attitude at the end of the window, and the start's through R_nbL.
   const Vec3 rpy = imunav::fusion::euler_from_quat(r.q_nb_now);
   const Vec3 rpy0 = imunav::fusion::euler_from_quat(Quat(r.R_nbL));
@@ -73,8 +73,9 @@ TEST(MotionLeveling, GivesBackTheAttitudeOfAnAcceleratingTurningStart) {
   EXPECT_GT(std::abs(std::atan2(-f.y(), -f.z()) - tr.roll), 10 * kDeg);
 }
 
-// Fewer than three fixes give no fit; a fix far off the motion makes a residual that refuses it.
-TEST(MotionLeveling, RefusesTooFewFixesAndOnesThatContradictTheImu) {
+// Fewer than three fixes, or fixes over less than 2 s, give no fit; a fix far off the motion
+// makes a residual that refuses it.
+TEST(MotionLeveling, RefusesTooFewFixesAShortSpanAndFixesThatContradictTheImu) {
   const Truth tr;
   MotionLeveling<double> ml;
   ml.start(0);
@@ -84,11 +85,21 @@ TEST(MotionLeveling, RefusesTooFewFixesAndOnesThatContradictTheImu) {
     const Quat q = tr.q_nb(tm);
     ml.add_imu(q.conjugate() * (tr.a_n(tm) - Vec3(0, 0, kG)), q.conjugate() * Vec3(0, 0, tr.w),
                static_cast<std::int64_t>(std::llround(t * 1e6)));
-    if (k == 400 || k == 800) ml.add_fix(static_cast<std::int64_t>(std::llround(t * 1e6)), tr.v_n(t), 0.05);
+    if (k == 400 || k == 800 || k == 1000) ml.add_fix(static_cast<std::int64_t>(std::llround(t * 1e6)), tr.v_n(t), 0.05);
+    if (k == 900) {
+      EXPECT_FALSE(ml.solve(kG, 0.2, 0.0, r));  // two fixes
+    }
   }
-  EXPECT_FALSE(ml.solve(kG, 0.2, 0.0, 5 * kDeg, r));  // two fixes
-  ml.add_fix(5000000, tr.v_n(5.0) + Vec3(15, -15, 0), 0.05);  // 21 m/s off
-  EXPECT_FALSE(ml.solve(kG, 0.2, 0.0, 5 * kDeg, r));
+  EXPECT_EQ(ml.fixes(), 3);
+  EXPECT_FALSE(ml.solve(kG, 0.2, 0.0, r));  // three, over 1.5 s
+  // A fourth fix at 5 s makes the span and the fit holds; the same fix 21 m/s off is refused by
+  // the residual.
+  MotionLeveling<double> off = ml;
+  ml.add_fix(5000000, tr.v_n(5.0), 0.05);
+  ASSERT_TRUE(ml.solve(kG, 0.2, 0.0, r));
+  EXPECT_LT(r.residual_rad, 0.05 * kDeg);
+  off.add_fix(5000000, tr.v_n(5.0) + Vec3(15, -15, 0), 0.05);
+  EXPECT_FALSE(off.solve(kG, 0.2, 0.0, r));
 }
 
 }  // namespace

@@ -266,11 +266,10 @@ class Engine {
   // In-motion alignment (the host's Pass::try_align). Returns true when the fix must not be fused.
   bool feed_alignment(const GnssIn<T>& g);
   // The motion leveling (motion_leveling.hpp) over the fixes with velocity of the first
-  // kMotionLevelingWindow_s after leveling; at its end, if the fixes moved (or the leveling
+  // motion_leveling::kWindow_s after leveling; at its end, if the fixes moved (or the leveling
   // window was not still) and the fit holds, the attitude is replaced: whole when the fit's yaw
   // is good enough for the alignment (true: the heading is known), else roll and pitch only (the
   // yaw stays the free frame's, and the velocity-increment fit starts again with the new tilt).
-  static constexpr T kMotionLevelingWindow_s = T(5);
   bool level_in_motion(const GnssIn<T>& g);
 
   // The yaw (navigation frame) of the axis a chord of fixes runs along: body x, or with the

@@ -203,15 +203,14 @@ template <typename T, int kImuCapacity, int kMagCapacity, int kGnssCapacity, int
           class Layout>
 bool Engine<T, kImuCapacity, kMagCapacity, kGnssCapacity, kStillCapacity, kStepCapacity, Layout>::level_in_motion(const GnssIn<T>& g) {
   const T speed = std::hypot(g.v_n.x(), g.v_n.y());
-  if (speed > std::max(T(3) * velocity_sigma(g), cfg_.course_min_speed_m_s)) motion_seen_ = true;
+  if (motion_leveling::fix_moves(speed, velocity_sigma(g), cfg_.course_min_speed_m_s)) motion_seen_ = true;
   motion_level_.add_fix(g.t_us, g.v_n, velocity_sigma(g));
-  const bool window_over = motion_level_.span_s() >= kMotionLevelingWindow_s - T(0.05) || motion_level_.full();
+  const bool window_over = motion_level_.span_s() >= T(motion_leveling::kWindow_s) - T(0.05) || motion_level_.full();
   if (!window_over) return false;
   motion_level_.stop();
-  if ((level_still_ && !motion_seen_) || motion_level_.span_s() < T(2)) return false;
+  if (level_still_ && !motion_seen_) return false;
   typename MotionLeveling<T>::Result r;
-  if (!motion_level_.solve(this->g(), cfg_.sigma_accel_bias_m_s2, cfg_.sigma_gyro_bias_rad_s, T(5 * 0.0174532925199432958), r))
-    return false;
+  if (!motion_level_.solve(this->g(), cfg_.sigma_accel_bias_m_s2, cfg_.sigma_gyro_bias_rad_s, r)) return false;
   StateVec x = filter_.state();
   const bool heading = r.sigma_yaw <= cfg_.alignment_max_sigma_yaw_rad && r.excitation >= cfg_.alignment_min_dv_m_s;
   Quat q = r.q_nb_now;

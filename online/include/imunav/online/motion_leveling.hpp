@@ -18,6 +18,32 @@
 
 namespace imunav::online {
 
+// The rules both engines apply around the fit (the host's engine/src/initial_alignment.cpp and
+// the online engine's level_in_motion), in one place.
+namespace motion_leveling {
+// The fixes taken: those with a horizontal velocity up to this long after the leveling. Long
+// enough that g * T dwarfs the velocities' noise (5 s: 49 m/s against 0.1-0.5 m/s, some 0.3 deg),
+// short enough that a consumer gyro's unknown bias (0.5 deg/s) turns the integrated frame by
+// little (about 1 deg at the middle of the window).
+constexpr double kWindow_s = 5.0;
+// At least this many fixes over at least this span, or the fit is not tried.
+constexpr int kMinFixes = 3;
+constexpr double kMinSpan_s = 2.0;
+// A fit whose RMS residual, as an angle, is larger does not describe the start (a gyro far off,
+// fixes that jump): the mean specific force stands then.
+constexpr double kMaxResidual_rad = 5.0 * 0.0174532925199432958;
+
+// Whether a fix shows the start moving: a horizontal speed above 3 sigma of its speed accuracy
+// and above the alignment's minimum course speed. A car that pulls away a few seconds after a
+// still second counts: the fit models its acceleration, where the still window's mean specific
+// force only holds while it stands (a simulated drive cut before a pull-away: forward 4.80 m
+// from the still window, 1.31 m from the fit).
+template <typename T>
+bool fix_moves(T horizontal_speed, T speed_sigma, T min_course_speed) {
+  return horizontal_speed > std::max(T(3) * speed_sigma, min_course_speed);
+}
+}  // namespace motion_leveling
+
 template <typename T, int kMaxFixes = 64>
 class MotionLeveling {
  public:
@@ -88,12 +114,13 @@ class MotionLeveling {
     ++n_;
   }
 
-  // The fit (at least three fixes): false when its residual exceeds max_residual_rad. sigma_yaw
+  // The fit (at least motion_leveling::kMinFixes fixes over kMinSpan_s): false when there are
+  // fewer or its residual exceeds max_residual_rad. sigma_yaw
   // as the host's: the residual's noise over the sum of the horizontal levers, plus what every
   // pair shares (the first fix's s_acc, an accelerometer bias of sigma_ba over the pairs' mean
   // length) over their mean, plus a gyro bias of sigma_bg over half the time since start().
-  bool solve(T g0, T sigma_ba, T sigma_bg, T max_residual_rad, Result& out) const {
-    if (n_ < 3) return false;
+  bool solve(T g0, T sigma_ba, T sigma_bg, Result& out, T max_residual_rad = T(motion_leveling::kMaxResidual_rad)) const {
+    if (n_ < motion_leveling::kMinFixes || span_s() < T(motion_leveling::kMinSpan_s)) return false;
     Mat3 B = Mat3::Zero();
     for (int i = 1; i < n_; ++i) B += beta(i, g0) * alpha_i_[i].transpose();
     const Eigen::JacobiSVD<Mat3> svd(B, Eigen::ComputeFullU | Eigen::ComputeFullV);
