@@ -150,7 +150,7 @@ void level(const imunav::Dataset& data, const imunav::Config& config, Setup& su,
     su.pitch = pitch;
     al.leveling = "velocity_increments";
     al.leveling_residual_deg = a.residual_rad / kDeg;
-    if (a.excitation >= ic.alignment_min_dv_m_s && a.sigma_yaw <= ic.alignment_max_sigma_yaw_deg * kDeg) {
+    if (a.excitation >= ic.alignment_min_dv_m_s) {
       su.start_yaw = rpy.z();
       su.start_sigma_yaw = std::max(a.sigma_yaw, 1.0 * kDeg);
     }
@@ -160,6 +160,10 @@ void level(const imunav::Dataset& data, const imunav::Config& config, Setup& su,
   sum.warnings.push_back("the first " + number_text(ic.still_window_s) +
                          " s do not look stationary: leveling from the mean specific force anyway");
 }
+
+// A start's motion fit whose yaw sigma is within this is the heading when the in-motion
+// alignment never happens (initial_heading).
+constexpr double kStartFitFallbackMaxSigma_deg = 10.0;
 
 // auto: GNSS in-motion alignment when there is GNSS (it needs no magnetometer calibration),
 // else the magnetometer, else init.heading_deg; a GNSS alignment that never happens falls back
@@ -300,7 +304,7 @@ void align(const imunav::Dataset& data, const imunav::Config& config, const Setu
   // the alignment), and the trajectory comes from a second pass that knows it from the start.
   // A start in motion whose first fixes turned or changed speed enough: the leveling's fit gave
   // the yaw too (level_from_velocity), and the heading is known from the first sample.
-  if (!heading.known && std::isfinite(su.start_sigma_yaw)) {
+  if (!heading.known && su.start_sigma_yaw <= config.init.alignment_max_sigma_yaw_deg * kDeg) {
     heading.yaw = su.start_yaw;
     heading.sigma = su.start_sigma_yaw;
     heading.known = true;
@@ -316,6 +320,22 @@ void align(const imunav::Dataset& data, const imunav::Config& config, const Setu
       heading.known = true;
       al.heading_t = a.t;
       al.course_method = scratch.alignment.course_method;
+    } else if (su.start_sigma_yaw <= kStartFitFallbackMaxSigma_deg * kDeg) {
+      // The start's fit, poorer than the alignment waits for but far better than the
+      // magnetometer's 30 deg, rather than no heading: a consumer gyro's free-yaw frame, tilted
+      // by its unknown offset, may never fit one yaw (a simulated MPU-6050 cut at 150 s: the fit
+      // 9.9 deg off at a sigma of 7.3 deg; without it no fix was fused, 47 km).
+      char line[200];
+      std::snprintf(line, sizeof line,
+                    "not enough motion for the GNSS heading alignment: heading from the start's motion fit "
+                    "(sigma %.1f deg, where the alignment waits for %.1f)",
+                    su.start_sigma_yaw / kDeg, config.init.alignment_max_sigma_yaw_deg);
+      sum.warnings.push_back(line);
+      heading.yaw = su.start_yaw;
+      heading.sigma = su.start_sigma_yaw;
+      heading.known = true;
+      al.heading_t = t0;
+      al.course_method = "start_fit";
     } else if (config.init.heading_source == "auto" && su.mag_on) {
       sum.warnings.push_back("not enough motion for the GNSS heading alignment: heading from the magnetometer");
       mag_heading(data, config.init, su, sum, heading);

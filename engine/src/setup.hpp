@@ -58,7 +58,9 @@ struct Setup {
   StillWindow still;
   double roll = 0, pitch = 0;
   // A start in motion leveled from the first fixes' velocities (initial_alignment.cpp): the yaw
-  // the same fit gives, rad, and its 1-sigma (NaN: no fit, or one that does not see the yaw).
+  // the same fit gives, rad, and its 1-sigma (NaN: no fit, or one whose fixes changed their
+  // velocity by less than init.alignment_min_dv_m_s). Taken as the heading when the sigma is
+  // within init.alignment_max_sigma_yaw_deg, or when the in-motion alignment never happens.
   double start_yaw = NAN, start_sigma_yaw = NAN;
   bool mag_on = false, gnss_on = false;
   // The magnetometer judge's decision (mag_check.hpp): fuse at all, the noise multiplier, and

@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <random>
 
 #include "imunav/fusion/rotation.hpp"
 #include "imunav/online/motion_leveling.hpp"
@@ -100,6 +102,79 @@ TEST(MotionLeveling, RefusesTooFewFixesAShortSpanAndFixesThatContradictTheImu) {
   EXPECT_LT(r.residual_rad, 0.05 * kDeg);
   off.add_fix(5000000, tr.v_n(5.0) + Vec3(15, -15, 0), 0.05);
   EXPECT_FALSE(off.solve(kG, 0.2, 0.0, r));
+}
+
+// The fit over 5 s of a truth at 400 Hz with fixes at fix_hz: an accelerometer bias ba_b added
+// to the specific force and white noise of sigma_v on each fix's velocity components.
+bool fit(const Truth& tr, double fix_hz, const Vec3& ba_b, double sigma_v, std::mt19937& rng, double sigma_ba,
+         MotionLeveling<double>::Result& r) {
+  std::normal_distribution<double> n01;
+  MotionLeveling<double> ml;
+  ml.start(0);
+  const int per_fix = static_cast<int>(400 / fix_hz);
+  for (int k = 1; k <= 2000; ++k) {
+    const double t = k / 400.0, tm = t - 0.5 / 400.0;
+    const Quat q = tr.q_nb(tm);
+    ml.add_imu(q.conjugate() * (tr.a_n(tm) - Vec3(0, 0, kG)) + ba_b, q.conjugate() * Vec3(0, 0, tr.w),
+               static_cast<std::int64_t>(std::llround(t * 1e6)));
+    if (k % per_fix == 0)
+      ml.add_fix(static_cast<std::int64_t>(std::llround(t * 1e6)),
+                 tr.v_n(t) + sigma_v * Vec3(n01(rng), n01(rng), n01(rng)), sigma_v);
+  }
+  return ml.solve(kG, sigma_ba, 0.0, r);
+}
+
+// A straight pull-away at a constant acceleration: every beta lies along (a, 0, -g), and a
+// rotation about that line (mostly a yaw) fits about as well as the truth. The sigma keeps the
+// yaw from being taken (the alignment's 5 deg), where one over the sum of the horizontal levers
+// (about 1,700 (m/s)^2 over the 50 pairs) claimed some 5 deg.
+TEST(MotionLeveling, AStraightConstantAccelerationLeavesTheYawOpen) {
+  Truth tr;
+  tr.w = 0;
+  tr.roll = 0;
+  tr.v0 = 1;
+  tr.a = 2;
+  std::mt19937 rng(1);
+  MotionLeveling<double>::Result r;
+  ASSERT_TRUE(fit(tr, 10, Vec3::Zero(), 0.05, rng, 0.2, r));
+  EXPECT_GT(r.excitation, 5.0);
+  EXPECT_GT(r.sigma_yaw, 8 * kDeg);
+  // The tilt is found all the same.
+  const Vec3 rpy0 = imunav::fusion::euler_from_quat(Quat(r.R_nbL));
+  EXPECT_NEAR(rpy0.y(), tr.pitch, 0.5 * kDeg);
+}
+
+// The sigma follows the errors: over 300 draws of fix noise and accelerometer bias (as the fit
+// is told them), RMS yaw error / RMS sigma within 0.6-1.6 for the braking curve and for a
+// pull-away in a gentle curve (0.05 rad/s).
+TEST(MotionLeveling, TheYawSigmaFollowsTheErrors) {
+  Truth curve;
+  Truth pull_away;
+  pull_away.w = 0.05;
+  pull_away.roll = 0;
+  pull_away.v0 = 2;
+  pull_away.a = 1.5;
+  for (const Truth& tr : {curve, pull_away}) {
+    std::mt19937 rng(7);
+    std::normal_distribution<double> n01;
+    const double sigma_ba = 0.05, sigma_v = 0.1;
+    double sq_err = 0, sq_sigma = 0;
+    int n = 0;
+    for (int trial = 0; trial < 300; ++trial) {
+      const Vec3 ba = sigma_ba * Vec3(n01(rng), n01(rng), n01(rng));
+      MotionLeveling<double>::Result r;
+      ASSERT_TRUE(fit(tr, 5, ba, sigma_v, rng, sigma_ba, r));
+      const double yaw0 = imunav::fusion::euler_from_quat(Quat(r.R_nbL)).z();
+      sq_err += std::pow(std::remainder(yaw0 - tr.yaw0, 2 * M_PI), 2);
+      sq_sigma += r.sigma_yaw * r.sigma_yaw;
+      ++n;
+    }
+    const double ratio = std::sqrt(sq_err / sq_sigma);
+    std::printf("[ motion fit ] turn %.2f rad/s: RMS yaw error / RMS sigma %.2f (RMS sigma %.2f deg)\n", tr.w, ratio,
+                std::sqrt(sq_sigma / n) / kDeg);
+    EXPECT_GT(ratio, 0.6) << "w " << tr.w << ", rms sigma " << std::sqrt(sq_sigma / n) / kDeg << " deg";
+    EXPECT_LT(ratio, 1.6) << "w " << tr.w << ", rms sigma " << std::sqrt(sq_sigma / n) / kDeg << " deg";
+  }
 }
 
 }  // namespace

@@ -18,6 +18,7 @@
 #include "imunav/io/dataset_reader.hpp"
 #include "imunav/sim/scenario.hpp"
 #include "imunav/sim/simulate.hpp"
+#include "support/consumer_drive.hpp"
 #include "support/fuse_scored.hpp"
 
 namespace {
@@ -224,4 +225,27 @@ TEST(MovingStart, AnAcceleratingStartIsLeveledFromTheFixesVelocities) {
     EXPECT_EQ(sum.gnss_position.resets, 0u);
     EXPECT_LT(e, c.max_forward_m);
   }
+}
+
+// A consumer gyro (the simulated drive with an MPU-6050, seed 1) cut at 150 s, as it brakes: the
+// start's fit levels it and has the yaw 9.9 deg off at a sigma of 7.3 deg, more than the in-motion
+// alignment waits for (5 deg). The gyro's unknown offset then tilts the free-yaw frame by degrees
+// within seconds, its velocity increments never fit one yaw, and no fix was fused (47 km). The
+// fit's heading is taken when the alignment never comes (initial_heading): 5.6 m forward.
+TEST(MovingStart, AConsumerGyroTakesTheStartFitsHeadingWhenTheAlignmentNeverComes) {
+  const imunav::Dataset d =
+      cut_from(sim::simulate(test::consumer_drive({{"preset", "mpu6050"}, {"rate_hz", 200}}), 1), 150.0);
+  imunav::Config cfg = io::default_config();
+  cfg.smoother.enabled = false;
+  engine::FuseSummary sum;
+  const double e = test::fuse_and_score(d, cfg, d.truth, &sum).horizontal_rms_m;
+  const engine::Alignment& al = sum.alignment;
+  std::printf("[ moving start ] MPU-6050 from 150 s: heading from %s, sigma %.2f deg, forward %.3f m\n",
+              al.course_method.c_str(), al.heading_sigma_deg, e);
+  EXPECT_EQ(al.course_method, "start_fit");
+  EXPECT_GT(al.heading_sigma_deg, cfg.init.alignment_max_sigma_yaw_deg);
+  EXPECT_TRUE(al.heading_known);
+  EXPECT_TRUE(std::any_of(sum.warnings.begin(), sum.warnings.end(),
+                          [](const std::string& w) { return w.find("start's motion fit") != std::string::npos; }));
+  EXPECT_LT(e, 10.0);
 }

@@ -115,10 +115,9 @@ class MotionLeveling {
   }
 
   // The fit (at least motion_leveling::kMinFixes fixes over kMinSpan_s): false when there are
-  // fewer or its residual exceeds max_residual_rad. sigma_yaw
-  // as the host's: the residual's noise over the sum of the horizontal levers, plus what every
-  // pair shares (the first fix's s_acc, an accelerometer bias of sigma_ba over the pairs' mean
-  // length) over their mean, plus a gyro bias of sigma_bg over half the time since start().
+  // fewer or its residual exceeds max_residual_rad. sigma_yaw: the residual's noise, the first
+  // fix's speed accuracy, an accelerometer bias of sigma_ba and a gyro bias of sigma_bg carried
+  // through the fit (below).
   bool solve(T g0, T sigma_ba, T sigma_bg, Result& out, T max_residual_rad = T(motion_leveling::kMaxResidual_rad)) const {
     if (n_ < motion_leveling::kMinFixes || span_s() < T(motion_leveling::kMinSpan_s)) return false;
     Mat3 B = Mat3::Zero();
@@ -127,24 +126,52 @@ class MotionLeveling {
     const Mat3 U = svd.matrixU(), V = svd.matrixV();
     const T d = (U * V.transpose()).determinant() < T(0) ? T(-1) : T(1);
     const Mat3 R_nbL = U * Vec3(T(1), T(1), d).asDiagonal() * V.transpose();
-    T sq = 0, sq_scale = 0, sq_h = 0, t_mean = 0;
+    T sq = 0, sq_scale = 0, sq_h = 0;
+    Mat3 F = Mat3::Zero();  // the rotation's information per unit noise variance, sum |b|^2 I - b b^T
+    Vec3 S_b = Vec3::Zero(), S_tb = Vec3::Zero();  // sum b_i, sum tau_i b_i
     for (int i = 1; i < n_; ++i) {
       const Vec3 b = beta(i, g0);
       sq += (b - R_nbL * alpha_i_[i]).squaredNorm();
       sq_scale += b.squaredNorm();
       sq_h += b.template head<2>().squaredNorm();
-      t_mean += tau_[i];
+      F += b.squaredNorm() * Mat3::Identity() - b * b.transpose();
+      S_b += b;
+      S_tb += tau_[i] * b;
     }
     const T pairs = static_cast<T>(n_ - 1);
-    t_mean /= pairs;
     out.residual_rad = std::asin(std::min(T(1), std::sqrt(sq / std::max(sq_scale, T(1e-12)))));
     if (!(out.residual_rad <= max_residual_rad)) return false;
+    // First-order errors of the fit (Wahba's problem linearised at R_nbL): errors db_i of beta_i
+    // and da_i of alpha_i turn the solution by dtheta = F^-1 sum_i b_i x (db_i - R_nbL da_i), a
+    // rotation in the navigation frame whose z is the yaw; u = (F^-1)_z, the yaw's row. Then
+    // - white noise of variance w2 per component and pair: w2 u F u^T = w2 (F^-1)_zz;
+    // - the first fix's velocity error dv_0 (every db_i = -dv_0): u . (S_b x dv_0), variance
+    //   s_acc^2 |u x S_b|^2;
+    // - an accelerometer bias e (da_i = tau_i R^T e while the body turns little):
+    //   sigma_ba^2 |u x S_tb|^2: mostly a tilt, it turns the yaw only where the betas' lengths
+    //   and directions differ;
+    // - a gyro bias of sigma_bg over half the time since start() (the integrated frame turns).
+    //   Its horizontal part tilts the frame by sigma_bg tau, an error the fit does not carry: with
+    //   the default 0.5 deg/s it made the sigmas of a tactical IMU's fits 5-50 times their errors
+    //   and those of a consumer gyro (whose offset is larger) still a third of theirs; the fit's
+    //   residual (1-2 deg against 0.2-0.4) tells the two apart.
+    // (F^-1)_zz grows without bound when the betas lie along one line (a straight pull-away at
+    // a constant acceleration: every beta along (a, 0, -g), and a turn about it is mostly yaw).
+    // Near that line the fixes' noise spreads the betas and the sigma is too small (errors 2-8
+    // times it in simulated straight pull-aways, where it stays above 10 deg mostly); from a turn
+    // rate of 0.05 rad/s on, RMS error / RMS sigma was 0.7-1.5 (tests/online/motion_leveling.cpp).
     const T white2 = sq / std::max(T(1), T(3) * pairs - T(3));
-    const T s_ba = sigma_ba * t_mean;
-    const T common2 = s_acc_ * s_acc_ + s_ba * s_ba;
+    const T tr = F.trace();
+    const T pi = T(3.14159265358979323846);
     const T s_bg = sigma_bg * T(0.5) * T(1e-6) * static_cast<T>(t_last_us_ - t_start_us_);
-    const T lever2 = std::max(sq_h, T(1e-12));
-    out.sigma_yaw = std::sqrt(white2 / lever2 + common2 / (lever2 / pairs) + s_bg * s_bg);
+    if (!(F.determinant() > T(1e-9) * tr * tr * tr)) {
+      out.sigma_yaw = pi;
+    } else {
+      const Vec3 u = F.inverse().row(2).transpose();
+      const T var = white2 * u.dot(F * u) + s_acc_ * s_acc_ * u.cross(S_b).squaredNorm() +
+                    sigma_ba * sigma_ba * u.cross(S_tb).squaredNorm() + s_bg * s_bg;
+      out.sigma_yaw = std::min(std::sqrt(var), pi);
+    }
     out.excitation = std::sqrt(sq_h);
     out.R_nbL = R_nbL;
     out.q_nb_now = (Quat(R_nbL) * q_bLb_).normalized();
