@@ -109,7 +109,9 @@ int run_online_command(const OnlineArgs& a) {
                  {"steps", c.steps},
                  {"steps_fused", c.steps_fused},
                  {"position_resets", c.position_resets},
-                 {"covariance_repairs", c.covariance_repairs}};
+                 {"covariance_repairs", c.covariance_repairs},
+                 {"motion_leveled", c.motion_leveled},
+                 {"motion_leveled_heading", c.motion_leveled_heading}};
   if (s.scale_factors.estimated) j["scale_factors"] = engine::scale_factors_json(s.scale_factors);
   j["warnings"] = s.warnings;
   if (!a.stream.empty()) j["replay_stream"] = a.stream;

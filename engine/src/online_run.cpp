@@ -219,6 +219,10 @@ void run(const imunav::Dataset& data, const imunav::Config& config, const Online
     }
   }
   sum.counts = nav.counts();
+  if (sum.counts.motion_leveled)
+    sum.warnings.push_back(std::string("a start in motion: ") +
+                           (sum.counts.motion_leveled_heading ? "roll, pitch and heading" : "roll and pitch") +
+                           " from the fit of the first fixes' velocities against the IMU (online/motion_leveling.hpp)");
   if constexpr (Layout::scale_factors) sum.scale_factors = scale_factor_estimate(nav.filter());
   sum.gnss_pending = static_cast<std::size_t>(nav.pending_gnss());
   sum.mag_pending = static_cast<std::size_t>(nav.pending_mag());

@@ -108,6 +108,8 @@ void imunav_online_get_counts(const imunav_online* nav, imunav_online_counts* c)
   c->steps_fused = k.steps_fused;
   c->position_resets = k.position_resets;
   c->covariance_repairs = k.covariance_repairs;
+  c->motion_leveled = k.motion_leveled;
+  c->motion_leveled_heading = k.motion_leveled_heading;
 }
 
 }  // extern "C"

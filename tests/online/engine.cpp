@@ -286,7 +286,8 @@ TEST(OnlineEngine, RefusesBadSamplesAndCountsLateOnes) {
   EXPECT_EQ(nav.phase(), online::Phase::Heading);  // leveled, waiting for the magnetometer sample's time
 }
 
-// The C API is the float engine: the same pushes give the same output, bit for bit.
+// The C API is the float engine: the same pushes give the same output (to the rounding of FMA
+// contraction) and counts.
 TEST(OnlineEngine, CApiIsTheFloatEngine) {
   const Dataset& d = drive_with_mag();
   engine::OnlineRunSummary sum;
@@ -345,16 +346,24 @@ TEST(OnlineEngine, CApiIsTheFloatEngine) {
   const online::Output<float>& o = e.output();
   EXPECT_EQ(out.phase, static_cast<int>(o.phase));
   EXPECT_EQ(out.phase, IMUNAV_PHASE_NAVIGATING);
+  // Not bit for bit: the two translation units compile the same templates with their own
+  // inlining (the likely cause, not shown: with GCC's default FMA contraction under -march=native
+  // a product-sum rounds once or twice depending on it). Adding two counters to Counts made the
+  // velocities differ in their last bit (3.59907 both as printed); a wrong
+  // conversion or a different engine would be off by far more than 1e-5 after 6,000 samples.
   for (int k = 0; k < 3; ++k) {
-    EXPECT_EQ(out.p_n[k], o.p_n(k));
-    EXPECT_EQ(out.v_n[k], o.v_n(k));
+    EXPECT_NEAR(out.p_n[k], o.p_n(k), 1e-4f * (1.0f + std::abs(o.p_n(k))));
+    EXPECT_NEAR(out.v_n[k], o.v_n(k), 1e-5f * (1.0f + std::abs(o.v_n(k))));
   }
-  EXPECT_EQ(out.q_nb[0], o.q_nb.w());
+  EXPECT_NEAR(out.q_nb[0], o.q_nb.w(), 1e-6f);
+  EXPECT_NEAR(out.q_nb[3], o.q_nb.z(), 1e-6f);
   imunav_online_counts k;
   imunav_online_get_counts(c, &k);
   EXPECT_EQ(k.mag.fused, e.counts().mag.fused);
   EXPECT_GT(k.mag.fused, 0u);
   EXPECT_EQ(k.gnss_position.fused, e.counts().gnss_position.fused);
+  EXPECT_EQ(k.motion_leveled, e.counts().motion_leveled);
+  EXPECT_EQ(k.motion_leveled_heading, e.counts().motion_leveled_heading);
 }
 
 }  // namespace

@@ -191,10 +191,16 @@ TEST(MovingStart, TheOnlineEngineLevelsAnAcceleratingStartFromTheFixes) {
   for (const AcceleratingCut& c : accelerating_cuts()) {
     const imunav::Dataset& d = c.data;
     std::vector<imunav::TrajectoryRow> rows;
-    engine::run_online(d, io::default_config(), {}, [&](const imunav::TrajectoryRow& r) { rows.push_back(r); });
+    const engine::OnlineRunSummary s =
+        engine::run_online(d, io::default_config(), {}, [&](const imunav::TrajectoryRow& r) { rows.push_back(r); });
     const double e = analysis::evaluate(rows, d.truth).horizontal_rms_m;
-    std::printf("[ moving start ] online, %s: horizontal RMS %.3f m\n", c.name.c_str(), e);
+    std::printf("[ moving start ] online, %s: horizontal RMS %.3f m, motion leveled %u (heading %u)\n", c.name.c_str(), e,
+                s.counts.motion_leveled, s.counts.motion_leveled_heading);
     EXPECT_LT(e, c.max_online_m);
+    // It says so: in its counts and in a warning.
+    EXPECT_EQ(s.counts.motion_leveled, 1u);
+    EXPECT_TRUE(std::any_of(s.warnings.begin(), s.warnings.end(),
+                            [](const std::string& w) { return w.find("a start in motion") != std::string::npos; }));
   }
 }
 

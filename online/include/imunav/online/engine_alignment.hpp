@@ -225,7 +225,9 @@ bool Engine<T, kImuCapacity, kMagCapacity, kGnssCapacity, kStillCapacity, kStepC
   set_attitude_covariance(P, T(3.14159265358979323846));
   filter_.set_error_covariance(P);
   output_.mark_dirty();
+  ++counts_.motion_leveled;
   if (heading) {
+    ++counts_.motion_leveled_heading;
     set_heading(T(0), std::max(r.sigma_yaw, T(0.0174532925199432958)));
     return true;
   }

@@ -161,6 +161,9 @@ struct Counts {
   std::uint32_t mag_suspended = 0;  // magnetometer samples not fused: judged implausible
   std::uint32_t steps = 0, steps_fused = 0;  // detected while navigating; fused (in outages)
   std::uint32_t position_resets = 0, covariance_repairs = 0;
+  // The motion leveling (motion_leveling.hpp) replaced the attitude: roll and pitch (leveled), and
+  // with them the yaw (leveled_heading); 0 or 1 each.
+  std::uint32_t motion_leveled = 0, motion_leveled_heading = 0;
 };
 
 template <typename T>

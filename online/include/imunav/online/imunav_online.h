@@ -89,6 +89,9 @@ typedef struct {
   uint32_t imu_processed, alignment_only, while_leveling, zupt, zupt_gated, zaru, mag_suspended, vehicle, steps, steps_fused,
       position_resets, covariance_repairs;
   uint32_t pending_mag, pending_gnss; /* queued for times the filter has not reached yet */
+  /* The attitude replaced by the fit of the first fixes' velocities (a start in motion): roll and
+     pitch, and with them the yaw; 0 or 1 each. */
+  uint32_t motion_leveled, motion_leveled_heading;
 } imunav_online_counts;
 
 void imunav_online_default_config(imunav_online_config* cfg);
