@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <vector>
 
 #include "imunav/analysis/evaluate.hpp"
@@ -358,6 +359,7 @@ TEST(OnlineEngine, CApiIsTheFloatEngine) {
   EXPECT_NEAR(out.q_nb[0], o.q_nb.w(), 1e-6f);
   EXPECT_NEAR(out.q_nb[3], o.q_nb.z(), 1e-6f);
   imunav_online_counts k;
+  std::memset(&k, 0xFF, sizeof k);  // a field the C API leaves unwritten differs from the engine's
   imunav_online_get_counts(c, &k);
   EXPECT_EQ(k.mag.fused, e.counts().mag.fused);
   EXPECT_GT(k.mag.fused, 0u);

@@ -213,12 +213,11 @@ bool Engine<T, kImuCapacity, kMagCapacity, kGnssCapacity, kStillCapacity, kStepC
   if (!motion_level_.solve(this->g(), cfg_.sigma_accel_bias_m_s2, cfg_.sigma_gyro_bias_rad_s, r)) return false;
   StateVec x = filter_.state();
   const bool heading = r.sigma_yaw <= cfg_.alignment_max_sigma_yaw_rad && r.excitation >= cfg_.alignment_min_dv_m_s;
-  Quat q = r.q_nb_now;
-  if (!heading) {  // the free frame's yaw kept
-    const T yaw_free = fusion::euler_from_quat<T>(filter_.orientation()).z();
-    const T yaw_fit = fusion::euler_from_quat<T>(q).z();
-    q = (Quat(Eigen::AngleAxis<T>(yaw_free - yaw_fit, Vec3::UnitZ())) * q).normalized();
-  }
+  // Without the heading the free frame's yaw is kept: the fit's attitude turned by yaw_turn.
+  const T yaw_turn = heading ? T(0)
+                             : fusion::euler_from_quat<T>(filter_.orientation()).z() -
+                                   fusion::euler_from_quat<T>(r.q_nb_now).z();
+  const Quat q = heading ? r.q_nb_now : (Quat(Eigen::AngleAxis<T>(yaw_turn, Vec3::UnitZ())) * r.q_nb_now).normalized();
   fusion::seg<fusion::State::Orientation>(x) = fusion::vec_from_quat<T>(q);
   filter_.set_state(x);
   Cov P = filter_.error_covariance();
@@ -235,7 +234,6 @@ bool Engine<T, kImuCapacity, kMagCapacity, kGnssCapacity, kStillCapacity, kStepC
   // made with the new tilt in the free frame (pairs at least ~0.9 s apart, as in
   // feed_alignment): a curve in the window is what the yaw is found from.
   aligner_.clear();
-  const T yaw_turn = fusion::euler_from_quat<T>(q).z() - fusion::euler_from_quat<T>(r.q_nb_now).z();
   const Mat3 R_free = Eigen::AngleAxis<T>(yaw_turn, Vec3::UnitZ()).toRotationMatrix() * r.R_nbL;
   const Vec3 g_n(T(0), T(0), this->g());
   for (int i = 1, j = 0; i < motion_level_.fixes(); ++i) {

@@ -157,8 +157,9 @@ class MotionLeveling {
     //   residual (1-2 deg against 0.2-0.4) tells the two apart.
     // (F^-1)_zz grows without bound when the betas lie along one line (a straight pull-away at
     // a constant acceleration: every beta along (a, 0, -g), and a turn about it is mostly yaw).
-    // Near that line the fixes' noise spreads the betas and the sigma is too small (errors 2-8
-    // times it in simulated straight pull-aways, where it stays above 10 deg mostly); from a turn
+    // Near that line the fixes' noise spreads the betas and the sigma is too small (errors 1.3-8
+    // times it in simulated pull-aways turning at 0.03 rad/s or less, where it stays above 10 deg
+    // mostly); from a turn
     // rate of 0.05 rad/s on, RMS error / RMS sigma was 0.7-1.5 (tests/online/motion_leveling.cpp).
     const T white2 = sq / std::max(T(1), T(3) * pairs - T(3));
     const T tr = F.trace();
@@ -167,8 +168,9 @@ class MotionLeveling {
     if (!(F.determinant() > T(1e-9) * tr * tr * tr)) {
       out.sigma_yaw = pi;
     } else {
-      const Vec3 u = F.inverse().row(2).transpose();
-      const T var = white2 * u.dot(F * u) + s_acc_ * s_acc_ * u.cross(S_b).squaredNorm() +
+      const Mat3 F_inv = F.inverse();
+      const Vec3 u = F_inv.row(2).transpose();
+      const T var = white2 * F_inv(2, 2) + s_acc_ * s_acc_ * u.cross(S_b).squaredNorm() +
                     sigma_ba * sigma_ba * u.cross(S_tb).squaredNorm() + s_bg * s_bg;
       out.sigma_yaw = std::min(std::sqrt(var), pi);
     }
