@@ -10,7 +10,7 @@ import os
 import shutil
 import sys
 
-from dataset_cut import arguments, copy_rows, first_and_last_time
+from dataset_cut import arguments, copy_rows, first_and_last_time, staged
 
 
 def main():
@@ -22,12 +22,12 @@ def main():
     except ValueError:
         sys.exit(f"cut_gnss_gaps: windows must be START:END[,START:END...] in seconds, got {spec!r}")
     t0, _ = first_and_last_time("cut_gnss_gaps", os.path.join(src, "imu.csv"))
-    os.makedirs(dst)
-    for name in os.listdir(src):
-        if name != "gnss.csv" and os.path.isfile(os.path.join(src, name)):
-            shutil.copy(os.path.join(src, name), dst)
-    kept, dropped = copy_rows("cut_gnss_gaps", os.path.join(src, "gnss.csv"), os.path.join(dst, "gnss.csv"),
-                              lambda t: any(a <= t - t0 < b for a, b in gaps))
+    with staged(dst) as out:
+        for name in os.listdir(src):
+            if name != "gnss.csv" and os.path.isfile(os.path.join(src, name)):
+                shutil.copy(os.path.join(src, name), out)
+        kept, dropped = copy_rows("cut_gnss_gaps", os.path.join(src, "gnss.csv"), os.path.join(out, "gnss.csv"),
+                                  lambda t: any(a <= t - t0 < b for a, b in gaps))
     print(f"{dst}: {kept} fixes kept, {dropped} removed in {len(gaps)} window(s)")
 
 

@@ -12,7 +12,7 @@ import os
 import shutil
 import sys
 
-from dataset_cut import arguments, copy_rows, first_and_last_time
+from dataset_cut import arguments, copy_rows, first_and_last_time, staged
 
 CUT = ("imu.csv", "mag.csv", "gnss.csv", "truth.csv")
 
@@ -29,17 +29,17 @@ def main():
             sys.exit(f"cut_start: START must be seconds or 'mid', got {spec!r}")
     if not t_cut < t1:
         sys.exit(f"cut_start: START {spec} is at or after the last IMU sample ({t1 - t0:.3f} s after the first)")
-    os.makedirs(dst)
     report = []
-    for name in sorted(os.listdir(src)):
-        path = os.path.join(src, name)
-        if not os.path.isfile(path):
-            continue
-        if name not in CUT:
-            shutil.copy(path, dst)
-            continue
-        kept, dropped = copy_rows("cut_start", path, os.path.join(dst, name), lambda t: t < t_cut)
-        report.append(f"{name} {kept} kept, {dropped} removed")
+    with staged(dst) as out:
+        for name in sorted(os.listdir(src)):
+            path = os.path.join(src, name)
+            if not os.path.isfile(path):
+                continue
+            if name not in CUT:
+                shutil.copy(path, out)
+                continue
+            kept, dropped = copy_rows("cut_start", path, os.path.join(out, name), lambda t: t < t_cut)
+            report.append(f"{name} {kept} kept, {dropped} removed")
     print(f"{dst}: from t = {t_cut:.6f} ({t_cut - t0:.3f} s after the first IMU sample); " + "; ".join(report))
 
 

@@ -107,3 +107,16 @@ def test_a_bad_time_stamp_is_reported_with_its_file_and_line(tmp_path):
     (src / "imu.csv").write_text("t,wx\n0.0,1\n0.5,1\nabc,1\n1.0,1\n")
     p = run("cut_start.py", src, tmp_path / "dst", "0.2")
     assert p.returncode != 0 and "imu.csv line 4, field t: not a number: 'abc'" in p.stderr
+
+
+def test_a_bad_row_in_a_later_file_leaves_no_partial_copy(tmp_path):
+    src = tmp_path / "src"
+    src.mkdir()
+    (src / "imu.csv").write_text("t,wx\n0.0,1\n0.5,1\n1.0,1\n")
+    (src / "gnss.csv").write_text("t,lat\n0.1,1\n0.6,1\nx7,1\n")
+    for script, spec in (("cut_start.py", "0.2"), ("cut_gnss_gaps.py", "0.2:0.4")):
+        dst = tmp_path / ("dst-" + script)
+        p = run(script, src, dst, spec)
+        assert p.returncode != 0 and "gnss.csv line 4, field t: not a number: 'x7'" in p.stderr
+        assert not dst.exists()
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["src"]
