@@ -409,8 +409,7 @@ bool PassOf<L>::try_align(const imunav::GnssSample& g) {
     // sigma (tests/system/multicopter.cpp).
     const bool was_moving = moved_;
     if (speed >= ic_.course_min_speed_m_s) moved_ = true;
-    // Increments over at least ~1 s, whatever the GNSS rate, so that each pair carries signal.
-    if (have_prev_fix_ && moved_ && g.t - prev_fix_.t < 0.9) return true;
+    if (have_prev_fix_ && moved_ && g.t - prev_fix_.t < online::kMinPairSpacing_s) return true;
     if (have_prev_fix_ && was_moving) aligner_.add((v_ned() - prev_v_ins_).template head<2>(), (g.v_ned - prev_fix_.v_ned).head<2>());
     if (aligner_.pairs() >= 5 && aligner_.excitation() >= ic_.alignment_min_dv_m_s &&
         aligner_.sigma_yaw() <= ic_.alignment_max_sigma_yaw_deg * kDeg) {

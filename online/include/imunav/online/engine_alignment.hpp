@@ -135,8 +135,7 @@ bool Engine<T, kImuCapacity, kMagCapacity, kGnssCapacity, kStillCapacity, kStepC
     // Pairs only between fixes that both fed the alignment (the host's Pass::try_align).
     const bool was_moving = moved_;
     if (std::hypot(g.v_n.x(), g.v_n.y()) >= cfg_.course_min_speed_m_s) moved_ = true;
-    // Increments over at least ~1 s, whatever the GNSS rate, so that each pair carries signal.
-    if (have_prev_fix_ && moved_ && g.t_us - prev_fix_.t_us < 900000) {
+    if (have_prev_fix_ && moved_ && g.t_us - prev_fix_.t_us < kMinPairSpacing_us) {
       follow_fix(g);
       return true;
     }
@@ -231,13 +230,13 @@ bool Engine<T, kImuCapacity, kMagCapacity, kGnssCapacity, kStillCapacity, kStepC
     return true;
   }
   // The fit's fixes feed the velocity-increment alignment again, their inertial increments
-  // made with the new tilt in the free frame (pairs at least ~0.9 s apart, as in
+  // made with the new tilt in the free frame (pairs kMinPairSpacing_s apart, as in
   // feed_alignment): a curve in the window is what the yaw is found from.
   aligner_.clear();
   const Mat3 R_free = Eigen::AngleAxis<T>(yaw_turn, Vec3::UnitZ()).toRotationMatrix() * r.R_nbL;
   const Vec3 g_n(T(0), T(0), this->g());
   for (int i = 1, j = 0; i < motion_level_.fixes(); ++i) {
-    if (motion_level_.tau(i) - motion_level_.tau(j) < T(0.9)) continue;
+    if (motion_level_.tau(i) - motion_level_.tau(j) < T(kMinPairSpacing_s)) continue;
     const Vec3 dv_ins = R_free * (motion_level_.alpha(i) - motion_level_.alpha(j)) + g_n * (motion_level_.tau(i) - motion_level_.tau(j));
     aligner_.add(dv_ins.template head<2>(), (motion_level_.dv(i) - motion_level_.dv(j)).template head<2>());
     j = i;

@@ -11,10 +11,18 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 #include <Eigen/Core>
 
 namespace imunav::online {
+
+// The shortest interval a pair of fixes spans (s): increments over about a second carry signal
+// whatever the GNSS rate (at 10 Hz, 0.1 s increments are mostly the receiver's velocity noise).
+// The host's passes, the online engine's alignment and its refit after the motion leveling all
+// pair fixes this far apart.
+inline constexpr double kMinPairSpacing_s = 0.9;
+inline constexpr std::int64_t kMinPairSpacing_us = 900000;
 
 template <typename T>
 class YawFromVelocityIncrements {
