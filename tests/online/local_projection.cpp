@@ -63,6 +63,40 @@ TEST(LocalProjection, DiffersFromTheTangentPlaneByTheEarthsCurvatureOnly) {
   }
 }
 
+// The velocity state is the rate of the frame's coordinates (its position integrates it), and
+// a receiver's velocity is local NED: grid_velocity maps one to the other. Checked against the
+// central difference of to_ned() along a path moved on the ellipsoid with a constant local NED
+// velocity (dphi = v_n dt / (M + h), dlambda = v_e dt / ((N + h) cos phi)), 15 km around the
+// datum: within 2e-5 of the speed. The velocity itself is off by up to 2e-3 of it there (moving
+// north, the east coordinate changes as the parallels shorten), 6 cm/s at highway speed.
+TEST(LocalProjection, GridVelocityIsTheRateOfTheCoordinates) {
+  LocalProjection<double> proj;
+  proj.set_datum(static_cast<std::int32_t>(std::lround(kLat * 1e7)), static_cast<std::int32_t>(std::lround(kLon * 1e7)), kH);
+  const double a = 6378137.0, e2 = 6.69437999014e-3, deg = M_PI / 180;
+  auto at = [&](double lat, double lon) {
+    return proj.to_ned(static_cast<std::int32_t>(std::lround(lat * 1e7)), static_cast<std::int32_t>(std::lround(lon * 1e7)), kH);
+  };
+  double worst_raw = 0;
+  for (double east_km : {-15.0, 0.0, 5.0, 15.0})
+    for (double north_km : {-10.0, 0.0, 10.0})
+      for (double az : {0.0, 0.6, 1.6, 2.5, 4.0}) {
+        const double phi = kLat * deg + north_km * 1e3 / 6.37e6;
+        const double w = 1 - e2 * std::sin(phi) * std::sin(phi);
+        const double M = a * (1 - e2) / (w * std::sqrt(w)), N = a / std::sqrt(w);
+        const double lat = phi / deg, lon = kLon + east_km * 1e3 / ((N + kH) * std::cos(phi)) / deg;
+        const Eigen::Vector3d v(30 * std::cos(az), 30 * std::sin(az), 0);  // local NED, m/s
+        const double dt = 10;
+        const double dlat = v.x() * dt / (M + kH) / deg, dlon = v.y() * dt / ((N + kH) * std::cos(phi)) / deg;
+        const Eigen::Vector3d rate = (at(lat + dlat, lon + dlon) - at(lat - dlat, lon - dlon)) / (2 * dt);
+        const Eigen::Vector3d p = at(lat, lon);
+        const Eigen::Vector3d grid = proj.grid_velocity(p, v);
+        EXPECT_LT((rate - grid).norm(), 2e-5 * v.norm() + 1e-3 / dt) << east_km << " km east, " << north_km << " km north, az " << az;
+        EXPECT_LT((proj.local_velocity(p, grid) - v).norm(), 1e-12 * v.norm());
+        worst_raw = std::max(worst_raw, (rate - v).norm() / v.norm());
+      }
+  EXPECT_GT(worst_raw, 1.5e-3);  // what taking the local velocity for the rate would cost
+}
+
 TEST(LocalProjection, GravityIsWgs84NormalGravityAtTheDatum) {
   LocalProjection<double> proj;
   proj.set_datum(static_cast<std::int32_t>(std::lround(kLat * 1e7)), static_cast<std::int32_t>(std::lround(kLon * 1e7)), kH);

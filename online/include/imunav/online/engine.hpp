@@ -318,8 +318,13 @@ class Engine {
     output_.mark_dirty();
   }
 
-  void on_gnss(const GnssIn<T>& g) {
-    remember_fix(g);
+  void on_gnss(const GnssIn<T>& fix) {
+    remember_fix(fix);
+    // The fix's velocity as the grid's (local_projection.hpp), which the velocity state is.
+    GnssIn<T> g = fix;
+    if (std::isfinite(g.v_n.x()) && std::isfinite(g.v_n.y()))
+      g.v_n = projection_.grid_velocity(projection_.to_ned(g.lat_1e7, g.lon_1e7, g.height_m), g.v_n);
+    last_fix_ = g;
     if (phase_ == Phase::Leveling) {  // the position is placed when leveling ends
       ++counts_.while_leveling;
       return;

@@ -8,8 +8,10 @@
 //   east  = (N(phi) + h0) cos(phi) dlambda        phi = phi0 + dphi
 //   down  = -(h - h0)
 // i.e. arc lengths along the meridian and the parallel, and the height: a curvilinear frame
-// in which gravity stays along "down" (no horizontal gravity gradient) and the velocity is the
-// local NED velocity wherever the vehicle is. The first-order term in dphi carries the change
+// in which gravity stays along "down" (no horizontal gravity gradient) and the axes are the
+// local north, east and down wherever the vehicle is; the rate of the coordinates differs from
+// the local NED velocity by the meridians' convergence only (grid_velocity below, 1e-3 of the
+// speed at 10 km from the datum). The first-order term in dphi carries the change
 // of M with latitude. Against the tangent plane of the host engine (earth::LocalFrame) it
 // differs by the curvatures that plane does not follow: e^2 tan(phi) / 2R to the north for e
 // metres east (the parallel bends towards the pole; 0.09 m at 1 km, 49 deg N) and r^2 / 2R in
@@ -75,6 +77,17 @@ class LocalProjection {
     lon_1e7 = static_cast<std::int32_t>(wrap_lon(std::int64_t(lon0_) + std::lround(dlam / kRadPer1e7Deg)));
   }
 
+  // The grid velocity: the rate of the coordinates above for a local NED velocity v at grid
+  // position p, which the filter's velocity state is (its position integrates it). Moving north
+  // at an east offset E changes E too, as the parallels shorten towards the pole (the meridians
+  // converge on it): d(east)/dt = v_e - E tan(phi) v_n / (M + h). 1.3e-3 of v_n at 10 km east of
+  // the datum at 40 deg: 3 cm/s at highway speed, a drift the fixes must otherwise take out.
+  // GNSS velocities go in through grid_velocity, the output comes back through local_velocity.
+  Vec3 grid_velocity(const Vec3& p_n, const Vec3& v) const { return Vec3(v.x(), v.y() - shear(p_n) * v.x(), v.z()); }
+  Vec3 local_velocity(const Vec3& p_n, const Vec3& v_grid) const {
+    return Vec3(v_grid.x(), v_grid.y() + shear(p_n) * v_grid.x(), v_grid.z());
+  }
+
   // Normal gravity at the datum (Somigliana, WGS84) with the free-air gradient downwards:
   // g_n(p) = (0, 0, g(phi0, h0) + 3.086e-6 p_d) in this curvilinear frame.
   fusion::Gravity<T> gravity() const {
@@ -88,6 +101,12 @@ class LocalProjection {
   }
 
  private:
+  // E tan(phi) / (M + h): the east coordinate's change per metre moved north at p.
+  T shear(const Vec3& p_n) const {
+    const T u = p_n.x() / (M0_ + h0_);
+    const T phi = T(lat0_) * kRadPer1e7Deg + u * (T(1) - k_ * u);
+    return p_n.y() * std::tan(phi) / (M0_ + h0_ - p_n.z());
+  }
   static T prime_vertical(T phi) {
     const T s = std::sin(phi);
     return kA / std::sqrt(T(1) - kE2 * s * s);

@@ -78,6 +78,7 @@ class OutputPredictor {
     t_us_ = newest.t_us;
     out_.p_n = fusion::seg<fusion::State::Position>(x_);
     out_.v_n = fusion::seg<fusion::State::Velocity>(x_);
+    if (projection.valid()) out_.v_n = projection.local_velocity(out_.p_n, out_.v_n);  // the state's is the grid's
     out_.q_nb = fusion::quat_from_vec<T>(fusion::seg<fusion::State::Orientation>(x_));
     if (projection.valid()) projection.from_ned(out_.p_n, out_.lat_1e7, out_.lon_1e7, out_.height_m);
     const auto& P = filter.error_covariance();
