@@ -27,7 +27,7 @@ namespace fs = std::filesystem;
 struct OnlineArgs {
   std::string dataset, config_path, out, stream;
   bool single = false, quiet = false, force = false, no_mag = false, vehicle = false, walking = false;
-  bool scale_factors = false;
+  bool scale_factors = false, host_setup = false, filter_rows = false;
   double arrival = 0.1, horizon = 0.25, output_rate = -1;
 };
 
@@ -67,6 +67,11 @@ int run_online_command(const OnlineArgs& a) {
   opt.horizon_s = a.horizon;
   opt.stream_path = a.stream;
   opt.scale_factor_states = config.imu.scale_factor_states;
+  opt.host_setup = a.host_setup;
+  opt.filter_rows = a.filter_rows;
+  if (a.host_setup && !a.stream.empty())
+    throw std::invalid_argument("--host-setup cannot go with --stream: the replay stream is for the C API, which starts "
+                                "by itself");
   const std::string traj = (fs::path(out) / "trajectory.csv").string();
   io::TrajectoryWriter writer(traj, config.output.extra_columns);
   const double t0 = data.imu.empty() ? 0 : data.imu.front().t, span = data.imu.empty() ? 0 : data.imu.back().t - t0;
@@ -86,6 +91,7 @@ int run_online_command(const OnlineArgs& a) {
   j["dataset"] = a.dataset;
   j["command_line"] = command_line();
   j["horizon_s"] = s.config.horizon_s;
+  j["rows"] = opt.filter_rows ? "filter" : "output";
   j["gnss_arrival_delay_s"] = opt.gnss_arrival_delay_s;
   j["imu_sample_rate_hz"] = s.config.imu_rate_hz;
   j["output_rows"] = s.rows;
@@ -113,6 +119,18 @@ int run_online_command(const OnlineArgs& a) {
                  {"motion_leveled", c.motion_leveled},
                  {"motion_leveled_heading", c.motion_leveled_heading}};
   if (s.scale_factors.estimated) j["scale_factors"] = engine::scale_factors_json(s.scale_factors);
+  if (s.host_setup.used) {
+    const engine::OnlineHostSetup& h = s.host_setup;
+    j["host_setup"] = {{"seeded", h.seeded},
+                       {"heading_source", h.heading_source},
+                       {"platform", h.platform},
+                       {"mount_rpy_deg", {h.mount_rpy_deg.x(), h.mount_rpy_deg.y(), h.mount_rpy_deg.z()}},
+                       {"gnss_time_offset_s", h.time_offset_s},
+                       {"gnss_velocity_lag_s", h.velocity_lag_s},
+                       {"gnss_correlation_noise_scale", h.correlation_noise_scale},
+                       {"mag", h.mag},
+                       {"mag_excluded_samples", h.mag_excluded}};
+  }
   j["warnings"] = s.warnings;
   if (!a.stream.empty()) j["replay_stream"] = a.stream;
   write_file_atomic((fs::path(out) / "summary.json").string(), j.dump(1) + "\n");
@@ -139,6 +157,16 @@ int run_online_command(const OnlineArgs& a) {
                    100 * k.gyro.x(), 100 * k.gyro.y(), 100 * k.gyro.z(), 100 * k.gyro_sigma.x(), 100 * k.gyro_sigma.y(),
                    100 * k.gyro_sigma.z(), 100 * k.accel.x(), 100 * k.accel.y(), 100 * k.accel.z(),
                    100 * k.accel_sigma.x(), 100 * k.accel_sigma.y(), 100 * k.accel_sigma.z());
+    }
+    if (s.host_setup.used) {
+      const engine::OnlineHostSetup& h = s.host_setup;
+      std::fprintf(stderr,
+                   "host setup: %s; platform %s; GNSS latency %.3f s, velocity lag %.3f s, position noise x %.2f; "
+                   "magnetometer %s (%zu samples cut out)\n",
+                   h.seeded ? ("started from the host's alignment (heading from " + h.heading_source + ")").c_str()
+                            : "the engine aligned by itself",
+                   h.platform.c_str(), h.time_offset_s, h.velocity_lag_s, h.correlation_noise_scale, h.mag.c_str(),
+                   h.mag_excluded);
     }
     for (const auto& w : s.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   }
@@ -179,6 +207,13 @@ void add_online_command(CLI::App& app, Commands& out) {
   cmd->add_flag("--scale-factors", a->scale_factors,
                 "estimate the IMU's scale-factor errors too (27 error states instead of 21; config imu.scale_factor_states; not "
                 "with --stream)");
+  cmd->add_flag("--host-setup", a->host_setup,
+                "first the setup 'imunav fuse' makes from the whole recording (GNSS latency and correlation, the "
+                "magnetometer judge, the platform and mounting, the alignment's initial state), then the online "
+                "engine from that state: the two engines' forward runs compared on equal terms");
+  cmd->add_flag("--filter-rows", a->filter_rows,
+                "rows from the delayed filter at its own time (every measurement up to it applied, as 'imunav fuse "
+                "--no-smooth' writes them), not the output predicted to the newest sample that firmware reads");
   cmd->add_flag("-q,--quiet", a->quiet, "no progress or counts on stderr");
   cmd->add_flag("--force", a->force, "write into an OUT_DIR that already holds a run (and replace --stream)");
   out.push_back({cmd, [a] { return run_online_command(*a); }});

@@ -13,6 +13,7 @@
 #include "imunav/fusion/rotation.hpp"
 #include "imunav/online/c_config.hpp"
 #include "imunav/online/replay_stream.h"
+#include "online_start.hpp"
 #include "setup.hpp"
 
 namespace imunav::engine {
@@ -63,12 +64,24 @@ online::GnssIn<T> gnss_in(const imunav::GnssSample& g, bool use_velocity, double
 }
 
 // One trajectory row from the engine's output (position, velocity, attitude predicted to the
-// newest sample) and its delayed filter (sigmas, biases, field).
+// newest sample) and its delayed filter (sigmas, biases, field); with from_filter, all of it the
+// delayed filter's at its own time (every measurement up to it applied, as in the host's pass).
 template <typename T, class Nav>
 imunav::TrajectoryRow row_of(const Nav& nav, const online::LocalProjection<double>& proj, const earth::LocalFrame* frame,
-                             double fs) {
+                             double fs, bool from_filter) {
   namespace State = fusion::State;
-  const online::Output<T>& o = nav.output();
+  online::Output<T> o = nav.output();
+  if (from_filter) {
+    const auto& xf = nav.filter().state();
+    o.t_us = nav.filter_time_us();
+    o.p_n = fusion::seg<State::Position>(xf);
+    o.v_n = nav.projection().local_velocity(o.p_n, fusion::seg<State::Velocity>(xf));
+    o.q_nb = fusion::quat_from_vec<T>(fusion::seg<State::Orientation>(xf));
+    const auto& Pf = nav.filter().error_covariance();
+    o.sigma_p_n = fusion::cov<State::Position, State::Position>(Pf).diagonal().cwiseSqrt();
+    o.sigma_v_n = fusion::cov<State::Velocity, State::Velocity>(Pf).diagonal().cwiseSqrt();
+    o.phase = nav.phase();
+  }
   imunav::TrajectoryRow r;
   r.t = static_cast<double>(o.t_us) * 1e-6;
   const Eigen::Vector3d p = o.p_n.template cast<double>();
@@ -108,9 +121,10 @@ void append(std::string& out, const V& v) {
   out.append(reinterpret_cast<const char*>(&v), sizeof(V));
 }
 
+// hs: the host's setup (OnlineRunOptions::host_setup), or none.
 template <typename T, class Layout>
 void run(const imunav::Dataset& data, const imunav::Config& config, const OnlineRunOptions& opt,
-         const std::vector<std::size_t>& fixes, bool mag_on, OnlineRunSummary& sum,
+         const std::vector<std::size_t>& fixes, bool mag_on, const HostStart* hs, OnlineRunSummary& sum,
          const std::function<void(const imunav::TrajectoryRow&)>& row) {
   online::Config<T> cfg = online::config_from_c<T>(sum.config);
   // The scale-factor states' prior and random walks (the C API has no scale-factor states).
@@ -119,6 +133,14 @@ void run(const imunav::Dataset& data, const imunav::Config& config, const Online
   cfg.scale_noise.gyroscope_scale_noise.setConstant(static_cast<T>(config.imu.scale_noise_gyro));
   cfg.scale_noise.accelerometer_scale_noise.setConstant(static_cast<T>(config.imu.scale_noise_accel));
   online::Engine<T, 128, 32, 8, 256, 512, Layout> nav(cfg);
+  if (hs) {
+    const OnlineSeed<Layout> seed = online_seed<Layout>(*hs);
+    sum.host_setup.seeded = seed.valid && nav.seed(to_us(data.imu.front().t), seed.lat_1e7, seed.lon_1e7,
+                                                   T(seed.height_m), seed.x.template cast<T>(),
+                                                   seed.P.template cast<T>(), seed.field_known);
+    if (!sum.host_setup.seeded)
+      sum.warnings.push_back("the host's alignment found no heading: the online engine aligns by itself");
+  }
   const double fs = sum.config.imu_rate_hz;
   const std::vector<Event> events = arrivals(data, fixes, mag_on, opt.gnss_arrival_delay_s);
   const bool stream = !opt.stream_path.empty();
@@ -148,6 +170,23 @@ void run(const imunav::Dataset& data, const imunav::Config& config, const Online
   double next_out = -INFINITY;
   std::size_t imu_pushes = 0;
   sum.first_navigating_t = NAN;
+  // A row at time t (the newest sample's, or with filter_rows the delayed filter's).
+  auto emit = [&](double t) {
+    const online::Phase phase = opt.filter_rows ? nav.phase() : nav.output().phase;
+    if (phase == online::Phase::Leveling) return;
+    if (phase == online::Phase::Navigating && std::isnan(sum.first_navigating_t)) sum.first_navigating_t = t;
+    if (nav.projection().valid() && !frame) {
+      proj.set_datum(nav.projection().lat0_1e7(), nav.projection().lon0_1e7(), double(nav.projection().h0()));
+      frame = std::make_unique<earth::LocalFrame>(
+          earth::Geodetic{proj.lat0_1e7() * 1e-7, proj.lon0_1e7() * 1e-7, proj.h0()});
+    }
+    if (out_dt > 0) {
+      if (t < next_out) return;
+      next_out = std::isfinite(next_out) ? next_out + out_dt * std::floor((t - next_out) / out_dt + 1.0) : t + out_dt;
+    }
+    row(row_of<T>(nav, proj, frame.get(), fs, opt.filter_rows));
+    ++sum.rows;
+  };
   for (const Event& e : events) {
     if (e.kind == 0) {
       const imunav::ImuSample& s = data.imu[e.index];
@@ -155,7 +194,8 @@ void run(const imunav::Dataset& data, const imunav::Config& config, const Online
       in.t_us = to_us(s.t);
       in.f_s = s.f_s.cast<T>();
       in.w_s = s.w_s.cast<T>();
-      nav.push_imu(in);
+      if (opt.filter_rows) nav.push_imu(in, [&] { emit(nav.filter_time_us() * 1e-6); });
+      else nav.push_imu(in);
       ++imu_pushes;
       if (stream) {
         imunav_replay_record rec = record(IMUNAV_REPLAY_IMU, in.t_us);
@@ -176,22 +216,13 @@ void run(const imunav::Dataset& data, const imunav::Config& config, const Online
           append(bytes, x);
         }
       }
-      const online::Output<T>& o = nav.output();
-      if (o.phase == online::Phase::Leveling) continue;
-      if (o.phase == online::Phase::Navigating && std::isnan(sum.first_navigating_t)) sum.first_navigating_t = s.t;
-      if (o.datum_valid && !frame) {
-        proj.set_datum(nav.projection().lat0_1e7(), nav.projection().lon0_1e7(), double(nav.projection().h0()));
-        frame = std::make_unique<earth::LocalFrame>(
-            earth::Geodetic{proj.lat0_1e7() * 1e-7, proj.lon0_1e7() * 1e-7, proj.h0()});
-      }
-      if (out_dt > 0) {
-        if (s.t < next_out) continue;
-        next_out = std::isfinite(next_out) ? next_out + out_dt * std::floor((s.t - next_out) / out_dt + 1.0) : s.t + out_dt;
-      }
-      row(row_of<T>(nav, proj, frame.get(), fs));
-      ++sum.rows;
+      if (!opt.filter_rows) emit(s.t);
     } else if (e.kind == 1) {
       const imunav::MagSample& m = data.mag[e.index];
+      if (hs && in_mag_excluded(hs->su, m.t)) {
+        ++sum.host_setup.mag_excluded;
+        continue;
+      }
       online::MagIn<T> in;
       in.t_us = to_us(m.t);
       in.m_s = m.m_s.cast<T>();
@@ -218,6 +249,9 @@ void run(const imunav::Dataset& data, const imunav::Config& config, const Online
       }
     }
   }
+  // The samples still in the horizon: the filter's rows go on to the last one.
+  if (opt.filter_rows)
+    while (nav.drain_one()) emit(nav.filter_time_us() * 1e-6);
   sum.counts = nav.counts();
   if (sum.counts.motion_leveled)
     sum.warnings.push_back(std::string("a start in motion: ") +
@@ -280,18 +314,32 @@ imunav_online_config online_config(const imunav::Dataset& data, const imunav::Co
   return c;
 }
 
-OnlineRunSummary run_online(const imunav::Dataset& data, const imunav::Config& config, const OnlineRunOptions& opt,
-                            const std::function<void(const imunav::TrajectoryRow&)>& row) {
-  if (!opt.stream_path.empty() && !opt.single_precision)
-    throw std::invalid_argument("the replay stream holds the float engine's output: it needs single_precision");
-  if (!opt.stream_path.empty() && opt.scale_factor_states)
-    throw std::invalid_argument("the replay stream is for the C API, which runs the 22-state filter: it cannot have "
-                                "the scale-factor states");
-  if (!(opt.gnss_arrival_delay_s >= 0) || !(opt.gnss_arrival_delay_s < opt.horizon_s))
-    throw std::invalid_argument("the GNSS arrival delay must be >= 0 and below the horizon (" +
-                                std::to_string(opt.horizon_s) + " s)");
-  OnlineRunSummary sum;
+namespace {
+
+// The run after the options are checked; hs: the host's setup (data and config are then its).
+void run_checked(const imunav::Dataset& data, const imunav::Config& config, const OnlineRunOptions& opt,
+                 const HostStart* hs, OnlineRunSummary& sum,
+                 const std::function<void(const imunav::TrajectoryRow&)>& row) {
   sum.config = online_config(data, config, opt, sum);
+  if (hs) {
+    // The host's decisions in place of the configuration's (online_config read those).
+    const Setup& su = hs->su;
+    OnlineHostSetup& h = sum.host_setup;
+    h.used = true;
+    h.heading_source = hs->heading.known ? hs->heading.source : "";
+    h.platform = hs->sum.platform.mode;
+    sum.config.vehicle = su.nhc_on;
+    sum.config.walking = su.walk_on;
+    put(su.C_vb, sum.config.C_vb);
+    if (su.nhc_on) h.mount_rpy_deg = hs->sum.platform.mount_rpy_deg;
+    h.time_offset_s = hs->sum.gnss_time_offset_s;
+    h.velocity_lag_s = hs->sum.gnss_time_offset_estimate.velocity_lag_s;
+    h.correlation_noise_scale = config.gnss.correlation_noise_scale;
+    sum.config.use_mag = su.mag_on && su.mag_fuse;
+    sum.config.mag_noise_uT = static_cast<float>(config.mag.noise_ut * su.mag_noise_scale);
+    h.mag = su.mag_on ? hs->sum.mag_judge.status : "off";
+    for (const std::string& w : hs->sum.warnings) sum.warnings.push_back(w);
+  }
   // A fix arrives gnss_arrival_delay_s after its stamp and describes the stamp minus the
   // receiver's latency: the horizon must hold both, or every fix would come too late.
   const double behind = opt.gnss_arrival_delay_s + std::max(0.0, config.gnss.time_offset_s);
@@ -311,14 +359,38 @@ OnlineRunSummary run_online(const imunav::Dataset& data, const imunav::Config& c
     sum.gnss_not_pushed = data.gnss.size();
   const bool mag_on = sum.config.use_mag != 0;
   if (opt.scale_factor_states) {
-    if (opt.single_precision) run<float, fusion::ScaleFactors>(data, config, opt, fixes, mag_on, sum, row);
-    else run<double, fusion::ScaleFactors>(data, config, opt, fixes, mag_on, sum, row);
+    if (opt.single_precision) run<float, fusion::ScaleFactors>(data, config, opt, fixes, mag_on, hs, sum, row);
+    else run<double, fusion::ScaleFactors>(data, config, opt, fixes, mag_on, hs, sum, row);
   } else {
-    if (opt.single_precision) run<float, fusion::Marg22>(data, config, opt, fixes, mag_on, sum, row);
-    else run<double, fusion::Marg22>(data, config, opt, fixes, mag_on, sum, row);
+    if (opt.single_precision) run<float, fusion::Marg22>(data, config, opt, fixes, mag_on, hs, sum, row);
+    else run<double, fusion::Marg22>(data, config, opt, fixes, mag_on, hs, sum, row);
   }
   if (config.gnss.velocity_lag_s != 0)
     sum.warnings.push_back("gnss.velocity_lag_s is not applied by the online engine (gnss.time_offset_s is)");
+}
+
+}  // namespace
+
+OnlineRunSummary run_online(const imunav::Dataset& data, const imunav::Config& config, const OnlineRunOptions& opt,
+                            const std::function<void(const imunav::TrajectoryRow&)>& row) {
+  if (!opt.stream_path.empty() && !opt.single_precision)
+    throw std::invalid_argument("the replay stream holds the float engine's output: it needs single_precision");
+  if (!opt.stream_path.empty() && opt.scale_factor_states)
+    throw std::invalid_argument("the replay stream is for the C API, which runs the 22-state filter: it cannot have "
+                                "the scale-factor states");
+  if (!(opt.gnss_arrival_delay_s >= 0) || !(opt.gnss_arrival_delay_s < opt.horizon_s))
+    throw std::invalid_argument("the GNSS arrival delay must be >= 0 and below the horizon (" +
+                                std::to_string(opt.horizon_s) + " s)");
+  if (opt.host_setup && !opt.stream_path.empty())
+    throw std::invalid_argument("the replay stream is for the C API, which starts by itself: it cannot have the host's setup");
+  OnlineRunSummary sum;
+  if (opt.host_setup) {
+    auto hs = std::make_unique<HostStart>();
+    host_start(data, config, *hs);
+    run_checked(hs->data, hs->config, opt, hs.get(), sum, row);
+  } else {
+    run_checked(data, config, opt, nullptr, sum, row);
+  }
   return sum;
 }
 

@@ -11,6 +11,7 @@
 #include "imunav/engine/batch.hpp"
 #include "imunav/engine/online_run.hpp"
 #include "imunav/io/config_loader.hpp"
+#include "imunav/io/dataset_reader.hpp"
 #include "imunav/online/c_config.hpp"
 #include "imunav/online/imunav_online.h"
 #include "imunav/sim/scenario.hpp"
@@ -164,6 +165,104 @@ TEST(OnlineEngine, ConfiguredLatencyIsHeldByTheHorizon) {
   EXPECT_GT(r.summary.config.horizon_s, 0.3f);
   ASSERT_FALSE(r.summary.warnings.empty());
   EXPECT_NE(r.summary.warnings.back().find("horizon is raised"), std::string::npos);
+}
+
+// A warm start (Engine::seed): started from a known state the engine navigates from the first
+// sample (no leveling, no heading search), and a seed comes before any push or not at all.
+TEST(OnlineEngine, ASeedStartsNavigatingAtTheFirstSample) {
+  const Dataset& d = drive();  // at rest for 10 s, then off: the alignment needs the motion
+  const online::Config<double> cfg = online::config_from_c<double>(
+      [&] { engine::OnlineRunSummary s; return engine::online_config(d, io::default_config(), {}, s); }());
+  using Nav = online::Engine<double>;
+  Nav nav(cfg);
+  const TruthSample& t0 = d.truth.front();
+  ASSERT_LT(std::abs(t0.t - d.imu.front().t), 0.02);  // at rest there: its state is the first sample's
+  Nav::StateVec x = Nav::StateVec::Zero();
+  fusion::seg<fusion::State::Orientation>(x) = t0.q_nb;
+  fusion::seg<fusion::State::Velocity>(x) = t0.v_ned;
+  Nav::Cov P = Nav::Cov::Identity() * 1e-6;
+  fusion::cov<fusion::State::Orientation, fusion::State::Orientation>(P) = Eigen::Matrix3d::Identity() * 1e-4;
+  fusion::cov<fusion::State::Position, fusion::State::Position>(P) = Eigen::Matrix3d::Identity() * 4.0;
+  const auto lat = static_cast<std::int32_t>(std::lround(t0.lat_deg * 1e7)), lon = static_cast<std::int32_t>(std::lround(t0.lon_deg * 1e7));
+  const auto t_us = [](double t) { return static_cast<std::int64_t>(std::llround(t * 1e6)); };
+  const auto yaw_of = [](const Eigen::Quaterniond& q) { return fusion::euler_from_quat<double>(q).z(); };
+  Nav::StateVec bad = x;
+  bad(0) = NAN;
+  EXPECT_FALSE(nav.seed(t_us(d.imu.front().t), lat, lon, t0.alt_m, bad, P, false));
+  ASSERT_TRUE(nav.seed(t_us(d.imu.front().t), lat, lon, t0.alt_m, x, P, false));
+  EXPECT_FALSE(nav.seed(t_us(d.imu.front().t), lat, lon, t0.alt_m, x, P, false));  // once
+  // Pushed up to the first truth epoch 20 s in (10 s of driving).
+  std::size_t k = 0;
+  while (k < d.truth.size() && d.truth[k].t < t0.t + 20.0) ++k;
+  ASSERT_LT(k, d.truth.size());
+  std::size_t g = 0;
+  for (std::size_t i = 0; i < d.imu.size() && d.imu[i].t <= d.truth[k].t + 1e-9; ++i) {
+    for (; g < d.gnss.size() && d.gnss[g].t <= d.imu[i].t; ++g) {
+      online::GnssIn<double> f;
+      f.t_us = t_us(d.gnss[g].t);
+      f.lat_1e7 = static_cast<std::int32_t>(std::lround(d.gnss[g].lat_deg * 1e7));
+      f.lon_1e7 = static_cast<std::int32_t>(std::lround(d.gnss[g].lon_deg * 1e7));
+      f.height_m = d.gnss[g].alt_m;
+      f.h_acc_m = d.gnss[g].h_acc_m;
+      f.v_acc_m = d.gnss[g].v_acc_m;
+      nav.push_gnss(f);
+    }
+    online::ImuIn<double> s;
+    s.t_us = t_us(d.imu[i].t);
+    s.f_s = d.imu[i].f_s;
+    s.w_s = d.imu[i].w_s;
+    nav.push_imu(s);
+    ASSERT_EQ(nav.phase(), online::Phase::Navigating) << "sample " << i;
+    if (i == 0) {  // the seed itself
+      EXPECT_TRUE(nav.output().datum_valid);
+      EXPECT_LT(nav.output().p_n.norm(), 1e-9);
+      EXPECT_NEAR(yaw_of(nav.output().q_nb), yaw_of(fusion::quat_from_vec<double>(t0.q_nb)), 1e-9);
+    }
+  }
+  EXPECT_FALSE(nav.seed(t_us(d.imu.front().t), lat, lon, t0.alt_m, x, P, false));  // not after a push
+  const online::Output<double>& o = nav.output();
+  ASSERT_NEAR(o.t_us * 1e-6, d.truth[k].t, 1e-6);
+  const double dyaw = yaw_of(o.q_nb) - yaw_of(fusion::quat_from_vec<double>(d.truth[k].q_nb));
+  EXPECT_LT(std::abs(std::remainder(dyaw, 2 * M_PI)), 0.5 * M_PI / 180);
+}
+
+// With the host's setup (`imunav online --host-setup`: latency, correlation, platform, the
+// alignment's initial state) and the delayed filter's rows (--filter-rows, every measurement up
+// to the row's time applied, as the host writes them) the online engine's forward run is the
+// host's within 5 %. On a phone-grade highway drive whose fixes are 0.15 s late, correlated
+// over seconds and 14 km from the start by its end (1.48 m against the host's 0.85 m before the
+// fix velocities went in as the grid's, local_projection.hpp), and on the real RTK walk.
+void expect_the_hosts_forward_run(const Dataset& d, const char* name) {
+  Config c = io::default_config();
+  c.smoother.enabled = false;
+  std::vector<TrajectoryRow> host;
+  const engine::FuseSummary hs = engine::fuse(d, c, [&](const TrajectoryRow& r) { host.push_back(r); });
+  engine::OnlineRunOptions opt;
+  opt.host_setup = true;
+  opt.filter_rows = true;
+  const OnlineRun r = run(d, opt, c);
+  const engine::OnlineHostSetup& h = r.summary.host_setup;
+  EXPECT_TRUE(h.used);
+  EXPECT_TRUE(h.seeded);
+  EXPECT_EQ(h.platform, hs.platform.mode);
+  EXPECT_EQ(h.time_offset_s, hs.gnss_time_offset_s);
+  // Every IMU sample a row, the samples left in the horizon at the end drained.
+  EXPECT_EQ(r.rows.size(), host.size());
+  EXPECT_NEAR(r.rows.back().t, host.back().t, 1e-6);  // the engine's microsecond clock
+  const double e_host = analysis::evaluate(host, d.truth).horizontal_rms_m;
+  const double e_online = analysis::evaluate(r.rows, d.truth).horizontal_rms_m;
+  std::printf("%s, forward: host %.3f m, online with the host's setup %.3f m\n", name, e_host, e_online);
+  EXPECT_LT(e_online, 1.05 * e_host) << name;
+  EXPECT_GT(e_online, 0.95 * e_host) << name;
+}
+
+TEST(OnlineEngine, WithTheHostsSetupTheForwardRunIsTheHosts) {
+  const Dataset d = sim::simulate(sim::load_scenario(kScenarios + "phone-highway.json"), 1);
+  expect_the_hosts_forward_run(d, "phone-highway seed 1");
+}
+
+TEST(OnlineEngine, WithTheHostsSetupTheRealWalkIsTheHosts) {
+  expect_the_hosts_forward_run(io::read_dataset(std::string(IMUNAV_SOURCE_DIR) + "/examples/rtk-walk"), "rtk-walk");
 }
 
 // What the Cortex-M4 runs (float) stays within the replay target of the host's double run.

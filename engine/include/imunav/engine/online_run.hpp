@@ -31,6 +31,30 @@ struct OnlineRunOptions {
   // with the replay stream (the C API runs the 22-state layout).
   bool scale_factor_states = false;
   int expect_every = 10;  // an EXPECT record after every k-th IMU push
+  // The host's setup first (what `imunav fuse` decides from the whole recording before its
+  // forward pass, which firmware cannot know at its start): the GNSS correlation and latency
+  // estimates applied to the fixes, the magnetometer judge (off, de-weighted, spans cut out),
+  // the platform detection with the vehicle mounting, and the engine started from the
+  // alignment's initial state (online::Engine::seed) when the alignment found a heading. Not
+  // with the replay stream (the C API starts by itself).
+  bool host_setup = false;
+  // Rows from the delayed filter at its own time (every measurement up to it applied, as the
+  // host's forward pass writes them; the samples left in the horizon at the end drained), not
+  // the output predicted to the newest sample (what firmware reads, corrected a horizon later).
+  bool filter_rows = false;
+};
+
+// With host_setup: what the host's setup decided.
+struct OnlineHostSetup {
+  bool used = false;
+  bool seeded = false;           // the engine started from the host's initial state
+  std::string heading_source;    // the host alignment's (mag | course | fixed; empty: none found)
+  std::string platform;          // vehicle | walking | none
+  Eigen::Vector3d mount_rpy_deg = Eigen::Vector3d::Zero();  // with the vehicle aid
+  double time_offset_s = 0, velocity_lag_s = 0;  // applied to the fixes
+  double correlation_noise_scale = 1;
+  std::string mag;               // the judge's status: used | deweighted | disabled (or off: no magnetometer)
+  std::size_t mag_excluded = 0;  // magnetometer samples in the judge's cut-out spans, not pushed
 };
 
 struct OnlineRunSummary {
@@ -41,6 +65,7 @@ struct OnlineRunSummary {
   std::size_t gnss_pending = 0, mag_pending = 0;  // still queued when the recording ended
   double first_navigating_t = 0;            // s; NaN when it never navigated
   ScaleFactorEstimate scale_factors;  // with scale_factor_states (scale_factors.hpp)
+  OnlineHostSetup host_setup;
   std::vector<std::string> warnings;
 };
 

@@ -109,6 +109,13 @@ class Engine {
 
   // ---- Input -------------------------------------------------------------------------------
   PushStatus push_imu(const ImuIn<T>& s) {
+    return push_imu(s, [] {});
+  }
+  // The same; on_step() after each IMU sample the delayed filter has propagated over (and the
+  // measurements before it), with filter() and filter_time_us() at that sample: the host's rows
+  // at the filter's own time.
+  template <class OnStep>
+  PushStatus push_imu(const ImuIn<T>& s, OnStep&& on_step) {
     ++counts_.imu.received;
     if (!s.f_s.allFinite() || !s.w_s.allFinite() || (have_newest_ && s.t_us <= newest_t_)) {
       ++counts_.imu.refused;
@@ -118,7 +125,7 @@ class Engine {
     imu_.push(b);  // the ring is never full here: process() below keeps a slot free
     have_newest_ = true;
     newest_t_ = s.t_us;
-    process();
+    process(on_step);
     output_.update(b, phase_, filter_, imu_, t_d_, cfg_.imu_rate_hz, cfg_.output_resync_s, projection_);
     return PushStatus::Queued;
   }
@@ -133,6 +140,45 @@ class Engine {
     if (!std::isfinite(s.height_m)) return refuse(counts_.gnss_position);
     if (started_ && s.t_us <= t_d_) return late(counts_.gnss_position);
     return queued(gnss_.insert(s), counts_.gnss_position);
+  }
+
+  // ---- A known start ------------------------------------------------------------------------
+  // A warm start: the state at the first IMU sample is known (from a post-processed run of the
+  // same recording, the previous run, another system), and leveling and the heading search are
+  // skipped. x and P in the engine's layout, navigation frame NED about the datum (lat, lon,
+  // height above the ellipsoid), from which x's position is measured; `field_known`: x's
+  // geomagnetic field is the site's (else the first magnetometer sample sets it). The first IMU
+  // sample pushed must be the one at t_us. Call after configure() and before any push; false
+  // (nothing changed) otherwise or for a non-finite x or P.
+  bool seed(std::int64_t t_us, std::int32_t lat_1e7, std::int32_t lon_1e7, T height_m, const StateVec& x, const Cov& P,
+            bool field_known) {
+    if (started_ || have_newest_ || !mag_.empty() || !gnss_.empty()) return false;
+    if (!x.allFinite() || !P.allFinite() || !std::isfinite(height_m)) return false;
+    projection_.set_datum(lat_1e7, lon_1e7, height_m);
+    fusion::FilterParams<T> p = filter_.params();
+    p.gravity = projection_.gravity();
+    filter_.set_params(p);
+    filter_.set_state(x);
+    filter_.set_error_covariance(P);
+    started_ = true;
+    t_d_ = t_us;
+    phase_ = Phase::Navigating;
+    field_known_ = field_known;
+    velocity_known_ = true;
+    output_.reset(filter_.state());
+    output_.mark_dirty();
+    return true;
+  }
+
+  // The end of a recording (nothing more will arrive): propagates the delayed filter over the
+  // oldest IMU sample still waiting in the horizon, and the measurements before it; false when
+  // none waits. The output is not carried on.
+  bool drain_one() {
+    if (imu_.empty()) return false;
+    const Sample s = imu_.front();
+    imu_.pop();
+    step(s);
+    return true;
   }
 
   // ---- Output ------------------------------------------------------------------------------
@@ -179,11 +225,13 @@ class Engine {
 
   // Propagates the delayed filter over every sample older than the horizon (and over the
   // oldest while the ring is full, so that a push always finds a free slot).
-  void process() {
+  template <class OnStep>
+  void process(OnStep&& on_step) {
     while (!imu_.empty() && (imu_.back().t_us - imu_.front().t_us >= horizon_us_ || imu_.full())) {
       const Sample s = imu_.front();
       imu_.pop();
       step(s);
+      on_step();
     }
   }
 
@@ -249,6 +297,7 @@ class Engine {
   void accumulate_level(const Sample& s);
 
   void set_attitude_covariance(Cov& P, T sigma_yaw) const;
+
   template <class B>
   static void diag(Cov& P, const Vec3& sigma) {
     P.template middleRows<B::err_dim>(B::err_idx).setZero();

@@ -1,0 +1,61 @@
+// The host's setup handed to the online engine (engine internal, online_run.cpp): what
+// `imunav fuse` decides from the whole recording before its forward pass, and which firmware
+// cannot know when it starts (it has not seen the recording yet): the GNSS correlation and
+// latency estimates, the magnetometer judge, the platform detection with the vehicle mounting,
+// and the initial state of the alignment (its first pass carried back to the first sample).
+// `imunav online --host-setup` runs the online engine from there, so that what differs between
+// the two engines' forward runs is the engines themselves, not what they know at the start.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "imunav/base/config.hpp"
+#include "imunav/base/dataset.hpp"
+#include "imunav/engine/fuse.hpp"
+#include "imunav/fusion/filter.hpp"
+#include "initial_alignment.hpp"
+#include "setup.hpp"
+
+namespace imunav::engine {
+
+// The initial state at the first IMU sample in the layout L, NED about the datum (the start
+// position: x's position is 0 there, to the datum's 1e-7 deg rounding, about 1 cm).
+template <class L>
+struct OnlineSeed {
+  bool valid = false;  // false: the alignment found no heading (the engine aligns by itself)
+  std::int32_t lat_1e7 = 0, lon_1e7 = 0;
+  double height_m = 0;
+  typename fusion::ErrorStateFilter<double, L>::StateVector x;
+  typename fusion::ErrorStateFilter<double, L>::Covariance P;
+  bool field_known = false;  // x's field is the model's at the site
+};
+
+// Not copyable or movable: su points into data.
+struct HostStart {
+  HostStart() = default;
+  HostStart(const HostStart&) = delete;
+  HostStart& operator=(const HostStart&) = delete;
+
+  imunav::Dataset data;    // the recording with the latency (and velocity lag) applied to its fixes
+  imunav::Config config;   // the run's: frame NED, the estimates written in, none left to make
+  FuseSummary sum;         // what the setup recorded (alignment, platform, mag_judge, estimates, warnings)
+  Setup su;
+  InitialHeading heading;
+};
+
+// Runs the host's setup on `data` with `config` into `out`: the correlation estimate, the latency
+// estimate (as fuse() makes them, when asked for and not given), the fixes moved by the latency,
+// then start_run(). Library errors throw as fuse() does.
+void host_start(const imunav::Dataset& data, const imunav::Config& config, HostStart& out);
+
+// The alignment's initial state (Pass::begin), for the online engine's Engine::seed.
+template <class L>
+OnlineSeed<L> online_seed(const HostStart& hs);
+
+// Whether a magnetometer sample at t lies in a span the judge cut out (Setup::mag_excluded).
+bool in_mag_excluded(const Setup& su, double t);
+
+}  // namespace imunav::engine
