@@ -41,6 +41,23 @@ imunav_online* imunav_online_init(imunav_online_storage* storage, const imunav_o
   return reinterpret_cast<imunav_online*>(new (storage->bytes) Engine(imunav::online::config_from_c<float>(*cfg)));
 }
 
+int imunav_online_seed(imunav_online* nav, const imunav_online_pose* p) {
+  if (!nav || !p) return 0;
+  imunav::online::Pose<float> s;
+  s.t_us = p->t_us;
+  s.lat_1e7 = p->lat_1e7;
+  s.lon_1e7 = p->lon_1e7;
+  s.height_m = p->height_m;
+  s.q_nb = imunav::fusion::Quat<float>(p->q_nb[0], p->q_nb[1], p->q_nb[2], p->q_nb[3]);
+  s.v_n = vec(p->v_n);
+  s.gyro_bias_rad_s = vec(p->gyro_bias_rad_s);
+  s.sigma_att_n_rad = vec(p->sigma_att_rad);
+  s.sigma_v_m_s = p->sigma_v_m_s;
+  s.sigma_p_m = p->sigma_p_m;
+  if (!s.q_nb.coeffs().allFinite() || !(s.q_nb.norm() > 0.5f)) return 0;
+  return engine(nav)->seed_pose(s) ? 1 : 0;
+}
+
 int imunav_online_push_imu(imunav_online* nav, int64_t t_us, const float f_s[3], const float w_s[3]) {
   imunav::online::ImuIn<float> s;
   s.t_us = t_us;

@@ -226,6 +226,66 @@ TEST(OnlineEngine, ASeedStartsNavigatingAtTheFirstSample) {
   EXPECT_LT(std::abs(std::remainder(dyaw, 2 * M_PI)), 0.5 * M_PI / 180);
 }
 
+// The C API's warm start is the float engine's seed_pose: the same pose and pushes give the
+// same output; refused once the engine has started, for a NULL pose or a zero sigma.
+TEST(OnlineEngine, TheCApiStartsFromAPose) {
+  const Dataset& d = drive_with_mag();
+  engine::OnlineRunSummary sum;
+  const imunav_online_config cfg = engine::online_config(d, io::default_config(), {}, sum);
+  static imunav_online_storage storage;
+  imunav_online* c = imunav_online_init(&storage, &cfg);
+  ASSERT_NE(c, nullptr);
+  online::Engine<float> e(online::config_from_c<float>(cfg));
+  const TruthSample& t0 = d.truth.front();
+  imunav_online_pose pose{};
+  pose.t_us = std::llround(d.imu.front().t * 1e6);
+  pose.lat_1e7 = static_cast<std::int32_t>(std::lround(t0.lat_deg * 1e7));
+  pose.lon_1e7 = static_cast<std::int32_t>(std::lround(t0.lon_deg * 1e7));
+  pose.height_m = static_cast<float>(t0.alt_m);
+  for (int i = 0; i < 4; ++i) pose.q_nb[i] = static_cast<float>(t0.q_nb(i));
+  for (int i = 0; i < 3; ++i) pose.sigma_att_rad[i] = 0.01f;
+  pose.sigma_v_m_s = 0.1f;
+  pose.sigma_p_m = 2.0f;
+  EXPECT_EQ(imunav_online_seed(c, nullptr), 0);
+  imunav_online_pose flat = pose;
+  flat.sigma_p_m = 0;
+  EXPECT_EQ(imunav_online_seed(c, &flat), 0);
+  ASSERT_EQ(imunav_online_seed(c, &pose), 1);
+  online::Pose<float> p;
+  p.t_us = pose.t_us;
+  p.lat_1e7 = pose.lat_1e7;
+  p.lon_1e7 = pose.lon_1e7;
+  p.height_m = pose.height_m;
+  p.q_nb = Eigen::Quaternionf(pose.q_nb[0], pose.q_nb[1], pose.q_nb[2], pose.q_nb[3]);
+  p.sigma_att_n_rad.setConstant(0.01f);
+  p.sigma_v_m_s = 0.1f;
+  p.sigma_p_m = 2.0f;
+  ASSERT_TRUE(e.seed_pose(p));
+  for (std::size_t i = 0; d.imu[i].t < d.imu.front().t + 15.0; ++i) {  // the drive holds for 20 s
+    const Eigen::Vector3f f = d.imu[i].f_s.cast<float>(), w = d.imu[i].w_s.cast<float>();
+    const auto t = static_cast<std::int64_t>(std::llround(d.imu[i].t * 1e6));
+    imunav_online_push_imu(c, t, f.data(), w.data());
+    online::ImuIn<float> in;
+    in.t_us = t;
+    in.f_s = f;
+    in.w_s = w;
+    e.push_imu(in);
+  }
+  EXPECT_EQ(imunav_online_seed(c, &pose), 0);  // started
+  imunav_online_output out;
+  imunav_online_get_output(c, &out);
+  EXPECT_EQ(out.phase, IMUNAV_PHASE_NAVIGATING);
+  const online::Output<float>& o = e.output();
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(out.p_n[k], o.p_n(k), 1e-4f * (1.0f + std::abs(o.p_n(k))));
+  EXPECT_NEAR(out.q_nb[0], o.q_nb.w(), 1e-6f);
+  EXPECT_NEAR(out.q_nb[3], o.q_nb.z(), 1e-6f);
+  // 15 s at rest from the true pose: the heading held (the truth still t0's).
+  EXPECT_LT(std::abs(std::remainder(fusion::euler_from_quat<double>(o.q_nb.cast<double>()).z() -
+                                        fusion::euler_from_quat<double>(fusion::quat_from_vec<double>(t0.q_nb)).z(),
+                                    2 * M_PI)),
+            0.5 * M_PI / 180);
+}
+
 // With the host's setup (`imunav online --host-setup`: latency, correlation, platform, the
 // alignment's initial state) and the delayed filter's rows (--filter-rows, every measurement up
 // to the row's time applied, as the host writes them) the online engine's forward run is the

@@ -170,6 +170,28 @@ class Engine {
     return true;
   }
 
+  // The same from a pose (Pose): the gyro bias's, accelerometer bias's and magnetometer bias's
+  // priors as after leveling, the field the configured field_n_uT (else set by the first
+  // magnetometer sample).
+  bool seed_pose(const Pose<T>& s) {
+    if (!(s.sigma_att_n_rad.minCoeff() > T(0) && s.sigma_v_m_s > T(0) && s.sigma_p_m > T(0))) return false;
+    StateVec x = StateVec::Zero();
+    fusion::seg<fusion::State::Orientation>(x) = fusion::vec_from_quat<T>(s.q_nb.normalized());
+    fusion::seg<fusion::State::Velocity>(x) = s.v_n;
+    fusion::seg<fusion::State::DeltaAngleBias>(x) = s.gyro_bias_rad_s / cfg_.imu_rate_hz;
+    const bool field = cfg_.field_n_uT.squaredNorm() > T(0);
+    if (field) fusion::seg<fusion::State::GeomagneticField>(x) = cfg_.field_n_uT;
+    Cov P = Cov::Zero();
+    const Mat3 R = s.q_nb.normalized().toRotationMatrix();
+    fusion::cov<fusion::State::Orientation, fusion::State::Orientation>(P) =
+        R.transpose() * s.sigma_att_n_rad.cwiseAbs2().asDiagonal() * R;  // nav-axis sigmas, body-frame error
+    diag<fusion::State::Position>(P, Vec3::Constant(s.sigma_p_m));
+    diag<fusion::State::Velocity>(P, Vec3::Constant(s.sigma_v_m_s));
+    set_bias_priors(P);
+    diag<fusion::State::GeomagneticField>(P, Vec3::Constant(field ? cfg_.sigma_field_uT : cfg_.sigma_field_unknown_uT));
+    return seed(s.t_us, s.lat_1e7, s.lon_1e7, s.height_m, x, P, field);
+  }
+
   // The end of a recording (nothing more will arrive): propagates the delayed filter over the
   // oldest IMU sample still waiting in the horizon, and the measurements before it; false when
   // none waits. The output is not carried on.
@@ -297,7 +319,18 @@ class Engine {
   void accumulate_level(const Sample& s);
 
   void set_attitude_covariance(Cov& P, T sigma_yaw) const;
-
+  // The priors of the sensor errors a start does not measure: the gyro and accelerometer biases,
+  // the magnetometer bias and (with that layout) the scale factors.
+  void set_bias_priors(Cov& P) const {
+    const T fs = cfg_.imu_rate_hz;
+    diag<fusion::State::DeltaAngleBias>(P, Vec3::Constant(cfg_.sigma_gyro_bias_rad_s / fs));
+    diag<fusion::State::DeltaVelocityBias>(P, Vec3::Constant(cfg_.sigma_accel_bias_m_s2 / fs));
+    diag<fusion::State::MagnetometerBias>(P, Vec3::Constant(cfg_.sigma_mag_bias_uT));
+    if constexpr (Layout::scale_factors) {
+      diag<fusion::State::GyroscopeScale>(P, Vec3::Constant(cfg_.sigma_gyro_scale));
+      diag<fusion::State::AccelerometerScale>(P, Vec3::Constant(cfg_.sigma_accel_scale));
+    }
+  }
   template <class B>
   static void diag(Cov& P, const Vec3& sigma) {
     P.template middleRows<B::err_dim>(B::err_idx).setZero();

@@ -32,20 +32,13 @@ void Engine<T, kImuCapacity, kMagCapacity, kGnssCapacity, kStillCapacity, kStepC
   fusion::seg<fusion::State::MagnetometerBias>(x).setZero();
   filter_.set_state(x);
   Cov P = Cov::Zero();
-  const T fs = cfg_.imu_rate_hz;
   set_attitude_covariance(P, T(3.14159265358979323846));
   diag<fusion::State::Position>(P, projection_.valid() ? position_sigma(last_fix_) : Vec3::Constant(T(1e4)));
   // Not still: the device may be moving at any speed, which only the fixes will tell.
   diag<fusion::State::Velocity>(
       P, Vec3::Constant(still ? cfg_.sigma_velocity_m_s : std::max(cfg_.sigma_velocity_m_s, kSigmaVelocityMoving)));
-  diag<fusion::State::DeltaAngleBias>(P, Vec3::Constant(cfg_.sigma_gyro_bias_rad_s / fs));
-  diag<fusion::State::DeltaVelocityBias>(P, Vec3::Constant(cfg_.sigma_accel_bias_m_s2 / fs));
+  set_bias_priors(P);
   diag<fusion::State::GeomagneticField>(P, Vec3::Constant(cfg_.sigma_field_unknown_uT));
-  diag<fusion::State::MagnetometerBias>(P, Vec3::Constant(cfg_.sigma_mag_bias_uT));
-  if constexpr (Layout::scale_factors) {
-    diag<fusion::State::GyroscopeScale>(P, Vec3::Constant(cfg_.sigma_gyro_scale));
-    diag<fusion::State::AccelerometerScale>(P, Vec3::Constant(cfg_.sigma_accel_scale));
-  }
   filter_.set_error_covariance(P);
   // The detector's window holds the leveling's raw rates; from here it takes the rate without
   // the bias state (aids()), and the ZARU measures its mean plus that bias: a window of raw

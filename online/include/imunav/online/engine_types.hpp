@@ -143,6 +143,21 @@ struct Config {
   }
 };
 
+// A known pose at the first IMU sample for Engine::seed_pose (a warm start: stored at the last
+// shutdown, given by another system): the body's position, attitude and velocity with their
+// 1-sigmas, and the gyro bias when known. The other states start as after leveling.
+template <typename T>
+struct Pose {
+  std::int64_t t_us = 0;                  // the first IMU sample's time
+  std::int32_t lat_1e7 = 0, lon_1e7 = 0;  // the body's position
+  T height_m = T(0);
+  fusion::Quat<T> q_nb = fusion::Quat<T>::Identity();  // body -> NED
+  fusion::Vec3<T> v_n = fusion::Vec3<T>::Zero();       // NED, m/s
+  fusion::Vec3<T> gyro_bias_rad_s = fusion::Vec3<T>::Zero();
+  fusion::Vec3<T> sigma_att_n_rad = fusion::Vec3<T>::Constant(T(0.0174532925199432958));  // about N, E, D
+  T sigma_v_m_s = T(0.1), sigma_p_m = T(3);
+};
+
 struct SensorCounts {
   std::uint32_t received = 0;  // pushed
   std::uint32_t fused = 0;     // accepted by the filter

@@ -94,9 +94,27 @@ typedef struct {
   uint32_t motion_leveled, motion_leveled_heading;
 } imunav_online_counts;
 
+/* A warm start (online::Engine::seed_pose): the pose at the first IMU sample is known (stored at
+   the last shutdown, given by another system), so leveling and the heading search are skipped.
+   The gyro bias as given (0 when not known), the other sensor errors' priors as after leveling,
+   the field the configured field_n_uT (else set by the first magnetometer sample). */
+typedef struct {
+  int64_t t_us;              /* the time of the first IMU sample that will be pushed */
+  int32_t lat_1e7, lon_1e7;  /* the body's position, WGS84 */
+  float height_m;            /* above the ellipsoid */
+  float q_nb[4];             /* body -> NED, scalar first */
+  float v_n[3];              /* NED, m/s */
+  float gyro_bias_rad_s[3];  /* body axes */
+  float sigma_att_rad[3];    /* 1-sigma about north, east, down */
+  float sigma_v_m_s, sigma_p_m;
+} imunav_online_pose;
+
 void imunav_online_default_config(imunav_online_config* cfg);
 /* NULL when storage or cfg is NULL. */
 imunav_online* imunav_online_init(imunav_online_storage* storage, const imunav_online_config* cfg);
+/* Before any push: 1 when the engine starts from the pose, 0 when refused (after a push, a
+   non-finite value, NULL). */
+int imunav_online_seed(imunav_online* nav, const imunav_online_pose* pose);
 int imunav_online_push_imu(imunav_online* nav, int64_t t_us, const float f_s[3], const float w_s[3]);
 int imunav_online_push_mag(imunav_online* nav, int64_t t_us, const float m_s[3]);
 int imunav_online_push_gnss(imunav_online* nav, const imunav_online_gnss* fix);
