@@ -226,16 +226,90 @@ TEST(OnlineEngine, ASeedStartsNavigatingAtTheFirstSample) {
   EXPECT_LT(std::abs(std::remainder(dyaw, 2 * M_PI)), 0.5 * M_PI / 180);
 }
 
+// The C API's engine and the float engine it wraps, configured alike for a recording: the
+// same pushes go to both (push), and their outputs agree to the rounding (expect_same_output).
+struct CApiAndEngine {
+  explicit CApiAndEngine(const Dataset& d) : d(d) {
+    engine::OnlineRunSummary sum;
+    cfg = engine::online_config(d, io::default_config(), {}, sum);
+    c = imunav_online_init(&storage, &cfg);
+    e.configure(online::config_from_c<float>(cfg));
+  }
+  // The magnetometer samples and fixes up to IMU sample i, then the sample.
+  void push(std::size_t i) {
+    const ImuSample& s = d.imu[i];
+    for (; m < d.mag.size() && d.mag[m].t <= s.t; ++m) {
+      const Eigen::Vector3f v = d.mag[m].m_s.cast<float>();
+      const auto t = static_cast<std::int64_t>(std::llround(d.mag[m].t * 1e6));
+      imunav_online_push_mag(c, t, v.data());
+      online::MagIn<float> in;
+      in.t_us = t;
+      in.m_s = v;
+      e.push_mag(in);
+    }
+    for (; g < d.gnss.size() && d.gnss[g].t <= s.t; ++g) {
+      imunav_online_gnss fix{};
+      fix.t_us = std::llround(d.gnss[g].t * 1e6);
+      fix.lat_1e7 = static_cast<std::int32_t>(std::lround(d.gnss[g].lat_deg * 1e7));
+      fix.lon_1e7 = static_cast<std::int32_t>(std::lround(d.gnss[g].lon_deg * 1e7));
+      fix.height_m = static_cast<float>(d.gnss[g].alt_m);
+      fix.h_acc_m = static_cast<float>(d.gnss[g].h_acc_m);
+      fix.v_acc_m = static_cast<float>(d.gnss[g].v_acc_m);
+      for (int k = 0; k < 3; ++k) fix.v_n[k] = static_cast<float>(d.gnss[g].v_ned(k));
+      fix.s_acc_m_s = static_cast<float>(d.gnss[g].s_acc_m_s);
+      imunav_online_push_gnss(c, &fix);
+      online::GnssIn<float> in;
+      in.t_us = fix.t_us;
+      in.lat_1e7 = fix.lat_1e7;
+      in.lon_1e7 = fix.lon_1e7;
+      in.height_m = fix.height_m;
+      in.h_acc_m = fix.h_acc_m;
+      in.v_acc_m = fix.v_acc_m;
+      in.v_n = Eigen::Vector3f(fix.v_n[0], fix.v_n[1], fix.v_n[2]);
+      in.s_acc_m_s = fix.s_acc_m_s;
+      e.push_gnss(in);
+    }
+    const Eigen::Vector3f f = s.f_s.cast<float>(), w = s.w_s.cast<float>();
+    const auto t = static_cast<std::int64_t>(std::llround(s.t * 1e6));
+    imunav_online_push_imu(c, t, f.data(), w.data());
+    online::ImuIn<float> in;
+    in.t_us = t;
+    in.f_s = f;
+    in.w_s = w;
+    e.push_imu(in);
+  }
+  // Not bit for bit: the two translation units compile the same templates with their own
+  // inlining, and with GCC's default FMA contraction under -march=native a product-sum rounds
+  // once or twice depending on it (built with -ffp-contract=off the two agreed bit for bit at
+  // bbca132). Adding two counters to Counts made the velocities differ in their last bit; a wrong
+  // conversion or a different engine would be off by far more than 1e-5 after thousands of samples.
+  void expect_same_output() const {
+    imunav_online_output out;
+    imunav_online_get_output(c, &out);
+    const online::Output<float>& o = e.output();
+    EXPECT_EQ(out.phase, static_cast<int>(o.phase));
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(out.p_n[k], o.p_n(k), 1e-4f * (1.0f + std::abs(o.p_n(k))));
+      EXPECT_NEAR(out.v_n[k], o.v_n(k), 1e-5f * (1.0f + std::abs(o.v_n(k))));
+    }
+    EXPECT_NEAR(out.q_nb[0], o.q_nb.w(), 1e-6f);
+    EXPECT_NEAR(out.q_nb[3], o.q_nb.z(), 1e-6f);
+  }
+
+  const Dataset& d;
+  imunav_online_config cfg{};
+  imunav_online_storage storage;
+  imunav_online* c = nullptr;
+  online::Engine<float> e;
+  std::size_t m = 0, g = 0;
+};
+
 // The C API's warm start is the float engine's seed_pose: the same pose and pushes give the
 // same output; refused once the engine has started, for a NULL pose or a zero sigma.
 TEST(OnlineEngine, TheCApiStartsFromAPose) {
   const Dataset& d = drive_with_mag();
-  engine::OnlineRunSummary sum;
-  const imunav_online_config cfg = engine::online_config(d, io::default_config(), {}, sum);
-  static imunav_online_storage storage;
-  imunav_online* c = imunav_online_init(&storage, &cfg);
-  ASSERT_NE(c, nullptr);
-  online::Engine<float> e(online::config_from_c<float>(cfg));
+  static CApiAndEngine both(d);  // static: the C API's storage is 24 KB
+  ASSERT_NE(both.c, nullptr);
   const TruthSample& t0 = d.truth.front();
   imunav_online_pose pose{};
   pose.t_us = std::llround(d.imu.front().t * 1e6);
@@ -246,11 +320,11 @@ TEST(OnlineEngine, TheCApiStartsFromAPose) {
   for (int i = 0; i < 3; ++i) pose.sigma_att_rad[i] = 0.01f;
   pose.sigma_v_m_s = 0.1f;
   pose.sigma_p_m = 2.0f;
-  EXPECT_EQ(imunav_online_seed(c, nullptr), 0);
+  EXPECT_EQ(imunav_online_seed(both.c, nullptr), 0);
   imunav_online_pose flat = pose;
   flat.sigma_p_m = 0;
-  EXPECT_EQ(imunav_online_seed(c, &flat), 0);
-  ASSERT_EQ(imunav_online_seed(c, &pose), 1);
+  EXPECT_EQ(imunav_online_seed(both.c, &flat), 0);
+  ASSERT_EQ(imunav_online_seed(both.c, &pose), 1);
   online::Pose<float> p;
   p.t_us = pose.t_us;
   p.lat_1e7 = pose.lat_1e7;
@@ -260,29 +334,14 @@ TEST(OnlineEngine, TheCApiStartsFromAPose) {
   p.sigma_att_n_rad.setConstant(0.01f);
   p.sigma_v_m_s = 0.1f;
   p.sigma_p_m = 2.0f;
-  ASSERT_TRUE(e.seed_pose(p));
-  for (std::size_t i = 0; d.imu[i].t < d.imu.front().t + 15.0; ++i) {  // the drive holds for 20 s
-    const Eigen::Vector3f f = d.imu[i].f_s.cast<float>(), w = d.imu[i].w_s.cast<float>();
-    const auto t = static_cast<std::int64_t>(std::llround(d.imu[i].t * 1e6));
-    imunav_online_push_imu(c, t, f.data(), w.data());
-    online::ImuIn<float> in;
-    in.t_us = t;
-    in.f_s = f;
-    in.w_s = w;
-    e.push_imu(in);
-  }
-  EXPECT_EQ(imunav_online_seed(c, &pose), 0);  // started
-  imunav_online_output out;
-  imunav_online_get_output(c, &out);
-  EXPECT_EQ(out.phase, IMUNAV_PHASE_NAVIGATING);
-  const online::Output<float>& o = e.output();
-  for (int k = 0; k < 3; ++k) EXPECT_NEAR(out.p_n[k], o.p_n(k), 1e-4f * (1.0f + std::abs(o.p_n(k))));
-  EXPECT_NEAR(out.q_nb[0], o.q_nb.w(), 1e-6f);
-  EXPECT_NEAR(out.q_nb[3], o.q_nb.z(), 1e-6f);
+  ASSERT_TRUE(both.e.seed_pose(p));
+  for (std::size_t i = 0; d.imu[i].t < d.imu.front().t + 15.0; ++i) both.push(i);  // the drive holds for 20 s
+  EXPECT_EQ(imunav_online_seed(both.c, &pose), 0);  // started
+  EXPECT_EQ(both.e.phase(), online::Phase::Navigating);
+  both.expect_same_output();
   // 15 s at rest from the true pose: the heading held (the truth still t0's).
-  EXPECT_LT(std::abs(std::remainder(fusion::euler_from_quat<double>(o.q_nb.cast<double>()).z() -
-                                        fusion::euler_from_quat<double>(fusion::quat_from_vec<double>(t0.q_nb)).z(),
-                                    2 * M_PI)),
+  const double yaw = fusion::euler_from_quat<double>(both.e.output().q_nb.cast<double>()).z();
+  EXPECT_LT(std::abs(std::remainder(yaw - fusion::euler_from_quat<double>(fusion::quat_from_vec<double>(t0.q_nb)).z(), 2 * M_PI)),
             0.5 * M_PI / 180);
 }
 
@@ -449,82 +508,20 @@ TEST(OnlineEngine, RefusesBadSamplesAndCountsLateOnes) {
 // The C API is the float engine: the same pushes give the same output (to the rounding of FMA
 // contraction) and counts.
 TEST(OnlineEngine, CApiIsTheFloatEngine) {
-  const Dataset& d = drive_with_mag();
-  engine::OnlineRunSummary sum;
-  const imunav_online_config cfg = engine::online_config(d, io::default_config(), {}, sum);
-  static imunav_online_storage storage;
-  imunav_online* c = imunav_online_init(&storage, &cfg);
-  ASSERT_NE(c, nullptr);
-  online::Engine<float> e(online::config_from_c<float>(cfg));
-  std::size_t m = 0, g = 0;
-  imunav_online_output out;
-  for (std::size_t i = 0; i < 6000; ++i) {
-    const ImuSample& s = d.imu[i];
-    while (m < d.mag.size() && d.mag[m].t <= s.t) {
-      const Eigen::Vector3f v = d.mag[m].m_s.cast<float>();
-      const auto t = static_cast<std::int64_t>(std::llround(d.mag[m].t * 1e6));
-      imunav_online_push_mag(c, t, v.data());
-      online::MagIn<float> in;
-      in.t_us = t;
-      in.m_s = v;
-      e.push_mag(in);
-      ++m;
-    }
-    while (g < d.gnss.size() && d.gnss[g].t <= s.t) {
-      imunav_online_gnss fix{};
-      fix.t_us = std::llround(d.gnss[g].t * 1e6);
-      fix.lat_1e7 = static_cast<std::int32_t>(std::lround(d.gnss[g].lat_deg * 1e7));
-      fix.lon_1e7 = static_cast<std::int32_t>(std::lround(d.gnss[g].lon_deg * 1e7));
-      fix.height_m = static_cast<float>(d.gnss[g].alt_m);
-      fix.h_acc_m = static_cast<float>(d.gnss[g].h_acc_m);
-      fix.v_acc_m = static_cast<float>(d.gnss[g].v_acc_m);
-      for (int k = 0; k < 3; ++k) fix.v_n[k] = static_cast<float>(d.gnss[g].v_ned(k));
-      fix.s_acc_m_s = static_cast<float>(d.gnss[g].s_acc_m_s);
-      imunav_online_push_gnss(c, &fix);
-      online::GnssIn<float> in;
-      in.t_us = fix.t_us;
-      in.lat_1e7 = fix.lat_1e7;
-      in.lon_1e7 = fix.lon_1e7;
-      in.height_m = fix.height_m;
-      in.h_acc_m = fix.h_acc_m;
-      in.v_acc_m = fix.v_acc_m;
-      in.v_n = Eigen::Vector3f(fix.v_n[0], fix.v_n[1], fix.v_n[2]);
-      in.s_acc_m_s = fix.s_acc_m_s;
-      e.push_gnss(in);
-      ++g;
-    }
-    const Eigen::Vector3f f = s.f_s.cast<float>(), w = s.w_s.cast<float>();
-    const auto t = static_cast<std::int64_t>(std::llround(s.t * 1e6));
-    imunav_online_push_imu(c, t, f.data(), w.data());
-    online::ImuIn<float> in;
-    in.t_us = t;
-    in.f_s = f;
-    in.w_s = w;
-    e.push_imu(in);
-  }
-  imunav_online_get_output(c, &out);
-  const online::Output<float>& o = e.output();
-  EXPECT_EQ(out.phase, static_cast<int>(o.phase));
-  EXPECT_EQ(out.phase, IMUNAV_PHASE_NAVIGATING);
-  // Not bit for bit: the two translation units compile the same templates with their own
-  // inlining (the likely cause, not shown: with GCC's default FMA contraction under -march=native
-  // a product-sum rounds once or twice depending on it). Adding two counters to Counts made the
-  // velocities differ in their last bit (3.59907 both as printed); a wrong
-  // conversion or a different engine would be off by far more than 1e-5 after 6,000 samples.
-  for (int k = 0; k < 3; ++k) {
-    EXPECT_NEAR(out.p_n[k], o.p_n(k), 1e-4f * (1.0f + std::abs(o.p_n(k))));
-    EXPECT_NEAR(out.v_n[k], o.v_n(k), 1e-5f * (1.0f + std::abs(o.v_n(k))));
-  }
-  EXPECT_NEAR(out.q_nb[0], o.q_nb.w(), 1e-6f);
-  EXPECT_NEAR(out.q_nb[3], o.q_nb.z(), 1e-6f);
+  static CApiAndEngine both(drive_with_mag());
+  ASSERT_NE(both.c, nullptr);
+  for (std::size_t i = 0; i < 6000; ++i) both.push(i);
+  EXPECT_EQ(both.e.phase(), online::Phase::Navigating);
+  both.expect_same_output();
+  const online::Counts& e = both.e.counts();
   imunav_online_counts k;
   std::memset(&k, 0xFF, sizeof k);  // a field the C API leaves unwritten differs from the engine's
-  imunav_online_get_counts(c, &k);
-  EXPECT_EQ(k.mag.fused, e.counts().mag.fused);
+  imunav_online_get_counts(both.c, &k);
+  EXPECT_EQ(k.mag.fused, e.mag.fused);
   EXPECT_GT(k.mag.fused, 0u);
-  EXPECT_EQ(k.gnss_position.fused, e.counts().gnss_position.fused);
-  EXPECT_EQ(k.motion_leveled, e.counts().motion_leveled);
-  EXPECT_EQ(k.motion_leveled_heading, e.counts().motion_leveled_heading);
+  EXPECT_EQ(k.gnss_position.fused, e.gnss_position.fused);
+  EXPECT_EQ(k.motion_leveled, e.motion_leveled);
+  EXPECT_EQ(k.motion_leveled_heading, e.motion_leveled_heading);
 }
 
 }  // namespace
