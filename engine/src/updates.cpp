@@ -205,7 +205,7 @@ void PassOf<L>::apply_aids(std::size_t k) {
   // beyond vehicle.still_accel_change_m_s2 ends it; before that (a device settling into rest) the
   // anchor follows. The anchor is taken anew once the detector let go. A hand-held device sways
   // at rest, which this would cut into pieces: walking mode, and free-inertial stretches where a
-  // ZUPT is all there is, do without. (The online engine's detector anchors in every mode.)
+  // ZUPT is all there is, do without (the online engine the same: Engine::checked()).
   const bool checked = su_.nhc_on || (aided && !su_.walk_on);
   if (checked) {
     const Eigen::Vector3d& f_b = su_.still_det.mean_f_b[k];

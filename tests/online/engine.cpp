@@ -380,6 +380,15 @@ TEST(OnlineEngine, WithTheHostsSetupTheForwardRunIsTheHosts) {
   expect_the_hosts_forward_run(d, "phone-highway seed 1");
 }
 
+// A walk with 151 s indoors on the walking aid: the online ZUPT took still windows only while
+// the specific force stayed at the still period's start (the anchor the host applies with the
+// vehicle aid and while GNSS aids, not walking: a hand-held device sways at rest), and was 12 %
+// worse than the host (160 ZUPTs against the host's 360).
+TEST(OnlineEngine, WithTheHostsSetupTheWalkIndoorsIsTheHosts) {
+  const Dataset d = sim::simulate(sim::load_scenario(kScenarios + "walk-indoors.json"), 1);
+  expect_the_hosts_forward_run(d, "walk-indoors seed 1");
+}
+
 TEST(OnlineEngine, WithTheHostsSetupTheRealWalkIsTheHosts) {
   expect_the_hosts_forward_run(io::read_dataset(std::string(IMUNAV_SOURCE_DIR) + "/examples/rtk-walk"), "rtk-walk");
 }

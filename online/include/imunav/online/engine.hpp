@@ -494,7 +494,7 @@ class Engine {
     // The rate without the gyro's zero-rate offset (the bias state, rad/s): a consumer gyro's
     // offset of a few deg/s would otherwise keep the device from ever looking still.
     const Vec3 b_w = fusion::seg<fusion::State::DeltaAngleBias>(filter_.state()) * cfg_.imu_rate_hz;
-    const bool still = still_.add(s.f_b, s.w_b - b_w, g());
+    const bool anchored = still_.add(s.f_b, s.w_b - b_w, g());
     typename StepDetector<T, kStepCapacity>::Step step;
     if (cfg_.walking && steps_.add(s.t_us, s.f_b.norm(), step) && phase_ == Phase::Navigating) {
       ++counts_.steps;
@@ -513,6 +513,9 @@ class Engine {
     }
     if (cfg_.zupt && zupt_every_ > 0 && ++since_zupt_ >= zupt_every_) {
       since_zupt_ = 0;
+      // The still period's anchor (the mean specific force where it began) where the host's pass
+      // checks it: with the vehicle aid, and without a platform aid while GNSS aids; not walking.
+      const bool still = checked(s.t_us) ? anchored : still_.quiet();
       if (still && filter_.velocity().norm() < cfg_.zupt_max_speed_m_s && at_rest(s.t_us)) {
         const T n2 = cfg_.zupt_noise_m_s * cfg_.zupt_noise_m_s;
         const auto st = nudge([&] { return filter_.fuse_zero_velocity(Mat3::Identity() * n2, cfg_.zupt_gate_nis).status; });
@@ -547,10 +550,14 @@ class Engine {
   // specific force is gravity; in vehicle mode also no ZUPT above the aid's minimum speed (the
   // filter's estimate); in vehicle mode, and without the walking aid while GNSS aids, the rate is
   // the gyro bias (a car pulling away smoothly turns a little, a hand-held walker sways).
+  bool aided(std::int64_t t_us) const {
+    return last_fused_fix_us_ != 0 && dt_of(t_us - last_fused_fix_us_) < cfg_.zupt_aided_window_s;
+  }
+  // Whether a still window gets the host's further checks (the anchor, the rate against the bias).
+  bool checked(std::int64_t t_us) const { return cfg_.vehicle || (!cfg_.walking && aided(t_us)); }
   bool at_rest(std::int64_t t_us) const {
     if (!force_is_gravity(filter_, still_.mean_force(), cfg_.still.gravity_tol_m_s2)) return false;
-    const bool aided = last_fused_fix_us_ != 0 && dt_of(t_us - last_fused_fix_us_) < cfg_.zupt_aided_window_s;
-    if (!cfg_.vehicle && (cfg_.walking || !aided)) return true;
+    if (!checked(t_us)) return true;
     if (cfg_.vehicle && filter_.velocity().norm() > cfg_.vehicle_min_speed_m_s) return false;  // still needs a stop
     // The detector's rate has the bias state taken out already.
     return rate_is_bias(filter_, Vec3(still_.mean_rate() / cfg_.imu_rate_hz), cfg_.zaru_noise_rad_s / cfg_.imu_rate_hz,

@@ -114,6 +114,11 @@ class StillDetector {
     resum();
   }
 
+  // The norms alone (std(|f|), |mean |f| - g|, mean |w|) of the last window added, without the
+  // anchor of the still period's specific force: what the host's pass takes as still in walking
+  // mode, and without a platform aid while no GNSS aids (a hand-held device sways at rest).
+  bool quiet() const { return quiet_; }
+
   // Adds one sample; returns whether the window ending at it is still (false until it is full).
   bool add(const Vec3& f_b, const Vec3& w_b, T g) {
     const T a = f_b.norm(), r = w_b.norm();
