@@ -135,10 +135,13 @@ void run(const imunav::Dataset& data, const imunav::Config& config, const Online
   online::Engine<T, 128, 32, 8, 256, 512, Layout> nav(cfg);
   if (hs) {
     const OnlineSeed<Layout> seed = online_seed<Layout>(*hs);
-    sum.host_setup.seeded = seed.valid && nav.seed(to_us(data.imu.front().t), seed.lat_1e7, seed.lon_1e7,
-                                                   T(seed.height_m), seed.x.template cast<T>(),
-                                                   seed.P.template cast<T>(), seed.field_known);
-    if (!sum.host_setup.seeded)
+    const std::int64_t t0 = to_us(data.imu.front().t);
+    const auto x = seed.x.template cast<T>().eval();
+    const auto P = seed.P.template cast<T>().eval();
+    sum.host_setup.seeded = seed.valid && (seed.datum ? nav.seed(t0, seed.lat_1e7, seed.lon_1e7, T(seed.height_m), x, P,
+                                                                  seed.field_known)
+                                                       : nav.seed(t0, x, P, seed.field_known));
+    if (!seed.valid)
       sum.warnings.push_back("the host's alignment found no heading: the online engine aligns by itself");
   }
   const double fs = sum.config.imu_rate_hz;

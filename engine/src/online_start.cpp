@@ -46,12 +46,15 @@ void host_start(const imunav::Dataset& data, const imunav::Config& config, HostS
 template <class L>
 OnlineSeed<L> online_seed(const HostStart& hs) {
   OnlineSeed<L> s;
-  if (!hs.heading.known || !hs.su.gnss_on || !has_geodetic_reference(hs.sum)) return s;
+  if (!hs.heading.known) return s;
   FuseSummary scratch = hs.sum;
   PassOf<L> pass(hs.data, hs.config, hs.su, scratch);
   pass.begin(hs.heading, nullptr);
   s.x = pass.filter().state();
   s.P = pass.filter().error_covariance();
+  s.field_known = hs.su.mag_on && hs.sum.reference_source != "none";
+  s.valid = true;
+  if (!hs.su.gnss_on || !has_geodetic_reference(hs.sum)) return s;
   // The datum at the start position: the engine's frame (arc lengths from its datum) and the
   // host's tangent plane agree there.
   const Eigen::Vector3d p0 = fusion::seg<fusion::State::Position>(s.x);
@@ -60,8 +63,7 @@ OnlineSeed<L> online_seed(const HostStart& hs) {
   s.lon_1e7 = static_cast<std::int32_t>(std::lround(g.lon_deg * 1e7));
   s.height_m = g.alt_m;
   fusion::seg<fusion::State::Position>(s.x).setZero();
-  s.field_known = hs.su.mag_on && hs.sum.reference_source != "none";
-  s.valid = true;
+  s.datum = true;
   return s;
 }
 

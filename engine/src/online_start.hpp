@@ -22,10 +22,12 @@
 namespace imunav::engine {
 
 // The initial state at the first IMU sample in the layout L, NED about the datum (the start
-// position: x's position is 0 there, to the datum's 1e-7 deg rounding, about 1 cm).
+// position: x's position is 0 there, to the datum's 1e-7 deg rounding, about 1 cm), or relative
+// to the start when there is no geodetic reference.
 template <class L>
 struct OnlineSeed {
   bool valid = false;  // false: the alignment found no heading (the engine aligns by itself)
+  bool datum = false;  // false: no geodetic reference (no fix): x's position relative to the start
   std::int32_t lat_1e7 = 0, lon_1e7 = 0;
   double height_m = 0;
   typename fusion::ErrorStateFilter<double, L>::StateVector x;

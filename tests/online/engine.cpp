@@ -220,6 +220,16 @@ TEST(OnlineEngine, ASeedStartsNavigatingAtTheFirstSample) {
     }
   }
   EXPECT_FALSE(nav.seed(t_us(d.imu.front().t), lat, lon, t0.alt_m, x, P, false));  // not after a push
+  // Without a position (no fix, none expected: a logger indoors) the start is relative.
+  Nav relative(cfg);
+  ASSERT_TRUE(relative.seed(t_us(d.imu.front().t), x, P, false));
+  online::ImuIn<double> first;
+  first.t_us = t_us(d.imu.front().t);
+  first.f_s = d.imu.front().f_s;
+  first.w_s = d.imu.front().w_s;
+  relative.push_imu(first);
+  EXPECT_EQ(relative.phase(), online::Phase::Navigating);
+  EXPECT_FALSE(relative.output().datum_valid);
   const online::Output<double>& o = nav.output();
   ASSERT_NEAR(o.t_us * 1e-6, d.truth[k].t, 1e-6);
   const double dyaw = yaw_of(o.q_nb) - yaw_of(fusion::quat_from_vec<double>(d.truth[k].q_nb));

@@ -28,6 +28,7 @@
 //               until it is good enough.
 //   Navigating  everything fused; `reset_after_gated` position fixes gated in a row reset the
 //               position (and velocity) to the fix.
+// A warm start (seed, seed_pose: the state at the first sample known) begins in Navigating.
 #pragma once
 
 #include <cmath>
@@ -152,22 +153,17 @@ class Engine {
   // (nothing changed) otherwise or for a non-finite x or P.
   bool seed(std::int64_t t_us, std::int32_t lat_1e7, std::int32_t lon_1e7, T height_m, const StateVec& x, const Cov& P,
             bool field_known) {
-    if (started_ || have_newest_ || !mag_.empty() || !gnss_.empty()) return false;
-    if (!x.allFinite() || !P.allFinite() || !std::isfinite(height_m)) return false;
+    if (!std::isfinite(height_m) || !can_seed(x, P)) return false;
     projection_.set_datum(lat_1e7, lon_1e7, height_m);
     fusion::FilterParams<T> p = filter_.params();
     p.gravity = projection_.gravity();
     filter_.set_params(p);
-    filter_.set_state(x);
-    filter_.set_error_covariance(P);
-    started_ = true;
-    t_d_ = t_us;
-    phase_ = Phase::Navigating;
-    field_known_ = field_known;
-    velocity_known_ = true;
-    output_.reset(filter_.state());
-    output_.mark_dirty();
-    return true;
+    return start_from(t_us, x, P, field_known);
+  }
+  // The same where no position is known (no fix yet, none expected): x's position is relative to
+  // the start until a fix sets the datum (as after leveling).
+  bool seed(std::int64_t t_us, const StateVec& x, const Cov& P, bool field_known) {
+    return can_seed(x, P) && start_from(t_us, x, P, field_known);
   }
 
   // The same from a pose (Pose): the gyro bias's, accelerometer bias's and magnetometer bias's
@@ -318,6 +314,22 @@ class Engine {
 
   void accumulate_level(const Sample& s);
 
+  // seed(): whether the engine may still be seeded (nothing pushed, x and P finite), and the start.
+  bool can_seed(const StateVec& x, const Cov& P) const {
+    return !started_ && !have_newest_ && mag_.empty() && gnss_.empty() && x.allFinite() && P.allFinite();
+  }
+  bool start_from(std::int64_t t_us, const StateVec& x, const Cov& P, bool field_known) {
+    filter_.set_state(x);
+    filter_.set_error_covariance(P);
+    started_ = true;
+    t_d_ = t_us;
+    phase_ = Phase::Navigating;
+    field_known_ = field_known;
+    velocity_known_ = true;
+    output_.reset(filter_.state());
+    output_.mark_dirty();
+    return true;
+  }
   void set_attitude_covariance(Cov& P, T sigma_yaw) const;
   // The priors of the sensor errors a start does not measure: the gyro and accelerometer biases,
   // the magnetometer bias and (with that layout) the scale factors.
@@ -402,10 +414,10 @@ class Engine {
 
   void on_gnss(const GnssIn<T>& fix) {
     remember_fix(fix);
+    const Vec3 z = projection_.to_ned(fix.lat_1e7, fix.lon_1e7, fix.height_m);
     // The fix's velocity as the grid's (local_projection.hpp), which the velocity state is.
     GnssIn<T> g = fix;
-    if (std::isfinite(g.v_n.x()) && std::isfinite(g.v_n.y()))
-      g.v_n = projection_.grid_velocity(projection_.to_ned(g.lat_1e7, g.lon_1e7, g.height_m), g.v_n);
+    if (std::isfinite(g.v_n.x()) && std::isfinite(g.v_n.y())) g.v_n = projection_.grid_velocity(z, g.v_n);
     last_fix_ = g;
     if (phase_ == Phase::Leveling) {  // the position is placed when leveling ends
       ++counts_.while_leveling;
@@ -415,7 +427,6 @@ class Engine {
       ++counts_.alignment_only;
       return;
     }
-    const Vec3 z = projection_.to_ned(g.lat_1e7, g.lon_1e7, g.height_m);
     const Vec3 sp = position_sigma(g);
     const Mat3 R = sp.cwiseProduct(sp).asDiagonal();
     const T yaw_before = forward_yaw();
@@ -546,15 +557,16 @@ class Engine {
     }
   }
 
-  // The host's checks on a still window (still_detector.hpp, as Pass::apply_aids makes them): the
-  // specific force is gravity; in vehicle mode also no ZUPT above the aid's minimum speed (the
-  // filter's estimate); in vehicle mode, and without the walking aid while GNSS aids, the rate is
-  // the gyro bias (a car pulling away smoothly turns a little, a hand-held walker sways).
+  // GNSS aids: a position fused within zupt_aided_window_s (the host's zupt.aided_window_s).
   bool aided(std::int64_t t_us) const {
     return last_fused_fix_us_ != 0 && dt_of(t_us - last_fused_fix_us_) < cfg_.zupt_aided_window_s;
   }
   // Whether a still window gets the host's further checks (the anchor, the rate against the bias).
   bool checked(std::int64_t t_us) const { return cfg_.vehicle || (!cfg_.walking && aided(t_us)); }
+  // The host's checks on a still window (still_detector.hpp, as Pass::apply_aids makes them): the
+  // specific force is gravity; in vehicle mode also no ZUPT above the aid's minimum speed (the
+  // filter's estimate); in vehicle mode, and without the walking aid while GNSS aids, the rate is
+  // the gyro bias (a car pulling away smoothly turns a little, a hand-held walker sways).
   bool at_rest(std::int64_t t_us) const {
     if (!force_is_gravity(filter_, still_.mean_force(), cfg_.still.gravity_tol_m_s2)) return false;
     if (!checked(t_us)) return true;
