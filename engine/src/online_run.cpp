@@ -272,13 +272,12 @@ void run(const imunav::Dataset& data, const imunav::Config& config, const Online
 
 }  // namespace
 
-imunav_online_config online_config(const imunav::Dataset& data, const imunav::Config& config, const OnlineRunOptions& opt,
-                                   OnlineRunSummary& sum) {
-  if (data.imu.size() < 2) throw InputError(data.dir, 0, "imu.csv", "fewer than two IMU samples", FieldKind::none);
-  FuseSummary fs_sum;
-  const Setup su = make_setup(data, config, fs_sum);
-  for (const std::string& w : fs_sum.warnings) sum.warnings.push_back(w);
+namespace {
 
+// The C configuration from a setup already made (make_setup, or the host's whole start_run) and
+// what it recorded in fs_sum (the reference, the field there).
+imunav_online_config c_config_of(const imunav::Dataset& data, const imunav::Config& config, const OnlineRunOptions& opt,
+                                 const Setup& su, const FuseSummary& fs_sum) {
   imunav_online_config c = online::default_c_config();
   c.imu_rate_hz = static_cast<float>(su.fs);
   const imunav::ProcessNoiseConfig& n = config.process_noise;
@@ -317,15 +316,27 @@ imunav_online_config online_config(const imunav::Dataset& data, const imunav::Co
   return c;
 }
 
+}  // namespace
+
+imunav_online_config online_config(const imunav::Dataset& data, const imunav::Config& config, const OnlineRunOptions& opt,
+                                   OnlineRunSummary& sum) {
+  if (data.imu.size() < 2) throw InputError(data.dir, 0, "imu.csv", "fewer than two IMU samples", FieldKind::none);
+  FuseSummary fs_sum;
+  const Setup su = make_setup(data, config, fs_sum);
+  for (const std::string& w : fs_sum.warnings) sum.warnings.push_back(w);
+  return c_config_of(data, config, opt, su, fs_sum);
+}
+
 namespace {
 
 // The run after the options are checked; hs: the host's setup (data and config are then its).
 void run_checked(const imunav::Dataset& data, const imunav::Config& config, const OnlineRunOptions& opt,
                  const HostStart* hs, OnlineRunSummary& sum,
                  const std::function<void(const imunav::TrajectoryRow&)>& row) {
-  sum.config = online_config(data, config, opt, sum);
+  // With the host's setup its make_setup stands (made once; its warnings come with the rest).
+  sum.config = hs ? c_config_of(data, config, opt, hs->su, hs->sum) : online_config(data, config, opt, sum);
   if (hs) {
-    // The host's decisions in place of the configuration's (online_config read those).
+    // The host's decisions in place of the configuration's (c_config_of read those).
     const Setup& su = hs->su;
     OnlineHostSetup& h = sum.host_setup;
     h.used = true;

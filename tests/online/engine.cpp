@@ -2,6 +2,7 @@
 // (engine::run_online), and its C API.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <vector>
@@ -375,6 +376,10 @@ void expect_the_hosts_forward_run(const Dataset& d, const char* name) {
   EXPECT_TRUE(h.seeded);
   EXPECT_EQ(h.platform, hs.platform.mode);
   EXPECT_EQ(h.time_offset_s, hs.gnss_time_offset_s);
+  // The host's setup made once: each of its warnings once.
+  std::vector<std::string> w = r.summary.warnings;
+  std::sort(w.begin(), w.end());
+  EXPECT_EQ(std::adjacent_find(w.begin(), w.end()), w.end()) << name;
   // Every IMU sample a row, the samples left in the horizon at the end drained.
   EXPECT_EQ(r.rows.size(), host.size());
   EXPECT_NEAR(r.rows.back().t, host.back().t, 1e-6);  // the engine's microsecond clock
@@ -400,7 +405,9 @@ TEST(OnlineEngine, WithTheHostsSetupTheWalkIndoorsIsTheHosts) {
 }
 
 TEST(OnlineEngine, WithTheHostsSetupTheRealWalkIsTheHosts) {
-  expect_the_hosts_forward_run(io::read_dataset(std::string(IMUNAV_SOURCE_DIR) + "/examples/rtk-walk"), "rtk-walk");
+  Dataset d = io::read_dataset(std::string(IMUNAV_SOURCE_DIR) + "/examples/rtk-walk");
+  d.info.start_utc.clear();  // a setup warning (the field's date guessed), which must come once
+  expect_the_hosts_forward_run(d, "rtk-walk");
 }
 
 // What the Cortex-M4 runs (float) stays within the replay target of the host's double run.
