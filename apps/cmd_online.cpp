@@ -103,6 +103,7 @@ int run_online_command(const OnlineArgs& a) {
                  {"gnss_velocity", counts_json(c.gnss_velocity)},
                  {"gnss_not_pushed", s.gnss_not_pushed},
                  {"imu_processed", c.imu_processed},
+                 {"imu_gaps", c.imu_gaps},
                  {"alignment_only", c.alignment_only},
                  {"gnss_while_leveling", c.while_leveling},
                  {"gnss_pending_at_end", s.gnss_pending},
@@ -118,6 +119,32 @@ int run_online_command(const OnlineArgs& a) {
                  {"covariance_repairs", c.covariance_repairs},
                  {"motion_leveled", c.motion_leveled},
                  {"motion_leveled_heading", c.motion_leveled_heading}};
+  // The delayed filter's updates per stream (its observer), as fuse's summary.json counts them.
+  {
+    const engine::OnlineNoteCounts& n = s.notes;
+    auto stream = [](const engine::OnlineStreamNotes& k) {
+      const double fused = static_cast<double>(k.fused);
+      return nlohmann::json{{"fused", k.fused},
+                            {"gated", k.gated},
+                            {"failed", k.failed},
+                            {"resets", k.resets},
+                            {"mean_nis", k.fused ? k.nis_sum / fused : 0.0},
+                            {"mean_dof", k.fused ? static_cast<double>(k.dof_sum) / fused : 0.0}};
+    };
+    j["updates"] = {{"gnss_position", stream(n.gnss_position)},
+                    {"gnss_velocity", stream(n.gnss_velocity)},
+                    {"mag", stream(n.mag)},
+                    {"zupt", stream(n.zupt)},
+                    {"zaru", stream(n.zaru)},
+                    {"vehicle", stream(n.vehicle)},
+                    {"steps", stream(n.steps)},
+                    {"covariance_repairs", n.covariance_repairs},
+                    {"events", {{"recorded", s.events.size()}, {"dropped", s.events_dropped}}}};
+  }
+  const std::string events_path = (fs::path(out) / "events.csv").string();
+  const std::string innovations_path = (fs::path(out) / "innovations.csv").string();
+  j["events"] = events_path;
+  j["innovations"] = innovations_path;
   if (s.scale_factors.estimated) j["scale_factors"] = engine::scale_factors_json(s.scale_factors);
   if (s.host_setup.used) {
     const engine::OnlineHostSetup& h = s.host_setup;
@@ -134,8 +161,10 @@ int run_online_command(const OnlineArgs& a) {
   j["warnings"] = s.warnings;
   if (!a.stream.empty()) j["replay_stream"] = a.stream;
   write_file_atomic((fs::path(out) / "summary.json").string(), j.dump(1) + "\n");
-  std::printf("trajectory: %s (%zu rows)\nsummary:    %s\n", traj.c_str(), s.rows,
-              (fs::path(out) / "summary.json").string().c_str());
+  io::write_events_csv(s.events, events_path);
+  io::write_innovations_csv(s.innovations, innovations_path);
+  std::printf("trajectory: %s (%zu rows)\nsummary:    %s\nevents:     %s\ninnovations: %s\n", traj.c_str(), s.rows,
+              (fs::path(out) / "summary.json").string().c_str(), events_path.c_str(), innovations_path.c_str());
   if (!a.stream.empty()) std::printf("replay stream: %s\n", a.stream.c_str());
   if (!a.quiet) {
     std::fprintf(stderr,
@@ -149,6 +178,10 @@ int run_online_command(const OnlineArgs& a) {
                  c.mag.received, c.mag.fused, c.mag.gated, c.mag_suspended, c.mag.late, c.mag.dropped);
     std::fprintf(stderr, "zupt: %u updates, %u gated; vehicle: %u updates; steps: %u detected, %u fused\n", c.zupt,
                  c.zupt_gated, c.vehicle, c.steps, c.steps_fused);
+    // Consistency at a glance: 1 when the innovations are as large as the filter expects.
+    auto per_dof = [](const engine::OnlineStreamNotes& k) { return k.dof_sum ? k.nis_sum / static_cast<double>(k.dof_sum) : NAN; };
+    std::fprintf(stderr, "mean NIS / dof (1 when consistent): gnss position %.2f, gnss velocity %.2f, magnetometer %.2f\n",
+                 per_dof(s.notes.gnss_position), per_dof(s.notes.gnss_velocity), per_dof(s.notes.mag));
     if (s.scale_factors.estimated) {
       const engine::ScaleFactorEstimate& k = s.scale_factors;
       std::fprintf(stderr,

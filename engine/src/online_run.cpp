@@ -116,6 +116,68 @@ imunav::TrajectoryRow row_of(const Nav& nav, const online::LocalProjection<doubl
   return r;
 }
 
+// The observer (online::Engine::set_observer): the notes into the summary's innovation records,
+// events and per-stream counts, in the host pass's vocabulary (io/run_csv.hpp).
+template <typename T>
+void take_note(void* context, const online::Note<T>& n) {
+  OnlineRunSummary& sum = *static_cast<OnlineRunSummary*>(context);
+  const double t = static_cast<double>(n.t_us) * 1e-6;
+  auto event = [&](EventStream stream, EventKind kind, double value) {
+    if (sum.events.size() < kMaxEvents) sum.events.push_back({t, stream, kind, value});
+    else ++sum.events_dropped;
+  };
+  if (n.kind == online::NoteKind::ImuGap) {
+    event(EventStream::Imu, EventKind::ImuGap, static_cast<double>(n.value));
+    return;
+  }
+  if (n.kind == online::NoteKind::CovarianceRepair) {
+    ++sum.notes.covariance_repairs;
+    event(EventStream::Filter, EventKind::CovarianceRepair, NAN);
+    return;
+  }
+  struct Target {
+    EventStream stream;
+    OnlineStreamNotes* counts;
+  };
+  OnlineNoteCounts& c = sum.notes;
+  Target to{EventStream::Filter, nullptr};
+  switch (n.stream) {
+    case online::NoteStream::GnssPosition: to = {EventStream::GnssPosition, &c.gnss_position}; break;
+    case online::NoteStream::GnssVelocity: to = {EventStream::GnssVelocity, &c.gnss_velocity}; break;
+    case online::NoteStream::Mag: to = {EventStream::Mag, &c.mag}; break;
+    case online::NoteStream::Zupt: to = {EventStream::Zupt, &c.zupt}; break;
+    case online::NoteStream::Zaru: to = {EventStream::Zaru, &c.zaru}; break;
+    case online::NoteStream::Vehicle: to = {EventStream::Nhc, &c.vehicle}; break;
+    case online::NoteStream::Step: to = {EventStream::Step, &c.steps}; break;
+    case online::NoteStream::Filter:
+    case online::NoteStream::Imu: return;  // no update comes from them
+  }
+  OnlineStreamNotes& k = *to.counts;
+  if (n.kind == online::NoteKind::PositionReset) {
+    ++k.resets;
+    event(to.stream, EventKind::Reset, NAN);
+    return;
+  }
+  const double nis = static_cast<double>(n.nis);
+  switch (n.status) {
+    case fusion::UpdateStatus::Accepted:
+      ++k.fused;
+      k.nis_sum += nis;
+      k.nll_sum += static_cast<double>(n.log_det_S) + nis;
+      k.dof_sum += n.dof;
+      break;
+    case fusion::UpdateStatus::Gated:
+      ++k.gated;
+      event(to.stream, EventKind::Gated, nis);
+      break;
+    case fusion::UpdateStatus::NumericalFailure:
+      ++k.failed;
+      event(to.stream, EventKind::NumericalFailure, nis);
+      return;  // no innovation to record
+  }
+  sum.innovations.push_back({t, to.stream, nis, n.dof, n.status == fusion::UpdateStatus::Gated});
+}
+
 template <class V>
 void append(std::string& out, const V& v) {
   out.append(reinterpret_cast<const char*>(&v), sizeof(V));
@@ -133,6 +195,7 @@ void run(const imunav::Dataset& data, const imunav::Config& config, const Online
   cfg.scale_noise.gyroscope_scale_noise.setConstant(static_cast<T>(config.imu.scale_noise_gyro));
   cfg.scale_noise.accelerometer_scale_noise.setConstant(static_cast<T>(config.imu.scale_noise_accel));
   online::Engine<T, 128, 32, 8, 256, 512, Layout> nav(cfg);
+  nav.set_observer(&take_note<T>, &sum);
   if (hs) {
     const OnlineSeed<Layout> seed = online_seed<Layout>(*hs);
     const std::int64_t t0 = to_us(data.imu.front().t);

@@ -112,6 +112,7 @@ void imunav_online_get_counts(const imunav_online* nav, imunav_online_counts* c)
   put(k.gnss_position, c->gnss_position);
   put(k.gnss_velocity, c->gnss_velocity);
   c->imu_processed = k.imu_processed;
+  c->imu_gaps = k.imu_gaps;
   c->alignment_only = k.alignment_only;
   c->while_leveling = k.while_leveling;
   c->pending_mag = static_cast<uint32_t>(engine(nav)->pending_mag());

@@ -81,6 +81,55 @@ TEST(OnlineEngine, NavigatesASimulatedDriveWithHonestSigmas) {
   EXPECT_LT(nees, 3.0);
 }
 
+// The observer (Engine::set_observer) is told every update the engine counts, with the NIS the
+// host writes to innovations.csv, and every gap in the IMU samples at its start. On a simulated
+// drive (white fixes of the reported accuracy, the simulator's noises those of the filter) the
+// GNSS innovations are as large as the filter expects: mean NIS / dof near 1.
+TEST(OnlineEngine, TheObserverIsToldEveryUpdateAndGap) {
+  Dataset d = drive_with_mag();
+  const double t_gap = d.imu.front().t + 40.0;
+  const auto first = std::find_if(d.imu.begin(), d.imu.end(), [&](const ImuSample& s) { return s.t > t_gap; });
+  const auto last = std::find_if(first, d.imu.end(), [&](const ImuSample& s) { return s.t > t_gap + 0.3; });
+  const double t_before = (first - 1)->t, gap = last->t - t_before;
+  d.imu.erase(first, last);
+  const OnlineRun r = run(d);
+  const online::Counts& c = r.summary.counts;
+  const engine::OnlineNoteCounts& n = r.summary.notes;
+  EXPECT_EQ(n.gnss_position.fused, c.gnss_position.fused);
+  EXPECT_EQ(n.gnss_position.gated, c.gnss_position.gated);
+  EXPECT_EQ(n.gnss_velocity.fused, c.gnss_velocity.fused);
+  EXPECT_EQ(n.gnss_velocity.gated, c.gnss_velocity.gated);
+  EXPECT_EQ(n.mag.fused, c.mag.fused);
+  EXPECT_EQ(n.mag.gated, c.mag.gated);
+  EXPECT_EQ(n.zupt.fused, c.zupt);
+  EXPECT_EQ(n.zupt.gated, c.zupt_gated);
+  EXPECT_EQ(n.zaru.fused, c.zaru);
+  EXPECT_EQ(n.gnss_position.resets, c.position_resets);
+  EXPECT_GT(n.mag.fused, 1000u);
+  EXPECT_GT(n.zupt.fused, 10u);
+  const std::size_t updates = n.gnss_position.fused + n.gnss_position.gated + n.gnss_velocity.fused +
+                              n.gnss_velocity.gated + n.mag.fused + n.mag.gated + n.zupt.fused + n.zupt.gated +
+                              n.zaru.fused + n.zaru.gated + n.vehicle.fused + n.vehicle.gated;
+  EXPECT_EQ(r.summary.innovations.size(), updates);
+  for (std::size_t i = 1; i < r.summary.innovations.size(); ++i)
+    ASSERT_LE(r.summary.innovations[i - 1].t, r.summary.innovations[i].t) << i;  // the filter's time
+  const double nis_dof = n.gnss_position.nis_sum / double(n.gnss_position.dof_sum);
+  std::printf("car-drive-mag online: GNSS position mean NIS / dof %.2f over %zu updates, velocity %.2f\n", nis_dof,
+              n.gnss_position.fused, n.gnss_velocity.nis_sum / double(n.gnss_velocity.dof_sum));
+  EXPECT_GT(nis_dof, 0.5);
+  EXPECT_LT(nis_dof, 2.0);
+  // The gap: once, where it starts, as long as it is.
+  EXPECT_EQ(c.imu_gaps, 1u);
+  std::size_t gaps = 0;
+  for (const io::FuseEvent& e : r.summary.events)
+    if (e.kind == io::EventKind::ImuGap) {
+      ++gaps;
+      EXPECT_NEAR(e.t, t_before, 1e-6);
+      EXPECT_NEAR(e.value, gap, 1e-6);
+    }
+  EXPECT_EQ(gaps, 1u);
+}
+
 // Fixes without velocity (NMEA GGA, a degraded receiver): the heading from the course of a
 // chord of fixes against the free-yaw frame's mean yaw along it; the drive still navigates.
 TEST(OnlineEngine, PositionOnlyFixesAlignOnAChord) {
@@ -240,9 +289,9 @@ TEST(OnlineEngine, ASeedStartsNavigatingAtTheFirstSample) {
 // The C API's engine and the float engine it wraps, configured alike for a recording: the
 // same pushes go to both (push), and their outputs agree to the rounding (expect_same_output).
 struct CApiAndEngine {
-  explicit CApiAndEngine(const Dataset& d) : d(d) {
+  explicit CApiAndEngine(const Dataset& data) : d(data) {
     engine::OnlineRunSummary sum;
-    cfg = engine::online_config(d, io::default_config(), {}, sum);
+    cfg = engine::online_config(data, io::default_config(), {}, sum);
     c = imunav_online_init(&storage, &cfg);
     e.configure(online::config_from_c<float>(cfg));
   }
@@ -388,6 +437,26 @@ void expect_the_hosts_forward_run(const Dataset& d, const char* name) {
   std::printf("%s, forward: host %.3f m, online with the host's setup %.3f m\n", name, e_host, e_online);
   EXPECT_LT(e_online, 1.05 * e_host) << name;
   EXPECT_GT(e_online, 0.95 * e_host) << name;
+  // What the delayed filter did (its observer) is what the host's pass did: the GNSS updates'
+  // counts and mean NIS, the IMU's gaps at the same times.
+  const engine::OnlineNoteCounts& n = r.summary.notes;
+  auto mean_nis = [](const engine::StreamCounts& k) { return k.fused ? k.nis_sum / double(k.fused) : 0.0; };
+  std::printf("%s: gnss position %zu fused, mean NIS %.3f (host %zu, %.3f); velocity %zu, %.3f (host %zu, %.3f)\n", name,
+              n.gnss_position.fused, mean_nis(n.gnss_position), hs.gnss_position.fused, mean_nis(hs.gnss_position),
+              n.gnss_velocity.fused, mean_nis(n.gnss_velocity), hs.gnss_velocity.fused, mean_nis(hs.gnss_velocity));
+  EXPECT_NEAR(double(n.gnss_position.fused), double(hs.gnss_position.fused), 0.01 * hs.gnss_position.fused + 2) << name;
+  EXPECT_NEAR(mean_nis(n.gnss_position), mean_nis(hs.gnss_position), 0.05 * mean_nis(hs.gnss_position)) << name;
+  EXPECT_NEAR(double(n.gnss_velocity.fused), double(hs.gnss_velocity.fused), 0.01 * hs.gnss_velocity.fused + 2) << name;
+  EXPECT_NEAR(mean_nis(n.gnss_velocity), mean_nis(hs.gnss_velocity), 0.05 * mean_nis(hs.gnss_velocity) + 1e-9) << name;
+  auto gaps = [](const std::vector<io::FuseEvent>& ev) {
+    std::vector<double> t;
+    for (const io::FuseEvent& e : ev)
+      if (e.kind == io::EventKind::ImuGap) t.push_back(e.t);
+    return t;
+  };
+  const std::vector<double> g_online = gaps(r.summary.events), g_host = gaps(hs.events);
+  ASSERT_EQ(g_online.size(), g_host.size()) << name;
+  for (std::size_t i = 0; i < g_host.size(); ++i) EXPECT_NEAR(g_online[i], g_host[i], 1e-6) << name;
 }
 
 TEST(OnlineEngine, WithTheHostsSetupTheForwardRunIsTheHosts) {

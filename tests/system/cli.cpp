@@ -117,6 +117,17 @@ TEST(Cli, OnlineWritesTheContractTrajectoryAndTheReplayStream) {
             536);
   EXPECT_GT(g["fused"].get<int>(), 500);
   EXPECT_EQ(s["output_rows"].get<std::size_t>() + 1, static_cast<std::size_t>(std::count(traj.begin(), traj.end(), '\n')));
+  // innovations.csv (fuse's format): a row per accepted or gated update, as summary.json counts them.
+  const std::string inn = slurp(out / "innovations.csv");
+  EXPECT_EQ(inn.rfind("t,sensor,nis,dof,gated\n", 0), 0u);
+  const nlohmann::json& u = s["updates"];
+  std::size_t updates = 0;
+  for (const char* k : {"gnss_position", "gnss_velocity", "mag", "zupt", "zaru", "vehicle", "steps"})
+    updates += u[k]["fused"].get<std::size_t>() + u[k]["gated"].get<std::size_t>();
+  EXPECT_EQ(static_cast<std::size_t>(std::count(inn.begin(), inn.end(), '\n')), updates + 1);
+  EXPECT_EQ(u["gnss_position"]["fused"], g["fused"]);
+  EXPECT_GT(u["gnss_position"]["mean_nis"].get<double>(), 0.0);
+  EXPECT_EQ(slurp(out / "events.csv").rfind("t,sensor,event,nis\n", 0), 0u);
   // The stream: a header and 64-byte records, one per push and per expected output.
   const auto bytes = fs::file_size(stream);
   EXPECT_GT(bytes, 20455u * 64u);

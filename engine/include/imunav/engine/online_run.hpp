@@ -12,6 +12,7 @@
 #include "imunav/base/config.hpp"
 #include "imunav/base/dataset.hpp"
 #include "imunav/base/trajectory_row.hpp"
+#include "imunav/engine/fuse.hpp"
 #include "imunav/engine/scale_factors.hpp"
 #include "imunav/online/engine.hpp"
 #include "imunav/online/imunav_online.h"
@@ -57,6 +58,17 @@ struct OnlineHostSetup {
   std::size_t mag_excluded = 0;  // magnetometer samples in the judge's cut-out spans, not pushed
 };
 
+// The online engine's notes (online::Note) of one stream, counted as the host pass counts its
+// updates (fused, gated, failed, resets, the NIS and likelihood sums of the fused ones), and the
+// fused updates' degrees of freedom (mean NIS / mean dof is 1 for a consistent filter).
+struct OnlineStreamNotes : StreamCounts {
+  std::size_t dof_sum = 0;
+};
+struct OnlineNoteCounts {
+  OnlineStreamNotes gnss_position, gnss_velocity, mag, zupt, zaru, vehicle, steps;
+  std::size_t covariance_repairs = 0;
+};
+
 struct OnlineRunSummary {
   imunav_online_config config{};           // what the engine ran with
   online::Counts counts;
@@ -66,6 +78,13 @@ struct OnlineRunSummary {
   double first_navigating_t = 0;            // s; NaN when it never navigated
   ScaleFactorEstimate scale_factors;  // with scale_factor_states (scale_factors.hpp)
   OnlineHostSetup host_setup;
+  // What the delayed filter did (its observer): every accepted or gated update (innovations.csv),
+  // the gated, failed, reset and repair events (events.csv, at most kMaxEvents) and per stream
+  // the NIS sums.
+  std::vector<io::Innovation> innovations;
+  std::vector<io::FuseEvent> events;
+  std::size_t events_dropped = 0;
+  OnlineNoteCounts notes;
   std::vector<std::string> warnings;
 };
 

@@ -211,6 +211,12 @@ class Engine {
   std::int64_t filter_time_us() const { return t_d_; }
   const LocalProjection<T>& projection() const { return projection_; }
   const Config<T>& config() const { return cfg_; }
+  // Every update, position reset and covariance repair from now on is told to f(context, note)
+  // (engine_types.hpp: Note); null: none. Kept across configure() and restart().
+  void set_observer(Observer<T> f, void* context) {
+    observer_ = f;
+    observer_context_ = context;
+  }
 
  private:
   struct Sample {
@@ -262,6 +268,12 @@ class Engine {
       discard_before(s.t_us);
       accumulate_level(s);
       return;
+    }
+    if (T(s.t_us - t_d_) > T(1.5e6) / cfg_.imu_rate_hz) {  // t_d_: the previous sample's time
+      ++counts_.imu_gaps;
+      Note<T> n{t_d_, NoteKind::ImuGap, NoteStream::Imu};
+      n.value = seconds<T>(s.t_us - t_d_);
+      tell(n);
     }
     for (;;) {
       const bool m = !mag_.empty() && mag_.front().t_us <= s.t_us;
@@ -439,7 +451,7 @@ class Engine {
       chord_.turn(turn);
       prev_yaw_free_ += turn;
     }
-    count(r.status, counts_.gnss_position);
+    count(r, NoteStream::GnssPosition, g.t_us, counts_.gnss_position);
     if (r.accepted()) {
       last_fused_fix_us_ = g.t_us;
       output_.mark_dirty();  // a fix can move the state by metres: the output is re-propagated
@@ -448,6 +460,7 @@ class Engine {
       if (++gated_in_row_ >= cfg_.reset_after_gated && cfg_.reset_after_gated > 0) {
         place_at_fix(g);
         ++counts_.position_resets;
+        tell(Note<T>{g.t_us, NoteKind::PositionReset, NoteStream::GnssPosition});
         gated_in_row_ = 0;
       }
       return;
@@ -458,14 +471,12 @@ class Engine {
     const T s = velocity_sigma(g);
     output_.mark_dirty();
     if (std::isfinite(g.v_n.z())) {
-      count(filter_.fuse_gnss_velocity(g.v_n, Mat3::Identity() * (s * s), cfg_.lever_arm_b, cfg_.gnss_gate_nis3).status,
-            counts_.gnss_velocity);
+      count(filter_.fuse_gnss_velocity(g.v_n, Mat3::Identity() * (s * s), cfg_.lever_arm_b, cfg_.gnss_gate_nis3),
+            NoteStream::GnssVelocity, g.t_us, counts_.gnss_velocity);
     } else {
-      count(filter_
-                .fuse_gnss_horizontal_velocity(g.v_n.template head<2>(), Eigen::Matrix<T, 2, 2>::Identity() * (s * s),
-                                               cfg_.lever_arm_b, cfg_.gnss_gate_nis2)
-                .status,
-            counts_.gnss_velocity);
+      count(filter_.fuse_gnss_horizontal_velocity(g.v_n.template head<2>(), Eigen::Matrix<T, 2, 2>::Identity() * (s * s),
+                                                  cfg_.lever_arm_b, cfg_.gnss_gate_nis2),
+            NoteStream::GnssVelocity, g.t_us, counts_.gnss_velocity);
     }
   }
 
@@ -487,7 +498,8 @@ class Engine {
       return;
     }
     const T s2 = cfg_.mag_noise_uT * cfg_.mag_noise_uT;
-    count(nudge([&] { return filter_.fuse_mag(m.m_b, Mat3::Identity() * s2, cfg_.mag_gate_nis).status; }), counts_.mag);
+    count(nudge([&] { return filter_.fuse_mag(m.m_b, Mat3::Identity() * s2, cfg_.mag_gate_nis); }), NoteStream::Mag, m.t_us,
+          counts_.mag);
   }
 
   // The magnetometer judge (mag_judge.hpp): true while the sample may be fused.
@@ -513,12 +525,12 @@ class Engine {
       const Vec3 c = filter_.orientation() * Vec3::UnitX();
       if (dt_of(s.t_us - last_fused_fix_us_) >= cfg_.walking_gnss_gap_s && c.template head<2>().norm() >= T(0.3)) {
         const Vec3 sd(cfg_.walking_speed_noise_m_s, cfg_.walking_lateral_noise_m_s, cfg_.walking_vertical_noise_m_s);
-        const auto st = nudge([&] {
-          return filter_
-              .fuse_pedestrian_velocity(Vec3(step.speed(), T(0), T(0)), Mat3(sd.cwiseProduct(sd).asDiagonal()),
-                                        cfg_.walking_gate_nis)
-              .status;
-        });
+        const auto st = noted(nudge([&] {
+                                return filter_.fuse_pedestrian_velocity(Vec3(step.speed(), T(0), T(0)),
+                                                                        Mat3(sd.cwiseProduct(sd).asDiagonal()),
+                                                                        cfg_.walking_gate_nis);
+                              }),
+                              NoteStream::Step, s.t_us);
         if (st == fusion::UpdateStatus::Accepted) ++counts_.steps_fused;
       }
     }
@@ -529,7 +541,8 @@ class Engine {
       const bool still = checked(s.t_us) ? anchored : still_.quiet();
       if (still && filter_.velocity().norm() < cfg_.zupt_max_speed_m_s && at_rest(s.t_us)) {
         const T n2 = cfg_.zupt_noise_m_s * cfg_.zupt_noise_m_s;
-        const auto st = nudge([&] { return filter_.fuse_zero_velocity(Mat3::Identity() * n2, cfg_.zupt_gate_nis).status; });
+        const auto st = noted(nudge([&] { return filter_.fuse_zero_velocity(Mat3::Identity() * n2, cfg_.zupt_gate_nis); }),
+                              NoteStream::Zupt, s.t_us);
         if (st == fusion::UpdateStatus::Accepted) {
           ++counts_.zupt;
           velocity_known_ = true;
@@ -537,9 +550,10 @@ class Engine {
         else if (st == fusion::UpdateStatus::Gated) ++counts_.zupt_gated;
         if (st == fusion::UpdateStatus::Accepted && cfg_.zaru) {
           const T fs = cfg_.imu_rate_hz, sr = cfg_.zaru_noise_rad_s / fs;
-          if (nudge([&] {
-                return filter_.fuse_zero_angular_rate((still_.mean_rate() + b_w) / fs, Mat3::Identity() * (sr * sr)).status;
-              }) == fusion::UpdateStatus::Accepted)
+          if (noted(nudge([&] {
+                      return filter_.fuse_zero_angular_rate((still_.mean_rate() + b_w) / fs, Mat3::Identity() * (sr * sr));
+                    }),
+                    NoteStream::Zaru, s.t_us) == fusion::UpdateStatus::Accepted)
             ++counts_.zaru;
         }
       }
@@ -550,8 +564,8 @@ class Engine {
         Eigen::Matrix<T, 2, 2> R = Eigen::Matrix<T, 2, 2>::Zero();
         R(0, 0) = cfg_.vehicle_lateral_noise_m_s * cfg_.vehicle_lateral_noise_m_s;
         R(1, 1) = cfg_.vehicle_vertical_noise_m_s * cfg_.vehicle_vertical_noise_m_s;
-        if (nudge([&] { return filter_.fuse_nonholonomic(cfg_.C_vb, R, cfg_.vehicle_gate_nis).status; }) ==
-            fusion::UpdateStatus::Accepted)
+        if (noted(nudge([&] { return filter_.fuse_nonholonomic(cfg_.C_vb, R, cfg_.vehicle_gate_nis); }),
+                  NoteStream::Vehicle, s.t_us) == fusion::UpdateStatus::Accepted)
           ++counts_.vehicle;
       }
     }
@@ -576,31 +590,46 @@ class Engine {
                         cfg_.zupt_gate_nis);
   }
 
-  template <class Status>
-  void count(Status st, SensorCounts& c) {
-    if (st == fusion::UpdateStatus::Accepted) {
-      ++c.fused;
-      if (!fusion::covariance_needs_repair(filter_.error_covariance())) return;
+  // Every update goes through here: the observer is told, and an accepted update's covariance
+  // is checked (repaired when it is not positive: fusion/covariance_repair.hpp).
+  template <int M>
+  fusion::UpdateStatus noted(const fusion::UpdateResult<T, M>& r, NoteStream stream, std::int64_t t_us) {
+    if (observer_) {
+      const bool failed = r.status == fusion::UpdateStatus::NumericalFailure;
+      tell(Note<T>{t_us, NoteKind::Update, stream, r.status, static_cast<std::uint8_t>(M), r.nis,
+                   failed ? std::numeric_limits<T>::quiet_NaN() : T(std::log(r.S.determinant()))});
+    }
+    if (r.accepted() && fusion::covariance_needs_repair(filter_.error_covariance())) {
       Cov P = filter_.error_covariance();
       if (fusion::repair_covariance(P)) {
         filter_.set_error_covariance(P);
         ++counts_.covariance_repairs;
+        tell(Note<T>{t_us, NoteKind::CovarianceRepair, NoteStream::Filter});
       }
-    } else if (st == fusion::UpdateStatus::Gated) {
-      ++c.gated;
-    } else {
-      ++c.refused;
     }
+    return r.status;
+  }
+  // The same, counted into a sensor's counts.
+  template <int M>
+  void count(const fusion::UpdateResult<T, M>& r, NoteStream stream, std::int64_t t_us, SensorCounts& c) {
+    switch (noted(r, stream, t_us)) {
+      case fusion::UpdateStatus::Accepted: ++c.fused; break;
+      case fusion::UpdateStatus::Gated: ++c.gated; break;
+      case fusion::UpdateStatus::NumericalFailure: ++c.refused; break;
+    }
+  }
+  void tell(const Note<T>& n) const {
+    if (observer_) observer_(observer_context_, n);
   }
 
   // An update that moves the state a little (magnetometer, ZUPT / ZARU, vehicle, step): its
   // correction is carried to the output as itself instead of a re-propagation over the horizon.
   template <class Update>
-  fusion::UpdateStatus nudge(Update&& update) {
+  auto nudge(Update&& update) {
     const StateVec x0 = filter_.state();
-    const fusion::UpdateStatus st = update();
-    if (st == fusion::UpdateStatus::Accepted) output_.add_correction(filter_.state(), x0);
-    return st;
+    const auto r = update();
+    if (r.accepted()) output_.add_correction(filter_.state(), x0);
+    return r;
   }
 
   Config<T> cfg_;
@@ -642,6 +671,8 @@ class Engine {
   int since_zupt_ = 0, since_vehicle_ = 0;
 
   OutputPredictor<T, Layout> output_;
+  Observer<T> observer_ = nullptr;
+  void* observer_context_ = nullptr;
 };
 
 }  // namespace imunav::online

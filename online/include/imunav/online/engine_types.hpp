@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "imunav/fusion/process_noise.hpp"
+#include "imunav/fusion/update.hpp"
 #include "imunav/online/step_detector.hpp"
 #include "imunav/online/still_detector.hpp"
 
@@ -169,6 +170,7 @@ struct SensorCounts {
 struct Counts {
   SensorCounts imu, mag, gnss_position, gnss_velocity;
   std::uint32_t imu_processed = 0;     // samples the delayed filter has propagated over
+  std::uint32_t imu_gaps = 0;          // intervals longer than 1.5 nominal (1 / imu_rate_hz)
   std::uint32_t alignment_only = 0;    // fixes used only by the in-motion alignment
   std::uint32_t while_leveling = 0;    // fixes while leveling: they place the start, not fused
   std::uint32_t zupt = 0, vehicle = 0;  // aid updates fused
@@ -180,6 +182,33 @@ struct Counts {
   // with them the yaw (leveled_heading); 0 or 1 each.
   std::uint32_t motion_leveled = 0, motion_leveled_heading = 0;
 };
+
+// What the delayed filter did, told to an observer as it happens (Engine::set_observer): every
+// update with its outcome and normalised innovation (NIS = r^T S^-1 r, chi-square with `dof`
+// degrees of freedom when the filter is consistent), each position reset, covariance repair and
+// gap in the IMU samples.
+// The host turns them into innovations.csv and events.csv; firmware may log them.
+enum class NoteStream : std::uint8_t { GnssPosition, GnssVelocity, Mag, Zupt, Zaru, Vehicle, Step, Filter, Imu };
+enum class NoteKind : std::uint8_t {
+  Update,            // status, nis, dof and log_det_S are the update's
+  PositionReset,     // reset_after_gated fixes gated in a row: the position (and velocity) set to the fix
+  CovarianceRepair,  // an accepted update left the covariance not positive: repaired
+  ImuGap,            // IMU samples more than 1.5 nominal intervals apart: at the first, `value` the gap (s)
+};
+template <typename T>
+struct Note {
+  std::int64_t t_us = 0;  // the filter's time (the measurement's own)
+  NoteKind kind = NoteKind::Update;
+  NoteStream stream = NoteStream::Filter;
+  fusion::UpdateStatus status = fusion::UpdateStatus::Accepted;
+  std::uint8_t dof = 0;
+  T nis = T(0);
+  T log_det_S = T(0);  // ln det S (the likelihood's other term); NaN for a numerical failure
+  T value = T(0);      // ImuGap: the gap, s
+};
+// Called synchronously inside push_*() / drain_one(); `context` is what set_observer was given.
+template <typename T>
+using Observer = void (*)(void* context, const Note<T>& note);
 
 template <typename T>
 struct Output {

@@ -92,6 +92,7 @@ typedef struct {
   /* The attitude replaced by the fit of the first fixes' velocities (a start in motion): roll and
      pitch, and with them the yaw; 0 or 1 each. */
   uint32_t motion_leveled, motion_leveled_heading;
+  uint32_t imu_gaps; /* IMU intervals longer than 1.5 nominal intervals */
 } imunav_online_counts;
 
 /* A warm start (online::Engine::seed_pose): the pose at the first IMU sample is known (stored at
