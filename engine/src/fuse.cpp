@@ -19,6 +19,7 @@
 #include "gnss_latency.hpp"
 #include "initial_alignment.hpp"
 #include "mag_check.hpp"
+#include "online_start.hpp"
 #include "pass.hpp"
 #include "platform_check.hpp"
 #include "reference_pass.hpp"
@@ -211,6 +212,9 @@ FuseSummary finish_run(const imunav::Dataset& data, const imunav::Config& config
   const Alignment aligned = sum.alignment;
   if (config.smoother.enabled) {
     smooth(data, config, su, sum, heading, judged_sink, progress);
+  } else if (config.forward_engine == "online") {
+    // The online engine's forward pass, what firmware runs (online_run.cpp), from this setup.
+    online_pass(HostSetup{data, config, sum, su, heading}, sum, judged_sink, progress);
   } else if (config.imu.scale_factor_states) {
     PassOf<fusion::ScaleFactors> pass(data, config, su, sum);
     pass.run(heading, &judged_sink, progress, false);

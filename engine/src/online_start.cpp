@@ -44,7 +44,7 @@ void host_start(const imunav::Dataset& data, const imunav::Config& config, HostS
 }
 
 template <class L>
-OnlineSeed<L> online_seed(const HostStart& hs) {
+OnlineSeed<L> online_seed(const HostSetup& hs) {
   OnlineSeed<L> s;
   if (!hs.heading.known) return s;
   FuseSummary scratch = hs.sum;
@@ -52,6 +52,26 @@ OnlineSeed<L> online_seed(const HostStart& hs) {
   pass.begin(hs.heading, nullptr);
   s.x = pass.filter().state();
   s.P = pass.filter().error_covariance();
+  // In NED (the online engine's frame) from the pass's (frame "ENU": v_filter = C v_ned). The
+  // attitude error is the body's, the same in either; position, velocity and field turn.
+  const NavFrame& nav = hs.su.nav;
+  if (!nav.C.isIdentity()) {
+    namespace State = fusion::State;
+    auto& x = s.x;
+    fusion::seg<State::Orientation>(x) =
+        fusion::vec_from_quat<double>(nav.out(fusion::quat_from_vec<double>(fusion::seg<State::Orientation>(x))));
+    using Cov = typename fusion::ErrorStateFilter<double, L>::Covariance;
+    Cov T = Cov::Identity();
+    auto turn = [&](auto block) {
+      using B = decltype(block);
+      fusion::seg<B>(x) = nav.out(Eigen::Vector3d(fusion::seg<B>(x)));
+      T.template block<3, 3>(B::err_idx, B::err_idx) = nav.C.transpose();
+    };
+    turn(State::Position{});
+    turn(State::Velocity{});
+    turn(State::GeomagneticField{});
+    s.P = T * s.P * T.transpose();
+  }
   s.field_known = hs.su.mag_on && hs.sum.reference_source != "none";
   s.valid = true;
   if (!hs.su.gnss_on || !has_geodetic_reference(hs.sum)) return s;
@@ -67,8 +87,8 @@ OnlineSeed<L> online_seed(const HostStart& hs) {
   return s;
 }
 
-template OnlineSeed<fusion::Marg22> online_seed<fusion::Marg22>(const HostStart&);
-template OnlineSeed<fusion::ScaleFactors> online_seed<fusion::ScaleFactors>(const HostStart&);
+template OnlineSeed<fusion::Marg22> online_seed<fusion::Marg22>(const HostSetup&);
+template OnlineSeed<fusion::ScaleFactors> online_seed<fusion::ScaleFactors>(const HostSetup&);
 
 bool in_mag_excluded(const Setup& su, double t) {
   for (const auto& span : su.mag_excluded)

@@ -35,6 +35,16 @@ struct OnlineSeed {
   bool field_known = false;  // x's field is the model's at the site
 };
 
+// The host's setup as the online engine reads it: host_start()'s, or fuse()'s own before its
+// forward pass (online_pass). data and config are the run's (the latency applied to the fixes).
+struct HostSetup {
+  const imunav::Dataset& data;
+  const imunav::Config& config;
+  const FuseSummary& sum;
+  const Setup& su;
+  const InitialHeading& heading;
+};
+
 // Not copyable or movable: su points into data.
 struct HostStart {
   HostStart() = default;
@@ -46,6 +56,7 @@ struct HostStart {
   FuseSummary sum;         // what the setup recorded (alignment, platform, mag_judge, estimates, warnings)
   Setup su;
   InitialHeading heading;
+  HostSetup view() const { return {data, config, sum, su, heading}; }
 };
 
 // Runs the host's setup on `data` with `config` into `out`: the correlation estimate, the latency
@@ -55,7 +66,14 @@ void host_start(const imunav::Dataset& data, const imunav::Config& config, HostS
 
 // The alignment's initial state (Pass::begin), for the online engine's Engine::seed.
 template <class L>
-OnlineSeed<L> online_seed(const HostStart& hs);
+OnlineSeed<L> online_seed(const HostSetup& hs);
+
+// fuse()'s forward pass through the online engine (online_run.cpp): from the setup (the seed,
+// the platform and mounting, the magnetometer's judgement), the delayed filter's rows at its own
+// time to `sink` (output.rate_hz / output.at_times_s as the host pass picks them), and what it
+// did into `sum` in the host pass's terms (counts, events, innovations, scale factors). `hs.sum`
+// may be `sum`: the setup is read before anything is written.
+void online_pass(const HostSetup& hs, FuseSummary& sum, const RowSink& sink, const Progress& progress);
 
 // Whether a magnetometer sample at t lies in a span the judge cut out (Setup::mag_excluded).
 bool in_mag_excluded(const Setup& su, double t);

@@ -22,11 +22,7 @@ void PassOf<L>::event(EventStream stream, EventKind kind, double value) {
 // A sample at the sensor's range (raw sensor axes) is counted and reported; it is still used.
 template <class L>
 void PassOf<L>::check_saturation(std::size_t k) {
-  const imunav::ImuConfig& c = config_.imu;
-  const imunav::ImuSample& s = data_.imu[k];
-  const double ra = c.saturation_accel_m_s2 > 0 ? s.f_s.cwiseAbs().maxCoeff() / c.saturation_accel_m_s2 : 0.0;
-  const double rg = c.saturation_gyro_rad_s > 0 ? s.w_s.cwiseAbs().maxCoeff() / c.saturation_gyro_rad_s : 0.0;
-  const double r = std::max(ra, rg);
+  const double r = saturation_ratio(data_.imu[k], config_.imu);
   if (!(r >= 1.0)) return;
   ++sum_->imu.saturated;
   event(EventStream::Imu, EventKind::Saturated, r);
@@ -108,26 +104,9 @@ void PassOf<L>::predict(std::size_t k, double dt) {
 }
 
 template <class L>
-bool PassOf<L>::wanted_by_times(std::size_t k) {
-  const std::vector<double>& times = config_.output.at_times_s;
-  const std::vector<imunav::ImuSample>& imu = data_.imu;
-  const double t_prev = k > 0 ? imu[k - 1].t : -INFINITY;
-  const double t_next = k + 1 < imu.size() ? imu[k + 1].t : INFINITY;
-  while (next_time_ < times.size() && !(times[next_time_] > t_prev)) ++next_time_;
-  // A time in (t_prev, t_k]: k is the first epoch at or after it; in (t_k, t_next]: the last before.
-  return next_time_ < times.size() && times[next_time_] <= t_next;
-}
-
-template <class L>
 void PassOf<L>::emit(std::size_t k) {
   const double t = data_.imu[k].t;
-  const double out_dt = config_.output.rate_hz > 0 ? 1.0 / config_.output.rate_hz : 0.0;
-  if (!config_.output.at_times_s.empty()) {
-    if (!wanted_by_times(k)) return;
-  } else if (out_dt > 0) {
-    if (t + 1e-9 < next_out_) return;
-    next_out_ = t0_ + (std::floor((t - t0_) / out_dt + 1e-9) + 1) * out_dt;
-  }
+  if (!epochs_.wanted(k)) return;
   if (rec_ && !rec_->empty()) {
     rec_->back().output = true;
     rec_->back().t = t;
@@ -157,8 +136,8 @@ void PassOf<L>::begin(const InitialHeading& h, const RowSink* sink) {
   start_heading_ = h;
   sink_ = sink;
   initialise(h);
-  t0_ = t_cur_ = next_out_ = data_.imu.front().t;
-  next_time_ = 0;
+  t0_ = t_cur_ = data_.imu.front().t;
+  epochs_ = OutputEpochs(config_.output, data_.imu);
   mag_span_ = 0;
   // Measurements before the first IMU sample are counted, not used.
   for (; im_ < data_.mag.size() && data_.mag[im_].t < t0_; ++im_) ++sum_->mag.outside_imu;

@@ -16,6 +16,7 @@
 #include "imunav/engine/fuse.hpp"
 #include "imunav/engine/platform.hpp"
 #include "initial_alignment.hpp"
+#include "output_epochs.hpp"
 #include "setup.hpp"
 #include "smoothing.hpp"
 
@@ -79,7 +80,8 @@ class PassOf {
   using Node = SmootherNodeOf<L>;
 
   PassOf(const imunav::Dataset& data, const imunav::Config& config, const Setup& setup, FuseSummary& sum)
-      : data_(data), config_(config), ic_(config.init), su_(setup), sum_(&sum), filter_(setup.params) {}
+      : data_(data), config_(config), ic_(config.init), su_(setup), sum_(&sum), filter_(setup.params),
+        epochs_(config.output, data.imu) {}
 
   // A copy that continues from this pass's state but counts into `scratch` and records into
   // no probe (smoother checkpoints and replays).
@@ -139,7 +141,6 @@ class PassOf {
     if (rec_ && !rec_->empty()) rec_->back().reset = true;
   }
   void emit(std::size_t k);  // the row of IMU epoch k, if output wants one there
-  bool wanted_by_times(std::size_t k);  // output.at_times_s: epoch k brackets one of the times
   void initialise(const InitialHeading& h);
   void apply_gnss(const imunav::GnssSample& g);
   void apply_mag(const imunav::MagSample& m);
@@ -178,8 +179,8 @@ class PassOf {
   FilterT filter_;
   // Loop state.
   std::size_t im_ = 0, ig_ = 0;
-  double t0_ = 0, t_cur_ = 0, next_out_ = 0;
-  std::size_t next_time_ = 0;  // output.at_times_s: the first time after the previous epoch
+  double t0_ = 0, t_cur_ = 0;
+  OutputEpochs epochs_;
   const RowSink* sink_ = nullptr;
   std::vector<Node>* rec_ = nullptr;
   bool merge_ = true;

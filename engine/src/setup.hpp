@@ -3,6 +3,8 @@
 // parameters and gates, the motion aids, the leveling and the initial position.
 #pragma once
 
+#include <algorithm>
+
 #include <array>
 
 #include <cmath>
@@ -24,6 +26,13 @@ constexpr double kDeg = M_PI / 180.0;
 
 inline bool gnss_usable(const imunav::GnssSample& g, const imunav::GnssConfig& c) { return g.fix < 0 || g.fix >= c.min_fix; }
 inline bool has_velocity(const imunav::GnssSample& g) { return g.v_ned.allFinite(); }
+// The sample's largest |component| over its sensor's range (raw sensor axes; imu.saturation_*,
+// 0: unknown): >= 1 is saturated (counted and reported; the sample is still used).
+inline double saturation_ratio(const imunav::ImuSample& s, const imunav::ImuConfig& c) {
+  const double ra = c.saturation_accel_m_s2 > 0 ? s.f_s.cwiseAbs().maxCoeff() / c.saturation_accel_m_s2 : 0.0;
+  const double rg = c.saturation_gyro_rad_s > 0 ? s.w_s.cwiseAbs().maxCoeff() / c.saturation_gyro_rad_s : 0.0;
+  return std::max(ra, rg);
+}
 // North and east given (vd may be empty: NMEA RMC / VTG, phones): any velocity at all.
 inline bool has_horizontal_velocity(const imunav::GnssSample& g) { return g.v_ned.head<2>().allFinite(); }
 // The fix's reported 1-sigma accuracies, or the configured defaults where the receiver gives none.

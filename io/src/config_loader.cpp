@@ -71,6 +71,9 @@ const std::vector<Entry>& table() {
       {"start_utc", Kind::string, IMUNAV_REF(std::string, start_utc), kAny, {}, true, "",
        "UTC date/time of the data (ISO 8601) for the geomagnetic model; overrides dataset.json start_utc when "
        "not empty"},
+      {"forward_engine", Kind::string, IMUNAV_REF(std::string, forward_engine), kAny, {"host", "online"}, false, "",
+       "the forward pass without the smoother: host (the batch engine's pass) or online (the online engine that "
+       "firmware runs, started from the host's setup; online/README.md)"},
       {"second_thread", Kind::boolean, IMUNAV_REF(bool, second_thread), kAny, {}, false, "",
        "the engine may use a second thread, with the same results: the smoother replays the next segment while "
        "it smooths one, and the forward start-up runs during the GNSS latency search (the tuner and imunav batch "

@@ -457,6 +457,31 @@ void expect_the_hosts_forward_run(const Dataset& d, const char* name) {
   const std::vector<double> g_online = gaps(r.summary.events), g_host = gaps(hs.events);
   ASSERT_EQ(g_online.size(), g_host.size()) << name;
   for (std::size_t i = 0; i < g_host.size(); ++i) EXPECT_NEAR(g_online[i], g_host[i], 1e-6) << name;
+
+  // fuse with forward_engine "online" runs the same engine from its own setup: the same rows
+  // (to millimetres: fuse estimates the GNSS correlation again on fixes the latency moved,
+  // host_start does not), in the host's frame and terms.
+  c.forward_engine = "online";
+  std::vector<TrajectoryRow> fo;
+  const engine::FuseSummary fs = engine::fuse(d, c, [&](const TrajectoryRow& row) { fo.push_back(row); });
+  ASSERT_EQ(fo.size(), host.size()) << name;
+  EXPECT_EQ(fo.front().t, host.front().t) << name;  // the recording's times
+  EXPECT_EQ(fo.back().t, host.back().t) << name;
+  EXPECT_LT((fo.back().p_ned - r.rows.back().p_ned).norm(), 0.02) << name;
+  EXPECT_LT((fo.front().p_ned - host.front().p_ned).norm(), 0.02) << name;  // n, e, d from the host's reference
+  EXPECT_EQ(fs.output_rows, fo.size());
+  // Every update recorded once, every fix accounted for.
+  std::size_t updates = 0;
+  for (const engine::StreamCounts* k : {&fs.gnss_position, &fs.gnss_velocity, &fs.mag, &fs.zupt, &fs.zaru, &fs.nhc, &fs.steps})
+    updates += k->fused + k->gated;
+  EXPECT_EQ(fs.innovations.size(), updates) << name;
+  const engine::StreamCounts& g = fs.gnss_position;
+  EXPECT_EQ(g.fused + g.gated + g.failed + g.outside_imu + g.below_min_fix + g.disabled + g.before_alignment, g.input)
+      << name;
+  EXPECT_EQ(fs.gnss_position.fused, n.gnss_position.fused) << name;
+  EXPECT_EQ(fs.imu.used, d.imu.size()) << name;
+  EXPECT_EQ(fs.imu.gaps, hs.imu.gaps) << name;
+  EXPECT_EQ(fs.verdict.status, hs.verdict.status) << name;
 }
 
 TEST(OnlineEngine, WithTheHostsSetupTheForwardRunIsTheHosts) {

@@ -277,8 +277,10 @@ TEST(Innovations, SmootherRecordsEachUpdateOnce) {
   c.smoother.enabled = true;
   c.output.rate_hz = 10;
   const engine::FuseSummary s = engine::fuse(r.data, c, [](const imunav::TrajectoryRow&) {});
-  // The forward pass is the same filter: the same updates, counted once despite the replays.
-  EXPECT_EQ(s.innovations.size(), r.summary.innovations.size());
+  // Counted once despite the replays: every fix as in the forward run (the online engine there,
+  // which fuses or gates each fix of the walk as the smoother's pass does).
+  EXPECT_EQ(s.gnss_position.fused + s.gnss_position.gated, r.summary.gnss_position.fused + r.summary.gnss_position.gated);
+  EXPECT_EQ(s.gnss_velocity.fused + s.gnss_velocity.gated, r.summary.gnss_velocity.fused + r.summary.gnss_velocity.gated);
   std::size_t rows = 0;
   for (const engine::StreamCounts* n : {&s.gnss_position, &s.gnss_velocity, &s.mag, &s.zupt, &s.zaru, &s.nhc, &s.steps})
     rows += n->fused + n->gated;

@@ -49,15 +49,17 @@ std::vector<TrajectoryRow> run(const Dataset& d, const Config& c, engine::FuseSu
   return rows;
 }
 
-// The forward filter's rows (the tuner's forward objective) and the smoother's (the smoothed one).
-class RowsAtTimes : public ::testing::TestWithParam<bool> {};
+// The forward filter's rows (the tuner's forward objective), the smoother's (the smoothed one)
+// and the online engine's forward pass (forward_engine "online").
+class RowsAtTimes : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(RowsAtTimes, InterpolateExactlyLikeARowAtEveryImuEpoch) {
   const json sc = consumer_scenario();
   const Dataset data = simulate(sc, 3);
   Config full = matching_config(sc, 0.5);
   full.output.rate_hz = 0;  // every IMU epoch
-  full.smoother.enabled = GetParam();
+  full.smoother.enabled = GetParam() == "smoothed";
+  if (GetParam() == "online") full.forward_engine = "online";
   // The truth epochs plus the edge cases: before, at and after the IMU span, exactly at an IMU
   // epoch, the same time twice, two times between the same two epochs.
   const double t0 = data.imu.front().t, t1 = data.imu.back().t, tk = data.imu[5000].t;
@@ -86,6 +88,6 @@ TEST_P(RowsAtTimes, InterpolateExactlyLikeARowAtEveryImuEpoch) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(ForwardAndSmoothed, RowsAtTimes, ::testing::Bool());
+INSTANTIATE_TEST_SUITE_P(ForwardAndSmoothed, RowsAtTimes, ::testing::Values("forward", "smoothed", "online"));
 
 }  // namespace

@@ -196,6 +196,9 @@ struct Config {
   // The engine may use a second thread (the same results): the smoother replays the next
   // segment while it smooths one, the forward start-up runs during the GNSS latency search.
   bool second_thread = true;
+  // The forward pass of `imunav fuse --no-smooth`: host (the batch pass, engine/src/pass.cpp) or
+  // online (the online engine firmware runs, from the host's setup: engine/src/online_run.cpp).
+  std::string forward_engine = "host";
   ProcessNoiseConfig process_noise;
   ImuConfig imu;
   GnssConfig gnss;

@@ -101,6 +101,7 @@ class Engine {
     field_known_ = false;
     gated_in_row_ = 0;
     since_zupt_ = since_vehicle_ = 0;
+    was_at_rest_ = false;
     aligner_.clear();
     moved_ = have_prev_fix_ = velocity_known_ = false;
     output_.reset(filter_.state());
@@ -539,9 +540,13 @@ class Engine {
       // The still period's anchor (the mean specific force where it began) where the host's pass
       // checks it: with the vehicle aid, and without a platform aid while GNSS aids; not walking.
       const bool still = checked(s.t_us) ? anchored : still_.quiet();
-      if (still && filter_.velocity().norm() < cfg_.zupt_max_speed_m_s && at_rest(s.t_us)) {
+      const bool rest = still && filter_.velocity().norm() < cfg_.zupt_max_speed_m_s && at_rest(s.t_us);
+      if (rest && !was_at_rest_) ++counts_.still_periods;
+      was_at_rest_ = rest;
+      if (rest) {
         const T n2 = cfg_.zupt_noise_m_s * cfg_.zupt_noise_m_s;
-        const auto st = noted(nudge([&] { return filter_.fuse_zero_velocity(Mat3::Identity() * n2, cfg_.zupt_gate_nis); }),
+        const T gate = aided(s.t_us) ? cfg_.zupt_aided_gate_nis : cfg_.zupt_gate_nis;
+        const auto st = noted(nudge([&] { return filter_.fuse_zero_velocity(Mat3::Identity() * n2, gate); }),
                               NoteStream::Zupt, s.t_us);
         if (st == fusion::UpdateStatus::Accepted) {
           ++counts_.zupt;
@@ -669,6 +674,7 @@ class Engine {
   bool level_still_ = false, motion_seen_ = false;
   int gated_in_row_ = 0;
   int since_zupt_ = 0, since_vehicle_ = 0;
+  bool was_at_rest_ = false;  // the last ZUPT check found the device at rest
 
   OutputPredictor<T, Layout> output_;
   Observer<T> observer_ = nullptr;

@@ -112,6 +112,7 @@ struct Config {
   // Unlike the host's ZUPT (no gate), gated: a vehicle that pulls away smoothly can look still
   // (no vibration, |f| near g) while the filter already knows it moves.
   T zupt_gate_nis = T(21.1075);
+  T zupt_aided_gate_nis = T(21.1075);  // while GNSS aids (zupt_aided_window_s); the host's is stricter than its free-inertial gate
   // While GNSS aids (a fix fused within zupt_aided_window_s; the host's zupt.aided_window_s),
   // also without the vehicle aid the still window's rate must be the gyro bias (not walking).
   T zupt_aided_window_s = T(2);
@@ -175,6 +176,7 @@ struct Counts {
   std::uint32_t while_leveling = 0;    // fixes while leveling: they place the start, not fused
   std::uint32_t zupt = 0, vehicle = 0;  // aid updates fused
   std::uint32_t zupt_gated = 0, zaru = 0;
+  std::uint32_t still_periods = 0;  // times the ZUPT check went from moving to at rest
   std::uint32_t mag_suspended = 0;  // magnetometer samples not fused: judged implausible
   std::uint32_t steps = 0, steps_fused = 0;  // detected while navigating; fused (in outages)
   std::uint32_t position_resets = 0, covariance_repairs = 0;
