@@ -583,13 +583,14 @@ class Engine {
   // Whether a still window gets the host's further checks (the anchor, the rate against the bias).
   bool checked(std::int64_t t_us) const { return cfg_.vehicle || (!cfg_.walking && aided(t_us)); }
   // The host's checks on a still window (still_detector.hpp, as Pass::apply_aids makes them): the
-  // specific force is gravity; in vehicle mode also no ZUPT above the aid's minimum speed (the
-  // filter's estimate); in vehicle mode, and without the walking aid while GNSS aids, the rate is
+  // specific force is gravity; in vehicle mode while GNSS aids also no ZUPT above the aid's
+  // minimum speed (the filter's estimate: in a gap nothing holds it, and a car that stopped there
+  // would not be taken for stopped); in vehicle mode, and without the walking aid while GNSS aids, the rate is
   // the gyro bias (a car pulling away smoothly turns a little, a hand-held walker sways).
   bool at_rest(std::int64_t t_us) const {
     if (!force_is_gravity(filter_, still_.mean_force(), cfg_.still.gravity_tol_m_s2)) return false;
     if (!checked(t_us)) return true;
-    if (cfg_.vehicle && filter_.velocity().norm() > cfg_.vehicle_min_speed_m_s) return false;  // still needs a stop
+    if (cfg_.vehicle && aided(t_us) && filter_.velocity().norm() > cfg_.vehicle_min_speed_m_s) return false;  // still needs a stop
     // The detector's rate has the bias state taken out already.
     return rate_is_bias(filter_, Vec3(still_.mean_rate() / cfg_.imu_rate_hz), cfg_.zaru_noise_rad_s / cfg_.imu_rate_hz,
                         cfg_.zupt_gate_nis);
