@@ -597,8 +597,10 @@ void online_pass(const HostSetup& hs, FuseSummary& sum, const RowSink& sink, con
   // What never reached the filter, as the host pass counts it.
   const double t0 = data.imu.front().t, t1 = data.imu.back().t;
   const bool gnss_on = hs.config.gnss.enabled, mag_fused = o.config.use_mag != 0;
+  std::size_t before = 0;  // pushed before the first IMU sample: the engine gives them up
   for (const imunav::GnssSample& g : data.gnss) {
     const bool vel = has_horizontal_velocity(g);
+    before += gnss_on && g.t < t0 && gnss_usable(g, hs.config.gnss);
     std::size_t StreamCounts::*field = nullptr;
     if (g.t < t0 || g.t > t1) field = &StreamCounts::outside_imu;
     else if (!gnss_on) field = &StreamCounts::disabled;
@@ -608,9 +610,11 @@ void online_pass(const HostSetup& hs, FuseSummary& sum, const RowSink& sink, con
     ++(sum.gnss_position.*field);
     if (vel) ++(sum.gnss_velocity.*field);
   }
-  for (const imunav::MagSample& m : data.mag)
+  for (const imunav::MagSample& m : data.mag) {
+    before += mag_fused && m.t < t0;
     if (m.t < t0 || m.t > t1) ++sum.mag.outside_imu;
     else if (!mag_fused) ++sum.mag.disabled;
+  }
   updates(sum.gnss_position, n.gnss_position);
   updates(sum.gnss_velocity, n.gnss_velocity);
   updates(sum.mag, n.mag);
@@ -655,11 +659,7 @@ void online_pass(const HostSetup& hs, FuseSummary& sum, const RowSink& sink, con
   sum.events = std::move(events);
   sum.innovations = std::move(o.innovations);
   for (std::string& w : o.warnings) sum.warnings.push_back(std::move(w));
-  // Pushed before the first IMU sample: the engine gives them up (counted outside_imu above).
-  std::size_t before = 0;
-  for (const imunav::GnssSample& g : data.gnss) before += gnss_on && g.t < t0 && gnss_usable(g, hs.config.gnss);
-  if (mag_fused)
-    for (const imunav::MagSample& m : data.mag) before += m.t < t0;
+  // Those before the first IMU sample are counted outside_imu above.
   const std::size_t given_up = c.gnss_position.late + c.gnss_position.dropped + c.mag.late + c.mag.dropped;
   const std::size_t lost = given_up > before ? given_up - before : 0;
   if (lost > 0)
