@@ -250,6 +250,7 @@ void refine(online::Config<T>& k, const imunav::Dataset& data, const imunav::Con
   k.steps.weinberg_k = T(w.weinberg_k);
   k.steps.step_length_m = T(w.step_length_m);
   if (!su) return;
+  k.gravity_m_s2 = T(su->params.gravity.g0_n.norm());  // the host's at its reference
   k.C_vb = su->C_vb.cast<T>();
   k.gnss_gate_nis3 = T(su->gate_gnss);
   k.gnss_gate_nis2 = T(su->gate_gnss_h);

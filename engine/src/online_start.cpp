@@ -74,7 +74,7 @@ OnlineSeed<L> online_seed(const HostSetup& hs) {
   }
   s.field_known = hs.su.mag_on && hs.sum.reference_source != "none";
   s.valid = true;
-  if (!hs.su.gnss_on || !has_geodetic_reference(hs.sum)) return s;
+  if (!has_geodetic_reference(hs.sum)) return s;
   // The datum at the start position: the engine's frame (arc lengths from its datum) and the
   // host's tangent plane agree there.
   const Eigen::Vector3d p0 = fusion::seg<fusion::State::Position>(s.x);

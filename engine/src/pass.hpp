@@ -214,7 +214,7 @@ class PassOf {
   bool was_still_ = false;
   bool rest_anchor_set_ = false;  // rest_f_b_ holds the mean f_b at the start of this still period
   Eigen::Vector3d rest_f_b_ = Eigen::Vector3d::Zero();
-  double rest_anchor_t_ = 0;  // when rest_f_b_ was taken
+  double rest_anchor_t_ = 0;  // when the still period (its anchor rest_f_b_ first taken) began
 };
 
 using Pass = PassOf<fusion::Marg22>;

@@ -216,9 +216,8 @@ void PassOf<L>::apply_aids(std::size_t k) {
       rest_anchor_t_ = t;
       rest_anchor_set_ = true;
     } else if ((f_b - rest_f_b_).norm() >= config_.vehicle.still_accel_change_m_s2) {
-      if (t - rest_anchor_t_ < config_.zupt.window_s) {
+      if (t - rest_anchor_t_ < config_.zupt.window_s) {  // a window from the period's start
         rest_f_b_ = f_b;
-        rest_anchor_t_ = t;
       } else {
         still = false;
       }

@@ -72,6 +72,30 @@ TEST(StillDetector, RestIsStillAndASmoothPullAwayIsNot) {
   EXPECT_EQ(still_turning, 0);
 }
 
+// A car that braked to a stop: the first quiet window still holds the braking (f_x -0.5 m/s^2
+// in 30 of its 50 samples), and its mean specific force settles by 0.3 m/s^2 while the car
+// stands. Within a window of the period's start the anchor follows (the host pass's rule): the
+// stop is still throughout. Once settled, a smooth pull-away ends it as before.
+TEST(StillDetector, TheAnchorFollowsAStopSettlingAndThenHolds) {
+  StillDetector<double, 64> s;
+  s.configure(50, StillThresholds<double>());
+  const double g = 9.81;
+  int still = 0;
+  for (int k = 0; k < 300; ++k) still += s.add(V3(k < 30 ? -0.5 : 0.0, 0, -g), V3::Zero(), g);
+  EXPECT_EQ(still, 300 - 49);  // every full window, the settling included
+  int still_moving = 0;
+  for (int k = 0; k < 200; ++k) still_moving += s.add(V3(std::min(0.8, 0.01 * k), 0, -g), V3::Zero(), g);
+  EXPECT_LE(still_moving, 50);
+  // A force that keeps changing (a slow tilt, 0.3 m/s^2 per window) is followed for one window
+  // only: after that the period ends.
+  StillDetector<double, 64> t;
+  t.configure(50, StillThresholds<double>());
+  int still_tilting = 0;
+  for (int k = 0; k < 400; ++k) still_tilting += t.add(V3(0.006 * k, 0, -g), V3::Zero(), g);
+  EXPECT_GT(still_tilting, 0);
+  EXPECT_LT(still_tilting, 150);
+}
+
 // A window filled with raw rates and then rid of an offset is the window that took the rates
 // without it from the start: the same mean rate, the same verdicts on the samples that follow.
 TEST(StillDetector, AnOffsetRemovedFromTheWindowIsAsIfNeverThere) {

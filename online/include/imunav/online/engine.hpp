@@ -72,6 +72,7 @@ class Engine {
     p.imu_sample_rate_hz = c.imu_rate_hz;
     p.noise = c.noise;
     p.scale_noise = c.scale_noise;
+    p.gravity.g0_n = Vec3(T(0), T(0), c.gravity_m_s2);
     filter_.set_params(p);
     // Through int32 (a horizon below 35 min): float -> int64 would pull in libgcc's double helpers.
     horizon_us_ = static_cast<std::int32_t>(c.horizon_s * T(1e6));
@@ -428,9 +429,12 @@ class Engine {
   void on_gnss(const GnssIn<T>& fix) {
     remember_fix(fix);
     const Vec3 z = projection_.to_ned(fix.lat_1e7, fix.lon_1e7, fix.height_m);
-    // The fix's velocity as the grid's (local_projection.hpp), which the velocity state is.
+    // The fix's velocity as the grid's (local_projection.hpp), which the velocity state is; the
+    // shear taken at the filter's position once navigating (a gated fix, an outlier, must not
+    // change anything), at the fix before.
     GnssIn<T> g = fix;
-    if (std::isfinite(g.v_n.x()) && std::isfinite(g.v_n.y())) g.v_n = projection_.grid_velocity(z, g.v_n);
+    if (std::isfinite(g.v_n.x()) && std::isfinite(g.v_n.y()))
+      g.v_n = projection_.grid_velocity(phase_ == Phase::Navigating ? filter_.position() : z, g.v_n);
     last_fix_ = g;
     if (phase_ == Phase::Leveling) {  // the position is placed when leveling ends
       ++counts_.while_leveling;
@@ -457,16 +461,17 @@ class Engine {
       last_fused_fix_us_ = g.t_us;
       output_.mark_dirty();  // a fix can move the state by metres: the output is re-propagated
     }
-    if (r.status == fusion::UpdateStatus::Gated) {
-      if (++gated_in_row_ >= cfg_.reset_after_gated && cfg_.reset_after_gated > 0) {
-        place_at_fix(g);
-        ++counts_.position_resets;
-        tell(Note<T>{g.t_us, NoteKind::PositionReset, NoteStream::GnssPosition});
-        gated_in_row_ = 0;
-      }
+    // A gated position leaves the fix's velocity to its own gate (a receiver whose reported
+    // accuracy is too small for its positions still holds the heading through the velocity);
+    // after a reset the velocity is the fix's already.
+    gated_in_row_ = r.status == fusion::UpdateStatus::Gated ? gated_in_row_ + 1 : 0;
+    if (cfg_.reset_after_gated > 0 && gated_in_row_ >= cfg_.reset_after_gated) {
+      place_at_fix(g);
+      ++counts_.position_resets;
+      tell(Note<T>{g.t_us, NoteKind::PositionReset, NoteStream::GnssPosition});
+      gated_in_row_ = 0;
       return;
     }
-    gated_in_row_ = 0;
     if (!cfg_.use_gnss_velocity || !std::isfinite(g.v_n.x()) || !std::isfinite(g.v_n.y())) return;
     ++counts_.gnss_velocity.received;
     const T s = velocity_sigma(g);
@@ -591,9 +596,10 @@ class Engine {
     if (!force_is_gravity(filter_, still_.mean_force(), cfg_.still.gravity_tol_m_s2)) return false;
     if (!checked(t_us)) return true;
     if (cfg_.vehicle && aided(t_us) && filter_.velocity().norm() > cfg_.vehicle_min_speed_m_s) return false;  // still needs a stop
-    // The detector's rate has the bias state taken out already.
+    // The detector's rate has the bias state taken out already; gated as the ZUPT is (while GNSS
+    // aids the stricter gate: the free-inertial one may be none).
     return rate_is_bias(filter_, Vec3(still_.mean_rate() / cfg_.imu_rate_hz), cfg_.zaru_noise_rad_s / cfg_.imu_rate_hz,
-                        cfg_.zupt_gate_nis);
+                        aided(t_us) ? cfg_.zupt_aided_gate_nis : cfg_.zupt_gate_nis);
   }
 
   // Every update goes through here: the observer is told, and an accepted update's covariance

@@ -59,6 +59,9 @@ struct Config {
   fusion::Mat3<T> R_bs_mag = fusion::Mat3<T>::Identity();  // magnetometer sensor axes -> body
   fusion::Vec3<T> lever_arm_b = fusion::Vec3<T>::Zero();   // GNSS antenna in the body, m
   T horizon_s = T(0.25);                   // delayed fusion horizon (>= the latest arrival)
+  // Gravity (down, m/s^2) until a fix sets the datum (then normal gravity there): without a
+  // location standard gravity; the host gives its own (the reference's, 0 N 0 E without one).
+  T gravity_m_s2 = T(9.80665);
   // Small corrections (magnetometer, aids) reach the output as a correction; a fix, a reset or
   // this long since the last one re-propagate it exactly over the horizon.
   T output_resync_s = T(0.5);

@@ -4,7 +4,9 @@
 // with w_b the rate after the gyro's zero-rate offset (the filter's bias estimate) is taken out,
 // and, over a still period, the window's mean f_b within accel_change of its value when the
 // period began (the host's vehicle.still_accel_change_m_s2): a car pulling away smoothly keeps
-// |f| near g and no vibration, but its specific force turns towards the acceleration.
+// |f| near g and no vibration, but its specific force turns towards the acceleration. For the
+// first window of the period that anchor follows the force (as the host's pass: a device
+// settling into rest).
 // Running sums, recomputed from the window once per wrap so that float rounding cannot build up.
 #pragma once
 
@@ -148,9 +150,19 @@ class StillDetector {
     const T sd_a = std::sqrt(std::max(T(0), sa2_ * inv - mean_a * mean_a));
     const Vec3 mean_f = sf_ * inv;
     const bool quiet = sd_a < th_.accel_std_m_s2 && std::abs(mean_a - g) < th_.gravity_tol_m_s2 && sg_ * inv < th_.gyro_rad_s;
-    if (quiet && !quiet_) f_start_ = mean_f;  // a still period begins
+    if (quiet && !quiet_) {  // a still period begins
+      f_start_ = mean_f;
+      since_start_ = 0;
+    }
     quiet_ = quiet;
-    return quiet && (mean_f - f_start_).norm() < th_.accel_change_m_s2;
+    if (!quiet) return false;
+    if (since_start_ < window_) ++since_start_;
+    if ((mean_f - f_start_).norm() < th_.accel_change_m_s2) return true;
+    // Within a window of the period's start its anchor follows the specific force (a device
+    // settling into rest: a car pitching back after it braked); after that a change ends it.
+    if (since_start_ >= window_) return false;
+    f_start_ = mean_f;
+    return true;
   }
 
  private:
@@ -169,7 +181,7 @@ class StillDetector {
 
   T a_[N] = {}, r_[N] = {};
   Vec3 f_[N], w_[N];
-  int window_ = N, n_ = 0, pos_ = 0;
+  int window_ = N, n_ = 0, pos_ = 0, since_start_ = 0;
   T sa_ = T(0), sa2_ = T(0), sg_ = T(0);
   Vec3 sf_ = Vec3::Zero(), sw_ = Vec3::Zero(), f_start_ = Vec3::Zero();
   bool quiet_ = false;
