@@ -39,10 +39,13 @@ void set_counters(benchmark::State& state, double log_s, std::size_t output_rows
   if (output_rows) state.counters["output_rows"] = static_cast<double>(output_rows);
 }
 
-// state.range(0): 0 forward filter (the real-time path), 1 with the RTS smoother (the default).
+// state.range(0): 0 forward filter (the real-time path), 1 with the RTS smoother (the default);
+// state.range(1): 1 the forward pass through the batch engine's pass (forward_engine "host")
+// instead of the online engine's (the default).
 void BM_LogThroughput(benchmark::State& state) {
   const std::string dir = drive().dir;
-  const imunav::Config config = bench::drive_config(state.range(0) == 1);
+  imunav::Config config = bench::drive_config(state.range(0) == 1);
+  if (state.range(1) == 1) config.forward_engine = "host";
   const std::string out = dir + "-out-" + std::to_string(::getpid());
   std::size_t rows = 0;
   double log_s = 0;
@@ -83,6 +86,13 @@ void BM_LogFuseInMemory(benchmark::State& state) {
 
 }  // namespace
 
-BENCHMARK(BM_LogThroughput)->ArgName("smooth")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK(BM_LogThroughput)
+    ->ArgNames({"smooth", "host"})
+    ->Args({0, 0})
+    ->Args({1, 0})
+    ->Args({0, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(2.0);
 BENCHMARK(BM_LogParse)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK(BM_LogFuseInMemory)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);

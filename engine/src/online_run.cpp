@@ -35,19 +35,53 @@ struct Event {
   std::size_t index;
 };
 
-std::vector<Event> arrivals(const imunav::Dataset& data, const std::vector<std::size_t>& fixes, bool mag, double delay) {
-  std::vector<Event> ev;
-  ev.reserve(data.imu.size() + (mag ? data.mag.size() : 0) + fixes.size());
-  for (std::size_t i = 0; i < data.imu.size(); ++i) ev.push_back({data.imu[i].t, 0, i});
-  if (mag)
-    for (std::size_t i = 0; i < data.mag.size(); ++i) ev.push_back({data.mag[i].t, 1, i});
-  for (std::size_t i : fixes) ev.push_back({data.gnss[i].t + delay, 2, i});
-  // Measurements before the IMU sample arriving at the same time (either order is valid).
-  std::stable_sort(ev.begin(), ev.end(), [](const Event& a, const Event& b) {
+// The pushes in arrival order without a list of them all (the IMU samples of an hour at 400 Hz
+// would be 35 MB of it): the IMU samples as read when they are in time order (else sorted
+// indices), merged with the magnetometer samples and fixes (sorted); measurements before the IMU
+// sample arriving at the same time (either order is valid), each stream in its own order.
+class Arrivals {
+ public:
+  Arrivals(const imunav::Dataset& data, const std::vector<std::size_t>& fixes, bool mag, double delay) : data_(data) {
+    other_.reserve((mag ? data.mag.size() : 0) + fixes.size());
+    if (mag)
+      for (std::size_t i = 0; i < data.mag.size(); ++i) other_.push_back({data.mag[i].t, 1, i});
+    for (std::size_t i : fixes) other_.push_back({data.gnss[i].t + delay, 2, i});
+    std::stable_sort(other_.begin(), other_.end(), before);
+    const auto& imu = data.imu;
+    if (!std::is_sorted(imu.begin(), imu.end(), [](const auto& a, const auto& b) { return a.t < b.t; })) {
+      imu_order_.resize(imu.size());
+      for (std::size_t i = 0; i < imu.size(); ++i) imu_order_[i] = i;
+      std::stable_sort(imu_order_.begin(), imu_order_.end(), [&](std::size_t a, std::size_t b) { return imu[a].t < imu[b].t; });
+    }
+  }
+  std::size_t size() const { return data_.imu.size() + other_.size(); }
+  // The next push (false after the last).
+  bool next(Event& e) {
+    const bool imu_left = k_imu_ < data_.imu.size(), other_left = k_other_ < other_.size();
+    if (!imu_left && !other_left) return false;
+    Event imu{};
+    if (imu_left) {
+      const std::size_t i = imu_order_.empty() ? k_imu_ : imu_order_[k_imu_];
+      imu = {data_.imu[i].t, 0, i};
+    }
+    if (other_left && (!imu_left || before(other_[k_other_], imu))) {
+      e = other_[k_other_++];
+    } else {
+      e = imu;
+      ++k_imu_;
+    }
+    return true;
+  }
+
+ private:
+  static bool before(const Event& a, const Event& b) {
     return a.arrival < b.arrival || (a.arrival == b.arrival && a.kind > b.kind);
-  });
-  return ev;
-}
+  }
+  const imunav::Dataset& data_;
+  std::vector<Event> other_;
+  std::vector<std::size_t> imu_order_;  // empty: in the order read
+  std::size_t k_imu_ = 0, k_other_ = 0;
+};
 
 // A fix stamped t describes t - time_offset (gnss.time_offset_s, the receiver's latency).
 template <typename T>
@@ -83,6 +117,7 @@ imunav::TrajectoryRow row_of(const Nav& nav, const online::LocalProjection<doubl
     o.sigma_p_n = fusion::cov<State::Position, State::Position>(Pf).diagonal().cwiseSqrt();
     o.sigma_v_n = fusion::cov<State::Velocity, State::Velocity>(Pf).diagonal().cwiseSqrt();
     o.phase = nav.phase();
+    o.datum_valid = nav.projection().valid();
   }
   imunav::TrajectoryRow r;
   r.t = static_cast<double>(o.t_us) * 1e-6;
@@ -274,6 +309,8 @@ void run(const imunav::Dataset& data, const imunav::Config& config, const Online
          const std::function<void(const imunav::TrajectoryRow&)>& row, const Progress& progress) {
   online::Config<T> cfg = online::config_from_c<T>(sum.config);
   if (opt.stream_path.empty()) refine(cfg, data, config, hs ? &hs->su : nullptr);
+  // Rows from the delayed filter and no replay stream (which records the output): no output.
+  cfg.keep_output = !opt.filter_rows || !opt.stream_path.empty();
   // The scale-factor states' prior and random walks (the C API has no scale-factor states).
   cfg.sigma_gyro_scale = static_cast<T>(config.imu.scale_sigma_gyro);
   cfg.sigma_accel_scale = static_cast<T>(config.imu.scale_sigma_accel);
@@ -293,7 +330,8 @@ void run(const imunav::Dataset& data, const imunav::Config& config, const Online
       sum.warnings.push_back("the host's alignment found no heading: the online engine aligns by itself");
   }
   const double fs = sum.config.imu_rate_hz;
-  const std::vector<Event> events = arrivals(data, fixes, mag_on, opt.gnss_arrival_delay_s);
+  Arrivals arrivals(data, fixes, mag_on, opt.gnss_arrival_delay_s);
+  const std::size_t n_events = arrivals.size();
   const bool stream = !opt.stream_path.empty();
   std::string bytes;
   imunav_replay_header header{};
@@ -303,7 +341,7 @@ void run(const imunav::Dataset& data, const imunav::Config& config, const Online
     header.first_t_us = to_us(data.imu.front().t);
     header.last_t_us = to_us(data.imu.back().t);
     header.config = sum.config;
-    bytes.reserve(sizeof(header) + (events.size() + data.imu.size() / std::max(1, opt.expect_every) + 1) *
+    bytes.reserve(sizeof(header) + (n_events + data.imu.size() / std::max(1, opt.expect_every) + 1) *
                                        sizeof(imunav_replay_record));
     append(bytes, header);
   }
@@ -351,10 +389,10 @@ void run(const imunav::Dataset& data, const imunav::Config& config, const Online
     while (k_filter + 1 < data.imu.size() && to_us(data.imu[k_filter].t) < t) ++k_filter;
     return k_filter++;
   };
-  const std::size_t progress_step = std::max<std::size_t>(1, events.size() / 100);
+  const std::size_t progress_step = std::max<std::size_t>(1, n_events / 100);
   std::size_t n_event = 0;
-  for (const Event& e : events) {
-    if (progress && ++n_event % progress_step == 0) progress(static_cast<double>(n_event) / static_cast<double>(events.size()));
+  for (Event e; arrivals.next(e);) {
+    if (progress && ++n_event % progress_step == 0) progress(static_cast<double>(n_event) / static_cast<double>(n_events));
     if (e.kind == 0) {
       const imunav::ImuSample& s = data.imu[e.index];
       online::ImuIn<T> in;

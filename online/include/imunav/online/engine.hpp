@@ -129,7 +129,8 @@ class Engine {
     have_newest_ = true;
     newest_t_ = s.t_us;
     process(on_step);
-    output_.update(b, phase_, filter_, imu_, t_d_, cfg_.imu_rate_hz, cfg_.output_resync_s, projection_);
+    if (cfg_.keep_output)
+      output_.update(b, phase_, filter_, imu_, t_d_, cfg_.imu_rate_hz, cfg_.output_resync_s, projection_);
     return PushStatus::Queued;
   }
   PushStatus push_mag(const MagIn<T>& s) {

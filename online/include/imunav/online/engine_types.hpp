@@ -65,6 +65,9 @@ struct Config {
   // Small corrections (magnetometer, aids) reach the output as a correction; a fix, a reset or
   // this long since the last one re-propagate it exactly over the horizon.
   T output_resync_s = T(0.5);
+  // false: the output (output(), predicted to the newest sample) is not kept, for a host that
+  // reads the delayed filter's rows (push_imu's on_step) and would pay its propagation per sample.
+  bool keep_output = true;
 
   // Alignment (host keys init.*).
   T level_window_s = T(1);
