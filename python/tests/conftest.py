@@ -2,6 +2,7 @@
 import csv
 import os
 import pathlib
+import re
 import subprocess
 
 import numpy as np
@@ -73,5 +74,18 @@ def assert_same_results(a, b, rel=1e-12, path=""):
             assert_same_results(x, y, rel, f"{path}[{i}]")
     elif isinstance(a, float) and isinstance(b, (float, int)) and not isinstance(b, bool):
         assert a == pytest.approx(b, rel=rel, abs=1e-300, nan_ok=True), f"{path}: {a} != {b}"
+    elif isinstance(a, str) and isinstance(b, str) and a != b:
+        # A message that prints numbers (the optimiser's termination): its words exactly, its
+        # numbers to `rel`.
+        pa, pb = _NUMBER.split(a), _NUMBER.split(b)
+        assert len(pa) == len(pb), f"{path}: {a!r} != {b!r}"
+        for i, (x, y) in enumerate(zip(pa, pb)):
+            if i % 2 == 0:
+                assert x == y, f"{path}: {a!r} != {b!r}"
+            else:
+                assert float(x) == pytest.approx(float(y), rel=rel, abs=1e-300), f"{path}: {a!r} != {b!r}"
     else:
         assert a == b, f"{path}: {a!r} != {b!r}"
+
+
+_NUMBER = re.compile(r"([-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?)")

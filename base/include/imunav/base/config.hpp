@@ -198,7 +198,7 @@ struct Config {
   bool second_thread = true;
   // The forward pass of `imunav fuse --no-smooth`: host (the batch pass, engine/src/pass.cpp) or
   // online (the online engine firmware runs, from the host's setup: engine/src/online_run.cpp).
-  std::string forward_engine = "host";
+  std::string forward_engine = "online";
   ProcessNoiseConfig process_noise;
   ImuConfig imu;
   GnssConfig gnss;
