@@ -625,6 +625,40 @@ TEST(OnlineEngine, RefusesBadSamplesAndCountsLateOnes) {
   EXPECT_EQ(nav.phase(), online::Phase::Heading);  // leveled, waiting for the magnetometer sample's time
 }
 
+// Gravity: Config::gravity_m_s2 until a fix sets the datum, then normal gravity there (at 48 deg
+// N, 500 m: 9.80737 m/s^2, Somigliana with the free-air gradient); restart() forgets the datum
+// and with it that gravity.
+TEST(OnlineEngine, GravityIsTheConfiguredOneUntilAFixGivesTheDatum) {
+  online::Config<double> cfg;
+  cfg.imu_rate_hz = 100;
+  cfg.horizon_s = 0.05;
+  cfg.gravity_m_s2 = 9.79;
+  online::Engine<double> nav(cfg);
+  auto g_down = [&] { return nav.filter().params().gravity.g0_n.z(); };
+  EXPECT_DOUBLE_EQ(g_down(), 9.79);
+  online::ImuIn<double> s;
+  s.f_s = Eigen::Vector3d(0, 0, -9.80737);
+  online::GnssIn<double> fix;
+  fix.lat_1e7 = 480000000;
+  fix.lon_1e7 = 110000000;
+  fix.height_m = 500;
+  fix.h_acc_m = 2;
+  fix.v_acc_m = 3;
+  for (int k = 0; k < 300; ++k) {
+    s.t_us = 10000 * k;
+    if (k % 100 == 50) {
+      fix.t_us = s.t_us;
+      nav.push_gnss(fix);
+    }
+    ASSERT_EQ(nav.push_imu(s), online::PushStatus::Queued);
+  }
+  ASSERT_TRUE(nav.projection().valid());
+  EXPECT_NEAR(g_down(), 9.80737, 1e-5);
+  nav.restart();
+  EXPECT_FALSE(nav.projection().valid());
+  EXPECT_DOUBLE_EQ(g_down(), 9.79);
+}
+
 // The C API is the float engine: the same pushes give the same output (to the rounding of FMA
 // contraction) and counts.
 TEST(OnlineEngine, CApiIsTheFloatEngine) {

@@ -72,7 +72,6 @@ class Engine {
     p.imu_sample_rate_hz = c.imu_rate_hz;
     p.noise = c.noise;
     p.scale_noise = c.scale_noise;
-    p.gravity.g0_n = Vec3(T(0), T(0), c.gravity_m_s2);
     filter_.set_params(p);
     // Through int32 (a horizon below 35 min): float -> int64 would pull in libgcc's double helpers.
     horizon_us_ = static_cast<std::int32_t>(c.horizon_s * T(1e6));
@@ -83,8 +82,13 @@ class Engine {
     vehicle_every_ = every(c.vehicle_rate_hz);
     restart();
   }
+  // Forgets everything pushed so far, the datum too (and with it the gravity there).
   void restart() {
     filter_.reset();
+    fusion::FilterParams<T> p = filter_.params();
+    p.gravity = fusion::Gravity<T>();
+    p.gravity.g0_n = Vec3(T(0), T(0), cfg_.gravity_m_s2);
+    filter_.set_params(p);
     imu_.clear();
     mag_.clear();
     gnss_.clear();
