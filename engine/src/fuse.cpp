@@ -213,7 +213,7 @@ FuseSummary finish_run(const imunav::Dataset& data, const imunav::Config& config
   if (config.smoother.enabled) {
     smooth(data, config, su, sum, heading, judged_sink, progress);
   } else if (config.forward_engine == "online") {
-    // The online engine's forward pass, what firmware runs (online_run.cpp), from this setup.
+    // The online engine's forward pass, what firmware runs (online_pass.cpp), from this setup.
     online_pass(HostSetup{data, config, sum, su, heading}, sum, judged_sink, progress);
   } else if (config.imu.scale_factor_states) {
     PassOf<fusion::ScaleFactors> pass(data, config, su, sum);

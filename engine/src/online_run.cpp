@@ -13,6 +13,7 @@
 #include "imunav/fusion/rotation.hpp"
 #include "imunav/online/c_config.hpp"
 #include "imunav/online/replay_stream.h"
+#include "online_config.hpp"
 #include "online_start.hpp"
 #include "output_epochs.hpp"
 #include "setup.hpp"
@@ -215,88 +216,6 @@ void take_note(void* context, const online::Note<T>& n) {
   sum.innovations.push_back({t, to.stream, nis, n.dof, n.status == fusion::UpdateStatus::Gated});
 }
 
-// The engine's configuration from the run's in full precision (the C configuration's fields
-// are floats, whose rounding the tuner's finite differences would see), with what the C API
-// does not carry: the aids' noises, rates and still thresholds, the step detector, the
-// alignment's priors and limits, the magnetometer judge's limits, and with a setup (su) its
-// gates, mounting and magnetometer weight. Not for the replay stream: the Cortex-M4 runs what
-// the C configuration holds.
-template <typename T>
-void refine(online::Config<T>& k, const imunav::Dataset& data, const imunav::Config& config, const Setup* su) {
-  const imunav::ProcessNoiseConfig& n = config.process_noise;
-  k.noise.gyroscope_noise = n.gyroscope_noise.cast<T>();
-  k.noise.accelerometer_noise = n.accelerometer_noise.cast<T>();
-  k.noise.gyroscope_bias_noise = n.gyroscope_bias_noise.cast<T>();
-  k.noise.accelerometer_bias_noise = n.accelerometer_bias_noise.cast<T>();
-  k.noise.geomagnetic_vector_noise = n.geomagnetic_vector_noise.cast<T>();
-  k.noise.magnetometer_bias_noise = n.magnetometer_bias_noise.cast<T>();
-  k.R_bs = data.info.R_body_sensor.cast<T>();
-  k.R_bs_mag = k.R_bs;
-  k.lever_arm_b = data.info.gnss_lever_arm_b.cast<T>();
-  const imunav::InitConfig& ic = config.init;
-  k.sigma_roll_pitch_rad = T(ic.sigma_roll_pitch_deg * kDeg);
-  k.sigma_velocity_m_s = T(ic.sigma_velocity_m_s);
-  k.sigma_gyro_bias_rad_s = T(ic.sigma_gyro_bias_deg_s * kDeg);
-  k.sigma_accel_bias_m_s2 = T(ic.sigma_accel_bias_m_s2);
-  k.sigma_field_uT = T(ic.sigma_mag_field_ut);
-  k.sigma_mag_bias_uT = T(ic.sigma_mag_bias_ut);
-  k.course_min_speed_m_s = T(ic.course_min_speed_m_s);
-  k.alignment_min_dv_m_s = T(ic.alignment_min_dv_m_s);
-  k.alignment_max_sigma_yaw_rad = T(ic.alignment_max_sigma_yaw_deg * kDeg);
-  const imunav::GnssConfig& g = config.gnss;
-  k.default_h_acc_m = T(g.default_h_acc_m);
-  k.default_v_acc_m = T(g.default_v_acc_m);
-  k.default_s_acc_m_s = T(g.default_s_acc_m_s);
-  k.position_noise_scale = T(g.position_noise_scale * g.correlation_noise_scale);
-  k.velocity_noise_scale = T(g.velocity_noise_scale);
-  k.reset_after_gated = g.reset_after_gated;
-  const imunav::MagConfig& m = config.mag;
-  k.mag_noise_uT = T(m.noise_ut * (su ? su->mag_noise_scale : 1.0));
-  k.mag_magnitude_limit = T(m.magnitude_limit_pct / 100);
-  k.mag_magnitude_tolerance = T(m.magnitude_tolerance_pct / 100);
-  k.mag_inclination_limit_rad = T(m.inclination_limit_deg * kDeg);
-  k.mag_inclination_tolerance_rad = T(m.inclination_tolerance_deg * kDeg);
-  const imunav::ZuptConfig& z = config.zupt;
-  k.zupt_window_s = T(z.window_s);
-  k.zupt_rate_hz = T(z.update_rate_hz);
-  k.zupt_noise_m_s = T(z.velocity_noise_m_s);
-  k.zupt_max_speed_m_s = T(z.max_speed_m_s);
-  k.zupt_aided_window_s = T(z.aided_window_s);
-  k.zaru = z.zaru;
-  k.zaru_noise_rad_s = T(z.rate_noise_rad_s);
-  k.still.accel_std_m_s2 = T(z.accel_std_m_s2);
-  k.still.gravity_tol_m_s2 = T(z.accel_gravity_tol_m_s2);
-  k.still.gyro_rad_s = T(z.gyro_rad_s);
-  const imunav::VehicleConfig& v = config.vehicle;
-  k.still.accel_change_m_s2 = T(v.still_accel_change_m_s2);
-  k.vehicle_rate_hz = T(v.update_rate_hz);
-  k.vehicle_lateral_noise_m_s = T(v.lateral_noise_m_s);
-  k.vehicle_vertical_noise_m_s = T(v.vertical_noise_m_s);
-  k.vehicle_min_speed_m_s = T(v.min_speed_m_s);
-  const imunav::WalkingConfig& w = config.walking;
-  k.walking_speed_noise_m_s = T(w.speed_noise_m_s);
-  k.walking_lateral_noise_m_s = T(w.lateral_noise_m_s);
-  k.walking_vertical_noise_m_s = T(w.vertical_noise_m_s);
-  k.steps.peak_threshold_m_s2 = T(w.peak_threshold_m_s2);
-  k.steps.smoothing_s = T(w.smoothing_s);
-  k.steps.min_step_interval_s = T(w.min_step_interval_s);
-  k.steps.max_step_interval_s = T(w.max_step_interval_s);
-  k.steps.weinberg = w.step_length_model == "weinberg";
-  k.steps.weinberg_k = T(w.weinberg_k);
-  k.steps.step_length_m = T(w.step_length_m);
-  if (!su) return;
-  k.gravity_m_s2 = T(su->params.gravity.g0_n.norm());  // the host's at its reference
-  k.C_vb = su->C_vb.cast<T>();
-  k.gnss_gate_nis3 = T(su->gate_gnss);
-  k.gnss_gate_nis2 = T(su->gate_gnss_h);
-  k.mag_gate_nis = T(su->gate_mag);
-  k.zupt_gate_nis = T(su->gate_zupt);
-  k.zupt_aided_gate_nis = T(su->gate_zupt_aided);
-  k.vehicle_gate_nis = T(su->gate_nhc);
-  k.walking_gate_nis = T(su->gate_step);
-  k.walking_gnss_gap_s = T(su->walk_min_gnss_gap_s);  // 0 for a configured walker: every step
-}
-
 template <class V>
 void append(std::string& out, const V& v) {
   out.append(reinterpret_cast<const char*>(&v), sizeof(V));
@@ -474,67 +393,8 @@ void run(const imunav::Dataset& data, const imunav::Config& config, const Online
 
 }  // namespace
 
-namespace {
-
-// The C configuration from a setup already made (make_setup, or the host's whole start_run) and
-// what it recorded in fs_sum (the reference, the field there).
-// seeded: the engine starts from the host's alignment (its heading source is not the engine's).
-imunav_online_config c_config_of(const imunav::Dataset& data, const imunav::Config& config, const OnlineRunOptions& opt,
-                                 const Setup& su, const FuseSummary& fs_sum, bool seeded = false) {
-  imunav_online_config c = online::default_c_config();
-  c.imu_rate_hz = static_cast<float>(su.fs);
-  const imunav::ProcessNoiseConfig& n = config.process_noise;
-  put(n.gyroscope_noise, c.gyroscope_noise);
-  put(n.accelerometer_noise, c.accelerometer_noise);
-  put(n.gyroscope_bias_noise, c.gyroscope_bias_noise);
-  put(n.accelerometer_bias_noise, c.accelerometer_bias_noise);
-  put(n.geomagnetic_vector_noise, c.geomagnetic_vector_noise);
-  put(n.magnetometer_bias_noise, c.magnetometer_bias_noise);
-  put(data.info.R_body_sensor, c.R_bs);
-  put(data.info.R_body_sensor, c.R_bs_mag);
-  put(data.info.gnss_lever_arm_b, c.lever_arm_b);
-  c.horizon_s = static_cast<float>(opt.horizon_s);
-  c.level_window_s = static_cast<float>(config.init.still_window_s);
-  const std::string& hs = config.init.heading_source;
-  if (hs == "auto") c.heading_source = IMUNAV_HEADING_AUTO;
-  else if (hs == "mag") c.heading_source = IMUNAV_HEADING_MAG;
-  else if (hs == "course") c.heading_source = IMUNAV_HEADING_GNSS;
-  else if (hs == "fixed" && seeded) c.heading_source = IMUNAV_HEADING_AUTO;  // the seed has it
-  else
-    throw InputError("config", 0, "init.heading_source",
-                     "'" + hs + "' is not an alignment the online engine has (auto, mag or course)", FieldKind::key);
-  // The WMM field at the reference (the first usable fix) on the recording's date.
-  if (fs_sum.reference_source != "none") put(fs_sum.field_ned_ut, c.field_n_uT);
-  c.use_gnss_velocity = config.gnss.use_velocity;
-  c.use_mag = su.mag_on;
-  c.vehicle = config.vehicle.enabled;
-  c.walking = config.walking.enabled;
-  c.default_h_acc_m = static_cast<float>(config.gnss.default_h_acc_m);
-  c.default_v_acc_m = static_cast<float>(config.gnss.default_v_acc_m);
-  c.default_s_acc_m_s = static_cast<float>(config.gnss.default_s_acc_m_s);
-  c.position_noise_scale = static_cast<float>(config.gnss.position_noise_scale * config.gnss.correlation_noise_scale);
-  c.velocity_noise_scale = static_cast<float>(config.gnss.velocity_noise_scale);
-  c.mag_noise_uT = static_cast<float>(config.mag.noise_ut);
-  const Eigen::Vector3d& mount = config.vehicle.mount_rpy_deg;  // as the batch engine's (setup.cpp)
-  put(imunav::rotation_from_rpy_deg(mount.x(), mount.y(), mount.z()), c.C_vb);
-  return c;
-}
-
-}  // namespace
-
-imunav_online_config online_config(const imunav::Dataset& data, const imunav::Config& config, const OnlineRunOptions& opt,
-                                   OnlineRunSummary& sum) {
-  if (data.imu.size() < 2) throw InputError(data.dir, 0, "imu.csv", "fewer than two IMU samples", FieldKind::none);
-  FuseSummary fs_sum;
-  const Setup su = make_setup(data, config, fs_sum);
-  for (const std::string& w : fs_sum.warnings) sum.warnings.push_back(w);
-  return c_config_of(data, config, opt, su, fs_sum);
-}
-
-namespace {
-
 // The run after the options are checked; hs: the host's setup (data and config are then its).
-void run_checked(const imunav::Dataset& data, const imunav::Config& config, const OnlineRunOptions& opt,
+void run_online_checked(const imunav::Dataset& data, const imunav::Config& config, const OnlineRunOptions& opt,
                  const HostSetup* hs, OnlineRunSummary& sum,
                  const std::function<void(const imunav::TrajectoryRow&)>& row, const Progress& progress) {
   // With the host's setup its make_setup stands (made once; its warnings come with the rest).
@@ -587,8 +447,6 @@ void run_checked(const imunav::Dataset& data, const imunav::Config& config, cons
     sum.warnings.push_back("gnss.velocity_lag_s is not applied by the online engine (gnss.time_offset_s is)");
 }
 
-}  // namespace
-
 OnlineRunSummary run_online(const imunav::Dataset& data, const imunav::Config& config, const OnlineRunOptions& opt,
                             const std::function<void(const imunav::TrajectoryRow&)>& row) {
   if (!opt.stream_path.empty() && !opt.single_precision)
@@ -606,106 +464,12 @@ OnlineRunSummary run_online(const imunav::Dataset& data, const imunav::Config& c
     auto hs = std::make_unique<HostStart>();
     host_start(data, config, *hs);
     const HostSetup view = hs->view();
-    run_checked(hs->data, hs->config, opt, &view, sum, row, nullptr);
+    run_online_checked(hs->data, hs->config, opt, &view, sum, row, nullptr);
     sum.warnings.insert(sum.warnings.begin(), hs->sum.warnings.begin(), hs->sum.warnings.end());  // the setup's first
   } else {
-    run_checked(data, config, opt, nullptr, sum, row, nullptr);
+    run_online_checked(data, config, opt, nullptr, sum, row, nullptr);
   }
   return sum;
-}
-
-void online_pass(const HostSetup& hs, FuseSummary& sum, const RowSink& sink, const Progress& progress) {
-  const imunav::Dataset& data = hs.data;
-  OnlineRunOptions opt;
-  opt.host_setup = true;
-  opt.filter_rows = true;
-  opt.scale_factor_states = hs.config.imu.scale_factor_states;
-  OnlineRunSummary o;
-  run_checked(data, hs.config, opt, &hs, o, sink, progress);
-  // From here on `sum` is written (it may be hs.sum).
-  const online::Counts& c = o.counts;
-  const OnlineNoteCounts& n = o.notes;
-  auto updates = [](StreamCounts& to, const OnlineStreamNotes& from) {
-    to.fused = from.fused;
-    to.gated = from.gated;
-    to.failed = from.failed;
-    to.resets = from.resets;
-    to.nis_sum = from.nis_sum;
-    to.nll_sum = from.nll_sum;
-  };
-  // What never reached the filter, as the host pass counts it.
-  const double t0 = data.imu.front().t, t1 = data.imu.back().t;
-  const bool gnss_on = hs.config.gnss.enabled, mag_fused = o.config.use_mag != 0;
-  std::size_t before = 0;  // pushed before the first IMU sample: the engine gives them up
-  for (const imunav::GnssSample& g : data.gnss) {
-    const bool vel = has_horizontal_velocity(g);
-    before += gnss_on && g.t < t0 && gnss_usable(g, hs.config.gnss);
-    std::size_t StreamCounts::*field = nullptr;
-    if (g.t < t0 || g.t > t1) field = &StreamCounts::outside_imu;
-    else if (!gnss_on) field = &StreamCounts::disabled;
-    else if (!gnss_usable(g, hs.config.gnss)) field = &StreamCounts::below_min_fix;
-    else if (vel && !hs.config.gnss.use_velocity) ++sum.gnss_velocity.disabled;
-    if (!field) continue;
-    ++(sum.gnss_position.*field);
-    if (vel) ++(sum.gnss_velocity.*field);
-  }
-  for (const imunav::MagSample& m : data.mag) {
-    before += mag_fused && m.t < t0;
-    if (m.t < t0 || m.t > t1) ++sum.mag.outside_imu;
-    else if (!mag_fused) ++sum.mag.disabled;
-  }
-  updates(sum.gnss_position, n.gnss_position);
-  updates(sum.gnss_velocity, n.gnss_velocity);
-  updates(sum.mag, n.mag);
-  updates(sum.zupt, n.zupt);
-  updates(sum.zaru, n.zaru);
-  updates(sum.nhc, n.vehicle);
-  updates(sum.steps, n.steps);
-  // Fixes and magnetometer samples the engine took for its alignment (none after a seed).
-  sum.gnss_position.before_alignment = c.alignment_only + c.while_leveling;
-  // Judged off the model: the setup's spans, and the engine's own judge's suspensions.
-  sum.mag.excluded = o.host_setup.mag_excluded + c.mag_suspended;
-  if (mag_fused) {
-    const std::size_t used = c.mag.fused + c.mag.gated + c.mag.refused + c.mag_suspended + c.mag.late + c.mag.dropped +
-                             static_cast<std::size_t>(o.mag_pending);
-    sum.mag.before_alignment = c.mag.received > used ? c.mag.received - used : 0;
-  }
-  for (StreamCounts* k : {&sum.zupt, &sum.zaru, &sum.nhc}) k->input = k->fused + k->gated + k->failed;
-  sum.steps.input = c.steps;
-  sum.steps.disabled = c.steps - (n.steps.fused + n.steps.gated + n.steps.failed);
-  sum.still_periods = c.still_periods;
-  sum.filter.covariance_repairs = n.covariance_repairs;
-  sum.output_rows = o.rows;
-  sum.scale_factors = o.scale_factors;
-  // The IMU: every sample used; gaps from the engine's notes; saturation from the samples.
-  sum.imu.used = c.imu_processed;
-  sum.imu.gaps = c.imu_gaps;
-  std::vector<FuseEvent> events = std::move(o.events);
-  for (const FuseEvent& e : events)
-    if (e.kind == EventKind::ImuGap && e.value > sum.imu.max_gap_s) {
-      sum.imu.max_gap_s = e.value;
-      sum.imu.max_gap_at_t = e.t;
-    }
-  for (const imunav::ImuSample& s : data.imu) {
-    const double r = saturation_ratio(s, hs.config.imu);
-    if (!(r >= 1.0)) continue;
-    ++sum.imu.saturated;
-    events.push_back({s.t, EventStream::Imu, EventKind::Saturated, r});
-  }
-  std::stable_sort(events.begin(), events.end(), [](const FuseEvent& a, const FuseEvent& b) { return a.t < b.t; });
-  sum.events_dropped = o.events_dropped + (events.size() > kMaxEvents ? events.size() - kMaxEvents : 0);
-  if (events.size() > kMaxEvents) events.resize(kMaxEvents);
-  sum.events = std::move(events);
-  sum.innovations = std::move(o.innovations);
-  for (std::string& w : o.warnings) sum.warnings.push_back(std::move(w));
-  // Those before the first IMU sample are counted outside_imu above.
-  const std::size_t given_up = c.gnss_position.late + c.gnss_position.dropped + c.mag.late + c.mag.dropped;
-  const std::size_t lost = given_up > before ? given_up - before : 0;
-  if (lost > 0)
-    sum.warnings.push_back(std::to_string(lost) + " GNSS fixes or magnetometer samples came too late for the online "
-                           "engine's horizon or overflowed its queues (not fused)");
-  if (!std::isfinite(o.first_navigating_t))
-    sum.warnings.push_back("the heading never became known (not enough motion for the GNSS alignment)");
 }
 
 }  // namespace imunav::engine

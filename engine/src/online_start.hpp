@@ -9,12 +9,14 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
 #include "imunav/base/config.hpp"
 #include "imunav/base/dataset.hpp"
 #include "imunav/engine/fuse.hpp"
+#include "imunav/engine/online_run.hpp"
 #include "imunav/fusion/filter.hpp"
 #include "initial_alignment.hpp"
 #include "setup.hpp"
@@ -68,7 +70,13 @@ void host_start(const imunav::Dataset& data, const imunav::Config& config, HostS
 template <class L>
 OnlineSeed<L> online_seed(const HostSetup& hs);
 
-// fuse()'s forward pass through the online engine (online_run.cpp): from the setup (the seed,
+// The recording through the online engine once run_online() has checked `opt` (online_run.cpp);
+// hs: the host's setup (data and config are then its), or none.
+void run_online_checked(const imunav::Dataset& data, const imunav::Config& config, const OnlineRunOptions& opt,
+                        const HostSetup* hs, OnlineRunSummary& sum,
+                        const std::function<void(const imunav::TrajectoryRow&)>& row, const Progress& progress);
+
+// fuse()'s forward pass through the online engine (online_pass.cpp): from the setup (the seed,
 // the platform and mounting, the magnetometer's judgement), the delayed filter's rows at its own
 // time to `sink` (output.rate_hz / output.at_times_s as the host pass picks them), and what it
 // did into `sum` in the host pass's terms (counts, events, innovations, scale factors). `hs.sum`

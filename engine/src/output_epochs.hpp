@@ -1,6 +1,6 @@
 // Which IMU epochs get a trajectory row (engine internal): every one, one per 1 / output.rate_hz
 // on the grid from the first sample, or those bracketing output.at_times_s. The host's pass and
-// the online pass (online_run.cpp) pick them alike.
+// the online pass (online_pass.cpp, online_run.cpp) pick them alike.
 #pragma once
 
 #include <cmath>
